@@ -1,0 +1,261 @@
+//! Equations of motion of the reduced-order model (eq 6.25):
+//!
+//! D(q) q̈ + C(q, q̇) q̇ + ∂V/∂q = Q_applied,
+//!
+//! with q = [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z] (eq 6.26), the kinetic energy of
+//! eq 6.11 and the potential of eq 6.12 after eliminating the flexible
+//! rotations by eqs 6.23-6.24 (docs/conventions.md §3). ∂V/∂q is the thesis'
+//! G(q) + K q; since the elbow rotation φ2 depends on θ3, the elastic energy
+//! contributes to the θ3 row as well.
+//!
+//! For point masses Lagrange's equations give D = Σ m JᵀJ + diag(I_m) and
+//! C q̇ = Σ m Jᵀ J̇ q̇, with J the Jacobian of each mass position; the factor
+//! C = Σ m Jᵀ J̇ makes Ḋ − 2C skew-symmetric (§10.2, property 4).
+
+use crate::kinematics::{self, ArmKinematics, DOF, PointMass, Scalar, V3, dot};
+use crate::model::{Model, ModelParams};
+use nalgebra::{SMatrix, SVector};
+use num_dual::Dual64;
+
+pub type Matrix7 = SMatrix<f64, DOF, DOF>;
+pub type Vector7 = SVector<f64, DOF>;
+pub type Matrix4 = SMatrix<f64, 4, 4>;
+
+/// The configuration-dependent terms of eq 6.25 at one state.
+#[derive(Debug, Clone, Copy)]
+pub struct DynamicsTerms {
+    /// D(q), kg·m² / kg / kg·m as the rows' units require.
+    pub mass_matrix: Matrix7,
+    /// C(q, q̇) q̇: Coriolis and centrifugal generalised forces (no damping).
+    pub velocity_product: Vector7,
+    /// ∂V/∂q = G(q) + K q: gravity (g along −z0) plus elastic restoring forces.
+    pub potential_gradient: Vector7,
+}
+
+/// Evaluates D, C q̇ and ∂V/∂q together from one kinematics pass.
+pub fn terms(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> DynamicsTerms {
+    let k = kinematics::evaluate(model, q, qd);
+    let p = &model.params;
+    let mass_matrix = Matrix7::from(mass_matrix_from(model, &k));
+    let mut velocity_product = Vector7::zeros();
+    let mut gravity_work = Vector7::zeros();
+    for (m, mass) in [(p.m2, &k.elbow), (p.m3, &k.tip)] {
+        for j in 0..DOF {
+            velocity_product[j] += m * dot(mass.jacobian[j], mass.bias_acceleration);
+            gravity_work[j] += m * dot(mass.jacobian[j], k.up);
+        }
+    }
+    let elastic = elastic_gradient(p, q, &k);
+    let potential_gradient = gravity_work * p.g + Vector7::from(elastic);
+    DynamicsTerms {
+        mass_matrix,
+        velocity_product,
+        potential_gradient,
+    }
+}
+
+/// D(q) = diag(I_m1, I_m2, I_m3, 0, 0, 0, 0) + Σ m Jᵀ J (eq 6.11).
+pub fn mass_matrix<T: Scalar>(model: &Model, q: &[T; DOF]) -> [[T; DOF]; DOF] {
+    let k = kinematics::evaluate(model, q, &[T::zero(); DOF]);
+    mass_matrix_from(model, &k)
+}
+
+fn mass_matrix_from<T: Scalar>(model: &Model, k: &ArmKinematics<T>) -> [[T; DOF]; DOF] {
+    let p = &model.params;
+    let mut d = [[T::zero(); DOF]; DOF];
+    for i in 0..DOF {
+        for j in i..DOF {
+            let v = add_mass(p.m2, &k.elbow, i, j) + add_mass(p.m3, &k.tip, i, j);
+            d[i][j] = v;
+            d[j][i] = v;
+        }
+    }
+    for (i, joint) in model.joints.iter().enumerate() {
+        d[i][i] += T::from(joint.inertia_kg_m2);
+    }
+    d
+}
+
+fn add_mass<T: Scalar>(m: f64, mass: &PointMass<T>, i: usize, j: usize) -> T {
+    dot(mass.jacobian[i], mass.jacobian[j]) * m
+}
+
+/// C(q, q̇) = Σ m J_wᵀ J̇_w, J_w the base-frame Jacobian (so C q̇ equals
+/// [`DynamicsTerms::velocity_product`] and Ḋ − 2C is skew-symmetric).
+/// For the adaptive inverse dynamics (Chapter 10); the simulator uses C q̇.
+pub fn coriolis_matrix(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> Matrix7 {
+    // Local Jacobian and its time derivative along q(t) = q + q̇ t, by dual numbers.
+    let qt: [Dual64; DOF] = std::array::from_fn(|i| Dual64::new(q[i], qd[i]));
+    let k = kinematics::evaluate(model, &qt, &[Dual64::from(0.0); DOF]);
+    let p = &model.params;
+    // Angular velocity of F2 (J̇_w = Q (ω× J + J̇) for J in F2).
+    let (s2, c2) = q[1].sin_cos();
+    let omega_f2 = [s2 * qd[0], c2 * qd[0], qd[1]];
+    let mut c = Matrix7::zeros();
+    for (m, mass) in [(p.m2, &k.elbow), (p.m3, &k.tip)] {
+        let j: [V3<f64>; DOF] = mass.jacobian.map(|col| col.map(|x| x.re));
+        let jdot: [V3<f64>; DOF] = std::array::from_fn(|col| {
+            let d = mass.jacobian[col].map(|x| x.eps);
+            kinematics::add(d, kinematics::cross(omega_f2, j[col]))
+        });
+        for r in 0..DOF {
+            for s in 0..DOF {
+                c[(r, s)] += m * dot(j[r], jdot[s]);
+            }
+        }
+    }
+    c
+}
+
+/// Elastic part of ∂V/∂q: K_el(θ3) δ on the deflection rows and M·∂φ2/∂θ3 on θ3.
+fn elastic_gradient<T: Scalar>(p: &ModelParams, q: &[T; DOF], k: &ArmKinematics<T>) -> [T; DOF] {
+    let [d2y, d2z, d3y, d3z] = [q[3], q[4], q[5], q[6]];
+    let phi = k.phi2;
+    let m = k.elbow_moment;
+    let dphi = &k.phi2_jacobian;
+    // ∂E/∂φ2 = K23ᵀ δ2 + K22 φ2, which eq 6.24 makes equal to the elbow moment M.
+    [
+        T::zero(),
+        T::zero(),
+        dot(m, dphi[2]),
+        d2y * p.k2_bending - phi[2] * p.k2_coupling + dot(m, dphi[3]),
+        d2z * p.k2_bending + phi[1] * p.k2_coupling + dot(m, dphi[4]),
+        d3y * p.k3_tip + dot(m, dphi[5]),
+        d3z * p.k3_tip + dot(m, dphi[6]),
+    ]
+}
+
+/// Potential energy V(q) of eq 6.12 with physical gravity (J): elastic energy
+/// of both links after the φ elimination plus m g z of both masses.
+pub fn potential_energy<T: Scalar>(model: &Model, q: &[T; DOF]) -> T {
+    let p = &model.params;
+    let k = kinematics::evaluate(model, q, &[T::zero(); DOF]);
+    let [d2y, d2z, d3y, d3z] = [q[3], q[4], q[5], q[6]];
+    let phi = k.phi2;
+    let half = T::from(0.5);
+    let link2 = (d2y * d2y + d2z * d2z) * half * p.k2_bending
+        + (d2z * phi[1] - d2y * phi[2]) * p.k2_coupling
+        + phi[0] * phi[0] * half * p.k2_torsion
+        + (phi[1] * phi[1] + phi[2] * phi[2]) * half * p.k2_rotation;
+    let link3 = (d3y * d3y + d3z * d3z) * half * p.k3_tip;
+    let height = dot(k.up, k.elbow.position) * p.m2 + dot(k.up, k.tip.position) * p.m3;
+    link2 + link3 + height * p.g
+}
+
+/// Kinetic energy ½ q̇ᵀ D q̇ (eq 6.11), J.
+pub fn kinetic_energy(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
+    let d = Matrix7::from(mass_matrix(model, q));
+    let v = Vector7::from(*qd);
+    0.5 * v.dot(&(d * v))
+}
+
+/// K_el(θ3): Hessian of the elastic energy over δ = [δ2y, δ2z, δ3y, δ3z]
+/// (N/m). Used for the stiffness-proportional structural damping of eq 4.11.
+pub fn elastic_stiffness(model: &Model, theta3: f64) -> Matrix4 {
+    // The elastic gradient is linear in δ: its columns at unit deflections.
+    let mut k = Matrix4::zeros();
+    for col in 0..4 {
+        let mut q = [0.0; DOF];
+        q[2] = theta3;
+        q[3 + col] = 1.0;
+        let kin = kinematics::evaluate(model, &q, &[0.0; DOF]);
+        let g = elastic_gradient(&model.params, &q, &kin);
+        for row in 0..4 {
+            k[(row, col)] = g[3 + row];
+        }
+    }
+    k
+}
+
+/// Structural damping forces on the deflection rows, γ K_el(θ3) δ̇ (eq 4.11).
+pub fn structural_damping_force(model: &Model, theta3: f64, deflection_rates: &[f64; 4]) -> [f64; 4] {
+    // K_el δ̇ is the elastic gradient evaluated with δ̇ in place of δ.
+    let mut q = [0.0; DOF];
+    q[2] = theta3;
+    q[3..].copy_from_slice(deflection_rates);
+    let kin = kinematics::evaluate(model, &q, &[0.0; DOF]);
+    let g = elastic_gradient(&model.params, &q, &kin);
+    let gamma = model.structural_damping_s;
+    [g[3] * gamma, g[4] * gamma, g[5] * gamma, g[6] * gamma]
+}
+
+/// Hessian of V over the deflections at fixed joint angles, and the gradient at δ = 0.
+/// V is exactly quadratic in δ for fixed θ (docs/conventions.md §3), so these
+/// two determine it.
+fn deflection_quadratic(model: &Model, theta: &[f64; 3]) -> (Matrix4, SVector<f64, 4>) {
+    let grad_at = |delta: [f64; 4]| {
+        let q = [
+            theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+        ];
+        let t = terms(model, &q, &[0.0; DOF]);
+        SVector::<f64, 4>::from_fn(|i, _| t.potential_gradient[3 + i])
+    };
+    let g0 = grad_at([0.0; 4]);
+    let mut h = Matrix4::zeros();
+    for col in 0..4 {
+        let mut e = [0.0; 4];
+        e[col] = 1.0;
+        h.set_column(col, &(grad_at(e) - g0));
+    }
+    (0.5 * (h + h.transpose()), g0)
+}
+
+/// Static deflections [δ2y, δ2z, δ3y, δ3z] (m) under gravity with the joints
+/// held at `theta` (∂V/∂δ = 0); `None` if the deflection stiffness is singular.
+pub fn static_deflection(model: &Model, theta: &[f64; 3]) -> Option<[f64; 4]> {
+    let (h, g0) = deflection_quadratic(model, theta);
+    let delta = h.cholesky()?.solve(&(-g0));
+    Some([delta[0], delta[1], delta[2], delta[3]])
+}
+
+/// Natural frequencies (rad/s, ascending) of the joint-locked arm about its
+/// static equilibrium at `theta`: the zeros of §4.5, the "locked" modes of Table 6.2.
+pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Vec<f64> {
+    let Some(delta) = static_deflection(model, theta) else {
+        return Vec::new();
+    };
+    let (h, _) = deflection_quadratic(model, theta);
+    let q = [
+        theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+    ];
+    let d = Matrix7::from(mass_matrix(model, &q));
+    let m = d.fixed_view::<4, 4>(3, 3).into_owned();
+    let Some(chol) = m.cholesky() else {
+        return Vec::new();
+    };
+    // Symmetric form L⁻¹ H L⁻ᵀ of the generalised problem H φ = ω² M φ.
+    let l_inv = chol.l().try_inverse().expect("Cholesky factor is invertible");
+    let a = l_inv * h * l_inv.transpose();
+    let mut w: Vec<f64> = a
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .map(|&lambda| lambda.max(0.0).sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// Solves D q̈ = f with the joints marked `locked` held (q̈_i = 0); returns q̈
+/// and, for each locked joint, the torque the lock must supply (N·m).
+/// `None` when D is not positive definite (a diverged state).
+pub fn solve_accelerations(
+    mass_matrix: &Matrix7,
+    force: &Vector7,
+    locked: [bool; 3],
+) -> Option<(Vector7, [f64; 3])> {
+    let mut d = *mass_matrix;
+    let mut f = *force;
+    for (i, _) in locked.iter().enumerate().filter(|(_, l)| **l) {
+        d.fill_row(i, 0.0);
+        d.fill_column(i, 0.0);
+        d[(i, i)] = 1.0;
+        f[i] = 0.0;
+    }
+    let qdd = d.cholesky()?.solve(&f);
+    let mut lock_torque = [0.0; 3];
+    for i in (0..3).filter(|&i| locked[i]) {
+        lock_torque[i] = (mass_matrix.row(i) * qdd)[0] - force[i];
+    }
+    Some((qdd, lock_torque))
+}

@@ -1,0 +1,377 @@
+//! The robot description: what a user writes in a robot TOML file.
+//!
+//! The schema is documented key by key in `docs/robot-file.md`; the embedded
+//! robots in `robots/*.toml` are complete examples. All quantities are SI
+//! except angles in the file, which are in degrees (names end in `_deg`).
+//! Parsing a text is not I/O: reading the file is the caller's business, the
+//! caller passes the text and a name to quote in errors.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A robot file that could not be accepted: where, which key, and why.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{source_name}{}: {key}: {reason}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct RobotFileError {
+    /// The file name (or embedded robot name) the text came from.
+    pub source_name: String,
+    /// 1-based line of the offending key, when it can be located.
+    pub line: Option<usize>,
+    /// Dotted key path, e.g. `joints.elbow.inertia_kg_m2`.
+    pub key: String,
+    /// What is wrong with it.
+    pub reason: String,
+}
+
+/// Complete description of a two-link, three-joint flexible arm (Figure 4.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// Short name used on the command line and in reports.
+    pub name: String,
+    /// Free text: where the numbers come from.
+    #[serde(default)]
+    pub description: String,
+    /// Magnitude of gravity, acting along −z0 (docs/conventions.md §1).
+    pub gravity_m_s2: f64,
+    /// Lumped masses of eqs 6.11-6.12.
+    pub masses: Masses,
+    /// The upper arm, link 2 in the thesis' numbering (shoulder to elbow).
+    pub link2: LinkSpec,
+    /// The forearm, link 3 (elbow to tip).
+    pub link3: LinkSpec,
+    /// Base, shoulder and elbow joints (drives and encoders).
+    pub joints: Joints,
+    /// Structural damping of the links.
+    pub structural_damping: StructuralDamping,
+}
+
+/// The two point masses of the reduced model (§6.4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Masses {
+    /// m2: elbow drive plus half of both links (Table 6.1).
+    pub elbow_mass_kg: f64,
+    /// m3: payload plus half of the forearm (Table 6.1).
+    pub tip_mass_kg: f64,
+}
+
+/// One flexible link: a uniform Bernoulli-Euler beam clamped at its root.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSpec {
+    /// Centre-to-centre length that places the next mass (Table 3.4: 0.85 m, 0.75 m).
+    pub position_length_m: f64,
+    /// Length of the flexible tube used in the stiffness of eq 6.3 (Table 3.4: 0.635 m).
+    pub flexible_length_m: f64,
+    /// EI, the same in both bending planes (round tube).
+    pub bending_rigidity_n_m2: f64,
+    /// GJ.
+    pub torsional_rigidity_n_m2: f64,
+}
+
+/// The three joints, in the order of the generalised coordinates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Joints {
+    pub base: JointSpec,
+    pub shoulder: JointSpec,
+    pub elbow: JointSpec,
+}
+
+impl Joints {
+    /// Base, shoulder, elbow.
+    pub fn as_array(&self) -> [&JointSpec; 3] {
+        [&self.base, &self.shoulder, &self.elbow]
+    }
+}
+
+/// A harmonic-drive joint with its DC motor, amplifier and encoder, robot side.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSpec {
+    /// Motor and gear inertia seen at the joint (Tables 5.8, 6.1).
+    pub inertia_kg_m2: f64,
+    /// K_T of eq 4.10 / Table 5.6: joint torque per amplifier volt.
+    pub torque_constant_n_m_per_v: f64,
+    /// Effective viscous damping incl. back-EMF (Table 5.7).
+    pub viscous_damping_n_m_s_per_rad: f64,
+    /// Sliding (Coulomb) friction torque (Table 5.7).
+    pub coulomb_friction_n_m: f64,
+    /// Breakaway torque: a stuck joint stays stuck below it (docs/conventions.md §5).
+    pub stiction_n_m: f64,
+    /// Amplifier saturation, symmetric (±).
+    pub voltage_limit_v: f64,
+    /// Joint range in model coordinates (Table 3.5).
+    pub lower_limit_deg: f64,
+    pub upper_limit_deg: f64,
+    /// One encoder count (Table 3.5: 3.6e-4 degrees).
+    pub encoder_resolution_deg: f64,
+}
+
+/// Structural damping, stiffness proportional (eq 4.11) with γ set from a modal ratio.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructuralDamping {
+    /// Damping ratio of the first joint-locked mode at the straight horizontal
+    /// configuration; the thesis measured 0.2-1.4 % (Tables 5.2-5.5).
+    pub first_mode_damping_ratio: f64,
+}
+
+impl RobotSpec {
+    /// Parses and validates a robot file. `source_name` is quoted in errors.
+    pub fn from_toml_str(source_name: &str, text: &str) -> Result<Self, RobotFileError> {
+        let spec: RobotSpec = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of_offset(text, s.start));
+            RobotFileError {
+                source_name: source_name.to_string(),
+                line,
+                key: key_from_message(e.message()),
+                reason: e.message().trim().to_string(),
+            }
+        })?;
+        spec.validate().map_err(|(key, reason)| RobotFileError {
+            source_name: source_name.to_string(),
+            line: line_of_key(text, &key),
+            key,
+            reason,
+        })?;
+        Ok(spec)
+    }
+
+    /// Serialises back to TOML (for `flexarm robot show`).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a RobotSpec always serialises")
+    }
+
+    /// Checks physical admissibility; returns the offending key and the reason.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let mut checks: Vec<(String, f64, Bound)> = vec![
+            ("gravity_m_s2".into(), self.gravity_m_s2, Bound::NonNegative),
+            (
+                "masses.elbow_mass_kg".into(),
+                self.masses.elbow_mass_kg,
+                Bound::Positive,
+            ),
+            (
+                "masses.tip_mass_kg".into(),
+                self.masses.tip_mass_kg,
+                Bound::Positive,
+            ),
+            (
+                "structural_damping.first_mode_damping_ratio".into(),
+                self.structural_damping.first_mode_damping_ratio,
+                Bound::NonNegative,
+            ),
+        ];
+        for (name, link) in [("link2", &self.link2), ("link3", &self.link3)] {
+            checks.extend([
+                (
+                    format!("{name}.position_length_m"),
+                    link.position_length_m,
+                    Bound::Positive,
+                ),
+                (
+                    format!("{name}.flexible_length_m"),
+                    link.flexible_length_m,
+                    Bound::Positive,
+                ),
+                (
+                    format!("{name}.bending_rigidity_n_m2"),
+                    link.bending_rigidity_n_m2,
+                    Bound::Positive,
+                ),
+                (
+                    format!("{name}.torsional_rigidity_n_m2"),
+                    link.torsional_rigidity_n_m2,
+                    Bound::Positive,
+                ),
+            ]);
+        }
+        for (name, j) in ["base", "shoulder", "elbow"].iter().zip(self.joints.as_array()) {
+            let k = |field: &str| format!("joints.{name}.{field}");
+            checks.extend([
+                (k("inertia_kg_m2"), j.inertia_kg_m2, Bound::Positive),
+                (
+                    k("torque_constant_n_m_per_v"),
+                    j.torque_constant_n_m_per_v,
+                    Bound::Positive,
+                ),
+                (
+                    k("viscous_damping_n_m_s_per_rad"),
+                    j.viscous_damping_n_m_s_per_rad,
+                    Bound::NonNegative,
+                ),
+                (
+                    k("coulomb_friction_n_m"),
+                    j.coulomb_friction_n_m,
+                    Bound::NonNegative,
+                ),
+                (k("stiction_n_m"), j.stiction_n_m, Bound::NonNegative),
+                (k("voltage_limit_v"), j.voltage_limit_v, Bound::Positive),
+                (k("lower_limit_deg"), j.lower_limit_deg, Bound::Finite),
+                (k("upper_limit_deg"), j.upper_limit_deg, Bound::Finite),
+                (
+                    k("encoder_resolution_deg"),
+                    j.encoder_resolution_deg,
+                    Bound::NonNegative,
+                ),
+            ]);
+        }
+        for (key, value, bound) in &checks {
+            bound.check(*value).map_err(|reason| (key.clone(), reason))?;
+        }
+        for (name, j) in ["base", "shoulder", "elbow"].iter().zip(self.joints.as_array()) {
+            if j.lower_limit_deg >= j.upper_limit_deg {
+                return Err((
+                    format!("joints.{name}.upper_limit_deg"),
+                    format!(
+                        "upper limit {} deg must exceed lower limit {} deg",
+                        j.upper_limit_deg, j.lower_limit_deg
+                    ),
+                ));
+            }
+            if j.stiction_n_m < j.coulomb_friction_n_m {
+                return Err((
+                    format!("joints.{name}.stiction_n_m"),
+                    format!(
+                        "breakaway torque {} N·m is below the sliding friction {} N·m",
+                        j.stiction_n_m, j.coulomb_friction_n_m
+                    ),
+                ));
+            }
+        }
+        if self.structural_damping.first_mode_damping_ratio >= 1.0 {
+            return Err((
+                "structural_damping.first_mode_damping_ratio".into(),
+                "must be below 1 (a ratio, not a percentage)".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Bound {
+    Finite,
+    NonNegative,
+    Positive,
+}
+
+impl Bound {
+    fn check(self, v: f64) -> Result<(), String> {
+        if !v.is_finite() {
+            return Err(format!("must be a finite number, got {v}"));
+        }
+        match self {
+            Bound::Positive if v <= 0.0 => Err(format!("must be positive, got {v}")),
+            Bound::NonNegative if v < 0.0 => Err(format!("must not be negative, got {v}")),
+            _ => Ok(()),
+        }
+    }
+}
+
+fn line_of_offset(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// The key a serde/toml message names in backticks, e.g. "missing field `tip_mass_kg`".
+fn key_from_message(message: &str) -> String {
+    message
+        .split('`')
+        .nth(1)
+        .map(str::to_string)
+        .unwrap_or_else(|| "(syntax)".to_string())
+}
+
+/// Finds the line of a dotted key (`joints.elbow.inertia_kg_m2`) by following
+/// table headers; good for the plain layout robot files use.
+fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
+    let (table, key) = match dotted.rsplit_once('.') {
+        Some((t, k)) => (t, k),
+        None => ("", dotted),
+    };
+    let mut current = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            current = header.trim().to_string();
+            continue;
+        }
+        if let Some((k, _)) = line.split_once('=')
+            && current == table
+            && k.trim() == key
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots;
+
+    fn thesis_text() -> &'static str {
+        robots::embedded_text("thesis").unwrap()
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_its_line() {
+        let text = thesis_text().replace("tip_mass_kg", "tip_mass_kgs");
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert_eq!(err.key, "tip_mass_kgs");
+        let expected_line = text.lines().position(|l| l.starts_with("tip_mass_kgs")).unwrap() + 1;
+        assert_eq!(err.line, Some(expected_line));
+        assert!(
+            err.to_string()
+                .starts_with(&format!("my.toml:{expected_line}: tip_mass_kgs"))
+        );
+    }
+
+    #[test]
+    fn missing_key_is_named() {
+        let text: String = thesis_text()
+            .lines()
+            .filter(|l| !l.starts_with("tip_mass_kg"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert_eq!(err.key, "tip_mass_kg");
+        assert!(err.reason.contains("missing"), "{}", err.reason);
+    }
+
+    #[test]
+    fn non_positive_stiffness_is_rejected_with_line() {
+        let text = thesis_text().replacen("bending_rigidity_n_m2 = 890.0", "bending_rigidity_n_m2 = -1.0", 1);
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert_eq!(err.key, "link2.bending_rigidity_n_m2");
+        let expected_line = text.lines().position(|l| l.contains("= -1.0")).unwrap() + 1;
+        assert_eq!(err.line, Some(expected_line));
+        assert!(err.reason.contains("positive"));
+    }
+
+    #[test]
+    fn non_finite_number_is_rejected() {
+        let text = thesis_text().replacen("elbow_mass_kg = 9.1", "elbow_mass_kg = nan", 1);
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert_eq!(err.key, "masses.elbow_mass_kg");
+        assert!(err.reason.contains("finite"));
+    }
+
+    #[test]
+    fn wrong_type_is_reported_not_panicked() {
+        let text = thesis_text().replacen("elbow_mass_kg = 9.1", "elbow_mass_kg = \"heavy\"", 1);
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert!(err.line.is_some());
+        assert!(!err.reason.is_empty());
+    }
+
+    #[test]
+    fn round_trip_through_toml_preserves_the_spec() {
+        let spec = RobotSpec::from_toml_str("thesis", thesis_text()).unwrap();
+        let again = RobotSpec::from_toml_str("again", &spec.to_toml_string()).unwrap();
+        assert_eq!(spec, again);
+    }
+}
