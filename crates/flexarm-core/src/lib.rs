@@ -6,9 +6,11 @@
 //! `docs/conventions.md`; doc comments refer to its sections.
 
 pub mod dynamics;
+pub mod integrate;
 pub mod inverse_kinematics;
 pub mod kinematics;
 pub mod model;
+pub mod plant;
 pub mod robot;
 pub mod robots;
 
