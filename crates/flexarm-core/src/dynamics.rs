@@ -12,8 +12,9 @@
 //! C q̇ = Σ m Jᵀ J̇ q̇, with J the Jacobian of each mass position; the factor
 //! C = Σ m Jᵀ J̇ makes Ḋ − 2C skew-symmetric (§10.2, property 4).
 
-use crate::kinematics::{self, ArmKinematics, DOF, PointMass, Scalar, V3, dot};
+use crate::kinematics::{self, ArmKinematics, DOF, Scalar, V3, dot};
 use crate::model::{Model, ModelParams};
+use crate::spd_solve::solve_spd_in_place;
 use nalgebra::{SMatrix, SVector};
 use num_dual::Dual64;
 
@@ -21,37 +22,47 @@ pub type Matrix7 = SMatrix<f64, DOF, DOF>;
 pub type Vector7 = SVector<f64, DOF>;
 pub type Matrix4 = SMatrix<f64, 4, 4>;
 
-/// The configuration-dependent terms of eq 6.25 at one state.
+/// The configuration-dependent terms of eq 6.25 at one state, in the order
+/// of q (plain arrays: `Matrix7::from` views them as nalgebra matrices).
 #[derive(Debug, Clone, Copy)]
 pub struct DynamicsTerms {
-    /// D(q), kg·m² / kg / kg·m as the rows' units require.
-    pub mass_matrix: Matrix7,
+    /// D(q), symmetric; kg·m², kg·m or kg as the rows' units require.
+    pub mass_matrix: [[f64; DOF]; DOF],
     /// C(q, q̇) q̇: Coriolis and centrifugal generalised forces (no damping).
-    pub velocity_product: Vector7,
+    pub velocity_product: [f64; DOF],
     /// ∂V/∂q = G(q) + K q: gravity (g along −z0) plus elastic restoring forces.
-    pub potential_gradient: Vector7,
+    pub potential_gradient: [f64; DOF],
 }
 
 /// Evaluates D, C q̇ and ∂V/∂q together from one kinematics pass.
 pub fn terms(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> DynamicsTerms {
     let k = kinematics::evaluate(model, q, qd);
     let p = &model.params;
-    let mass_matrix = Matrix7::from(mass_matrix_from(model, &k));
-    let mut velocity_product = Vector7::zeros();
-    let mut gravity_work = Vector7::zeros();
-    for (m, mass) in [(p.m2, &k.elbow), (p.m3, &k.tip)] {
-        for j in 0..DOF {
-            velocity_product[j] += m * dot(mass.jacobian[j], mass.bias_acceleration);
-            gravity_work[j] += m * dot(mass.jacobian[j], k.up);
-        }
-    }
-    let elastic = elastic_gradient(p, q, &k);
-    let potential_gradient = gravity_work * p.g + Vector7::from(elastic);
+    let velocity_product = std::array::from_fn(|j| {
+        p.m2 * dot(k.elbow.jacobian[j], k.elbow.bias_acceleration)
+            + p.m3 * dot(k.tip.jacobian[j], k.tip.bias_acceleration)
+    });
     DynamicsTerms {
-        mass_matrix,
+        mass_matrix: mass_matrix_from(model, &k),
         velocity_product,
-        potential_gradient,
+        potential_gradient: potential_gradient_from(model, q, &k),
     }
+}
+
+/// ∂V/∂q alone (N·m on the joint rows, N on the deflection rows).
+pub fn potential_gradient(model: &Model, q: &[f64; DOF]) -> [f64; DOF] {
+    let k = kinematics::evaluate(model, q, &[0.0; DOF]);
+    potential_gradient_from(model, q, &k)
+}
+
+fn potential_gradient_from(model: &Model, q: &[f64; DOF], k: &ArmKinematics<f64>) -> [f64; DOF] {
+    let p = &model.params;
+    let elastic = elastic_gradient(p, q, k);
+    // Gravity: m g ∂z/∂q with the height z = up · position in F2.
+    std::array::from_fn(|j| {
+        let weight = p.m2 * dot(k.elbow.jacobian[j], k.up) + p.m3 * dot(k.tip.jacobian[j], k.up);
+        weight * p.g + elastic[j]
+    })
 }
 
 /// D(q) = diag(I_m1, I_m2, I_m3, 0, 0, 0, 0) + Σ m Jᵀ J (eq 6.11).
@@ -60,24 +71,31 @@ pub fn mass_matrix<T: Scalar>(model: &Model, q: &[T; DOF]) -> [[T; DOF]; DOF] {
     mass_matrix_from(model, &k)
 }
 
+/// Coordinates that move the elbow mass (θ3, δ3y, δ3z do not).
+const ELBOW_COORDINATES: [usize; 4] = [0, 1, 3, 4];
+
 fn mass_matrix_from<T: Scalar>(model: &Model, k: &ArmKinematics<T>) -> [[T; DOF]; DOF] {
     let p = &model.params;
     let mut d = [[T::zero(); DOF]; DOF];
     for i in 0..DOF {
         for j in i..DOF {
-            let v = add_mass(p.m2, &k.elbow, i, j) + add_mass(p.m3, &k.tip, i, j);
-            d[i][j] = v;
-            d[j][i] = v;
+            d[i][j] = dot(k.tip.jacobian[i], k.tip.jacobian[j]) * p.m3;
+        }
+    }
+    for (a, &i) in ELBOW_COORDINATES.iter().enumerate() {
+        for &j in &ELBOW_COORDINATES[a..] {
+            d[i][j] += dot(k.elbow.jacobian[i], k.elbow.jacobian[j]) * p.m2;
         }
     }
     for (i, joint) in model.joints.iter().enumerate() {
         d[i][i] += T::from(joint.inertia_kg_m2);
     }
+    for i in 0..DOF {
+        for j in 0..i {
+            d[i][j] = d[j][i];
+        }
+    }
     d
-}
-
-fn add_mass<T: Scalar>(m: f64, mass: &PointMass<T>, i: usize, j: usize) -> T {
-    dot(mass.jacobian[i], mass.jacobian[j]) * m
 }
 
 /// C(q, q̇) = Σ m J_wᵀ J̇_w, J_w the base-frame Jacobian (so C q̇ equals
@@ -109,19 +127,40 @@ pub fn coriolis_matrix(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> Matrix
 
 /// Elastic part of ∂V/∂q: K_el(θ3) δ on the deflection rows and M·∂φ2/∂θ3 on θ3.
 fn elastic_gradient<T: Scalar>(p: &ModelParams, q: &[T; DOF], k: &ArmKinematics<T>) -> [T; DOF] {
-    let [d2y, d2z, d3y, d3z] = [q[3], q[4], q[5], q[6]];
-    let phi = k.phi2;
-    let m = k.elbow_moment;
-    let dphi = &k.phi2_jacobian;
-    // ∂E/∂φ2 = K23ᵀ δ2 + K22 φ2, which eq 6.24 makes equal to the elbow moment M.
+    let deflection = [q[3], q[4], q[5], q[6]];
+    let d_phi = [
+        k.phi2_jacobian[3],
+        k.phi2_jacobian[4],
+        k.phi2_jacobian[5],
+        k.phi2_jacobian[6],
+    ];
+    let rows = deflection_rows(p, deflection, k.phi2, k.elbow_moment, &d_phi);
     [
         T::zero(),
         T::zero(),
-        dot(m, dphi[2]),
-        d2y * p.k2_bending - phi[2] * p.k2_coupling + dot(m, dphi[3]),
-        d2z * p.k2_bending + phi[1] * p.k2_coupling + dot(m, dphi[4]),
-        d3y * p.k3_tip + dot(m, dphi[5]),
-        d3z * p.k3_tip + dot(m, dphi[6]),
+        dot(k.elbow_moment, k.phi2_jacobian[2]),
+        rows[0],
+        rows[1],
+        rows[2],
+        rows[3],
+    ]
+}
+
+/// ∂E/∂δ = K_el(θ3) δ of the elastic energy E after the φ elimination; the
+/// chain-rule part uses ∂E/∂φ2 = K23ᵀ δ2 + K22 φ2, which eq 6.24 makes M.
+fn deflection_rows<T: Scalar>(
+    p: &ModelParams,
+    deflection: [T; 4],
+    phi: V3<T>,
+    moment: V3<T>,
+    d_phi: &[V3<T>; 4],
+) -> [T; 4] {
+    let [d2y, d2z, d3y, d3z] = deflection;
+    [
+        d2y * p.k2_bending - phi[2] * p.k2_coupling + dot(moment, d_phi[0]),
+        d2z * p.k2_bending + phi[1] * p.k2_coupling + dot(moment, d_phi[1]),
+        d3y * p.k3_tip + dot(moment, d_phi[2]),
+        d3z * p.k3_tip + dot(moment, d_phi[3]),
     ]
 }
 
@@ -152,31 +191,30 @@ pub fn kinetic_energy(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
 /// K_el(θ3): Hessian of the elastic energy over δ = [δ2y, δ2z, δ3y, δ3z]
 /// (N/m). Used for the stiffness-proportional structural damping of eq 4.11.
 pub fn elastic_stiffness(model: &Model, theta3: f64) -> Matrix4 {
-    // The elastic gradient is linear in δ: its columns at unit deflections.
+    // The elastic force is linear in δ: its columns are its values at unit deflections.
     let mut k = Matrix4::zeros();
     for col in 0..4 {
-        let mut q = [0.0; DOF];
-        q[2] = theta3;
-        q[3 + col] = 1.0;
-        let kin = kinematics::evaluate(model, &q, &[0.0; DOF]);
-        let g = elastic_gradient(&model.params, &q, &kin);
+        let mut unit = [0.0; 4];
+        unit[col] = 1.0;
+        let f = elastic_deflection_force(&model.params, theta3, unit);
         for row in 0..4 {
-            k[(row, col)] = g[3 + row];
+            k[(row, col)] = f[row];
         }
     }
     k
 }
 
+/// K_el(θ3) δ for any δ (or δ̇), without the rest of the kinematics.
+fn elastic_deflection_force(p: &ModelParams, theta3: f64, deflection: [f64; 4]) -> [f64; 4] {
+    let (s3, c3) = theta3.sin_cos();
+    let r = kinematics::elbow_rotation(p, s3, c3, deflection);
+    deflection_rows(p, deflection, r.phi, r.moment, &r.d_phi_d_deflection)
+}
+
 /// Structural damping forces on the deflection rows, γ K_el(θ3) δ̇ (eq 4.11).
 pub fn structural_damping_force(model: &Model, theta3: f64, deflection_rates: &[f64; 4]) -> [f64; 4] {
-    // K_el δ̇ is the elastic gradient evaluated with δ̇ in place of δ.
-    let mut q = [0.0; DOF];
-    q[2] = theta3;
-    q[3..].copy_from_slice(deflection_rates);
-    let kin = kinematics::evaluate(model, &q, &[0.0; DOF]);
-    let g = elastic_gradient(&model.params, &q, &kin);
-    let gamma = model.structural_damping_s;
-    [g[3] * gamma, g[4] * gamma, g[5] * gamma, g[6] * gamma]
+    let f = elastic_deflection_force(&model.params, theta3, *deflection_rates);
+    f.map(|x| x * model.structural_damping_s)
 }
 
 /// Hessian of V over the deflections at fixed joint angles, and the gradient at δ = 0.
@@ -187,8 +225,8 @@ fn deflection_quadratic(model: &Model, theta: &[f64; 3]) -> (Matrix4, SVector<f6
         let q = [
             theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
         ];
-        let t = terms(model, &q, &[0.0; DOF]);
-        SVector::<f64, 4>::from_fn(|i, _| t.potential_gradient[3 + i])
+        let g = potential_gradient(model, &q);
+        SVector::<f64, 4>::from_fn(|i, _| g[3 + i])
     };
     let g0 = grad_at([0.0; 4]);
     let mut h = Matrix4::zeros();
@@ -240,22 +278,36 @@ pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Vec<
 /// and, for each locked joint, the torque the lock must supply (N·m).
 /// `None` when D is not positive definite (a diverged state).
 pub fn solve_accelerations(
-    mass_matrix: &Matrix7,
-    force: &Vector7,
+    mass_matrix: &[[f64; DOF]; DOF],
+    force: &[f64; DOF],
     locked: [bool; 3],
-) -> Option<(Vector7, [f64; 3])> {
-    let mut d = *mass_matrix;
-    let mut f = *force;
-    for (i, _) in locked.iter().enumerate().filter(|(_, l)| **l) {
-        d.fill_row(i, 0.0);
-        d.fill_column(i, 0.0);
-        d[(i, i)] = 1.0;
-        f[i] = 0.0;
+) -> Option<([f64; DOF], [f64; 3])> {
+    let mut qdd = *force;
+    let solved = if locked.iter().any(|l| *l) {
+        // Replace each locked row and column by the identity: q̈_i = 0 decouples.
+        let mut d = *mass_matrix;
+        for i in (0..3).filter(|&i| locked[i]) {
+            d[i] = [0.0; DOF];
+            for row in d.iter_mut() {
+                row[i] = 0.0;
+            }
+            d[i][i] = 1.0;
+            qdd[i] = 0.0;
+        }
+        solve_spd_in_place(&d, &mut qdd)
+    } else {
+        solve_spd_in_place(mass_matrix, &mut qdd)
+    };
+    if !solved {
+        return None;
     }
-    let qdd = d.cholesky()?.solve(&f);
     let mut lock_torque = [0.0; 3];
     for i in (0..3).filter(|&i| locked[i]) {
-        lock_torque[i] = (mass_matrix.row(i) * qdd)[0] - force[i];
+        lock_torque[i] = dot7(&mass_matrix[i], &qdd) - force[i];
     }
     Some((qdd, lock_torque))
+}
+
+fn dot7(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

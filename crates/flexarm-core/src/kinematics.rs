@@ -99,21 +99,11 @@ pub fn evaluate<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> ArmKin
     let w_d3z = [zero, zero, one];
     let w_th3_d3y = ez_cross(w_d3y);
 
-    // φ2 = K22⁻¹ (M − K23ᵀ δ2), M = R23 [0, −κ δ3z, κ δ3y] (eq 6.24, conventions §3).
-    let kappa = p.kappa;
-    let (kt, kr, kc) = (p.k2_torsion, p.k2_rotation, p.k2_coupling);
-    let elbow_moment = [s3 * d3z * kappa, -(c3 * d3z) * kappa, d3y * kappa];
-    let phi2 = [
-        elbow_moment[0] * (1.0 / kt),
-        (elbow_moment[1] - d2z * kc) * (1.0 / kr),
-        (elbow_moment[2] + d2y * kc) * (1.0 / kr),
-    ];
-    let phi_th3 = [c3 * d3z * (kappa / kt), s3 * d3z * (kappa / kr), zero];
+    let rotation = elbow_rotation(p, s3, c3, [d2y, d2z, d3y, d3z]);
+    let (phi2, elbow_moment, phi_th3) = (rotation.phi, rotation.moment, rotation.d_phi_d_theta3);
+    let [phi_d2y, phi_d2z, phi_d3y, phi_d3z] = rotation.d_phi_d_deflection;
+    let (kappa, kt, kr) = (p.kappa, p.k2_torsion, p.k2_rotation);
     let phi_th3_th3 = [-(s3 * d3z) * (kappa / kt), c3 * d3z * (kappa / kr), zero];
-    let phi_d2y = [zero, zero, T::from(kc / kr)];
-    let phi_d2z = [zero, T::from(-kc / kr), zero];
-    let phi_d3y = [zero, zero, T::from(kappa / kr)];
-    let phi_d3z = [s3 * (kappa / kt), -c3 * (kappa / kr), zero];
     let phi_th3_d3z = [c3 * (kappa / kt), s3 * (kappa / kr), zero];
 
     // Elbow: p2 = d2 = [l2, δ2y, δ2z] (eqs 6.7, 6.9).
@@ -177,6 +167,47 @@ pub fn evaluate<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> ArmKin
         phi2,
         phi2_jacobian: [v0, v0, phi_th3, phi_d2y, phi_d2z, phi_d3y, phi_d3z],
         elbow_moment,
+    }
+}
+
+/// The elbow's flexible rotation and what depends on it, at given deflections.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ElbowRotation<T> {
+    /// φ2 (rad), in F2.
+    pub phi: V3<T>,
+    /// M = R23 (d3 × F3), the forearm's moment on the link-2 tip (N·m), in F2.
+    pub moment: V3<T>,
+    pub d_phi_d_theta3: V3<T>,
+    /// ∂φ2/∂[δ2y, δ2z, δ3y, δ3z]; independent of δ.
+    pub d_phi_d_deflection: [V3<T>; 4],
+}
+
+/// φ2 = K22⁻¹ (M − K23ᵀ δ2) with M = R23 [0, −κ δ3z, κ δ3y] (eq 6.24 with
+/// eq 6.23 substituted; docs/conventions.md §3). Linear in the deflections.
+pub(crate) fn elbow_rotation<T: Scalar>(
+    p: &crate::model::ModelParams,
+    s3: T,
+    c3: T,
+    deflection: [T; 4],
+) -> ElbowRotation<T> {
+    let zero = T::zero();
+    let [d2y, d2z, d3y, d3z] = deflection;
+    let (kappa, kt, kr, kc) = (p.kappa, p.k2_torsion, p.k2_rotation, p.k2_coupling);
+    let moment = [s3 * d3z * kappa, -(c3 * d3z) * kappa, d3y * kappa];
+    ElbowRotation {
+        phi: [
+            moment[0] * (1.0 / kt),
+            (moment[1] - d2z * kc) * (1.0 / kr),
+            (moment[2] + d2y * kc) * (1.0 / kr),
+        ],
+        moment,
+        d_phi_d_theta3: [c3 * d3z * (kappa / kt), s3 * d3z * (kappa / kr), zero],
+        d_phi_d_deflection: [
+            [zero, zero, T::from(kc / kr)],
+            [zero, T::from(-kc / kr), zero],
+            [zero, zero, T::from(kappa / kr)],
+            [s3 * (kappa / kt), -c3 * (kappa / kr), zero],
+        ],
     }
 }
 

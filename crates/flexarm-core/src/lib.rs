@@ -4,15 +4,28 @@
 //!
 //! Frames, sign conventions, units and state ordering are written once in
 //! `docs/conventions.md`; doc comments refer to its sections.
+//!
+//! - [`robot`], [`robots`]: the robot file and the embedded robots.
+//! - [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6.
+//! - [`inverse_kinematics`]: Appendix C.3.
+//! - [`integrate`], [`plant`], [`sim`]: the simulated arm and the sampled-data loop.
+//! - [`trajectory`], [`control`]: eq 7.8 references and the controllers.
+//! - [`metrics`], [`experiments`]: the measures and standard tests of Chapter 11.
 
+pub mod control;
 pub mod dynamics;
+pub mod experiments;
 pub mod integrate;
 pub mod inverse_kinematics;
 pub mod kinematics;
+pub mod metrics;
 pub mod model;
 pub mod plant;
 pub mod robot;
 pub mod robots;
+pub mod sim;
+mod spd_solve;
+pub mod trajectory;
 
 pub use model::Model;
 pub use robot::RobotSpec;

@@ -9,7 +9,7 @@
 //! step, when it sticks. Mode changes happen only between integrator steps, so
 //! the right-hand side is smooth inside every step and nothing chatters.
 
-use crate::dynamics::{self, Vector7};
+use crate::dynamics::{self, Matrix7, Vector7};
 use crate::integrate::{DormandPrince, IntegrationError, Tolerances, rk4_step};
 use crate::kinematics::DOF;
 use crate::model::Model;
@@ -191,13 +191,20 @@ impl Plant {
         }
     }
 
+    /// Forward dynamics: q̈ (rad/s², m/s²) at `state` under `volts`, with every
+    /// term of the plant (saturation, damping, the state's friction modes).
+    pub fn accelerations(&self, state: &PlantState, volts: &[f64; 3]) -> [f64; DOF] {
+        let (dx, _) = self.derivative(&pack(state), &self.model.joint_torques(volts), state.joints);
+        std::array::from_fn(|i| dx[DOF + i])
+    }
+
     /// x' for x = [q; q̇] with the friction modes fixed; also the torque each
     /// stuck joint's static friction supplies.
     fn derivative(&self, x: &State, torque: &[f64; 3], joints: [JointMotion; 3]) -> (State, [f64; 3]) {
         let q: [f64; DOF] = std::array::from_fn(|i| x[i]);
         let qd: [f64; DOF] = std::array::from_fn(|i| x[DOF + i]);
         let t = dynamics::terms(&self.model, &q, &qd);
-        let mut force = -t.velocity_product - t.potential_gradient;
+        let mut force: [f64; DOF] = std::array::from_fn(|i| -t.velocity_product[i] - t.potential_gradient[i]);
         let mut locked = [false; 3];
         for i in 0..3 {
             let joint = &self.model.joints[i];
@@ -224,7 +231,7 @@ impl Plant {
         };
         let mut dx = [0.0; 2 * DOF];
         dx[..DOF].copy_from_slice(&qd);
-        dx[DOF..].copy_from_slice(qdd.as_slice());
+        dx[DOF..].copy_from_slice(&qdd);
         (dx, lock_torque)
     }
 
@@ -237,7 +244,7 @@ impl Plant {
         // Forearm y and z axes in F2: columns of R23.
         let p_f2 = [-s3 * impulse_n_s[0], c3 * impulse_n_s[0], impulse_n_s[1]];
         let generalized = Vector7::from_fn(|j, _| crate::kinematics::dot(k.tip.jacobian[j], p_f2));
-        let d = dynamics::Matrix7::from(dynamics::mass_matrix(&self.model, &state.q));
+        let d = Matrix7::from(dynamics::mass_matrix(&self.model, &state.q));
         if let Some(dq) = d.cholesky().map(|c| c.solve(&generalized)) {
             for i in 0..DOF {
                 state.qd[i] += dq[i];
@@ -377,7 +384,7 @@ mod tests {
         state.qd[0] = v0;
         state.joints[0] = JointMotion::Sliding { direction: 1.0 };
         let t = dynamics::terms(&model, &state.q, &state.qd);
-        let inertia = t.mass_matrix[(0, 0)];
+        let inertia = t.mass_matrix[0][0];
         let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
         plant.advance(&mut state, &[0.0, hold(1), hold(2)], 1.0).unwrap();
         let expected = v0 * v0 * inertia / (2.0 * model.joints[0].coulomb_friction_n_m);

@@ -87,8 +87,8 @@ fn velocity_product_matches_lagrange_equations() {
             lagrange[k] -= 0.5 * qd_v.dot(&(dk * qd_v));
         }
         let scale = lagrange.norm().max(1.0);
-        assert!((t.velocity_product - lagrange).norm() / scale < 1e-12);
-        assert!((c * qd_v - t.velocity_product).norm() / scale < 1e-12);
+        assert!((Vector7::from(t.velocity_product) - lagrange).norm() / scale < 1e-12);
+        assert!((c * qd_v - Vector7::from(t.velocity_product)).norm() / scale < 1e-12);
     }
 }
 

@@ -1,0 +1,165 @@
+//! The standard tests of §11.3 as ready-made runs: the tracking manoeuvre and
+//! the disturbance test, with a chosen controller and payload change.
+
+use crate::control::Controller;
+use crate::control::pd::{PdConfig, PdController};
+use crate::metrics::{self, DisturbanceMeasures, TrackingMeasures};
+use crate::model::{Model, ModelError};
+use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
+use crate::sim::{self, RunConfig, RunLog, SimError, TipImpulse};
+use crate::trajectory::Trajectory;
+use serde::Serialize;
+use thiserror::Error;
+
+/// Start of the standard manoeuvre in model coordinates: the vertical home
+/// (operator angles 0, 0, 0; docs/conventions.md §2), degrees.
+pub const STANDARD_START_DEG: [f64; 3] = [0.0, 90.0, 0.0];
+/// End of it: every joint 40° away, elbow up (operator 40°, 40°, 40°), degrees.
+pub const STANDARD_END_DEG: [f64; 3] = [40.0, 50.0, -40.0];
+/// Duration of the fifth-order step (s).
+pub const STANDARD_RISE_TIME_S: f64 = 1.0;
+/// When the disturbance test's impulse hits (s): after the controller has
+/// held the posture for a while.
+pub const DISTURBANCE_TIME_S: f64 = 0.5;
+/// Recovery window observed after the impulse (s), eq 11.5.
+pub const DISTURBANCE_WINDOW_S: f64 = 10.0;
+/// Default impulse at the tip, [y, z] in the forearm frame (N·s).
+pub const DEFAULT_IMPULSE_N_S: [f64; 2] = [0.5, 0.5];
+
+/// Which standard test to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StandardTest {
+    /// §11.3.1: 40° fifth-order steps in 1 s on every joint, ending elbow up.
+    Tracking,
+    /// §11.3.2: an impulsive load at the tip at the regulated end posture.
+    Disturbance,
+}
+
+/// The controllers available so far.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerChoice {
+    /// Table 7.1 gains.
+    Pd,
+    /// The high gains of §7.4.
+    PdHigh,
+}
+
+impl ControllerChoice {
+    pub fn build(self, nominal: &Model) -> Box<dyn Controller> {
+        let config = match self {
+            ControllerChoice::Pd => PdConfig::thesis(),
+            ControllerChoice::PdHigh => PdConfig::thesis_high(),
+        };
+        Box::new(PdController::new(config, nominal))
+    }
+}
+
+/// A complete experiment setup.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    pub test: StandardTest,
+    pub controller: ControllerChoice,
+    /// Added to the plant's tip mass; the controller keeps the nominal model.
+    pub payload_delta_kg: f64,
+    pub integrator: Integrator,
+    /// Simulated time (s); the tests' defaults when `None`.
+    pub duration_s: Option<f64>,
+    pub log_period_s: f64,
+    pub impulse_n_s: [f64; 2],
+}
+
+impl Experiment {
+    pub fn new(test: StandardTest, controller: ControllerChoice) -> Self {
+        Experiment {
+            test,
+            controller,
+            payload_delta_kg: 0.0,
+            integrator: Integrator::default(),
+            duration_s: None,
+            log_period_s: 1e-3,
+            impulse_n_s: DEFAULT_IMPULSE_N_S,
+        }
+    }
+
+    /// Simulated time: 10 s for tracking (§11.3.1), the impulse plus 10 s of recovery.
+    pub fn duration(&self) -> f64 {
+        self.duration_s.unwrap_or(match self.test {
+            StandardTest::Tracking => 10.0,
+            StandardTest::Disturbance => DISTURBANCE_TIME_S + DISTURBANCE_WINDOW_S,
+        })
+    }
+}
+
+/// The measures of whichever test ran.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Measures {
+    Tracking(TrackingMeasures),
+    Disturbance(DisturbanceMeasures),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExperimentResult {
+    pub log: RunLog,
+    pub measures: Measures,
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ExperimentError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+}
+
+/// The standard manoeuvre of §11.3.1 in model coordinates (rad).
+pub fn standard_manoeuvre() -> Trajectory {
+    Trajectory::hold(STANDARD_START_DEG.map(f64::to_radians))
+        .then_step(STANDARD_END_DEG.map(f64::to_radians), STANDARD_RISE_TIME_S)
+        .expect("the standard manoeuvre is well formed")
+}
+
+/// Runs `experiment` on a plant built from `nominal` (plus the payload change)
+/// under a controller built on `nominal`.
+pub fn run(
+    nominal: &Model,
+    experiment: &Experiment,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ExperimentResult, ExperimentError> {
+    let plant_model = nominal.with_payload_delta(experiment.payload_delta_kg)?;
+    let mut controller = experiment.controller.build(nominal);
+    let end = STANDARD_END_DEG.map(f64::to_radians);
+    let (trajectory, start, impulse) = match experiment.test {
+        StandardTest::Tracking => (
+            standard_manoeuvre(),
+            STANDARD_START_DEG.map(f64::to_radians),
+            None,
+        ),
+        StandardTest::Disturbance => (
+            Trajectory::hold(end),
+            end,
+            Some(TipImpulse {
+                time_s: DISTURBANCE_TIME_S,
+                impulse_n_s: experiment.impulse_n_s,
+            }),
+        ),
+    };
+    let config = RunConfig {
+        duration_s: experiment.duration(),
+        log_period_s: experiment.log_period_s,
+        initial_state: PlantState::at_rest(&plant_model, start),
+        trajectory,
+        impulse,
+    };
+    let mut plant = Plant::new(plant_model, experiment.integrator, PlantOptions::default());
+    let log = sim::run(&mut plant, controller.as_mut(), &config, progress)?;
+    let measures = match experiment.test {
+        StandardTest::Tracking => Measures::Tracking(metrics::tracking_measures(&log, STANDARD_RISE_TIME_S)),
+        StandardTest::Disturbance => Measures::Disturbance(metrics::disturbance_measures(
+            &log,
+            DISTURBANCE_TIME_S,
+            DISTURBANCE_WINDOW_S,
+        )),
+    };
+    Ok(ExperimentResult { log, measures })
+}

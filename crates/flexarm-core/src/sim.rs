@@ -1,0 +1,180 @@
+//! The sampled-data simulator: a controller running at its own rate drives
+//! the simulated arm through a zero-order hold, reading quantised encoders
+//! (Table 3.5), exactly as it would drive the real arm.
+
+use crate::control::{Controller, Measurement};
+use crate::dynamics;
+use crate::integrate::IntegrationError;
+use crate::kinematics::{self, DOF};
+use crate::model::Model;
+use crate::plant::{Plant, PlantState};
+use crate::trajectory::Trajectory;
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    #[error("simulation diverged: {0}")]
+    Integration(#[from] IntegrationError),
+    #[error("{what} must be positive and finite, got {value}")]
+    BadSetting { what: &'static str, value: f64 },
+}
+
+/// An impulsive load at the tip (§11.3.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipImpulse {
+    pub time_s: f64,
+    /// Along the undeformed forearm's y (in the arm's vertical plane) and z
+    /// (out of it) axes, N·s (docs/conventions.md §4).
+    pub impulse_n_s: [f64; 2],
+}
+
+/// One simulation run: initial state, reference, disturbances, and logging.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    pub duration_s: f64,
+    /// Interval between logged rows (s); rounded to whole controller samples.
+    pub log_period_s: f64,
+    pub initial_state: PlantState,
+    pub trajectory: Trajectory,
+    pub impulse: Option<TipImpulse>,
+}
+
+/// One logged sample of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LogRow {
+    pub time_s: f64,
+    /// True joint angles (rad).
+    pub joint_angles_rad: [f64; 3],
+    /// Desired joint angles (rad).
+    pub reference_rad: [f64; 3],
+    pub joint_velocities_rad_s: [f64; 3],
+    /// Link-tip deflections [δ2y, δ2z, δ3y, δ3z] in their link frames (m).
+    pub deflections_m: [f64; 4],
+    /// End-point vibration: tip displacement minus its static (gravity)
+    /// value at the same joint angles, in the forearm frame [y, z] (m).
+    pub tip_vibration_m: [f64; 2],
+    /// Amplifier voltages after saturation (V).
+    pub voltages_v: [f64; 3],
+}
+
+/// The recorded run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunLog {
+    pub controller: String,
+    pub rows: Vec<LogRow>,
+}
+
+impl RunLog {
+    pub fn times(&self) -> Vec<f64> {
+        self.rows.iter().map(|r| r.time_s).collect()
+    }
+}
+
+/// Runs `controller` against `plant` for `config.duration_s`. `progress` is
+/// called with the fraction done, about a hundred times per run.
+pub fn run(
+    plant: &mut Plant,
+    controller: &mut dyn Controller,
+    config: &RunConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunLog, SimError> {
+    let period = controller.sample_period_s();
+    for (what, value) in [
+        ("controller sample period", period),
+        ("duration", config.duration_s),
+        ("log period", config.log_period_s),
+    ] {
+        if !(value > 0.0 && value.is_finite()) {
+            return Err(SimError::BadSetting { what, value });
+        }
+    }
+    let samples = (config.duration_s / period).round() as usize;
+    let log_every = ((config.log_period_s / period).round() as usize).max(1);
+    let mut log = RunLog {
+        controller: controller.name().to_string(),
+        rows: Vec::with_capacity(samples / log_every + 2),
+    };
+    let mut state = config.initial_state;
+    let mut impulse = config.impulse;
+    let report_every = (samples / 100).max(1);
+    controller.reset(
+        &measure(&plant.model, &state),
+        &config.trajectory.sample(state.time_s),
+    );
+    for k in 0..samples {
+        let t = config.initial_state.time_s + k as f64 * period;
+        state.time_s = t;
+        if let Some(i) = impulse.filter(|i| i.time_s <= t) {
+            plant.apply_tip_impulse(&mut state, i.impulse_n_s);
+            impulse = None;
+        }
+        let reference = config.trajectory.sample(t);
+        let command = controller.update(&measure(&plant.model, &state), &reference);
+        let volts = saturate(&plant.model, &command);
+        if k % log_every == 0 {
+            log.rows
+                .push(log_row(&plant.model, &state, &reference.angles_rad, &volts));
+        }
+        plant.advance(&mut state, &volts, period)?;
+        if k % report_every == 0 {
+            progress(k as f64 / samples as f64);
+        }
+    }
+    let reference = config.trajectory.sample(state.time_s);
+    let last = log.rows.last().map_or([0.0; 3], |r| r.voltages_v);
+    log.rows
+        .push(log_row(&plant.model, &state, &reference.angles_rad, &last));
+    progress(1.0);
+    Ok(log)
+}
+
+/// Encoder readings: the true angles quantised to whole counts.
+fn measure(model: &Model, state: &PlantState) -> Measurement {
+    Measurement {
+        time_s: state.time_s,
+        joint_angles_rad: std::array::from_fn(|j| {
+            let count = model.joints[j].encoder_resolution_rad;
+            if count > 0.0 {
+                (state.q[j] / count).round() * count
+            } else {
+                state.q[j]
+            }
+        }),
+    }
+}
+
+fn saturate(model: &Model, volts: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|j| {
+        let limit = model.joints[j].voltage_limit_v;
+        volts[j].clamp(-limit, limit)
+    })
+}
+
+fn log_row(model: &Model, state: &PlantState, reference: &[f64; 3], volts: &[f64; 3]) -> LogRow {
+    let theta = [state.q[0], state.q[1], state.q[2]];
+    let deflections_m = [state.q[3], state.q[4], state.q[5], state.q[6]];
+    LogRow {
+        time_s: state.time_s,
+        joint_angles_rad: theta,
+        reference_rad: *reference,
+        joint_velocities_rad_s: [state.qd[0], state.qd[1], state.qd[2]],
+        deflections_m,
+        tip_vibration_m: tip_vibration(model, &state.q),
+        voltages_v: *volts,
+    }
+}
+
+/// Tip displacement relative to the static deflection at the same joint angles
+/// (what the tip accelerometers see: the vibration, not the sag), forearm frame.
+pub fn tip_vibration(model: &Model, q: &[f64; DOF]) -> [f64; 2] {
+    let theta = [q[0], q[1], q[2]];
+    let actual = kinematics::tip_deflection_in_forearm_frame(model, q);
+    let Some(delta) = dynamics::static_deflection(model, &theta) else {
+        return [actual[1], actual[2]];
+    };
+    let static_q = [
+        theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+    ];
+    let sag = kinematics::tip_deflection_in_forearm_frame(model, &static_q);
+    [actual[1] - sag[1], actual[2] - sag[2]]
+}
