@@ -1,1 +1,50 @@
-fn main() {}
+//! `flexarm`: the command-line front end. A thin adapter over flexarm-core:
+//! it parses arguments, loads robot files, runs the library and writes files.
+
+mod dynamics_cmd;
+mod output;
+mod plots;
+mod progress;
+mod robot_arg;
+mod robot_cmd;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "flexarm",
+    version,
+    about = "Model, simulate and control flexible-link manipulators"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a standard test of Chapter 11 on the simulated arm; prints the
+    /// measures and writes CSV, JSON and SVG plots.
+    Simulate(simulate::Args),
+    /// Evaluate the equations of motion at one state (for checking robot files).
+    Dynamics(dynamics_cmd::Args),
+    /// List the embedded robots or print one as a robot file.
+    Robot(robot_cmd::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Dynamics(args) => dynamics_cmd::run(&args),
+        Command::Robot(args) => robot_cmd::run(&args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -32,6 +32,8 @@ pub struct DynamicsTerms {
     pub velocity_product: [f64; DOF],
     /// ∂V/∂q = G(q) + K q: gravity (g along −z0) plus elastic restoring forces.
     pub potential_gradient: [f64; DOF],
+    /// Structural damping on the deflection rows, γ K_el(θ3) δ̇ (eq 4.11), N.
+    pub structural_damping: [f64; 4],
 }
 
 /// Evaluates D, C q̇ and ∂V/∂q together from one kinematics pass.
@@ -46,7 +48,29 @@ pub fn terms(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> DynamicsTerms {
         mass_matrix: mass_matrix_from(model, &k),
         velocity_product,
         potential_gradient: potential_gradient_from(model, q, &k),
+        structural_damping: structural_damping_from(model, qd, &k),
     }
+}
+
+/// γ K_el(θ3) δ̇: the elastic force law of [`deflection_rows`] applied to the
+/// deflection rates, with the rates' φ2 and moment from ∂φ2/∂δ (which does
+/// not depend on δ) and the moment identity M = K22 φ2 + K23ᵀ δ2.
+fn structural_damping_from(model: &Model, qd: &[f64; DOF], k: &ArmKinematics<f64>) -> [f64; 4] {
+    let p = &model.params;
+    let rates = [qd[3], qd[4], qd[5], qd[6]];
+    let d_phi = [
+        k.phi2_jacobian[3],
+        k.phi2_jacobian[4],
+        k.phi2_jacobian[5],
+        k.phi2_jacobian[6],
+    ];
+    let phi: V3<f64> = std::array::from_fn(|a| (0..4).map(|j| d_phi[j][a] * rates[j]).sum());
+    let moment = [
+        p.k2_torsion * phi[0],
+        p.k2_rotation * phi[1] + p.k2_coupling * rates[1],
+        p.k2_rotation * phi[2] - p.k2_coupling * rates[0],
+    ];
+    deflection_rows(p, rates, phi, moment, &d_phi).map(|f| f * model.structural_damping_s)
 }
 
 /// ∂V/∂q alone (N·m on the joint rows, N on the deflection rows).
@@ -209,12 +233,6 @@ fn elastic_deflection_force(p: &ModelParams, theta3: f64, deflection: [f64; 4]) 
     let (s3, c3) = theta3.sin_cos();
     let r = kinematics::elbow_rotation(p, s3, c3, deflection);
     deflection_rows(p, deflection, r.phi, r.moment, &r.d_phi_d_deflection)
-}
-
-/// Structural damping forces on the deflection rows, γ K_el(θ3) δ̇ (eq 4.11).
-pub fn structural_damping_force(model: &Model, theta3: f64, deflection_rates: &[f64; 4]) -> [f64; 4] {
-    let f = elastic_deflection_force(&model.params, theta3, *deflection_rates);
-    f.map(|x| x * model.structural_damping_s)
 }
 
 /// Hessian of V over the deflections at fixed joint angles, and the gradient at δ = 0.

@@ -98,6 +98,35 @@ pub enum Measures {
     Disturbance(DisturbanceMeasures),
 }
 
+impl Measures {
+    pub fn named(&self) -> Vec<metrics::NamedMeasure> {
+        match self {
+            Measures::Tracking(m) => m.named(),
+            Measures::Disturbance(m) => m.named(),
+        }
+    }
+}
+
+/// Table 11.2 (experimental) for the PD controllers: the published numbers to
+/// compare a tracking run with, keyed as [`metrics::TrackingMeasures::named`].
+/// `None` when the thesis has no column for the case.
+pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) -> Option<[f64; 10]> {
+    // Table 11.2 has the nominal payload and +0.5 kg.
+    let case = [0.0, 0.5].iter().position(|d| *d == payload_delta_kg)?;
+    let columns = match controller {
+        ControllerChoice::Pd => [
+            [2.4, 0.4, 1.9, 8.2, 7.4, 4.1, 2.6, 2.0, 5.5, 5.0],
+            [4.5, 1.9, 3.5, 10.5, 9.8, 6.5, 4.5, 4.0, 8.1, 7.2],
+        ],
+        ControllerChoice::PdHigh => [
+            [-0.5, -0.1, 0.0, 3.6, 1.9, 1.5, 3.5, 4.8, 15.2, 8.5],
+            [-0.5, -1.0, 0.5, 4.1, 3.2, 1.8, 6.5, 5.1, 17.5, 9.2],
+        ],
+    };
+    let column = columns[case];
+    Some(column)
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExperimentResult {
     pub log: RunLog,

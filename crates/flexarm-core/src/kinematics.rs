@@ -76,6 +76,7 @@ pub struct ArmKinematics<T> {
 }
 
 /// Evaluates positions, Jacobians and velocity-product accelerations of both masses.
+#[inline]
 pub fn evaluate<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> ArmKinematics<T> {
     let zero = T::zero();
     let one = T::one();

@@ -90,6 +90,88 @@ pub struct DisturbanceMeasures {
     pub peak_deflection_mm: [f64; 2],
 }
 
+/// One named measure, for tables and machine-readable summaries.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NamedMeasure {
+    /// Stable key for JSON, e.g. `theta1_ss_deg`.
+    pub key: &'static str,
+    /// Row label as in Tables 11.2-11.3, with its unit.
+    pub label: &'static str,
+    /// `None`: not settled within the run.
+    pub value: Option<f64>,
+}
+
+impl TrackingMeasures {
+    /// The measures in the row order of Table 11.2.
+    pub fn named(&self) -> Vec<NamedMeasure> {
+        let m = |key, label, value: f64| NamedMeasure {
+            key,
+            label,
+            value: Some(value),
+        };
+        let (ss, max) = (self.steady_state_error_deg, self.max_tracking_error_deg);
+        vec![
+            m("theta1_ss_deg", "θ1 steady-state error (deg)", ss[0]),
+            m("theta2_ss_deg", "θ2 steady-state error (deg)", ss[1]),
+            m("theta3_ss_deg", "θ3 steady-state error (deg)", ss[2]),
+            m("theta1_max_deg", "θ1 max tracking error (deg)", max[0]),
+            m("theta2_max_deg", "θ2 max tracking error (deg)", max[1]),
+            m("theta3_max_deg", "θ3 max tracking error (deg)", max[2]),
+            m(
+                "delta_y_max_mm",
+                "δy max after manoeuvre (mm)",
+                self.max_deflection_mm[0],
+            ),
+            m(
+                "delta_z_max_mm",
+                "δz max after manoeuvre (mm)",
+                self.max_deflection_mm[1],
+            ),
+            NamedMeasure {
+                key: "settle_y_s",
+                label: "T_y settling, 5 mm p-p (s)",
+                value: self.settling_time_s[0],
+            },
+            NamedMeasure {
+                key: "settle_z_s",
+                label: "T_z settling, 5 mm p-p (s)",
+                value: self.settling_time_s[1],
+            },
+        ]
+    }
+}
+
+impl DisturbanceMeasures {
+    /// The measures in the row order of Table 11.3.
+    pub fn named(&self) -> Vec<NamedMeasure> {
+        let m = |key, label, value: Option<f64>| NamedMeasure { key, label, value };
+        vec![
+            m(
+                "energy_y_mm2",
+                "E_y vibration energy (mm²·s)",
+                Some(self.energy_mm2_s[0]),
+            ),
+            m(
+                "energy_z_mm2",
+                "E_z vibration energy (mm²·s)",
+                Some(self.energy_mm2_s[1]),
+            ),
+            m("settle_y_s", "T_y settling, 5 % (s)", self.settling_time_s[0]),
+            m("settle_z_s", "T_z settling, 5 % (s)", self.settling_time_s[1]),
+            m(
+                "peak_y_mm",
+                "first peak δy (mm)",
+                Some(self.peak_deflection_mm[0]),
+            ),
+            m(
+                "peak_z_mm",
+                "first peak δz (mm)",
+                Some(self.peak_deflection_mm[1]),
+            ),
+        ]
+    }
+}
+
 /// Half of the 5 mm peak-to-peak band of eq 11.4 (m).
 pub const TRACKING_SETTLE_BAND_M: f64 = 2.5e-3;
 

@@ -220,10 +220,8 @@ impl Plant {
             }
         }
         if self.options.structural_damping {
-            let rates = [qd[3], qd[4], qd[5], qd[6]];
-            let damping = dynamics::structural_damping_force(&self.model, q[2], &rates);
             for r in 0..4 {
-                force[3 + r] -= damping[r];
+                force[3 + r] -= t.structural_damping[r];
             }
         }
         let Some((qdd, lock_torque)) = dynamics::solve_accelerations(&t.mass_matrix, &force, locked) else {

@@ -8,41 +8,57 @@
 /// is read), overwriting `b` with x. Returns `false`, leaving `b` unspecified,
 /// when A is not positive definite.
 pub fn solve_spd_in_place<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; N]) -> bool {
+    // A = L D Lᵀ with unit lower-triangular L: one division per column, no
+    // square roots. Every loop runs over the full constant range with the
+    // triangle selected by a comparison, so the compiler unrolls them fully.
     let mut l = [[0.0; N]; N];
-    let mut inv_diag = [0.0; N];
+    let mut diag = [0.0; N];
+    let mut inv_d = [0.0; N];
     for j in 0..N {
+        // w_k = L_jk d_k, reused for the whole column.
+        let mut w = [0.0; N];
         let mut d = a[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
+        for k in 0..N {
+            if k < j {
+                w[k] = l[j][k] * diag[k];
+                d -= l[j][k] * w[k];
+            }
         }
         if d.is_nan() || d <= 0.0 {
             return false;
         }
-        let ljj = d.sqrt();
-        inv_diag[j] = 1.0 / ljj;
-        l[j][j] = ljj;
-        for i in j + 1..N {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
+        diag[j] = d;
+        inv_d[j] = 1.0 / d;
+        for i in 0..N {
+            if i > j {
+                let mut s = a[i][j];
+                for k in 0..N {
+                    if k < j {
+                        s -= l[i][k] * w[k];
+                    }
+                }
+                l[i][j] = s * inv_d[j];
             }
-            l[i][j] = s * inv_diag[j];
         }
     }
-    // L y = b, then Lᵀ x = y.
+    // L y = b, D z = y, Lᵀ x = z.
     for i in 0..N {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i][k] * b[k];
+        for k in 0..N {
+            if k < i {
+                b[i] -= l[i][k] * b[k];
+            }
         }
-        b[i] = s * inv_diag[i];
     }
-    for i in (0..N).rev() {
-        let mut s = b[i];
-        for k in i + 1..N {
-            s -= l[k][i] * b[k];
+    for i in 0..N {
+        b[i] *= inv_d[i];
+    }
+    for r in 0..N {
+        let i = N - 1 - r;
+        for k in 0..N {
+            if k > i {
+                b[i] -= l[k][i] * b[k];
+            }
         }
-        b[i] = s * inv_diag[i];
     }
     true
 }

@@ -221,6 +221,44 @@ fn structural_damping_gives_the_requested_first_mode_ratio() {
     assert!(model.structural_damping_s * w[3] / 2.0 < 0.05);
 }
 
+/// The damping force in the dynamics terms is γ K_el(θ3) δ̇ with K_el the
+/// Hessian of the elastic energy (checked here by dual numbers).
+#[test]
+fn structural_damping_is_gamma_times_the_elastic_hessian() {
+    let model = robots::thesis();
+    let mut rng = StdRng::seed_from_u64(8);
+    for _ in 0..50 {
+        let (q, qd) = random_state(&mut rng);
+        let t = dynamics::terms(&model, &q, &qd);
+        let k = dynamics::elastic_stiffness(&model, q[2]);
+        let rates = nalgebra::SVector::<f64, 4>::from_fn(|i, _| qd[3 + i]);
+        let expected = k * rates * model.structural_damping_s;
+        // K_el is the Hessian of the elastic energy: the potential minus gravity.
+        let mut no_gravity = model.clone();
+        no_gravity.params.g = 0.0;
+        for col in 0..4 {
+            let grad = dynamics::potential_gradient(&no_gravity, &q);
+            let mut q_plus = q;
+            q_plus[3 + col] += 1e-3;
+            let grad_plus = dynamics::potential_gradient(&no_gravity, &q_plus);
+            for row in 0..4 {
+                assert_abs_diff_eq!(
+                    (grad_plus[3 + row] - grad[3 + row]) / 1e-3,
+                    k[(row, col)],
+                    epsilon = 1e-6 * k.norm()
+                );
+            }
+        }
+        for r in 0..4 {
+            assert_abs_diff_eq!(
+                t.structural_damping[r],
+                expected[r],
+                epsilon = 1e-12 * expected.norm().max(1.0)
+            );
+        }
+    }
+}
+
 #[test]
 fn rigid_kinematics_agree_with_the_model_at_zero_deflection() {
     let model = robots::thesis();

@@ -1,0 +1,145 @@
+//! Files a run leaves behind: written under a temporary name and renamed into
+//! place, so an interrupted run never leaves a file that looks complete.
+
+use anyhow::Context;
+use flexarm_core::metrics::NamedMeasure;
+use flexarm_core::sim::RunLog;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writes `path` atomically: `write` fills a temporary sibling, then it is renamed.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
+    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp"));
+    let result = (|| -> anyhow::Result<()> {
+        let file = std::fs::File::create(&tmp)?;
+        let mut writer = std::io::BufWriter::new(file);
+        write(&mut writer)?;
+        writer.flush()?;
+        writer.get_ref().sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
+
+/// Column names of the time-series CSV, SI units in the names.
+pub const CSV_HEADER: [&str; 23] = [
+    "time_s",
+    "theta1_rad",
+    "theta2_rad",
+    "theta3_rad",
+    "theta1_ref_rad",
+    "theta2_ref_rad",
+    "theta3_ref_rad",
+    "theta1_dot_rad_s",
+    "theta2_dot_rad_s",
+    "theta3_dot_rad_s",
+    "delta2y_m",
+    "delta2z_m",
+    "delta3y_m",
+    "delta3z_m",
+    "tip_vibration_y_m",
+    "tip_vibration_z_m",
+    "u1_v",
+    "u2_v",
+    "u3_v",
+    "theta1_error_deg",
+    "theta2_error_deg",
+    "theta3_error_deg",
+    "tip_vibration_norm_mm",
+];
+
+/// The logged run as CSV, one row per logged sample.
+pub fn write_run_csv(log: &RunLog, path: &Path) -> anyhow::Result<()> {
+    write_atomically(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(CSV_HEADER)?;
+        for r in &log.rows {
+            let error = |j: usize| (r.reference_rad[j] - r.joint_angles_rad[j]).to_degrees();
+            let norm_mm = 1e3 * r.tip_vibration_m[0].hypot(r.tip_vibration_m[1]);
+            let mut record: Vec<f64> = vec![r.time_s];
+            record.extend(r.joint_angles_rad);
+            record.extend(r.reference_rad);
+            record.extend(r.joint_velocities_rad_s);
+            record.extend(r.deflections_m);
+            record.extend(r.tip_vibration_m);
+            record.extend(r.voltages_v);
+            record.extend([error(0), error(1), error(2), norm_mm]);
+            csv.write_record(record.iter().map(|v| format!("{v:.9e}")))?;
+        }
+        csv.flush()?;
+        Ok(())
+    })
+}
+
+/// A plain-text table of measures, with an optional column of reference values.
+pub fn measures_table(title: &str, measures: &[NamedMeasure], reference: Option<(&str, &[f64])>) -> String {
+    let width = measures
+        .iter()
+        .map(|m| m.label.chars().count())
+        .max()
+        .unwrap_or(10)
+        + 2;
+    let mut out = format!("{title}\n");
+    let ref_width = reference.map_or(0, |(name, _)| name.chars().count() + 3);
+    let head_ref = reference.map_or(String::new(), |(name, _)| format!("{name:>ref_width$}"));
+    out += &format!("{:<width$}{:>12}{head_ref}\n", "measure", "simulated");
+    out += &format!("{}\n", "-".repeat(width + 12 + ref_width));
+    for (i, m) in measures.iter().enumerate() {
+        let value = m.value.map_or("not settled".to_string(), |v| format!("{v:.2}"));
+        let pad = width - m.label.chars().count();
+        let reference = reference
+            .and_then(|(_, values)| values.get(i))
+            .map_or(String::new(), |v| format!("{v:>ref_width$.1}"));
+        out += &format!("{}{}{value:>12}{reference}\n", m.label, " ".repeat(pad));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_write_leaves_no_file() {
+        let dir = std::env::temp_dir().join(format!("flexarm-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("x.csv");
+        let err = write_atomically(&path, |w| {
+            w.write_all(b"partial")?;
+            anyhow::bail!("disk full")
+        })
+        .unwrap_err();
+        assert!(format!("{err:#}").contains("x.csv"));
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn table_aligns_and_marks_unsettled() {
+        let measures = [
+            NamedMeasure {
+                key: "a",
+                label: "θ1 error (deg)",
+                value: Some(1.234),
+            },
+            NamedMeasure {
+                key: "b",
+                label: "T settling (s)",
+                value: None,
+            },
+        ];
+        let t = measures_table("T", &measures, Some(("thesis", &[2.0, 5.5])));
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[3].contains("1.23") && lines[3].ends_with("2.0"));
+        assert!(lines[4].contains("not settled") && lines[4].ends_with("5.5"));
+        assert_eq!(lines[3].chars().count(), lines[4].chars().count());
+    }
+}

@@ -1,0 +1,32 @@
+//! `--robot NAME|FILE.toml`: an embedded robot by name, or a robot file.
+
+use anyhow::Context;
+use flexarm_core::{Model, RobotSpec, robots};
+use std::path::Path;
+
+/// The robot a user named, parsed and built.
+pub struct LoadedRobot {
+    pub spec: RobotSpec,
+    pub model: Model,
+}
+
+/// Loads an embedded robot (`thesis`, `thesis-estimated`) or a TOML file.
+pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
+    let spec = match robots::embedded_spec(arg) {
+        Some(parsed) => parsed?,
+        None => {
+            let path = Path::new(arg);
+            if !path.exists() {
+                let names: Vec<_> = robots::names().collect();
+                anyhow::bail!(
+                    "no robot file {arg:?} and no embedded robot of that name (embedded: {})",
+                    names.join(", ")
+                );
+            }
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading robot file {arg}"))?;
+            RobotSpec::from_toml_str(arg, &text)?
+        }
+    };
+    let model = Model::new(&spec).with_context(|| format!("building the model of robot {:?}", spec.name))?;
+    Ok(LoadedRobot { spec, model })
+}

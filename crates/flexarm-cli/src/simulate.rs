@@ -1,0 +1,184 @@
+//! `flexarm simulate`: the standard tests of §11.3 on the simulated arm.
+
+use crate::output::{measures_table, write_atomically, write_run_csv};
+use crate::progress::DelayedProgress;
+use crate::{plots, robot_arg};
+use anyhow::Context;
+use clap::ValueEnum;
+use flexarm_core::experiments::{self, ControllerChoice, Experiment, StandardTest};
+use flexarm_core::integrate::Tolerances;
+use flexarm_core::plant::Integrator;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Embedded robot name or robot TOML file.
+    #[arg(long, default_value = "thesis")]
+    robot: String,
+    #[arg(long, value_enum, default_value_t = ControllerArg::Pd)]
+    controller: ControllerArg,
+    #[arg(long, value_enum, default_value_t = TestArg::Tracking)]
+    test: TestArg,
+    /// Mass added to the plant's tip (kg); the controller keeps the nominal model.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    payload_delta: f64,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Simulated time (s); default 10 s, or the impulse plus 10 s for the disturbance test.
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    #[arg(long, value_enum, default_value_t = IntegratorArg::Rk4)]
+    integrator: IntegratorArg,
+    /// RK4 step (s).
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
+    step: f64,
+    /// Relative tolerance of the adaptive integrator.
+    #[arg(long, default_value_t = 1e-8, allow_negative_numbers = true)]
+    rtol: f64,
+    /// Rows per second in the CSV log.
+    #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
+    log_rate: f64,
+    /// Disturbance impulse at the tip, forearm y and z (N·s).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
+    impulse: Vec<f64>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ControllerArg {
+    /// Table 7.1 gains with gravity and friction compensation.
+    Pd,
+    /// The high gains of §7.4.
+    PdHigh,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TestArg {
+    /// §11.3.1: 40° fifth-order steps in 1 s, ending elbow up.
+    Tracking,
+    /// §11.3.2: an impulse at the tip at the regulated end posture.
+    Disturbance,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum IntegratorArg {
+    Rk4,
+    Dopri5,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let robot = robot_arg::load(&args.robot)?;
+    let positive = |name: &str, v: f64| {
+        anyhow::ensure!(
+            v > 0.0 && v.is_finite(),
+            "--{name} must be a positive number, got {v}"
+        );
+        Ok(())
+    };
+    positive("step", args.step)?;
+    positive("rtol", args.rtol)?;
+    positive("log-rate", args.log_rate)?;
+    anyhow::ensure!(
+        args.payload_delta.is_finite(),
+        "--payload-delta must be a finite number"
+    );
+    anyhow::ensure!(
+        args.impulse.len() == 2 && args.impulse.iter().all(|v| v.is_finite()),
+        "--impulse needs two finite numbers Y,Z (N·s)"
+    );
+    if let Some(d) = args.duration {
+        positive("duration", d)?;
+    }
+    let controller = match args.controller {
+        ControllerArg::Pd => ControllerChoice::Pd,
+        ControllerArg::PdHigh => ControllerChoice::PdHigh,
+    };
+    let test = match args.test {
+        TestArg::Tracking => StandardTest::Tracking,
+        TestArg::Disturbance => StandardTest::Disturbance,
+    };
+    let mut experiment = Experiment::new(test, controller);
+    experiment.payload_delta_kg = args.payload_delta;
+    experiment.duration_s = args.duration;
+    experiment.log_period_s = 1.0 / args.log_rate;
+    experiment.impulse_n_s = [args.impulse[0], args.impulse[1]];
+    experiment.integrator = match args.integrator {
+        IntegratorArg::Rk4 => Integrator::Rk4 { step_s: args.step },
+        IntegratorArg::Dopri5 => Integrator::DormandPrince(Tolerances {
+            relative: args.rtol,
+            ..Default::default()
+        }),
+    };
+
+    let label = format!(
+        "{} {} (Δm = {} kg)",
+        controller_key(controller),
+        test_key(test),
+        args.payload_delta
+    );
+    let mut progress = DelayedProgress::new(&label);
+    let started = Instant::now();
+    let result = experiments::run(&robot.model, &experiment, &mut |f| progress.update(f))?;
+    let wall_s = started.elapsed().as_secs_f64();
+    progress.finish();
+
+    let measures = result.measures.named();
+    let reference = match test {
+        StandardTest::Tracking => experiments::thesis_table_11_2(controller, args.payload_delta),
+        StandardTest::Disturbance => None,
+    };
+    let title = format!(
+        "{label} on robot {:?}, {:.1} s simulated in {wall_s:.2} s",
+        robot.spec.name,
+        experiment.duration()
+    );
+    print!(
+        "{}",
+        measures_table(
+            &title,
+            &measures,
+            reference.as_ref().map(|r| ("thesis Table 11.2", &r[..]))
+        )
+    );
+
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("run.csv");
+    write_run_csv(&result.log, &csv_path)?;
+    let plot_paths = plots::write_run_plots(&result.log, &args.out, &label)?;
+    let summary = serde_json::json!({
+        "robot": robot.spec.name,
+        "controller": controller_key(controller),
+        "test": test_key(test),
+        "payload_delta_kg": args.payload_delta,
+        "integrator": format!("{:?}", experiment.integrator),
+        "duration_s": experiment.duration(),
+        "wall_time_s": wall_s,
+        "measures": measures.iter().map(|m| (m.key.to_string(), serde_json::json!(m.value))).collect::<serde_json::Map<_, _>>(),
+        "thesis_table_11_2": reference.map(|r| measures.iter().zip(r).map(|(m, v)| (m.key.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>()),
+    });
+    let summary_path = args.out.join("summary.json");
+    write_atomically(&summary_path, |w| {
+        serde_json::to_writer_pretty(&mut *w, &summary)?;
+        Ok(())
+    })?;
+    println!("\nwrote {}, {}", csv_path.display(), summary_path.display());
+    for p in plot_paths {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn controller_key(c: ControllerChoice) -> &'static str {
+    match c {
+        ControllerChoice::Pd => "pd",
+        ControllerChoice::PdHigh => "pd-high",
+    }
+}
+
+fn test_key(t: StandardTest) -> &'static str {
+    match t {
+        StandardTest::Tracking => "tracking",
+        StandardTest::Disturbance => "disturbance",
+    }
+}

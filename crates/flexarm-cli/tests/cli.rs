@@ -1,0 +1,114 @@
+//! The `flexarm` binary as a user runs it.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn flexarm(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(args)
+        .output()
+        .expect("flexarm runs")
+}
+
+fn scratch_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexarm-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The straight horizontal rigid arm: tip at l2 + l3 = 1.6 m along x0, D symmetric,
+/// and the shoulder gravity torque (m2 l2 + m3 (l2 + l3)) g of eq 7.5.
+#[test]
+fn dynamics_json_reports_the_straight_arm() {
+    let out = flexarm(&["dynamics", "--q", "0,0,0,0,0,0,0", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let tip: Vec<f64> = serde_json::from_value(v["tip_position"].clone()).unwrap();
+    assert!((tip[0] - 1.6).abs() < 1e-12 && tip[1].abs() < 1e-12 && tip[2].abs() < 1e-12);
+    let d: Vec<Vec<f64>> = serde_json::from_value(v["mass_matrix"].clone()).unwrap();
+    assert_eq!(d.len(), 7);
+    for i in 0..7 {
+        for j in 0..7 {
+            assert!((d[i][j] - d[j][i]).abs() < 1e-12);
+        }
+    }
+    let g: Vec<f64> = serde_json::from_value(v["gravity_stiffness"].clone()).unwrap();
+    let expected = (9.1 * 0.85 + 1.9 * 1.6) * 9.81;
+    assert!((g[1] - expected).abs() < 1e-9, "{} vs {expected}", g[1]);
+    let c: Vec<f64> = serde_json::from_value(v["coriolis"].clone()).unwrap();
+    assert!(c.iter().all(|x| *x == 0.0), "no velocity, no Coriolis forces");
+}
+
+#[test]
+fn bad_robot_file_names_file_line_key_and_reason() {
+    let dir = scratch_dir("badrobot");
+    let text = flexarm(&["robot", "--show", "thesis"]).stdout;
+    let text = String::from_utf8(text)
+        .unwrap()
+        .replacen("tip_mass_kg = 1.9", "tip_mass_kg = 0.0", 1);
+    let line = text.lines().position(|l| l.starts_with("tip_mass_kg")).unwrap() + 1;
+    let file = dir.join("my-arm.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = flexarm(&[
+        "dynamics",
+        "--robot",
+        file.to_str().unwrap(),
+        "--q",
+        "0,0,0,0,0,0,0",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!(
+            "my-arm.toml:{line}: masses.tip_mass_kg: must be positive"
+        )),
+        "{err}"
+    );
+    let out = flexarm(&["simulate", "--robot", "no-such-robot"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("embedded: thesis, thesis-estimated"));
+}
+
+#[test]
+fn simulate_writes_table_csv_json_and_plots() {
+    let dir = scratch_dir("simulate");
+    let out = flexarm(&["simulate", "--duration", "1.5", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("θ1 max tracking error (deg)") && stdout.contains("thesis Table 11.2"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in ["theta1_ss_deg", "theta3_max_deg", "delta_y_max_mm", "settle_z_s"] {
+        assert!(summary["measures"].get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(summary["thesis_table_11_2"]["theta1_ss_deg"], 2.4);
+    let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+    // 1 kHz log over 1.5 s: 1500 samples plus the final state, plus the header.
+    assert_eq!(csv.lines().count(), 1502);
+    assert!(csv.starts_with("time_s,theta1_rad"));
+    for plot in ["joints.svg", "deflections.svg", "voltages.svg"] {
+        assert!(
+            std::fs::read_to_string(dir.join(plot))
+                .unwrap()
+                .trim_end()
+                .ends_with("</svg>")
+        );
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn nonsense_arguments_are_refused() {
+    let out = flexarm(&["simulate", "--step", "-1"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--step must be a positive number"));
+    let out = flexarm(&["simulate", "--payload-delta", "-5"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tip mass"));
+    let out = flexarm(&["dynamics", "--q", "0,0,0"]);
+    assert!(!out.status.success());
+}
