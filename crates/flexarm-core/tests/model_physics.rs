@@ -193,6 +193,36 @@ fn static_tip_deflection_of_the_horizontal_arm_matches_the_cantilever_formula() 
     }
 }
 
+/// Eqs 3.6-3.8: the two bending frequencies of two lumped masses on the
+/// cantilever chain of the previous test, from its flexibility matrix. With the
+/// joints locked, the straight horizontal arm has them twice: in the vertical
+/// plane and out of it. Without gravity, so that the arm is undeflected as
+/// the closed form assumes (the sag shifts the frequencies by about 1e-4).
+#[test]
+fn locked_frequencies_of_the_straight_arm_match_the_two_mass_cantilever() {
+    let mut model = robots::thesis();
+    model.params.g = 0.0;
+    let spec = robots::embedded_spec("thesis").unwrap().unwrap();
+    let p = model.params;
+    let l1 = spec.link2.flexible_length_m;
+    let k1 = 3.0 * spec.link2.bending_rigidity_n_m2 / l1.powi(3);
+    let k2 = 3.0 * spec.link3.bending_rigidity_n_m2 / spec.link3.flexible_length_m.powi(3);
+    let e = p.l3;
+    let a11 = 1.0 / k1;
+    let a12 = (1.0 + 1.5 * e / l1) / k1;
+    let a22 = 1.0 / k2 + (1.0 + 3.0 * e / l1 + 3.0 * e * e / (l1 * l1)) / k1;
+    // det[[a11 m1 − 1/ω², a12 m2], [a21 m1, a22 m2 − 1/ω²]] = 0 for λ = 1/ω².
+    let trace = a11 * p.m2 + a22 * p.m3;
+    let det = (a11 * a22 - a12 * a12) * p.m2 * p.m3;
+    let root = (trace * trace - 4.0 * det).sqrt();
+    let first = (2.0 / (trace + root)).sqrt();
+    let second = (2.0 / (trace - root)).sqrt();
+    let w = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3]);
+    for (computed, expected) in w.iter().zip([first, first, second, second]) {
+        assert_abs_diff_eq!(*computed, expected, epsilon = 1e-9 * expected);
+    }
+}
+
 /// §5.1.4: the base angle has no influence on the vibration frequencies.
 #[test]
 fn base_angle_changes_no_natural_frequency() {
