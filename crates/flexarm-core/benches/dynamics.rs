@@ -16,7 +16,7 @@ fn moving_state(plant: &Plant) -> PlantState {
 }
 
 /// q̈ from q, q̇ and the input voltages: kinematics, D, C q̇, ∂V/∂q, damping, Cholesky solve.
-#[divan::bench]
+#[divan::bench(sample_count = 200, sample_size = 1000)]
 fn forward_dynamics(bencher: divan::Bencher) {
     let plant = Plant::new(robots::thesis(), Integrator::default(), PlantOptions::default());
     let state = moving_state(&plant);
@@ -24,7 +24,7 @@ fn forward_dynamics(bencher: divan::Bencher) {
 }
 
 /// One RK4 step of 0.1 ms, friction events included.
-#[divan::bench]
+#[divan::bench(sample_count = 200, sample_size = 200)]
 fn rk4_step(bencher: divan::Bencher) {
     let mut plant = Plant::new(robots::thesis(), Integrator::default(), PlantOptions::default());
     let start = moving_state(&plant);

@@ -14,7 +14,7 @@
 
 use crate::kinematics::{self, ArmKinematics, DOF, Scalar, V3, dot};
 use crate::model::{Model, ModelParams};
-use crate::spd_solve::solve_spd_in_place;
+use crate::spd_solve::solve_spd7_in_place;
 use nalgebra::{SMatrix, SVector};
 use num_dual::Dual64;
 
@@ -37,13 +37,15 @@ pub struct DynamicsTerms {
 }
 
 /// Evaluates D, C q̇ and ∂V/∂q together from one kinematics pass.
+#[inline]
 pub fn terms(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> DynamicsTerms {
     let k = kinematics::evaluate(model, q, qd);
     let p = &model.params;
-    let velocity_product = std::array::from_fn(|j| {
-        p.m2 * dot(k.elbow.jacobian[j], k.elbow.bias_acceleration)
-            + p.m3 * dot(k.tip.jacobian[j], k.tip.bias_acceleration)
-    });
+    let mut velocity_product: [f64; DOF] =
+        std::array::from_fn(|j| p.m3 * dot(k.tip.jacobian[j], k.tip.bias_acceleration));
+    for j in ELBOW_COORDINATES {
+        velocity_product[j] += p.m2 * dot(k.elbow.jacobian[j], k.elbow.bias_acceleration);
+    }
     DynamicsTerms {
         mass_matrix: mass_matrix_from(model, &k),
         velocity_product,
@@ -79,14 +81,20 @@ pub fn potential_gradient(model: &Model, q: &[f64; DOF]) -> [f64; DOF] {
     potential_gradient_from(model, q, &k)
 }
 
+#[inline]
 fn potential_gradient_from(model: &Model, q: &[f64; DOF], k: &ArmKinematics<f64>) -> [f64; DOF] {
     let p = &model.params;
     let elastic = elastic_gradient(p, q, k);
-    // Gravity: m g ∂z/∂q with the height z = up · position in F2.
-    std::array::from_fn(|j| {
-        let weight = p.m2 * dot(k.elbow.jacobian[j], k.up) + p.m3 * dot(k.tip.jacobian[j], k.up);
-        weight * p.g + elastic[j]
-    })
+    // Gravity: m g ∂z/∂q with the height z = up · position in F2. The base
+    // column up × p is horizontal, and of the elbow's columns only θ2 and δ2y
+    // (e_y) have a vertical part.
+    let mut gradient = elastic;
+    for j in 1..DOF {
+        gradient[j] += p.g * p.m3 * dot(k.tip.jacobian[j], k.up);
+    }
+    gradient[1] += p.g * p.m2 * dot(k.elbow.jacobian[1], k.up);
+    gradient[3] += p.g * p.m2 * k.up[1];
+    gradient
 }
 
 /// D(q) = diag(I_m1, I_m2, I_m3, 0, 0, 0, 0) + Σ m Jᵀ J (eq 6.11).
@@ -98,6 +106,7 @@ pub fn mass_matrix<T: Scalar>(model: &Model, q: &[T; DOF]) -> [[T; DOF]; DOF] {
 /// Coordinates that move the elbow mass (θ3, δ3y, δ3z do not).
 const ELBOW_COORDINATES: [usize; 4] = [0, 1, 3, 4];
 
+#[inline]
 fn mass_matrix_from<T: Scalar>(model: &Model, k: &ArmKinematics<T>) -> [[T; DOF]; DOF] {
     let p = &model.params;
     let mut d = [[T::zero(); DOF]; DOF];
@@ -312,9 +321,9 @@ pub fn solve_accelerations(
             d[i][i] = 1.0;
             qdd[i] = 0.0;
         }
-        solve_spd_in_place(&d, &mut qdd)
+        solve_spd7_in_place(&d, &mut qdd)
     } else {
-        solve_spd_in_place(mass_matrix, &mut qdd)
+        solve_spd7_in_place(mass_matrix, &mut qdd)
     };
     if !solved {
         return None;

@@ -44,6 +44,21 @@ fn ez_cross<T: Scalar>(a: V3<T>) -> V3<T> {
     [-a[1], a[0], T::zero()]
 }
 
+// Cross products with vectors known to lie in the x-y plane or along an axis.
+// IEEE arithmetic cannot drop a product with 0.0, so the hot path spells them out.
+
+/// [a0, a1, 0] × b.
+fn cross_xy<T: Scalar>(a: [T; 2], b: V3<T>) -> V3<T> {
+    [a[1] * b[2], -(a[0] * b[2]), a[0] * b[1] - a[1] * b[0]]
+}
+/// a × [b0, b1, 0].
+fn cross_with_xy<T: Scalar>(a: V3<T>, b: [T; 2]) -> V3<T> {
+    [-(a[2] * b[1]), a[2] * b[0], a[0] * b[1] - a[1] * b[0]]
+}
+fn xy<T: Scalar>(a: V3<T>) -> [T; 2] {
+    [a[0], a[1]]
+}
+
 /// A point mass seen from the rotating link-2 frame F2.
 #[derive(Debug, Clone, Copy)]
 pub struct PointMass<T> {
@@ -89,23 +104,25 @@ pub fn evaluate<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> ArmKin
 
     let up = [s2, c2, zero];
     let omega = [up[0] * w1, up[1] * w1, w2];
-    // Derivative of omega's F2 components at q̈ = 0: θ̇1 θ̇2 ∂up/∂θ2.
-    let omega_dot = [c2 * w1 * w2, -s2 * w1 * w2, zero];
+    // Derivative of omega's F2 components at q̈ = 0: θ̇1 θ̇2 ∂up/∂θ2 (in the x-y plane).
+    let omega_dot = [c2 * w1 * w2, -s2 * w1 * w2];
 
-    // Forearm vector w = R23 d3 with d3 = [l3, δ3y, δ3z] (eq 6.8), and its partials.
+    // Forearm vector w = R23 d3 with d3 = [l3, δ3y, δ3z] (eq 6.8), and its partials
+    // (∂w/∂θ3 = e_z × w and ∂w/∂δ3y lie in the x-y plane, ∂w/∂δ3z = e_z).
     let l3 = T::from(p.l3);
     let w = [c3 * l3 - s3 * d3y, s3 * l3 + c3 * d3y, d3z];
-    let w_th3 = ez_cross(w);
-    let w_d3y = [-s3, c3, zero];
-    let w_d3z = [zero, zero, one];
-    let w_th3_d3y = ez_cross(w_d3y);
+    let w_th3 = [-w[1], w[0]];
+    let w_d3y = [-s3, c3];
 
     let rotation = elbow_rotation(p, s3, c3, [d2y, d2z, d3y, d3z]);
     let (phi2, elbow_moment, phi_th3) = (rotation.phi, rotation.moment, rotation.d_phi_d_theta3);
     let [phi_d2y, phi_d2z, phi_d3y, phi_d3z] = rotation.d_phi_d_deflection;
-    let (kappa, kt, kr) = (p.kappa, p.k2_torsion, p.k2_rotation);
-    let phi_th3_th3 = [-(s3 * d3z) * (kappa / kt), c3 * d3z * (kappa / kr), zero];
-    let phi_th3_d3z = [c3 * (kappa / kt), s3 * (kappa / kr), zero];
+    let (kappa, kt, kr, kc) = (p.kappa, p.k2_torsion, p.k2_rotation, p.k2_coupling);
+    // The non-zero parts: ∂φ2/∂δ2y = a e_z, ∂φ2/∂δ2z = −a e_y, ∂φ2/∂δ3y = b e_z;
+    // ∂φ2/∂θ3, ∂φ2/∂δ3z and the second derivatives lie in the x-y plane.
+    let (a, b) = (kc / kr, kappa / kr);
+    let phi_th3_th3 = [-(s3 * d3z) * (kappa / kt), c3 * d3z * (kappa / kr)];
+    let phi_th3_d3z = [c3 * (kappa / kt), s3 * (kappa / kr)];
 
     // Elbow: p2 = d2 = [l2, δ2y, δ2z] (eqs 6.7, 6.9).
     let p2 = [T::from(p.l2), d2y, d2z];
@@ -115,21 +132,26 @@ pub fn evaluate<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> ArmKin
     let elbow_velocity = [zero, v2y, v2z];
     let elbow = PointMass {
         position: p2,
-        jacobian: [cross(up, p2), ez_cross(p2), v0, e_y, e_z, v0, v0],
+        jacobian: [cross_xy(xy(up), p2), ez_cross(p2), v0, e_y, e_z, v0, v0],
         bias_acceleration: frame_bias(omega, omega_dot, p2, elbow_velocity, v0),
     };
 
-    // Tip: p3 = d2 + (I + skew φ2) w (eq 6.10 with 2R_e2 = I + skew φ2).
+    // Tip: p3 = d2 + (I + skew φ2) w (eq 6.10 with 2R_e2 = I + skew φ2); its
+    // partials ∂p3/∂s = ∂d2/∂s + ∂w/∂s + ∂φ2/∂s × w + φ2 × ∂w/∂s.
     let p3 = add(add(p2, w), cross(phi2, w));
-    let d_p3 =
-        |w_s: V3<T>, phi_s: V3<T>, d2_s: V3<T>| add(add(d2_s, w_s), add(cross(phi_s, w), cross(phi2, w_s)));
-    let p3_th3 = d_p3(w_th3, phi_th3, v0);
-    let p3_d2y = d_p3(v0, phi_d2y, e_y);
-    let p3_d2z = d_p3(v0, phi_d2z, e_z);
-    let p3_d3y = d_p3(w_d3y, phi_d3y, v0);
-    let p3_d3z = d_p3(w_d3z, phi_d3z, v0);
+    let p3_th3 = add(
+        [w_th3[0], w_th3[1], zero],
+        add(cross_xy(xy(phi_th3), w), cross_with_xy(phi2, w_th3)),
+    );
+    let p3_d2y = [-(w[1] * a), one + w[0] * a, zero];
+    let p3_d2z = [-(w[2] * a), zero, one + w[0] * a];
+    let p3_d3y = add(
+        [w_d3y[0] - w[1] * b, w_d3y[1] + w[0] * b, zero],
+        cross_with_xy(phi2, w_d3y),
+    );
+    let p3_d3z = add(cross_xy(xy(phi_d3z), w), [phi2[1], -phi2[0], one]);
     let tip_jacobian = [
-        cross(up, p3),
+        cross_xy(xy(up), p3),
         ez_cross(p3),
         p3_th3,
         p3_d2y,
@@ -138,17 +160,29 @@ pub fn evaluate<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> ArmKin
         p3_d3z,
     ];
 
-    let w_dot = add(add(scale(w_th3, w3), scale(w_d3y, v3y)), scale(w_d3z, v3z));
-    let phi_dot = add(
-        add(scale(phi_th3, w3), scale(phi_d2y, v2y)),
-        add(add(scale(phi_d2z, v2z), scale(phi_d3y, v3y)), scale(phi_d3z, v3z)),
-    );
-    // Second time derivatives at zero second derivatives of q.
-    let w_ddot = add(scale(ez_cross(w_th3), w3 * w3), scale(w_th3_d3y, w3 * v3y * 2.0));
-    let phi_ddot = add(scale(phi_th3_th3, w3 * w3), scale(phi_th3_d3z, w3 * v3z * 2.0));
+    let w_dot = [
+        w_th3[0] * w3 + w_d3y[0] * v3y,
+        w_th3[1] * w3 + w_d3y[1] * v3y,
+        v3z,
+    ];
+    let phi_dot = [
+        phi_th3[0] * w3 + phi_d3z[0] * v3z,
+        phi_th3[1] * w3 - v2z * a + phi_d3z[1] * v3z,
+        v2y * a + v3y * b,
+    ];
+    // Second time derivatives at zero second derivatives of q (all in the x-y plane).
+    let (th3_sq, th3_v3y, th3_v3z) = (w3 * w3, w3 * v3y * 2.0, w3 * v3z * 2.0);
+    let w_ddot = [-(w[0] * th3_sq) - c3 * th3_v3y, -(w[1] * th3_sq) - s3 * th3_v3y];
+    let phi_ddot = [
+        phi_th3_th3[0] * th3_sq + phi_th3_d3z[0] * th3_v3z,
+        phi_th3_th3[1] * th3_sq + phi_th3_d3z[1] * th3_v3z,
+    ];
     let p3_ddot = add(
-        add(w_ddot, cross(phi_ddot, w)),
-        add(scale(cross(phi_dot, w_dot), T::from(2.0)), cross(phi2, w_ddot)),
+        add([w_ddot[0], w_ddot[1], zero], cross_xy(phi_ddot, w)),
+        add(
+            scale(cross(phi_dot, w_dot), T::from(2.0)),
+            cross_with_xy(phi2, w_ddot),
+        ),
     );
     let tip_velocity = add(
         add(elbow_velocity, w_dot),
@@ -213,10 +247,10 @@ pub(crate) fn elbow_rotation<T: Scalar>(
 }
 
 /// Inertial acceleration (q̈ = 0 part) of a point moving in the rotating frame:
-/// p̈ + 2ω×ṗ + ω̇×p + ω×(ω×p).
-fn frame_bias<T: Scalar>(omega: V3<T>, omega_dot: V3<T>, p: V3<T>, p_dot: V3<T>, p_ddot: V3<T>) -> V3<T> {
+/// p̈ + 2ω×ṗ + ω̇×p + ω×(ω×p), with ω̇ in the x-y plane.
+fn frame_bias<T: Scalar>(omega: V3<T>, omega_dot: [T; 2], p: V3<T>, p_dot: V3<T>, p_ddot: V3<T>) -> V3<T> {
     let coriolis = scale(cross(omega, p_dot), T::from(2.0));
-    let euler = cross(omega_dot, p);
+    let euler = cross_xy(omega_dot, p);
     let centripetal = cross(omega, cross(omega, p));
     add(add(p_ddot, coriolis), add(euler, centripetal))
 }
