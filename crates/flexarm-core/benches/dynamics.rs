@@ -38,7 +38,7 @@ fn rk4_step(bencher: divan::Bencher) {
 }
 
 /// The 10 s standard manoeuvre under PD at 5 kHz, RK4 at 0.1 ms, 1 kHz log.
-#[divan::bench(sample_count = 10)]
+#[divan::bench(sample_count = 20)]
 fn standard_manoeuvre_under_pd() {
     let model = robots::thesis();
     let experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);

@@ -223,10 +223,32 @@ fn locked_frequencies_of_the_straight_arm_match_the_two_mass_cantilever() {
     }
 }
 
-/// §5.1.4: the base angle has no influence on the vibration frequencies.
+/// §5.1.4: the base angle has no influence on the vibration frequencies. It
+/// enters neither D(q) nor ∂V/∂q, so no linearisation (locked or not) sees it;
+/// and the locked frequencies are checked directly.
 #[test]
 fn base_angle_changes_no_natural_frequency() {
     let model = robots::thesis();
+    let mut rng = StdRng::seed_from_u64(9);
+    for _ in 0..100 {
+        let (q, _) = random_state(&mut rng);
+        let mut turned = q;
+        turned[0] += rng.random_range(-3.0..3.0);
+        let (d, d_turned) = (
+            dynamics::mass_matrix(&model, &q),
+            dynamics::mass_matrix(&model, &turned),
+        );
+        let (g, g_turned) = (
+            dynamics::potential_gradient(&model, &q),
+            dynamics::potential_gradient(&model, &turned),
+        );
+        for i in 0..DOF {
+            assert_abs_diff_eq!(g[i], g_turned[i], epsilon = 1e-12 * g[i].abs().max(1.0));
+            for j in 0..DOF {
+                assert_abs_diff_eq!(d[i][j], d_turned[i][j], epsilon = 1e-13 * d[i][j].abs().max(1.0));
+            }
+        }
+    }
     for theta23 in [[0.0, 0.0], [0.7, -0.7], [1.2, 0.9], [-0.3, 1.4]] {
         let reference = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0, theta23[0], theta23[1]]);
         assert_eq!(reference.len(), 4);
