@@ -24,27 +24,28 @@ pub type Matrix4 = SMatrix<f64, 4, 4>;
 
 /// The configuration-dependent terms of eq 6.25 at one state, in the order
 /// of q (plain arrays: `Matrix7::from` views them as nalgebra matrices).
+/// Generic over the scalar so that dual numbers give exact linearisations.
 #[derive(Debug, Clone, Copy)]
-pub struct DynamicsTerms {
+pub struct DynamicsTerms<T = f64> {
     /// D(q), symmetric; kg·m², kg·m or kg as the rows' units require.
-    pub mass_matrix: [[f64; DOF]; DOF],
+    pub mass_matrix: [[T; DOF]; DOF],
     /// C(q, q̇) q̇: Coriolis and centrifugal generalised forces (no damping).
-    pub velocity_product: [f64; DOF],
+    pub velocity_product: [T; DOF],
     /// ∂V/∂q = G(q) + K q: gravity (g along −z0) plus elastic restoring forces.
-    pub potential_gradient: [f64; DOF],
+    pub potential_gradient: [T; DOF],
     /// Structural damping on the deflection rows, γ K_el(θ3) δ̇ (eq 4.11), N.
-    pub structural_damping: [f64; 4],
+    pub structural_damping: [T; 4],
 }
 
 /// Evaluates D, C q̇ and ∂V/∂q together from one kinematics pass.
 #[inline]
-pub fn terms(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> DynamicsTerms {
+pub fn terms<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> DynamicsTerms<T> {
     let k = kinematics::evaluate(model, q, qd);
     let p = &model.params;
-    let mut velocity_product: [f64; DOF] =
-        std::array::from_fn(|j| p.m3 * dot(k.tip.jacobian[j], k.tip.bias_acceleration));
+    let mut velocity_product: [T; DOF] =
+        std::array::from_fn(|j| dot(k.tip.jacobian[j], k.tip.bias_acceleration) * p.m3);
     for j in ELBOW_COORDINATES {
-        velocity_product[j] += p.m2 * dot(k.elbow.jacobian[j], k.elbow.bias_acceleration);
+        velocity_product[j] += dot(k.elbow.jacobian[j], k.elbow.bias_acceleration) * p.m2;
     }
     DynamicsTerms {
         mass_matrix: mass_matrix_from(model, &k),
@@ -57,7 +58,7 @@ pub fn terms(model: &Model, q: &[f64; DOF], qd: &[f64; DOF]) -> DynamicsTerms {
 /// γ K_el(θ3) δ̇: the elastic force law of [`deflection_rows`] applied to the
 /// deflection rates, with the rates' φ2 and moment from ∂φ2/∂δ (which does
 /// not depend on δ) and the moment identity M = K22 φ2 + K23ᵀ δ2.
-fn structural_damping_from(model: &Model, qd: &[f64; DOF], k: &ArmKinematics<f64>) -> [f64; 4] {
+fn structural_damping_from<T: Scalar>(model: &Model, qd: &[T; DOF], k: &ArmKinematics<T>) -> [T; 4] {
     let p = &model.params;
     let rates = [qd[3], qd[4], qd[5], qd[6]];
     let d_phi = [
@@ -66,23 +67,23 @@ fn structural_damping_from(model: &Model, qd: &[f64; DOF], k: &ArmKinematics<f64
         k.phi2_jacobian[5],
         k.phi2_jacobian[6],
     ];
-    let phi: V3<f64> = std::array::from_fn(|a| (0..4).map(|j| d_phi[j][a] * rates[j]).sum());
+    let phi: V3<T> = std::array::from_fn(|a| (0..4).map(|j| d_phi[j][a] * rates[j]).sum());
     let moment = [
-        p.k2_torsion * phi[0],
-        p.k2_rotation * phi[1] + p.k2_coupling * rates[1],
-        p.k2_rotation * phi[2] - p.k2_coupling * rates[0],
+        phi[0] * p.k2_torsion,
+        phi[1] * p.k2_rotation + rates[1] * p.k2_coupling,
+        phi[2] * p.k2_rotation - rates[0] * p.k2_coupling,
     ];
     deflection_rows(p, rates, phi, moment, &d_phi).map(|f| f * model.structural_damping_s)
 }
 
 /// ∂V/∂q alone (N·m on the joint rows, N on the deflection rows).
-pub fn potential_gradient(model: &Model, q: &[f64; DOF]) -> [f64; DOF] {
-    let k = kinematics::evaluate(model, q, &[0.0; DOF]);
+pub fn potential_gradient<T: Scalar>(model: &Model, q: &[T; DOF]) -> [T; DOF] {
+    let k = kinematics::evaluate(model, q, &[T::zero(); DOF]);
     potential_gradient_from(model, q, &k)
 }
 
 #[inline]
-fn potential_gradient_from(model: &Model, q: &[f64; DOF], k: &ArmKinematics<f64>) -> [f64; DOF] {
+fn potential_gradient_from<T: Scalar>(model: &Model, q: &[T; DOF], k: &ArmKinematics<T>) -> [T; DOF] {
     let p = &model.params;
     let elastic = elastic_gradient(p, q, k);
     // Gravity: m g ∂z/∂q with the height z = up · position in F2. The base
@@ -90,10 +91,10 @@ fn potential_gradient_from(model: &Model, q: &[f64; DOF], k: &ArmKinematics<f64>
     // (e_y) have a vertical part.
     let mut gradient = elastic;
     for j in 1..DOF {
-        gradient[j] += p.g * p.m3 * dot(k.tip.jacobian[j], k.up);
+        gradient[j] += dot(k.tip.jacobian[j], k.up) * (p.g * p.m3);
     }
-    gradient[1] += p.g * p.m2 * dot(k.elbow.jacobian[1], k.up);
-    gradient[3] += p.g * p.m2 * k.up[1];
+    gradient[1] += dot(k.elbow.jacobian[1], k.up) * (p.g * p.m2);
+    gradient[3] += k.up[1] * (p.g * p.m2);
     gradient
 }
 
@@ -304,22 +305,23 @@ pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Vec<
 /// Solves D q̈ = f with the joints marked `locked` held (q̈_i = 0); returns q̈
 /// and, for each locked joint, the torque the lock must supply (N·m).
 /// `None` when D is not positive definite (a diverged state).
-pub fn solve_accelerations(
-    mass_matrix: &[[f64; DOF]; DOF],
-    force: &[f64; DOF],
+pub fn solve_accelerations<T: Scalar>(
+    mass_matrix: &[[T; DOF]; DOF],
+    force: &[T; DOF],
     locked: [bool; 3],
-) -> Option<([f64; DOF], [f64; 3])> {
+) -> Option<([T; DOF], [T; 3])> {
+    let zero = T::zero();
     let mut qdd = *force;
     let solved = if locked.iter().any(|l| *l) {
         // Replace each locked row and column by the identity: q̈_i = 0 decouples.
         let mut d = *mass_matrix;
         for i in (0..3).filter(|&i| locked[i]) {
-            d[i] = [0.0; DOF];
+            d[i] = [zero; DOF];
             for row in d.iter_mut() {
-                row[i] = 0.0;
+                row[i] = zero;
             }
-            d[i][i] = 1.0;
-            qdd[i] = 0.0;
+            d[i][i] = T::one();
+            qdd[i] = zero;
         }
         solve_spd7_in_place(&d, &mut qdd)
     } else {
@@ -328,13 +330,57 @@ pub fn solve_accelerations(
     if !solved {
         return None;
     }
-    let mut lock_torque = [0.0; 3];
+    let mut lock_torque = [zero; 3];
     for i in (0..3).filter(|&i| locked[i]) {
-        lock_torque[i] = dot7(&mass_matrix[i], &qdd) - force[i];
+        lock_torque[i] = (0..DOF).map(|j| mass_matrix[i][j] * qdd[j]).sum::<T>() - force[i];
     }
     Some((qdd, lock_torque))
 }
 
-fn dot7(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// Which dissipative terms act (friction is the plant's business, §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Damping {
+    /// Joint viscous damping b θ̇ (Table 5.7).
+    pub viscous: bool,
+    /// Structural damping γ K_el δ̇ (eq 4.11).
+    pub structural: bool,
+}
+
+/// Generalised forces of eq 6.25 other than friction: [τ; 0] − C q̇ − ∂V/∂q − damping.
+#[inline]
+pub fn applied_forces<T: Scalar>(
+    model: &Model,
+    terms: &DynamicsTerms<T>,
+    qd: &[T; DOF],
+    joint_torque_n_m: &[T; 3],
+    damping: Damping,
+) -> [T; DOF] {
+    let mut force: [T; DOF] =
+        std::array::from_fn(|i| -terms.velocity_product[i] - terms.potential_gradient[i]);
+    for i in 0..3 {
+        force[i] += joint_torque_n_m[i];
+        if damping.viscous {
+            force[i] -= qd[i] * model.joints[i].viscous_damping_n_m_s_per_rad;
+        }
+    }
+    if damping.structural {
+        for r in 0..4 {
+            force[3 + r] -= terms.structural_damping[r];
+        }
+    }
+    force
+}
+
+/// q̈ of the smooth model (no joint friction) for given joint torques: what
+/// linearisation differentiates. `None` if D is not positive definite.
+pub fn forward_dynamics<T: Scalar>(
+    model: &Model,
+    q: &[T; DOF],
+    qd: &[T; DOF],
+    joint_torque_n_m: &[T; 3],
+    damping: Damping,
+) -> Option<[T; DOF]> {
+    let t = terms(model, q, qd);
+    let force = applied_forces(model, &t, qd, joint_torque_n_m, damping);
+    solve_accelerations(&t.mass_matrix, &force, [false; 3]).map(|(qdd, _)| qdd)
 }

@@ -9,7 +9,7 @@
 //! step, when it sticks. Mode changes happen only between integrator steps, so
 //! the right-hand side is smooth inside every step and nothing chatters.
 
-use crate::dynamics::{self, Matrix7, Vector7};
+use crate::dynamics::{self, Damping, Matrix7, Vector7};
 use crate::integrate::{DormandPrince, IntegrationError, Tolerances, rk4_step};
 use crate::kinematics::DOF;
 use crate::model::Model;
@@ -204,24 +204,20 @@ impl Plant {
         let q: [f64; DOF] = std::array::from_fn(|i| x[i]);
         let qd: [f64; DOF] = std::array::from_fn(|i| x[DOF + i]);
         let t = dynamics::terms(&self.model, &q, &qd);
-        let mut force: [f64; DOF] = std::array::from_fn(|i| -t.velocity_product[i] - t.potential_gradient[i]);
+        let damping = Damping {
+            viscous: self.options.viscous_damping,
+            structural: self.options.structural_damping,
+        };
+        let mut force = dynamics::applied_forces(&self.model, &t, &qd, torque, damping);
         let mut locked = [false; 3];
-        for i in 0..3 {
-            let joint = &self.model.joints[i];
-            force[i] += torque[i];
-            if self.options.viscous_damping {
-                force[i] -= joint.viscous_damping_n_m_s_per_rad * qd[i];
-            }
-            if self.options.joint_friction {
+        if self.options.joint_friction {
+            for i in 0..3 {
                 match joints[i] {
                     JointMotion::Stuck => locked[i] = true,
-                    JointMotion::Sliding { direction } => force[i] -= joint.coulomb_friction_n_m * direction,
+                    JointMotion::Sliding { direction } => {
+                        force[i] -= self.model.joints[i].coulomb_friction_n_m * direction
+                    }
                 }
-            }
-        }
-        if self.options.structural_damping {
-            for r in 0..4 {
-                force[3 + r] -= t.structural_damping[r];
             }
         }
         let Some((qdd, lock_torque)) = dynamics::solve_accelerations(&t.mass_matrix, &force, locked) else {

@@ -2,7 +2,10 @@
 //! for the simulator's hot path. nalgebra's generic `Cholesky` does the same
 //! job; this straight-line LDLᵀ took the `forward_dynamics` bench from 0.97 µs
 //! to under half of that (with the other changes of that commit) and is
-//! checked against nalgebra in the tests below.
+//! checked against nalgebra in the tests below. Generic over the scalar so
+//! dual numbers pass through it for exact linearisations.
+
+use crate::kinematics::Scalar;
 
 /// Subtracts Σ_k l[i][k]·w[k] over the listed k from `acc`.
 macro_rules! subtract_products {
@@ -16,15 +19,15 @@ macro_rules! subtract_products {
 macro_rules! ldl_column {
     ($a:ident, $l:ident, $diag:ident, $inv:ident, $j:literal, $before:tt, [$($i:literal)*]) => {{
         // w_k = L_jk d_k, shared by the whole column.
-        let mut w = [0.0; 7];
+        let mut w = [T::zero(); 7];
         ldl_column!(@weights w, $l, $diag, $j, $before);
         let mut d = $a[$j][$j];
         subtract_products!(d, $l, w, $j, $before);
-        if d.is_nan() || d <= 0.0 {
+        if d.re().is_nan() || d.re() <= 0.0 {
             return false;
         }
         $diag[$j] = d;
-        $inv[$j] = 1.0 / d;
+        $inv[$j] = d.recip();
         $(
                 let mut s = $a[$i][$j];
             subtract_products!(s, $l, w, $i, $before);
@@ -43,10 +46,10 @@ macro_rules! ldl_column {
 /// is not positive definite.
 // The unrolled first and last columns leave some temporaries unused.
 #[allow(unused_mut, unused_variables, unused_assignments)]
-pub fn solve_spd7_in_place(a: &[[f64; 7]; 7], b: &mut [f64; 7]) -> bool {
-    let mut l = [[0.0; 7]; 7];
-    let mut diag = [0.0; 7];
-    let mut inv = [0.0; 7];
+pub fn solve_spd7_in_place<T: Scalar>(a: &[[T; 7]; 7], b: &mut [T; 7]) -> bool {
+    let mut l = [[T::zero(); 7]; 7];
+    let mut diag = [T::zero(); 7];
+    let mut inv = [T::zero(); 7];
     ldl_column!(a, l, diag, inv, 0, [], [1 2 3 4 5 6]);
     ldl_column!(a, l, diag, inv, 1, [0], [2 3 4 5 6]);
     ldl_column!(a, l, diag, inv, 2, [0 1], [3 4 5 6]);
@@ -57,15 +60,18 @@ pub fn solve_spd7_in_place(a: &[[f64; 7]; 7], b: &mut [f64; 7]) -> bool {
     // L y = b, D z = y, Lᵀ x = z.
     for i in 1..7 {
         for k in 0..i {
-            b[i] -= l[i][k] * b[k];
+            let bk = b[k];
+            b[i] -= l[i][k] * bk;
         }
     }
     for i in 0..7 {
-        b[i] *= inv[i];
+        let scaled = b[i] * inv[i];
+        b[i] = scaled;
     }
     for i in (0..6).rev() {
         for k in i + 1..7 {
-            b[i] -= l[k][i] * b[k];
+            let bk = b[k];
+            b[i] -= l[k][i] * bk;
         }
     }
     true

@@ -124,7 +124,7 @@ fn gravity_torques_at_zero_deflection_match_eqs_7_5_and_7_6() {
     let p = model.params;
     let mut rng = StdRng::seed_from_u64(5);
     for _ in 0..100 {
-        let theta = [
+        let theta: [f64; 3] = [
             rng.random_range(-2.0..2.0),
             rng.random_range(-0.5..1.5),
             rng.random_range(-1.5..1.5),
