@@ -58,6 +58,7 @@ pub fn terms<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> DynamicsT
 /// γ K_el(θ3) δ̇: the elastic force law of [`deflection_rows`] applied to the
 /// deflection rates, with the rates' φ2 and moment from ∂φ2/∂δ (which does
 /// not depend on δ) and the moment identity M = K22 φ2 + K23ᵀ δ2.
+#[inline]
 fn structural_damping_from<T: Scalar>(model: &Model, qd: &[T; DOF], k: &ArmKinematics<T>) -> [T; 4] {
     let p = &model.params;
     let rates = [qd[3], qd[4], qd[5], qd[6]];
@@ -67,7 +68,9 @@ fn structural_damping_from<T: Scalar>(model: &Model, qd: &[T; DOF], k: &ArmKinem
         k.phi2_jacobian[5],
         k.phi2_jacobian[6],
     ];
-    let phi: V3<T> = std::array::from_fn(|a| (0..4).map(|j| d_phi[j][a] * rates[j]).sum());
+    let phi: V3<T> = std::array::from_fn(|a| {
+        d_phi[0][a] * rates[0] + d_phi[1][a] * rates[1] + d_phi[2][a] * rates[2] + d_phi[3][a] * rates[3]
+    });
     let moment = [
         phi[0] * p.k2_torsion,
         phi[1] * p.k2_rotation + rates[1] * p.k2_coupling,

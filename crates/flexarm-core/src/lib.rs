@@ -18,6 +18,7 @@ pub mod experiments;
 pub mod integrate;
 pub mod inverse_kinematics;
 pub mod kinematics;
+pub mod linearize;
 pub mod metrics;
 pub mod model;
 pub mod plant;

@@ -1,0 +1,233 @@
+//! Linearisation of the arm about an operating point (§4.5, §8.1, §8.3), with
+//! exact derivatives from dual numbers (num-dual) through the whole forward
+//! dynamics, Cholesky solve included.
+//!
+//! The state is x = [q̇; q] (velocities first, eq 6.27) and the input the three
+//! amplifier voltages (V): ẋ = A x + B u about the operating point. Joint
+//! friction is left out (it is not differentiable); damping and gravity can be
+//! switched off to reproduce tables computed without them (§7.4).
+
+use crate::dynamics::{self, Damping};
+use crate::kinematics::DOF;
+use crate::model::Model;
+use nalgebra::{DMatrix, SVector};
+use num_dual::{DualSVec64, jacobian};
+use thiserror::Error;
+
+/// Number of states, 2 × 7.
+pub const STATES: usize = 2 * DOF;
+/// Names of the states in order (velocities first).
+pub const STATE_NAMES: [&str; STATES] = [
+    "thd1", "thd2", "thd3", "d2yd", "d2zd", "d3yd", "d3zd", "th1", "th2", "th3", "d2y", "d2z", "d3y", "d3z",
+];
+
+/// Where to linearise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OperatingPoint {
+    /// At the given q (rad, m) with zero velocity, the joints' gravity torques
+    /// balanced by the input (the deflection rows may not be in equilibrium).
+    Configuration { q: [f64; DOF] },
+    /// At the joint angles (rad) with the links at their static deflection
+    /// under gravity: a true equilibrium.
+    StaticEquilibrium { theta: [f64; 3] },
+}
+
+/// Which terms the linear model keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LinearizeOptions {
+    pub gravity: bool,
+    pub damping: bool,
+    /// Hold the joints (θ̈ = 0): the joint-locked system whose poles are the
+    /// arm's zeros (§4.5) and whose modes the modal tests measured (§5.1.1).
+    pub joints_locked: bool,
+}
+
+impl Default for LinearizeOptions {
+    fn default() -> Self {
+        LinearizeOptions {
+            gravity: true,
+            damping: true,
+            joints_locked: false,
+        }
+    }
+}
+
+/// ẋ = A x + B u about `q0`, `u0` (x and u are deviations from them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearModel {
+    /// 14 × 14, states in the order of [`STATE_NAMES`].
+    pub a: DMatrix<f64>,
+    /// 14 × 3, input in volts.
+    pub b: DMatrix<f64>,
+    pub q0: [f64; DOF],
+    /// The input that holds the joints against gravity at q0 (V).
+    pub u0: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LinearizeError {
+    #[error("no static equilibrium at the given joint angles (singular deflection stiffness)")]
+    NoEquilibrium,
+    #[error("the mass matrix is not positive definite at the operating point")]
+    SingularMassMatrix,
+}
+
+/// Linearises `model` about `point`.
+pub fn linearize(
+    model: &Model,
+    point: OperatingPoint,
+    options: LinearizeOptions,
+) -> Result<LinearModel, LinearizeError> {
+    let mut model = model.clone();
+    if !options.gravity {
+        model.params.g = 0.0;
+    }
+    let q0 = match point {
+        OperatingPoint::Configuration { q } => q,
+        OperatingPoint::StaticEquilibrium { theta } => {
+            let d = dynamics::static_deflection(&model, &theta).ok_or(LinearizeError::NoEquilibrium)?;
+            [theta[0], theta[1], theta[2], d[0], d[1], d[2], d[3]]
+        }
+    };
+    let gravity = dynamics::potential_gradient(&model, &q0);
+    let u0: [f64; 3] = std::array::from_fn(|j| gravity[j] / model.joints[j].torque_constant_n_m_per_v);
+    let damping = Damping {
+        viscous: options.damping,
+        structural: options.damping,
+    };
+    let locked = [options.joints_locked; 3];
+
+    // Variables: x (14) then u (3), all as deviations.
+    let mut z0 = SVector::<f64, { STATES + 3 }>::zeros();
+    for i in 0..DOF {
+        z0[DOF + i] = q0[i];
+    }
+    for j in 0..3 {
+        z0[STATES + j] = u0[j];
+    }
+    let f = |z: SVector<DualSVec64<{ STATES + 3 }>, { STATES + 3 }>| {
+        let qd: [_; DOF] = std::array::from_fn(|i| z[i]);
+        let q: [_; DOF] = std::array::from_fn(|i| z[DOF + i]);
+        let torque: [_; 3] =
+            std::array::from_fn(|j| z[STATES + j] * model.joints[j].torque_constant_n_m_per_v);
+        let t = dynamics::terms(&model, &q, &qd);
+        let force = dynamics::applied_forces(&model, &t, &qd, &torque, damping);
+        let qdd = dynamics::solve_accelerations(&t.mass_matrix, &force, locked)
+            .map(|(qdd, _)| qdd)
+            .unwrap_or([DualSVec64::from(f64::NAN); DOF]);
+        SVector::<_, STATES>::from_fn(|i, _| if i < DOF { qdd[i] } else { qd[i - DOF] })
+    };
+    let (_, jac) = jacobian(f, &z0);
+    if jac.iter().any(|v| !v.is_finite()) {
+        return Err(LinearizeError::SingularMassMatrix);
+    }
+    let a = DMatrix::from_fn(STATES, STATES, |r, c| jac[(r, c)]);
+    let b = DMatrix::from_fn(STATES, 3, |r, c| jac[(r, STATES + c)]);
+    Ok(LinearModel { a, b, q0, u0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots;
+
+    /// The dual-number Jacobian equals central finite differences of the
+    /// forward dynamics (f64) at a configuration away from equilibrium.
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let model = robots::thesis();
+        let q0 = [0.3, 0.7, -0.5, 0.004, -0.002, 0.006, 0.001];
+        let lin = linearize(
+            &model,
+            OperatingPoint::Configuration { q: q0 },
+            LinearizeOptions::default(),
+        )
+        .unwrap();
+        let damping = Damping {
+            viscous: true,
+            structural: true,
+        };
+        let eval = |z: &[f64; STATES + 3]| -> [f64; STATES] {
+            let qd: [f64; DOF] = std::array::from_fn(|i| z[i]);
+            let q: [f64; DOF] = std::array::from_fn(|i| z[DOF + i]);
+            let torque: [f64; 3] =
+                std::array::from_fn(|j| z[STATES + j] * model.joints[j].torque_constant_n_m_per_v);
+            let qdd = dynamics::forward_dynamics(&model, &q, &qd, &torque, damping).unwrap();
+            std::array::from_fn(|i| if i < DOF { qdd[i] } else { qd[i - DOF] })
+        };
+        let mut z0 = [0.0; STATES + 3];
+        z0[DOF..STATES].copy_from_slice(&q0);
+        z0[STATES..].copy_from_slice(&lin.u0);
+        for col in 0..STATES + 3 {
+            let h = 1e-6;
+            let (mut zp, mut zm) = (z0, z0);
+            zp[col] += h;
+            zm[col] -= h;
+            let (fp, fm) = (eval(&zp), eval(&zm));
+            for row in 0..STATES {
+                let fd = (fp[row] - fm[row]) / (2.0 * h);
+                let exact = if col < STATES {
+                    lin.a[(row, col)]
+                } else {
+                    lin.b[(row, col - STATES)]
+                };
+                approx::assert_abs_diff_eq!(exact, fd, epsilon = 1e-5 * exact.abs().max(1.0));
+            }
+        }
+    }
+
+    /// Without damping, about an equilibrium, the locked arm is conservative:
+    /// its eigenvalues are ±jω with ω the locked natural frequencies computed
+    /// independently from the generalised symmetric eigenproblem.
+    #[test]
+    fn undamped_locked_poles_are_the_locked_natural_frequencies() {
+        let model = robots::thesis();
+        let theta = [0.2, 0.6, -0.9];
+        let options = LinearizeOptions {
+            damping: false,
+            joints_locked: true,
+            ..Default::default()
+        };
+        let lin = linearize(&model, OperatingPoint::StaticEquilibrium { theta }, options).unwrap();
+        // Deflection block of the locked system: states 3..7 and 10..14.
+        let idx = [3, 4, 5, 6, 10, 11, 12, 13];
+        let sub = DMatrix::from_fn(8, 8, |r, c| lin.a[(idx[r], idx[c])]);
+        let mut eig: Vec<_> = sub.complex_eigenvalues().iter().copied().collect();
+        eig.retain(|l| l.im > 0.0);
+        let mut w: Vec<f64> = eig.iter().map(|l| l.im).collect();
+        w.sort_by(f64::total_cmp);
+        let expected = dynamics::locked_natural_frequencies_rad_s(&model, &theta);
+        for (a, b) in w.iter().zip(&expected) {
+            approx::assert_relative_eq!(a, b, max_relative = 1e-9);
+        }
+        for l in &eig {
+            assert!(
+                l.re.abs() < 1e-9 * l.im,
+                "undamped pole off the imaginary axis: {l}"
+            );
+        }
+    }
+
+    /// The gravity-balancing input holds the joints: at the static equilibrium
+    /// ẋ(x0, u0) = 0, so u0 times K_T equals the joint gravity torques.
+    #[test]
+    fn balancing_input_matches_gravity_torques() {
+        let model = robots::thesis();
+        let theta = [0.0, 0.4, 0.3];
+        let lin = linearize(
+            &model,
+            OperatingPoint::StaticEquilibrium { theta },
+            LinearizeOptions::default(),
+        )
+        .unwrap();
+        let torque: [f64; 3] = std::array::from_fn(|j| lin.u0[j] * model.joints[j].torque_constant_n_m_per_v);
+        let damping = Damping {
+            viscous: true,
+            structural: true,
+        };
+        let qdd = dynamics::forward_dynamics(&model, &lin.q0, &[0.0; DOF], &torque, damping).unwrap();
+        for v in qdd {
+            approx::assert_abs_diff_eq!(v, 0.0, epsilon = 1e-9);
+        }
+    }
+}
