@@ -20,6 +20,7 @@ pub mod inverse_kinematics;
 pub mod kinematics;
 pub mod linearize;
 pub mod metrics;
+pub mod modal;
 pub mod model;
 pub mod plant;
 pub mod robot;

@@ -1,0 +1,171 @@
+//! Modal analysis of the linearised arm (§4.5, §5.1.3-5.1.4): natural
+//! frequencies, damping ratios and mode shapes of the unlocked system (the
+//! poles) or the joint-locked one (the zeros, and what the modal tests of
+//! Chapter 5 measured with the brakes on), each mode labelled by the plane it
+//! moves in and the link that deflects most.
+
+use crate::kinematics::DOF;
+use crate::linearize::{LinearModel, STATES};
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::Serialize;
+
+/// In the arm's vertical plane (the y deflections) or out of it (z); docs/conventions.md §1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Plane {
+    InPlane,
+    OutOfPlane,
+}
+
+/// The link whose tip deflects most in a mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Link {
+    Link2,
+    Link3,
+}
+
+/// One oscillatory mode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mode {
+    /// Undamped natural frequency |λ|/2π (Hz).
+    pub frequency_hz: f64,
+    /// ζ = −Re λ / |λ|.
+    pub damping_ratio: f64,
+    pub plane: Plane,
+    pub link: Link,
+    /// Magnitudes of the mode shape over q (largest deflection entry = 1;
+    /// joint entries in rad per metre of that deflection).
+    pub shape_magnitude: [f64; DOF],
+}
+
+/// The oscillatory modes of `lin` (poles with positive imaginary part), by
+/// ascending natural frequency. Real poles (rigid-body or unstable motion) and
+/// the zero poles of locked joints are not modes and are left out.
+pub fn modes(lin: &LinearModel) -> Vec<Mode> {
+    let a = &lin.a;
+    let eigenvalues = a.complex_eigenvalues();
+    let mut modes: Vec<Mode> = eigenvalues
+        .iter()
+        // Locked joints leave exact zero eigenvalues that rounding may split.
+        .filter(|l| l.norm() > 1e-6 && l.im > 1e-6 * l.norm())
+        .map(|&lambda| {
+            let v = eigenvector(a, lambda);
+            // Position part of the state [q̇; q].
+            let shape: [Complex<f64>; DOF] = std::array::from_fn(|i| v[DOF + i]);
+            let energy = |i: usize| shape[i].norm_sqr();
+            let plane = if energy(3) + energy(5) >= energy(4) + energy(6) {
+                Plane::InPlane
+            } else {
+                Plane::OutOfPlane
+            };
+            let link = if energy(3) + energy(4) >= energy(5) + energy(6) {
+                Link::Link2
+            } else {
+                Link::Link3
+            };
+            let largest = (3..DOF)
+                .map(|i| shape[i].norm())
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE);
+            Mode {
+                frequency_hz: lambda.norm() / std::f64::consts::TAU,
+                damping_ratio: -lambda.re / lambda.norm(),
+                plane,
+                link,
+                shape_magnitude: shape.map(|s| s.norm() / largest),
+            }
+        })
+        .collect();
+    modes.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
+    modes
+}
+
+/// Right eigenvector for a known eigenvalue by two steps of inverse iteration
+/// on (A − λ̃I), λ̃ a hair away from λ so the shifted matrix is invertible.
+fn eigenvector(a: &DMatrix<f64>, lambda: Complex<f64>) -> DVector<Complex<f64>> {
+    let n = a.nrows();
+    debug_assert_eq!(n, STATES);
+    let shift = lambda * Complex::new(1.0 + 1e-10, 1e-10);
+    let shifted = DMatrix::from_fn(n, n, |r, c| {
+        Complex::new(a[(r, c)], 0.0) - if r == c { shift } else { Complex::new(0.0, 0.0) }
+    });
+    let lu = shifted.lu();
+    let mut v = DVector::from_fn(n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.3));
+    for _ in 0..2 {
+        if let Some(next) = lu.solve(&v) {
+            let norm = next.norm();
+            v = next / Complex::new(norm, 0.0);
+        }
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics;
+    use crate::linearize::{LinearizeOptions, OperatingPoint, linearize};
+    use crate::robots;
+
+    fn locked(theta: [f64; 3], damping: bool) -> Vec<Mode> {
+        let options = LinearizeOptions {
+            damping,
+            joints_locked: true,
+            ..Default::default()
+        };
+        modes(
+            &linearize(
+                &robots::thesis(),
+                OperatingPoint::StaticEquilibrium { theta },
+                options,
+            )
+            .unwrap(),
+        )
+    }
+
+    /// The eigenvectors satisfy A v = λ v (residual), checked on the unlocked arm.
+    #[test]
+    fn eigenvectors_are_eigenvectors() {
+        let lin = linearize(
+            &robots::thesis(),
+            OperatingPoint::StaticEquilibrium {
+                theta: [0.0, 0.7, -0.7],
+            },
+            LinearizeOptions::default(),
+        )
+        .unwrap();
+        for lambda in lin.a.complex_eigenvalues().iter().filter(|l| l.im > 1.0) {
+            let v = eigenvector(&lin.a, *lambda);
+            let av = lin.a.map(|x| Complex::new(x, 0.0)) * &v;
+            let residual = (av - v.map(|x| x * lambda)).norm() / lambda.norm();
+            assert!(residual < 1e-8, "residual {residual} at {lambda}");
+        }
+    }
+
+    /// Straight horizontal arm: the first locked pair are the two bending
+    /// directions at the same frequency, one in each plane; their frequency is
+    /// the generalised eigenvalue computed independently.
+    #[test]
+    fn straight_arm_locked_modes_come_in_plane_pairs() {
+        let m = locked([0.0; 3], false);
+        assert_eq!(m.len(), 4);
+        let w = dynamics::locked_natural_frequencies_rad_s(&robots::thesis(), &[0.0; 3]);
+        for (mode, w) in m.iter().zip(&w) {
+            approx::assert_relative_eq!(mode.frequency_hz * std::f64::consts::TAU, w, max_relative = 1e-9);
+            assert!(mode.damping_ratio.abs() < 1e-9);
+        }
+        assert_ne!(m[0].plane, m[1].plane);
+        assert_ne!(m[2].plane, m[3].plane);
+        // The first pair moves both masses together, the tip most (§5.1.3).
+        assert_eq!(m[0].link, Link::Link3);
+    }
+
+    /// With structural damping the first locked mode has the robot file's ratio
+    /// (γ was chosen for it at this configuration, docs/conventions.md §6).
+    #[test]
+    fn first_locked_mode_has_the_specified_damping() {
+        let m = locked([0.0; 3], true);
+        approx::assert_relative_eq!(m[0].damping_ratio, 0.01, max_relative = 1e-3);
+    }
+}
