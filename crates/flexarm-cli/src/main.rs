@@ -2,6 +2,7 @@
 //! it parses arguments, loads robot files, runs the library and writes files.
 
 mod dynamics_cmd;
+mod linear_cmd;
 mod output;
 mod plots;
 mod progress;
@@ -31,6 +32,10 @@ enum Command {
     Dynamics(dynamics_cmd::Args),
     /// List the embedded robots or print one as a robot file.
     Robot(robot_cmd::Args),
+    /// The arm linearised about its static equilibrium: A, B with x = [q̇; q].
+    Linearize(linear_cmd::LinearizeArgs),
+    /// Natural frequencies, damping and mode shapes, unlocked or joint-locked.
+    Modal(linear_cmd::ModalArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -39,6 +44,8 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Dynamics(args) => dynamics_cmd::run(&args),
         Command::Robot(args) => robot_cmd::run(&args),
+        Command::Linearize(args) => linear_cmd::run_linearize(&args),
+        Command::Modal(args) => linear_cmd::run_modal(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

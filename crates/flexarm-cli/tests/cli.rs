@@ -112,3 +112,30 @@ fn nonsense_arguments_are_refused() {
     let out = flexarm(&["dynamics", "--q", "0,0,0"]);
     assert!(!out.status.success());
 }
+
+/// `linearize --json`: 14 states velocities first; the locked modal frequencies
+/// of the straight arm come in in-plane/out-of-plane pairs, ascending.
+#[test]
+fn linearize_and_modal_json() {
+    let out = flexarm(&["linearize", "--at", "0,40,-40", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["state"][0], "thd1");
+    assert_eq!(v["state"][7], "th1");
+    let a: Vec<Vec<f64>> = serde_json::from_value(v["a"].clone()).unwrap();
+    assert_eq!((a.len(), a[0].len()), (14, 14));
+    // The lower half is q̇ = q̇: rows 7.. are [I 0].
+    for r in 7..14 {
+        for c in 0..14 {
+            assert_eq!(a[r][c], if c == r - 7 { 1.0 } else { 0.0 });
+        }
+    }
+    let out = flexarm(&["modal", "--at", "0,0,0", "--locked", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f: Vec<f64> = serde_json::from_value(v["frequencies_hz"].clone()).unwrap();
+    assert_eq!(f.len(), 4);
+    assert!(f.windows(2).all(|w| w[0] <= w[1]));
+    assert_ne!(v["modes"][0]["plane"], v["modes"][1]["plane"]);
+    let out = flexarm(&["modal", "--at", "0,0"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--at needs three joint angles"));
+}

@@ -1,0 +1,149 @@
+//! `flexarm linearize` and `flexarm modal`: the arm linearised about its static
+//! equilibrium at given joint angles (docs/conventions.md §8: x = [q̇; q], volts in).
+
+use crate::robot_arg;
+use flexarm_core::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
+use flexarm_core::modal;
+
+/// Where and how to linearise; shared by the linear-analysis commands.
+#[derive(clap::Args)]
+pub struct LinearArgs {
+    /// Embedded robot name or robot TOML file.
+    #[arg(long, default_value = "thesis")]
+    robot: String,
+    /// Joint angles θ1,θ2,θ3 in degrees (model convention); the links sit at
+    /// their static deflection there.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    at: Vec<f64>,
+    /// Leave gravity out (as the thesis' Chapter 7-8 design models do, §7.4).
+    #[arg(long)]
+    no_gravity: bool,
+    /// Leave joint viscous and structural damping out.
+    #[arg(long)]
+    no_damping: bool,
+    /// Hold the joints: the joint-locked system (the zeros of §4.5).
+    #[arg(long)]
+    locked: bool,
+}
+
+impl LinearArgs {
+    pub fn linear_model(&self) -> anyhow::Result<LinearModel> {
+        anyhow::ensure!(
+            self.at.len() == 3 && self.at.iter().all(|v| v.is_finite()),
+            "--at needs three joint angles in degrees, e.g. --at 0,40,-40"
+        );
+        let robot = robot_arg::load(&self.robot)?;
+        let theta = [
+            self.at[0].to_radians(),
+            self.at[1].to_radians(),
+            self.at[2].to_radians(),
+        ];
+        let options = LinearizeOptions {
+            gravity: !self.no_gravity,
+            damping: !self.no_damping,
+            joints_locked: self.locked,
+        };
+        Ok(linearize::linearize(
+            &robot.model,
+            OperatingPoint::StaticEquilibrium { theta },
+            options,
+        )?)
+    }
+}
+
+#[derive(clap::Args)]
+pub struct LinearizeArgs {
+    #[command(flatten)]
+    linear: LinearArgs,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
+    let lin = args.linear.linear_model()?;
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|r| m.row(r).iter().copied().collect())
+            .collect()
+    };
+    if args.json {
+        let out = serde_json::json!({
+            "a": rows(&lin.a),
+            "b": rows(&lin.b),
+            "state": STATE_NAMES,
+            "q0": lin.q0,
+            "u0_v": lin.u0,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "ẋ = A x + B u about q0 = {:?}, u0 = {:?} V; x = [q̇; q]\n",
+        lin.q0, lin.u0
+    );
+    println!(
+        "{:>6}{}",
+        "",
+        STATE_NAMES.iter().map(|s| format!("{s:>11}")).collect::<String>()
+    );
+    for (r, name) in STATE_NAMES.iter().enumerate() {
+        let a: String = lin.a.row(r).iter().map(|v| format!("{v:>11.3e}")).collect();
+        println!("{name:>6}{a}");
+    }
+    println!("\nB (per volt: u1, u2, u3):");
+    for (r, name) in STATE_NAMES.iter().enumerate() {
+        let b: String = lin.b.row(r).iter().map(|v| format!("{v:>11.3e}")).collect();
+        println!("{name:>6}{b}");
+    }
+    Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct ModalArgs {
+    #[command(flatten)]
+    linear: LinearArgs,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
+    let modes = modal::modes(&args.linear.linear_model()?);
+    if args.json {
+        let out = serde_json::json!({
+            "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
+            "damping": modes.iter().map(|m| m.damping_ratio).collect::<Vec<_>>(),
+            "modes": modes,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    let kind = if args.linear.locked {
+        "joint-locked"
+    } else {
+        "unlocked"
+    };
+    println!("{kind} modes at θ = {:?} deg", args.linear.at);
+    println!(
+        "{:>4}{:>14}{:>12}{:>15}{:>8}",
+        "mode", "frequency Hz", "damping %", "plane", "link"
+    );
+    for (i, m) in modes.iter().enumerate() {
+        let plane = match m.plane {
+            modal::Plane::InPlane => "in-plane",
+            modal::Plane::OutOfPlane => "out-of-plane",
+        };
+        let link = match m.link {
+            modal::Link::Link2 => "2",
+            modal::Link::Link3 => "3",
+        };
+        println!(
+            "{:>4}{:>14.4}{:>12.3}{plane:>15}{link:>8}",
+            i + 1,
+            m.frequency_hz,
+            100.0 * m.damping_ratio
+        );
+    }
+    Ok(())
+}
