@@ -37,23 +37,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "tip_position": tip,
             "elbow_position": elbow,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
-    println!(
+    outln!(
         "robot {:?}, q = {q:?}, q̇ = {qd:?}\n\nmass matrix D(q):",
         robot.spec.name
     );
     for row in terms.mass_matrix {
-        println!("  {}", row.map(|v| format!("{v:>12.5}")).join(""));
+        outln!("  {}", row.map(|v| format!("{v:>12.5}")).join(""));
     }
     let line = |name: &str, v: &[f64]| {
-        println!(
+        outln!(
             "{name:<28}{}",
             v.iter().map(|x| format!("{x:>12.5}")).collect::<String>()
         )
     };
-    println!();
+    outln!();
     line("C(q, q̇) q̇:", &terms.velocity_product);
     line("∂V/∂q = G(q) + K q:", &terms.potential_gradient);
     line("elbow position (m):", &elbow);

@@ -75,26 +75,27 @@ pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
             "q0": lin.q0,
             "u0_v": lin.u0,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
-    println!(
+    outln!(
         "ẋ = A x + B u about q0 = {:?}, u0 = {:?} V; x = [q̇; q]\n",
-        lin.q0, lin.u0
+        lin.q0,
+        lin.u0
     );
-    println!(
+    outln!(
         "{:>6}{}",
         "",
         STATE_NAMES.iter().map(|s| format!("{s:>11}")).collect::<String>()
     );
     for (r, name) in STATE_NAMES.iter().enumerate() {
         let a: String = lin.a.row(r).iter().map(|v| format!("{v:>11.3e}")).collect();
-        println!("{name:>6}{a}");
+        outln!("{name:>6}{a}");
     }
-    println!("\nB (per volt: u1, u2, u3):");
+    outln!("\nB (per volt: u1, u2, u3):");
     for (r, name) in STATE_NAMES.iter().enumerate() {
         let b: String = lin.b.row(r).iter().map(|v| format!("{v:>11.3e}")).collect();
-        println!("{name:>6}{b}");
+        outln!("{name:>6}{b}");
     }
     Ok(())
 }
@@ -116,7 +117,7 @@ pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             "damping": modes.iter().map(|m| m.damping_ratio).collect::<Vec<_>>(),
             "modes": modes,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
     let kind = if args.linear.locked {
@@ -124,10 +125,14 @@ pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
     } else {
         "unlocked"
     };
-    println!("{kind} modes at θ = {:?} deg", args.linear.at);
-    println!(
+    outln!("{kind} modes at θ = {:?} deg", args.linear.at);
+    outln!(
         "{:>4}{:>14}{:>12}{:>15}{:>8}",
-        "mode", "frequency Hz", "damping %", "plane", "link"
+        "mode",
+        "frequency Hz",
+        "damping %",
+        "plane",
+        "link"
     );
     for (i, m) in modes.iter().enumerate() {
         let plane = match m.plane {
@@ -138,7 +143,7 @@ pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             modal::Link::Link2 => "2",
             modal::Link::Link3 => "3",
         };
-        println!(
+        outln!(
             "{:>4}{:>14.4}{:>12.3}{plane:>15}{link:>8}",
             i + 1,
             m.frequency_hz,

@@ -1,6 +1,16 @@
 //! `flexarm`: the command-line front end. A thin adapter over flexarm-core:
 //! it parses arguments, loads robot files, runs the library and writes files.
 
+/// `print!`/`println!` that end the program quietly when stdout is closed
+/// (output piped into `head`), instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::stdout::write(format_args!($($arg)*)) };
+}
+macro_rules! outln {
+    () => { out!("\n") };
+    ($($arg:tt)*) => { out!("{}\n", format_args!($($arg)*)) };
+}
+
 mod dynamics_cmd;
 mod linear_cmd;
 mod output;
@@ -9,6 +19,7 @@ mod progress;
 mod robot_arg;
 mod robot_cmd;
 mod simulate;
+mod stdout;
 
 use clap::{Parser, Subcommand};
 

@@ -19,12 +19,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 Some(t) => t,
                 None => robot_arg::load(name)?.spec.to_toml_string(),
             };
-            print!("{text}");
+            out!("{text}");
         }
         None => {
             for name in robots::names() {
                 let spec = robots::embedded_spec(name).expect("listed")?;
-                println!("{name:<20}{}", spec.description);
+                outln!("{name:<20}{}", spec.description);
             }
         }
     }

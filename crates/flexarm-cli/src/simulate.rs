@@ -133,7 +133,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         robot.spec.name,
         experiment.duration()
     );
-    print!(
+    out!(
         "{}",
         measures_table(
             &title,
@@ -162,9 +162,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         Ok(())
     })?;
-    println!("\nwrote {}, {}", csv_path.display(), summary_path.display());
+    outln!("\nwrote {}, {}", csv_path.display(), summary_path.display());
     for p in plot_paths {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     Ok(())
 }
