@@ -5,7 +5,8 @@
 //! moves in and the link that deflects most.
 
 use crate::kinematics::DOF;
-use crate::linearize::{LinearModel, STATES};
+use crate::linearize::{LinearModel, LinearizeError, LinearizeOptions, OperatingPoint, STATES, linearize};
+use crate::model::Model;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 
@@ -79,6 +80,56 @@ pub fn modes(lin: &LinearModel) -> Vec<Mode> {
         .collect();
     modes.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
     modes
+}
+
+/// The modes at one configuration of a map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MapPoint {
+    pub shoulder_rad: f64,
+    pub elbow_rad: f64,
+    /// All oscillatory modes there, ascending (the dominant four come first).
+    pub modes: Vec<Mode>,
+}
+
+/// Modes over a grid of shoulder × elbow angles (the analogue of Figures
+/// 5.10-5.12), about the static equilibrium at each point, base angle 0 (it
+/// changes nothing, §5.1.4). Points are spread over the available cores;
+/// the result is in row-major order (shoulder outer, elbow inner).
+pub fn modal_map(
+    model: &Model,
+    shoulder_rad: &[f64],
+    elbow_rad: &[f64],
+    options: LinearizeOptions,
+) -> Result<Vec<MapPoint>, LinearizeError> {
+    let grid: Vec<(f64, f64)> = shoulder_rad
+        .iter()
+        .flat_map(|&s| elbow_rad.iter().map(move |&e| (s, e)))
+        .collect();
+    let point = |&(shoulder, elbow): &(f64, f64)| {
+        let at = OperatingPoint::StaticEquilibrium {
+            theta: [0.0, shoulder, elbow],
+        };
+        linearize(model, at, options).map(|lin| MapPoint {
+            shoulder_rad: shoulder,
+            elbow_rad: elbow,
+            modes: modes(&lin),
+        })
+    };
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(grid.len().max(1));
+    let chunk = grid.len().div_ceil(workers).max(1);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = grid
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || part.iter().map(point).collect::<Result<Vec<_>, _>>()))
+            .collect();
+        let mut out = Vec::with_capacity(grid.len());
+        for h in handles {
+            out.extend(h.join().expect("modal map worker panicked")?);
+        }
+        Ok(out)
+    })
 }
 
 /// Right eigenvector for a known eigenvalue by two steps of inverse iteration
@@ -159,6 +210,39 @@ mod tests {
         assert_ne!(m[2].plane, m[3].plane);
         // The first pair moves both masses together, the tip most (§5.1.3).
         assert_eq!(m[0].link, Link::Link3);
+    }
+
+    /// §5.1.4: the vertical (in-plane) locked frequencies depend on the elbow
+    /// angle alone, not on the shoulder's; checked across the map.
+    #[test]
+    fn in_plane_locked_frequencies_depend_on_the_elbow_only() {
+        let model = robots::thesis();
+        let options = LinearizeOptions {
+            gravity: false,
+            damping: false,
+            joints_locked: true,
+        };
+        let shoulder = [-0.4, 0.3, 1.2];
+        let elbow = [-1.2, -0.4, 0.5, 1.3];
+        let map = modal_map(&model, &shoulder, &elbow, options).unwrap();
+        assert_eq!(map.len(), 12);
+        for (e_index, _) in elbow.iter().enumerate() {
+            let in_plane = |s_index: usize| -> Vec<f64> {
+                map[s_index * elbow.len() + e_index]
+                    .modes
+                    .iter()
+                    .filter(|m| m.plane == Plane::InPlane)
+                    .map(|m| m.frequency_hz)
+                    .collect()
+            };
+            let reference = in_plane(0);
+            assert_eq!(reference.len(), 2);
+            for s_index in 1..shoulder.len() {
+                for (a, b) in in_plane(s_index).iter().zip(&reference) {
+                    approx::assert_relative_eq!(a, b, max_relative = 1e-9);
+                }
+            }
+        }
     }
 
     /// With structural damping the first locked mode has the robot file's ratio
