@@ -1,5 +1,6 @@
 //! Speed of the model and the simulator (medians go in the issue notes).
 
+use flexarm_core::dynamics::{self, Damping};
 use flexarm_core::experiments::{self, ControllerChoice, Experiment, StandardTest};
 use flexarm_core::plant::{Integrator, JointMotion, Plant, PlantOptions, PlantState};
 use flexarm_core::robots;
@@ -15,9 +16,26 @@ fn moving_state(plant: &Plant) -> PlantState {
     state
 }
 
-/// q̈ from q, q̇ and the input voltages: kinematics, D, C q̇, ∂V/∂q, damping, Cholesky solve.
+/// q̈ from q, q̇ and the joint torques (eq 6.25 with joint and structural
+/// damping): kinematics, D, C q̇, ∂V/∂q, the 7×7 solve.
 #[divan::bench(sample_count = 200, sample_size = 1000)]
 fn forward_dynamics(bencher: divan::Bencher) {
+    let model = robots::thesis();
+    let q = [0.3, 0.8, -0.6, 0.01, -0.005, 0.012, 0.003];
+    let qd = [0.4, -0.3, 0.5, 0.01, -0.02, 0.03, 0.01];
+    let damping = Damping {
+        viscous: true,
+        structural: true,
+    };
+    bencher.bench(|| {
+        dynamics::forward_dynamics(&model, divan::black_box(&q), &qd, &[20.0, 50.0, 10.0], damping)
+    });
+}
+
+/// The simulated arm's right-hand side: the above plus amplifier saturation and
+/// the stick-slip friction modes.
+#[divan::bench(sample_count = 200, sample_size = 1000)]
+fn plant_right_hand_side(bencher: divan::Bencher) {
     let plant = Plant::new(robots::thesis(), Integrator::default(), PlantOptions::default());
     let state = moving_state(&plant);
     bencher.bench(|| plant.accelerations(divan::black_box(&state), divan::black_box(&[0.5, 1.0, 0.3])));
