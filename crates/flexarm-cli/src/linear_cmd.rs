@@ -7,7 +7,7 @@ use flexarm_core::modal;
 
 /// Where and how to linearise; shared by the linear-analysis commands.
 #[derive(clap::Args)]
-pub struct LinearArgs {
+pub struct PointArgs {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
@@ -21,33 +21,57 @@ pub struct LinearArgs {
     /// Leave joint viscous and structural damping out.
     #[arg(long)]
     no_damping: bool,
+}
+
+impl PointArgs {
+    /// The joint angles in radians.
+    pub fn theta(&self) -> anyhow::Result<[f64; 3]> {
+        anyhow::ensure!(
+            self.at.len() == 3 && self.at.iter().all(|v| v.is_finite()),
+            "--at needs three joint angles in degrees, e.g. --at 0,40,-40"
+        );
+        Ok([
+            self.at[0].to_radians(),
+            self.at[1].to_radians(),
+            self.at[2].to_radians(),
+        ])
+    }
+
+    pub fn model(&self) -> anyhow::Result<flexarm_core::Model> {
+        Ok(robot_arg::load(&self.robot)?.model)
+    }
+
+    pub fn options(&self, joints_locked: bool) -> LinearizeOptions {
+        LinearizeOptions {
+            gravity: !self.no_gravity,
+            damping: !self.no_damping,
+            joints_locked,
+        }
+    }
+
+    pub fn linear_model(&self, joints_locked: bool) -> anyhow::Result<LinearModel> {
+        let at = OperatingPoint::StaticEquilibrium { theta: self.theta()? };
+        Ok(linearize::linearize(
+            &self.model()?,
+            at,
+            self.options(joints_locked),
+        )?)
+    }
+}
+
+/// Where to linearise, and whether to hold the joints.
+#[derive(clap::Args)]
+pub struct LinearArgs {
+    #[command(flatten)]
+    point: PointArgs,
     /// Hold the joints: the joint-locked system (the zeros of §4.5).
     #[arg(long)]
     locked: bool,
 }
 
 impl LinearArgs {
-    pub fn linear_model(&self) -> anyhow::Result<LinearModel> {
-        anyhow::ensure!(
-            self.at.len() == 3 && self.at.iter().all(|v| v.is_finite()),
-            "--at needs three joint angles in degrees, e.g. --at 0,40,-40"
-        );
-        let robot = robot_arg::load(&self.robot)?;
-        let theta = [
-            self.at[0].to_radians(),
-            self.at[1].to_radians(),
-            self.at[2].to_radians(),
-        ];
-        let options = LinearizeOptions {
-            gravity: !self.no_gravity,
-            damping: !self.no_damping,
-            joints_locked: self.locked,
-        };
-        Ok(linearize::linearize(
-            &robot.model,
-            OperatingPoint::StaticEquilibrium { theta },
-            options,
-        )?)
+    fn linear_model(&self) -> anyhow::Result<LinearModel> {
+        self.point.linear_model(self.locked)
     }
 }
 
@@ -125,7 +149,7 @@ pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
     } else {
         "unlocked"
     };
-    outln!("{kind} modes at θ = {:?} deg", args.linear.at);
+    outln!("{kind} modes at θ = {:?} deg", args.linear.point.at);
     outln!(
         "{:>4}{:>14}{:>12}{:>15}{:>8}",
         "mode",

@@ -11,8 +11,10 @@ macro_rules! outln {
     ($($arg:tt)*) => { out!("{}\n", format_args!($($arg)*)) };
 }
 
+mod design_cmd;
 mod dynamics_cmd;
 mod linear_cmd;
+mod maps_cmd;
 mod output;
 mod plots;
 mod progress;
@@ -47,6 +49,16 @@ enum Command {
     Linearize(linear_cmd::LinearizeArgs),
     /// Natural frequencies, damping and mode shapes, unlocked or joint-locked.
     Modal(linear_cmd::ModalArgs),
+    /// LQR of §8.3 at a configuration (eq 8.8-8.9 weights), continuous or discrete.
+    Lqr(design_cmd::LqrArgs),
+    /// Closed-loop poles under PD (with its filters), high-gain PD or LQR.
+    Poles(design_cmd::PolesArgs),
+    /// Controllability (PBH): which modes the joint torques cannot move.
+    Ctrb(design_cmd::CtrbArgs),
+    /// The dominant modes over a shoulder × elbow grid, as CSV and SVG.
+    ModalMap(maps_cmd::ModalMapArgs),
+    /// Frequency response from a joint's voltage to a joint angle or tip acceleration.
+    Frf(maps_cmd::FrfArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -57,6 +69,11 @@ fn main() -> std::process::ExitCode {
         Command::Robot(args) => robot_cmd::run(&args),
         Command::Linearize(args) => linear_cmd::run_linearize(&args),
         Command::Modal(args) => linear_cmd::run_modal(&args),
+        Command::Lqr(args) => design_cmd::run_lqr(&args),
+        Command::Poles(args) => design_cmd::run_poles(&args),
+        Command::Ctrb(args) => design_cmd::run_ctrb(&args),
+        Command::ModalMap(args) => maps_cmd::run_modal_map(&args),
+        Command::Frf(args) => maps_cmd::run_frf(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

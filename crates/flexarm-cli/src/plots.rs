@@ -1,141 +1,130 @@
-//! SVG plots of a simulation run: joint tracking, link deflections and
-//! amplifier voltages against time, one file per figure.
+//! SVG figures of x–y curves in stacked panels, on linear or logarithmic x
+//! axes, and on top of them the figures of a simulation run: joint tracking,
+//! link deflections and amplifier voltages against time.
 
 use anyhow::{Context, bail};
 use flexarm_core::sim::{LogRow, RunLog};
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::fs;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// Size of every figure in pixels.
-const SIZE: (u32, u32) = (900, 700);
 const FONT: &str = "sans-serif";
 const JOINTS: [&str; 3] = ["base", "shoulder", "elbow"];
 const DEG: f64 = 180.0 / std::f64::consts::PI;
-const DARK_BLUE: RGBColor = RGBColor(31, 119, 180);
-const GREY: RGBColor = RGBColor(110, 110, 110);
-const DARK_RED: RGBColor = RGBColor(214, 39, 40);
-const DARK_GREEN: RGBColor = RGBColor(44, 140, 44);
+/// Caption, y axis and series-name prefix of the panels of `deflections.svg`.
+const DEFLECTIONS: [(&str, &str, &str); 3] = [
+    ("(a) upper-arm (link 2) tip deflection", "deflection (mm)", "δ2 "),
+    ("(b) forearm (link 3) tip deflection", "deflection (mm)", "δ3 "),
+    ("(c) end-point vibration", "vibration (mm)", ""),
+];
+/// Series colours (0xRRGGBB) by index within a panel, repeating after eight.
+const PALETTE: [u32; 8] = [
+    0x1f77b4, 0xd62728, 0x2ca02c, 0xff7f0e, 0x9467bd, 0x8c564b, 0xe377c2, 0x6e6e6e,
+];
 
-/// One named curve of a panel; `value` extracts its y value (SI units) from a row.
-struct Series {
-    name: String,
-    color: RGBColor,
-    dashed: bool,
-    value: Box<dyn Fn(&LogRow) -> f64>,
+/// One named curve of a panel, drawn solid or dashed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct XySeries {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub dashed: bool,
 }
 
-fn series(name: String, color: RGBColor, dashed: bool, value: impl Fn(&LogRow) -> f64 + 'static) -> Series {
-    let value = Box::new(value);
-    Series {
-        name,
-        color,
-        dashed,
-        value,
-    }
-}
-
-/// One panel of a figure: caption, y-axis description with its unit, the
-/// factor from SI to that unit, and the curves.
-struct Panel {
-    caption: String,
-    y_desc: &'static str,
-    scale: f64,
-    series: Vec<Series>,
+/// One panel of a figure: caption, axis descriptions (with units), whether
+/// the x axis is logarithmic, and the curves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct XyPanel {
+    pub caption: String,
+    pub x_desc: String,
+    pub y_desc: String,
+    pub log_x: bool,
+    pub series: Vec<XySeries>,
 }
 
 /// Writes `joints.svg`, `deflections.svg` and `voltages.svg` into `dir` and
-/// returns their paths in that order. Each file is written under a temporary
-/// name and renamed into place once complete. An empty log is an error.
+/// returns their paths in that order; an empty log is an error. They show
+/// the true (solid) and desired (dashed) joint angles; the tip deflections of
+/// links 2 and 3 in their frames and the end-point vibration (tip displacement
+/// minus its static value), y in the arm's vertical plane and z out of it;
+/// and the amplifier voltages (after saturation), all against time.
 pub fn write_run_plots(log: &RunLog, dir: &Path, title: &str) -> anyhow::Result<Vec<PathBuf>> {
     if log.rows.is_empty() {
         bail!("cannot plot run of {:?}: the log has no rows", log.controller);
     }
-    let figures = [
-        ("joints.svg", "Joint angles, desired vs actual", joint_panels()),
-        (
-            "deflections.svg",
-            "Link deflections and vibration",
-            deflection_panels(),
-        ),
-        ("voltages.svg", "Amplifier voltages", voltage_panels()),
+    let tracking = [("actual".to_string(), false), ("desired".to_string(), true)];
+    let joints = (0..3).map(|j| {
+        let caption = format!("{} joint θ{}", JOINTS[j], j + 1);
+        let angle = |r: &LogRow, s: usize| DEG * [r.joint_angles_rad, r.reference_rad][s][j];
+        time_panel(log, caption, "angle (deg)", &tracking, angle)
+    });
+    let deflections = (0..3).map(|k| {
+        let (caption, y_desc, prefix) = DEFLECTIONS[k];
+        let names = ["y (vertical plane)", "z (out of plane)"].map(|a| (format!("{prefix}{a}"), false));
+        let tip = |r: &LogRow, s: usize| {
+            let ([a, b, c, d], [y, z]) = (r.deflections_m, r.tip_vibration_m);
+            1e3 * [a, b, c, d, y, z][2 * k + s]
+        };
+        time_panel(log, caption.into(), y_desc, &names, tip)
+    });
+    let voltages = (0..3).map(|j| {
+        let names = [(format!("u{}", j + 1), false)];
+        let caption = format!("{} amplifier", JOINTS[j]);
+        time_panel(log, caption, "voltage (V)", &names, |r, _| r.voltages_v[j])
+    });
+    let panels: [Vec<_>; 3] = [joints.collect(), deflections.collect(), voltages.collect()];
+    let headings = [
+        ("joints", "Joint angles, desired vs actual"),
+        ("deflections", "Link deflections and vibration"),
+        ("voltages", "Amplifier voltages"),
     ];
-    let figure = |(file, heading, panels): (&str, &str, Vec<Panel>)| {
-        write_figure(log, &dir.join(file), &format!("{heading}: {title}"), &panels)
+    let write = |((file, heading), panels): ((&str, &str), Vec<XyPanel>)| {
+        let path = dir.join(format!("{file}.svg"));
+        write_xy_figure(&path, &format!("{heading}: {title}"), &panels)
     };
-    figures.into_iter().map(figure).collect()
+    headings.into_iter().zip(panels).map(write).collect()
 }
 
-/// `joints.svg`: for base θ1, shoulder θ2 and elbow θ3, the desired angle
-/// (dashed grey) and the true angle (solid blue) in degrees against time.
-fn joint_panels() -> Vec<Panel> {
-    let panel = |j: usize| Panel {
-        caption: format!("{} joint θ{}", JOINTS[j], j + 1),
-        y_desc: "angle (deg)",
-        scale: DEG,
-        series: vec![
-            series("desired".into(), GREY, true, move |r| r.reference_rad[j]),
-            series("actual".into(), DARK_BLUE, false, move |r| r.joint_angles_rad[j]),
-        ],
-    };
-    (0..3).map(panel).collect()
-}
-
-/// Link-tip deflections δ2y, δ2z, δ3y, δ3z, then end-point vibration y, z (m).
-fn tip_values(r: &LogRow) -> [f64; 6] {
-    let ([a, b, c, d], [y, z]) = (r.deflections_m, r.tip_vibration_m);
-    [a, b, c, d, y, z]
-}
-
-/// `deflections.svg`: tip deflections of the upper arm (link 2) and of the
-/// forearm (link 3) in their link frames, then the end-point vibration (tip
-/// displacement minus its static value), all in mm against time; y lies in
-/// the arm's vertical plane, z out of it.
-fn deflection_panels() -> Vec<Panel> {
-    let panels = [
-        ("(a) upper-arm (link 2) tip deflection", "deflection (mm)", "δ2 "),
-        ("(b) forearm (link 3) tip deflection", "deflection (mm)", "δ3 "),
-        ("(c) end-point vibration", "vibration (mm)", ""),
-    ];
-    let axes = [("y (vertical plane)", DARK_BLUE), ("z (out of plane)", DARK_RED)];
-    let panel = |(k, (caption, y_desc, prefix)): (usize, (&str, _, &str))| Panel {
-        caption: caption.into(),
+/// A panel of `log` against time whose series `s` is named `names[s].0`,
+/// dashed if `names[s].1`, and has the value `y(row, s)` in display units.
+fn time_panel(
+    log: &RunLog,
+    caption: String,
+    y_desc: &str,
+    names: &[(String, bool)],
+    y: impl Fn(&LogRow, usize) -> f64,
+) -> XyPanel {
+    let series = names.iter().cloned().enumerate().map(|(s, (name, dashed))| {
+        let points = log.rows.iter().map(|r| (r.time_s, y(r, s))).collect();
+        XySeries { name, points, dashed }
+    });
+    let (x_desc, y_desc, series) = ("time (s)".into(), y_desc.into(), series.collect());
+    XyPanel {
+        caption,
+        x_desc,
         y_desc,
-        scale: 1e3,
-        series: (0..2)
-            .map(|a| {
-                series(format!("{prefix}{}", axes[a].0), axes[a].1, false, move |r| {
-                    tip_values(r)[2 * k + a]
-                })
-            })
-            .collect(),
-    };
-    panels.into_iter().enumerate().map(panel).collect()
+        log_x: false,
+        series,
+    }
 }
 
-/// `voltages.svg`: the amplifier voltage (after saturation) of each joint in
-/// V against time.
-fn voltage_panels() -> Vec<Panel> {
-    let panel = |j: usize| Panel {
-        caption: format!("{} amplifier", JOINTS[j]),
-        y_desc: "voltage (V)",
-        scale: 1.0,
-        series: vec![series(format!("u{}", j + 1), DARK_GREEN, false, move |r| {
-            r.voltages_v[j]
-        })],
-    };
-    (0..3).map(panel).collect()
-}
-
-/// Draws `panels` stacked under `heading` into `path`, through a temporary
-/// file (`.name.tmp` beside it) that is renamed only after a complete write.
-fn write_figure(log: &RunLog, path: &Path, heading: &str, panels: &[Panel]) -> anyhow::Result<PathBuf> {
+/// Writes a figure of panels stacked vertically under `heading` to `path`
+/// (SVG, 900 px wide, 230 px per panel and at least 500 high) via a temporary
+/// file (`.name.tmp` beside it) renamed once complete, and returns `path`.
+/// Series take colours by their index within the panel; panels of several
+/// series get a legend. Non-finite points are skipped. A panel without
+/// series or finite points, or with x ≤ 0 on a logarithmic axis, is an error
+/// naming it, and then nothing is written.
+pub fn write_xy_figure(path: &Path, heading: &str, panels: &[XyPanel]) -> anyhow::Result<PathBuf> {
     let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = render(log, &tmp, heading, panels).and_then(|()| Ok(fs::rename(&tmp, path)?));
+    let result = panels.iter().map(finite).collect::<anyhow::Result<Vec<_>>>();
+    let result = result.and_then(|panels| {
+        render(&tmp, heading, &panels)?;
+        Ok(fs::rename(&tmp, path)?)
+    });
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
@@ -143,78 +132,109 @@ fn write_figure(log: &RunLog, path: &Path, heading: &str, panels: &[Panel]) -> a
     Ok(path.to_path_buf())
 }
 
+/// `panel` with its finite points only, which must exist and, on a log x
+/// axis, lie at positive x.
+fn finite(panel: &XyPanel) -> anyhow::Result<XyPanel> {
+    let mut panel = panel.clone();
+    for s in &mut panel.series {
+        s.points.retain(|(x, y)| x.is_finite() && y.is_finite());
+    }
+    let caption = &panel.caption;
+    let mut xs = panel.series.iter().flat_map(|s| &s.points).map(|p| p.0);
+    if xs.clone().next().is_none() {
+        bail!("panel {caption:?} has no series with finite points");
+    }
+    if let Some(x) = xs.find(|&x| panel.log_x && x <= 0.0) {
+        bail!("panel {caption:?} has a logarithmic x axis but a point at x = {x}");
+    }
+    Ok(panel)
+}
+
 /// Renders the figure into `file`, complete once `present()` returns.
-fn render(log: &RunLog, file: &Path, heading: &str, panels: &[Panel]) -> anyhow::Result<()> {
-    let root = SVGBackend::new(file, SIZE).into_drawing_area();
+fn render(file: &Path, heading: &str, panels: &[XyPanel]) -> anyhow::Result<()> {
+    let height = (230 * panels.len() as u32).max(500);
+    let root = SVGBackend::new(file, (900, height)).into_drawing_area();
     root.fill(&WHITE)?;
-    let body = root.titled(heading, (FONT, 26))?;
-    for (area, panel) in body.split_evenly((panels.len(), 1)).iter().zip(panels) {
-        draw_panel(area, log, panel)?;
+    let areas = root.titled(heading, (FONT, 26))?.split_evenly((panels.len(), 1));
+    for (area, panel) in areas.iter().zip(panels) {
+        let (lo, hi) = bounds(panel, |p| p.0);
+        if panel.log_x {
+            // Widened a hair so that decades at the ends get their ticks.
+            let pad = if hi > lo { 1.0 + 1e-9 } else { 2.0 };
+            draw_panel(area, panel, (lo / pad..hi * pad).log_scale())?;
+        } else {
+            let pad = if hi > lo { 0.0 } else { 1.0 };
+            draw_panel(area, panel, lo - pad..hi + pad)?;
+        }
     }
     root.present()?;
     Ok(())
 }
 
-/// Draws one panel: every series of `panel` against time, with grid, axis
-/// descriptions and a legend.
-fn draw_panel(area: &DrawingArea<SVGBackend, Shift>, log: &RunLog, panel: &Panel) -> anyhow::Result<()> {
-    let t: Vec<f64> = log.rows.iter().map(|r| r.time_s).collect();
-    let ys: Vec<Vec<f64>> = panel
-        .series
-        .iter()
-        .map(|s| log.rows.iter().map(|r| panel.scale * (s.value)(r)).collect())
-        .collect();
+/// Draws one panel over the x range `x`: grid, axis descriptions, each
+/// series and, for several series, a legend.
+fn draw_panel<X>(area: &DrawingArea<SVGBackend, Shift>, panel: &XyPanel, x: X) -> anyhow::Result<()>
+where
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+{
+    let (lo, hi) = bounds(panel, |p| p.1);
+    let pad = if hi > lo { 0.08 * (hi - lo) } else { 1.0 };
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.caption, (FONT, 19))
         .margin(6)
+        .margin_right(20)
         .x_label_area_size(34)
         .y_label_area_size(64)
-        .build_cartesian_2d(span(&t, 0.0), span(ys.iter().flatten(), 0.08))?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
+        .build_cartesian_2d(x, lo - pad..hi + pad)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(210, 210, 210))
-        .x_desc("time (s)")
-        .y_desc(panel.y_desc)
+        .x_desc(&panel.x_desc)
+        .y_desc(&panel.y_desc)
         .label_style((FONT, 15))
-        .axis_desc_style((FONT, 16))
-        .draw()?;
-    for (s, y) in panel.series.iter().zip(&ys) {
-        let points = t.iter().copied().zip(y.iter().copied());
-        let style = s.color.stroke_width(2);
+        .axis_desc_style((FONT, 16));
+    if panel.log_x {
+        mesh.x_label_formatter(&log_tick);
+    }
+    mesh.draw()?;
+    for (i, s) in panel.series.iter().enumerate() {
+        let [_, r, g, b] = PALETTE[i % PALETTE.len()].to_be_bytes();
+        let style = RGBColor(r, g, b).stroke_width(2);
         let anno = if s.dashed {
             chart
-                .draw_series(DashedLineSeries::new(points, 7, 4, style))?
+                .draw_series(DashedLineSeries::new(s.points.iter().copied(), 7, 4, style))?
                 .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 22, y)], 7, 4, style))
         } else {
             chart
-                .draw_series(LineSeries::new(points, style))?
+                .draw_series(LineSeries::new(s.points.iter().copied(), style))?
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], style))
         };
         anno.label(&s.name);
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font((FONT, 15))
-        .draw()?;
+    if panel.series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((FONT, 15))
+            .draw()?;
+    }
     Ok(())
 }
 
-/// Range covering the finite `values`, widened by `frac` of its width on each
-/// side; a single value gets ±1 around it, no finite value -1..1.
-fn span<'a>(values: impl IntoIterator<Item = &'a f64>, frac: f64) -> Range<f64> {
-    let finite = values.into_iter().copied().filter(|v| v.is_finite());
-    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    if lo > hi {
-        return -1.0..1.0;
-    }
-    let pad = if hi > lo { frac * (hi - lo) } else { 1.0 };
-    lo - pad..hi + pad
+/// Smallest and largest `coord` of the points of `panel`.
+fn bounds(panel: &XyPanel, coord: fn(&(f64, f64)) -> f64) -> (f64, f64) {
+    let values = panel.series.iter().flat_map(|s| &s.points).map(coord);
+    values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)))
+}
+
+/// A tick label of the positive `v` on a log axis: four significant digits
+/// at most, without binary noise such as 0.30000000000000004.
+fn log_tick(v: &f64) -> String {
+    let scale = 10f64.powi(3 - v.log10().floor() as i32);
+    format!("{}", (v * scale).round() / scale)
 }
 
 #[cfg(test)]
@@ -275,11 +295,7 @@ mod tests {
             labels
                 .split('|')
                 .for_each(|label| check(svg.contains(label), label));
-            let lines: Vec<_> = svg
-                .split("<polyline")
-                .skip(1)
-                .map(|p| p.split("/>").next().unwrap())
-                .collect();
+            let lines = polylines(&svg);
             check(lines.len() >= curves, "polylines");
             check(
                 lines.iter().filter(|p| p.matches(',').count() >= 500).count() >= solid,
@@ -305,6 +321,84 @@ mod tests {
         let dir = temp_dir("fail");
         let err = write_run_plots(&synthetic_log(10), &dir.join("missing"), "x").unwrap_err();
         assert!(format!("{err:#}").contains("joints.svg"), "{err:#}");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A panel of `curves` named a, b, c, … against "x (unit)", the second dashed.
+    fn panel(caption: &str, log_x: bool, curves: Vec<Vec<(f64, f64)>>) -> XyPanel {
+        let series = curves.into_iter().zip(["a", "b", "c"]).enumerate();
+        let series = series.map(|(i, (points, name))| (name.into(), points, i == 1));
+        let series = series.map(|(name, points, dashed)| XySeries { name, points, dashed });
+        let (caption, x_desc, y_desc) = (caption.into(), "x (unit)".into(), "y (unit)".into());
+        XyPanel {
+            caption,
+            x_desc,
+            y_desc,
+            log_x,
+            series: series.collect(),
+        }
+    }
+
+    /// Polylines of `svg`, each as its text up to the closing `/>`.
+    fn polylines(svg: &str) -> Vec<&str> {
+        svg.split("<polyline")
+            .skip(1)
+            .map(|p| p.split("/>").next().unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn xy_figure_with_log_and_linear_panels() {
+        let dir = temp_dir("xy");
+        // |H| in dB of a 5 Hz second-order system with damping ζ, over 0.1–100 Hz.
+        let point = |i: i32, zeta: f64| {
+            let r = 10f64.powf(i as f64 / 100.0 - 1.0) / 5.0;
+            (
+                5.0 * r,
+                -10.0 * ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).log10(),
+            )
+        };
+        let bode = |zeta| (0..=300).map(|i| point(i, zeta)).collect();
+        let line = |a: f64| (0..50).map(|i| (i as f64, a * i as f64)).collect::<Vec<_>>();
+        let mut gap = line(3.0);
+        gap[7].1 = f64::NAN;
+        let panels = [
+            panel("Bode magnitude", true, vec![bode(0.1), bode(0.5)]),
+            panel("three lines", false, vec![line(1.0), line(2.0), gap]),
+        ];
+        let path = write_xy_figure(&dir.join("xy.svg"), "Bode & lines", &panels).unwrap();
+        assert_eq!(path, dir.join("xy.svg"));
+        let svg = fs::read_to_string(&path).unwrap();
+        assert!(svg.trim_end().ends_with("</svg>"));
+        let labels = "Bode &amp; lines|Bode magnitude|three lines|\na\n|\nb\n|\nc\n|x (unit)|>\n0.1\n<";
+        labels.split('|').for_each(|l| assert!(svg.contains(l), "{l}"));
+        assert!(!svg.contains("NaN"), "non-finite points skipped");
+        assert!(!svg.contains("0000000"), "clean tick labels");
+        // One polyline per solid curve, short ones for the dashed and legend samples.
+        let lines = polylines(&svg);
+        let long = |n: usize| lines.iter().filter(|p| p.matches(',').count() >= n).count();
+        assert_eq!((long(301), long(48)), (1, 3));
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1, "no .tmp file");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_panels_are_errors_naming_them_and_write_nothing() {
+        let dir = temp_dir("xy-bad");
+        let (path, points) = (dir.join("bad.svg"), vec![(0.0, 1.0), (1.0, 2.0)]);
+        let fine = || panel("fine", false, vec![points.clone(), vec![]]);
+        write_xy_figure(&path, "fine", &[fine()]).unwrap();
+        fs::remove_file(&path).unwrap();
+        let bad = [
+            panel("log axis at zero", true, vec![points.clone()]),
+            panel("no finite points", false, vec![vec![(f64::NAN, 1.0)]]),
+            panel("no series", false, vec![]),
+        ];
+        for bad in bad {
+            let err = write_xy_figure(&path, "bad", &[fine(), bad.clone()]).unwrap_err();
+            assert!(format!("{err:#}").contains(&bad.caption), "{err:#}");
+        }
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
         fs::remove_dir_all(&dir).unwrap();
     }

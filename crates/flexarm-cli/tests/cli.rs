@@ -139,3 +139,121 @@ fn linearize_and_modal_json() {
     let out = flexarm(&["modal", "--at", "0,0"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--at needs three joint angles"));
 }
+
+/// §8.1.1: with the arm straight up the out-of-plane modes cannot be
+/// controlled from the base; elsewhere everything is controllable.
+#[test]
+fn ctrb_finds_the_out_of_plane_modes_uncontrollable_straight_up() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = flexarm(args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let up = json(&["ctrb", "--at", "0,90,0", "--json"]);
+    assert_eq!(up["controllable"], false);
+    let hz: Vec<f64> = serde_json::from_value(up["uncontrollable_modes_hz"].clone()).unwrap();
+    assert_eq!(hz.len(), 2, "{hz:?}");
+    // They are the out-of-plane locked modes of the vertical arm (the base cannot move them).
+    let modal = json(&["modal", "--at", "0,90,0", "--locked", "--json"]);
+    for f in &hz {
+        let found = modal["modes"].as_array().unwrap().iter().any(|m| {
+            m["plane"] == "out-of-plane" && (m["frequency_hz"].as_f64().unwrap() - f).abs() < 1e-3 * f
+        });
+        assert!(found, "{f} Hz is not an out-of-plane locked mode");
+    }
+    for at in ["0,40,-40", "30,0,90", "0,-20,60"] {
+        assert_eq!(
+            json(&["ctrb", "--at", at, "--json"])["controllable"],
+            true,
+            "at {at}"
+        );
+    }
+}
+
+/// `lqr --json` gives a 3 × 14 gain whose closed loop is stable, continuous
+/// and discrete (|z| < 1), and `poles` agrees with it.
+#[test]
+fn lqr_and_poles_json() {
+    let out = flexarm(&["lqr", "--at", "0,0,90", "--no-gravity", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let k: Vec<Vec<f64>> = serde_json::from_value(v["gain"].clone()).unwrap();
+    assert_eq!((k.len(), k[0].len()), (3, 14));
+    let poles: Vec<[f64; 2]> = serde_json::from_value(v["closed_loop_poles"].clone()).unwrap();
+    assert!(poles.iter().all(|p| p[0] < 0.0));
+    let out = flexarm(&["lqr", "--at", "0,0,90", "--no-gravity", "--ts", "0.001", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let z: Vec<[f64; 2]> = serde_json::from_value(v["closed_loop_poles"].clone()).unwrap();
+    assert!(z.iter().all(|p| p[0].hypot(p[1]) < 1.0));
+    let out = flexarm(&[
+        "poles",
+        "--controller",
+        "lqr",
+        "--at",
+        "0,0,90",
+        "--no-gravity",
+        "--json",
+    ]);
+    let same: Vec<[f64; 2]> = serde_json::from_value(
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["poles"].clone(),
+    )
+    .unwrap();
+    assert_eq!(same.len(), poles.len());
+    let out = flexarm(&["poles", "--controller", "pd", "--at", "0,0,0", "--json"]);
+    let pd: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // 14 arm states plus the three derivative filters.
+    assert_eq!(pd["poles"].as_array().unwrap().len(), 17);
+    let out = flexarm(&["lqr", "--at", "0,0,90", "--ruu", "1,2"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("input weights must have 3 entries"));
+}
+
+/// `modal-map` writes one CSV row per grid point and the SVG; without gravity
+/// the locked in-plane frequency depends on the elbow alone (§5.1.4).
+#[test]
+fn modal_map_and_frf_write_their_files() {
+    let dir = scratch_dir("maps");
+    let out = flexarm(&[
+        "modal-map",
+        "--shoulder",
+        "-30:60:30",
+        "--elbow",
+        "-60:60:60",
+        "--locked",
+        "--no-gravity",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("modal_map.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 4 * 3);
+    for r in &rows {
+        let same_elbow = rows.iter().find(|o| o[1] == r[1]).unwrap();
+        assert!((r[2] - same_elbow[2]).abs() < 1e-6 * r[2]);
+    }
+    assert!(
+        std::fs::read_to_string(dir.join("modal_map.svg"))
+            .unwrap()
+            .contains("first in-plane")
+    );
+    let out = flexarm(&[
+        "frf",
+        "--at",
+        "0,0,0",
+        "--input",
+        "base",
+        "--output",
+        "theta1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let frf = std::fs::read_to_string(dir.join("frf.csv")).unwrap();
+    assert_eq!(frf.lines().count(), 401);
+    let bad = flexarm(&["modal-map", "--shoulder", "0:10", "--elbow", "0:10:5"]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("expected FROM:TO:STEP"));
+}

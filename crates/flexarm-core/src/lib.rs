@@ -12,9 +12,11 @@
 //! - [`trajectory`], [`control`]: eq 7.8 references and the controllers.
 //! - [`metrics`], [`experiments`]: the measures and standard tests of Chapter 11.
 
+pub mod arm_design;
 pub mod control;
 pub mod dynamics;
 pub mod experiments;
+pub mod gain_schedule;
 pub mod integrate;
 pub mod inverse_kinematics;
 pub mod kinematics;

@@ -126,6 +126,49 @@ pub fn linearize(
     Ok(LinearModel { a, b, q0, u0 })
 }
 
+/// A measured signal of the linear model, for frequency responses (§4.5, §6.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Signal {
+    /// Joint angle θ1, θ2 or θ3 (rad), index 0-2.
+    JointAngle(usize),
+    /// Kinematic acceleration of the tip mass along the undeformed forearm's
+    /// y (in the arm's plane) or z axis (m/s²): what the tip accelerometers of
+    /// §8.4 see, less gravity. `true` for z.
+    TipAcceleration { out_of_plane: bool },
+}
+
+/// Output row y = C x + D u of `signal` about the linear model's operating point.
+pub fn output_row(model: &Model, lin: &LinearModel, signal: Signal) -> (Vec<f64>, Vec<f64>) {
+    match signal {
+        Signal::JointAngle(j) => {
+            let mut c = vec![0.0; STATES];
+            c[DOF + j] = 1.0;
+            (c, vec![0.0; 3])
+        }
+        Signal::TipAcceleration { out_of_plane } => {
+            // a = J q̈ at rest; q̈ is the first DOF rows of ẋ = A x + B u. J in F2,
+            // projected on the forearm axis: R23 e_y = [−s3, c3, 0] or e_z.
+            let k = crate::kinematics::evaluate(model, &lin.q0, &[0.0; DOF]);
+            let (s3, c3) = lin.q0[2].sin_cos();
+            let axis = if out_of_plane {
+                [0.0, 0.0, 1.0]
+            } else {
+                [-s3, c3, 0.0]
+            };
+            let j: Vec<f64> = (0..DOF)
+                .map(|i| crate::kinematics::dot(k.tip.jacobian[i], axis))
+                .collect();
+            let c = (0..STATES)
+                .map(|col| (0..DOF).map(|i| j[i] * lin.a[(i, col)]).sum())
+                .collect();
+            let d = (0..3)
+                .map(|col| (0..DOF).map(|i| j[i] * lin.b[(i, col)]).sum())
+                .collect();
+            (c, d)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,6 +249,44 @@ mod tests {
                 "undamped pole off the imaginary axis: {l}"
             );
         }
+    }
+
+    /// The tip-acceleration output row equals the finite-difference
+    /// acceleration of the tip along the forearm axis after a small input.
+    #[test]
+    fn tip_acceleration_output_matches_the_kinematics() {
+        let model = robots::thesis();
+        let theta = [0.0, 0.5, -0.8];
+        let lin = linearize(
+            &model,
+            OperatingPoint::StaticEquilibrium { theta },
+            LinearizeOptions::default(),
+        )
+        .unwrap();
+        let (c, d) = output_row(&model, &lin, Signal::TipAcceleration { out_of_plane: false });
+        assert!(c.iter().all(|v| v.is_finite()));
+        // At rest, a unit volt on the shoulder gives a = D u at once (x = 0).
+        let torque = [0.0, model.joints[1].torque_constant_n_m_per_v, 0.0];
+        let damping = Damping {
+            viscous: true,
+            structural: true,
+        };
+        let gravity: [f64; 3] =
+            std::array::from_fn(|j| lin.u0[j] * model.joints[j].torque_constant_n_m_per_v + torque[j]);
+        let qdd = dynamics::forward_dynamics(&model, &lin.q0, &[0.0; DOF], &gravity, damping).unwrap();
+        // Tip acceleration from q̈ by finite differences of the position along q̈ t²/2.
+        let h = 1e-4;
+        let mut q = lin.q0;
+        for i in 0..DOF {
+            q[i] += 0.5 * qdd[i] * h * h;
+        }
+        let (_, p1) = crate::kinematics::mass_positions(&model, &q);
+        let (_, p0) = crate::kinematics::mass_positions(&model, &lin.q0);
+        let frame = crate::kinematics::link2_frame(theta[0], theta[1]);
+        let (s3, c3) = theta[2].sin_cos();
+        let axis = crate::kinematics::rotate(&frame, [-s3, c3, 0.0]);
+        let a: f64 = (0..3).map(|k| (p1[k] - p0[k]) * axis[k]).sum::<f64>() * 2.0 / (h * h);
+        approx::assert_relative_eq!(d[1], a, max_relative = 1e-4);
     }
 
     /// The gravity-balancing input holds the joints: at the static equilibrium

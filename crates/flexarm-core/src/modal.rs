@@ -79,6 +79,16 @@ pub fn modes(lin: &LinearModel) -> Vec<Mode> {
         })
         .collect();
     modes.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
+    // A repeated frequency (the vertical arm bends alike in both planes) has
+    // a two-dimensional eigenspace; the computed vectors are an arbitrary mix,
+    // but by the arm's mirror symmetry it holds one mode of each plane.
+    for i in 1..modes.len() {
+        let (a, b) = (modes[i - 1].frequency_hz, modes[i].frequency_hz);
+        if (b - a).abs() <= 1e-7 * b {
+            modes[i - 1].plane = Plane::InPlane;
+            modes[i].plane = Plane::OutOfPlane;
+        }
+    }
     modes
 }
 

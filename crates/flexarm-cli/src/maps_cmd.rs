@@ -1,0 +1,254 @@
+//! `flexarm modal-map` and `flexarm frf`: how the modes move over the
+//! workspace (Figures 5.10-5.12) and frequency responses (Figures 6.2-6.5),
+//! as CSV and SVG.
+
+use crate::linear_cmd::PointArgs;
+use crate::output::write_atomically;
+use crate::plots::{XyPanel, XySeries, write_xy_figure};
+use crate::robot_arg;
+use anyhow::Context;
+use clap::ValueEnum;
+use flexarm_core::linearize::{LinearizeOptions, Signal, output_row};
+use flexarm_core::modal::{self, Plane};
+use flexarm_linear::Mat;
+use flexarm_linear::state_space::{StateSpace, log_space};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// `FROM:TO:STEP` in degrees, inclusive of TO when it falls on the grid.
+fn grid(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
+    let parts: Vec<f64> = text
+        .split(':')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{flag} {text:?}: expected FROM:TO:STEP in degrees"))?;
+    let [from, to, step] = parts[..] else {
+        anyhow::bail!("{flag} {text:?}: expected FROM:TO:STEP in degrees");
+    };
+    anyhow::ensure!(
+        step > 0.0 && from <= to && [from, to, step].iter().all(|v| v.is_finite()),
+        "{flag} {text:?}: need FROM <= TO and a positive STEP"
+    );
+    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    anyhow::ensure!(n <= 2000, "{flag} {text:?}: {n} points is too many");
+    Ok((0..n).map(|i| from + i as f64 * step).collect())
+}
+
+#[derive(clap::Args)]
+pub struct ModalMapArgs {
+    #[arg(long, default_value = "thesis")]
+    robot: String,
+    /// Shoulder angles FROM:TO:STEP (deg).
+    #[arg(long, allow_hyphen_values = true)]
+    shoulder: String,
+    /// Elbow angles FROM:TO:STEP (deg).
+    #[arg(long, allow_hyphen_values = true)]
+    elbow: String,
+    #[arg(long)]
+    locked: bool,
+    #[arg(long)]
+    no_gravity: bool,
+    #[arg(long)]
+    no_damping: bool,
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+}
+
+/// The dominant four: first and second mode in each plane (§5.1.3).
+const DOMINANT: [(Plane, usize, &str); 4] = [
+    (Plane::InPlane, 0, "first in-plane (vertical)"),
+    (Plane::InPlane, 1, "second in-plane (vertical)"),
+    (Plane::OutOfPlane, 0, "first out-of-plane (horizontal)"),
+    (Plane::OutOfPlane, 1, "second out-of-plane (horizontal)"),
+];
+
+pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
+    let shoulder = grid("--shoulder", &args.shoulder)?;
+    let elbow = grid("--elbow", &args.elbow)?;
+    let model = robot_arg::load(&args.robot)?.model;
+    let options = LinearizeOptions {
+        gravity: !args.no_gravity,
+        damping: !args.no_damping,
+        joints_locked: args.locked,
+    };
+    let rad = |v: &[f64]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
+    let map = modal::modal_map(&model, &rad(&shoulder), &rad(&elbow), options)?;
+    // Frequency and damping of the dominant four at each point (NaN if absent).
+    let dominant = |point: &modal::MapPoint| -> [(f64, f64); 4] {
+        DOMINANT.map(|(plane, rank, _)| {
+            point
+                .modes
+                .iter()
+                .filter(|m| m.plane == plane)
+                .nth(rank)
+                .map_or((f64::NAN, f64::NAN), |m| (m.frequency_hz, m.damping_ratio))
+        })
+    };
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let csv = args.out.join("modal_map.csv");
+    write_atomically(&csv, |w| {
+        writeln!(
+            w,
+            "shoulder_deg,elbow_deg,f_in1_hz,f_in2_hz,f_out1_hz,f_out2_hz,zeta_in1,zeta_in2,zeta_out1,zeta_out2"
+        )?;
+        for p in &map {
+            let d = dominant(p);
+            let f: Vec<String> = d
+                .iter()
+                .map(|(f, _)| format!("{f:.6}"))
+                .chain(d.iter().map(|(_, z)| format!("{z:.6}")))
+                .collect();
+            writeln!(
+                w,
+                "{:.4},{:.4},{}",
+                p.shoulder_rad.to_degrees(),
+                p.elbow_rad.to_degrees(),
+                f.join(",")
+            )?;
+        }
+        Ok(())
+    })?;
+    let panels: Vec<XyPanel> = DOMINANT
+        .iter()
+        .enumerate()
+        .map(|(k, (_, _, caption))| XyPanel {
+            caption: caption.to_string(),
+            x_desc: "elbow angle θ3 (deg)".into(),
+            y_desc: "frequency (Hz)".into(),
+            log_x: false,
+            series: shoulder
+                .iter()
+                .enumerate()
+                .map(|(s, shoulder_deg)| XySeries {
+                    name: format!("θ2 = {shoulder_deg}°"),
+                    points: (0..elbow.len())
+                        .map(|e| (elbow[e], dominant(&map[s * elbow.len() + e])[k].0))
+                        .collect(),
+                    dashed: false,
+                })
+                .collect(),
+        })
+        .collect();
+    let kind = if args.locked { "joint-locked" } else { "unlocked" };
+    let svg = write_xy_figure(
+        &args.out.join("modal_map.svg"),
+        &format!("Dominant {kind} modes over the workspace"),
+        &panels,
+    )?;
+    outln!(
+        "{} configurations; wrote {}, {}",
+        map.len(),
+        csv.display(),
+        svg.display()
+    );
+    Ok(())
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Joint {
+    Base,
+    Shoulder,
+    Elbow,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OutputSignal {
+    Theta1,
+    Theta2,
+    Theta3,
+    /// Tip acceleration along the forearm's y axis (in the arm's plane).
+    TipAccY,
+    /// Tip acceleration along z (out of the plane).
+    TipAccZ,
+}
+
+#[derive(clap::Args)]
+pub struct FrfArgs {
+    #[command(flatten)]
+    point: PointArgs,
+    /// Driving joint (its amplifier voltage is the input).
+    #[arg(long, value_enum)]
+    input: Joint,
+    #[arg(long, value_enum)]
+    output: OutputSignal,
+    /// Frequency range FROM:TO in Hz (log grid).
+    #[arg(long, default_value = "0.1:50")]
+    range: String,
+    #[arg(long, default_value_t = 400)]
+    points: usize,
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+}
+
+pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
+    let (from, to) = args
+        .range
+        .split_once(':')
+        .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)))
+        .filter(|(a, b)| *a > 0.0 && b > a && b.is_finite())
+        .with_context(|| {
+            format!(
+                "--range {:?}: expected FROM:TO in Hz with 0 < FROM < TO",
+                args.range
+            )
+        })?;
+    anyhow::ensure!(
+        (2..=100_000).contains(&args.points),
+        "--points must be between 2 and 100000"
+    );
+    let model = args.point.model()?;
+    let lin = args.point.linear_model(false)?;
+    let signal = match args.output {
+        OutputSignal::Theta1 => Signal::JointAngle(0),
+        OutputSignal::Theta2 => Signal::JointAngle(1),
+        OutputSignal::Theta3 => Signal::JointAngle(2),
+        OutputSignal::TipAccY => Signal::TipAcceleration { out_of_plane: false },
+        OutputSignal::TipAccZ => Signal::TipAcceleration { out_of_plane: true },
+    };
+    let input = args.input as usize;
+    let (c, d) = output_row(&model, &lin, signal);
+    let system = StateSpace::new(
+        lin.a.clone(),
+        lin.b.columns(input, 1).into_owned(),
+        Mat::from_row_slice(1, c.len(), &c),
+        Mat::from_element(1, 1, d[input]),
+    )?;
+    let hz = log_space(from, to, args.points);
+    let omegas: Vec<f64> = hz.iter().map(|f| f * std::f64::consts::TAU).collect();
+    let response: Vec<(f64, f64)> = system
+        .frequency_response(&omegas)
+        .iter()
+        .map(|g| (20.0 * g[(0, 0)].norm().log10(), g[(0, 0)].arg().to_degrees()))
+        .collect();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let csv = args.out.join("frf.csv");
+    write_atomically(&csv, |w| {
+        writeln!(w, "frequency_hz,magnitude_db,phase_deg")?;
+        for (f, (m, p)) in hz.iter().zip(&response) {
+            writeln!(w, "{f:.6},{m:.6},{p:.6}")?;
+        }
+        Ok(())
+    })?;
+    let unit = match signal {
+        Signal::JointAngle(_) => "rad/V",
+        Signal::TipAcceleration { .. } => "m/s² per V",
+    };
+    let panel = |caption: &str, y_desc: &str, pick: fn(&(f64, f64)) -> f64| XyPanel {
+        caption: caption.into(),
+        x_desc: "frequency (Hz)".into(),
+        y_desc: y_desc.into(),
+        log_x: true,
+        series: vec![XySeries {
+            name: caption.into(),
+            points: hz.iter().copied().zip(response.iter().map(pick)).collect(),
+            dashed: false,
+        }],
+    };
+    let panels = [
+        panel("magnitude", &format!("dB ({unit})"), |r| r.0),
+        panel("phase", "phase (deg)", |r| r.1),
+    ];
+    let svg = write_xy_figure(&args.out.join("frf.svg"), "Frequency response", &panels)?;
+    outln!("wrote {}, {}", csv.display(), svg.display());
+    Ok(())
+}

@@ -1,0 +1,1264 @@
+//! Algebraic Riccati equations: continuous (`care`) and discrete (`dare`), with the cross
+//! term N that the discrete equivalent of a continuous quadratic cost carries (thesis,
+//! Appendix B.2) and that LQR design (§8.3) needs.
+//!
+//! - [`care`]: AᵀX + XA − (XB + N) R⁻¹ (BᵀX + Nᵀ) + Q = 0,
+//! - [`dare`]: X = AᵀXA − (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) + Q,
+//!
+//! each returning the unique stabilising solution X (symmetric), or a typed error.
+//!
+//! # Cross term
+//!
+//! Both equations are first reduced to N = 0 by the standard change of variables
+//! u = v − R⁻¹Nᵀx: Ã = A − B R⁻¹ Nᵀ, Q̃ = Q − N R⁻¹ Nᵀ. The stabilising solution is the
+//! same; the gain is K = K̃ + R⁻¹Nᵀ (continuous) and the same identity holds in discrete
+//! time. All residuals and stability checks are made on the original equation.
+//!
+//! # Algorithms
+//!
+//! **CARE** — Hamiltonian matrix sign function (J. D. Roberts, "Linear model reduction and
+//! solution of the algebraic Riccati equation by use of the sign function", Int. J. Control
+//! 32, 1980; R. Byers, "Solving the algebraic Riccati equation with the matrix sign
+//! function", Linear Algebra Appl. 85, 1987):
+//!
+//! 1. H = [[Ã, −G], [−Q̃, −Ãᵀ]], G = B R⁻¹ Bᵀ. The iteration is run on the symmetric
+//!    S = J H, J = [[0, I], [−I, 0]], which keeps the Hamiltonian structure exact:
+//!    Z ← (cZ + Z⁻¹/c)/2 becomes S ← (cS + J S⁻¹ J / c)/2, S symmetrised every step.
+//! 2. Determinantal scaling c = |det Z|^(−1/2n) (Byers 1987), with log|det| summed from
+//!    the pivots of the (blocked Gauss–Jordan) inverse so that it cannot overflow; scaling stops once the relative change is
+//!    below 10⁻², and the iteration stops on a relative change ‖S_{k+1} − S_k‖_F/‖S_{k+1}‖_F
+//!    ≤ 10⁻⁶ — in the quadratic regime the iterate is then accurate to ≈ 10⁻¹², and the
+//!    refinement below removes the rest. Eigenvalues on or near the imaginary axis
+//!    (an uncontrollable or unobservable marginal mode: no stabilising solution) prevent
+//!    convergence; the iteration is capped at [`MAX_SIGN_ITERATIONS`].
+//! 3. W = sign(H); the stable invariant subspace is the null space of W + I, and X solves
+//!    the overdetermined [W12; W22 + I] X = −[W11 + I; W21] (Householder QR least squares).
+//! 4. One or two Newton–Kleinman steps (D. L. Kleinman, "On an iterative technique for
+//!    Riccati equation computations", IEEE Trans. Automat. Control 13, 1968) in correction
+//!    form: (Ã − G X)ᵀ ΔX + ΔX (Ã − G X) = −Res(X), solved with the Bartels–Stewart
+//!    [`lyap`](crate::lyapunov::lyap) machinery. This brings the lightly damped
+//!    flexible-arm cases, where the sign function alone loses digits, to rounding level.
+//!
+//! **DARE** — structure-preserving doubling algorithm (E. K.-W. Chu, H.-Y. Fan, W.-W. Lin
+//! and C.-S. Wang, "Structure-preserving algorithms for periodic discrete-time algebraic
+//! Riccati equations", Int. J. Control 77(8), 2004): with A₀ = Ã, G₀ = B R⁻¹ Bᵀ, H₀ = Q̃,
+//!
+//! W = I + G H, A ← A W⁻¹ A, G ← G + A W⁻¹ G Aᵀ, H ← H + Aᵀ H W⁻¹ A,
+//!
+//! until H stops changing (relative change ≤ 10⁻¹³ or the rounding floor); X = H. The
+//! convergence is quadratic with ratio ρ(A − BK)², so lightly damped modes sampled fast
+//! (ρ ≈ 1 − 10⁻⁵ at 1 kHz) cost only ~15 doublings. If the residual is not yet at rounding
+//! level, up to two Newton steps follow: (Ã − BK)ᵀ ΔX (Ã − BK) − ΔX + Res(X) = 0
+//! ([`dlyap`](crate::lyapunov::dlyap) machinery; G. A. Hewer, "An iterative technique for
+//! the computation of the steady state gains for the discrete optimal regulator", IEEE
+//! Trans. Automat. Control 16, 1971).
+//!
+//! SDA converges to the stabilising solution when (Q̃, Ã) is detectable; without that (e.g.
+//! Q = 0 with A unstable: H₀ = 0 is a fixed point) its limit does not stabilise. Then, if
+//! (A, B) is stabilisable, the Newton–Hewer iteration is run from the stabilising gain of
+//! the same problem with Q = I, and converges to the stabilising solution when one exists.
+//!
+//! # Acceptance checks
+//!
+//! R must be symmetric positive definite (Cholesky), else
+//! [`LinearError::NotPositiveDefinite`]. Q enters through its symmetric part (xᵀQx sees
+//! nothing else). The returned X is exactly symmetric, the closed loop A − BK must be
+//! strictly stable (Re λ < 0, or |λ| < 1), and the normwise relative residual must not
+//! exceed [`RICCATI_RESIDUAL_TOL`]:
+//!
+//! - CARE: ‖Res‖_F / (‖Q‖_F + 2‖AᵀX‖_F + ‖(XB + N) R⁻¹ (BᵀX + Nᵀ)‖_F),
+//! - DARE: ‖Res‖_F / (‖Q‖_F + ‖X‖_F + ‖AᵀXA‖_F + ‖(AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ)‖_F),
+//!
+//! i.e. the residual relative to the terms it is the rounding error of. (For well-scaled
+//! problems this is within a small factor of ‖Res‖/‖Q‖; for a model in physical
+//! coordinates, where ‖AᵀX‖ ≫ ‖Q‖, ‖Res‖/‖Q‖ cannot reach 10⁻⁹ even for a correctly
+//! rounded X.) When a solve fails and (A, B) has an uncontrollable mode with Re λ ≥ 0
+//! (|λ| ≥ 1) by the PBH test, the error is [`LinearError::NotStabilizable`].
+
+use nalgebra::linalg::Cholesky;
+
+use crate::lyapunov::{RealSchur, all_finite, is_symmetric, symmetrize};
+use crate::{Complex, LinearError, Mat};
+
+/// Largest accepted normwise relative residual of [`care`] and [`dare`] (see the module
+/// documentation for its definition).
+pub const RICCATI_RESIDUAL_TOL: f64 = 1e-9;
+
+/// Iteration cap of the Newton sign iteration in [`care`].
+pub const MAX_SIGN_ITERATIONS: usize = 100;
+
+/// Iteration cap of the doubling algorithm in [`dare`] (each iteration doubles the number of
+/// Riccati-difference steps accounted for: 2¹⁰⁰ steps is past any convergence).
+pub const MAX_DOUBLING_ITERATIONS: usize = 100;
+
+/// Iteration cap of the Newton–Hewer fallback in [`dare`].
+const MAX_HEWER_ITERATIONS: usize = 50;
+
+const SIGN_TOL: f64 = 1e-6;
+const SDA_TOL: f64 = 1e-13;
+/// Residual below which the refinement steps are skipped.
+const REFINED: f64 = 1e-14;
+
+/// Stabilising solution X of the continuous algebraic Riccati equation
+/// AᵀX + XA − (XB + N) R⁻¹ (BᵀX + Nᵀ) + Q = 0 (Hamiltonian sign function with
+/// determinantal scaling, then Newton–Kleinman refinement; see the module documentation).
+///
+/// A is n×n, B n×m, Q n×n (its symmetric part is used), R m×m symmetric positive
+/// definite, N (optional) n×m. The optimal feedback is u = −Kx, K = R⁻¹(BᵀX + Nᵀ)
+/// ([`crate::design::lqr`]).
+///
+/// # Errors
+/// - [`LinearError::DimensionMismatch`] for inconsistent shapes;
+/// - [`LinearError::NotPositiveDefinite`] if R is not symmetric positive definite;
+/// - [`LinearError::NotStabilizable`] if the solve fails and (A, B) has an uncontrollable
+///   mode with Re λ ≥ 0;
+/// - [`LinearError::NoConvergence`] if the sign iteration hits [`MAX_SIGN_ITERATIONS`]
+///   (typically an unobservable marginal mode: Hamiltonian eigenvalues on the axis);
+/// - [`LinearError::NoStabilizingSolution`] if the computed X does not stabilise A − BK;
+/// - [`LinearError::Residual`] if the normwise residual exceeds [`RICCATI_RESIDUAL_TOL`];
+/// - [`LinearError::IllConditioned`] for non-finite input or a singular iteration matrix.
+pub fn care(a: &Mat, b: &Mat, q: &Mat, r: &Mat, n: Option<&Mat>) -> Result<Mat, LinearError> {
+    solve_care(a, b, q, r, n).map(|s| s.x)
+}
+
+/// Stabilising solution X of the discrete algebraic Riccati equation
+/// X = AᵀXA − (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) + Q (structure-preserving doubling; see the
+/// module documentation).
+///
+/// Shapes as [`care`]. The optimal feedback is u = −Kx, K = (R + BᵀXB)⁻¹(BᵀXA + Nᵀ)
+/// ([`crate::design::dlqr`]). With N from the discrete equivalent of a continuous cost
+/// (thesis Appendix B.2) this is the sampled-data LQR.
+///
+/// # Errors
+/// As [`care`], with |λ| ≥ 1 for the unstable modes, [`MAX_DOUBLING_ITERATIONS`] as the cap,
+/// and [`LinearError::NotPositiveDefinite`] also if R + BᵀXB is not positive definite.
+pub fn dare(a: &Mat, b: &Mat, q: &Mat, r: &Mat, n: Option<&Mat>) -> Result<Mat, LinearError> {
+    solve_dare(a, b, q, r, n).map(|s| s.x)
+}
+
+/// A Riccati solution with its optimal gain and the closed-loop poles.
+pub(crate) struct RiccatiSolution {
+    /// Stabilising solution X.
+    pub(crate) x: Mat,
+    /// K with u = −Kx.
+    pub(crate) k: Mat,
+    /// Eigenvalues of A − BK, sorted by real part, then imaginary part.
+    pub(crate) poles: Vec<Complex>,
+}
+
+/// The common preparation of both equations: checks, Cholesky of R, the cross-term
+/// reduction and G = B R⁻¹ Bᵀ.
+struct Prepared {
+    chol_r: Cholesky<f64, nalgebra::Dyn>,
+    /// Symmetric part of Q.
+    q: Mat,
+    /// Ã = A − B R⁻¹ Nᵀ.
+    a_red: Mat,
+    /// Q̃ = Q − N R⁻¹ Nᵀ.
+    q_red: Mat,
+    /// G = B R⁻¹ Bᵀ.
+    g: Mat,
+}
+
+/// Checks the shapes of (A, B, Q, R, N): A n×n, B n×m, Q n×n, R m×m, N n×m.
+pub(crate) fn check_shapes(
+    names: [&str; 5],
+    a: &Mat,
+    b: &Mat,
+    q: &Mat,
+    r: &Mat,
+    n: Option<&Mat>,
+) -> Result<(), LinearError> {
+    let [an, bn, qn, rn, nn] = names;
+    let mismatch = |what: String| Err(LinearError::DimensionMismatch { what });
+    if !a.is_square() {
+        return mismatch(format!("{an} must be square, got {}x{}", a.nrows(), a.ncols()));
+    }
+    let ns = a.nrows();
+    if b.nrows() != ns {
+        return mismatch(format!(
+            "{bn} must have {ns} rows like {an}, got {}x{}",
+            b.nrows(),
+            b.ncols()
+        ));
+    }
+    let m = b.ncols();
+    if q.shape() != (ns, ns) {
+        return mismatch(format!("{qn} must be {ns}x{ns}, got {}x{}", q.nrows(), q.ncols()));
+    }
+    if r.shape() != (m, m) {
+        return mismatch(format!("{rn} must be {m}x{m}, got {}x{}", r.nrows(), r.ncols()));
+    }
+    if let Some(n) = n
+        && n.shape() != (ns, m)
+    {
+        return mismatch(format!("{nn} must be {ns}x{m}, got {}x{}", n.nrows(), n.ncols()));
+    }
+    Ok(())
+}
+
+/// Cholesky factor of a symmetric positive definite matrix, or NotPositiveDefinite.
+pub(crate) fn spd_cholesky(m: &Mat, what: &'static str) -> Result<Cholesky<f64, nalgebra::Dyn>, LinearError> {
+    if !is_symmetric(m, 1e-12) {
+        return Err(LinearError::NotPositiveDefinite { what });
+    }
+    let mut sym = m.clone();
+    symmetrize(&mut sym);
+    sym.cholesky().ok_or(LinearError::NotPositiveDefinite { what })
+}
+
+impl Prepared {
+    fn new(a: &Mat, b: &Mat, q: &Mat, r: &Mat, n: Option<&Mat>) -> Result<Self, LinearError> {
+        check_shapes(["A", "B", "Q", "R", "N"], a, b, q, r, n)?;
+        if !all_finite(a) || !all_finite(b) || !all_finite(q) || !all_finite(r) || !n.is_none_or(all_finite) {
+            return Err(LinearError::IllConditioned {
+                reason: "non-finite entry in A, B, Q, R or N".into(),
+            });
+        }
+        let chol_r = spd_cholesky(r, "R")?;
+        let mut q_sym = q.clone();
+        symmetrize(&mut q_sym);
+        let mut g = b * chol_r.solve(&b.transpose());
+        symmetrize(&mut g);
+        let (a_red, q_red) = match n {
+            Some(n) => {
+                let rinv_nt = chol_r.solve(&n.transpose());
+                let mut q_red = &q_sym - n * &rinv_nt;
+                symmetrize(&mut q_red);
+                (a - b * &rinv_nt, q_red)
+            }
+            None => (a.clone(), q_sym.clone()),
+        };
+        Ok(Prepared {
+            chol_r,
+            q: q_sym,
+            a_red,
+            q_red,
+            g,
+        })
+    }
+}
+
+pub(crate) fn solve_care(
+    a: &Mat,
+    b: &Mat,
+    q: &Mat,
+    r: &Mat,
+    n: Option<&Mat>,
+) -> Result<RiccatiSolution, LinearError> {
+    let p = Prepared::new(a, b, q, r, n)?;
+    if a.nrows() == 0 {
+        return Ok(RiccatiSolution {
+            x: Mat::zeros(0, 0),
+            k: Mat::zeros(b.ncols(), 0),
+            poles: Vec::new(),
+        });
+    }
+    let result = care_sign(&p.a_red, &p.g, &p.q_red)
+        .and_then(|x0| care_refine(&p, x0))
+        .and_then(|x| care_finish(&p, a, b, n, x));
+    result.map_err(|e| classify_failure(e, a, b, false))
+}
+
+pub(crate) fn solve_dare(
+    a: &Mat,
+    b: &Mat,
+    q: &Mat,
+    r: &Mat,
+    n: Option<&Mat>,
+) -> Result<RiccatiSolution, LinearError> {
+    let p = Prepared::new(a, b, q, r, n)?;
+    if a.nrows() == 0 {
+        return Ok(RiccatiSolution {
+            x: Mat::zeros(0, 0),
+            k: Mat::zeros(b.ncols(), 0),
+            poles: Vec::new(),
+        });
+    }
+    let result = dare_sda(&p.a_red, &p.g, &p.q_red)
+        .and_then(|x0| dare_refine(&p, b, r, x0))
+        .and_then(|x| dare_finish(&p, a, b, r, n, x));
+    let result = match result {
+        // SDA converged to a non-stabilising solution although (A, B) is stabilisable:
+        // (Q̃, Ã) is not detectable (e.g. Q = 0 with A unstable). Newton–Hewer from a
+        // stabilising gain finds the stabilising solution if there is one.
+        Err(LinearError::NoStabilizingSolution { .. }) if is_stabilizable(a, b, true) => {
+            dare_hewer(&p, b, r)
+                .and_then(|x| dare_finish(&p, a, b, r, n, x))
+                .map_err(|e| match e {
+                    LinearError::NotPositiveDefinite { .. } | LinearError::Residual { .. } => e,
+                    // Typically the iterates' closed loop approaching the unit circle: an
+                    // unobservable mode on it, for which no stabilising solution exists.
+                    other => LinearError::NoStabilizingSolution {
+                        reason: format!("doubling and the Newton–Hewer fallback both failed: {other}"),
+                    },
+                })
+        }
+        other => other,
+    };
+    result.map_err(|e| classify_failure(e, a, b, true))
+}
+
+/// Eigenvalues of `m` sorted by real part, then imaginary part.
+pub(crate) fn sorted_eigenvalues(m: &Mat) -> Result<Vec<Complex>, LinearError> {
+    let mut poles = RealSchur::new(m)?.eigenvalues();
+    poles.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(poles)
+}
+
+/// Newton iteration for the sign of the Hamiltonian, run on S = J H; returns the X of the
+/// stable invariant subspace (not yet refined).
+fn care_sign(a: &Mat, g: &Mat, q: &Mat) -> Result<Mat, LinearError> {
+    let n = a.nrows();
+    let n2 = 2 * n;
+    // S = J H = [[−Q, −Aᵀ], [−A, G]].
+    let mut s = Mat::zeros(n2, n2);
+    s.view_mut((0, 0), (n, n)).copy_from(&(-q));
+    s.view_mut((0, n), (n, n)).copy_from(&(-a.transpose()));
+    s.view_mut((n, 0), (n, n)).copy_from(&(-a));
+    s.view_mut((n, n), (n, n)).copy_from(g);
+    let mut s_inv = Mat::zeros(n2, n2);
+    let mut work = InverseWork::new(n2);
+    let mut scaling = true;
+    let mut change = f64::INFINITY;
+    let mut converged = false;
+    for _ in 0..MAX_SIGN_ITERATIONS {
+        s_inv.copy_from(&s);
+        let Some(log_det) = invert_in_place(&mut s_inv, &mut work) else {
+            return Err(LinearError::NoStabilizingSolution {
+                reason: "the Hamiltonian matrix is singular (an eigenvalue at 0)".into(),
+            });
+        };
+        let c = if scaling {
+            (-log_det / n2 as f64).exp()
+        } else {
+            1.0
+        };
+        if !(c.is_finite() && c > 0.0) {
+            return Err(LinearError::IllConditioned {
+                reason: "sign iteration: scaling factor overflow".into(),
+            });
+        }
+        // S ← (c S + J S⁻¹ J / c) / 2 with J M J = [[−M22, M21], [M12, −M11]]: column j of
+        // J M J is column j + n of M (j < n) or j − n (j ≥ n), halves swapped, one negated.
+        let mut diff2 = 0.0;
+        let mut norm2 = 0.0;
+        {
+            let m_inv = s_inv.as_slice();
+            let s_data = s.as_mut_slice();
+            for j in 0..n2 {
+                let (src, top_sign) = if j < n { (j + n, -1.0) } else { (j - n, 1.0) };
+                let m_col = &m_inv[src * n2..(src + 1) * n2];
+                let s_col = &mut s_data[j * n2..(j + 1) * n2];
+                let (s_top, s_bottom) = s_col.split_at_mut(n);
+                let (m_top, m_bottom) = m_col.split_at(n);
+                for (old, &mv) in s_top.iter_mut().zip(m_bottom) {
+                    let new = 0.5 * (c * *old + top_sign * mv / c);
+                    diff2 += (new - *old) * (new - *old);
+                    norm2 += new * new;
+                    *old = new;
+                }
+                for (old, &mv) in s_bottom.iter_mut().zip(m_top) {
+                    let new = 0.5 * (c * *old - top_sign * mv / c);
+                    diff2 += (new - *old) * (new - *old);
+                    norm2 += new * new;
+                    *old = new;
+                }
+            }
+        }
+        symmetrize(&mut s);
+        change = (diff2 / norm2).sqrt();
+        if !change.is_finite() {
+            return Err(LinearError::IllConditioned {
+                reason: "sign iteration produced non-finite values".into(),
+            });
+        }
+        if change < 1e-2 {
+            scaling = false;
+        }
+        // In the quadratic regime the iterate's error is ≈ change², so change ≤ 10⁻⁶ leaves
+        // ~10⁻¹² for the Newton–Kleinman step to remove.
+        if change <= SIGN_TOL {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(LinearError::NoConvergence {
+            iterations: MAX_SIGN_ITERATIONS,
+            change,
+        });
+    }
+    // W = sign(H) = −J S: W11 = −S21, W12 = −S22, W21 = S11, W22 = S12.
+    // [W12; W22 + I] X = −[W11 + I; W21]  ⇔  [−S22; S12 + I] X = [S21 − I; −S11].
+    let mut lhs = Mat::zeros(n2, n);
+    let mut rhs = Mat::zeros(n2, n);
+    lhs.view_mut((0, 0), (n, n)).copy_from(&(-s.view((n, n), (n, n))));
+    lhs.view_mut((n, 0), (n, n)).copy_from(&s.view((0, n), (n, n)));
+    rhs.view_mut((0, 0), (n, n)).copy_from(&s.view((n, 0), (n, n)));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-s.view((0, 0), (n, n))));
+    for i in 0..n {
+        lhs[(n + i, i)] += 1.0;
+        rhs[(i, i)] -= 1.0;
+    }
+    let qr = lhs.qr();
+    qr.q_tr_mul(&mut rhs);
+    let r = qr.r();
+    let rmax = r.diagonal().amax();
+    let rmin = r.diagonal().iter().fold(f64::INFINITY, |m, v| m.min(v.abs()));
+    if rmin.is_nan() || rmin <= n2 as f64 * f64::EPSILON * rmax {
+        return Err(LinearError::NoStabilizingSolution {
+            reason: "the stable invariant subspace of the Hamiltonian is not the graph of a matrix".into(),
+        });
+    }
+    let mut x =
+        r.solve_upper_triangular(&rhs.rows(0, n))
+            .ok_or_else(|| LinearError::NoStabilizingSolution {
+                reason: "singular least-squares system for X".into(),
+            })?;
+    if !all_finite(&x) {
+        return Err(LinearError::NoStabilizingSolution {
+            reason: "non-finite X from the sign function".into(),
+        });
+    }
+    symmetrize(&mut x);
+    Ok(x)
+}
+
+/// Panel width of the blocked Gauss–Jordan inverse (the trailing updates go to gemm, which
+/// nalgebra hands to `matrixmultiply` above 5×5).
+const GJ_PANEL: usize = 7;
+
+/// Workspace for [`invert_in_place`].
+struct InverseWork {
+    multipliers: Vec<f64>,
+    pivots: Vec<usize>,
+    /// W = M_K[:, K] − E_K of the current panel (n × panel).
+    w: Mat,
+    /// The panel's pivot rows of the other columns (panel × n).
+    t: Mat,
+}
+
+impl InverseWork {
+    fn new(n: usize) -> Self {
+        let nb = GJ_PANEL.min(n);
+        InverseWork {
+            multipliers: vec![0.0; n],
+            pivots: vec![0; n],
+            w: Mat::zeros(n, nb),
+            t: Mat::zeros(nb, n),
+        }
+    }
+}
+
+/// In-place inverse by blocked Gauss–Jordan elimination with partial (row) pivoting
+/// (E. S. Quintana-Ortí, G. Quintana-Ortí, X. Sun and R. van de Geijn, "A note on parallel
+/// matrix inversion", SIAM J. Sci. Comput. 22(5), 2001), returning log|det|, or None if a
+/// pivot is zero or the result is not finite.
+///
+/// Written for the sign iteration, whose cost is one 2n×2n inverse per step. The in-place
+/// array holds M·A in the columns not yet used as pivots and M (the inverse so far) in the
+/// others. A panel of columns K is eliminated unblocked, which leaves M_K[:, K] = E_K + W in
+/// it; the other columns are then row-swapped and updated at once, C ← (I + W E_Kᵀ) C,
+/// a rank-|K| gemm (run over all columns, the panel's restored afterwards, because one
+/// large gemm costs less than two small ones). The determinant comes free from the pivots (as a logarithm, so it cannot
+/// overflow).
+fn invert_in_place(m: &mut Mat, work: &mut InverseWork) -> Option<f64> {
+    let n = m.nrows();
+    let mut log_det = 0.0;
+    let mut k0 = 0;
+    while k0 < n {
+        let kb = GJ_PANEL.min(n - k0);
+        let k1 = k0 + kb;
+        {
+            let a = m.as_mut_slice();
+            let f = &mut work.multipliers;
+            for k in k0..k1 {
+                let mut p = k;
+                let mut best = a[k + k * n].abs();
+                for i in (k + 1)..n {
+                    let v = a[i + k * n].abs();
+                    if v > best {
+                        best = v;
+                        p = i;
+                    }
+                }
+                work.pivots[k] = p;
+                if p != k {
+                    for j in k0..k1 {
+                        a.swap(k + j * n, p + j * n);
+                    }
+                }
+                let pivot = a[k + k * n];
+                if !(pivot != 0.0 && pivot.is_finite()) {
+                    return None;
+                }
+                log_det += pivot.abs().ln();
+                let inv = 1.0 / pivot;
+                // Multipliers from column k; column k restarts as e_k and becomes M's.
+                f.copy_from_slice(&a[k * n..(k + 1) * n]);
+                f[k] = 0.0;
+                a[k * n..(k + 1) * n].fill(0.0);
+                a[k + k * n] = 1.0;
+                for j in k0..k1 {
+                    let akj = a[k + j * n] * inv;
+                    a[k + j * n] = akj;
+                    if akj != 0.0 {
+                        for (x, &fi) in a[j * n..(j + 1) * n].iter_mut().zip(f.iter()) {
+                            *x -= fi * akj;
+                        }
+                    }
+                }
+            }
+            // The panel's row interchanges, on the other columns.
+            for k in k0..k1 {
+                let p = work.pivots[k];
+                if p != k {
+                    for j in (0..k0).chain(k1..n) {
+                        a.swap(k + j * n, p + j * n);
+                    }
+                }
+            }
+        }
+        if kb < n {
+            // C ← C + W T for the columns outside the panel, as one gemm over all columns
+            // with the panel's own (final) columns saved and put back.
+            let mut w = work.w.columns_mut(0, kb);
+            w.copy_from(&m.columns(k0, kb));
+            let mut t = work.t.rows_mut(0, kb);
+            t.copy_from(&m.rows(k0, kb));
+            for k in 0..kb {
+                w[(k0 + k, k)] -= 1.0;
+            }
+            m.gemm(1.0, &w, &t, 1.0);
+            // Panel columns: M_K[:, K] = W + E_K.
+            m.columns_mut(k0, kb).copy_from(&w);
+            for k in 0..kb {
+                m[(k0 + k, k0 + k)] += 1.0;
+            }
+        }
+        k0 = k1;
+    }
+    // Row interchanges of A are column interchanges of A⁻¹, undone in reverse order.
+    let a = m.as_mut_slice();
+    for k in (0..n).rev() {
+        let p = work.pivots[k];
+        if p != k {
+            for i in 0..n {
+                a.swap(i + k * n, i + p * n);
+            }
+        }
+    }
+    if a.iter().all(|v| v.is_finite()) {
+        Some(log_det)
+    } else {
+        None
+    }
+}
+
+/// Reduced CARE residual Ãᵀ X + X Ã − X G X + Q̃ and its normwise scale.
+fn care_residual_reduced(p: &Prepared, x: &Mat) -> (Mat, f64) {
+    let atx = p.a_red.transpose() * x;
+    let xgx = x * &p.g * x;
+    let mut res = &atx + atx.transpose() - &xgx + &p.q_red;
+    symmetrize(&mut res);
+    let scale = p.q_red.norm() + 2.0 * atx.norm() + xgx.norm();
+    (res, scale)
+}
+
+/// Newton–Kleinman refinement in correction form: one step always, a second one if the
+/// residual is not yet at rounding level; a step is kept only if it lowers the residual.
+fn care_refine(p: &Prepared, mut x: Mat) -> Result<Mat, LinearError> {
+    let (mut res, scale) = care_residual_reduced(p, &x);
+    let mut rel = res.norm() / scale.max(f64::MIN_POSITIVE);
+    for step in 0..2 {
+        if step > 0 && rel <= REFINED {
+            break;
+        }
+        let ac = &p.a_red - &p.g * &x;
+        let schur = RealSchur::new(&ac.transpose())?;
+        if !schur.eigenvalues().iter().all(|l| l.re < 0.0) {
+            return Err(LinearError::NoStabilizingSolution {
+                reason: "the sign-function solution does not stabilise the closed loop".into(),
+            });
+        }
+        let mut dx = schur.solve_lyap(&res)?;
+        symmetrize(&mut dx);
+        let x_new = &x + dx;
+        let (res_new, scale_new) = care_residual_reduced(p, &x_new);
+        let rel_new = res_new.norm() / scale_new.max(f64::MIN_POSITIVE);
+        if rel_new < rel {
+            x = x_new;
+            res = res_new;
+            rel = rel_new;
+        } else {
+            break;
+        }
+    }
+    Ok(x)
+}
+
+fn care_finish(
+    p: &Prepared,
+    a: &Mat,
+    b: &Mat,
+    n: Option<&Mat>,
+    x: Mat,
+) -> Result<RiccatiSolution, LinearError> {
+    // K = R⁻¹ (BᵀX + Nᵀ); Res = AᵀX + XA − (XB + N) K + Q.
+    let mut xb_n = &x * b;
+    if let Some(n) = n {
+        xb_n += n;
+    }
+    let k = p.chol_r.solve(&xb_n.transpose());
+    let poles = sorted_eigenvalues(&(a - b * &k))?;
+    if !poles.iter().all(|l| l.re < 0.0) {
+        return Err(LinearError::NoStabilizingSolution {
+            reason: "A − BK is not strictly stable for the computed X".into(),
+        });
+    }
+    let atx = a.transpose() * &x;
+    let quad = &xb_n * &k;
+    let res = &atx + atx.transpose() - &quad + &p.q;
+    let scale = p.q.norm() + 2.0 * atx.norm() + quad.norm();
+    check_residual(res.norm() / scale.max(f64::MIN_POSITIVE))?;
+    Ok(RiccatiSolution { x, k, poles })
+}
+
+/// Structure-preserving doubling; returns H_∞ = X (not yet refined).
+fn dare_sda(a: &Mat, g: &Mat, h: &Mat) -> Result<Mat, LinearError> {
+    let n = a.nrows();
+    let id = Mat::identity(n, n);
+    let mut ak = a.clone();
+    let mut gk = g.clone();
+    let mut hk = h.clone();
+    let mut rhs = Mat::zeros(n, 2 * n);
+    let mut change = f64::INFINITY;
+    for _ in 0..MAX_DOUBLING_ITERATIONS {
+        let w = &id + &gk * &hk;
+        let lu = w.lu();
+        rhs.columns_mut(0, n).copy_from(&ak);
+        rhs.columns_mut(n, n).copy_from(&gk);
+        if !lu.solve_mut(&mut rhs) {
+            return Err(LinearError::IllConditioned {
+                reason: "doubling: I + G H is singular".into(),
+            });
+        }
+        let w_inv_a = rhs.columns(0, n);
+        let w_inv_g = rhs.columns(n, n);
+        let a_next = &ak * w_inv_a;
+        let mut g_next = &gk + &ak * w_inv_g * ak.transpose();
+        let mut h_next = &hk + ak.transpose() * (&hk * w_inv_a);
+        symmetrize(&mut g_next);
+        symmetrize(&mut h_next);
+        let previous = change;
+        change = (&h_next - &hk).norm() / h_next.norm().max(f64::MIN_POSITIVE);
+        if !change.is_finite() || !all_finite(&g_next) || !all_finite(&a_next) {
+            return Err(LinearError::NoStabilizingSolution {
+                reason: "the doubling iteration diverged (an unstable mode cannot be stabilised)".into(),
+            });
+        }
+        ak = a_next;
+        gk = g_next;
+        hk = h_next;
+        if change <= SDA_TOL || (change < 1e-8 && change > 0.5 * previous) {
+            return Ok(hk);
+        }
+    }
+    Err(LinearError::NoConvergence {
+        iterations: MAX_DOUBLING_ITERATIONS,
+        change,
+    })
+}
+
+/// Reduced DARE residual ÃᵀXÃ − X − ÃᵀXB (R + BᵀXB)⁻¹ BᵀXÃ + Q̃, its normwise scale, the
+/// reduced gain K̃ = (R + BᵀXB)⁻¹ BᵀXÃ and the Cholesky factor of R + BᵀXB.
+fn dare_residual_reduced(
+    p: &Prepared,
+    b: &Mat,
+    r: &Mat,
+    x: &Mat,
+) -> Result<(Mat, f64, Mat, Cholesky<f64, nalgebra::Dyn>), LinearError> {
+    let xb = x * b;
+    let mut rk = r + b.transpose() * &xb;
+    symmetrize(&mut rk);
+    let chol = rk
+        .cholesky()
+        .ok_or(LinearError::NotPositiveDefinite { what: "R + BᵀXB" })?;
+    let bt_x_a = xb.transpose() * &p.a_red;
+    let k = chol.solve(&bt_x_a);
+    let atxa = p.a_red.transpose() * x * &p.a_red;
+    let quad = bt_x_a.transpose() * &k;
+    let mut res = &atxa - x - &quad + &p.q_red;
+    symmetrize(&mut res);
+    let scale = p.q_red.norm() + x.norm() + atxa.norm() + quad.norm();
+    Ok((res, scale, k, chol))
+}
+
+/// Newton (Hewer) refinement, only when SDA has not already reached rounding level.
+fn dare_refine(p: &Prepared, b: &Mat, r: &Mat, mut x: Mat) -> Result<Mat, LinearError> {
+    let (mut res, scale, mut k, _) = dare_residual_reduced(p, b, r, &x)?;
+    let mut rel = res.norm() / scale.max(f64::MIN_POSITIVE);
+    for _ in 0..2 {
+        if rel <= REFINED {
+            break;
+        }
+        let ac = &p.a_red - b * &k;
+        let schur = RealSchur::new(&ac.transpose())?;
+        if !schur.eigenvalues().iter().all(|l| l.norm() < 1.0) {
+            return Err(LinearError::NoStabilizingSolution {
+                reason: "the doubling solution does not stabilise the closed loop".into(),
+            });
+        }
+        let mut dx = schur.solve_stein(&res)?;
+        symmetrize(&mut dx);
+        let x_new = &x + dx;
+        let (res_new, scale_new, k_new, _) = dare_residual_reduced(p, b, r, &x_new)?;
+        let rel_new = res_new.norm() / scale_new.max(f64::MIN_POSITIVE);
+        if rel_new < rel {
+            x = x_new;
+            res = res_new;
+            rel = rel_new;
+            k = k_new;
+        } else {
+            break;
+        }
+    }
+    Ok(x)
+}
+
+/// Newton–Hewer iteration for the reduced DARE from the stabilising gain of an auxiliary
+/// problem with Q = I (for which SDA converges whenever (A, B) is stabilisable):
+/// X_j solves (Ã − BK_j)ᵀ X (Ã − BK_j) − X + Q̃ + K_jᵀ R K_j = 0 and
+/// K_{j+1} = (R + BᵀX_jB)⁻¹ BᵀX_jÃ. Only used when SDA's answer is not stabilising.
+fn dare_hewer(p: &Prepared, b: &Mat, r: &Mat) -> Result<Mat, LinearError> {
+    let n = p.a_red.nrows();
+    let x_aux = dare_sda(&p.a_red, &p.g, &Mat::identity(n, n))?;
+    let (_, _, mut k, _) = dare_residual_reduced(p, b, r, &x_aux)?;
+    let mut x = Mat::zeros(n, n);
+    let mut change = f64::INFINITY;
+    for _ in 0..MAX_HEWER_ITERATIONS {
+        let ac = &p.a_red - b * &k;
+        let schur = RealSchur::new(&ac.transpose())?;
+        if !schur.eigenvalues().iter().all(|l| l.norm() < 1.0) {
+            return Err(LinearError::NoStabilizingSolution {
+                reason: "Newton–Hewer iteration lost closed-loop stability".into(),
+            });
+        }
+        let mut x_next = schur.solve_stein(&(&p.q_red + k.transpose() * r * &k))?;
+        symmetrize(&mut x_next);
+        change = (&x_next - &x).norm() / x_next.norm().max(f64::MIN_POSITIVE);
+        x = x_next;
+        k = dare_residual_reduced(p, b, r, &x)?.2;
+        if change <= SDA_TOL {
+            return Ok(x);
+        }
+    }
+    Err(LinearError::NoConvergence {
+        iterations: MAX_HEWER_ITERATIONS,
+        change,
+    })
+}
+
+fn dare_finish(
+    p: &Prepared,
+    a: &Mat,
+    b: &Mat,
+    r: &Mat,
+    n: Option<&Mat>,
+    x: Mat,
+) -> Result<RiccatiSolution, LinearError> {
+    // K = (R + BᵀXB)⁻¹ (BᵀXA + Nᵀ); Res = AᵀXA − X − (AᵀXB + N) K + Q.
+    let xb = &x * b;
+    let mut rk = r + b.transpose() * &xb;
+    symmetrize(&mut rk);
+    let chol = rk
+        .cholesky()
+        .ok_or(LinearError::NotPositiveDefinite { what: "R + BᵀXB" })?;
+    let mut at_xb_n = a.transpose() * &xb;
+    if let Some(n) = n {
+        at_xb_n += n;
+    }
+    let k = chol.solve(&at_xb_n.transpose());
+    let poles = sorted_eigenvalues(&(a - b * &k))?;
+    if !poles.iter().all(|l| l.norm() < 1.0) {
+        return Err(LinearError::NoStabilizingSolution {
+            reason: "A − BK is not Schur stable for the computed X".into(),
+        });
+    }
+    let atxa = a.transpose() * &x * a;
+    let quad = &at_xb_n * &k;
+    let res = &atxa - &x - &quad + &p.q;
+    let scale = p.q.norm() + x.norm() + atxa.norm() + quad.norm();
+    check_residual(res.norm() / scale.max(f64::MIN_POSITIVE))?;
+    Ok(RiccatiSolution { x, k, poles })
+}
+
+fn check_residual(rel: f64) -> Result<(), LinearError> {
+    if rel.is_nan() || rel > RICCATI_RESIDUAL_TOL {
+        return Err(LinearError::Residual {
+            residual: rel,
+            tolerance: RICCATI_RESIDUAL_TOL,
+        });
+    }
+    Ok(())
+}
+
+/// Replaces a solver failure by [`LinearError::NotStabilizable`] when (A, B) fails the PBH
+/// test, so that the caller learns the cause rather than the symptom. Input errors pass
+/// through.
+fn classify_failure(err: LinearError, a: &Mat, b: &Mat, discrete: bool) -> LinearError {
+    match err {
+        LinearError::NoConvergence { .. }
+        | LinearError::NoStabilizingSolution { .. }
+        | LinearError::IllConditioned { .. }
+        | LinearError::Residual { .. }
+        | LinearError::NotPositiveDefinite { what: "R + BᵀXB" } => {
+            if is_stabilizable(a, b, discrete) {
+                err
+            } else {
+                LinearError::NotStabilizable
+            }
+        }
+        other => other,
+    }
+}
+
+/// PBH test: (A, B) is stabilisable iff rank [A − λI, B] = n for every eigenvalue λ with
+/// Re λ ≥ 0 (continuous) or |λ| ≥ 1 (discrete). Modes within √ε of the boundary count as
+/// unstable, and a smallest singular value ≤ 10⁻⁹ ‖[A, B]‖ as rank loss. Only used to explain
+/// a failure, so it errs on the side of "stabilisable" when in doubt.
+pub(crate) fn is_stabilizable(a: &Mat, b: &Mat, discrete: bool) -> bool {
+    let n = a.nrows();
+    let m = b.ncols();
+    let Ok(schur) = RealSchur::new(a) else { return true };
+    let margin = f64::EPSILON.sqrt();
+    let scale = (a.norm_squared() + b.norm_squared())
+        .sqrt()
+        .max(f64::MIN_POSITIVE);
+    for l in schur.eigenvalues() {
+        let unstable = if discrete {
+            l.norm() >= 1.0 - margin
+        } else {
+            l.re >= -margin * l.norm().max(1.0)
+        };
+        if !unstable || l.im < 0.0 {
+            continue;
+        }
+        let pbh = nalgebra::DMatrix::<Complex>::from_fn(n, n + m, |i, j| {
+            if j < n {
+                Complex::new(a[(i, j)], 0.0) - if i == j { l } else { Complex::new(0.0, 0.0) }
+            } else {
+                Complex::new(b[(i, j - n)], 0.0)
+            }
+        });
+        let sigma_min = pbh
+            .singular_values()
+            .iter()
+            .fold(f64::INFINITY, |acc, &s| acc.min(s));
+        if sigma_min <= 1e-9 * scale {
+            return false;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lyapunov::test_systems::*;
+    use approx::assert_relative_eq;
+
+    fn m(rows: usize, cols: usize, v: &[f64]) -> Mat {
+        Mat::from_row_slice(rows, cols, v)
+    }
+
+    fn s(v: f64) -> Mat {
+        Mat::from_element(1, 1, v)
+    }
+
+    /// ‖AᵀX + XA − (XB + N)R⁻¹(BᵀX + Nᵀ) + Q‖_F / ‖Q‖_F, evaluated independently.
+    fn care_rel_residual(a: &Mat, b: &Mat, q: &Mat, r: &Mat, n: Option<&Mat>, x: &Mat) -> f64 {
+        let mut xb_n = x * b;
+        if let Some(n) = n {
+            xb_n += n;
+        }
+        let res = a.transpose() * x + x * a - &xb_n * r.clone().try_inverse().unwrap() * xb_n.transpose() + q;
+        res.norm() / q.norm()
+    }
+
+    /// ‖AᵀXA − X − (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) + Q‖_F / ‖Q‖_F, evaluated independently.
+    fn dare_rel_residual(a: &Mat, b: &Mat, q: &Mat, r: &Mat, n: Option<&Mat>, x: &Mat) -> f64 {
+        let mut at_xb_n = a.transpose() * x * b;
+        if let Some(n) = n {
+            at_xb_n += n;
+        }
+        let s = r + b.transpose() * x * b;
+        let res = a.transpose() * x * a - x - &at_xb_n * s.try_inverse().unwrap() * at_xb_n.transpose() + q;
+        res.norm() / q.norm()
+    }
+
+    fn care_gain(b: &Mat, r: &Mat, n: Option<&Mat>, x: &Mat) -> Mat {
+        let mut bx_nt = b.transpose() * x;
+        if let Some(n) = n {
+            bx_nt += n.transpose();
+        }
+        r.clone().try_inverse().unwrap() * bx_nt
+    }
+
+    fn dare_gain(a: &Mat, b: &Mat, r: &Mat, n: Option<&Mat>, x: &Mat) -> Mat {
+        let mut bxa_nt = b.transpose() * x * a;
+        if let Some(n) = n {
+            bxa_nt += n.transpose();
+        }
+        (r + b.transpose() * x * b).try_inverse().unwrap() * bxa_nt
+    }
+
+    /// Scalar CARE 2ax − (xb + n)²/r + q = 0. With ã = a − bn/r, q̃ = q − n²/r it reads
+    /// 2ãx − b²x²/r + q̃ = 0, whose stabilising root (ã − b²x/r < 0) is
+    /// x = (ã r + √(ã² r² + q̃ r b²)) / b².
+    fn scalar_care_closed_form(a: f64, b: f64, q: f64, r: f64, n: f64) -> f64 {
+        let (at, qt) = (a - b * n / r, q - n * n / r);
+        (at * r + (at * at * r * r + qt * r * b * b).sqrt()) / (b * b)
+    }
+
+    /// Scalar DARE x = a²x − (axb + n)²/(r + b²x) + q. Reduced (ã, q̃ as for CARE):
+    /// x = ã² r x / (r + b² x) + q̃, i.e. b²x² + (r − ã²r − q̃b²) x − q̃ r = 0; the
+    /// stabilising solution is the larger root.
+    fn scalar_dare_closed_form(a: f64, b: f64, q: f64, r: f64, n: f64) -> f64 {
+        let (at, qt) = (a - b * n / r, q - n * n / r);
+        let p = r - at * at * r - qt * b * b;
+        (-p + (p * p + 4.0 * b * b * qt * r).sqrt()) / (2.0 * b * b)
+    }
+
+    #[test]
+    fn scalar_care_closed_forms() {
+        // a = 1, b = 2, q = 3, r = 1/2: x = (1/2 + √(1/4 + 6)) / 4 = 3/4.
+        assert_relative_eq!(
+            care(&s(1.0), &s(2.0), &s(3.0), &s(0.5), None).unwrap()[(0, 0)],
+            0.75,
+            max_relative = 1e-14
+        );
+        // a = −1, b = q = r = 1: x = √2 − 1.
+        let x = care(&s(-1.0), &s(1.0), &s(1.0), &s(1.0), None).unwrap()[(0, 0)];
+        assert_relative_eq!(x, 2f64.sqrt() - 1.0, max_relative = 1e-14);
+        for (a, b, q, r, n) in [
+            (0.3, -1.5, 2.0, 0.7, 0.0),
+            (-4.0, 0.1, 10.0, 2.0, 0.0),
+            (1.0, 1.0, 2.0, 1.0, 0.5),
+        ] {
+            let nm = (n != 0.0).then(|| s(n));
+            let x = care(&s(a), &s(b), &s(q), &s(r), nm.as_ref()).unwrap()[(0, 0)];
+            assert_relative_eq!(x, scalar_care_closed_form(a, b, q, r, n), max_relative = 1e-13);
+        }
+        // The cross-term case by hand: ã = 1/2, q̃ = 7/4, x = 1/2 + √2.
+        let x = care(&s(1.0), &s(1.0), &s(2.0), &s(1.0), Some(&s(0.5))).unwrap()[(0, 0)];
+        assert_relative_eq!(x, 0.5 + 2f64.sqrt(), max_relative = 1e-14);
+    }
+
+    #[test]
+    fn scalar_dare_closed_forms() {
+        // a = 2, b = q = r = 1: x² − 4x − 1 = 0, x = 2 + √5.
+        let x = dare(&s(2.0), &s(1.0), &s(1.0), &s(1.0), None).unwrap()[(0, 0)];
+        assert_relative_eq!(x, 2.0 + 5f64.sqrt(), max_relative = 1e-14);
+        for (a, b, q, r, n) in [
+            (0.9, 0.5, 2.0, 0.3, 0.0),
+            (-1.7, 2.0, 0.1, 5.0, 0.0),
+            (1.2, 0.8, 1.0, 0.5, 0.2),
+        ] {
+            let nm = (n != 0.0).then(|| s(n));
+            let x = dare(&s(a), &s(b), &s(q), &s(r), nm.as_ref()).unwrap()[(0, 0)];
+            assert_relative_eq!(x, scalar_dare_closed_form(a, b, q, r, n), max_relative = 1e-13);
+        }
+    }
+
+    #[test]
+    fn zero_state_weight_with_unstable_a() {
+        // Q = 0: the stabilising solution mirrors the unstable poles.
+        // CARE a = b = r = 1: 2x − x² = 0, stabilising root x = 2 (closed loop −1).
+        let x = care(&s(1.0), &s(1.0), &s(0.0), &s(1.0), None).unwrap()[(0, 0)];
+        assert_relative_eq!(x, 2.0, max_relative = 1e-14);
+        // DARE a = 2, b = r = 1: x = 4x/(1 + x), stabilising root x = 3 (closed loop 1/2);
+        // SDA stalls at x = 0 here and the Newton–Hewer fallback takes over.
+        let x = dare(&s(2.0), &s(1.0), &s(0.0), &s(1.0), None).unwrap()[(0, 0)];
+        assert_relative_eq!(x, 3.0, max_relative = 1e-13);
+        // A 2-state case, Q = 0: the minimum-energy stabilising feedback leaves the stable
+        // mode 0.5 alone and mirrors the unstable 1.5 to 1/1.5.
+        let a = Mat::from_diagonal(&nalgebra::DVector::from_vec(vec![1.5, 0.5]));
+        let b = m(2, 1, &[1.0, 1.0]);
+        let x = dare(&a, &b, &Mat::zeros(2, 2), &s(1.0), None).unwrap();
+        let k = dare_gain(&a, &b, &s(1.0), None, &x);
+        let mut poles: Vec<f64> = (&a - &b * k).complex_eigenvalues().iter().map(|l| l.re).collect();
+        poles.sort_by(f64::total_cmp);
+        assert_relative_eq!(poles[0], 0.5, epsilon = 1e-12);
+        assert_relative_eq!(poles[1], 1.0 / 1.5, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn double_integrator_care() {
+        let a = m(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let b = m(2, 1, &[0.0, 1.0]);
+        let x = care(&a, &b, &Mat::identity(2, 2), &s(1.0), None).unwrap();
+        let s3 = 3f64.sqrt();
+        assert_relative_eq!(x, m(2, 2, &[s3, 1.0, 1.0, s3]), max_relative = 1e-14);
+    }
+
+    /// Independent reference: Kleinman's iteration from K = 0 (A stable), each Lyapunov
+    /// equation solved by the dense Kronecker system.
+    fn care_by_kleinman_kronecker(a: &Mat, b: &Mat, q: &Mat, r: &Mat) -> Mat {
+        let n = a.nrows();
+        let id = Mat::identity(n, n);
+        let r_inv = r.clone().try_inverse().unwrap();
+        let mut k = Mat::zeros(b.ncols(), n);
+        let mut x = Mat::zeros(n, n);
+        for _ in 0..100 {
+            let act = (a - b * &k).transpose();
+            let big = id.kronecker(&act) + act.kronecker(&id);
+            let rhs = -(q + k.transpose() * r * &k);
+            let v = big
+                .lu()
+                .solve(&nalgebra::DVector::from_column_slice(rhs.as_slice()))
+                .unwrap();
+            let next = Mat::from_column_slice(n, n, v.as_slice());
+            k = &r_inv * b.transpose() * &next;
+            let done = (&next - &x).norm() <= 1e-14 * next.norm();
+            x = next;
+            if done {
+                return x;
+            }
+        }
+        panic!("Kleinman reference did not converge");
+    }
+
+    #[test]
+    fn care_matches_kleinman_reference() {
+        let (a, b) = flexible_arm(8, 2, 61);
+        let q = random_spd(8, 62);
+        let r = m(2, 2, &[2.0, 0.5, 0.5, 1.0]);
+        let x_ref = care_by_kleinman_kronecker(&a, &b, &q, &r);
+        let x = care(&a, &b, &q, &r, None).unwrap();
+        assert!(
+            (&x - &x_ref).norm() <= 1e-10 * x_ref.norm(),
+            "error {:e}",
+            (&x - &x_ref).norm() / x_ref.norm()
+        );
+    }
+
+    #[test]
+    fn flexible_arm_care_residuals() {
+        for (n, seed) in [(14, 71), (28, 72)] {
+            let (a, b) = flexible_arm(n, 3, seed);
+            let q = Mat::identity(n, n);
+            let r = Mat::identity(3, 3);
+            let x = care(&a, &b, &q, &r, None).unwrap();
+            let rel = care_rel_residual(&a, &b, &q, &r, None, &x);
+            eprintln!("care n = {n}: ‖Res‖/‖Q‖ = {rel:e}");
+            assert!(rel <= 1e-9, "care n = {n}: {rel:e}");
+            assert_eq!(x, x.transpose());
+            let k = care_gain(&b, &r, None, &x);
+            assert!(max_real_part(&(&a - &b * k)) < 0.0);
+        }
+    }
+
+    #[test]
+    fn flexible_arm_dare_residuals() {
+        for (n, seed) in [(14, 81), (28, 82)] {
+            let (a, b) = flexible_arm(n, 3, seed);
+            let (ad, bd) = zoh(&a, &b, DT);
+            let q = Mat::identity(n, n);
+            let r = Mat::identity(3, 3);
+            let x = dare(&ad, &bd, &q, &r, None).unwrap();
+            let rel = dare_rel_residual(&ad, &bd, &q, &r, None, &x);
+            eprintln!("dare n = {n}: ‖Res‖/‖Q‖ = {rel:e}");
+            assert!(rel <= 1e-9, "dare n = {n}: {rel:e}");
+            assert_eq!(x, x.transpose());
+            let k = dare_gain(&ad, &bd, &r, None, &x);
+            assert!(spectral_radius(&(&ad - &bd * k)) < 1.0);
+        }
+    }
+
+    const DT: f64 = 1e-3;
+
+    #[test]
+    fn physical_coordinates_pass_the_normwise_residual_check() {
+        for (n, seed) in [(14, 91), (28, 92)] {
+            let (a, b) = flexible_arm_with(n, 3, seed, true);
+            let q = Mat::identity(n, n);
+            let r = Mat::identity(3, 3);
+            let x = care(&a, &b, &q, &r, None).unwrap();
+            let k = care_gain(&b, &r, None, &x);
+            let res = care_rel_residual(&a, &b, &q, &r, None, &x) * q.norm();
+            let scale = q.norm() + 2.0 * (a.transpose() * &x).norm() + (&x * &b * &k).norm();
+            eprintln!(
+                "care physical n = {n}: normwise {:e}, ‖Res‖/‖Q‖ {:e}",
+                res / scale,
+                res / q.norm()
+            );
+            assert!(res / scale <= 1e-12);
+            assert!(max_real_part(&(&a - &b * k)) < 0.0);
+
+            let (ad, bd) = zoh(&a, &b, DT);
+            let x = dare(&ad, &bd, &q, &r, None).unwrap();
+            let k = dare_gain(&ad, &bd, &r, None, &x);
+            let res = dare_rel_residual(&ad, &bd, &q, &r, None, &x) * q.norm();
+            let atxa = ad.transpose() * &x * &ad;
+            let scale = q.norm() + x.norm() + atxa.norm() + (ad.transpose() * &x * &bd * &k).norm();
+            eprintln!(
+                "dare physical n = {n}: normwise {:e}, ‖Res‖/‖Q‖ {:e}",
+                res / scale,
+                res / q.norm()
+            );
+            assert!(res / scale <= 1e-12);
+            assert!(spectral_radius(&(&ad - &bd * k)) < 1.0);
+        }
+    }
+
+    #[test]
+    fn cross_terms_against_hand_reduction() {
+        let (a, b) = flexible_arm(10, 3, 101);
+        let q = Mat::identity(10, 10) * 3.0;
+        let r = random_spd(3, 102);
+        let n = random(10, 3, 103) * 0.5;
+        let r_inv = r.clone().try_inverse().unwrap();
+        let a_red = &a - &b * &r_inv * n.transpose();
+        let q_red = &q - &n * &r_inv * n.transpose();
+
+        let x = care(&a, &b, &q, &r, Some(&n)).unwrap();
+        let x_red = care(&a_red, &b, &q_red, &r, None).unwrap();
+        assert!((&x - &x_red).norm() <= 1e-10 * x.norm());
+        let rel = care_rel_residual(&a, &b, &q, &r, Some(&n), &x);
+        eprintln!("care with N: ‖Res‖/‖Q‖ = {rel:e}");
+        assert!(rel <= 1e-9);
+        assert!(max_real_part(&(&a - &b * care_gain(&b, &r, Some(&n), &x))) < 0.0);
+
+        let (ad, bd) = zoh(&a, &b, 0.005);
+        let ad_red = &ad - &bd * &r_inv * n.transpose();
+        let x = dare(&ad, &bd, &q, &r, Some(&n)).unwrap();
+        let x_red = dare(&ad_red, &bd, &q_red, &r, None).unwrap();
+        assert!((&x - &x_red).norm() <= 1e-10 * x.norm());
+        let rel = dare_rel_residual(&ad, &bd, &q, &r, Some(&n), &x);
+        eprintln!("dare with N: ‖Res‖/‖Q‖ = {rel:e}");
+        assert!(rel <= 1e-9);
+        assert!(spectral_radius(&(&ad - &bd * dare_gain(&ad, &bd, &r, Some(&n), &x))) < 1.0);
+    }
+
+    #[test]
+    fn unstabilisable_pairs_are_errors() {
+        // Unstable mode λ = 1 with a zero row of B (its input column is zero).
+        let a = m(3, 3, &[1.0, 0.0, 0.0, 0.3, -2.0, 1.0, 0.0, -1.0, -0.5]);
+        let b = m(3, 1, &[0.0, 1.0, 0.0]);
+        let one = s(1.0);
+        assert_eq!(
+            care(&a, &b, &Mat::identity(3, 3), &one, None),
+            Err(LinearError::NotStabilizable)
+        );
+        // Q blind to the unstable mode: still no stabilising solution.
+        let q = Mat::from_diagonal(&nalgebra::DVector::from_vec(vec![0.0, 1.0, 1.0]));
+        assert_eq!(care(&a, &b, &q, &one, None), Err(LinearError::NotStabilizable));
+        let ad = m(3, 3, &[1.1, 0.0, 0.0, 0.3, 0.5, 0.2, 0.0, -0.2, 0.4]);
+        assert_eq!(
+            dare(&ad, &b, &Mat::identity(3, 3), &one, None),
+            Err(LinearError::NotStabilizable)
+        );
+        assert_eq!(dare(&ad, &b, &q, &one, None), Err(LinearError::NotStabilizable));
+    }
+
+    /// A 14-state flexible system plus an undamped mode (or a rigid-body integrator) that
+    /// the inputs cannot reach: the Hamiltonian has eigenvalues on the imaginary axis, the
+    /// sign iteration cannot converge and must stop at its cap.
+    #[test]
+    fn uncontrollable_marginal_modes_terminate_with_an_error() {
+        let (a0, b0) = flexible_arm(14, 3, 111);
+        for marginal in [m(2, 2, &[0.0, 20.0, -20.0, 0.0]), m(2, 2, &[0.0, 1.0, 0.0, 0.0])] {
+            let mut a = Mat::zeros(16, 16);
+            a.view_mut((0, 0), (14, 14)).copy_from(&a0);
+            a.view_mut((14, 14), (2, 2)).copy_from(&marginal);
+            a[(0, 14)] = 0.5; // coupled into the flexible states, but not from the inputs
+            let mut b = Mat::zeros(16, 3);
+            b.view_mut((0, 0), (14, 3)).copy_from(&b0);
+            let q = Mat::identity(16, 16);
+            let r = Mat::identity(3, 3);
+            let start = std::time::Instant::now();
+            assert_eq!(care(&a, &b, &q, &r, None), Err(LinearError::NotStabilizable));
+            let (ad, bd) = zoh(&a, &b, DT);
+            assert_eq!(dare(&ad, &bd, &q, &r, None), Err(LinearError::NotStabilizable));
+            assert!(start.elapsed().as_secs_f64() < 5.0);
+        }
+    }
+
+    #[test]
+    fn unobserved_marginal_mode_has_no_stabilising_solution() {
+        // Controllable undamped oscillator that Q does not weight: the optimal control
+        // leaves it undamped, so no stabilising solution exists.
+        let a = m(2, 2, &[0.0, 1.0, -4.0, 0.0]);
+        let b = m(2, 1, &[0.0, 1.0]);
+        let q = Mat::zeros(2, 2);
+        let err = care(&a, &b, &q, &s(1.0), None).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                LinearError::NoConvergence { .. } | LinearError::NoStabilizingSolution { .. }
+            ),
+            "{err:?}"
+        );
+        let (ad, bd) = zoh(&a, &b, 0.1);
+        let err = dare(&ad, &bd, &q, &s(1.0), None).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                LinearError::NoConvergence { .. } | LinearError::NoStabilizingSolution { .. }
+            ),
+            "{err:?}"
+        );
+    }
+
+    #[test]
+    fn r_must_be_symmetric_positive_definite() {
+        let a = -Mat::identity(2, 2);
+        let b = Mat::identity(2, 2);
+        let q = Mat::identity(2, 2);
+        let pd = Err(LinearError::NotPositiveDefinite { what: "R" });
+        for r in [
+            m(2, 2, &[1.0, 0.0, 0.0, -1.0]),
+            m(2, 2, &[1.0, 0.0, 0.0, 0.0]),
+            m(2, 2, &[1.0, 0.5, 0.0, 1.0]),
+        ] {
+            assert_eq!(care(&a, &b, &q, &r, None), pd);
+            assert_eq!(dare(&(&a * -0.5), &b, &q, &r, None), pd);
+        }
+    }
+
+    #[test]
+    fn blocked_gauss_jordan_inverse() {
+        // Sizes below, at and across the panel width; a zero leading diagonal forces pivoting.
+        for (n, seed) in [(1, 1), (3, 2), (7, 3), (8, 4), (20, 5), (28, 6), (31, 7)] {
+            let mut a = random(n, n, 200 + seed);
+            if n > 1 {
+                a[(0, 0)] = 0.0;
+            }
+            let mut inv = a.clone();
+            let log_det = invert_in_place(&mut inv, &mut InverseWork::new(n)).unwrap();
+            let err = (&inv * &a - Mat::identity(n, n)).norm();
+            assert!(err <= 1e-11, "n = {n}: ‖A⁻¹A − I‖ = {err:e}");
+            assert_relative_eq!(log_det, a.determinant().abs().ln(), epsilon = 1e-10);
+        }
+        let mut zero = Mat::zeros(3, 3);
+        assert!(invert_in_place(&mut zero, &mut InverseWork::new(3)).is_none());
+    }
+
+    #[test]
+    fn dimension_mismatch_is_rejected() {
+        let a = -Mat::identity(3, 3);
+        let b = Mat::zeros(3, 2);
+        let q = Mat::identity(3, 3);
+        let r = Mat::identity(2, 2);
+        let bad = |res: Result<Mat, LinearError>| matches!(res, Err(LinearError::DimensionMismatch { .. }));
+        for solver in [care, dare] {
+            assert!(bad(solver(&Mat::zeros(3, 2), &b, &q, &r, None)));
+            assert!(bad(solver(&a, &Mat::zeros(2, 2), &q, &r, None)));
+            assert!(bad(solver(&a, &b, &Mat::identity(2, 2), &r, None)));
+            assert!(bad(solver(&a, &b, &q, &Mat::identity(3, 3), None)));
+            assert!(bad(solver(&a, &b, &q, &r, Some(&Mat::zeros(2, 3)))));
+        }
+    }
+}
