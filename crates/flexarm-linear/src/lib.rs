@@ -17,6 +17,7 @@ pub mod analysis;
 pub mod design;
 pub mod discretize;
 pub mod error;
+mod inverse;
 pub mod lyapunov;
 pub mod riccati;
 pub mod state_space;
