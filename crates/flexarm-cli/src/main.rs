@@ -20,6 +20,7 @@ mod plots;
 mod progress;
 mod robot_arg;
 mod robot_cmd;
+mod schedule_cmd;
 mod simulate;
 mod stdout;
 
@@ -59,6 +60,8 @@ enum Command {
     ModalMap(maps_cmd::ModalMapArgs),
     /// Frequency response from a joint's voltage to a joint angle or tip acceleration.
     Frf(maps_cmd::FrfArgs),
+    /// Discrete LQR gains over the shoulder × elbow range (§8.7), as a JSON file.
+    Schedule(schedule_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -74,6 +77,7 @@ fn main() -> std::process::ExitCode {
         Command::Ctrb(args) => design_cmd::run_ctrb(&args),
         Command::ModalMap(args) => maps_cmd::run_modal_map(&args),
         Command::Frf(args) => maps_cmd::run_frf(&args),
+        Command::Schedule(args) => schedule_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -257,3 +257,24 @@ fn modal_map_and_frf_write_their_files() {
     let bad = flexarm(&["modal-map", "--shoulder", "0:10", "--elbow", "0:10:5"]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("expected FROM:TO:STEP"));
 }
+
+/// `schedule` stores a versioned grid of 3 × 14 gains covering the joint limits.
+#[test]
+fn schedule_writes_a_versioned_gain_file() {
+    let dir = scratch_dir("schedule");
+    let file = dir.join("gs.json");
+    let out = flexarm(&["schedule", "--step", "0.5", "--out", file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(v["format_version"], 1);
+    let (s, e) = (
+        v["shoulder"]["points"].as_u64().unwrap(),
+        v["elbow"]["points"].as_u64().unwrap(),
+    );
+    // Shoulder −30°..90° and elbow ±90° in 0.5 rad steps.
+    assert_eq!((s, e), (5, 7));
+    let gains = v["gains"].as_array().unwrap();
+    assert_eq!(gains.len() as u64, s * e);
+    assert_eq!(gains[0].as_array().unwrap().len(), 3);
+    assert_eq!(gains[0][0].as_array().unwrap().len(), 14);
+}
