@@ -116,21 +116,7 @@ impl GainSchedule {
                 std::array::from_fn(|c| d.regulator.gain[(r, c)])
             }))
         };
-        let workers = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .min(points.len().max(1));
-        let chunk = points.len().div_ceil(workers).max(1);
-        let gains = std::thread::scope(|scope| {
-            let handles: Vec<_> = points
-                .chunks(chunk)
-                .map(|part| scope.spawn(move || part.iter().map(solve).collect::<Result<Vec<_>, _>>()))
-                .collect();
-            let mut all = Vec::with_capacity(points.len());
-            for h in handles {
-                all.extend(h.join().expect("schedule worker panicked")?);
-            }
-            Ok::<_, DesignError>(all)
-        })?;
+        let gains = crate::parallel::try_map(&points, solve)?;
         Ok(GainSchedule {
             format_version: FORMAT_VERSION,
             robot: model.name.clone(),

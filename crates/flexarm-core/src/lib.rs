@@ -24,6 +24,7 @@ pub mod linearize;
 pub mod metrics;
 pub mod modal;
 pub mod model;
+pub mod parallel;
 pub mod plant;
 pub mod robot;
 pub mod robots;

@@ -125,21 +125,7 @@ pub fn modal_map(
             modes: modes(&lin),
         })
     };
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(grid.len().max(1));
-    let chunk = grid.len().div_ceil(workers).max(1);
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = grid
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().map(point).collect::<Result<Vec<_>, _>>()))
-            .collect();
-        let mut out = Vec::with_capacity(grid.len());
-        for h in handles {
-            out.extend(h.join().expect("modal map worker panicked")?);
-        }
-        Ok(out)
-    })
+    crate::parallel::try_map(&grid, point)
 }
 
 /// Right eigenvector for a known eigenvalue by two steps of inverse iteration
