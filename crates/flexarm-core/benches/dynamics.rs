@@ -62,3 +62,12 @@ fn standard_manoeuvre_under_pd() {
     let experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
     divan::black_box(experiments::run(&model, &experiment, &mut |_| {}).unwrap());
 }
+
+/// The whole gain schedule of §8.7: discrete LQR (1 kHz, eqs 8.8-8.9) at
+/// 21 × 32 configurations over the joint limits, on all cores.
+#[divan::bench(sample_count = 5)]
+fn gain_schedule_thesis_grid() {
+    let model = robots::thesis();
+    let design = flexarm_core::gain_schedule::ScheduleDesign::thesis(&model);
+    divan::black_box(flexarm_core::gain_schedule::GainSchedule::build(&model, &design).unwrap());
+}
