@@ -168,13 +168,45 @@ fn log_row(model: &Model, state: &PlantState, reference: &[f64; 3], volts: &[f64
 /// (what the tip accelerometers see: the vibration, not the sag), forearm frame.
 pub fn tip_vibration(model: &Model, q: &[f64; DOF]) -> [f64; 2] {
     let theta = [q[0], q[1], q[2]];
-    let actual = kinematics::tip_deflection_in_forearm_frame(model, q);
     let Some(delta) = dynamics::static_deflection(model, &theta) else {
-        return [actual[1], actual[2]];
+        let d = kinematics::tip_deflection_in_forearm_frame(model, q);
+        return [d[1], d[2]];
     };
+    // Both deflected positions share the rigid one, so their difference is the vibration.
     let static_q = [
         theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
     ];
-    let sag = kinematics::tip_deflection_in_forearm_frame(model, &static_q);
-    [actual[1] - sag[1], actual[2] - sag[2]]
+    let tip = |q: &[f64; DOF]| kinematics::evaluate(model, q, &[0.0; DOF]).tip.position;
+    let (now, sag) = (tip(q), tip(&static_q));
+    // F2 → F3 is R23ᵀ.
+    let (s3, c3) = q[2].sin_cos();
+    let d = [now[0] - sag[0], now[1] - sag[1], now[2] - sag[2]];
+    [-s3 * d[0] + c3 * d[1], d[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots;
+
+    /// Zero at the static equilibrium; elsewhere the difference of the two tip
+    /// deflections (each against the rigid arm) computed by the kinematics.
+    #[test]
+    fn tip_vibration_is_the_deflection_beyond_the_sag() {
+        let model = robots::thesis();
+        let theta = [0.3, 0.6, -0.9];
+        let delta = dynamics::static_deflection(&model, &theta).unwrap();
+        let mut q = [
+            theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+        ];
+        let at_rest = tip_vibration(&model, &q);
+        assert!(at_rest[0].abs() < 1e-15 && at_rest[1].abs() < 1e-15);
+        let sag = kinematics::tip_deflection_in_forearm_frame(&model, &q);
+        q[5] += 2e-3;
+        q[6] -= 1e-3;
+        let now = kinematics::tip_deflection_in_forearm_frame(&model, &q);
+        let v = tip_vibration(&model, &q);
+        approx::assert_abs_diff_eq!(v[0], now[1] - sag[1], epsilon = 1e-15);
+        approx::assert_abs_diff_eq!(v[1], now[2] - sag[2], epsilon = 1e-15);
+    }
 }
