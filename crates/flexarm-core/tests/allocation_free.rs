@@ -5,14 +5,21 @@ use flexarm_core::control::pd::{PdConfig, PdController};
 use flexarm_core::control::{Controller, JointReference, Measurement};
 use flexarm_core::robots;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
+/// Counts this thread's allocations (tests run on parallel threads).
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -33,7 +40,7 @@ fn pd_update_allocates_nothing() {
             ..Default::default()
         };
         pd.reset(&Measurement::default(), &reference);
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         let mut sum = 0.0;
         for k in 0..10_000 {
             let m = Measurement {
@@ -42,11 +49,34 @@ fn pd_update_allocates_nothing() {
             };
             sum += pd.update(&m, &reference)[0];
         }
-        assert_eq!(
-            ALLOCATIONS.load(Ordering::SeqCst),
-            before,
-            "PD allocated in update"
-        );
+        assert_eq!(allocations(), before, "PD allocated in update");
         assert!(sum.is_finite());
     }
+}
+
+#[test]
+fn gain_schedule_lookup_allocates_nothing() {
+    use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
+    let model = robots::thesis();
+    let design = ScheduleDesign {
+        shoulder: AngleGrid {
+            start_rad: 0.0,
+            step_rad: 0.2,
+            points: 2,
+        },
+        elbow: AngleGrid {
+            start_rad: 0.0,
+            step_rad: 0.2,
+            points: 2,
+        },
+        ..ScheduleDesign::thesis(&model)
+    };
+    let schedule = GainSchedule::build(&model, &design).unwrap();
+    let mut k = [[0.0; 14]; 3];
+    let before = allocations();
+    for i in 0..1000 {
+        schedule.gain_at(0.0002 * i as f64, 0.1, &mut k);
+    }
+    assert_eq!(allocations(), before, "lookup allocated");
+    assert!(k[0][0].is_finite());
 }
