@@ -13,6 +13,7 @@ macro_rules! outln {
 
 mod design_cmd;
 mod dynamics_cmd;
+mod ik_cmd;
 mod linear_cmd;
 mod maps_cmd;
 mod output;
@@ -46,6 +47,8 @@ enum Command {
     Dynamics(dynamics_cmd::Args),
     /// List the embedded robots or print one as a robot file.
     Robot(robot_cmd::Args),
+    /// Joint angles for a tip position (inverse kinematics, Appendix C.3).
+    Ik(ik_cmd::Args),
     /// The arm linearised about its static equilibrium: A, B with x = [q̇; q].
     Linearize(linear_cmd::LinearizeArgs),
     /// Natural frequencies, damping and mode shapes, unlocked or joint-locked.
@@ -70,6 +73,7 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Dynamics(args) => dynamics_cmd::run(&args),
         Command::Robot(args) => robot_cmd::run(&args),
+        Command::Ik(args) => ik_cmd::run(&args),
         Command::Linearize(args) => linear_cmd::run_linearize(&args),
         Command::Modal(args) => linear_cmd::run_modal(&args),
         Command::Lqr(args) => design_cmd::run_lqr(&args),

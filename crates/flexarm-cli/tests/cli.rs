@@ -278,3 +278,22 @@ fn schedule_writes_a_versioned_gain_file() {
     assert_eq!(gains[0].as_array().unwrap().len(), 3);
     assert_eq!(gains[0][0].as_array().unwrap().len(), 14);
 }
+
+/// `ik` inverts `dynamics`' tip position of the rigid arm, and refuses points out of reach.
+#[test]
+fn ik_recovers_the_joint_angles() {
+    let out = flexarm(&["dynamics", "--q", "0.5,0.7,-0.6,0,0,0,0", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let tip: Vec<f64> = serde_json::from_value(v["tip_position"].clone()).unwrap();
+    let arg = format!("{},{},{}", tip[0], tip[1], tip[2]);
+    let out = flexarm(&["ik", "--tip", &arg, "--elbow", "up", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let theta: Vec<f64> = serde_json::from_value(v["theta_rad"].clone()).unwrap();
+    for (a, b) in theta.iter().zip([0.5, 0.7, -0.6]) {
+        assert!((a - b).abs() < 1e-9, "{theta:?}");
+    }
+    let out = flexarm(&["ik", "--tip", "2,0,0"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("outside the workspace"));
+}

@@ -1,0 +1,62 @@
+//! `flexarm ik`: joint angles that put the rigid arm's tip at a point (Appendix C.3).
+
+use crate::robot_arg;
+use clap::ValueEnum;
+use flexarm_core::inverse_kinematics::{ElbowPosture, inverse_kinematics};
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Elbow {
+    /// θ3 ≤ 0: the elbow above the shoulder-tip line.
+    Up,
+    /// θ3 ≥ 0.
+    Down,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[arg(long, default_value = "thesis")]
+    robot: String,
+    /// Tip position x,y,z (m) from the shoulder in the base frame, z up.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    tip: Vec<f64>,
+    #[arg(long, value_enum, default_value_t = Elbow::Up)]
+    elbow: Elbow,
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.tip.len() == 3,
+        "--tip needs three coordinates x,y,z in metres"
+    );
+    let model = robot_arg::load(&args.robot)?.model;
+    let posture = match args.elbow {
+        Elbow::Up => ElbowPosture::Up,
+        Elbow::Down => ElbowPosture::Down,
+    };
+    let theta = inverse_kinematics(&model, &[args.tip[0], args.tip[1], args.tip[2]], posture)?;
+    let deg = theta.map(f64::to_degrees);
+    let outside: Vec<&str> = ["base", "shoulder", "elbow"]
+        .iter()
+        .zip(model.joints.iter().zip(theta))
+        .filter(|(_, (j, t))| *t < j.lower_limit_rad || *t > j.upper_limit_rad)
+        .map(|(name, _)| *name)
+        .collect();
+    if args.json {
+        let out =
+            serde_json::json!({ "theta_rad": theta, "theta_deg": deg, "outside_joint_limits": outside });
+        outln!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    outln!(
+        "θ = {:.4}°, {:.4}°, {:.4}° (model convention)",
+        deg[0],
+        deg[1],
+        deg[2]
+    );
+    if !outside.is_empty() {
+        outln!("warning: outside the joint limits of {}", outside.join(", "));
+    }
+    Ok(())
+}
