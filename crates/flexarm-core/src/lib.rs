@@ -12,6 +12,7 @@
 //! - [`trajectory`], [`control`]: eq 7.8 references and the controllers.
 //! - [`metrics`], [`experiments`]: the measures and standard tests of Chapter 11.
 
+pub mod accelerometers;
 pub mod arm_design;
 pub mod control;
 pub mod dynamics;
