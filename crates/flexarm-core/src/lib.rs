@@ -29,6 +29,7 @@ pub mod parallel;
 pub mod plant;
 pub mod robot;
 pub mod robots;
+pub mod sensors;
 pub mod sim;
 mod spd_solve;
 pub mod trajectory;

@@ -32,6 +32,93 @@ impl FilteredDerivative {
     }
 }
 
+/// A second-order section y = (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²) u,
+/// transposed direct form II.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Biquad {
+    b: [f64; 3],
+    a: [f64; 2],
+    state: [f64; 2],
+}
+
+impl Biquad {
+    /// Second-order Butterworth low-pass by the bilinear transform, with the
+    /// cutoff prewarped so the discrete filter is −3 dB exactly there.
+    pub fn butterworth_low_pass(cutoff_hz: f64, sample_rate_hz: f64) -> Self {
+        let k = (std::f64::consts::PI * cutoff_hz / sample_rate_hz).tan();
+        let norm = 1.0 / (1.0 + std::f64::consts::SQRT_2 * k + k * k);
+        let b0 = k * k * norm;
+        Biquad {
+            b: [b0, 2.0 * b0, b0],
+            a: [
+                2.0 * (k * k - 1.0) * norm,
+                (1.0 - std::f64::consts::SQRT_2 * k + k * k) * norm,
+            ],
+            state: [0.0; 2],
+        }
+    }
+
+    /// Second-order Butterworth high-pass, likewise.
+    pub fn butterworth_high_pass(cutoff_hz: f64, sample_rate_hz: f64) -> Self {
+        let k = (std::f64::consts::PI * cutoff_hz / sample_rate_hz).tan();
+        let norm = 1.0 / (1.0 + std::f64::consts::SQRT_2 * k + k * k);
+        Biquad {
+            b: [norm, -2.0 * norm, norm],
+            a: [
+                2.0 * (k * k - 1.0) * norm,
+                (1.0 - std::f64::consts::SQRT_2 * k + k * k) * norm,
+            ],
+            state: [0.0; 2],
+        }
+    }
+
+    pub fn update(&mut self, u: f64) -> f64 {
+        let y = self.b[0] * u + self.state[0];
+        self.state[0] = self.b[1] * u - self.a[0] * y + self.state[1];
+        self.state[1] = self.b[2] * u - self.a[1] * y;
+        y
+    }
+
+    pub fn reset(&mut self) {
+        self.state = [0.0; 2];
+    }
+
+    /// |H(e^{jωT})| at `frequency_hz`.
+    pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
+        let w = std::f64::consts::TAU * frequency_hz / sample_rate_hz;
+        let z1 = nalgebra::Complex::from_polar(1.0, -w);
+        let z2 = z1 * z1;
+        let num = z1 * self.b[1] + z2 * self.b[2] + self.b[0];
+        let den = z1 * self.a[0] + z2 * self.a[1] + 1.0;
+        (num / den).norm()
+    }
+}
+
+/// The 1-40 Hz band-pass the thesis put on the accelerometer signals (§8.4):
+/// a Butterworth high-pass and low-pass in series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandPass {
+    high: Biquad,
+    low: Biquad,
+}
+
+impl BandPass {
+    pub fn new(low_hz: f64, high_hz: f64, sample_rate_hz: f64) -> Self {
+        BandPass {
+            high: Biquad::butterworth_high_pass(low_hz, sample_rate_hz),
+            low: Biquad::butterworth_low_pass(high_hz, sample_rate_hz),
+        }
+    }
+
+    pub fn update(&mut self, u: f64) -> f64 {
+        self.low.update(self.high.update(u))
+    }
+
+    pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
+        self.high.gain(frequency_hz, sample_rate_hz) * self.low.gain(frequency_hz, sample_rate_hz)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -62,5 +149,40 @@ mod tests {
             let y = f.update(1.0);
             approx::assert_abs_diff_eq!(y, (-(k as f64) * dt / tau).exp() / tau, epsilon = 1e-10);
         }
+    }
+
+    /// Butterworth: −3 dB exactly at the (prewarped) cutoffs, 1 in the pass
+    /// band; and the filter run on a sampled sine settles to that gain.
+    #[test]
+    fn band_pass_has_butterworth_corners() {
+        let fs = 4000.0;
+        let bp = BandPass::new(1.0, 40.0, fs);
+        let low = Biquad::butterworth_low_pass(40.0, fs);
+        let high = Biquad::butterworth_high_pass(1.0, fs);
+        approx::assert_relative_eq!(
+            low.gain(40.0, fs),
+            std::f64::consts::FRAC_1_SQRT_2,
+            max_relative = 1e-12
+        );
+        // A 1 Hz corner at 4 kHz puts the poles 8e-4 from z = 1: evaluating H there
+        // loses about 1/k² · ε ≈ 4e-10 to rounding.
+        approx::assert_relative_eq!(
+            high.gain(1.0, fs),
+            std::f64::consts::FRAC_1_SQRT_2,
+            max_relative = 1e-9
+        );
+        approx::assert_relative_eq!(low.gain(0.0, fs), 1.0, max_relative = 1e-12);
+        assert!(high.gain(0.0, fs) < 1e-12);
+        approx::assert_relative_eq!(bp.gain(6.3, fs), 1.0, max_relative = 0.01);
+        // A 20 Hz sine through the filter: steady amplitude equals |H|.
+        let mut f = bp;
+        let mut peak: f64 = 0.0;
+        for k in 0..40_000 {
+            let y = f.update((std::f64::consts::TAU * 20.0 * k as f64 / fs).sin());
+            if k > 30_000 {
+                peak = peak.max(y.abs());
+            }
+        }
+        approx::assert_relative_eq!(peak, bp.gain(20.0, fs), max_relative = 1e-3);
     }
 }
