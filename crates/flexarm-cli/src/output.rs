@@ -30,7 +30,7 @@ pub fn write_atomically(
 }
 
 /// Column names of the time-series CSV, SI units in the names.
-pub const CSV_HEADER: [&str; 23] = [
+pub const CSV_HEADER: [&str; 27] = [
     "time_s",
     "theta1_rad",
     "theta2_rad",
@@ -50,6 +50,10 @@ pub const CSV_HEADER: [&str; 23] = [
     "u1_v",
     "u2_v",
     "u3_v",
+    "acc2y_m_s2",
+    "acc2z_m_s2",
+    "acc3y_m_s2",
+    "acc3z_m_s2",
     "theta1_error_deg",
     "theta2_error_deg",
     "theta3_error_deg",
@@ -71,6 +75,7 @@ pub fn write_run_csv(log: &RunLog, path: &Path) -> anyhow::Result<()> {
             record.extend(r.deflections_m);
             record.extend(r.tip_vibration_m);
             record.extend(r.voltages_v);
+            record.extend(r.tip_accelerations_m_s2);
             record.extend([error(0), error(1), error(2), norm_mm]);
             csv.write_record(record.iter().map(|v| format!("{v:.9e}")))?;
         }

@@ -262,6 +262,7 @@ mod tests {
                 deflections_m: [s(2e-3, 20.0), s(1e-3, 25.0), s(3e-3, 30.0), s(5e-4, 35.0)],
                 tip_vibration_m: [s(4e-3, 20.0), s(1e-3, 30.0)],
                 voltages_v: [s(5.0, 4.0), s(-3.0, 5.0), s(2.0, 6.0)],
+                tip_accelerations_m_s2: [0.0; 4],
             }
         };
         RunLog {

@@ -66,6 +66,8 @@ pub struct Experiment {
     pub duration_s: Option<f64>,
     pub log_period_s: f64,
     pub impulse_n_s: [f64; 2],
+    /// Tip accelerometers for the controllers that use them (issue 4); off for PD.
+    pub accelerometers: Option<crate::sensors::AccelerometerConfig>,
 }
 
 impl Experiment {
@@ -78,6 +80,7 @@ impl Experiment {
             duration_s: None,
             log_period_s: 1e-3,
             impulse_n_s: DEFAULT_IMPULSE_N_S,
+            accelerometers: None,
         }
     }
 
@@ -179,6 +182,7 @@ pub fn run(
         initial_state: PlantState::at_rest(&plant_model, start),
         trajectory,
         impulse,
+        accelerometers: experiment.accelerometers,
     };
     let mut plant = Plant::new(plant_model, experiment.integrator, PlantOptions::default());
     let log = sim::run(&mut plant, controller.as_mut(), &config, progress)?;

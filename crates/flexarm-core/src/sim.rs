@@ -2,12 +2,14 @@
 //! the simulated arm through a zero-order hold, reading quantised encoders
 //! (Table 3.5), exactly as it would drive the real arm.
 
+use crate::accelerometers::tip_specific_force;
 use crate::control::{Controller, Measurement};
 use crate::dynamics;
 use crate::integrate::IntegrationError;
 use crate::kinematics::{self, DOF};
 use crate::model::Model;
 use crate::plant::{Plant, PlantState};
+use crate::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
 use crate::trajectory::Trajectory;
 use thiserror::Error;
 
@@ -17,6 +19,10 @@ pub enum SimError {
     Integration(#[from] IntegrationError),
     #[error("{what} must be positive and finite, got {value}")]
     BadSetting { what: &'static str, value: f64 },
+    #[error(
+        "accelerometer settings: non-negative noise and a pass band below the Nyquist frequency are needed"
+    )]
+    BadAccelerometers,
 }
 
 /// An impulsive load at the tip (§11.3.2).
@@ -37,6 +43,9 @@ pub struct RunConfig {
     pub initial_state: PlantState,
     pub trajectory: Trajectory,
     pub impulse: Option<TipImpulse>,
+    /// Tip accelerometers sampled at their own rate (several samples per
+    /// controller period, averaged); `None` for controllers that use only encoders.
+    pub accelerometers: Option<AccelerometerConfig>,
 }
 
 /// One logged sample of a run.
@@ -55,6 +64,8 @@ pub struct LogRow {
     pub tip_vibration_m: [f64; 2],
     /// Amplifier voltages after saturation (V).
     pub voltages_v: [f64; 3],
+    /// The accelerometer readings the controller was given (m/s²).
+    pub tip_accelerations_m_s2: [f64; 4],
 }
 
 /// The recorded run.
@@ -97,8 +108,17 @@ pub fn run(
     let mut state = config.initial_state;
     let mut impulse = config.impulse;
     let report_every = (samples / 100).max(1);
+    let mut sensors = match config.accelerometers {
+        Some(c) => Some(TipAccelerometers::new(c).ok_or(SimError::BadAccelerometers)?),
+        None => None,
+    };
+    // Accelerometer samples per controller period (at least one).
+    let sub_steps = sensors.as_ref().map_or(1, |s| {
+        ((period * s.config().sample_rate_hz).round() as usize).max(1)
+    });
+    let mut readings = [0.0; CHANNELS];
     controller.reset(
-        &measure(&plant.model, &state),
+        &measure(&plant.model, &state, readings),
         &config.trajectory.sample(state.time_s),
     );
     for k in 0..samples {
@@ -109,29 +129,56 @@ pub fn run(
             impulse = None;
         }
         let reference = config.trajectory.sample(t);
-        let command = controller.update(&measure(&plant.model, &state), &reference);
+        let command = controller.update(&measure(&plant.model, &state, readings), &reference);
         let volts = saturate(&plant.model, &command);
         if k % log_every == 0 {
-            log.rows
-                .push(log_row(&plant.model, &state, &reference.angles_rad, &volts));
+            log.rows.push(log_row(
+                &plant.model,
+                &state,
+                &reference.angles_rad,
+                &volts,
+                readings,
+            ));
         }
-        plant.advance(&mut state, &volts, period)?;
+        match sensors.as_mut() {
+            None => plant.advance(&mut state, &volts, period)?,
+            Some(sensors) => {
+                let mut sum = [0.0; CHANNELS];
+                for _ in 0..sub_steps {
+                    plant.advance(&mut state, &volts, period / sub_steps as f64)?;
+                    let qdd = plant.accelerations(&state, &volts);
+                    let reading =
+                        sensors.sample(&tip_specific_force(&plant.model, &state.q, &state.qd, &qdd));
+                    for c in 0..CHANNELS {
+                        sum[c] += reading[c];
+                    }
+                }
+                readings = sum.map(|s| s / sub_steps as f64);
+            }
+        }
         if k % report_every == 0 {
             progress(k as f64 / samples as f64);
         }
     }
     let reference = config.trajectory.sample(state.time_s);
     let last = log.rows.last().map_or([0.0; 3], |r| r.voltages_v);
-    log.rows
-        .push(log_row(&plant.model, &state, &reference.angles_rad, &last));
+    log.rows.push(log_row(
+        &plant.model,
+        &state,
+        &reference.angles_rad,
+        &last,
+        readings,
+    ));
     progress(1.0);
     Ok(log)
 }
 
-/// Encoder readings: the true angles quantised to whole counts.
-fn measure(model: &Model, state: &PlantState) -> Measurement {
+/// Encoder readings (the true angles quantised to whole counts) and the
+/// latest accelerometer readings.
+fn measure(model: &Model, state: &PlantState, tip_accelerations_m_s2: [f64; CHANNELS]) -> Measurement {
     Measurement {
         time_s: state.time_s,
+        tip_accelerations_m_s2,
         joint_angles_rad: std::array::from_fn(|j| {
             let count = model.joints[j].encoder_resolution_rad;
             if count > 0.0 {
@@ -150,7 +197,13 @@ fn saturate(model: &Model, volts: &[f64; 3]) -> [f64; 3] {
     })
 }
 
-fn log_row(model: &Model, state: &PlantState, reference: &[f64; 3], volts: &[f64; 3]) -> LogRow {
+fn log_row(
+    model: &Model,
+    state: &PlantState,
+    reference: &[f64; 3],
+    volts: &[f64; 3],
+    tip_accelerations_m_s2: [f64; CHANNELS],
+) -> LogRow {
     let theta = [state.q[0], state.q[1], state.q[2]];
     let deflections_m = [state.q[3], state.q[4], state.q[5], state.q[6]];
     LogRow {
@@ -161,6 +214,7 @@ fn log_row(model: &Model, state: &PlantState, reference: &[f64; 3], volts: &[f64
         deflections_m,
         tip_vibration_m: tip_vibration(model, &state.q),
         voltages_v: *volts,
+        tip_accelerations_m_s2,
     }
 }
 
@@ -208,5 +262,37 @@ mod tests {
         let v = tip_vibration(&model, &q);
         approx::assert_abs_diff_eq!(v[0], now[1] - sag[1], epsilon = 1e-15);
         approx::assert_abs_diff_eq!(v[1], now[2] - sag[2], epsilon = 1e-15);
+    }
+
+    /// A run with accelerometers is reproducible from its seed, and the
+    /// readings the controller gets jump when the impulse hits the tip.
+    #[test]
+    fn accelerometer_readings_are_reproducible_and_see_the_impulse() {
+        use crate::experiments::{self, ControllerChoice, Experiment, StandardTest};
+        let model = robots::thesis();
+        let mut e = Experiment::new(StandardTest::Disturbance, ControllerChoice::Pd);
+        e.duration_s = Some(1.5);
+        e.accelerometers = Some(AccelerometerConfig::default());
+        let a = experiments::run(&model, &e, &mut |_| {}).unwrap();
+        let b = experiments::run(&model, &e, &mut |_| {}).unwrap();
+        assert_eq!(a.log, b.log);
+        let mut quiet = e.clone();
+        quiet.impulse_n_s = [0.0, 0.0];
+        let q = experiments::run(&model, &quiet, &mut |_| {}).unwrap();
+        let rms = |log: &RunLog, channel: usize| {
+            let v: Vec<f64> = log
+                .rows
+                .iter()
+                .filter(|r| r.time_s >= 0.6)
+                .map(|r| r.tip_accelerations_m_s2[channel])
+                .collect();
+            (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        // Against the same run without the impulse (noise, dither tremor, the
+        // filters' start-up transient), the forearm's readings stand out clearly.
+        for channel in [2, 3] {
+            let (hit, calm) = (rms(&a.log, channel), rms(&q.log, channel));
+            assert!(hit > 3.0 * calm, "channel {channel}: {hit} vs {calm}");
+        }
     }
 }

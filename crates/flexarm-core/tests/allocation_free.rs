@@ -46,6 +46,7 @@ fn pd_update_allocates_nothing() {
             let m = Measurement {
                 time_s: k as f64 * 2e-4,
                 joint_angles_rad: [0.001 * k as f64; 3],
+                ..Default::default()
             };
             sum += pd.update(&m, &reference)[0];
         }

@@ -19,6 +19,9 @@ pub struct Measurement {
     pub time_s: f64,
     /// Encoder angles, quantised to one count (rad, model convention).
     pub joint_angles_rad: [f64; 3],
+    /// Tip accelerometers [link-2 y, z, link-3 y, z] after the band-pass, averaged
+    /// over the controller period (m/s²); zero when the run has none.
+    pub tip_accelerations_m_s2: [f64; 4],
 }
 
 /// A sampled-data control law: measurement and reference in, volts out.

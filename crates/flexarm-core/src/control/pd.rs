@@ -157,7 +157,7 @@ mod tests {
         let v = 0.1;
         let meas = |t: f64| Measurement {
             time_s: t,
-            joint_angles_rad: [0.0; 3],
+            ..Default::default()
         };
         let reference = |t: f64| JointReference {
             angles_rad: [v * t; 3],
