@@ -20,6 +20,7 @@ pub mod error;
 mod inverse;
 pub mod lyapunov;
 pub mod riccati;
+pub mod sample_systems;
 pub mod state_space;
 
 pub use error::LinearError;
