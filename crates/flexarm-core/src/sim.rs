@@ -108,14 +108,21 @@ pub fn run(
     let mut state = config.initial_state;
     let mut impulse = config.impulse;
     let report_every = (samples / 100).max(1);
+    // Accelerometer samples per controller period (at least one); the filters
+    // are designed for the rate that results.
+    let sub_steps = config
+        .accelerometers
+        .map_or(1, |c| ((period * c.sample_rate_hz).round() as usize).max(1));
     let mut sensors = match config.accelerometers {
-        Some(c) => Some(TipAccelerometers::new(c).ok_or(SimError::BadAccelerometers)?),
+        Some(c) => {
+            let effective = AccelerometerConfig {
+                sample_rate_hz: sub_steps as f64 / period,
+                ..c
+            };
+            Some(TipAccelerometers::new(effective).ok_or(SimError::BadAccelerometers)?)
+        }
         None => None,
     };
-    // Accelerometer samples per controller period (at least one).
-    let sub_steps = sensors.as_ref().map_or(1, |s| {
-        ((period * s.config().sample_rate_hz).round() as usize).max(1)
-    });
     let mut readings = [0.0; CHANNELS];
     controller.reset(
         &measure(&plant.model, &state, readings),
