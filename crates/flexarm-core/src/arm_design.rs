@@ -130,21 +130,26 @@ mod tests {
         }
     }
 
+    /// The continuous LQR of §8.3 at θ2 = 0, θ3 = 90° with the thesis' weights.
+    fn lqr_at_the_design_point() -> ArmRegulator {
+        let theta = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
+        let weights = (&THESIS_STATE_WEIGHTS, &THESIS_INPUT_WEIGHTS);
+        lqr_at(
+            &robots::thesis(),
+            theta,
+            design_options(),
+            weights.0,
+            weights.1,
+            None,
+        )
+        .unwrap()
+    }
+
     /// The regulator stabilises the arm and its Riccati solution satisfies
     /// eq 8.7 to round-off (residual recomputed here from the linear model).
     #[test]
     fn lqr_satisfies_eq_8_7_and_stabilises() {
-        let model = robots::thesis();
-        let theta = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
-        let d = lqr_at(
-            &model,
-            theta,
-            design_options(),
-            &THESIS_STATE_WEIGHTS,
-            &THESIS_INPUT_WEIGHTS,
-            None,
-        )
-        .unwrap();
+        let d = lqr_at_the_design_point();
         let (a, b) = (&d.linear.a, &d.linear.b);
         let q = diagonal("q", &THESIS_STATE_WEIGHTS, STATES).unwrap();
         let r = diagonal("r", &THESIS_INPUT_WEIGHTS, 3).unwrap();
@@ -167,17 +172,7 @@ mod tests {
     /// vanish, as do the base gains on the in-plane states.
     #[test]
     fn lqr_at_the_design_point_has_the_decoupled_zero_pattern() {
-        let model = robots::thesis();
-        let theta = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
-        let d = lqr_at(
-            &model,
-            theta,
-            design_options(),
-            &THESIS_STATE_WEIGHTS,
-            &THESIS_INPUT_WEIGHTS,
-            None,
-        )
-        .unwrap();
+        let d = lqr_at_the_design_point();
         let k = &d.regulator.gain;
         let largest = k.amax();
         let out_of_plane = [0, 4, 6, 7, 11, 13];

@@ -240,6 +240,17 @@ impl Prepared {
     }
 }
 
+impl RiccatiSolution {
+    /// The trivial answer for a system without states.
+    fn stateless(inputs: usize) -> Self {
+        RiccatiSolution {
+            x: Mat::zeros(0, 0),
+            k: Mat::zeros(inputs, 0),
+            poles: Vec::new(),
+        }
+    }
+}
+
 pub(crate) fn solve_care(
     a: &Mat,
     b: &Mat,
@@ -249,11 +260,7 @@ pub(crate) fn solve_care(
 ) -> Result<RiccatiSolution, LinearError> {
     let p = Prepared::new(a, b, q, r, n)?;
     if a.nrows() == 0 {
-        return Ok(RiccatiSolution {
-            x: Mat::zeros(0, 0),
-            k: Mat::zeros(b.ncols(), 0),
-            poles: Vec::new(),
-        });
+        return Ok(RiccatiSolution::stateless(b.ncols()));
     }
     let result = care_sign(&p.a_red, &p.g, &p.q_red)
         .and_then(|x0| care_refine(&p, x0))
@@ -270,11 +277,7 @@ pub(crate) fn solve_dare(
 ) -> Result<RiccatiSolution, LinearError> {
     let p = Prepared::new(a, b, q, r, n)?;
     if a.nrows() == 0 {
-        return Ok(RiccatiSolution {
-            x: Mat::zeros(0, 0),
-            k: Mat::zeros(b.ncols(), 0),
-            poles: Vec::new(),
-        });
+        return Ok(RiccatiSolution::stateless(b.ncols()));
     }
     let result = dare_sda(&p.a_red, &p.g, &p.q_red)
         .and_then(|x0| dare_refine(&p, b, r, x0))
