@@ -25,6 +25,7 @@ pub mod linearize;
 pub mod metrics;
 pub mod modal;
 pub mod model;
+pub mod observers;
 pub mod parallel;
 pub mod plant;
 pub mod robot;

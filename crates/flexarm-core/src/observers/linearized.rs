@@ -1,0 +1,184 @@
+//! The linearised estimator of eqs 8.15-8.19: tip deflections straight from
+//! the tip accelerometers, joint velocities by filtered differentiation.
+//!
+//! The deflection rows of the equations of motion (eq 6.25) say that the links
+//! bend under the inertial and gravity forces of the masses they carry:
+//! K_el(θ3) δ = −Σ m_i J_iδᵀ s_i, with s_i = r̈_i + g·up the specific force at
+//! mass i (exact for the lumped model without structural damping). The
+//! accelerometers measure s_i along each tip's y and z axes, so
+//! δ ≈ W(θ3) a with W = −K_el⁻¹ [m2 J2δᵀ e_y, m2 J2δᵀ e_z, m3 J3δᵀ R23 e_y, m3 J3δᵀ e_z]:
+//! the general form of eq 8.15, with the frames taken undeformed and the
+//! unmeasured axial component of the forearm's specific force left out (both
+//! vanish to first order in δ when the arm is straight, θ3 = 0). Band-passed
+//! readings (1-40 Hz) remove the sag, so the result is the vibration.
+
+use super::{Observer, StateEstimate};
+use crate::control::Measurement;
+use crate::control::filters::FilteredDerivative;
+use crate::dynamics::{self, Matrix4};
+use crate::kinematics::{self, DOF};
+use crate::model::Model;
+
+/// Settings of the linearised estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearizedEstimatorConfig {
+    /// Sample period of the loop it runs in (s).
+    pub sample_period_s: f64,
+    /// Time constant of the differentiators giving θ̇ and δ̇ (s).
+    pub rate_filter_s: f64,
+}
+
+impl LinearizedEstimatorConfig {
+    /// At the GS-LQR's 1 kHz (Table 11.1), with 5 ms differentiators (32 Hz,
+    /// well above the first modes at 2-9 Hz).
+    pub fn thesis() -> Self {
+        LinearizedEstimatorConfig {
+            sample_period_s: 1e-3,
+            rate_filter_s: 5e-3,
+        }
+    }
+}
+
+/// W(θ) of eq 8.15 in its general form: deflections [δ2y, δ2z, δ3y, δ3z] (m)
+/// from the readings [a2y, a2z, a3y, a3z] (m/s²). Only θ3 matters (the
+/// deflection Jacobians in the link-2 frame do not depend on θ1, θ2).
+pub fn deflection_map(model: &Model, theta3_rad: f64) -> Matrix4 {
+    let q = [0.0, 0.0, theta3_rad, 0.0, 0.0, 0.0, 0.0];
+    let k = kinematics::evaluate(model, &q, &[0.0; DOF]);
+    let (s3, c3) = theta3_rad.sin_cos();
+    let (m2, m3) = (model.params.m2, model.params.m3);
+    let axes = [
+        (m2, &k.elbow, [0.0, 1.0, 0.0]),
+        (m2, &k.elbow, [0.0, 0.0, 1.0]),
+        (m3, &k.tip, [-s3, c3, 0.0]),
+        (m3, &k.tip, [0.0, 0.0, 1.0]),
+    ];
+    let loads = Matrix4::from_fn(|row, channel| {
+        let (mass, point, axis) = axes[channel];
+        mass * kinematics::dot(point.jacobian[3 + row], axis)
+    });
+    let compliance = dynamics::elastic_stiffness(model, theta3_rad)
+        .try_inverse()
+        .unwrap_or_else(Matrix4::zeros);
+    -compliance * loads
+}
+
+/// Encoders and tip accelerometers → the 14 states, without a model of the
+/// dynamics (eq 8.19): cheap enough for the 500 Hz INV-GS loop.
+#[derive(Debug, Clone)]
+pub struct LinearizedEstimator {
+    model: Model,
+    joint_rates: [FilteredDerivative; 3],
+    vibration_rates: [FilteredDerivative; 4],
+}
+
+impl LinearizedEstimator {
+    /// `nominal` is the controller's model of the arm.
+    pub fn new(config: LinearizedEstimatorConfig, nominal: &Model) -> Self {
+        let d = FilteredDerivative::new(config.rate_filter_s, config.sample_period_s);
+        LinearizedEstimator {
+            model: nominal.clone(),
+            joint_rates: [d; 3],
+            vibration_rates: [d; 4],
+        }
+    }
+
+    fn vibration(&self, measurement: &Measurement) -> [f64; 4] {
+        let w = deflection_map(&self.model, measurement.joint_angles_rad[2]);
+        let a = &measurement.tip_accelerations_m_s2;
+        std::array::from_fn(|i| (0..4).map(|c| w[(i, c)] * a[c]).sum())
+    }
+}
+
+impl Observer for LinearizedEstimator {
+    fn name(&self) -> &str {
+        "linear"
+    }
+
+    fn reset(&mut self, measurement: &Measurement) {
+        let vibration = self.vibration(measurement);
+        for j in 0..3 {
+            self.joint_rates[j].reset(measurement.joint_angles_rad[j]);
+        }
+        for i in 0..4 {
+            self.vibration_rates[i].reset(vibration[i]);
+        }
+    }
+
+    fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
+        let vibration = self.vibration(measurement);
+        StateEstimate {
+            joint_angles_rad: measurement.joint_angles_rad,
+            joint_velocities_rad_s: std::array::from_fn(|j| {
+                self.joint_rates[j].update(measurement.joint_angles_rad[j])
+            }),
+            vibration_m: vibration,
+            vibration_rates_m_s: std::array::from_fn(|i| self.vibration_rates[i].update(vibration[i])),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accelerometers::tip_specific_force;
+    use crate::dynamics::Damping;
+    use crate::robots;
+
+    /// Deflection recovered from exact (unfiltered) specific forces of the
+    /// released elastic arm (no gravity, torque or structural damping), at the
+    /// given joint angles and a deflection of scale `scale`: the relative error.
+    /// Gravity or rigid-body accelerations would add a first-order error
+    /// through the tilt of the sensor axes, which the linear map neglects.
+    fn recovery_error(theta: [f64; 3], scale: f64) -> f64 {
+        let mut model = robots::thesis();
+        // Without gravity: under g the sensor axes' tilt (∝ δ) projects g at first order.
+        model.params.g = 0.0;
+        let delta = [0.8 * scale, -0.5 * scale, 1.0 * scale, 0.6 * scale];
+        let q = [
+            theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+        ];
+        let qd = [0.0; DOF];
+        let undamped = Damping {
+            viscous: true,
+            structural: false,
+        };
+        let qdd = dynamics::forward_dynamics(&model, &q, &qd, &[0.0; 3], undamped).unwrap();
+        let a = tip_specific_force(&model, &q, &qd, &qdd);
+        let w = deflection_map(&model, theta[2]);
+        let estimate: [f64; 4] = std::array::from_fn(|i| (0..4).map(|c| w[(i, c)] * a[c]).sum());
+        let err: f64 = (0..4)
+            .map(|i| (estimate[i] - delta[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        err / delta.iter().map(|d| d * d).sum::<f64>().sqrt()
+    }
+
+    /// With the forearm in line with the upper arm, the map is the deflection
+    /// rows of Lagrange's equations to first order in δ: the relative error
+    /// shrinks at least in proportion to the deflection.
+    #[test]
+    fn straight_arm_recovers_the_deflection_to_first_order() {
+        let theta = [0.2, 0.3, 0.0];
+        let (coarse, fine) = (recovery_error(theta, 1e-3), recovery_error(theta, 5e-4));
+        assert!(coarse < 1e-3, "{coarse}");
+        // The remainder is at least second order: halving δ at least halves the relative error.
+        assert!(coarse / fine > 1.9, "{coarse} / {fine}");
+    }
+
+    /// With gravity only (arm at rest), the map returns the static sag: the
+    /// readings are then exactly g along the tips' axes.
+    #[test]
+    fn at_rest_the_map_returns_the_static_sag() {
+        let model = robots::thesis();
+        let theta = [0.0, 0.4, 0.0];
+        let sag = dynamics::static_deflection(&model, &theta).unwrap();
+        let q = [theta[0], theta[1], theta[2], sag[0], sag[1], sag[2], sag[3]];
+        let a = tip_specific_force(&model, &q, &[0.0; DOF], &[0.0; DOF]);
+        let w = deflection_map(&model, theta[2]);
+        for i in 0..4 {
+            let estimate: f64 = (0..4).map(|c| w[(i, c)] * a[c]).sum();
+            approx::assert_abs_diff_eq!(estimate, sag[i], epsilon = 0.02 * sag[0].abs().max(sag[2].abs()));
+        }
+    }
+}
