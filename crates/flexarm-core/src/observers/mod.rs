@@ -36,10 +36,8 @@ impl StateEstimate {
             x[j] = self.joint_velocities_rad_s[j] - reference.velocities_rad_s[j];
             x[7 + j] = self.joint_angles_rad[j] - reference.angles_rad[j];
         }
-        for i in 0..4 {
-            x[3 + i] = self.vibration_rates_m_s[i];
-            x[10 + i] = self.vibration_m[i];
-        }
+        x[3..7].copy_from_slice(&self.vibration_rates_m_s);
+        x[10..14].copy_from_slice(&self.vibration_m);
         x
     }
 }
