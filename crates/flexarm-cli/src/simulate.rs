@@ -51,6 +51,10 @@ enum ControllerArg {
     Pd,
     /// The high gains of §7.4.
     PdHigh,
+    /// LQR designed at θ2 = 0, θ3 = 90° (§8.5), on the linearised estimator, 1 kHz.
+    Lqr,
+    /// Gain-scheduled LQR (§8.7-8.8), 1 kHz.
+    GsLqr,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -93,6 +97,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let controller = match args.controller {
         ControllerArg::Pd => ControllerChoice::Pd,
         ControllerArg::PdHigh => ControllerChoice::PdHigh,
+        ControllerArg::Lqr => ControllerChoice::Lqr,
+        ControllerArg::GsLqr => ControllerChoice::GsLqr,
     };
     let test = match args.test {
         TestArg::Tracking => StandardTest::Tracking,
@@ -113,7 +119,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let label = format!(
         "{} {} (Δm = {} kg)",
-        controller_key(controller),
+        controller.key(),
         test_key(test),
         args.payload_delta
     );
@@ -148,7 +154,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let plot_paths = plots::write_run_plots(&result.log, &args.out, &label)?;
     let summary = serde_json::json!({
         "robot": robot.spec.name,
-        "controller": controller_key(controller),
+        "controller": controller.key(),
         "test": test_key(test),
         "payload_delta_kg": args.payload_delta,
         "integrator": format!("{:?}", experiment.integrator),
@@ -167,13 +173,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         outln!("wrote {}", p.display());
     }
     Ok(())
-}
-
-fn controller_key(c: ControllerChoice) -> &'static str {
-    match c {
-        ControllerChoice::Pd => "pd",
-        ControllerChoice::PdHigh => "pd-high",
-    }
 }
 
 fn test_key(t: StandardTest) -> &'static str {

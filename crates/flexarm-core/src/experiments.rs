@@ -1,8 +1,9 @@
 //! The standard tests of §11.3 as ready-made runs: the tracking manoeuvre and
 //! the disturbance test, with a chosen controller and payload change.
 
-use crate::control::Controller;
-use crate::control::pd::{PdConfig, PdController};
+use crate::arm_design::DesignError;
+pub use crate::controllers::ControllerChoice;
+use crate::controllers::Designs;
 use crate::metrics::{self, DisturbanceMeasures, TrackingMeasures};
 use crate::model::{Model, ModelError};
 use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
@@ -35,25 +36,6 @@ pub enum StandardTest {
     Disturbance,
 }
 
-/// The controllers available so far.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ControllerChoice {
-    /// Table 7.1 gains.
-    Pd,
-    /// The high gains of §7.4.
-    PdHigh,
-}
-
-impl ControllerChoice {
-    pub fn build(self, nominal: &Model) -> Box<dyn Controller> {
-        let config = match self {
-            ControllerChoice::Pd => PdConfig::thesis(),
-            ControllerChoice::PdHigh => PdConfig::thesis_high(),
-        };
-        Box::new(PdController::new(config, nominal))
-    }
-}
-
 /// A complete experiment setup.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Experiment {
@@ -66,7 +48,8 @@ pub struct Experiment {
     pub duration_s: Option<f64>,
     pub log_period_s: f64,
     pub impulse_n_s: [f64; 2],
-    /// Tip accelerometers for the controllers that use them (issue 4); off for PD.
+    /// Tip accelerometers; [`Experiment::new`] fits them to the controllers
+    /// that use them (§8.4) and leaves them off for PD.
     pub accelerometers: Option<crate::sensors::AccelerometerConfig>,
 }
 
@@ -80,7 +63,9 @@ impl Experiment {
             duration_s: None,
             log_period_s: 1e-3,
             impulse_n_s: DEFAULT_IMPULSE_N_S,
-            accelerometers: None,
+            accelerometers: controller
+                .uses_accelerometers()
+                .then(crate::sensors::AccelerometerConfig::default),
         }
     }
 
@@ -110,7 +95,7 @@ impl Measures {
     }
 }
 
-/// Table 11.2 (experimental) for the PD controllers: the published numbers to
+/// Table 11.2 (experimental): the published numbers to
 /// compare a tracking run with, keyed as [`metrics::TrackingMeasures::named`].
 /// `None` when the thesis has no column for the case.
 pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) -> Option<[f64; 10]> {
@@ -125,6 +110,11 @@ pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) ->
             [-0.5, -0.1, 0.0, 3.6, 1.9, 1.5, 3.5, 4.8, 15.2, 8.5],
             [-0.5, -1.0, 0.5, 4.1, 3.2, 1.8, 6.5, 5.1, 17.5, 9.2],
         ],
+        ControllerChoice::GsLqr => [
+            [-0.4, 0.2, 0.9, 5.0, 4.2, 2.3, 1.1, 3.2, 1.3, 4.2],
+            [-0.1, 0.9, 1.4, 3.0, 7.0, 4.5, 2.5, 6.2, 3.2, 7.5],
+        ],
+        ControllerChoice::Lqr => return None,
     };
     let column = columns[case];
     Some(column)
@@ -142,6 +132,8 @@ pub enum ExperimentError {
     Model(#[from] ModelError),
     #[error(transparent)]
     Simulation(#[from] SimError),
+    #[error("controller design failed: {0}")]
+    Design(#[from] DesignError),
 }
 
 /// The standard manoeuvre of §11.3.1 in model coordinates (rad).
@@ -152,14 +144,25 @@ pub fn standard_manoeuvre() -> Trajectory {
 }
 
 /// Runs `experiment` on a plant built from `nominal` (plus the payload change)
-/// under a controller built on `nominal`.
+/// under a controller built on `nominal`, designing what it needs afresh.
 pub fn run(
     nominal: &Model,
     experiment: &Experiment,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ExperimentResult, ExperimentError> {
-    let plant_model = nominal.with_payload_delta(experiment.payload_delta_kg)?;
-    let mut controller = experiment.controller.build(nominal);
+    run_with(&Designs::new(nominal), experiment, progress)
+}
+
+/// [`run`] with designs shared between runs (a comparison's repeats).
+pub fn run_with(
+    designs: &Designs,
+    experiment: &Experiment,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ExperimentResult, ExperimentError> {
+    let plant_model = designs
+        .nominal()
+        .with_payload_delta(experiment.payload_delta_kg)?;
+    let mut controller = experiment.controller.build(designs)?;
     let end = STANDARD_END_DEG.map(f64::to_radians);
     let (trajectory, start, impulse) = match experiment.test {
         StandardTest::Tracking => (

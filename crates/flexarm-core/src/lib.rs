@@ -15,6 +15,7 @@
 pub mod accelerometers;
 pub mod arm_design;
 pub mod control;
+pub mod controllers;
 pub mod dynamics;
 pub mod experiments;
 pub mod gain_schedule;

@@ -81,3 +81,27 @@ fn gain_schedule_lookup_allocates_nothing() {
     assert_eq!(allocations(), before, "lookup allocated");
     assert!(k[0][0].is_finite());
 }
+
+#[test]
+fn gs_lqr_update_allocates_nothing() {
+    use flexarm_core::controllers::{ControllerChoice, Designs};
+    let designs = Designs::new(&robots::thesis());
+    let mut controller = ControllerChoice::GsLqr.build(&designs).unwrap();
+    let reference = JointReference {
+        angles_rad: [0.7, 0.9, -0.7],
+        ..Default::default()
+    };
+    controller.reset(&Measurement::default(), &reference);
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..10_000 {
+        let m = Measurement {
+            time_s: k as f64 * 1e-3,
+            joint_angles_rad: [0.7, 0.0001 * k as f64, -0.7],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.05 * (k as f64).sin(), 0.3],
+        };
+        sum += controller.update(&m, &reference)[1];
+    }
+    assert_eq!(allocations(), before, "GS-LQR allocated in update");
+    assert!(sum.is_finite());
+}
