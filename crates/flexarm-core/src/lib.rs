@@ -14,6 +14,7 @@
 
 pub mod accelerometers;
 pub mod arm_design;
+pub mod comparison;
 pub mod control;
 pub mod controllers;
 pub mod dynamics;
@@ -34,6 +35,7 @@ pub mod robots;
 pub mod sensors;
 pub mod sim;
 mod spd_solve;
+pub mod statistics;
 pub mod trajectory;
 
 pub use model::Model;

@@ -1,8 +1,11 @@
 //! Spreading independent computations (grid points of a map or a schedule)
 //! over the machine's cores with scoped threads.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 /// `f` applied to every item, in order, on up to all available cores; the
-/// first error (in item order) is returned.
+/// first error (in item order) is returned. Items are dealt one at a time to
+/// whichever worker is free, so uneven costs (slow and quick runs) balance.
 pub fn try_map<I: Sync, O: Send, E: Send>(
     items: &[I],
     f: impl Fn(&I) -> Result<O, E> + Sync,
@@ -10,19 +13,28 @@ pub fn try_map<I: Sync, O: Send, E: Send>(
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(items.len().max(1));
-    let chunk = items.len().div_ceil(workers).max(1);
-    let f = &f;
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().map(f).collect::<Result<Vec<O>, E>>()))
+    let next = AtomicUsize::new(0);
+    let (f, next) = (&f, &next);
+    let mut indexed: Vec<(usize, Result<O, E>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(move || {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(item) = items.get(i) else { break done };
+                        done.push((i, f(item)));
+                    }
+                })
+            })
             .collect();
-        let mut out = Vec::with_capacity(items.len());
-        for h in handles {
-            out.extend(h.join().expect("a worker thread panicked")?);
-        }
-        Ok(out)
-    })
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a worker thread panicked"))
+            .collect()
+    });
+    indexed.sort_by_key(|(i, _)| *i);
+    indexed.into_iter().map(|(_, r)| r).collect()
 }
 
 #[cfg(test)]
