@@ -26,6 +26,20 @@ pub enum ControllerChoice {
 }
 
 impl ControllerChoice {
+    /// Every controller, in the column order of Table 11.2 (LQR, not in the
+    /// table, after GS-LQR).
+    pub const ALL: [ControllerChoice; 4] = [
+        ControllerChoice::Pd,
+        ControllerChoice::PdHigh,
+        ControllerChoice::GsLqr,
+        ControllerChoice::Lqr,
+    ];
+
+    /// The controller whose [`ControllerChoice::key`] is `key`.
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.key() == key)
+    }
+
     /// Report key (`pd`, `pd-high`, `lqr`, `gs-lqr`), as in summary.json.
     pub fn key(self) -> &'static str {
         match self {

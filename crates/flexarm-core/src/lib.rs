@@ -36,6 +36,7 @@ pub mod sensors;
 pub mod sim;
 mod spd_solve;
 pub mod statistics;
+pub mod thesis_claims;
 pub mod trajectory;
 
 pub use model::Model;

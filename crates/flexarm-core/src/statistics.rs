@@ -96,8 +96,8 @@ mod tests {
         let a = [10.0, 12.0, 14.0];
         let b = [1.0, 1.5, 2.0, 2.5];
         let w = welch_t_test(&a, &b).unwrap();
-        let (va, vb) = (4.0 / 3.0, (5.0 / 12.0) / 4.0);
-        approx::assert_abs_diff_eq!(w.t, (12.0 - 1.75) / (va + vb as f64).sqrt(), epsilon = 1e-12);
+        let (va, vb): (f64, f64) = (4.0 / 3.0, (5.0 / 12.0) / 4.0);
+        approx::assert_abs_diff_eq!(w.t, (12.0 - 1.75) / (va + vb).sqrt(), epsilon = 1e-12);
         let dof = (va + vb).powi(2) / (va * va / 2.0 + vb * vb / 3.0);
         approx::assert_abs_diff_eq!(w.degrees_of_freedom, dof, epsilon = 1e-12);
         assert!(w.p_value > 0.0 && w.p_value < 0.01);
