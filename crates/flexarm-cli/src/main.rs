@@ -11,6 +11,7 @@ macro_rules! outln {
     ($($arg:tt)*) => { out!("{}\n", format_args!($($arg)*)) };
 }
 
+mod compare_cmd;
 mod design_cmd;
 mod dynamics_cmd;
 mod ik_cmd;
@@ -19,11 +20,13 @@ mod maps_cmd;
 mod output;
 mod plots;
 mod progress;
+mod report;
 mod robot_arg;
 mod robot_cmd;
 mod schedule_cmd;
 mod simulate;
 mod stdout;
+mod step_cost;
 
 use clap::{Parser, Subcommand};
 
@@ -43,6 +46,9 @@ enum Command {
     /// Run a standard test of Chapter 11 on the simulated arm; prints the
     /// measures and writes CSV, JSON and SVG plots.
     Simulate(simulate::Args),
+    /// The controller comparison of Chapter 11: every controller, both payloads,
+    /// both standard tests, repeated over noise seeds; tables, JSON, CSV, HTML report.
+    Compare(compare_cmd::Args),
     /// Evaluate the equations of motion at one state (for checking robot files).
     Dynamics(dynamics_cmd::Args),
     /// List the embedded robots or print one as a robot file.
@@ -71,6 +77,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Compare(args) => compare_cmd::run(&args),
         Command::Dynamics(args) => dynamics_cmd::run(&args),
         Command::Robot(args) => robot_cmd::run(&args),
         Command::Ik(args) => ik_cmd::run(&args),

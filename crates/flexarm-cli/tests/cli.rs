@@ -297,3 +297,53 @@ fn ik_recovers_the_joint_angles() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("outside the workspace"));
 }
+
+/// `flexarm compare` writes the report and the summary in the schema,
+/// and its numbers are those of the same run made by `flexarm simulate`.
+#[test]
+fn compare_writes_report_and_summary_matching_simulate() {
+    let dir = scratch_dir("compare");
+    let out = flexarm(&[
+        "compare",
+        "--controllers",
+        "pd,gs-lqr",
+        "--payloads",
+        "0.0",
+        "--repeats",
+        "2",
+        "--duration",
+        "1.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let pd = &summary["tracking"]["pd"]["0.0"]["theta1_max_deg"];
+    let gs = &summary["disturbance"]["gs-lqr"]["0.0"]["energy_z_mm2"];
+    assert!(pd["mean"].is_f64() && pd["std"].is_f64() && gs["mean"].is_f64());
+    assert_eq!(pd["std"], 0.0, "PD reads no noisy sensor: its repeats coincide");
+    assert!(
+        gs["std"].as_f64().unwrap() > 0.0,
+        "GS-LQR repeats see different noise"
+    );
+
+    let single = scratch_dir("compare-single");
+    let out = flexarm(&["simulate", "--duration", "1.5", "--out", single.to_str().unwrap()]);
+    assert!(out.status.success());
+    let simulated: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(single.join("summary.json")).unwrap()).unwrap();
+    let direct = simulated["measures"]["theta1_max_deg"].as_f64().unwrap();
+    approx_eq(pd["mean"].as_f64().unwrap(), direct);
+
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("Table 11.2 analogue") && html.contains("Table 11.1 analogue"));
+    assert!(html.trim_end().ends_with("</html>") && html.matches("<svg").count() >= 12);
+    for file in ["runs.csv", "table_11_2.csv", "table_11_3.csv"] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+}
+
+fn approx_eq(a: f64, b: f64) {
+    assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+}

@@ -21,7 +21,8 @@ pub struct ComparisonPlan {
     pub repeats: usize,
     /// Seed of the first repeat; repeat i uses `first_seed + i`.
     pub first_seed: u64,
-    /// Log interval (s) of the runs kept for plots.
+    /// Log interval (s); the measures are computed on the log, so this sets
+    /// their time resolution (the same 1 ms as `flexarm simulate`).
     pub log_period_s: f64,
     /// Simulated time per run (s); the tests' defaults when `None`.
     pub duration_s: Option<f64>,
@@ -39,7 +40,7 @@ impl ComparisonPlan {
             payload_deltas_kg: vec![0.0, 0.5],
             repeats: 5,
             first_seed: 1,
-            log_period_s: 1e-2,
+            log_period_s: 1e-3,
             duration_s: None,
         }
     }

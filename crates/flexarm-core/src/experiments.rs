@@ -120,6 +120,16 @@ pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) ->
     Some(column)
 }
 
+/// Table 11.1's maximum allowable sampling rate on the thesis' 33 MFLOPS DSP
+/// (Hz), for the controllers it lists.
+pub fn thesis_table_11_1_max_rate_hz(controller: ControllerChoice) -> Option<f64> {
+    match controller {
+        ControllerChoice::Pd | ControllerChoice::PdHigh => Some(10e3),
+        ControllerChoice::GsLqr => Some(6e3),
+        ControllerChoice::Lqr => None,
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExperimentResult {
     pub log: RunLog,

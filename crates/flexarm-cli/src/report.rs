@@ -1,0 +1,250 @@
+//! The comparison report: one self-contained HTML file (tables, the thesis'
+//! claims with verdicts, step costs, and the run figures inlined as SVG) that
+//! opens offline, plus the same tables as console text.
+
+use crate::compare_cmd::{measure_rows, payload_key, test_key};
+use anyhow::Context;
+use flexarm_core::comparison::{Case, Comparison};
+use flexarm_core::controllers::ControllerChoice;
+use flexarm_core::experiments::{self, StandardTest};
+use flexarm_core::statistics::{MeanStd, welch_t_test};
+use flexarm_core::thesis_claims::Claim;
+use std::fmt::Write;
+use std::path::PathBuf;
+
+/// One controller's measured step cost (Table 11.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CostRow {
+    pub controller: ControllerChoice,
+    /// The rate the controller runs at in the tests (Hz).
+    pub sample_rate_hz: f64,
+    /// Median cost of one update on this machine, one core (ns).
+    pub update_ns: f64,
+    /// Table 11.1's maximum rate on the thesis' DSP (Hz).
+    pub thesis_max_rate_hz: Option<f64>,
+}
+
+/// The SVG figures written for one representative run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub case: Case,
+    pub svg_paths: Vec<PathBuf>,
+}
+
+pub struct Report<'a> {
+    pub title: &'a str,
+    pub comparison: &'a Comparison,
+    pub claims: &'a [Claim],
+    pub costs: &'a [CostRow],
+    pub figures: &'a [Figure],
+}
+
+pub fn mean_std_text(s: Option<MeanStd>) -> String {
+    match s {
+        None => "not settled".into(),
+        Some(s) if s.n > 1 => format!("{:.2}±{:.2}", s.mean, s.std),
+        Some(s) => format!("{:.2}", s.mean),
+    }
+}
+
+fn verdict(holds: Option<bool>) -> &'static str {
+    match holds {
+        Some(true) => "agrees",
+        Some(false) => "DISAGREES",
+        None => "not run",
+    }
+}
+
+pub fn claims_text(claims: &[Claim]) -> String {
+    let mut out = String::from("The thesis' ordering (§11.3) against the simulation\n");
+    for c in claims {
+        let _ = writeln!(
+            out,
+            "  [{}] {} ({})\n      {}",
+            verdict(c.holds),
+            c.statement,
+            c.source,
+            c.evidence
+        );
+    }
+    out
+}
+
+fn rate_text(hz: f64) -> String {
+    if hz >= 1e6 {
+        format!("{:.1} MHz", hz / 1e6)
+    } else if hz >= 1e3 {
+        format!("{:.1} kHz", hz / 1e3)
+    } else {
+        format!("{hz:.0} Hz")
+    }
+}
+
+pub fn cost_text(costs: &[CostRow]) -> String {
+    let mut out = String::from(
+        "Table 11.1 analogue: controller step cost (one core of this machine vs the thesis' DSP)\n",
+    );
+    let _ = writeln!(
+        out,
+        "{:<10}{:>12}{:>14}{:>18}{:>16}",
+        "controller", "runs at", "update (ns)", "max rate here", "thesis max"
+    );
+    for r in costs {
+        let _ = writeln!(
+            out,
+            "{:<10}{:>12}{:>14.0}{:>18}{:>16}",
+            r.controller.key(),
+            rate_text(r.sample_rate_hz),
+            r.update_ns,
+            rate_text(1e9 / r.update_ns),
+            r.thesis_max_rate_hz.map_or("–".into(), rate_text)
+        );
+    }
+    out
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// The whole report; reads the figures' SVG files to inline them.
+pub fn html(r: &Report) -> anyhow::Result<String> {
+    let c = r.comparison;
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>flexarm comparison</title>\
+         <style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}}\
+         table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}\
+         th:first-child,td:first-child{{text-align:left}}.thesis{{color:#888;font-size:85%}}\
+         .agrees{{color:#060}}.DISAGREES{{color:#b00;font-weight:bold}}svg{{max-width:100%;height:auto}}\
+         details{{margin:.5em 0}}</style></head><body><h1>flexarm: controller comparison (Chapter 11)</h1><p>{}</p>\
+         <p>Values are mean ± sample standard deviation over the repeats, which differ only by the \
+         accelerometer noise seed (PD reads no noisy sensor, so its repeats coincide). Grey: the thesis' \
+         experimental Table 11.2. Settling times of runs that never settled are left out of the mean.</p>",
+        escape(r.title)
+    );
+    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+        h += &table_html(c, test);
+    }
+    h += "<h2>The thesis' ordering against the simulation (§11.3)</h2><table><tr><th>claim</th><th>source</th>\
+          <th>verdict</th><th>simulated evidence</th></tr>";
+    for claim in r.claims {
+        let v = verdict(claim.holds);
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td class=\"{v}\">{v}</td><td>{}</td></tr>",
+            escape(claim.statement),
+            claim.source,
+            escape(&claim.evidence)
+        );
+    }
+    h += "</table>";
+    h += &payload_tests_html(c);
+    h += "<h2>Table 11.1 analogue: computation cost</h2><table><tr><th>controller</th><th>runs at</th>\
+          <th>update, median (ns)</th><th>max rate, one core here</th><th>thesis DSP max rate</th></tr>";
+    for row in r.costs {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{:.0}</td><td>{}</td><td>{}</td></tr>",
+            row.controller.key(),
+            rate_text(row.sample_rate_hz),
+            row.update_ns,
+            rate_text(1e9 / row.update_ns),
+            row.thesis_max_rate_hz.map_or("–".into(), rate_text)
+        );
+    }
+    h += "</table><h2>Figures (first repeat of each case; Figures 11.1-11.10 analogues)</h2>";
+    for f in r.figures {
+        let _ = write!(
+            h,
+            "<details><summary>{} — {} test, Δm = {} kg</summary>",
+            f.case.controller.key(),
+            test_key(f.case.test),
+            f.case.payload_delta_kg
+        );
+        for path in &f.svg_paths {
+            let svg = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let start = svg.find("<svg").unwrap_or(0);
+            h += &svg[start..];
+        }
+        h += "</details>";
+    }
+    h += "</body></html>\n";
+    Ok(h)
+}
+
+fn table_html(c: &Comparison, test: StandardTest) -> String {
+    let heading = match test {
+        StandardTest::Tracking => "Table 11.2 analogue: trajectory tracking",
+        StandardTest::Disturbance => "Table 11.3 analogue: disturbance rejection",
+    };
+    let mut h = format!("<h2>{heading}</h2><table><tr><th>measure</th>");
+    let columns: Vec<(ControllerChoice, f64)> = c
+        .plan
+        .controllers
+        .iter()
+        .flat_map(|&k| c.plan.payload_deltas_kg.iter().map(move |&p| (k, p)))
+        .collect();
+    for (k, p) in &columns {
+        let _ = write!(h, "<th>{}<br>Δm = {} kg</th>", k.key(), payload_key(*p));
+    }
+    h += "</tr>";
+    for (i, m) in measure_rows(test).iter().enumerate() {
+        let _ = write!(h, "<tr><td>{}</td>", escape(m.label));
+        for &(k, p) in &columns {
+            let thesis = match test {
+                StandardTest::Tracking => experiments::thesis_table_11_2(k, p).map(|t| t[i]),
+                StandardTest::Disturbance => None,
+            };
+            let thesis = thesis.map_or(String::new(), |v| {
+                format!("<br><span class=\"thesis\">{v:.1}</span>")
+            });
+            let _ = write!(
+                h,
+                "<td>{}{thesis}</td>",
+                mean_std_text(c.statistics(k, p, test, m.key))
+            );
+        }
+        h += "</tr>";
+    }
+    h + "</table>"
+}
+
+/// Welch's t-test of each controller's measures, nominal against the
+/// heaviest payload: does the payload change them beyond the noise?
+fn payload_tests_html(c: &Comparison) -> String {
+    let (Some(&light), Some(&heavy)) = (
+        c.plan.payload_deltas_kg.first(),
+        c.plan.payload_deltas_kg.iter().max_by(|a, b| a.total_cmp(b)),
+    ) else {
+        return String::new();
+    };
+    if light == heavy || c.plan.repeats < 2 {
+        return String::new();
+    }
+    let mut h = format!(
+        "<h2>Payload effect: Welch's t-test, Δm = {} vs {} kg (two-sided p)</h2><table><tr><th>measure</th>",
+        payload_key(light),
+        payload_key(heavy)
+    );
+    for k in &c.plan.controllers {
+        let _ = write!(h, "<th>{}</th>", k.key());
+    }
+    h += "</tr>";
+    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+        for m in measure_rows(test) {
+            let _ = write!(h, "<tr><td>{} ({})</td>", escape(m.label), test_key(test));
+            for &k in &c.plan.controllers {
+                let w = welch_t_test(
+                    &c.samples(k, light, test, m.key),
+                    &c.samples(k, heavy, test, m.key),
+                );
+                let cell = w.map_or("–".into(), |w| format!("{:.3}", w.p_value));
+                let _ = write!(h, "<td>{cell}</td>");
+            }
+            h += "</tr>";
+        }
+    }
+    h + "</table><p>–: no spread on either side (deterministic runs) or too few settled runs.</p>"
+}
