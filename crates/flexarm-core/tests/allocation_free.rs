@@ -1,6 +1,7 @@
 //! Controllers must run in a hard real-time loop: no heap allocation per step.
 //! A counting global allocator (this test binary only) checks it.
 
+use flexarm_core::control::mrac::{MracConfig, MracController};
 use flexarm_core::control::pd::{PdConfig, PdController};
 use flexarm_core::control::{Controller, JointReference, Measurement};
 use flexarm_core::robots;
@@ -80,4 +81,28 @@ fn gain_schedule_lookup_allocates_nothing() {
     }
     assert_eq!(allocations(), before, "lookup allocated");
     assert!(k[0][0].is_finite());
+}
+
+#[test]
+fn mrac_update_allocates_nothing() {
+    let model = robots::thesis();
+    let mut mrac = MracController::new(MracConfig::thesis(), &model).unwrap();
+    let reference = |k: usize| JointReference {
+        angles_rad: [0.7, 0.9 - 1e-4 * k as f64, -0.7],
+        velocities_rad_s: [0.0, -0.1, 0.0],
+        ..Default::default()
+    };
+    let measurement = |k: usize| Measurement {
+        time_s: k as f64 * 1e-3,
+        joint_angles_rad: [0.6 + 1e-5 * k as f64, 0.8, -0.6],
+        tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
+    };
+    mrac.reset(&measurement(0), &reference(0));
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..5_000 {
+        sum += mrac.update(&measurement(k), &reference(k))[1];
+    }
+    assert_eq!(allocations(), before, "MRAC allocated in update");
+    assert!(sum.is_finite());
 }

@@ -8,6 +8,7 @@
 
 pub mod compensation;
 pub mod filters;
+pub mod mrac;
 pub mod pd;
 
 pub use crate::trajectory::JointReference;
