@@ -12,28 +12,38 @@
 //! (eqs 9.41-9.42), and u = −(k + δk) x + (k_r + δk_r) r (eq 9.20), plus the
 //! gravity and friction compensation the thesis ran with (§9.10).
 //!
-//! **Signs.** With A_m − A + B k = −B Δ (a matched mismatch), the error obeys
-//! ẋ_e = A_m x_e + B (δk − Δ) x − B δk_r r (eq 9.27 with B_m = B k_r), and
-//! V = x_eᵀ P x_e + tr(k̃ᵀ k̃)/α + tr(k̃_rᵀ k̃_r)/α, k̃ = δk − Δ, k̃_r = δk_r
-//! (eq 9.28 with Φ = Ψ = I/α, the "constant terms" of §9.4), has
-//! V̇ = −x_eᵀ Q x_e + 2 tr(k̃ᵀ (y_e xᵀ + δk̇/α)) + 2 tr(k̃_rᵀ (δk̇_r/α − y_e rᵀ)).
-//! So δk̇ = −α y_e xᵀ and δk̇_r = +α y_e rᵀ: the signs of eqs 9.36-9.37. The
-//! integral forms 9.39 and 9.41 drop the minus on δk (with u = −(k + δk) x
-//! that would *raise* V); this module keeps the signs of eqs 9.36-9.37 for
-//! both the integral and the proportional (β) parts, so that every term of the
-//! adaptation pushes the plant towards the model.
+//! Readings chosen where the thesis is silent:
+//! - The design point is the static equilibrium at the standard manoeuvre's
+//!   end posture (40°, 50°, −40°) (§9.10 does not say; §9.6 used the home
+//!   position in simulation), linearised with gravity and damping.
+//! - x holds deviations from the design point: joint angles against q0,
+//!   deflections as the vibration beyond the static sag (what band-passed
+//!   accelerometers see, [`StateEstimate`]), and r = [θ̇_d; θ_d − θ0]. The
+//!   feedback replaces the linear model's u0 by the gravity compensation at
+//!   the measured angles.
+//! - The adaptation signs are derived in [`law`]; eq 9.41 as printed has the
+//!   wrong sign on δk.
+//! - k_r = k C† (eq 9.46) makes the reference model's steady state differ from
+//!   r away from the design point: A_l's gravity stiffness and the sag change
+//!   meet the deflection gains (0.1 rad off the design point on every joint
+//!   the model settles 12 % beyond it at the shoulder). At the design point,
+//!   where the manoeuvre ends, it is exact.
+
+pub mod design;
+pub mod law;
+
+pub use design::MracDesign;
+pub use law::MracLaw;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
 use super::{Controller, JointReference, Measurement};
-use crate::arm_design::{self, DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
+use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::experiments::STANDARD_END_DEG;
-use crate::linearize::{LinearModel, LinearizeOptions, STATES};
+use crate::linearize::STATES;
 use crate::model::Model;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig, deflection_map};
 use crate::observers::{Observer, StateEstimate};
-use flexarm_linear::discretize::c2d;
-use flexarm_linear::lyapunov::lyap;
-use flexarm_linear::{LinearError, Mat};
+use flexarm_linear::LinearError;
 use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
@@ -162,171 +172,6 @@ impl MracConfig {
             });
         }
         Ok(())
-    }
-}
-
-/// The design-time matrices of §9.5 and §9.8 (continuous time).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MracDesign {
-    /// The arm linearised at the design point (gravity and damping on).
-    pub linear: LinearModel,
-    /// LQR gain k (u = −k x).
-    pub k: StateGain,
-    /// k_r = k C† (eq 9.46).
-    pub k_r: ReferenceGain,
-    /// A_m = A_l − B_l k (eq 9.44).
-    pub a_m: StateMatrix,
-    /// B_m = B_l k_r (eq 9.45).
-    pub b_m: ReferenceInputMatrix,
-    /// P of eq 9.31.
-    pub p: StateMatrix,
-    /// C_e = Bᵀ P (eq 9.38).
-    pub c_e: StateGain,
-}
-
-impl MracDesign {
-    /// Steps 1-5 of §9.5 with the reference model of §9.8.
-    pub fn new(config: &MracConfig, nominal: &Model) -> Result<Self, MracError> {
-        config.check()?;
-        let options = LinearizeOptions {
-            gravity: true,
-            damping: true,
-            joints_locked: false,
-        };
-        let regulator = arm_design::lqr_at(
-            nominal,
-            config.design_angles_rad,
-            options,
-            &config.state_weights,
-            &config.input_weights,
-            None,
-        )?;
-        let linear = regulator.linear;
-        let a_l = StateMatrix::from_fn(|r, c| linear.a[(r, c)]);
-        let b_l = SMatrix::<f64, STATES, INPUTS>::from_fn(|r, c| linear.b[(r, c)]);
-        let k = StateGain::from_fn(|r, c| regulator.regulator.gain[(r, c)]);
-        // C selects rows with orthonormal rows, so C† = Cᵀ and k C† picks k's columns.
-        let k_r = ReferenceGain::from_fn(|r, c| k[(r, JOINT_STATES[c])]);
-        let a_m = a_l - b_l * k;
-        let b_m = b_l * k_r;
-        let q = Mat::from_diagonal(&nalgebra::DVector::from_column_slice(&config.lyapunov_weights));
-        let a_m_dyn = Mat::from_fn(STATES, STATES, |r, c| a_m[(r, c)]);
-        // A_mᵀ P + P A_m + Q = 0 is lyap's A X + X Aᵀ + Q = 0 with A = A_mᵀ.
-        let p_dyn = lyap(&a_m_dyn.transpose(), &q)?;
-        let p = StateMatrix::from_fn(|r, c| p_dyn[(r, c)]);
-        let c_e = b_l.transpose() * p;
-        Ok(MracDesign {
-            linear,
-            k,
-            k_r,
-            a_m,
-            b_m,
-            p,
-            c_e,
-        })
-    }
-
-    /// The reference model 9.3 sampled with a zero-order hold on r:
-    /// x_m[k+1] = Φ x_m[k] + Γ r[k].
-    pub fn discrete_reference_model(
-        &self,
-        sample_period_s: f64,
-    ) -> Result<(StateMatrix, ReferenceInputMatrix), MracError> {
-        let a = Mat::from_fn(STATES, STATES, |r, c| self.a_m[(r, c)]);
-        let b = Mat::from_fn(STATES, REFERENCES, |r, c| self.b_m[(r, c)]);
-        let (ad, bd) = c2d(&a, &b, sample_period_s)?;
-        Ok((
-            StateMatrix::from_fn(|r, c| ad[(r, c)]),
-            ReferenceInputMatrix::from_fn(|r, c| bd[(r, c)]),
-        ))
-    }
-}
-
-/// The adaptation law of eqs 9.38-9.42 and the control law 9.20 on fixed-size
-/// vectors, with the signs derived in the module documentation.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MracLaw {
-    k: StateGain,
-    k_r: ReferenceGain,
-    c_e: StateGain,
-    /// α.
-    pub integral_gain: f64,
-    /// β.
-    pub proportional_gain: f64,
-    /// ∫ α (−y_e xᵀ) dt, the integral part of δk.
-    state_integral: StateGain,
-    /// ∫ α y_e rᵀ dt, the integral part of δk_r.
-    reference_integral: ReferenceGain,
-}
-
-impl MracLaw {
-    pub fn new(design: &MracDesign, integral_gain: f64, proportional_gain: f64) -> Self {
-        MracLaw {
-            k: design.k,
-            k_r: design.k_r,
-            c_e: design.c_e,
-            integral_gain,
-            proportional_gain,
-            state_integral: StateGain::zeros(),
-            reference_integral: ReferenceGain::zeros(),
-        }
-    }
-
-    /// Zeroes the integral parts of δk and δk_r.
-    pub fn reset(&mut self) {
-        self.state_integral = StateGain::zeros();
-        self.reference_integral = ReferenceGain::zeros();
-    }
-
-    /// y_e = C_e (x_m − x) (eqs 9.6, 9.38).
-    pub fn output_error(&self, x: &StateVector, x_m: &StateVector) -> InputVector {
-        self.c_e * (x_m - x)
-    }
-
-    /// The directions of adaptation per unit gain, (−y_e xᵀ, y_e rᵀ): δk̇ and
-    /// δk̇_r of eqs 9.36-9.37 are α times them.
-    pub fn directions(
-        &self,
-        x: &StateVector,
-        x_m: &StateVector,
-        r: &ReferenceVector,
-    ) -> (StateGain, ReferenceGain) {
-        let y_e = self.output_error(x, x_m);
-        (-(y_e * x.transpose()), y_e * r.transpose())
-    }
-
-    /// u = −(k + δk) x + (k_r + δk_r) r (eq 9.20), volts about the design point.
-    pub fn control(
-        &self,
-        x: &StateVector,
-        r: &ReferenceVector,
-        delta_k: &StateGain,
-        delta_k_r: &ReferenceGain,
-    ) -> InputVector {
-        -(self.k + delta_k) * x + (self.k_r + delta_k_r) * r
-    }
-
-    /// One sample of length `dt_s`: the integrals advance by α dt times the
-    /// directions (rectangle rule), δk = integral + β·direction (eqs 9.41-9.42),
-    /// and the control of eq 9.20 is returned.
-    pub fn step(
-        &mut self,
-        x: &StateVector,
-        x_m: &StateVector,
-        r: &ReferenceVector,
-        dt_s: f64,
-    ) -> InputVector {
-        let (dk, dkr) = self.directions(x, x_m, r);
-        self.state_integral += dk * (self.integral_gain * dt_s);
-        self.reference_integral += dkr * (self.integral_gain * dt_s);
-        let delta_k = self.state_integral + dk * self.proportional_gain;
-        let delta_k_r = self.reference_integral + dkr * self.proportional_gain;
-        self.control(x, r, &delta_k, &delta_k_r)
-    }
-
-    /// The integral parts of (δk, δk_r).
-    pub fn integrals(&self) -> (&StateGain, &ReferenceGain) {
-        (&self.state_integral, &self.reference_integral)
     }
 }
 
@@ -480,66 +325,15 @@ impl Controller for MracController {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm_design;
     use crate::experiments::{STANDARD_START_DEG, standard_manoeuvre};
-    use crate::linearize::{OperatingPoint, linearize};
+    use crate::linearize::LinearizeOptions;
     use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
     use crate::robots;
     use crate::sensors::AccelerometerConfig;
     use crate::sim::{self, RunConfig};
-    use flexarm_linear::discretize::pinv;
-
-    fn design() -> MracDesign {
-        MracDesign::new(&MracConfig::thesis(), &robots::thesis()).unwrap()
-    }
-
-    /// The arm linearised again at the thesis design point, independently of the design.
-    fn linear_arm() -> LinearModel {
-        let options = LinearizeOptions::default();
-        let theta = STANDARD_END_DEG.map(f64::to_radians);
-        linearize(
-            &robots::thesis(),
-            OperatingPoint::StaticEquilibrium { theta },
-            options,
-        )
-        .unwrap()
-    }
-
-    fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Mat {
-        Mat::from_fn(R, C, |r, c| m[(r, c)])
-    }
-
-    /// A deterministic pseudo-random number in [−1, 1) (a 64-bit LCG).
-    fn uniform(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-
-    /// Erzberger's conditions (eqs 9.13-9.14) for the model of §9.8, with B† and
-    /// A_l from an independent linearisation; P of eq 9.31 is positive definite.
-    #[test]
-    fn enhanced_reference_model_meets_erzbergers_conditions() {
-        let d = design();
-        let lin = linear_arm();
-        let b = &lin.b;
-        let projector = Mat::identity(STATES, STATES) - b * pinv(b, None);
-        let a_gap = &projector * (dynamic(&d.a_m) - &lin.a);
-        let b_gap = &projector * dynamic(&d.b_m);
-        assert!(
-            a_gap.norm() < 1e-12 * lin.a.norm(),
-            "{} vs {}",
-            a_gap.norm(),
-            lin.a.norm()
-        );
-        assert!(b_gap.norm() < 1e-12 * d.b_m.norm(), "{}", b_gap.norm());
-        // And A_m is the LQR closed loop: stable, so P > 0 with Q > 0.
-        let p_eigen = d.p.symmetric_eigenvalues();
-        assert!(p_eigen.min() > 0.0, "{p_eigen}");
-        let q = StateMatrix::from_diagonal(&StateVector::from_column_slice(&THESIS_LYAPUNOV_WEIGHTS));
-        let residual = d.a_m.transpose() * d.p + d.p * d.a_m + q;
-        assert!(residual.norm() < 1e-9 * q.norm(), "{}", residual.norm());
-    }
+    use flexarm_linear::Mat;
+    use rand::{Rng, SeedableRng, rngs::StdRng};
 
     /// Without adaptation (α = β = 0) the law is the LQR tracking law
     /// u = −k (x − Cᵀ r), and the linear arm under it is the reference model:
@@ -565,12 +359,12 @@ mod tests {
         )
         .unwrap();
         let k = &lqr.regulator.gain;
-        let lin = linear_arm();
-        let mut seed = 7;
+        let lin = &lqr.linear;
+        let mut rng = StdRng::seed_from_u64(7);
         for _ in 0..20 {
-            let x = StateVector::from_fn(|_, _| uniform(&mut seed));
-            let x_m = StateVector::from_fn(|_, _| uniform(&mut seed));
-            let r = ReferenceVector::from_fn(|_, _| uniform(&mut seed));
+            let x = StateVector::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let x_m = StateVector::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let r = ReferenceVector::from_fn(|_, _| rng.random_range(-1.0..1.0));
             let u = law.step(&x, &x_m, &r, 1e-3);
             let mut tracking = Mat::from_column_slice(STATES, 1, x.as_slice());
             for (i, &s) in JOINT_STATES.iter().enumerate() {
@@ -589,103 +383,6 @@ mod tests {
             }
         }
         assert_eq!(law.integrals().0.amax(), 0.0);
-    }
-
-    /// §9.4: on a linear arm with a matched mismatch A = A_l + B_l Δ, the
-    /// pure-integral law (β = 0) makes V = x_eᵀ P x_e + tr(k̃ᵀ k̃)/α + tr(k̃_rᵀ k̃_r)/α,
-    /// k̃ = δk − Δ, k̃_r = δk_r (the ideal adjustments δk* = Δ, δk_r* = 0), a
-    /// Lyapunov function: V̇ = −x_eᵀ Q x_e. Integrated with RK4 (plant, model,
-    /// gains and ∫ x_eᵀ Q x_e dt together), V never rises, V + ∫ x_eᵀ Q x_e
-    /// stays V(0), and the model-following error decays.
-    #[test]
-    fn adaptation_makes_the_lyapunov_function_decrease() {
-        const N: usize = 2 * STATES + INPUTS * (STATES + REFERENCES) + 1;
-        let d = design();
-        let alpha = 200.0;
-        let law = MracLaw::new(&d, alpha, 0.0);
-        let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|r, c| d.linear.b[(r, c)]);
-        let a_l = StateMatrix::from_fn(|r, c| d.linear.a[(r, c)]);
-        // The arm is 40 % weaker in feedback than designed and has a spring on the angles.
-        let mut mismatch = d.k * 0.4;
-        for j in 0..INPUTS {
-            mismatch[(j, 7 + j)] += 3.0;
-        }
-        let a = a_l + b * mismatch;
-        let q = StateMatrix::from_diagonal(&StateVector::from_column_slice(&THESIS_LYAPUNOV_WEIGHTS));
-        let reference = |t: f64| {
-            let (amplitude, omega) = ([0.3, 0.2, 0.25], [1.3, 2.1, 0.7]);
-            ReferenceVector::from_fn(|i, _| {
-                let j = i % 3;
-                if i < 3 {
-                    amplitude[j] * omega[j] * (omega[j] * t).cos()
-                } else {
-                    amplitude[j] * (omega[j] * t).sin()
-                }
-            })
-        };
-        let unpack = |z: &SVector<f64, N>| {
-            let x = StateVector::from_fn(|i, _| z[i]);
-            let x_m = StateVector::from_fn(|i, _| z[STATES + i]);
-            let dk = StateGain::from_column_slice(&z.as_slice()[2 * STATES..2 * STATES + INPUTS * STATES]);
-            let start = 2 * STATES + INPUTS * STATES;
-            let dkr = ReferenceGain::from_column_slice(&z.as_slice()[start..start + INPUTS * REFERENCES]);
-            (x, x_m, dk, dkr)
-        };
-        let rate = |t: f64, z: &SVector<f64, N>| {
-            let (x, x_m, dk, dkr) = unpack(z);
-            let r = reference(t);
-            let u = law.control(&x, &r, &dk, &dkr);
-            let (gx, gr) = law.directions(&x, &x_m, &r);
-            let x_e = x_m - x;
-            let mut dz = SVector::<f64, N>::zeros();
-            let gains = 2 * STATES;
-            let reference_gains = gains + INPUTS * STATES;
-            dz.fixed_rows_mut::<STATES>(0).copy_from(&(a * x + b * u));
-            dz.fixed_rows_mut::<STATES>(STATES)
-                .copy_from(&(d.a_m * x_m + d.b_m * r));
-            dz.as_mut_slice()[gains..reference_gains].copy_from_slice((gx * alpha).as_slice());
-            dz.as_mut_slice()[reference_gains..N - 1].copy_from_slice((gr * alpha).as_slice());
-            dz[N - 1] = x_e.dot(&(q * x_e));
-            dz
-        };
-        let lyapunov = |z: &SVector<f64, N>| {
-            let (x, x_m, dk, dkr) = unpack(z);
-            let x_e = x_m - x;
-            let k_tilde = dk - mismatch;
-            (x_e.transpose() * d.p * x_e)[(0, 0)] + (k_tilde.norm_squared() + dkr.norm_squared()) / alpha
-        };
-        // Start on the model with unadapted gains.
-        let mut z = SVector::<f64, N>::zeros();
-        let (h, steps) = (1e-3, 40_000);
-        let v0 = lyapunov(&z);
-        let mut v = v0;
-        let mut peak_error: f64 = 0.0;
-        let mut late_error: f64 = 0.0;
-        for n in 0..steps {
-            let t = n as f64 * h;
-            let k1 = rate(t, &z);
-            let k2 = rate(t + h / 2.0, &(z + k1 * (h / 2.0)));
-            let k3 = rate(t + h / 2.0, &(z + k2 * (h / 2.0)));
-            let k4 = rate(t + h, &(z + k3 * h));
-            z += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-            let next = lyapunov(&z);
-            assert!(next <= v + 1e-12 * v0, "V rose at t = {t}: {v} → {next}");
-            v = next;
-            let (x, x_m, _, _) = unpack(&z);
-            let error = (x_m - x).norm();
-            peak_error = peak_error.max(error);
-            if n >= steps - 5000 {
-                late_error = late_error.max(error);
-            }
-        }
-        // Dissipation identity: V(T) + ∫ x_eᵀ Q x_e dt = V(0).
-        let dissipated = z[N - 1];
-        approx::assert_relative_eq!(v + dissipated, v0, max_relative = 1e-8);
-        assert!(dissipated > 0.01 * v0, "{dissipated} of {v0}");
-        assert!(
-            late_error < 0.05 * peak_error,
-            "late {late_error}, peak {peak_error}"
-        );
     }
 
     /// The standard manoeuvre (0°, 90°, 0°) → (40°, 50°, −40°) in 1 s on the
