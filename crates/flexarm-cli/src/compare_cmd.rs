@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(long, default_value_t = 5)]
     repeats: usize,
     /// Controllers to compare, by key.
-    #[arg(long, value_delimiter = ',', default_value = "pd,pd-high,gs-lqr")]
+    #[arg(long, value_delimiter = ',', default_value = "pd,pd-high,gs-lqr,mrac")]
     controllers: Vec<String>,
     /// Payload changes at the tip (kg).
     #[arg(

@@ -55,6 +55,8 @@ enum ControllerArg {
     Lqr,
     /// Gain-scheduled LQR (§8.7-8.8), 1 kHz.
     GsLqr,
+    /// Model reference adaptive control, enhanced reference model (§9.8), 1 kHz.
+    Mrac,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -99,6 +101,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ControllerArg::PdHigh => ControllerChoice::PdHigh,
         ControllerArg::Lqr => ControllerChoice::Lqr,
         ControllerArg::GsLqr => ControllerChoice::GsLqr,
+        ControllerArg::Mrac => ControllerChoice::Mrac,
     };
     let test = match args.test {
         TestArg::Tracking => StandardTest::Tracking,

@@ -36,6 +36,7 @@ impl ComparisonPlan {
                 ControllerChoice::Pd,
                 ControllerChoice::PdHigh,
                 ControllerChoice::GsLqr,
+                ControllerChoice::Mrac,
             ],
             payload_deltas_kg: vec![0.0, 0.5],
             repeats: 5,

@@ -5,12 +5,23 @@
 use crate::arm_design::{self, DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::control::Controller;
 use crate::control::lqr::{GainSource, LqrConfig, LqrController};
+use crate::control::mrac::{MracConfig, MracController, MracError};
 use crate::control::pd::{PdConfig, PdController};
 use crate::gain_schedule::{Gain, GainSchedule, ScheduleDesign};
 use crate::linearize::{LinearizeOptions, STATES};
 use crate::model::Model;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use std::sync::{Arc, OnceLock};
+use thiserror::Error;
+
+/// Why a controller could not be built on the nominal model.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BuildError {
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    #[error("MRAC design: {0}")]
+    Mrac(#[from] MracError),
+}
 
 /// A controller of the thesis, as the CLI and reports name it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -23,15 +34,18 @@ pub enum ControllerChoice {
     Lqr,
     /// Gain-scheduled LQR of §8.7-8.8.
     GsLqr,
+    /// Model reference adaptive control with the enhanced reference model (§9.8-9.10).
+    Mrac,
 }
 
 impl ControllerChoice {
     /// Every controller, in the column order of Table 11.2 (LQR, not in the
     /// table, after GS-LQR).
-    pub const ALL: [ControllerChoice; 4] = [
+    pub const ALL: [ControllerChoice; 5] = [
         ControllerChoice::Pd,
         ControllerChoice::PdHigh,
         ControllerChoice::GsLqr,
+        ControllerChoice::Mrac,
         ControllerChoice::Lqr,
     ];
 
@@ -47,6 +61,7 @@ impl ControllerChoice {
             ControllerChoice::PdHigh => "pd-high",
             ControllerChoice::Lqr => "lqr",
             ControllerChoice::GsLqr => "gs-lqr",
+            ControllerChoice::Mrac => "mrac",
         }
     }
 
@@ -56,7 +71,7 @@ impl ControllerChoice {
     }
 
     /// A fresh controller instance on the nominal model of `designs`.
-    pub fn build(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, DesignError> {
+    pub fn build(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildError> {
         let nominal = &designs.nominal;
         let estimator = || LinearizedEstimator::new(LinearizedEstimatorConfig::thesis(), nominal);
         Ok(match self {
@@ -74,6 +89,7 @@ impl ControllerChoice {
                 estimator(),
                 nominal,
             )),
+            ControllerChoice::Mrac => Box::new(MracController::new(MracConfig::thesis(), nominal)?),
         })
     }
 }

@@ -1,9 +1,8 @@
 //! The standard tests of §11.3 as ready-made runs: the tracking manoeuvre and
 //! the disturbance test, with a chosen controller and payload change.
 
-use crate::arm_design::DesignError;
 pub use crate::controllers::ControllerChoice;
-use crate::controllers::Designs;
+use crate::controllers::{BuildError, Designs};
 use crate::metrics::{self, DisturbanceMeasures, TrackingMeasures};
 use crate::model::{Model, ModelError};
 use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
@@ -114,6 +113,10 @@ pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) ->
             [-0.4, 0.2, 0.9, 5.0, 4.2, 2.3, 1.1, 3.2, 1.3, 4.2],
             [-0.1, 0.9, 1.4, 3.0, 7.0, 4.5, 2.5, 6.2, 3.2, 7.5],
         ],
+        ControllerChoice::Mrac => [
+            [-0.2, 0.1, -0.1, 6.0, 2.0, 1.4, 1.2, 1.5, 3.8, 4.5],
+            [-0.2, 0.3, -0.0, 6.0, 4.5, 1.0, 1.3, 1.7, 4.0, 4.8],
+        ],
         ControllerChoice::Lqr => return None,
     };
     let column = columns[case];
@@ -126,6 +129,7 @@ pub fn thesis_table_11_1_max_rate_hz(controller: ControllerChoice) -> Option<f64
     match controller {
         ControllerChoice::Pd | ControllerChoice::PdHigh => Some(10e3),
         ControllerChoice::GsLqr => Some(6e3),
+        ControllerChoice::Mrac => Some(2.5e3),
         ControllerChoice::Lqr => None,
     }
 }
@@ -143,7 +147,7 @@ pub enum ExperimentError {
     #[error(transparent)]
     Simulation(#[from] SimError),
     #[error("controller design failed: {0}")]
-    Design(#[from] DesignError),
+    Controller(#[from] BuildError),
 }
 
 /// The standard manoeuvre of §11.3.1 in model coordinates (rad).

@@ -9,6 +9,7 @@
 pub mod compensation;
 pub mod filters;
 pub mod lqr;
+pub mod mrac;
 pub mod pd;
 
 pub use crate::trajectory::JointReference;
