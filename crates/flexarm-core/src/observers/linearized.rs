@@ -63,11 +63,51 @@ pub fn deflection_map(model: &Model, theta3_rad: f64) -> Matrix4 {
     -compliance * loads
 }
 
+/// W(θ3) tabulated over the elbow's range, so that the real-time loop
+/// interpolates instead of evaluating kinematics and inverting K_el.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeflectionMapTable {
+    start_rad: f64,
+    step_rad: f64,
+    maps: Vec<Matrix4>,
+}
+
+impl DeflectionMapTable {
+    /// Grid step (rad): W varies like sin/cos θ3, so linear interpolation
+    /// is accurate to about (step²/8)·|W''| ≈ 3e-6 of W.
+    pub const STEP_RAD: f64 = 5e-3;
+
+    /// Covers the elbow's joint limits plus a margin of 0.1 rad.
+    pub fn new(model: &Model) -> Self {
+        let joint = &model.joints[2];
+        let start_rad = joint.lower_limit_rad - 0.1;
+        let points = ((joint.upper_limit_rad + 0.1 - start_rad) / Self::STEP_RAD).ceil() as usize + 1;
+        let maps = (0..points)
+            .map(|i| deflection_map(model, start_rad + i as f64 * Self::STEP_RAD))
+            .collect();
+        DeflectionMapTable {
+            start_rad,
+            step_rad: Self::STEP_RAD,
+            maps,
+        }
+    }
+
+    /// W at θ3 by linear interpolation, clamped to the table's ends.
+    pub fn at(&self, theta3_rad: f64) -> Matrix4 {
+        let last = self.maps.len() - 1;
+        let x = ((theta3_rad - self.start_rad) / self.step_rad).clamp(0.0, last as f64);
+        let cell = (x.floor() as usize).min(last.saturating_sub(1));
+        let f = x - cell as f64;
+        let (low, high) = (&self.maps[cell], &self.maps[(cell + 1).min(last)]);
+        low + (high - low) * f
+    }
+}
+
 /// Encoders and tip accelerometers → the 14 states, without a model of the
 /// dynamics (eq 8.19): cheap enough for the 500 Hz INV-GS loop.
 #[derive(Debug, Clone)]
 pub struct LinearizedEstimator {
-    model: Model,
+    maps: DeflectionMapTable,
     joint_rates: [FilteredDerivative; 3],
     vibration_rates: [FilteredDerivative; 4],
 }
@@ -77,14 +117,14 @@ impl LinearizedEstimator {
     pub fn new(config: LinearizedEstimatorConfig, nominal: &Model) -> Self {
         let d = FilteredDerivative::new(config.rate_filter_s, config.sample_period_s);
         LinearizedEstimator {
-            model: nominal.clone(),
+            maps: DeflectionMapTable::new(nominal),
             joint_rates: [d; 3],
             vibration_rates: [d; 4],
         }
     }
 
     fn vibration(&self, measurement: &Measurement) -> [f64; 4] {
-        let w = deflection_map(&self.model, measurement.joint_angles_rad[2]);
+        let w = self.maps.at(measurement.joint_angles_rad[2]);
         let a = &measurement.tip_accelerations_m_s2;
         std::array::from_fn(|i| (0..4).map(|c| w[(i, c)] * a[c]).sum())
     }
@@ -164,6 +204,22 @@ mod tests {
         assert!(coarse < 1e-3, "{coarse}");
         // The remainder is at least second order: halving δ at least halves the relative error.
         assert!(coarse / fine > 1.9, "{coarse} / {fine}");
+    }
+
+    /// The table equals the map at its grid points and interpolates it to
+    /// the accuracy its step promises in between.
+    #[test]
+    fn table_interpolates_the_map() {
+        let model = robots::thesis();
+        let table = DeflectionMapTable::new(&model);
+        for theta3 in [-1.2, 0.0, 0.7301, 1.5] {
+            let exact = deflection_map(&model, theta3);
+            let err = (table.at(theta3) - exact).norm() / exact.norm();
+            assert!(err < 1e-5, "θ3 = {theta3}: {err}");
+        }
+        let on_grid = table.start_rad + 17.0 * table.step_rad;
+        let err = (table.at(on_grid) - deflection_map(&model, on_grid)).norm();
+        assert!(err <= 1e-12 * deflection_map(&model, on_grid).norm());
     }
 
     /// With gravity only (arm at rest), the map returns the static sag: the
