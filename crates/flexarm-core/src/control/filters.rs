@@ -1,20 +1,27 @@
 //! Discrete filters shared by the controllers.
 
-/// The filtered differentiator s/(τs + 1) of eq 7.2, discretised exactly for a
-/// zero-order-held input: x⁺ = a x + (1 − a) e with a = exp(−T/τ) is the
-/// first-order lag 1/(τs + 1), and the output (e − x)/τ equals s/(τs + 1) e.
+/// The filtered differentiator s/(τs + 1) of eq 7.2 in discrete time: the
+/// first-order lag x⁺ = a x + (1 − a) e (a = exp(−T/τ), the lag 1/(τs + 1)
+/// discretised exactly for a zero-order-held input) and the output
+/// (e − x)(1 − a)/T, i.e. y = (1 − a)/T · (1 − z⁻¹)/(1 − a z⁻¹) e: a backward
+/// difference through a unit-gain lag, so a ramp of slope v gives exactly v
+/// whatever T/τ. (The output (e − x)/τ would overstate every slope by
+/// T/((1 − a)τ) ≈ 1 + T/(2τ): 1 % for the PD at 5 kHz, 21 % for a 5 ms filter
+/// at 500 Hz.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilteredDerivative {
-    time_constant_s: f64,
     pole: f64,
+    /// (1 − a)/T (1/s).
+    gain_per_s: f64,
     lagged: f64,
 }
 
 impl FilteredDerivative {
     pub fn new(time_constant_s: f64, sample_period_s: f64) -> Self {
+        let pole = (-sample_period_s / time_constant_s).exp();
         FilteredDerivative {
-            time_constant_s,
-            pole: (-sample_period_s / time_constant_s).exp(),
+            pole,
+            gain_per_s: (1.0 - pole) / sample_period_s,
             lagged: 0.0,
         }
     }
@@ -26,7 +33,7 @@ impl FilteredDerivative {
 
     /// Filtered derivative of the input at this sample (input units per second).
     pub fn update(&mut self, input: f64) -> f64 {
-        let output = (input - self.lagged) / self.time_constant_s;
+        let output = (input - self.lagged) * self.gain_per_s;
         self.lagged = self.pole * self.lagged + (1.0 - self.pole) * input;
         output
     }
@@ -123,32 +130,39 @@ impl BandPass {
 mod tests {
     use super::*;
 
-    /// On a ramp of slope v the output settles at v (exact for the ZOH lag).
+    /// On a ramp of slope v the output settles at v exactly, even with the
+    /// sample period a sizeable fraction of τ (the 500 Hz loops).
     #[test]
     fn ramp_gives_its_slope() {
-        let (tau, dt, v) = (0.01, 2e-4, 0.37);
-        let mut f = FilteredDerivative::new(tau, dt);
-        f.reset(0.0);
-        let mut out = 0.0;
-        for k in 0..2000 {
-            out = f.update(v * k as f64 * dt);
+        for (tau, dt) in [(0.01, 2e-4), (5e-3, 2e-3)] {
+            let v = 0.37;
+            let mut f = FilteredDerivative::new(tau, dt);
+            f.reset(0.0);
+            let mut out = 0.0;
+            for k in 0..2000 {
+                out = f.update(v * k as f64 * dt);
+            }
+            approx::assert_abs_diff_eq!(out, v, epsilon = 1e-12);
         }
-        // The sampled lag trails the ramp by v·dt/(1 − a) in steady state, exactly.
-        let a: f64 = (-dt / tau).exp();
-        approx::assert_abs_diff_eq!(out, v * dt / ((1.0 - a) * tau), epsilon = 1e-12);
-        approx::assert_abs_diff_eq!(out, v, epsilon = 0.02 * v);
     }
 
-    /// A unit step gives 1/τ at once, decaying as e^(−t/τ) sample by sample.
+    /// A unit step gives (1 − a)/T ≈ 1/τ at once, decaying as e^(−t/τ) sample
+    /// by sample; its sum over all samples, times T, is the step (a unit area).
     #[test]
     fn step_response_decays_with_the_time_constant() {
         let (tau, dt) = (0.01, 1e-3);
         let mut f = FilteredDerivative::new(tau, dt);
         f.reset(0.0);
-        for k in 0..20 {
+        let a: f64 = (-dt / tau).exp();
+        let mut area = 0.0;
+        for k in 0..2000 {
             let y = f.update(1.0);
-            approx::assert_abs_diff_eq!(y, (-(k as f64) * dt / tau).exp() / tau, epsilon = 1e-10);
+            if k < 20 {
+                approx::assert_abs_diff_eq!(y, (1.0 - a) / dt * a.powi(k), epsilon = 1e-10);
+            }
+            area += y * dt;
         }
+        approx::assert_abs_diff_eq!(area, 1.0, epsilon = 1e-12);
     }
 
     /// Butterworth: −3 dB exactly at the (prewarped) cutoffs, 1 in the pass

@@ -143,7 +143,7 @@ mod tests {
     use crate::robots;
 
     /// Without compensation the output is k_p e + k_d ė for a ramp error
-    /// e = v t (after the filter has settled, ė → v within its lag).
+    /// e = v t, once the derivative filter has settled (ė → v exactly).
     #[test]
     fn pd_on_a_ramp_error_is_kp_e_plus_kd_v() {
         let model = robots::thesis();
@@ -171,11 +171,9 @@ mod tests {
             u = pd.update(&meas(t), &reference(t));
         }
         let t = n as f64 * dt;
-        let a: f64 = (-dt / 0.01f64).exp();
-        let rate = v * dt / ((1.0 - a) * 0.01);
         for j in 0..3 {
             let expected = config.gains.proportional_v_per_rad[j] * v * t
-                + config.gains.derivative_v_s_per_rad[j] * rate;
+                + config.gains.derivative_v_s_per_rad[j] * v;
             approx::assert_abs_diff_eq!(u[j], expected, epsilon = 1e-9);
         }
     }
