@@ -81,3 +81,46 @@ fn gain_schedule_lookup_allocates_nothing() {
     assert_eq!(allocations(), before, "lookup allocated");
     assert!(k[0][0].is_finite());
 }
+
+#[test]
+fn inverse_dynamics_update_allocates_nothing() {
+    use flexarm_core::control::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController};
+    use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
+    use std::sync::Arc;
+    let model = robots::thesis();
+    let grid = AngleGrid {
+        start_rad: 0.6,
+        step_rad: 0.4,
+        points: 2,
+    };
+    let design = ScheduleDesign {
+        sample_time_s: 2e-3,
+        shoulder: grid,
+        elbow: AngleGrid {
+            start_rad: -0.6,
+            ..grid
+        },
+        ..ScheduleDesign::thesis(&model)
+    };
+    let schedule = Arc::new(GainSchedule::build(&model, &design).unwrap());
+    let mut controller =
+        InverseDynamicsController::new(InverseDynamicsConfig::thesis(), &model, Some(schedule)).unwrap();
+    let reference = JointReference {
+        angles_rad: [0.7, 0.9, -0.7],
+        velocities_rad_s: [0.1, -0.2, 0.3],
+        accelerations_rad_s2: [1.0, -1.0, 0.5],
+    };
+    controller.reset(&Measurement::default(), &reference);
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..5_000 {
+        let m = Measurement {
+            time_s: k as f64 * 2e-3,
+            joint_angles_rad: [0.0001 * k as f64, 0.9, -0.7],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
+        };
+        sum += controller.update(&m, &reference)[1];
+    }
+    assert_eq!(allocations(), before, "inverse dynamics allocated in update");
+    assert!(sum.is_finite());
+}

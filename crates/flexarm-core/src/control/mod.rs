@@ -8,6 +8,7 @@
 
 pub mod compensation;
 pub mod filters;
+pub mod inverse_dynamics;
 pub mod pd;
 
 pub use crate::trajectory::JointReference;
