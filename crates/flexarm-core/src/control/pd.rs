@@ -172,8 +172,8 @@ mod tests {
         }
         let t = n as f64 * dt;
         for j in 0..3 {
-            let expected = config.gains.proportional_v_per_rad[j] * v * t
-                + config.gains.derivative_v_s_per_rad[j] * v;
+            let expected =
+                config.gains.proportional_v_per_rad[j] * v * t + config.gains.derivative_v_s_per_rad[j] * v;
             approx::assert_abs_diff_eq!(u[j], expected, epsilon = 1e-9);
         }
     }

@@ -199,7 +199,11 @@ impl InverseDynamicsController {
         let initial_estimates = regressor::parameters(nominal);
         Ok(InverseDynamicsController {
             estimator,
-            schedule: if config.vibration_regulator { schedule } else { None },
+            schedule: if config.vibration_regulator {
+                schedule
+            } else {
+                None
+            },
             friction: config
                 .friction_compensation
                 .map(|p| FrictionCompensation::new(p, nominal)),
@@ -229,12 +233,7 @@ impl InverseDynamicsController {
         let theta = &estimate.joint_angles_rad;
         schedule.gain_at(theta[1], theta[2], &mut self.gain);
         let x = estimate.deviation(reference);
-        std::array::from_fn(|r| {
-            -(3..7)
-                .chain(10..14)
-                .map(|c| self.gain[r][c] * x[c])
-                .sum::<f64>()
-        })
+        std::array::from_fn(|r| -(3..7).chain(10..14).map(|c| self.gain[r][c] * x[c]).sum::<f64>())
     }
 }
 
@@ -293,7 +292,8 @@ impl Controller for InverseDynamicsController {
         }
         let regression = regressor::joint_regression(&self.model, &q, &qd, &qd_r, &qdd_r);
         let model_torque = regression.torque_n_m(&self.estimates);
-        let feedback_n_m: [f64; 3] = std::array::from_fn(|j| -self.config.sliding_gain_n_m_s_per_rad[j] * s[j]);
+        let feedback_n_m: [f64; 3] =
+            std::array::from_fn(|j| -self.config.sliding_gain_n_m_s_per_rad[j] * s[j]);
 
         // Adaptation (eq 10.46) and the outer loop's integrators, forward Euler.
         if let Some(weights) = self.config.adaptation_weights {
@@ -315,10 +315,10 @@ impl Controller for InverseDynamicsController {
         let friction = self
             .friction
             .map_or([0.0; 3], |f| f.volts(measurement.time_s, &theta_dot, &feedback_v));
-        let volts: [f64; 3] = std::array::from_fn(|j| {
-            model_torque[j] / kt[j] + feedback_v[j] + vibration[j] + friction[j]
-        });
-        self.last_volts = std::array::from_fn(|j| volts[j].clamp(-self.voltage_limit_v[j], self.voltage_limit_v[j]));
+        let volts: [f64; 3] =
+            std::array::from_fn(|j| model_torque[j] / kt[j] + feedback_v[j] + vibration[j] + friction[j]);
+        self.last_volts =
+            std::array::from_fn(|j| volts[j].clamp(-self.voltage_limit_v[j], self.voltage_limit_v[j]));
         volts
     }
 }

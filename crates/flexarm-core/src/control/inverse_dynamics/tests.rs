@@ -151,7 +151,10 @@ fn composite_controller_tracks_better_than_the_pd() {
     let mut pd = PdController::new(PdConfig::thesis(), &robots::thesis());
     let pd_error = max_joint_error_rad(&run(&mut pd, 0.0, PlantOptions::default()));
     for j in 0..3 {
-        assert!(inv_error[j] < pd_error[j], "joint {j}: {inv_error:?} vs PD {pd_error:?}");
+        assert!(
+            inv_error[j] < pd_error[j],
+            "joint {j}: {inv_error:?} vs PD {pd_error:?}"
+        );
     }
 }
 
@@ -175,7 +178,10 @@ fn wrong_payload_is_tracked_and_its_estimate_moves_toward_the_truth() {
     let mut pd = PdController::new(PdConfig::thesis(), &nominal);
     let pd_error = max_joint_error_rad(&run(&mut pd, delta, PlantOptions::default()));
     for j in 0..3 {
-        assert!(inv_error[j] < pd_error[j], "joint {j}: {inv_error:?} vs PD {pd_error:?}");
+        assert!(
+            inv_error[j] < pd_error[j],
+            "joint {j}: {inv_error:?} vs PD {pd_error:?}"
+        );
     }
 }
 
@@ -193,5 +199,8 @@ fn the_regulator_needs_a_schedule_at_the_controller_rate() {
         mismatch.err(),
         Some(InverseDynamicsError::SchedulePeriodMismatch { .. })
     ));
-    assert!(InverseDynamicsController::new(InverseDynamicsConfig::thesis_without_regulator(), &model, None).is_ok());
+    assert!(
+        InverseDynamicsController::new(InverseDynamicsConfig::thesis_without_regulator(), &model, None)
+            .is_ok()
+    );
 }
