@@ -57,6 +57,8 @@ enum ControllerArg {
     GsLqr,
     /// Model reference adaptive control, enhanced reference model (§9.8), 1 kHz.
     Mrac,
+    /// Adaptive inverse dynamics with the scheduled vibration regulator (eq 10.52), 500 Hz.
+    InvGs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -102,6 +104,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ControllerArg::Lqr => ControllerChoice::Lqr,
         ControllerArg::GsLqr => ControllerChoice::GsLqr,
         ControllerArg::Mrac => ControllerChoice::Mrac,
+        ControllerArg::InvGs => ControllerChoice::InvGs,
     };
     let test = match args.test {
         TestArg::Tracking => StandardTest::Tracking,

@@ -37,6 +37,7 @@ impl ComparisonPlan {
                 ControllerChoice::PdHigh,
                 ControllerChoice::GsLqr,
                 ControllerChoice::Mrac,
+                ControllerChoice::InvGs,
             ],
             payload_deltas_kg: vec![0.0, 0.5],
             repeats: 5,

@@ -4,6 +4,9 @@
 
 use crate::arm_design::{self, DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::control::Controller;
+use crate::control::inverse_dynamics::{
+    InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError,
+};
 use crate::control::lqr::{GainSource, LqrConfig, LqrController};
 use crate::control::mrac::{MracConfig, MracController, MracError};
 use crate::control::pd::{PdConfig, PdController};
@@ -11,7 +14,7 @@ use crate::gain_schedule::{Gain, GainSchedule, ScheduleDesign};
 use crate::linearize::{LinearizeOptions, STATES};
 use crate::model::Model;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 use thiserror::Error;
 
 /// Why a controller could not be built on the nominal model.
@@ -21,6 +24,8 @@ pub enum BuildError {
     Design(#[from] DesignError),
     #[error("MRAC design: {0}")]
     Mrac(#[from] MracError),
+    #[error("inverse dynamics: {0}")]
+    InverseDynamics(#[from] InverseDynamicsError),
 }
 
 /// A controller of the thesis, as the CLI and reports name it.
@@ -36,16 +41,19 @@ pub enum ControllerChoice {
     GsLqr,
     /// Model reference adaptive control with the enhanced reference model (§9.8-9.10).
     Mrac,
+    /// Adaptive inverse dynamics with the scheduled vibration regulator (eq 10.52, §10.11).
+    InvGs,
 }
 
 impl ControllerChoice {
     /// Every controller, in the column order of Table 11.2 (LQR, not in the
     /// table, after GS-LQR).
-    pub const ALL: [ControllerChoice; 5] = [
+    pub const ALL: [ControllerChoice; 6] = [
         ControllerChoice::Pd,
         ControllerChoice::PdHigh,
         ControllerChoice::GsLqr,
         ControllerChoice::Mrac,
+        ControllerChoice::InvGs,
         ControllerChoice::Lqr,
     ];
 
@@ -62,6 +70,7 @@ impl ControllerChoice {
             ControllerChoice::Lqr => "lqr",
             ControllerChoice::GsLqr => "gs-lqr",
             ControllerChoice::Mrac => "mrac",
+            ControllerChoice::InvGs => "inv-gs",
         }
     }
 
@@ -85,11 +94,16 @@ impl ControllerChoice {
             )),
             ControllerChoice::GsLqr => Box::new(LqrController::new(
                 LqrConfig::thesis_scheduled(),
-                GainSource::Scheduled(designs.schedule()?),
+                GainSource::Scheduled(designs.schedule(LqrConfig::thesis_scheduled().sample_period_s)?),
                 estimator(),
                 nominal,
             )),
             ControllerChoice::Mrac => Box::new(MracController::new(MracConfig::thesis(), nominal)?),
+            ControllerChoice::InvGs => {
+                let config = InverseDynamicsConfig::thesis();
+                let schedule = designs.schedule(config.sample_period_s)?;
+                Box::new(InverseDynamicsController::new(config, nominal, Some(schedule))?)
+            }
         })
     }
 }
@@ -102,7 +116,8 @@ pub const FIXED_LQR_DESIGN_POINT_RAD: [f64; 3] = [0.0, 0.0, std::f64::consts::FR
 #[derive(Debug)]
 pub struct Designs {
     nominal: Model,
-    schedule: OnceLock<Result<Arc<GainSchedule>, DesignError>>,
+    /// Gain schedules by sample time (s): 1 kHz for GS-LQR, 500 Hz for INV-GS.
+    schedules: Mutex<Vec<(f64, Arc<GainSchedule>)>>,
     fixed_lqr: OnceLock<Result<Gain, DesignError>>,
 }
 
@@ -110,7 +125,7 @@ impl Designs {
     pub fn new(nominal: &Model) -> Self {
         Designs {
             nominal: nominal.clone(),
-            schedule: OnceLock::new(),
+            schedules: Mutex::new(Vec::new()),
             fixed_lqr: OnceLock::new(),
         }
     }
@@ -119,13 +134,23 @@ impl Designs {
         &self.nominal
     }
 
-    /// The thesis' schedule (`ScheduleDesign::thesis`), built on both cores.
-    pub fn schedule(&self) -> Result<Arc<GainSchedule>, DesignError> {
-        self.schedule
-            .get_or_init(|| {
-                GainSchedule::build(&self.nominal, &ScheduleDesign::thesis(&self.nominal)).map(Arc::new)
-            })
-            .clone()
+    /// The thesis' schedule (`ScheduleDesign::thesis`) discretised at
+    /// `sample_time_s`, built on both cores the first time it is asked for.
+    pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<GainSchedule>, DesignError> {
+        let mut schedules = self
+            .schedules
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, s)) = schedules.iter().find(|(t, _)| *t == sample_time_s) {
+            return Ok(s.clone());
+        }
+        let design = ScheduleDesign {
+            sample_time_s,
+            ..ScheduleDesign::thesis(&self.nominal)
+        };
+        let schedule = Arc::new(GainSchedule::build(&self.nominal, &design)?);
+        schedules.push((sample_time_s, schedule.clone()));
+        Ok(schedule)
     }
 
     /// The discrete LQR at [`FIXED_LQR_DESIGN_POINT_RAD`], thesis weights, 1 kHz.

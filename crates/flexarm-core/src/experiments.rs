@@ -117,6 +117,10 @@ pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) ->
             [-0.2, 0.1, -0.1, 6.0, 2.0, 1.4, 1.2, 1.5, 3.8, 4.5],
             [-0.2, 0.3, -0.0, 6.0, 4.5, 1.0, 1.3, 1.7, 4.0, 4.8],
         ],
+        ControllerChoice::InvGs => [
+            [-1.6, 0.9, 0.1, -2.0, -2.7, -2.8, 1.4, 2.7, 4.0, 4.8],
+            [-0.1, 1.0, 0.1, -1.0, -2.8, -2.0, 1.5, 2.5, 5.2, 4.7],
+        ],
         ControllerChoice::Lqr => return None,
     };
     let column = columns[case];
@@ -130,6 +134,7 @@ pub fn thesis_table_11_1_max_rate_hz(controller: ControllerChoice) -> Option<f64
         ControllerChoice::Pd | ControllerChoice::PdHigh => Some(10e3),
         ControllerChoice::GsLqr => Some(6e3),
         ControllerChoice::Mrac => Some(2.5e3),
+        ControllerChoice::InvGs => Some(700.0),
         ControllerChoice::Lqr => None,
     }
 }
