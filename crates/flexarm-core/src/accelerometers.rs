@@ -8,7 +8,7 @@
 //! cantilever's tip slope). Noise, bias and sampling belong to the sensor
 //! model of the simulator, not here.
 
-use crate::kinematics::{self, DOF, V3, add, cross, dot, scale};
+use crate::kinematics::{self, DOF, Scalar, V3, add, cross, dot, elbow_rotation, scale};
 use crate::model::Model;
 
 /// Specific force [a2y, a2z, a3y, a3z] (m/s²) for the state (q, q̇) and its
@@ -22,23 +22,34 @@ pub fn tip_specific_force(model: &Model, q: &[f64; DOF], qd: &[f64; DOF], qdd: &
         add(add(jq, mass.bias_acceleration), g_up)
     };
     let (elbow, tip) = (specific(&k.elbow), specific(&k.tip));
-    // Axes of the deformed link-2 tip frame: (I + skew φ2) e.
-    let rotate2 = |e: V3<f64>| add(e, cross(k.phi2, e));
+    let axes = sensor_axes(model, q);
+    [
+        dot(elbow, axes[0]),
+        dot(elbow, axes[1]),
+        dot(tip, axes[2]),
+        dot(tip, axes[3]),
+    ]
+}
+
+/// The sensing axes of the four channels [2y, 2z, 3y, 3z] in F2 (unit to first
+/// order in δ): the deformed link-2 tip axes (I + skew φ2)·e_y, e_z and the
+/// deformed forearm tip axes (I + skew φ2) R23 (I + skew φ3)·e_y, e_z. Generic
+/// so that dual numbers give their rates of change (the observers of §8.9).
+pub fn sensor_axes<T: Scalar>(model: &Model, q: &[T; DOF]) -> [V3<T>; 4] {
     let (s3, c3) = q[2].sin_cos();
-    let length3 = model.params.l3_flexible;
-    let phi3 = [0.0, -1.5 * q[6] / length3, 1.5 * q[5] / length3];
-    let forearm_axis = |e: V3<f64>| {
+    let phi2 = elbow_rotation(&model.params, s3, c3, [q[3], q[4], q[5], q[6]]).phi;
+    // Axes of the deformed link-2 tip frame: (I + skew φ2) e.
+    let rotate2 = |e: V3<T>| add(e, cross(phi2, e));
+    let slope = T::from(1.5 / model.params.l3_flexible);
+    let phi3 = [T::zero(), -(q[6] * slope), q[5] * slope];
+    let forearm_axis = |e: V3<T>| {
         let bent = add(e, cross(phi3, e));
         let r23 = [c3 * bent[0] - s3 * bent[1], s3 * bent[0] + c3 * bent[1], bent[2]];
         rotate2(r23)
     };
-    let (ey, ez) = ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
-    [
-        dot(elbow, rotate2(ey)),
-        dot(elbow, rotate2(ez)),
-        dot(tip, forearm_axis(ey)),
-        dot(tip, forearm_axis(ez)),
-    ]
+    let (zero, one) = (T::zero(), T::one());
+    let (ey, ez) = ([zero, one, zero], [zero, zero, one]);
+    [rotate2(ey), rotate2(ez), forearm_axis(ey), forearm_axis(ez)]
 }
 
 #[cfg(test)]

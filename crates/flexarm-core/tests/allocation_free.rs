@@ -81,3 +81,30 @@ fn gain_schedule_lookup_allocates_nothing() {
     assert_eq!(allocations(), before, "lookup allocated");
     assert!(k[0][0].is_finite());
 }
+
+#[test]
+fn quasi_linear_and_sliding_observer_updates_allocate_nothing() {
+    use flexarm_core::observers::Observer;
+    use flexarm_core::observers::quasi_linear::{QuasiLinearConfig, QuasiLinearObserver};
+    use flexarm_core::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN};
+    let model = robots::thesis();
+    let config = QuasiLinearConfig::thesis(2e-4);
+    let quasi = QuasiLinearObserver::new(&config, &model).unwrap();
+    let sliding = SlidingObserver::new(&config, THESIS_SWITCHING_GAIN, &model).unwrap();
+    let observers: [Box<dyn Observer>; 2] = [Box::new(quasi), Box::new(sliding)];
+    for mut observer in observers {
+        let at = |k: usize| Measurement {
+            time_s: k as f64 * 2e-4,
+            joint_angles_rad: [1e-4 * k as f64, 0.01, 1.5],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.05, 0.3],
+        };
+        observer.reset(&at(0));
+        let before = allocations();
+        let mut sum = 0.0;
+        for k in 0..5000 {
+            sum += observer.update(&at(k), &[0.5, 1.0, -0.2]).joint_velocities_rad_s[0];
+        }
+        assert_eq!(allocations(), before, "{} allocated in update", observer.name());
+        assert!(sum.is_finite());
+    }
+}

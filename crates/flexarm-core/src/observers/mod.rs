@@ -6,7 +6,12 @@
 //! returns a [`StateEstimate`]. Like controllers, observers own their state and
 //! allocate nothing per update, so that they can run in a hard real-time loop.
 
+pub mod least_squares;
 pub mod linearized;
+pub mod quasi_linear;
+pub mod sliding;
+pub mod tip_velocities;
+pub mod watch;
 
 use crate::control::{JointReference, Measurement};
 use crate::linearize::STATES;
