@@ -16,6 +16,7 @@ mod dynamics_cmd;
 mod ik_cmd;
 mod linear_cmd;
 mod maps_cmd;
+mod observe_cmd;
 mod output;
 mod plots;
 mod progress;
@@ -65,6 +66,9 @@ enum Command {
     Frf(maps_cmd::FrfArgs),
     /// Discrete LQR gains over the shoulder × elbow range (§8.7), as a JSON file.
     Schedule(schedule_cmd::Args),
+    /// A state observer of §8.4/§8.9 watching the high-gain PD on a trapezoid:
+    /// RMS estimation errors, CSV and SVG plots of estimated vs true states.
+    Observe(observe_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -82,6 +86,7 @@ fn main() -> std::process::ExitCode {
         Command::ModalMap(args) => maps_cmd::run_modal_map(&args),
         Command::Frf(args) => maps_cmd::run_frf(&args),
         Command::Schedule(args) => schedule_cmd::run(&args),
+        Command::Observe(args) => observe_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
