@@ -28,6 +28,7 @@ mod schedule_cmd;
 mod simulate;
 mod stdout;
 mod step_cost;
+mod welch_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -50,6 +51,8 @@ enum Command {
     /// The controller comparison of Chapter 11: every controller, both payloads,
     /// both standard tests, repeated over noise seeds; tables, JSON, CSV, HTML report.
     Compare(compare_cmd::Args),
+    /// Welch's t-test between two controllers on one measure, from compare's runs.csv.
+    Welch(welch_cmd::Args),
     /// Evaluate the equations of motion at one state (for checking robot files).
     Dynamics(dynamics_cmd::Args),
     /// List the embedded robots or print one as a robot file.
@@ -82,6 +85,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Compare(args) => compare_cmd::run(&args),
+        Command::Welch(args) => welch_cmd::run(&args),
         Command::Dynamics(args) => dynamics_cmd::run(&args),
         Command::Robot(args) => robot_cmd::run(&args),
         Command::Ik(args) => ik_cmd::run(&args),

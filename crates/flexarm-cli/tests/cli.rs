@@ -342,6 +342,39 @@ fn compare_writes_report_and_summary_matching_simulate() {
     for file in ["runs.csv", "table_11_2.csv", "table_11_3.csv"] {
         assert!(dir.join(file).exists(), "{file}");
     }
+
+    // Welch's test reads the same runs back: its sample means are the summary's.
+    let runs = dir.join("runs.csv");
+    let out = flexarm(&[
+        "welch",
+        "--runs",
+        runs.to_str().unwrap(),
+        "--a",
+        "gs-lqr",
+        "--b",
+        "pd",
+        "--measure",
+        "energy_z_mm2",
+        "--test",
+        "disturbance",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let welch: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    approx_eq(welch["a"]["mean"].as_f64().unwrap(), gs["mean"].as_f64().unwrap());
+    assert!(welch["welch"]["p_value"].is_f64());
+    let out = flexarm(&[
+        "welch",
+        "--runs",
+        runs.to_str().unwrap(),
+        "--a",
+        "nope",
+        "--b",
+        "pd",
+        "--measure",
+        "x",
+    ]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("no runs of \"nope\""));
 }
 
 fn approx_eq(a: f64, b: f64) {
