@@ -37,6 +37,7 @@ pub mod sim;
 mod spd_solve;
 pub mod statistics;
 pub mod thesis_claims;
+pub mod toml_file;
 pub mod trajectory;
 
 pub use model::Model;

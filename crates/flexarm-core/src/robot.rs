@@ -6,22 +6,11 @@
 //! Parsing a text is not I/O: reading the file is the caller's business, the
 //! caller passes the text and a name to quote in errors.
 
+use crate::toml_file::{Bound, FileError};
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
 /// A robot file that could not be accepted: where, which key, and why.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{source_name}{}: {key}: {reason}", line.map(|l| format!(":{l}")).unwrap_or_default())]
-pub struct RobotFileError {
-    /// The file name (or embedded robot name) the text came from.
-    pub source_name: String,
-    /// 1-based line of the offending key, when it can be located.
-    pub line: Option<usize>,
-    /// Dotted key path, e.g. `joints.elbow.inertia_kg_m2`.
-    pub key: String,
-    /// What is wrong with it.
-    pub reason: String,
-}
+pub type RobotFileError = FileError;
 
 /// Complete description of a two-link, three-joint flexible arm (Figure 4.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -121,21 +110,9 @@ pub struct StructuralDamping {
 impl RobotSpec {
     /// Parses and validates a robot file. `source_name` is quoted in errors.
     pub fn from_toml_str(source_name: &str, text: &str) -> Result<Self, RobotFileError> {
-        let spec: RobotSpec = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| line_of_offset(text, s.start));
-            RobotFileError {
-                source_name: source_name.to_string(),
-                line,
-                key: key_from_message(e.message()),
-                reason: e.message().trim().to_string(),
-            }
-        })?;
-        spec.validate().map_err(|(key, reason)| RobotFileError {
-            source_name: source_name.to_string(),
-            line: line_of_key(text, &key),
-            key,
-            reason,
-        })?;
+        let spec: RobotSpec = crate::toml_file::parse(source_name, text)?;
+        spec.validate()
+            .map_err(|(key, reason)| FileError::at_key(source_name, text, key, reason))?;
         Ok(spec)
     }
 
@@ -249,63 +226,6 @@ impl RobotSpec {
         }
         Ok(())
     }
-}
-
-#[derive(Clone, Copy)]
-enum Bound {
-    Finite,
-    NonNegative,
-    Positive,
-}
-
-impl Bound {
-    fn check(self, v: f64) -> Result<(), String> {
-        if !v.is_finite() {
-            return Err(format!("must be a finite number, got {v}"));
-        }
-        match self {
-            Bound::Positive if v <= 0.0 => Err(format!("must be positive, got {v}")),
-            Bound::NonNegative if v < 0.0 => Err(format!("must not be negative, got {v}")),
-            _ => Ok(()),
-        }
-    }
-}
-
-fn line_of_offset(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
-}
-
-/// The key a serde/toml message names in backticks, e.g. "missing field `tip_mass_kg`".
-fn key_from_message(message: &str) -> String {
-    message
-        .split('`')
-        .nth(1)
-        .map(str::to_string)
-        .unwrap_or_else(|| "(syntax)".to_string())
-}
-
-/// Finds the line of a dotted key (`joints.elbow.inertia_kg_m2`) by following
-/// table headers; good for the plain layout robot files use.
-fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
-    let (table, key) = match dotted.rsplit_once('.') {
-        Some((t, k)) => (t, k),
-        None => ("", dotted),
-    };
-    let mut current = String::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.split('#').next().unwrap_or("").trim();
-        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-            current = header.trim().to_string();
-            continue;
-        }
-        if let Some((k, _)) = line.split_once('=')
-            && current == table
-            && k.trim() == key
-        {
-            return Some(i + 1);
-        }
-    }
-    None
 }
 
 #[cfg(test)]
