@@ -7,7 +7,7 @@
 use crate::output::{write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
 use crate::report::{self, CostRow, Figure};
-use crate::{plots, robot_arg, step_cost};
+use crate::{experiment_arg, plots, robot_arg, step_cost};
 use anyhow::{Context, bail};
 use flexarm_core::comparison::{self, Comparison, ComparisonPlan};
 use flexarm_core::controllers::{ControllerChoice, Designs};
@@ -49,6 +49,9 @@ pub struct Args {
     /// Noise seed of the first repeat (repeat i uses seed + i).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Controller and sensor settings over the thesis' (see `flexarm experiment`).
+    #[arg(long)]
+    experiment: Option<PathBuf>,
 }
 
 /// The test's measure keys and labels in table order.
@@ -85,6 +88,7 @@ pub fn payload_key(delta_kg: f64) -> String {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let robot = robot_arg::load(&args.robot)?;
+    let settings = experiment_arg::load(args.experiment.as_ref())?;
     let controllers = args
         .controllers
         .iter()
@@ -113,12 +117,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         repeats: args.repeats,
         first_seed: args.seed,
         duration_s: args.duration,
+        accelerometers: settings.accelerometers,
         ..ComparisonPlan::thesis()
     };
+    let designs = Designs::with_settings(&robot.model, settings.controllers);
 
     let started = Instant::now();
     let progress = Mutex::new(DelayedProgress::new("comparison"));
-    let result = comparison::run(&robot.model, &plan, &|done, total| {
+    let result = comparison::run(&designs, &plan, &|done, total| {
         if let Ok(mut p) = progress.lock() {
             p.update(done as f64 / total as f64);
         }
@@ -126,7 +132,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     progress.into_inner().map(DelayedProgress::finish).ok();
     let wall_s = started.elapsed().as_secs_f64();
 
-    let designs = Designs::new(&robot.model);
     let costs = plan
         .controllers
         .iter()

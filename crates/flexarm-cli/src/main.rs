@@ -14,6 +14,7 @@ macro_rules! outln {
 mod compare_cmd;
 mod design_cmd;
 mod dynamics_cmd;
+mod experiment_arg;
 mod ik_cmd;
 mod linear_cmd;
 mod maps_cmd;
@@ -53,6 +54,8 @@ enum Command {
     Compare(compare_cmd::Args),
     /// Welch's t-test between two controllers on one measure, from compare's runs.csv.
     Welch(welch_cmd::Args),
+    /// Print the controller and sensor settings (the thesis' or a file's) as an experiment file.
+    Experiment(experiment_arg::Args),
     /// Evaluate the equations of motion at one state (for checking robot files).
     Dynamics(dynamics_cmd::Args),
     /// List the embedded robots or print one as a robot file.
@@ -86,6 +89,7 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Compare(args) => compare_cmd::run(&args),
         Command::Welch(args) => welch_cmd::run(&args),
+        Command::Experiment(args) => experiment_arg::run(&args),
         Command::Dynamics(args) => dynamics_cmd::run(&args),
         Command::Robot(args) => robot_cmd::run(&args),
         Command::Ik(args) => ik_cmd::run(&args),

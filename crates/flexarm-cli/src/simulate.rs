@@ -2,9 +2,10 @@
 
 use crate::output::{measures_table, write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
-use crate::{plots, robot_arg};
+use crate::{experiment_arg, plots, robot_arg};
 use anyhow::Context;
 use clap::ValueEnum;
+use flexarm_core::controllers::Designs;
 use flexarm_core::experiments::{self, ControllerChoice, Experiment, StandardTest};
 use flexarm_core::integrate::Tolerances;
 use flexarm_core::plant::Integrator;
@@ -40,6 +41,9 @@ pub struct Args {
     /// Rows per second in the CSV log.
     #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
     log_rate: f64,
+    /// Controller and sensor settings over the thesis' (see `flexarm experiment`).
+    #[arg(long)]
+    experiment: Option<PathBuf>,
     /// Disturbance impulse at the tip, forearm y and z (N·s).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
     impulse: Vec<f64>,
@@ -77,6 +81,7 @@ enum IntegratorArg {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let robot = robot_arg::load(&args.robot)?;
+    let settings = experiment_arg::load(args.experiment.as_ref())?;
     let positive = |name: &str, v: f64| {
         anyhow::ensure!(
             v > 0.0 && v.is_finite(),
@@ -115,6 +120,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     experiment.duration_s = args.duration;
     experiment.log_period_s = 1.0 / args.log_rate;
     experiment.impulse_n_s = [args.impulse[0], args.impulse[1]];
+    if experiment.accelerometers.is_some() {
+        experiment.accelerometers = Some(settings.accelerometers);
+    }
+    let designs = Designs::with_settings(&robot.model, settings.controllers);
     experiment.integrator = match args.integrator {
         IntegratorArg::Rk4 => Integrator::Rk4 { step_s: args.step },
         IntegratorArg::Dopri5 => Integrator::DormandPrince(Tolerances {
@@ -131,7 +140,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let mut progress = DelayedProgress::new(&label);
     let started = Instant::now();
-    let result = experiments::run(&robot.model, &experiment, &mut |f| progress.update(f))?;
+    let result = experiments::run_with(&designs, &experiment, &mut |f| progress.update(f))?;
     let wall_s = started.elapsed().as_secs_f64();
     progress.finish();
 

@@ -417,3 +417,50 @@ fn observe_sliding_json_reports_rms_errors() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The printed experiment file is the thesis' settings: a run with it equals a
+/// run without it; a changed gain changes the run; a bad value is located.
+#[test]
+fn experiment_file_round_trips_overrides_and_reports_errors() {
+    let dir = scratch_dir("experiment");
+    let out = flexarm(&["experiment"]);
+    assert!(out.status.success());
+    let defaults = dir.join("defaults.toml");
+    std::fs::write(&defaults, &out.stdout).unwrap();
+    let theta1_max = |name: &str, extra: &[&str]| {
+        let run_dir = dir.join(name);
+        let mut args = vec![
+            "simulate",
+            "--duration",
+            "1.5",
+            "--out",
+            run_dir.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = flexarm(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap()).unwrap();
+        s["measures"]["theta1_max_deg"].as_f64().unwrap()
+    };
+    let plain = theta1_max("plain", &[]);
+    assert_eq!(
+        theta1_max("defaults", &["--experiment", defaults.to_str().unwrap()]),
+        plain
+    );
+    // Twice the base joint's proportional gain: a stiffer servo lags less.
+    let stiffer = dir.join("stiffer.toml");
+    std::fs::write(&stiffer, "[pd]\nproportional_v_per_rad = [5.2, 4.5, 2.8]\n").unwrap();
+    let stiffer_lag = theta1_max("stiffer", &["--experiment", stiffer.to_str().unwrap()]);
+    assert!(stiffer_lag.abs() < plain.abs(), "{stiffer_lag} vs {plain}");
+
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[mrac]\nalpha = -1.0\n").unwrap();
+    let out = flexarm(&["simulate", "--experiment", bad.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("bad.toml:2: mrac.alpha: must not be negative"),
+        "{stderr}"
+    );
+}

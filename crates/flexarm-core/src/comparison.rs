@@ -6,7 +6,7 @@
 
 use crate::controllers::{ControllerChoice, Designs};
 use crate::experiments::{self, Experiment, ExperimentError, Measures, StandardTest};
-use crate::model::Model;
+use crate::sensors::AccelerometerConfig;
 use crate::sim::RunLog;
 use crate::statistics::{MeanStd, WelchTest, welch_t_test};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -26,6 +26,8 @@ pub struct ComparisonPlan {
     pub log_period_s: f64,
     /// Simulated time per run (s); the tests' defaults when `None`.
     pub duration_s: Option<f64>,
+    /// Tip sensors of the controllers that use them; each repeat replaces the seed.
+    pub accelerometers: AccelerometerConfig,
 }
 
 impl ComparisonPlan {
@@ -44,6 +46,7 @@ impl ComparisonPlan {
             first_seed: 1,
             log_period_s: 1e-3,
             duration_s: None,
+            accelerometers: AccelerometerConfig::default(),
         }
     }
 
@@ -93,17 +96,16 @@ pub struct Comparison {
     pub results: Vec<CaseResult>,
 }
 
-/// Runs the whole plan on all cores. `progress(done, total)` is called from
-/// the worker threads after each run.
+/// Runs the whole plan on all cores with the controllers of `designs`.
+/// `progress(done, total)` is called from the worker threads after each run.
 pub fn run(
-    nominal: &Model,
+    designs: &Designs,
     plan: &ComparisonPlan,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Comparison, ExperimentError> {
-    let designs = Designs::new(nominal);
     // Design what the controllers share before the workers start, once.
     for c in &plan.controllers {
-        c.build(&designs)?;
+        c.build(designs)?;
     }
     let cases = plan.cases();
     let done = AtomicUsize::new(0);
@@ -114,9 +116,12 @@ pub fn run(
         experiment.duration_s = plan.duration_s;
         experiment.log_period_s = plan.log_period_s;
         if let Some(a) = experiment.accelerometers.as_mut() {
-            a.seed = seed;
+            *a = AccelerometerConfig {
+                seed,
+                ..plan.accelerometers
+            };
         }
-        let result = experiments::run_with(&designs, &experiment, &mut |_| {})?;
+        let result = experiments::run_with(designs, &experiment, &mut |_| {})?;
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, cases.len());
         Ok(CaseResult {
             case: *case,
@@ -210,9 +215,9 @@ mod tests {
             duration_s: Some(1.0),
             ..ComparisonPlan::thesis()
         };
-        let model = robots::thesis();
+        let designs = Designs::new(&robots::thesis());
         let calls = AtomicUsize::new(0);
-        let c = run(&model, &plan, &|_, total| {
+        let c = run(&designs, &plan, &|_, total| {
             assert_eq!(total, 4);
             calls.fetch_add(1, Ordering::Relaxed);
         })
@@ -223,7 +228,7 @@ mod tests {
         let v = c.samples(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key);
         assert_eq!(v.len(), 2);
         assert_ne!(v[0], v[1], "different seeds, different noise");
-        let again = run(&model, &plan, &|_, _| {}).unwrap();
+        let again = run(&designs, &plan, &|_, _| {}).unwrap();
         assert_eq!(
             again.samples(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key),
             v

@@ -2,7 +2,7 @@
 //! designs they share (the gain schedule of §8.7, the fixed LQR of §8.3),
 //! computed once per nominal model however many runs use them.
 
-use crate::arm_design::{self, DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
+use crate::arm_design::{self, DesignError};
 use crate::control::Controller;
 use crate::control::inverse_dynamics::{
     InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError,
@@ -11,9 +11,9 @@ use crate::control::lqr::{GainSource, LqrConfig, LqrController};
 use crate::control::mrac::{MracConfig, MracController, MracError};
 use crate::control::pd::{PdConfig, PdController};
 use crate::gain_schedule::{Gain, GainSchedule, ScheduleDesign};
-use crate::linearize::{LinearizeOptions, STATES};
+use crate::linearize::LinearizeOptions;
 use crate::model::Model;
-use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
+use crate::observers::linearized::LinearizedEstimator;
 use std::sync::{Arc, Mutex, OnceLock};
 use thiserror::Error;
 
@@ -79,28 +79,27 @@ impl ControllerChoice {
         !matches!(self, ControllerChoice::Pd | ControllerChoice::PdHigh)
     }
 
-    /// A fresh controller instance on the nominal model of `designs`.
+    /// A fresh controller instance on the nominal model and with the settings of `designs`.
     pub fn build(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildError> {
-        let nominal = &designs.nominal;
-        let estimator = || LinearizedEstimator::new(LinearizedEstimatorConfig::thesis(), nominal);
+        let (nominal, settings) = (&designs.nominal, &designs.settings);
         Ok(match self {
-            ControllerChoice::Pd => Box::new(PdController::new(PdConfig::thesis(), nominal)),
-            ControllerChoice::PdHigh => Box::new(PdController::new(PdConfig::thesis_high(), nominal)),
-            ControllerChoice::Lqr => Box::new(LqrController::new(
-                LqrConfig::thesis_fixed(),
-                GainSource::Fixed(Box::new(designs.fixed_lqr()?)),
-                estimator(),
-                nominal,
-            )),
-            ControllerChoice::GsLqr => Box::new(LqrController::new(
-                LqrConfig::thesis_scheduled(),
-                GainSource::Scheduled(designs.schedule(LqrConfig::thesis_scheduled().sample_period_s)?),
-                estimator(),
-                nominal,
-            )),
-            ControllerChoice::Mrac => Box::new(MracController::new(MracConfig::thesis(), nominal)?),
+            ControllerChoice::Pd => Box::new(PdController::new(settings.pd.clone(), nominal)),
+            ControllerChoice::PdHigh => Box::new(PdController::new(settings.pd_high.clone(), nominal)),
+            ControllerChoice::Lqr => {
+                let config = settings.lqr.clone();
+                let estimator = LinearizedEstimator::new(config.estimator_at_rate(), nominal);
+                let gain = GainSource::Fixed(Box::new(designs.fixed_lqr()?));
+                Box::new(LqrController::new(config, gain, estimator, nominal))
+            }
+            ControllerChoice::GsLqr => {
+                let config = settings.gs_lqr.clone();
+                let estimator = LinearizedEstimator::new(config.estimator_at_rate(), nominal);
+                let gain = GainSource::Scheduled(designs.schedule(config.sample_period_s)?);
+                Box::new(LqrController::new(config, gain, estimator, nominal))
+            }
+            ControllerChoice::Mrac => Box::new(MracController::new(settings.mrac.clone(), nominal)?),
             ControllerChoice::InvGs => {
-                let config = InverseDynamicsConfig::thesis();
+                let config = settings.inv_gs.clone();
                 let schedule = designs.schedule(config.sample_period_s)?;
                 Box::new(InverseDynamicsController::new(config, nominal, Some(schedule))?)
             }
@@ -108,23 +107,52 @@ impl ControllerChoice {
     }
 }
 
-/// The fixed LQR's design point of §8.5 (rad): θ2 = 0, θ3 = 90°.
-pub const FIXED_LQR_DESIGN_POINT_RAD: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
+/// Every controller's parameters (thesis values by default; an experiment
+/// file overrides them, `crate::experiment_file`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSettings {
+    pub pd: PdConfig,
+    pub pd_high: PdConfig,
+    pub lqr: LqrConfig,
+    pub gs_lqr: LqrConfig,
+    pub mrac: MracConfig,
+    pub inv_gs: InverseDynamicsConfig,
+}
+
+impl ControllerSettings {
+    pub fn thesis() -> Self {
+        ControllerSettings {
+            pd: PdConfig::thesis(),
+            pd_high: PdConfig::thesis_high(),
+            lqr: LqrConfig::thesis_fixed(),
+            gs_lqr: LqrConfig::thesis_scheduled(),
+            mrac: MracConfig::thesis(),
+            inv_gs: InverseDynamicsConfig::thesis(),
+        }
+    }
+}
 
 /// Off-line designs on one nominal model, computed on first use and shared
 /// (thread-safe) by every controller built from them.
 #[derive(Debug)]
 pub struct Designs {
     nominal: Model,
+    settings: ControllerSettings,
     /// Gain schedules by sample time (s): 1 kHz for GS-LQR, 500 Hz for INV-GS.
     schedules: Mutex<Vec<(f64, Arc<GainSchedule>)>>,
     fixed_lqr: OnceLock<Result<Gain, DesignError>>,
 }
 
 impl Designs {
+    /// With the thesis' controller settings.
     pub fn new(nominal: &Model) -> Self {
+        Self::with_settings(nominal, ControllerSettings::thesis())
+    }
+
+    pub fn with_settings(nominal: &Model, settings: ControllerSettings) -> Self {
         Designs {
             nominal: nominal.clone(),
+            settings,
             schedules: Mutex::new(Vec::new()),
             fixed_lqr: OnceLock::new(),
         }
@@ -134,8 +162,14 @@ impl Designs {
         &self.nominal
     }
 
-    /// The thesis' schedule (`ScheduleDesign::thesis`) discretised at
-    /// `sample_time_s`, built on both cores the first time it is asked for.
+    pub fn settings(&self) -> &ControllerSettings {
+        &self.settings
+    }
+
+    /// The schedule of §8.7 over the thesis' grid (`ScheduleDesign::thesis`)
+    /// with the GS-LQR's weights, discretised at `sample_time_s` (INV-GS
+    /// schedules the same design at its own rate), built on both cores the
+    /// first time it is asked for.
     pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<GainSchedule>, DesignError> {
         let mut schedules = self
             .schedules
@@ -146,6 +180,8 @@ impl Designs {
         }
         let design = ScheduleDesign {
             sample_time_s,
+            state_weights: self.settings.gs_lqr.state_weights.to_vec(),
+            input_weights: self.settings.gs_lqr.input_weights.to_vec(),
             ..ScheduleDesign::thesis(&self.nominal)
         };
         let schedule = Arc::new(GainSchedule::build(&self.nominal, &design)?);
@@ -153,17 +189,18 @@ impl Designs {
         Ok(schedule)
     }
 
-    /// The discrete LQR at [`FIXED_LQR_DESIGN_POINT_RAD`], thesis weights, 1 kHz.
+    /// The fixed LQR's discrete gain at its design point.
     pub fn fixed_lqr(&self) -> Result<Gain, DesignError> {
+        let config = &self.settings.lqr;
         self.fixed_lqr
             .get_or_init(|| {
                 let d = arm_design::lqr_at(
                     &self.nominal,
-                    FIXED_LQR_DESIGN_POINT_RAD,
+                    config.design_angles_rad,
                     LinearizeOptions::default(),
-                    &THESIS_STATE_WEIGHTS,
-                    &THESIS_INPUT_WEIGHTS,
-                    Some(LqrConfig::thesis_fixed().sample_period_s),
+                    &config.state_weights,
+                    &config.input_weights,
+                    Some(config.sample_period_s),
                 )?;
                 Ok(std::array::from_fn(|r| {
                     std::array::from_fn(|c| d.regulator.gain[(r, c)])
@@ -172,5 +209,3 @@ impl Designs {
             .clone()
     }
 }
-
-const _: () = assert!(STATES == 14);

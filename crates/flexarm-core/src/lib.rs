@@ -18,6 +18,7 @@ pub mod comparison;
 pub mod control;
 pub mod controllers;
 pub mod dynamics;
+pub mod experiment_file;
 pub mod experiments;
 pub mod gain_schedule;
 pub mod integrate;

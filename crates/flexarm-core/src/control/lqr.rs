@@ -5,10 +5,12 @@
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
 use super::{Controller, JointReference, Measurement};
+use crate::arm_design::{THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::gain_schedule::{Gain, GainSchedule};
 use crate::linearize::STATES;
 use crate::model::Model;
 use crate::observers::Observer;
+use crate::observers::linearized::LinearizedEstimatorConfig;
 use std::sync::Arc;
 
 /// Where the feedback gain comes from.
@@ -20,33 +22,53 @@ pub enum GainSource {
     Scheduled(Arc<GainSchedule>),
 }
 
-/// Everything that defines an LQR controller instance besides its gains and observer.
+/// Everything that defines an LQR controller: its design and its loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LqrConfig {
     pub name: String,
-    /// 1 kHz on the arm (§8.8).
+    /// 1 kHz on the arm (§8.8); the gains are the discrete equivalent at this period.
     pub sample_period_s: f64,
+    /// R_xx over x = [q̇; q] and R_uu on volts (eqs 8.8-8.9).
+    pub state_weights: [f64; STATES],
+    pub input_weights: [f64; 3],
+    /// Where a fixed-gain design linearises (rad); a schedule covers the grid instead.
+    pub design_angles_rad: [f64; 3],
+    /// The state estimate the regulator acts on (eqs 8.15-8.19).
+    pub estimator: LinearizedEstimatorConfig,
     pub gravity_compensation: bool,
     /// `None` runs without friction compensation and dither.
     pub friction_compensation: Option<FrictionCompensationParams>,
 }
 
 impl LqrConfig {
-    /// The GS-LQR as run in §8.8: 1 kHz, both compensations.
+    /// The GS-LQR as run in §8.8: 1 kHz, eqs 8.8-8.9 weights, both compensations.
     pub fn thesis_scheduled() -> Self {
         LqrConfig {
             name: "gs-lqr".into(),
             sample_period_s: 1e-3,
+            state_weights: THESIS_STATE_WEIGHTS,
+            input_weights: THESIS_INPUT_WEIGHTS,
+            design_angles_rad: [0.0, 0.0, std::f64::consts::FRAC_PI_2],
+            estimator: LinearizedEstimatorConfig::thesis(),
             gravity_compensation: true,
             friction_compensation: Some(FrictionCompensationParams::thesis()),
         }
     }
 
-    /// The fixed-gain LQR of §8.3-8.6 with the same loop settings.
+    /// The fixed-gain LQR of §8.3-8.6, designed at θ2 = 0, θ3 = 90° (§8.5),
+    /// with the same loop settings.
     pub fn thesis_fixed() -> Self {
         LqrConfig {
             name: "lqr".into(),
             ..Self::thesis_scheduled()
+        }
+    }
+
+    /// The estimator at the controller's rate.
+    pub fn estimator_at_rate(&self) -> LinearizedEstimatorConfig {
+        LinearizedEstimatorConfig {
+            sample_period_s: self.sample_period_s,
+            ..self.estimator
         }
     }
 }

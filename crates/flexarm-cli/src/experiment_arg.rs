@@ -1,0 +1,34 @@
+//! `--experiment FILE.toml`: controller and sensor settings over the thesis'
+//! defaults (docs/experiment-file.md), and `flexarm experiment`, which prints
+//! them as a complete file to start from.
+
+use anyhow::Context;
+use flexarm_core::experiment_file::ExperimentSettings;
+use std::path::PathBuf;
+
+/// The thesis' settings, or those of the file a user named.
+pub fn load(path: Option<&PathBuf>) -> anyhow::Result<ExperimentSettings> {
+    let Some(path) = path else {
+        return Ok(ExperimentSettings::thesis());
+    };
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading experiment file {name}"))?;
+    Ok(ExperimentSettings::from_toml_str(&name, &text)?)
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// An experiment file to check and print completed; the thesis' settings without one.
+    #[arg(long)]
+    file: Option<PathBuf>,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let settings = load(args.file.as_ref())?;
+    out!(
+        "# flexarm experiment file: controller and sensor settings (docs/experiment-file.md).\n\
+         # Every key is optional; a missing one keeps the thesis' value shown here.\n\n{}",
+        settings.to_toml_string()
+    );
+    Ok(())
+}
