@@ -3,7 +3,7 @@
 //! (Table 3.5), exactly as it would drive the real arm.
 
 use crate::accelerometers::tip_specific_force;
-use crate::control::{Controller, Measurement};
+use crate::control::{Controller, Measurement, saturate};
 use crate::dynamics;
 use crate::integrate::IntegrationError;
 use crate::kinematics::{self, DOF};
@@ -137,7 +137,7 @@ pub fn run(
         }
         let reference = config.trajectory.sample(t);
         let command = controller.update(&measure(&plant.model, &state, readings), &reference);
-        let volts = saturate(&plant.model, &command);
+        let volts = saturate(&command, &plant.model.joints.map(|j| j.voltage_limit_v));
         if k % log_every == 0 {
             log.rows.push(log_row(
                 &plant.model,
@@ -195,13 +195,6 @@ fn measure(model: &Model, state: &PlantState, tip_accelerations_m_s2: [f64; CHAN
             }
         }),
     }
-}
-
-fn saturate(model: &Model, volts: &[f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|j| {
-        let limit = model.joints[j].voltage_limit_v;
-        volts[j].clamp(-limit, limit)
-    })
 }
 
 fn log_row(

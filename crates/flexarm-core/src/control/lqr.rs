@@ -4,7 +4,7 @@
 //! ran it on the arm at 1 kHz (Table 11.1).
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
-use super::{Controller, JointReference, Measurement};
+use super::{Controller, JointReference, Measurement, saturate};
 use crate::arm_design::{THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::gain_schedule::{Gain, GainSchedule};
 use crate::linearize::STATES;
@@ -147,8 +147,7 @@ impl<O: Observer> Controller for LqrController<O> {
             c.volts(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
         });
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
-        self.applied_v =
-            std::array::from_fn(|j| command[j].clamp(-self.voltage_limit_v[j], self.voltage_limit_v[j]));
+        self.applied_v = saturate(&command, &self.voltage_limit_v);
         command
     }
 }

@@ -27,6 +27,12 @@ pub struct Measurement {
     pub tip_accelerations_m_s2: [f64; 4],
 }
 
+/// The amplifiers' saturation (±`limits_v`): what the arm receives of a command,
+/// and what a controller's observer must be told was applied.
+pub fn saturate(volts: &[f64; 3], limits_v: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|j| volts[j].clamp(-limits_v[j], limits_v[j]))
+}
+
 /// A sampled-data control law: measurement and reference in, volts out.
 pub trait Controller {
     /// Short name for reports (`pd`, `pd-high`, …).

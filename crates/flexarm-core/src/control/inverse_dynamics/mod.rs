@@ -42,7 +42,7 @@
 pub mod regressor;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams};
-use super::{Controller, JointReference, Measurement};
+use super::{Controller, JointReference, Measurement, saturate};
 use crate::dynamics;
 use crate::gain_schedule::{Gain, GainSchedule};
 use crate::kinematics::DOF;
@@ -317,8 +317,7 @@ impl Controller for InverseDynamicsController {
             .map_or([0.0; 3], |f| f.volts(measurement.time_s, &theta_dot, &feedback_v));
         let volts: [f64; 3] =
             std::array::from_fn(|j| model_torque[j] / kt[j] + feedback_v[j] + vibration[j] + friction[j]);
-        self.last_volts =
-            std::array::from_fn(|j| volts[j].clamp(-self.voltage_limit_v[j], self.voltage_limit_v[j]));
+        self.last_volts = saturate(&volts, &self.voltage_limit_v);
         volts
     }
 }

@@ -36,7 +36,7 @@ pub use design::MracDesign;
 pub use law::MracLaw;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
-use super::{Controller, JointReference, Measurement};
+use super::{Controller, JointReference, Measurement, saturate};
 use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::experiments::STANDARD_END_DEG;
 use crate::linearize::STATES;
@@ -314,10 +314,7 @@ impl Controller for MracController {
             c.volts(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
         });
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
-        self.applied_v = std::array::from_fn(|j| {
-            let limit = self.nominal.joints[j].voltage_limit_v;
-            command[j].clamp(-limit, limit)
-        });
+        self.applied_v = saturate(&command, &self.nominal.joints.map(|j| j.voltage_limit_v));
         command
     }
 }
