@@ -201,12 +201,7 @@ fn console_table(c: &Comparison, test: StandardTest) -> String {
         StandardTest::Disturbance => "Table 11.3 analogue: disturbance rejection (mean ± std)",
     };
     let mut out = format!("{heading}\n{:<width$}", "measure");
-    let columns: Vec<(ControllerChoice, f64)> = c
-        .plan
-        .controllers
-        .iter()
-        .flat_map(|&k| c.plan.payload_deltas_kg.iter().map(move |&p| (k, p)))
-        .collect();
+    let columns = c.plan.columns();
     for (k, p) in &columns {
         out += &format!("{:>16}", format!("{} {}", k.key(), payload_key(*p)));
     }
@@ -344,10 +339,7 @@ fn write_tables_csv(c: &Comparison, dir: &Path) -> anyhow::Result<()> {
                 for &k in &c.plan.controllers {
                     for &p in &c.plan.payload_deltas_kg {
                         let s = c.statistics(k, p, test, m.key);
-                        let thesis = match test {
-                            StandardTest::Tracking => experiments::thesis_table_11_2(k, p).map(|t| t[i]),
-                            StandardTest::Disturbance => None,
-                        };
+                        let thesis = experiments::thesis_value(test, k, p, i);
                         let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
                         csv.write_record([
                             m.key.to_string(),

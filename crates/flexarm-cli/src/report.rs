@@ -180,12 +180,7 @@ fn table_html(c: &Comparison, test: StandardTest) -> String {
         StandardTest::Disturbance => "Table 11.3 analogue: disturbance rejection",
     };
     let mut h = format!("<h2>{heading}</h2><table><tr><th>measure</th>");
-    let columns: Vec<(ControllerChoice, f64)> = c
-        .plan
-        .controllers
-        .iter()
-        .flat_map(|&k| c.plan.payload_deltas_kg.iter().map(move |&p| (k, p)))
-        .collect();
+    let columns = c.plan.columns();
     for (k, p) in &columns {
         let _ = write!(h, "<th>{}<br>Δm = {} kg</th>", k.key(), payload_key(*p));
     }
@@ -193,10 +188,7 @@ fn table_html(c: &Comparison, test: StandardTest) -> String {
     for (i, m) in measure_rows(test).iter().enumerate() {
         let _ = write!(h, "<tr><td>{}</td>", escape(m.label));
         for &(k, p) in &columns {
-            let thesis = match test {
-                StandardTest::Tracking => experiments::thesis_table_11_2(k, p).map(|t| t[i]),
-                StandardTest::Disturbance => None,
-            };
+            let thesis = experiments::thesis_value(test, k, p, i);
             let thesis = thesis.map_or(String::new(), |v| {
                 format!("<br><span class=\"thesis\">{v:.1}</span>")
             });

@@ -50,6 +50,14 @@ impl ComparisonPlan {
         }
     }
 
+    /// (controller, payload change) pairs in table order: the columns of Table 11.2.
+    pub fn columns(&self) -> Vec<(ControllerChoice, f64)> {
+        self.controllers
+            .iter()
+            .flat_map(|&k| self.payload_deltas_kg.iter().map(move |&p| (k, p)))
+            .collect()
+    }
+
     fn cases(&self) -> Vec<Case> {
         let mut cases = Vec::new();
         for &controller in &self.controllers {

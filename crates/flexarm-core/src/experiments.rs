@@ -127,6 +127,24 @@ pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) ->
     Some(column)
 }
 
+/// The thesis' experimental value of the `index`-th measure (in the order of
+/// `named()`) for a test, controller and payload change: Table 11.2 for
+/// tracking; `None` for the disturbance test, whose Table 11.3 did not survive
+/// the text's OCR in a readable form.
+pub fn thesis_value(
+    test: StandardTest,
+    controller: ControllerChoice,
+    payload_delta_kg: f64,
+    index: usize,
+) -> Option<f64> {
+    match test {
+        StandardTest::Tracking => {
+            thesis_table_11_2(controller, payload_delta_kg).and_then(|t| t.get(index).copied())
+        }
+        StandardTest::Disturbance => None,
+    }
+}
+
 /// Table 11.1's maximum allowable sampling rate on the thesis' 33 MFLOPS DSP
 /// (Hz), for the controllers it lists.
 pub fn thesis_table_11_1_max_rate_hz(controller: ControllerChoice) -> Option<f64> {
