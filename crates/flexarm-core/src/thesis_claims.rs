@@ -71,6 +71,52 @@ fn payload_sensitivity(c: &Comparison, who: ControllerChoice) -> Option<f64> {
     changes.map(|v| v.iter().sum::<f64>() / v.len() as f64)
 }
 
+/// Every measure of Tables 11.2 and 11.3 that ranks the controllers (smaller
+/// magnitude is better; the first peak after the impulse is the disturbance's,
+/// not the controller's, and is left out).
+const RANKED_MEASURES: [(StandardTest, &str); 14] = [
+    (StandardTest::Tracking, "theta1_ss_deg"),
+    (StandardTest::Tracking, "theta2_ss_deg"),
+    (StandardTest::Tracking, "theta3_ss_deg"),
+    (StandardTest::Tracking, "theta1_max_deg"),
+    (StandardTest::Tracking, "theta2_max_deg"),
+    (StandardTest::Tracking, "theta3_max_deg"),
+    (StandardTest::Tracking, "delta_y_max_mm"),
+    (StandardTest::Tracking, "delta_z_max_mm"),
+    (StandardTest::Tracking, "settle_y_s"),
+    (StandardTest::Tracking, "settle_z_s"),
+    (StandardTest::Disturbance, "energy_y_mm2"),
+    (StandardTest::Disturbance, "energy_z_mm2"),
+    (StandardTest::Disturbance, "settle_y_s"),
+    (StandardTest::Disturbance, "settle_z_s"),
+];
+
+/// Each controller's rank (1 = best) averaged over [`RANKED_MEASURES`] at one
+/// payload, best first; ties share the better rank.
+pub fn mean_ranks(c: &Comparison, payload_delta_kg: f64) -> Vec<(ControllerChoice, f64)> {
+    let who = &c.plan.controllers;
+    let mut total = vec![0.0; who.len()];
+    let mut counted = 0usize;
+    for &(test, key) in &RANKED_MEASURES {
+        let values: Option<Vec<f64>> = who
+            .iter()
+            .map(|&k| mean(c, k, payload_delta_kg, test, key).map(f64::abs))
+            .collect();
+        let Some(values) = values else { continue };
+        counted += 1;
+        for (i, v) in values.iter().enumerate() {
+            total[i] += 1.0 + values.iter().filter(|o| *o < v).count() as f64;
+        }
+    }
+    let mut ranks: Vec<(ControllerChoice, f64)> = who
+        .iter()
+        .zip(total)
+        .map(|(&k, t)| (k, t / counted.max(1) as f64))
+        .collect();
+    ranks.sort_by(|a, b| a.1.total_cmp(&b.1));
+    ranks
+}
+
 /// The claims of §11.3.1-11.3.2 on `comparison`.
 pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
     use ControllerChoice::{GsLqr, Pd, PdHigh};
@@ -192,6 +238,34 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
                 .join(", ")
         ),
     });
+    let best_two = |p: f64| -> Option<bool> {
+        let ranks = mean_ranks(c, p);
+        let adaptive: Vec<ControllerChoice> = ["mrac", "inv-gs"]
+            .iter()
+            .filter_map(|k| ControllerChoice::from_key(k))
+            .collect();
+        let present = adaptive.iter().all(|a| c.plan.controllers.contains(a))
+            && c.plan.payload_deltas_kg.contains(&p)
+            && ranks.len() > 2;
+        present.then(|| ranks.iter().take(2).all(|(k, _)| adaptive.contains(k)))
+    };
+    let describe = |p: f64| {
+        mean_ranks(c, p)
+            .iter()
+            .map(|(k, r)| format!("{} {r:.1}", k.key()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    claims.push(Claim {
+        source: "§11.3.1",
+        statement: "MRAC and INV-GS have the best performance overall",
+        holds: best_two(NOMINAL).zip(best_two(HEAVY)).map(|(a, b)| a && b),
+        evidence: format!(
+            "mean rank over the 14 measures of Tables 11.2-11.3: Δm 0.0: {}; Δm 0.5: {}",
+            describe(NOMINAL),
+            describe(HEAVY)
+        ),
+    });
     claims
 }
 
@@ -284,5 +358,29 @@ mod tests {
         let better = evaluate(&comparison(2.0));
         assert_eq!(verdict(&better, "deteriorates in the horizontal"), Some(false));
         assert_eq!(verdict(&better, "high-gain PD has the best"), None);
+    }
+
+    /// Ranks count how many controllers beat each one on each measure.
+    #[test]
+    fn mean_ranks_count_the_better_controllers() {
+        let plan = ComparisonPlan {
+            controllers: vec![ControllerChoice::Pd, ControllerChoice::GsLqr],
+            ..ComparisonPlan::thesis()
+        };
+        let c = Comparison {
+            plan,
+            results: vec![
+                tracking(ControllerChoice::Pd, NOMINAL, 3.0, 4.0),
+                tracking(ControllerChoice::GsLqr, NOMINAL, 2.0, 5.0),
+                disturbance(ControllerChoice::Pd, 100.0),
+                disturbance(ControllerChoice::GsLqr, 40.0),
+            ],
+        };
+        // Tracking: equal on 8 measures (both rank 1), GS-LQR better on δz, worse on T_z;
+        // disturbance: GS-LQR better on both energies, equal on the two (unsettled) times.
+        let ranks = mean_ranks(&c, NOMINAL);
+        assert_eq!(ranks[0].0, ControllerChoice::GsLqr);
+        approx::assert_abs_diff_eq!(ranks[0].1, 15.0 / 14.0, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(ranks[1].1, 17.0 / 14.0, epsilon = 1e-12);
     }
 }
