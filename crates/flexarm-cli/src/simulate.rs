@@ -9,6 +9,7 @@ use flexarm_core::controllers::Designs;
 use flexarm_core::experiments::{self, ControllerChoice, Experiment, StandardTest};
 use flexarm_core::integrate::Tolerances;
 use flexarm_core::plant::Integrator;
+use flexarm_core::sensors::{AccelerometerConfig, Disconnection};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -44,6 +45,10 @@ pub struct Args {
     /// Controller and sensor settings over the thesis' (see `flexarm experiment`).
     #[arg(long)]
     experiment: Option<PathBuf>,
+    /// Disconnect one tip accelerometer during the run, CHANNEL@SECONDS with CHANNEL
+    /// one of a2y, a2z, a3y, a3z (the hazard of §12.2.4), e.g. `a3z@2.0`.
+    #[arg(long)]
+    disconnect: Option<String>,
     /// Disturbance impulse at the tip, forearm y and z (N·s).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
     impulse: Vec<f64>,
@@ -121,7 +126,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     experiment.log_period_s = 1.0 / args.log_rate;
     experiment.impulse_n_s = [args.impulse[0], args.impulse[1]];
     if experiment.accelerometers.is_some() {
-        experiment.accelerometers = Some(settings.accelerometers);
+        let disconnection = args.disconnect.as_deref().map(parse_disconnection).transpose()?;
+        experiment.accelerometers = Some(AccelerometerConfig {
+            disconnection,
+            ..settings.accelerometers
+        });
+    } else if args.disconnect.is_some() {
+        anyhow::bail!(
+            "--disconnect: controller {} reads no accelerometer",
+            controller.key()
+        );
     }
     let designs = Designs::with_settings(&robot.model, settings.controllers);
     experiment.integrator = match args.integrator {
@@ -188,6 +202,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         outln!("wrote {}", p.display());
     }
     Ok(())
+}
+
+/// `a3z@2.0` → channel 3 from 2 s.
+fn parse_disconnection(text: &str) -> anyhow::Result<Disconnection> {
+    let (name, time) = text
+        .split_once('@')
+        .with_context(|| format!("--disconnect {text:?}: expected CHANNEL@SECONDS, e.g. a3z@2.0"))?;
+    let channel = ["a2y", "a2z", "a3y", "a3z"]
+        .iter()
+        .position(|c| *c == name)
+        .with_context(|| format!("--disconnect: unknown channel {name:?} (a2y, a2z, a3y, a3z)"))?;
+    let at_time_s: f64 = time
+        .parse()
+        .ok()
+        .filter(|t: &f64| t.is_finite() && *t >= 0.0)
+        .with_context(|| format!("--disconnect: {time:?} is not a time in seconds"))?;
+    Ok(Disconnection { channel, at_time_s })
 }
 
 fn test_key(t: StandardTest) -> &'static str {

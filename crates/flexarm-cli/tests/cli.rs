@@ -464,3 +464,54 @@ fn experiment_file_round_trips_overrides_and_reports_errors() {
         "{stderr}"
     );
 }
+
+/// `--disconnect` cuts one accelerometer: from then on its logged reading is
+/// the band-pass's free response to a zero input, bounded by the 1 Hz
+/// Butterworth high-pass envelope (|a_before| e^{−ζωt}/√(1 − ζ²), ζ = 1/√2,
+/// ω = 2π rad/s, a_before = gravity's g plus the vibration's peak), while the
+/// other channels keep reading.
+#[test]
+fn disconnect_cuts_one_accelerometer() {
+    let dir = scratch_dir("disconnect");
+    let out = flexarm(&[
+        "simulate",
+        "--controller",
+        "gs-lqr",
+        "--test",
+        "disturbance",
+        "--duration",
+        "2.0",
+        "--disconnect",
+        "a3y@1.2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, a3y, a3z) = (col("time_s"), col("acc3y_m_s2"), col("acc3z_m_s2"));
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let peak = |c: usize, from: f64, to: f64| {
+        rows.iter()
+            .filter(|r| r[t] >= from && r[t] < to)
+            .map(|r| r[c].abs())
+            .fold(0.0, f64::max)
+    };
+    let vibration = peak(a3y, 0.6, 1.2);
+    assert!(vibration > 0.05, "the impulse shakes the forearm: {vibration}");
+    let (zeta, omega) = (std::f64::consts::FRAC_1_SQRT_2, 2.0 * std::f64::consts::PI);
+    let envelope = |dt: f64| (9.81 + vibration) * (-zeta * omega * dt).exp() / (1.0 - zeta * zeta).sqrt();
+    let late = peak(a3y, 1.8, 2.0);
+    assert!(late <= envelope(0.6), "{late} vs {}", envelope(0.6));
+    assert!(peak(a3z, 1.8, 2.0) > 0.01, "the other channels still read");
+
+    let out = flexarm(&["simulate", "--controller", "gs-lqr", "--disconnect", "a9@1"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("unknown channel"));
+    let out = flexarm(&["simulate", "--controller", "pd", "--disconnect", "a3y@1"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("reads no accelerometer"));
+}

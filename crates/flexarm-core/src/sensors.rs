@@ -22,6 +22,17 @@ pub struct AccelerometerConfig {
     /// Pass band (Hz); the thesis used 1-40 Hz.
     pub band_hz: [f64; 2],
     pub seed: u64,
+    /// A sensor that goes dead during the run (the hazard of §12.2.4).
+    pub disconnection: Option<Disconnection>,
+}
+
+/// From `at_time_s` on, channel `channel` ([a2y, a2z, a3y, a3z] order) reads
+/// zero volts: no signal, no bias, no noise; the band-pass still filters it,
+/// so the controller sees the drop of the gravity reading as a transient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disconnection {
+    pub channel: usize,
+    pub at_time_s: f64,
 }
 
 impl Default for AccelerometerConfig {
@@ -32,6 +43,7 @@ impl Default for AccelerometerConfig {
             bias_m_s2: [0.05, -0.03, 0.04, -0.02],
             band_hz: [1.0, 40.0],
             seed: 1,
+            disconnection: None,
         }
     }
 }
@@ -50,7 +62,8 @@ impl TipAccelerometers {
     /// not fit below the Nyquist frequency.
     pub fn new(config: AccelerometerConfig) -> Option<Self> {
         let [low, high] = config.band_hz;
-        let valid = config.noise_std_m_s2 >= 0.0
+        let valid = config.disconnection.is_none_or(|d| d.channel < CHANNELS)
+            && config.noise_std_m_s2 >= 0.0
             && config.noise_std_m_s2.is_finite()
             && low > 0.0
             && high > low
@@ -71,10 +84,20 @@ impl TipAccelerometers {
         &self.config
     }
 
-    /// One sample: the true specific force in, the filtered reading out (m/s²).
-    pub fn sample(&mut self, specific_force_m_s2: &[f64; CHANNELS]) -> [f64; CHANNELS] {
+    /// One sample at `time_s`: the true specific force in, the filtered reading out (m/s²).
+    pub fn sample(&mut self, time_s: f64, specific_force_m_s2: &[f64; CHANNELS]) -> [f64; CHANNELS] {
+        let dead = self
+            .config
+            .disconnection
+            .filter(|d| time_s >= d.at_time_s)
+            .map(|d| d.channel);
         std::array::from_fn(|c| {
-            let raw = specific_force_m_s2[c] + self.config.bias_m_s2[c] + self.noise.sample(&mut self.rng);
+            let noise = self.noise.sample(&mut self.rng);
+            let raw = if dead == Some(c) {
+                0.0
+            } else {
+                specific_force_m_s2[c] + self.config.bias_m_s2[c] + noise
+            };
             self.filters[c].update(raw)
         })
     }
@@ -101,7 +124,11 @@ mod tests {
         let n = 40_000;
         let mut last = [0.0; CHANNELS];
         for k in 0..n {
-            let (ra, rb, rc) = (a.sample(&gravity), b.sample(&gravity), c.sample(&gravity));
+            let (ra, rb, rc) = (
+                a.sample(0.0, &gravity),
+                b.sample(0.0, &gravity),
+                c.sample(0.0, &gravity),
+            );
             assert_eq!(ra, rb);
             differs |= ra != rc;
             if k > n / 2 {
@@ -130,6 +157,57 @@ mod tests {
             TipAccelerometers::new(AccelerometerConfig {
                 noise_std_m_s2: -1.0,
                 ..config
+            })
+            .is_none()
+        );
+    }
+
+    /// A disconnected channel falls from its reading to zero through the
+    /// band-pass (a decaying transient, as a controller would see it) while
+    /// the others keep reading; before the disconnection nothing changes.
+    #[test]
+    fn a_disconnected_channel_decays_to_zero_and_the_others_carry_on() {
+        let quiet = AccelerometerConfig {
+            noise_std_m_s2: 0.0,
+            bias_m_s2: [0.0; CHANNELS],
+            ..AccelerometerConfig::default()
+        };
+        let cut = AccelerometerConfig {
+            disconnection: Some(Disconnection {
+                channel: 3,
+                at_time_s: 1.0,
+            }),
+            ..quiet
+        };
+        let (mut intact, mut broken) = (
+            TipAccelerometers::new(quiet).unwrap(),
+            TipAccelerometers::new(cut).unwrap(),
+        );
+        let dt = 1.0 / quiet.sample_rate_hz;
+        let force = |t: f64| [9.81, 0.2 * (9.0 * t).sin(), 9.7, 0.3 * (17.0 * t).sin()];
+        let mut peak_after_cut: f64 = 0.0;
+        let mut filter = BandPass::new(1.0, 40.0, quiet.sample_rate_hz);
+        for k in 0..20_000 {
+            let t = k as f64 * dt;
+            let (a, b) = (intact.sample(t, &force(t)), broken.sample(t, &force(t)));
+            assert_eq!(&a[..3], &b[..3]);
+            // The broken channel is the band-pass of the signal switched to zero at 1 s.
+            let expected = filter.update(if t >= 1.0 { 0.0 } else { force(t)[3] });
+            assert_eq!(b[3], expected);
+            if t < 1.0 {
+                assert_eq!(a[3], b[3]);
+            } else {
+                peak_after_cut = peak_after_cut.max(b[3].abs());
+            }
+        }
+        assert!(peak_after_cut > 0.0);
+        assert!(
+            TipAccelerometers::new(AccelerometerConfig {
+                disconnection: Some(Disconnection {
+                    channel: 4,
+                    at_time_s: 0.0
+                }),
+                ..quiet
             })
             .is_none()
         );

@@ -154,8 +154,10 @@ pub fn run(
                 for _ in 0..sub_steps {
                     plant.advance(&mut state, &volts, period / sub_steps as f64)?;
                     let qdd = plant.accelerations(&state, &volts);
-                    let reading =
-                        sensors.sample(&tip_specific_force(&plant.model, &state.q, &state.qd, &qdd));
+                    let reading = sensors.sample(
+                        state.time_s,
+                        &tip_specific_force(&plant.model, &state.q, &state.qd, &qdd),
+                    );
                     for c in 0..CHANNELS {
                         sum[c] += reading[c];
                     }
