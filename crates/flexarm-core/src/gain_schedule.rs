@@ -136,16 +136,16 @@ impl GainSchedule {
     pub fn gain_at(&self, shoulder_rad: f64, elbow_rad: f64, out: &mut Gain) {
         let (s, fs) = self.shoulder.locate(shoulder_rad);
         let (e, fe) = self.elbow.locate(elbow_rad);
-        let at = |si: usize, ei: usize| {
-            &self.gains[si.min(self.shoulder.points - 1) * self.elbow.points + ei.min(self.elbow.points - 1)]
-        };
-        let (k00, k01, k10, k11) = (at(s, e), at(s, e + 1), at(s + 1, e), at(s + 1, e + 1));
-        for r in 0..3 {
-            for c in 0..STATES {
-                let low = k00[r][c] + fe * (k01[r][c] - k00[r][c]);
-                let high = k10[r][c] + fe * (k11[r][c] - k10[r][c]);
-                out[r][c] = low + fs * (high - low);
-            }
+        let (s1, e1) = (
+            (s + 1).min(self.shoulder.points - 1),
+            (e + 1).min(self.elbow.points - 1),
+        );
+        let at = |si: usize, ei: usize| self.gains[si * self.elbow.points + ei].as_flattened();
+        let (k00, k01, k10, k11) = (at(s, e), at(s, e1), at(s1, e), at(s1, e1));
+        // The bilinear blend as four corner weights: one pass the compiler vectorises.
+        let (w00, w01, w10, w11) = ((1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe);
+        for (i, k) in out.as_flattened_mut().iter_mut().enumerate() {
+            *k = w00 * k00[i] + w01 * k01[i] + w10 * k10[i] + w11 * k11[i];
         }
     }
 }
