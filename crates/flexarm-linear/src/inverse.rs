@@ -32,6 +32,62 @@ impl InverseWork {
     }
 }
 
+/// ln |∏ xᵢ| without a logarithm per factor: the factors are multiplied into a running
+/// product kept within [2⁻⁵⁰⁰, 2⁵⁰⁰] (folded into the logarithm when it leaves that range),
+/// so that it can neither overflow nor underflow; factors outside that range go to the
+/// logarithm directly.
+#[derive(Clone, Copy)]
+struct LogAbsProduct {
+    log: f64,
+    product: f64,
+}
+
+impl Default for LogAbsProduct {
+    fn default() -> Self {
+        LogAbsProduct {
+            log: 0.0,
+            product: 1.0,
+        }
+    }
+}
+
+impl LogAbsProduct {
+    const BOUND: f64 = 3.273390607896142e150; // 2⁵⁰⁰
+
+    fn push(&mut self, x: f64) {
+        let x = x.abs();
+        if (1.0 / Self::BOUND..=Self::BOUND).contains(&x) {
+            self.product *= x;
+            if !(1.0 / Self::BOUND..=Self::BOUND).contains(&self.product) {
+                self.log += self.product.ln();
+                self.product = 1.0;
+            }
+        } else {
+            self.log += x.ln();
+        }
+    }
+
+    fn value(self) -> f64 {
+        self.log + self.product.ln()
+    }
+}
+
+/// True if no entry is infinite or NaN (x·0 is 0 for finite x, NaN otherwise), summed in
+/// four lanes so that the check vectorises.
+fn all_finite(a: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 4];
+    let mut chunks = a.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            lanes[l] += c[l] * 0.0;
+        }
+    }
+    for &v in chunks.remainder() {
+        lanes[0] += v * 0.0;
+    }
+    lanes.iter().sum::<f64>() == 0.0
+}
+
 /// In-place inverse by blocked Gauss–Jordan elimination with partial (row) pivoting
 /// (E. S. Quintana-Ortí, G. Quintana-Ortí, X. Sun and R. van de Geijn, "A note on parallel
 /// matrix inversion", SIAM J. Sci. Comput. 22(5), 2001), returning log|det|, or None if a
@@ -46,7 +102,7 @@ impl InverseWork {
 /// overflow).
 pub(crate) fn invert_in_place(m: &mut Mat, work: &mut InverseWork) -> Option<f64> {
     let n = m.nrows();
-    let mut log_det = 0.0;
+    let mut log_det = LogAbsProduct::default();
     let mut k0 = 0;
     while k0 < n {
         let kb = GJ_PANEL.min(n - k0);
@@ -74,7 +130,7 @@ pub(crate) fn invert_in_place(m: &mut Mat, work: &mut InverseWork) -> Option<f64
                 if !(pivot != 0.0 && pivot.is_finite()) {
                     return None;
                 }
-                log_det += pivot.abs().ln();
+                log_det.push(pivot);
                 let inv = 1.0 / pivot;
                 // Multipliers from column k; column k restarts as e_k and becomes M's.
                 f.copy_from_slice(&a[k * n..(k + 1) * n]);
@@ -130,8 +186,8 @@ pub(crate) fn invert_in_place(m: &mut Mat, work: &mut InverseWork) -> Option<f64
             }
         }
     }
-    if a.iter().all(|v| v.is_finite()) {
-        Some(log_det)
+    if all_finite(a) {
+        Some(log_det.value())
     } else {
         None
     }
@@ -162,6 +218,17 @@ mod tests {
             assert!(err <= 1e-11, "n = {n}: ‖A⁻¹A − I‖ = {err:e}");
             assert_relative_eq!(log_det, a.determinant().abs().ln(), epsilon = 1e-10);
         }
+        // A determinant far outside the range of f64 (10⁻²⁰⁰⁰ from pivots of 10⁻²⁰⁰, and
+        // 10³⁰⁰⁰ from 10³⁰⁰): log|det| = Σ ln|dᵢ| exactly.
+        for (d, m) in [(-1e-200, 10), (1e300, 10), (3e-5, 28)] {
+            let mut diag = Mat::from_diagonal_element(m, m, d);
+            let log_det = invert_in_place(&mut diag, &mut InverseWork::new(m)).unwrap();
+            assert_relative_eq!(log_det, m as f64 * f64::abs(d).ln(), max_relative = 1e-14);
+            assert_relative_eq!(diag[(m - 1, m - 1)], 1.0 / d, max_relative = 1e-15);
+        }
+        let mut inf = random(8, 9);
+        inf[(5, 6)] = f64::INFINITY;
+        assert!(invert_in_place(&mut inf, &mut InverseWork::new(8)).is_none());
         let mut zero = Mat::zeros(3, 3);
         assert!(invert_in_place(&mut zero, &mut InverseWork::new(3)).is_none());
     }

@@ -253,9 +253,15 @@ impl RealSchur {
     ///
     /// Stein, with Z = Y Tᵀ (rows known once the block row of Y is): T_kk Y_kl T_llᵀ − Y_kl
     /// = −F_kl − Σ_{m>k} T_km Z_ml − T_kk Σ_{p>l} Y_kp T_lpᵀ.
+    ///
+    /// The first sum is one small gemm per block row. The second is accumulated while the
+    /// row is solved right to left: once Y_kl is known, its columns times the columns of T
+    /// above block l (contiguous in column-major storage) are added to a running row
+    /// Σ_{p>l(j)} Y_kp T_jp for every j left of block l, so each block only reads its entries.
     fn solve_transformed(&self, f: &Mat, stein: bool) -> Result<Mat, LinearError> {
         let t = &self.t;
         let n = t.nrows();
+        let ts = t.as_slice();
         let tmax = t.amax();
         let tiny = if stein {
             100.0 * f64::EPSILON * (tmax * tmax).max(1.0)
@@ -266,18 +272,25 @@ impl RealSchur {
         // Rows of Z = Y Tᵀ for finished block rows (Stein only).
         let mut z = if stein { Mat::zeros(n, n) } else { Mat::zeros(0, 0) };
         let t_tr = if stein { t.transpose() } else { Mat::zeros(0, 0) };
+        let mut c = Mat::zeros(2, n);
+        // acc[i][j] = Σ_{p right of j's block, solved} Y[k0 + i, p] T[j, p].
+        let mut acc = [vec![0.0; n], vec![0.0; n]];
 
         for &(k0, bk) in self.blocks.iter().rev() {
             let k1 = k0 + bk;
             // C = F[k, :] + T[k, k1..] · (Y or Z)[k1.., :]
-            let mut c = f.rows(k0, bk).into_owned();
+            let mut cv = c.rows_mut(0, bk);
+            cv.copy_from(&f.rows(k0, bk));
             if k1 < n {
                 let known = if stein {
                     z.rows(k1, n - k1)
                 } else {
                     y.rows(k1, n - k1)
                 };
-                c.gemm(1.0, &t.view((k0, k1), (bk, n - k1)), &known, 1.0);
+                cv.gemm(1.0, &t.view((k0, k1), (bk, n - k1)), &known, 1.0);
+            }
+            for row in &mut acc {
+                row.fill(0.0);
             }
             let tkk = [
                 [t[(k0, k0)], t[(k0, k1 - 1)]],
@@ -290,11 +303,7 @@ impl RealSchur {
                 let mut d = [[0.0f64; 2]; 2];
                 for i in 0..bk {
                     for j in 0..bl {
-                        let mut s = 0.0;
-                        for p in l1..n {
-                            s += y[(k0 + i, p)] * t[(l0 + j, p)];
-                        }
-                        d[i][j] = s;
+                        d[i][j] = acc[i][l0 + j];
                     }
                 }
                 let tll = [
@@ -333,14 +342,18 @@ impl RealSchur {
                     return Err(singular_blocks(stein, k0, l0));
                 }
                 for j in 0..bl {
+                    let column = &ts[(l0 + j) * n..(l0 + j) * n + l0];
                     for i in 0..bk {
-                        y[(k0 + i, l0 + j)] = rhs[i + bk * j];
+                        let v = rhs[i + bk * j];
+                        y[(k0 + i, l0 + j)] = v;
+                        for (a, &tv) in acc[i][..l0].iter_mut().zip(column) {
+                            *a += v * tv;
+                        }
                     }
                 }
             }
             if stein {
-                let zk = y.rows(k0, bk) * &t_tr;
-                z.rows_mut(k0, bk).copy_from(&zk);
+                z.rows_mut(k0, bk).gemm(1.0, &y.rows(k0, bk), &t_tr, 0.0);
             }
         }
         Ok(y)

@@ -24,20 +24,30 @@
 //! 1. H = [[Ã, −G], [−Q̃, −Ãᵀ]], G = B R⁻¹ Bᵀ. The iteration is run on the symmetric
 //!    S = J H, J = [[0, I], [−I, 0]], which keeps the Hamiltonian structure exact:
 //!    Z ← (cZ + Z⁻¹/c)/2 becomes S ← (cS + J S⁻¹ J / c)/2, S symmetrised every step.
-//! 2. Determinantal scaling c = |det Z|^(−1/2n) (Byers 1987), with log|det| summed from
-//!    the pivots of the (blocked Gauss–Jordan) inverse so that it cannot overflow; scaling stops once the relative change is
-//!    below 10⁻², and the iteration stops on a relative change ‖S_{k+1} − S_k‖_F/‖S_{k+1}‖_F
-//!    ≤ 10⁻⁶ — in the quadratic regime the iterate is then accurate to ≈ 10⁻¹², and the
-//!    refinement below removes the rest. Eigenvalues on or near the imaginary axis
-//!    (an uncontrollable or unobservable marginal mode: no stabilising solution) prevent
-//!    convergence; the iteration is capped at [`MAX_SIGN_ITERATIONS`].
+//! 2. Determinantal scaling c = |det Z|^(−1/2n) (Byers 1987), with log|det| accumulated
+//!    from the pivots of the (blocked Gauss–Jordan) inverse so that it cannot overflow;
+//!    scaling stops once the relative change ‖S_{k+1} − S_k‖_F/‖S_{k+1}‖_F is below 10⁻².
+//!    Once the change is ≤ 10⁻⁶ the iteration is in its quadratic regime (the iterate's
+//!    error is ≈ change²) and one more step takes it to its rounding floor (N. J. Higham,
+//!    *Functions of Matrices*, SIAM 2008, §5.8, on terminating the iteration); it stops
+//!    there, or at once on a change ≤ 10⁻¹⁰. That step costs one 2n×2n inverse, about a
+//!    fifth of a Newton–Kleinman step, which it often makes unnecessary (4. below).
+//!    Eigenvalues on or near the imaginary axis (an uncontrollable or unobservable
+//!    marginal mode: no stabilising solution) prevent convergence; the iteration is capped
+//!    at [`MAX_SIGN_ITERATIONS`].
 //! 3. W = sign(H); the stable invariant subspace is the null space of W + I, and X solves
 //!    the overdetermined [W12; W22 + I] X = −[W11 + I; W21] (Householder QR least squares).
-//! 4. One or two Newton–Kleinman steps (D. L. Kleinman, "On an iterative technique for
-//!    Riccati equation computations", IEEE Trans. Automat. Control 13, 1968) in correction
-//!    form: (Ã − G X)ᵀ ΔX + ΔX (Ã − G X) = −Res(X), solved with the Bartels–Stewart
-//!    [`lyap`](crate::lyapunov::lyap) machinery. This brings the lightly damped
-//!    flexible-arm cases, where the sign function alone loses digits, to rounding level.
+//! 4. Newton–Kleinman steps (D. L. Kleinman, "On an iterative technique for Riccati
+//!    equation computations", IEEE Trans. Automat. Control 13, 1968) in correction form,
+//!    (Ã − G X)ᵀ ΔX + ΔX (Ã − G X) = −Res(X), solved with the Bartels–Stewart
+//!    [`lyap`](crate::lyapunov::lyap) machinery, while the normwise residual of the reduced
+//!    equation exceeds 10·n·ε (ε = 2.2·10⁻¹⁶; at most two steps, a step kept only if it
+//!    lowers the residual). This is the remedy for the lightly damped flexible-arm cases
+//!    where the sign function loses digits (the SciPy-reference fixtures, with rank-n/2 Q
+//!    and a cond = 100 similarity, reach 2·10⁻¹² to 2·10⁻¹⁰ and take one step). When the
+//!    sign function is already at that level (the bench systems of `benches/solvers.rs`,
+//!    Q = I: 1.7·10⁻¹⁴ at 14 states) the step, a real Schur form and a Lyapunov solve, is
+//!    skipped.
 //!
 //! **DARE** — structure-preserving doubling algorithm (E. K.-W. Chu, H.-Y. Fan, W.-W. Lin
 //! and C.-S. Wang, "Structure-preserving algorithms for periodic discrete-time algebraic
@@ -95,9 +105,13 @@ pub const MAX_DOUBLING_ITERATIONS: usize = 100;
 /// Iteration cap of the Newton–Hewer fallback in [`dare`].
 const MAX_HEWER_ITERATIONS: usize = 50;
 
-const SIGN_TOL: f64 = 1e-6;
+/// Relative change of the sign iteration below which it is in its quadratic regime: one
+/// more step, then stop.
+const SIGN_QUADRATIC: f64 = 1e-6;
+/// Relative change of the sign iteration at which it stops at once.
+const SIGN_TOL: f64 = 1e-10;
 const SDA_TOL: f64 = 1e-13;
-/// Residual below which the refinement steps are skipped.
+/// Residual below which the DARE refinement steps are skipped.
 const REFINED: f64 = 1e-14;
 
 /// Stabilising solution X of the continuous algebraic Riccati equation
@@ -326,8 +340,9 @@ fn care_sign(a: &Mat, g: &Mat, q: &Mat) -> Result<Mat, LinearError> {
     let mut scaling = true;
     let mut change = f64::INFINITY;
     let mut converged = false;
+    let mut quadratic = false;
     for _ in 0..MAX_SIGN_ITERATIONS {
-        s_inv.copy_from(&s);
+        s_inv.as_mut_slice().copy_from_slice(s.as_slice());
         let Some(log_det) = invert_in_place(&mut s_inv, &mut work) else {
             return Err(LinearError::NoStabilizingSolution {
                 reason: "the Hamiltonian matrix is singular (an eigenvalue at 0)".into(),
@@ -345,8 +360,11 @@ fn care_sign(a: &Mat, g: &Mat, q: &Mat) -> Result<Mat, LinearError> {
         }
         // S ← (c S + J S⁻¹ J / c) / 2 with J M J = [[−M22, M21], [M12, −M11]]: column j of
         // J M J is column j + n of M (j < n) or j − n (j ≥ n), halves swapped, one negated.
-        let mut diff2 = 0.0;
-        let mut norm2 = 0.0;
+        // Sums of squares of the change and of the new S, in four lanes so that the loop
+        // vectorises.
+        let mut sums = SquareSums::default();
+        let half_c = 0.5 * c;
+        let half_inv_c = 0.5 / c;
         {
             let m_inv = s_inv.as_slice();
             let s_data = s.as_mut_slice();
@@ -356,20 +374,11 @@ fn care_sign(a: &Mat, g: &Mat, q: &Mat) -> Result<Mat, LinearError> {
                 let s_col = &mut s_data[j * n2..(j + 1) * n2];
                 let (s_top, s_bottom) = s_col.split_at_mut(n);
                 let (m_top, m_bottom) = m_col.split_at(n);
-                for (old, &mv) in s_top.iter_mut().zip(m_bottom) {
-                    let new = 0.5 * (c * *old + top_sign * mv / c);
-                    diff2 += (new - *old) * (new - *old);
-                    norm2 += new * new;
-                    *old = new;
-                }
-                for (old, &mv) in s_bottom.iter_mut().zip(m_top) {
-                    let new = 0.5 * (c * *old - top_sign * mv / c);
-                    diff2 += (new - *old) * (new - *old);
-                    norm2 += new * new;
-                    *old = new;
-                }
+                sums.combine(s_top, half_c, m_bottom, top_sign * half_inv_c);
+                sums.combine(s_bottom, half_c, m_top, -top_sign * half_inv_c);
             }
         }
+        let (diff2, norm2) = sums.totals();
         symmetrize(&mut s);
         change = (diff2 / norm2).sqrt();
         if !change.is_finite() {
@@ -380,12 +389,13 @@ fn care_sign(a: &Mat, g: &Mat, q: &Mat) -> Result<Mat, LinearError> {
         if change < 1e-2 {
             scaling = false;
         }
-        // In the quadratic regime the iterate's error is ≈ change², so change ≤ 10⁻⁶ leaves
-        // ~10⁻¹² for the Newton–Kleinman step to remove.
-        if change <= SIGN_TOL {
+        // In the quadratic regime the iterate's error is ≈ change²: after change ≤ 10⁻⁶ one
+        // more step leaves it at the rounding floor (see the module documentation).
+        if change <= SIGN_TOL || quadratic {
             converged = true;
             break;
         }
+        quadratic = change <= SIGN_QUADRATIC;
     }
     if !converged {
         return Err(LinearError::NoConvergence {
@@ -429,6 +439,41 @@ fn care_sign(a: &Mat, g: &Mat, q: &Mat) -> Result<Mat, LinearError> {
     Ok(x)
 }
 
+/// s ← α s + β m elementwise, accumulating ‖Δs‖² and ‖s‖² in four independent lanes (a
+/// single running sum would serialise the loop on the addition latency).
+#[derive(Default)]
+struct SquareSums {
+    diff2: [f64; 4],
+    norm2: [f64; 4],
+}
+
+impl SquareSums {
+    fn combine(&mut self, s: &mut [f64], alpha: f64, m: &[f64], beta: f64) {
+        let mut s_chunks = s.chunks_exact_mut(4);
+        let mut m_chunks = m.chunks_exact(4);
+        for (sc, mc) in (&mut s_chunks).zip(&mut m_chunks) {
+            for l in 0..4 {
+                let new = alpha * sc[l] + beta * mc[l];
+                let d = new - sc[l];
+                self.diff2[l] += d * d;
+                self.norm2[l] += new * new;
+                sc[l] = new;
+            }
+        }
+        for (old, &mv) in s_chunks.into_remainder().iter_mut().zip(m_chunks.remainder()) {
+            let new = alpha * *old + beta * mv;
+            self.diff2[0] += (new - *old) * (new - *old);
+            self.norm2[0] += new * new;
+            *old = new;
+        }
+    }
+
+    /// (‖Δs‖², ‖s‖²).
+    fn totals(&self) -> (f64, f64) {
+        (self.diff2.iter().sum(), self.norm2.iter().sum())
+    }
+}
+
 /// Reduced CARE residual Ãᵀ X + X Ã − X G X + Q̃ and its normwise scale.
 fn care_residual_reduced(p: &Prepared, x: &Mat) -> (Mat, f64) {
     let atx = p.a_red.transpose() * x;
@@ -439,13 +484,14 @@ fn care_residual_reduced(p: &Prepared, x: &Mat) -> (Mat, f64) {
     (res, scale)
 }
 
-/// Newton–Kleinman refinement in correction form: one step always, a second one if the
-/// residual is not yet at rounding level; a step is kept only if it lowers the residual.
+/// Newton–Kleinman refinement in correction form while the reduced residual exceeds
+/// 10·n·ε (at most two steps); a step is kept only if it lowers the residual.
 fn care_refine(p: &Prepared, mut x: Mat) -> Result<Mat, LinearError> {
+    let accurate = 10.0 * x.nrows() as f64 * f64::EPSILON;
     let (mut res, scale) = care_residual_reduced(p, &x);
     let mut rel = res.norm() / scale.max(f64::MIN_POSITIVE);
-    for step in 0..2 {
-        if step > 0 && rel <= REFINED {
+    for _ in 0..2 {
+        if rel <= accurate {
             break;
         }
         let ac = &p.a_red - &p.g * &x;

@@ -140,13 +140,15 @@ fn double_integrator_care() {
 }
 
 /// Independent reference: Kleinman's iteration from K = 0 (A stable), each Lyapunov
-/// equation solved by the dense Kronecker system.
+/// equation solved by the dense Kronecker system, until the relative change is ≤ 1e-14 or,
+/// once below 1e-10, stops decreasing (Newton's rounding floor).
 fn care_by_kleinman_kronecker(a: &Mat, b: &Mat, q: &Mat, r: &Mat) -> Mat {
     let n = a.nrows();
     let id = Mat::identity(n, n);
     let r_inv = r.clone().try_inverse().unwrap();
     let mut k = Mat::zeros(b.ncols(), n);
     let mut x = Mat::zeros(n, n);
+    let mut previous = f64::INFINITY;
     for _ in 0..100 {
         let act = (a - b * &k).transpose();
         let big = id.kronecker(&act) + act.kronecker(&id);
@@ -157,7 +159,9 @@ fn care_by_kleinman_kronecker(a: &Mat, b: &Mat, q: &Mat, r: &Mat) -> Mat {
             .unwrap();
         let next = Mat::from_column_slice(n, n, v.as_slice());
         k = &r_inv * b.transpose() * &next;
-        let done = (&next - &x).norm() <= 1e-14 * next.norm();
+        let change = (&next - &x).norm() / next.norm();
+        let done = change <= 1e-14 || (change <= 1e-10 && change >= previous);
+        previous = change;
         x = next;
         if done {
             return x;
@@ -178,6 +182,65 @@ fn care_matches_kleinman_reference() {
         "error {:e}",
         (&x - &x_ref).norm() / x_ref.norm()
     );
+}
+
+/// Both paths of the CARE refinement: a sign-function solution already within 10·n·ε
+/// normwise residual is returned without a Newton–Kleinman step, a less accurate one is
+/// refined. The cases cover both (asserted), and either way X matches the independent
+/// Kleinman–Kronecker reference to 1e-10 and has a rounding-level residual.
+#[test]
+fn care_with_and_without_newton_kleinman_matches_kleinman_reference() {
+    let cases = [
+        // The bench system (benches/solvers.rs): Q = I, R = I.
+        (
+            flexible_arm(14, 3, 1014),
+            Mat::identity(14, 14),
+            Mat::identity(3, 3),
+        ),
+        (
+            flexible_arm(8, 2, 61),
+            random_spd(8, 62),
+            m(2, 2, &[2.0, 0.5, 0.5, 1.0]),
+        ),
+        (flexible_arm(14, 3, 64), random_spd(14, 65), random_spd(3, 66)),
+        (
+            flexible_arm_with(4, 1, 69, true),
+            Mat::identity(4, 4),
+            Mat::identity(1, 1),
+        ),
+        (
+            flexible_arm_with(6, 2, 70, true),
+            random_spd(6, 71),
+            Mat::identity(2, 2),
+        ),
+        {
+            // Rank-2 state weight, as the fixtures' rank-n/2 Q.
+            let c = random(2, 12, 68);
+            (flexible_arm(12, 3, 67), c.transpose() * c, Mat::identity(3, 3))
+        },
+    ];
+    let mut skipped = 0;
+    let mut refined = 0;
+    for ((a, b), q, r) in cases {
+        let n = a.nrows();
+        let p = Prepared::new(&a, &b, &q, &r, None).unwrap();
+        let x_sign = care_sign(&p.a_red, &p.g, &p.q_red).unwrap();
+        let (res, scale) = care_residual_reduced(&p, &x_sign);
+        eprintln!("n = {n}: sign residual {:e}", res.norm() / scale);
+        if res.norm() / scale <= 10.0 * n as f64 * f64::EPSILON {
+            skipped += 1;
+        } else {
+            refined += 1;
+        }
+        let x_ref = care_by_kleinman_kronecker(&a, &b, &q, &r);
+        let x = care(&a, &b, &q, &r, None).unwrap();
+        let err = (&x - &x_ref).norm() / x_ref.norm();
+        let (res, scale) = care_residual_reduced(&p, &x);
+        eprintln!("n = {n}: error {err:e}, residual {:e}", res.norm() / scale);
+        assert!(err <= 1e-10, "n = {n}: error {err:e}");
+        assert!(res.norm() / scale <= 10.0 * n as f64 * f64::EPSILON, "n = {n}");
+    }
+    assert!(skipped > 0 && refined > 0, "skipped {skipped}, refined {refined}");
 }
 
 #[test]
