@@ -40,14 +40,14 @@
 //! 4. Newton–Kleinman steps (D. L. Kleinman, "On an iterative technique for Riccati
 //!    equation computations", IEEE Trans. Automat. Control 13, 1968) in correction form,
 //!    (Ã − G X)ᵀ ΔX + ΔX (Ã − G X) = −Res(X), solved with the Bartels–Stewart
-//!    [`lyap`](crate::lyapunov::lyap) machinery, while the normwise residual of the reduced
-//!    equation exceeds 10·n·ε (ε = 2.2·10⁻¹⁶; at most two steps, a step kept only if it
-//!    lowers the residual). This is the remedy for the lightly damped flexible-arm cases
-//!    where the sign function loses digits (the SciPy-reference fixtures, with rank-n/2 Q
-//!    and a cond = 100 similarity, reach 2·10⁻¹² to 2·10⁻¹⁰ and take one step). When the
-//!    sign function is already at that level (the bench systems of `benches/solvers.rs`,
-//!    Q = I: 1.7·10⁻¹⁴ at 14 states) the step, a real Schur form and a Lyapunov solve, is
-//!    skipped.
+//!    [`lyap`](crate::lyapunov::lyap) machinery: one if the normwise residual of the reduced
+//!    equation exceeds 10·n·ε (ε = 2.2·10⁻¹⁶), a second one if it is still above 10⁻¹⁴, a
+//!    step kept only if it lowers the residual. This is the remedy for the lightly damped
+//!    flexible-arm cases where the sign function loses digits (the SciPy-reference
+//!    fixtures, with rank-n/2 Q and a cond = 100 similarity, reach 2·10⁻¹² to 2·10⁻¹⁰ and
+//!    take one or two steps). When the sign function is already at that level (the bench
+//!    systems of `benches/solvers.rs`, Q = I: 1.7·10⁻¹⁴ at 14 states) the step, a real
+//!    Schur form and a Lyapunov solve, is skipped.
 //!
 //! **DARE** — structure-preserving doubling algorithm (E. K.-W. Chu, H.-Y. Fan, W.-W. Lin
 //! and C.-S. Wang, "Structure-preserving algorithms for periodic discrete-time algebraic
@@ -111,7 +111,7 @@ const SIGN_QUADRATIC: f64 = 1e-6;
 /// Relative change of the sign iteration at which it stops at once.
 const SIGN_TOL: f64 = 1e-10;
 const SDA_TOL: f64 = 1e-13;
-/// Residual below which the DARE refinement steps are skipped.
+/// Residual below which the DARE refinement steps, and a second CARE step, are skipped.
 const REFINED: f64 = 1e-14;
 
 /// Stabilising solution X of the continuous algebraic Riccati equation
@@ -484,14 +484,15 @@ fn care_residual_reduced(p: &Prepared, x: &Mat) -> (Mat, f64) {
     (res, scale)
 }
 
-/// Newton–Kleinman refinement in correction form while the reduced residual exceeds
-/// 10·n·ε (at most two steps); a step is kept only if it lowers the residual.
+/// Newton–Kleinman refinement in correction form: a first step if the reduced residual
+/// exceeds 10·n·ε, a second one if it still exceeds [`REFINED`]; a step is kept only if it
+/// lowers the residual.
 fn care_refine(p: &Prepared, mut x: Mat) -> Result<Mat, LinearError> {
     let accurate = 10.0 * x.nrows() as f64 * f64::EPSILON;
     let (mut res, scale) = care_residual_reduced(p, &x);
     let mut rel = res.norm() / scale.max(f64::MIN_POSITIVE);
-    for _ in 0..2 {
-        if rel <= accurate {
+    for step in 0..2 {
+        if rel <= if step == 0 { accurate } else { REFINED } {
             break;
         }
         let ac = &p.a_red - &p.g * &x;
