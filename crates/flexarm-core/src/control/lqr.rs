@@ -117,6 +117,21 @@ impl<O: Observer> LqrController<O> {
     }
 }
 
+/// u = −K x. Accumulated column by column, velocities and positions apart:
+/// six independent sums instead of three 14-long chains (a floating-point sum
+/// cannot be reordered by the compiler), which halves the step's latency.
+fn regulate(gain: &Gain, x: &[f64; STATES]) -> [f64; 3] {
+    let half = STATES / 2;
+    let (mut rates, mut positions) = ([0.0; 3], [0.0; 3]);
+    for c in 0..half {
+        for r in 0..3 {
+            rates[r] += gain[r][c] * x[c];
+            positions[r] += gain[r][half + c] * x[half + c];
+        }
+    }
+    std::array::from_fn(|r| -(rates[r] + positions[r]))
+}
+
 impl<O: Observer> Controller for LqrController<O> {
     fn name(&self) -> &str {
         &self.config.name
@@ -138,8 +153,7 @@ impl<O: Observer> Controller for LqrController<O> {
             schedule.gain_at(theta[1], theta[2], &mut self.gain);
         }
         let x = estimate.deviation(reference);
-        let feedback: [f64; 3] =
-            std::array::from_fn(|r| -(0..STATES).map(|c| self.gain[r][c] * x[c]).sum::<f64>());
+        let feedback = regulate(&self.gain, &x);
         let gravity = self
             .gravity
             .map_or([0.0; 3], |c| c.volts(&estimate.joint_angles_rad));
@@ -149,5 +163,24 @@ impl<O: Observer> Controller for LqrController<O> {
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
         self.applied_v = saturate(&command, &self.voltage_limit_v);
         command
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The split accumulation is the matrix-vector product −K x.
+    #[test]
+    fn regulate_is_minus_k_x() {
+        let gain: Gain =
+            std::array::from_fn(|r| std::array::from_fn(|c| (r as f64 + 1.0) * (c as f64 - 6.5)));
+        let x: [f64; STATES] = std::array::from_fn(|c| ((c * 7) % 5) as f64 - 2.0);
+        let k = nalgebra::SMatrix::<f64, 3, STATES>::from_fn(|r, c| gain[r][c]);
+        let expected = -(k * nalgebra::SVector::<f64, STATES>::from_column_slice(&x));
+        let u = regulate(&gain, &x);
+        for r in 0..3 {
+            approx::assert_abs_diff_eq!(u[r], expected[r], epsilon = 1e-12);
+        }
     }
 }
