@@ -41,7 +41,8 @@ impl AngleGrid {
             return (0, 0.0);
         }
         let x = ((angle - self.start_rad) / self.step_rad).clamp(0.0, (self.points - 1) as f64);
-        let cell = (x.floor() as usize).min(self.points - 2);
+        // x ≥ 0 after the clamp, so truncation is the floor (and cheaper).
+        let cell = (x as usize).min(self.points - 2);
         (cell, x - cell as f64)
     }
 }
@@ -140,12 +141,37 @@ impl GainSchedule {
             (s + 1).min(self.shoulder.points - 1),
             (e + 1).min(self.elbow.points - 1),
         );
-        let at = |si: usize, ei: usize| self.gains[si * self.elbow.points + ei].as_flattened();
+        let at = |si: usize, ei: usize| &self.gains[si * self.elbow.points + ei];
         let (k00, k01, k10, k11) = (at(s, e), at(s, e1), at(s1, e), at(s1, e1));
         // The bilinear blend as four corner weights: one pass the compiler vectorises.
-        let (w00, w01, w10, w11) = ((1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe);
-        for (i, k) in out.as_flattened_mut().iter_mut().enumerate() {
-            *k = w00 * k00[i] + w01 * k01[i] + w10 * k10[i] + w11 * k11[i];
+        let weights = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
+        blend(out, [k00, k01, k10, k11], weights);
+    }
+}
+
+/// out = Σ w_i k_i over the four corners. On x86-64 with AVX2 the same loop
+/// is compiled four-wide (no FMA contraction: the results are the same bits
+/// as the portable two-wide loop).
+fn blend(out: &mut Gain, corners: [&Gain; 4], weights: [f64; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        return unsafe { blend_avx2(out, corners, weights) };
+    }
+    blend_portable(out, corners, weights);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn blend_avx2(out: &mut Gain, corners: [&Gain; 4], weights: [f64; 4]) {
+    blend_portable(out, corners, weights);
+}
+
+#[inline(always)]
+fn blend_portable(out: &mut Gain, [k00, k01, k10, k11]: [&Gain; 4], [w00, w01, w10, w11]: [f64; 4]) {
+    for r in 0..3 {
+        for c in 0..STATES {
+            out[r][c] = w00 * k00[r][c] + w01 * k01[r][c] + w10 * k10[r][c] + w11 * k11[r][c];
         }
     }
 }

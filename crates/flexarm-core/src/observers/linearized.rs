@@ -96,7 +96,8 @@ impl DeflectionMapTable {
     pub fn at(&self, theta3_rad: f64) -> Matrix4 {
         let last = self.maps.len() - 1;
         let x = ((theta3_rad - self.start_rad) / self.step_rad).clamp(0.0, last as f64);
-        let cell = (x.floor() as usize).min(last.saturating_sub(1));
+        // x ≥ 0 after the clamp, so truncation is the floor.
+        let cell = (x as usize).min(last.saturating_sub(1));
         let f = x - cell as f64;
         let (low, high) = (&self.maps[cell], &self.maps[(cell + 1).min(last)]);
         low + (high - low) * f
