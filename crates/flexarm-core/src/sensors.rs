@@ -84,6 +84,15 @@ impl TipAccelerometers {
         &self.config
     }
 
+    /// Puts the filters in the steady state of the sensors at rest under
+    /// `specific_force_m_s2` (bias included, no noise): the sensors have been on
+    /// long before the controller starts, so there is no start-up transient.
+    pub fn settle(&mut self, specific_force_m_s2: &[f64; CHANNELS]) {
+        for c in 0..CHANNELS {
+            self.filters[c].settle(specific_force_m_s2[c] + self.config.bias_m_s2[c]);
+        }
+    }
+
     /// One sample at `time_s`: the true specific force in, the filtered reading out (m/s²).
     pub fn sample(&mut self, time_s: f64, specific_force_m_s2: &[f64; CHANNELS]) -> [f64; CHANNELS] {
         let dead = self

@@ -123,6 +123,15 @@ pub fn run(
         }
         None => None,
     };
+    if let Some(sensors) = sensors.as_mut() {
+        // Held at rest before the run (q̈ = 0): the reading the filters settled on.
+        sensors.settle(&tip_specific_force(
+            &plant.model,
+            &state.q,
+            &state.qd,
+            &[0.0; DOF],
+        ));
+    }
     let mut readings = [0.0; CHANNELS];
     controller.reset(
         &measure(&plant.model, &state, readings),

@@ -33,3 +33,30 @@ fn lqr_and_gs_lqr_remove_more_vibration_energy_than_pd() {
         }
     }
 }
+
+/// The accelerometers have been on before the run: holding the end posture
+/// without noise or impulse, GS-LQR keeps the tip still from the first sample
+/// (the band-pass starts settled; unsettled, its step response to gravity
+/// shook the tip by about 5 mm in the first half second).
+#[test]
+fn gs_lqr_holds_still_from_the_start() {
+    use flexarm_core::sensors::AccelerometerConfig;
+    let designs = Designs::new(&robots::thesis());
+    let mut e = Experiment::new(StandardTest::Disturbance, ControllerChoice::GsLqr);
+    e.duration_s = Some(0.45);
+    e.impulse_n_s = [0.0, 0.0];
+    e.accelerometers = Some(AccelerometerConfig {
+        noise_std_m_s2: 0.0,
+        ..AccelerometerConfig::default()
+    });
+    let run = experiments::run_with(&designs, &e, &mut |_| {}).unwrap();
+    let peak = run
+        .log
+        .rows
+        .iter()
+        .flat_map(|r| r.tip_vibration_m)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    // The dither's 100 Hz torque ripple shakes the tip a little; the bias is
+    // settled too, so what remains is well under a millimetre.
+    assert!(peak < 0.5e-3, "peak vibration {} mm", 1e3 * peak);
+}

@@ -86,8 +86,13 @@ impl Biquad {
         y
     }
 
-    pub fn reset(&mut self) {
-        self.state = [0.0; 2];
+    /// Puts the filter in the steady state of a constant input `u` (as if it
+    /// had been running on it forever) and returns that steady output H(1) u.
+    pub fn settle(&mut self, u: f64) -> f64 {
+        let y = (self.b[0] + self.b[1] + self.b[2]) / (1.0 + self.a[0] + self.a[1]) * u;
+        self.state[1] = self.b[2] * u - self.a[1] * y;
+        self.state[0] = self.b[1] * u - self.a[0] * y + self.state[1];
+        y
     }
 
     /// |H(e^{jωT})| at `frequency_hz`.
@@ -121,6 +126,12 @@ impl BandPass {
         self.low.update(self.high.update(u))
     }
 
+    /// Steady state of a constant input (the output is then zero).
+    pub fn settle(&mut self, u: f64) {
+        let through_high = self.high.settle(u);
+        self.low.settle(through_high);
+    }
+
     pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
         self.high.gain(frequency_hz, sample_rate_hz) * self.low.gain(frequency_hz, sample_rate_hz)
     }
@@ -129,6 +140,24 @@ impl BandPass {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Settled on a constant, a section outputs its DC gain times it from the
+    /// first sample on (high-pass 0, low-pass the input), and so the band-pass 0.
+    #[test]
+    fn settled_filters_hold_their_steady_state() {
+        let (fs, u) = (4000.0, 9.81);
+        let mut low = Biquad::butterworth_low_pass(40.0, fs);
+        let mut high = Biquad::butterworth_high_pass(1.0, fs);
+        let mut band = BandPass::new(1.0, 40.0, fs);
+        approx::assert_abs_diff_eq!(low.settle(u), u, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(high.settle(u), 0.0, epsilon = 1e-12);
+        band.settle(u);
+        for _ in 0..1000 {
+            approx::assert_abs_diff_eq!(low.update(u), u, epsilon = 1e-11);
+            approx::assert_abs_diff_eq!(high.update(u), 0.0, epsilon = 1e-11);
+            approx::assert_abs_diff_eq!(band.update(u), 0.0, epsilon = 1e-11);
+        }
+    }
 
     /// On a ramp of slope v the output settles at v exactly, even with the
     /// sample period a sizeable fraction of τ (the 500 Hz loops).
