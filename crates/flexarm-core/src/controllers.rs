@@ -3,13 +3,13 @@
 //! computed once per nominal model however many runs use them.
 
 use crate::arm_design::{self, DesignError};
-use crate::control::Controller;
 use crate::control::inverse_dynamics::{
     InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError,
 };
 use crate::control::lqr::{GainSource, LqrConfig, LqrController};
 use crate::control::mrac::{MracConfig, MracController, MracError};
 use crate::control::pd::{PdConfig, PdController};
+use crate::control::{Controller, JointReference, Measurement};
 use crate::gain_schedule::{Gain, GainSchedule, ScheduleDesign};
 use crate::linearize::LinearizeOptions;
 use crate::model::Model;
@@ -105,6 +105,34 @@ impl ControllerChoice {
             }
         })
     }
+}
+
+/// The workload on which a controller step is timed (Table 11.1's cost), for
+/// benches and reports alike: the standard test's end posture (model
+/// coordinates), held, with the joints and tip sensors wobbling at the first
+/// mode's 2.8 Hz, `count` samples at `period_s`.
+pub fn cost_probe(period_s: f64, count: usize) -> (JointReference, Vec<Measurement>) {
+    let posture = [0.70, 0.87, -0.70];
+    let reference = JointReference {
+        angles_rad: posture,
+        ..Default::default()
+    };
+    let stream = (0..count)
+        .map(|k| {
+            let t = k as f64 * period_s;
+            let wobble = (std::f64::consts::TAU * 2.8 * t).sin();
+            Measurement {
+                time_s: t,
+                joint_angles_rad: [
+                    posture[0] + 1e-3 * wobble,
+                    posture[1] - 1e-3 * wobble,
+                    posture[2] + 5e-4 * wobble,
+                ],
+                tip_accelerations_m_s2: [0.3 * wobble, -0.2 * wobble, 0.5 * wobble, 0.4 * wobble],
+            }
+        })
+        .collect();
+    (reference, stream)
 }
 
 /// Every controller's parameters (thesis values by default; an experiment
