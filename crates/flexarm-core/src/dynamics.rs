@@ -251,7 +251,7 @@ fn elastic_deflection_force(p: &ModelParams, theta3: f64, deflection: [f64; 4]) 
 /// Hessian of V over the deflections at fixed joint angles, and the gradient at δ = 0.
 /// V is exactly quadratic in δ for fixed θ (docs/conventions.md §3), so these
 /// two determine it.
-fn deflection_quadratic(model: &Model, theta: &[f64; 3]) -> (Matrix4, SVector<f64, 4>) {
+pub(crate) fn deflection_quadratic(model: &Model, theta: &[f64; 3]) -> (Matrix4, SVector<f64, 4>) {
     let grad_at = |delta: [f64; 4]| {
         let q = [
             theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],

@@ -36,6 +36,7 @@ pub mod robots;
 pub mod sensors;
 pub mod sim;
 mod spd_solve;
+pub mod static_sag;
 pub mod statistics;
 pub mod thesis_claims;
 pub mod toml_file;

@@ -16,9 +16,10 @@ use super::tip_velocities::{LeakyIntegrator, SensorVelocities, TipVelocityFilter
 use super::{Observer, StateEstimate};
 use crate::control::Measurement;
 use crate::control::filters::FilteredDerivative;
-use crate::dynamics::{self, Matrix4};
+use crate::dynamics::Matrix4;
 use crate::kinematics::DOF;
 use crate::model::Model;
+use crate::static_sag::StaticSagTable;
 use nalgebra::Vector4;
 
 /// Settings of the least-squares estimator.
@@ -61,6 +62,8 @@ pub fn least_squares_rates(psi: &Matrix4, velocity_m_s: &[f64; 4]) -> Option<[f6
 #[derive(Debug, Clone)]
 pub struct LeastSquaresEstimator {
     model: Model,
+    /// The nominal model's static sag, tabulated for the per-step lookup.
+    sag: StaticSagTable,
     joint_rates: [FilteredDerivative; 3],
     velocities: TipVelocityFilters,
     vibration: [LeakyIntegrator; 4],
@@ -74,6 +77,7 @@ impl LeastSquaresEstimator {
         let period = config.sample_period_s;
         LeastSquaresEstimator {
             model: nominal.clone(),
+            sag: StaticSagTable::new(nominal),
             joint_rates: [FilteredDerivative::new(config.rate_filter_s, period); 3],
             velocities: TipVelocityFilters::new(config.band_hz, config.leak_hz, period),
             vibration: [LeakyIntegrator::new(config.leak_hz, period); 4],
@@ -85,7 +89,7 @@ impl LeastSquaresEstimator {
     /// The sensor velocities at the measured angles, the sag there plus the
     /// estimated vibration, and the joint and vibration rates; ψ, and η = v − ψ δ̇.
     fn joint_rate_part(&self, theta: &[f64; 3], theta_rates: &[f64; 3]) -> SensorVelocities {
-        let sag = dynamics::static_deflection(&self.model, theta).unwrap_or([0.0; 4]);
+        let sag = self.sag.at(theta).unwrap_or([0.0; 4]);
         let q: [f64; DOF] = std::array::from_fn(|i| {
             if i < 3 {
                 theta[i]

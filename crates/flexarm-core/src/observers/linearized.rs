@@ -124,6 +124,16 @@ impl LinearizedEstimator {
         }
     }
 
+    /// The estimate of the arm held at rest at this measurement: the angles
+    /// and the vibration the accelerometers show, all rates zero.
+    pub fn at_rest(&self, measurement: &Measurement) -> StateEstimate {
+        StateEstimate {
+            joint_angles_rad: measurement.joint_angles_rad,
+            vibration_m: self.vibration(measurement),
+            ..Default::default()
+        }
+    }
+
     fn vibration(&self, measurement: &Measurement) -> [f64; 4] {
         let w = self.maps.at(measurement.joint_angles_rad[2]);
         let a = &measurement.tip_accelerations_m_s2;

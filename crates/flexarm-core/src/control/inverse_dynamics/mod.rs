@@ -43,13 +43,13 @@ pub mod regressor;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams};
 use super::{Controller, JointReference, Measurement, saturate};
-use crate::dynamics;
 use crate::gain_schedule::{Gain, GainSchedule};
 use crate::kinematics::DOF;
 use crate::linearize::STATES;
 use crate::model::Model;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
+use crate::static_sag::StaticSagTable;
 use regressor::PARAMETERS;
 use std::sync::Arc;
 use thiserror::Error;
@@ -146,6 +146,8 @@ pub struct InverseDynamicsController {
     config: InverseDynamicsConfig,
     /// The controller's model: geometry and stiffness for Y, nominal masses for the sag.
     model: Model,
+    /// The nominal model's static sag, tabulated for the per-step lookup.
+    sag: StaticSagTable,
     estimator: LinearizedEstimator,
     schedule: Option<Arc<GainSchedule>>,
     friction: Option<FrictionCompensation>,
@@ -216,6 +218,7 @@ impl InverseDynamicsController {
             last_volts: [0.0; 3],
             gain: [[0.0; STATES]; 3],
             model: nominal.clone(),
+            sag: StaticSagTable::new(nominal),
             config,
         })
     }
@@ -281,7 +284,7 @@ impl Controller for InverseDynamicsController {
         }
 
         // The configuration Y is evaluated at: sag plus estimated vibration.
-        let sag = dynamics::static_deflection(&self.model, &theta).unwrap_or([0.0; 4]);
+        let sag = self.sag.at(&theta).unwrap_or([0.0; 4]);
         let mut q = [0.0; DOF];
         let mut qd = [0.0; DOF];
         q[..3].copy_from_slice(&theta);

@@ -1,5 +1,6 @@
 use super::*;
 use crate::control::pd::{PdConfig, PdController};
+use crate::dynamics;
 use crate::experiments;
 use crate::gain_schedule::{AngleGrid, ScheduleDesign};
 use crate::plant::{Integrator, Plant, PlantOptions, PlantState};

@@ -41,7 +41,7 @@ use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS}
 use crate::experiments::STANDARD_END_DEG;
 use crate::linearize::STATES;
 use crate::model::Model;
-use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig, deflection_map};
+use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
 use flexarm_linear::LinearError;
 use nalgebra::{SMatrix, SVector};
@@ -188,8 +188,8 @@ pub struct MracController {
     /// x_m at the current sample.
     model_state: StateVector,
     estimator: LinearizedEstimator,
-    /// The controller's model, for the deflection map at reset.
-    nominal: Model,
+    /// The nominal amplifier limits (V).
+    voltage_limit_v: [f64; 3],
     gravity: Option<GravityCompensation>,
     friction: Option<FrictionCompensation>,
     /// The last command clamped to the nominal amplifier limits: what the
@@ -216,7 +216,7 @@ impl MracController {
             model_input,
             model_state: StateVector::zeros(),
             estimator: LinearizedEstimator::new(estimator_config, nominal),
-            nominal: nominal.clone(),
+            voltage_limit_v: nominal.joints.map(|j| j.voltage_limit_v),
             gravity: config
                 .gravity_compensation
                 .then(|| GravityCompensation::new(nominal)),
@@ -284,14 +284,7 @@ impl Controller for MracController {
     /// accelerometers read); δk and δk_r start at zero.
     fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
         self.estimator.reset(measurement);
-        let w = deflection_map(&self.nominal, measurement.joint_angles_rad[2]);
-        let a = &measurement.tip_accelerations_m_s2;
-        let at_rest = StateEstimate {
-            joint_angles_rad: measurement.joint_angles_rad,
-            vibration_m: std::array::from_fn(|i| (0..4).map(|c| w[(i, c)] * a[c]).sum()),
-            ..Default::default()
-        };
-        self.model_state = self.state(&at_rest);
+        self.model_state = self.state(&self.estimator.at_rest(measurement));
         self.law.reset();
         self.applied_v = [0.0; 3];
     }
@@ -314,7 +307,7 @@ impl Controller for MracController {
             c.volts(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
         });
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
-        self.applied_v = saturate(&command, &self.nominal.joints.map(|j| j.voltage_limit_v));
+        self.applied_v = saturate(&command, &self.voltage_limit_v);
         command
     }
 }
