@@ -136,8 +136,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .controllers
         .iter()
         .map(|&c| {
-            let update_ns = step_cost::median_update_ns(c, &designs)?;
-            let period = c.build(&designs)?.sample_period_s();
+            let (update_ns, period) = step_cost::median_update_ns(c, &designs)?;
             Ok(CostRow {
                 controller: c,
                 sample_rate_hz: 1.0 / period,

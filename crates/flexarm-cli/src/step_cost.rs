@@ -5,8 +5,8 @@ use flexarm_core::controllers::{ControllerChoice, Designs, cost_probe};
 use std::time::Instant;
 
 /// Median wall time of one `update` (ns) over several batches of
-/// [`cost_probe`]'s measurements.
-pub fn median_update_ns(controller: ControllerChoice, designs: &Designs) -> anyhow::Result<f64> {
+/// [`cost_probe`]'s measurements, and the controller's sample period (s).
+pub fn median_update_ns(controller: ControllerChoice, designs: &Designs) -> anyhow::Result<(f64, f64)> {
     let mut c = controller.build(designs)?;
     const BATCH: usize = 20_000;
     let (reference, stream) = cost_probe(c.sample_period_s(), BATCH);
@@ -22,5 +22,5 @@ pub fn median_update_ns(controller: ControllerChoice, designs: &Designs) -> anyh
     }
     std::hint::black_box(sink);
     batches.sort_by(f64::total_cmp);
-    Ok(batches[batches.len() / 2])
+    Ok((batches[batches.len() / 2], c.sample_period_s()))
 }
