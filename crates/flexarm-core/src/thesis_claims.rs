@@ -5,7 +5,7 @@
 
 use crate::comparison::Comparison;
 use crate::controllers::ControllerChoice;
-use crate::experiments::{DISTURBANCE_WINDOW_S, StandardTest};
+use crate::experiments::{DISTURBANCE_TIME_S, Experiment, STANDARD_RISE_TIME_S, StandardTest};
 use serde::Serialize;
 
 /// One statement of Chapter 11 and what the simulation says of it.
@@ -39,10 +39,17 @@ fn mean(c: &Comparison, who: ControllerChoice, payload: f64, test: StandardTest,
     if !c.plan.controllers.contains(&who) || !c.plan.payload_deltas_kg.contains(&payload) {
         return None;
     }
+    let mut run = Experiment::new(test, who);
+    run.duration_s = c.plan.duration_s;
+    let observed_from = match test {
+        StandardTest::Tracking => STANDARD_RISE_TIME_S,
+        StandardTest::Disturbance => DISTURBANCE_TIME_S,
+    };
+    let window = run.duration() - observed_from;
     let values: Vec<f64> = c
         .samples(who, payload, test, key)
         .into_iter()
-        .map(|v| if v.is_nan() { DISTURBANCE_WINDOW_S } else { v })
+        .map(|v| if v.is_nan() { window } else { v })
         .collect();
     (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
 }
