@@ -10,7 +10,7 @@ use crate::control::lqr::{GainSource, LqrConfig, LqrController};
 use crate::control::mrac::{MracConfig, MracController, MracError};
 use crate::control::pd::{PdConfig, PdController};
 use crate::control::{Controller, JointReference, Measurement};
-use crate::gain_schedule::{Gain, GainSchedule, ScheduleDesign};
+use crate::gain_schedule::{Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
 use crate::linearize::LinearizeOptions;
 use crate::model::Model;
 use crate::observers::linearized::LinearizedEstimator;
@@ -167,8 +167,8 @@ pub struct Designs {
     nominal: Model,
     settings: ControllerSettings,
     /// Gain schedules by sample time (s): 1 kHz for GS-LQR, 500 Hz for INV-GS.
-    schedules: Mutex<Vec<(f64, Arc<GainSchedule>)>>,
-    fixed_lqr: OnceLock<Result<Gain, DesignError>>,
+    schedules: Mutex<Vec<(f64, Arc<ScheduleLookup>)>>,
+    fixed_lqr: OnceLock<Result<PackedGain, DesignError>>,
 }
 
 impl Designs {
@@ -198,7 +198,7 @@ impl Designs {
     /// with the GS-LQR's weights, discretised at `sample_time_s` (INV-GS
     /// schedules the same design at its own rate), built on both cores the
     /// first time it is asked for.
-    pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<GainSchedule>, DesignError> {
+    pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<ScheduleLookup>, DesignError> {
         let mut schedules = self
             .schedules
             .lock()
@@ -212,13 +212,16 @@ impl Designs {
             input_weights: self.settings.gs_lqr.input_weights.to_vec(),
             ..ScheduleDesign::thesis(&self.nominal)
         };
-        let schedule = Arc::new(GainSchedule::build(&self.nominal, &design)?);
+        let schedule = Arc::new(ScheduleLookup::from(&GainSchedule::build(
+            &self.nominal,
+            &design,
+        )?));
         schedules.push((sample_time_s, schedule.clone()));
         Ok(schedule)
     }
 
     /// The fixed LQR's discrete gain at its design point.
-    pub fn fixed_lqr(&self) -> Result<Gain, DesignError> {
+    pub fn fixed_lqr(&self) -> Result<PackedGain, DesignError> {
         let config = &self.settings.lqr;
         self.fixed_lqr
             .get_or_init(|| {
@@ -230,9 +233,8 @@ impl Designs {
                     &config.input_weights,
                     Some(config.sample_period_s),
                 )?;
-                Ok(std::array::from_fn(|r| {
-                    std::array::from_fn(|c| d.regulator.gain[(r, c)])
-                }))
+                let gain: Gain = std::array::from_fn(|r| std::array::from_fn(|c| d.regulator.gain[(r, c)]));
+                Ok(PackedGain::from(&gain))
             })
             .clone()
     }

@@ -58,7 +58,7 @@ fn pd_update_allocates_nothing() {
 
 #[test]
 fn gain_schedule_lookup_allocates_nothing() {
-    use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
+    use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign, ScheduleLookup};
     let model = robots::thesis();
     let design = ScheduleDesign {
         shoulder: AngleGrid {
@@ -73,14 +73,15 @@ fn gain_schedule_lookup_allocates_nothing() {
         },
         ..ScheduleDesign::thesis(&model)
     };
-    let schedule = GainSchedule::build(&model, &design).unwrap();
-    let mut k = [[0.0; 14]; 3];
+    let schedule = ScheduleLookup::from(&GainSchedule::build(&model, &design).unwrap());
+    let x = [1e-3; 14];
     let before = allocations();
+    let mut sum = 0.0;
     for i in 0..1000 {
-        schedule.gain_at(0.0002 * i as f64, 0.1, &mut k);
+        sum += schedule.feedback(0.0002 * i as f64, 0.1, &x)[0];
     }
     assert_eq!(allocations(), before, "lookup allocated");
-    assert!(k[0][0].is_finite());
+    assert!(sum.is_finite());
 }
 
 #[test]
@@ -134,7 +135,7 @@ fn mrac_update_allocates_nothing() {
 #[test]
 fn inverse_dynamics_update_allocates_nothing() {
     use flexarm_core::control::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController};
-    use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
+    use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign, ScheduleLookup};
     use std::sync::Arc;
     let model = robots::thesis();
     let grid = AngleGrid {
@@ -151,7 +152,9 @@ fn inverse_dynamics_update_allocates_nothing() {
         },
         ..ScheduleDesign::thesis(&model)
     };
-    let schedule = Arc::new(GainSchedule::build(&model, &design).unwrap());
+    let schedule = Arc::new(ScheduleLookup::from(
+        &GainSchedule::build(&model, &design).unwrap(),
+    ));
     let mut controller =
         InverseDynamicsController::new(InverseDynamicsConfig::thesis(), &model, Some(schedule)).unwrap();
     let reference = JointReference {

@@ -3,6 +3,7 @@
 //! (eq 7.7, Table 7.3). Both use the controller's nominal model, never the
 //! plant's (a payload change is not known to them).
 
+use crate::cosine_table::CosineTable;
 use crate::model::Model;
 
 /// Voltages that balance gravity on the rigid arm with lumped masses.
@@ -14,6 +15,7 @@ pub struct GravityCompensation {
     l3_m: f64,
     gravity_m_s2: f64,
     torque_constant_n_m_per_v: [f64; 3],
+    cosine: &'static CosineTable,
 }
 
 impl GravityCompensation {
@@ -26,14 +28,16 @@ impl GravityCompensation {
             l3_m: p.l3,
             gravity_m_s2: p.g,
             torque_constant_n_m_per_v: nominal.joints.map(|j| j.torque_constant_n_m_per_v),
+            cosine: CosineTable::shared(),
         }
     }
 
     /// Eqs 7.5-7.6 with physical gravity (docs/conventions.md §7): the shoulder
     /// carries both masses, the elbow the tip mass over l3 cos(θ2 + θ3).
+    #[inline(always)]
     pub fn volts(&self, joint_angles_rad: &[f64; 3]) -> [f64; 3] {
-        let c2 = joint_angles_rad[1].cos();
-        let c23 = (joint_angles_rad[1] + joint_angles_rad[2]).cos();
+        let c2 = self.cosine.cos(joint_angles_rad[1]);
+        let c23 = self.cosine.cos(joint_angles_rad[1] + joint_angles_rad[2]);
         let elbow_torque = self.tip_mass_kg * self.gravity_m_s2 * self.l3_m * c23;
         let shoulder_torque = self.elbow_mass_kg * self.gravity_m_s2 * self.l2_m * c2
             + self.tip_mass_kg * self.gravity_m_s2 * (self.l2_m * c2 + self.l3_m * c23);
@@ -89,6 +93,7 @@ impl FrictionCompensation {
 
     /// Eq 7.7: T_v sgn(θ̇) when moving, T_T sgn(u) near rest (u the feedback
     /// voltage), plus the square-wave dither ±T_h at `time_s`.
+    #[inline]
     pub fn volts(&self, time_s: f64, velocity_rad_s: &[f64; 3], feedback_v: &[f64; 3]) -> [f64; 3] {
         let p = &self.params;
         let phase = (time_s * p.dither_frequency_hz).fract();

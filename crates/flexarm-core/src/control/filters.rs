@@ -1,40 +1,48 @@
 //! Discrete filters shared by the controllers.
 
-/// The filtered differentiator s/(τs + 1) of eq 7.2 in discrete time: the
-/// first-order lag x⁺ = a x + (1 − a) e (a = exp(−T/τ), the lag 1/(τs + 1)
-/// discretised exactly for a zero-order-held input) and the output
-/// (e − x)(1 − a)/T, i.e. y = (1 − a)/T · (1 − z⁻¹)/(1 − a z⁻¹) e: a backward
-/// difference through a unit-gain lag, so a ramp of slope v gives exactly v
-/// whatever T/τ. (The output (e − x)/τ would overstate every slope by
-/// T/((1 − a)τ) ≈ 1 + T/(2τ): 1 % for the PD at 5 kHz, 21 % for a 5 ms filter
-/// at 500 Hz.)
+/// The filtered differentiator s/(τs + 1) of eq 7.2 in discrete time, on N
+/// channels with the same τ: the first-order lag x⁺ = a x + (1 − a) e
+/// (a = exp(−T/τ), the lag 1/(τs + 1) discretised exactly for a
+/// zero-order-held input) and the output (e − x)(1 − a)/T, i.e.
+/// y = (1 − a)/T · (1 − z⁻¹)/(1 − a z⁻¹) e: a backward difference through a
+/// unit-gain lag, so a ramp of slope v gives exactly v whatever T/τ. (The
+/// output (e − x)/τ would overstate every slope by T/((1 − a)τ) ≈ 1 + T/(2τ):
+/// 1 % for the PD at 5 kHz, 21 % for a 5 ms filter at 500 Hz.) The channels
+/// are updated together, one vector operation per step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FilteredDerivative {
+pub struct FilteredDerivative<const N: usize> {
     pole: f64,
+    /// 1 − a.
+    input_weight: f64,
     /// (1 − a)/T (1/s).
     gain_per_s: f64,
-    lagged: f64,
+    lagged: [f64; N],
 }
 
-impl FilteredDerivative {
+impl<const N: usize> FilteredDerivative<N> {
     pub fn new(time_constant_s: f64, sample_period_s: f64) -> Self {
         let pole = (-sample_period_s / time_constant_s).exp();
         FilteredDerivative {
             pole,
+            input_weight: 1.0 - pole,
             gain_per_s: (1.0 - pole) / sample_period_s,
-            lagged: 0.0,
+            lagged: [0.0; N],
         }
     }
 
-    /// Starts from a constant input (zero derivative, no kick).
-    pub fn reset(&mut self, input: f64) {
-        self.lagged = input;
+    /// Starts from constant inputs (zero derivatives, no kick).
+    pub fn reset(&mut self, inputs: &[f64; N]) {
+        self.lagged = *inputs;
     }
 
-    /// Filtered derivative of the input at this sample (input units per second).
-    pub fn update(&mut self, input: f64) -> f64 {
-        let output = (input - self.lagged) * self.gain_per_s;
-        self.lagged = self.pole * self.lagged + (1.0 - self.pole) * input;
+    /// Filtered derivatives of the inputs at this sample (input units per second).
+    #[inline]
+    pub fn update(&mut self, inputs: &[f64; N]) -> [f64; N] {
+        let mut output = [0.0; N];
+        for i in 0..N {
+            output[i] = (inputs[i] - self.lagged[i]) * self.gain_per_s;
+            self.lagged[i] = self.pole * self.lagged[i] + self.input_weight * inputs[i];
+        }
         output
     }
 }
@@ -79,6 +87,7 @@ impl Biquad {
         }
     }
 
+    #[inline]
     pub fn update(&mut self, u: f64) -> f64 {
         let y = self.b[0] * u + self.state[0];
         self.state[0] = self.b[1] * u - self.a[0] * y + self.state[1];
@@ -122,6 +131,7 @@ impl BandPass {
         }
     }
 
+    #[inline]
     pub fn update(&mut self, u: f64) -> f64 {
         self.low.update(self.high.update(u))
     }
@@ -166,12 +176,14 @@ mod tests {
         for (tau, dt) in [(0.01, 2e-4), (5e-3, 2e-3)] {
             let v = 0.37;
             let mut f = FilteredDerivative::new(tau, dt);
-            f.reset(0.0);
-            let mut out = 0.0;
+            f.reset(&[0.0, 1.0]);
+            let mut out = [0.0; 2];
             for k in 0..2000 {
-                out = f.update(v * k as f64 * dt);
+                let t = k as f64 * dt;
+                out = f.update(&[v * t, 1.0 - 2.0 * v * t]);
             }
-            approx::assert_abs_diff_eq!(out, v, epsilon = 1e-12);
+            approx::assert_abs_diff_eq!(out[0], v, epsilon = 1e-12);
+            approx::assert_abs_diff_eq!(out[1], -2.0 * v, epsilon = 1e-12);
         }
     }
 
@@ -181,11 +193,11 @@ mod tests {
     fn step_response_decays_with_the_time_constant() {
         let (tau, dt) = (0.01, 1e-3);
         let mut f = FilteredDerivative::new(tau, dt);
-        f.reset(0.0);
+        f.reset(&[0.0]);
         let a: f64 = (-dt / tau).exp();
         let mut area = 0.0;
         for k in 0..2000 {
-            let y = f.update(1.0);
+            let [y] = f.update(&[1.0]);
             if k < 20 {
                 approx::assert_abs_diff_eq!(y, (1.0 - a) / dt * a.powi(k), epsilon = 1e-10);
             }

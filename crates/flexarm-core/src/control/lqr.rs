@@ -6,20 +6,21 @@
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
 use super::{Controller, JointReference, Measurement, saturate};
 use crate::arm_design::{THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
-use crate::gain_schedule::{Gain, GainSchedule};
+use crate::gain_schedule::{PackedGain, ScheduleLookup};
 use crate::linearize::STATES;
 use crate::model::Model;
 use crate::observers::Observer;
 use crate::observers::linearized::LinearizedEstimatorConfig;
+use crate::simd::Sample;
 use std::sync::Arc;
 
 /// Where the feedback gain comes from.
 #[derive(Debug, Clone)]
 pub enum GainSource {
     /// One gain designed at a fixed configuration (u = −K x, volts).
-    Fixed(Box<Gain>),
+    Fixed(Box<PackedGain>),
     /// Interpolated from the schedule at the measured (θ2, θ3).
-    Scheduled(Arc<GainSchedule>),
+    Scheduled(Arc<ScheduleLookup>),
 }
 
 /// Everything that defines an LQR controller: its design and its loop.
@@ -85,17 +86,11 @@ pub struct LqrController<O> {
     voltage_limit_v: [f64; 3],
     /// The voltages held since the last sample (after saturation), for the observer.
     applied_v: [f64; 3],
-    /// Scratch for the scheduled gain, so that update allocates nothing.
-    gain: Gain,
 }
 
 impl<O: Observer> LqrController<O> {
     /// Builds the controller on the `nominal` model (the plant may differ).
     pub fn new(config: LqrConfig, gains: GainSource, observer: O, nominal: &Model) -> Self {
-        let gain = match &gains {
-            GainSource::Fixed(k) => **k,
-            GainSource::Scheduled(_) => [[0.0; STATES]; 3],
-        };
         LqrController {
             gravity: config
                 .gravity_compensation
@@ -108,28 +103,12 @@ impl<O: Observer> LqrController<O> {
             config,
             gains,
             observer,
-            gain,
         }
     }
 
     pub fn observer(&self) -> &O {
         &self.observer
     }
-}
-
-/// u = −K x. Accumulated column by column, velocities and positions apart:
-/// six independent sums instead of three 14-long chains (a floating-point sum
-/// cannot be reordered by the compiler), which halves the step's latency.
-fn regulate(gain: &Gain, x: &[f64; STATES]) -> [f64; 3] {
-    let half = STATES / 2;
-    let (mut rates, mut positions) = ([0.0; 3], [0.0; 3]);
-    for c in 0..half {
-        for r in 0..3 {
-            rates[r] += gain[r][c] * x[c];
-            positions[r] += gain[r][half + c] * x[half + c];
-        }
-    }
-    std::array::from_fn(|r| -(rates[r] + positions[r]))
 }
 
 impl<O: Observer> Controller for LqrController<O> {
@@ -147,40 +126,32 @@ impl<O: Observer> Controller for LqrController<O> {
     }
 
     fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
-        let estimate = self.observer.update(measurement, &self.applied_v);
-        if let GainSource::Scheduled(schedule) = &self.gains {
-            let theta = &estimate.joint_angles_rad;
-            schedule.gain_at(theta[1], theta[2], &mut self.gain);
-        }
-        let x = estimate.deviation(reference);
-        let feedback = regulate(&self.gain, &x);
-        let gravity = self
-            .gravity
-            .map_or([0.0; 3], |c| c.volts(&estimate.joint_angles_rad));
-        let friction = self.friction.map_or([0.0; 3], |c| {
-            c.volts(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
-        });
-        let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
-        self.applied_v = saturate(&command, &self.voltage_limit_v);
-        command
+        crate::simd::widest(self, measurement, reference)
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The split accumulation is the matrix-vector product −K x.
-    #[test]
-    fn regulate_is_minus_k_x() {
-        let gain: Gain =
-            std::array::from_fn(|r| std::array::from_fn(|c| (r as f64 + 1.0) * (c as f64 - 6.5)));
-        let x: [f64; STATES] = std::array::from_fn(|c| ((c * 7) % 5) as f64 - 2.0);
-        let k = nalgebra::SMatrix::<f64, 3, STATES>::from_fn(|r, c| gain[r][c]);
-        let expected = -(k * nalgebra::SVector::<f64, STATES>::from_column_slice(&x));
-        let u = regulate(&gain, &x);
-        for r in 0..3 {
-            approx::assert_abs_diff_eq!(u[r], expected[r], epsilon = 1e-12);
-        }
+impl<O: Observer> Sample for LqrController<O> {
+    #[inline(always)]
+    fn sample(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+        let estimate = self.observer.update(measurement, &self.applied_v);
+        let x = estimate.deviation(reference);
+        let theta = &estimate.joint_angles_rad;
+        let feedback = match &self.gains {
+            GainSource::Fixed(gain) => gain.feedback(&x),
+            GainSource::Scheduled(schedule) => schedule.feedback(theta[1], theta[2], &x),
+        };
+        let gravity = match &self.gravity {
+            Some(compensation) => compensation.volts(theta),
+            None => [0.0; 3],
+        };
+        let friction = match &self.friction {
+            Some(compensation) => {
+                compensation.volts(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
+            }
+            None => [0.0; 3],
+        };
+        let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
+        self.applied_v = saturate(&command, &self.voltage_limit_v);
+        command
     }
 }

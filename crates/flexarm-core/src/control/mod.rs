@@ -29,6 +29,7 @@ pub struct Measurement {
 
 /// The amplifiers' saturation (±`limits_v`): what the arm receives of a command,
 /// and what a controller's observer must be told was applied.
+#[inline]
 pub fn saturate(volts: &[f64; 3], limits_v: &[f64; 3]) -> [f64; 3] {
     std::array::from_fn(|j| volts[j].clamp(-limits_v[j], limits_v[j]))
 }

@@ -77,9 +77,9 @@ pub struct PdController {
     config: PdConfig,
     gravity: Option<GravityCompensation>,
     friction: Option<FrictionCompensation>,
-    error_rate: [FilteredDerivative; 3],
+    error_rate: FilteredDerivative<3>,
     /// Velocity estimate for eq 7.7: the same filter on the measured angle.
-    velocity: [FilteredDerivative; 3],
+    velocity: FilteredDerivative<3>,
 }
 
 impl PdController {
@@ -94,8 +94,8 @@ impl PdController {
             friction: config
                 .friction_compensation
                 .map(|p| FrictionCompensation::new(p, nominal)),
-            error_rate: [filter; 3],
-            velocity: [filter; 3],
+            error_rate: filter,
+            velocity: filter,
             config,
         }
     }
@@ -111,22 +111,21 @@ impl Controller for PdController {
     }
 
     fn reset(&mut self, measurement: &Measurement, reference: &JointReference) {
-        for j in 0..3 {
-            self.error_rate[j].reset(reference.angles_rad[j] - measurement.joint_angles_rad[j]);
-            self.velocity[j].reset(measurement.joint_angles_rad[j]);
-        }
+        let error: [f64; 3] =
+            std::array::from_fn(|j| reference.angles_rad[j] - measurement.joint_angles_rad[j]);
+        self.error_rate.reset(&error);
+        self.velocity.reset(&measurement.joint_angles_rad);
     }
 
     fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
         let g = &self.config.gains;
-        let mut feedback = [0.0; 3];
-        let mut velocity = [0.0; 3];
-        for j in 0..3 {
-            let error = reference.angles_rad[j] - measurement.joint_angles_rad[j];
-            feedback[j] = g.proportional_v_per_rad[j] * error
-                + g.derivative_v_s_per_rad[j] * self.error_rate[j].update(error);
-            velocity[j] = self.velocity[j].update(measurement.joint_angles_rad[j]);
-        }
+        let error: [f64; 3] =
+            std::array::from_fn(|j| reference.angles_rad[j] - measurement.joint_angles_rad[j]);
+        let error_rate = self.error_rate.update(&error);
+        let feedback: [f64; 3] = std::array::from_fn(|j| {
+            g.proportional_v_per_rad[j] * error[j] + g.derivative_v_s_per_rad[j] * error_rate[j]
+        });
+        let velocity = self.velocity.update(&measurement.joint_angles_rad);
         let gravity = self
             .gravity
             .map_or([0.0; 3], |c| c.volts(&measurement.joint_angles_rad));

@@ -64,7 +64,7 @@ pub struct LeastSquaresEstimator {
     model: Model,
     /// The nominal model's static sag, tabulated for the per-step lookup.
     sag: StaticSagTable,
-    joint_rates: [FilteredDerivative; 3],
+    joint_rates: FilteredDerivative<3>,
     velocities: TipVelocityFilters,
     vibration: [LeakyIntegrator; 4],
     vibration_rates_m_s: [f64; 4],
@@ -78,7 +78,7 @@ impl LeastSquaresEstimator {
         LeastSquaresEstimator {
             model: nominal.clone(),
             sag: StaticSagTable::new(nominal),
-            joint_rates: [FilteredDerivative::new(config.rate_filter_s, period); 3],
+            joint_rates: FilteredDerivative::new(config.rate_filter_s, period),
             velocities: TipVelocityFilters::new(config.band_hz, config.leak_hz, period),
             vibration: [LeakyIntegrator::new(config.leak_hz, period); 4],
             vibration_rates_m_s: [0.0; 4],
@@ -118,9 +118,7 @@ impl Observer for LeastSquaresEstimator {
     }
 
     fn reset(&mut self, measurement: &Measurement) {
-        for j in 0..3 {
-            self.joint_rates[j].reset(measurement.joint_angles_rad[j]);
-        }
+        self.joint_rates.reset(&measurement.joint_angles_rad);
         self.vibration.iter_mut().for_each(LeakyIntegrator::reset);
         self.vibration_rates_m_s = [0.0; 4];
         // At rest: no velocity along any axis.
@@ -130,7 +128,7 @@ impl Observer for LeastSquaresEstimator {
 
     fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
         let theta = measurement.joint_angles_rad;
-        let theta_rates: [f64; 3] = std::array::from_fn(|j| self.joint_rates[j].update(theta[j]));
+        let theta_rates = self.joint_rates.update(&theta);
         // The readings of an update at the reset's instant cover no period.
         if measurement.time_s > self.last_time_s {
             let eta = self.joint_rate_part(&theta, &theta_rates);

@@ -68,8 +68,18 @@ pub fn deflection_map(model: &Model, theta3_rad: f64) -> Matrix4 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeflectionMapTable {
     start_rad: f64,
-    step_rad: f64,
-    maps: Vec<Matrix4>,
+    steps_per_rad: f64,
+    /// Index of the last grid point, as a float for the clamp.
+    last_point: f64,
+    cells: Vec<MapCell>,
+}
+
+/// One table interval: W at its start and W's change over it, by columns
+/// (`[c][i]` = W[(i, c)]), so that W(θ3) a runs four-wide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MapCell {
+    start: [[f64; 4]; 4],
+    change: [[f64; 4]; 4],
 }
 
 impl DeflectionMapTable {
@@ -82,25 +92,43 @@ impl DeflectionMapTable {
         let joint = &model.joints[2];
         let start_rad = joint.lower_limit_rad - 0.1;
         let points = ((joint.upper_limit_rad + 0.1 - start_rad) / Self::STEP_RAD).ceil() as usize + 1;
-        let maps = (0..points)
+        let by_columns =
+            |w: &Matrix4| -> [[f64; 4]; 4] { std::array::from_fn(|c| std::array::from_fn(|i| w[(i, c)])) };
+        let maps: Vec<Matrix4> = (0..points)
             .map(|i| deflection_map(model, start_rad + i as f64 * Self::STEP_RAD))
+            .collect();
+        let cells = maps
+            .windows(2)
+            .map(|pair| MapCell {
+                start: by_columns(&pair[0]),
+                change: by_columns(&(pair[1] - pair[0])),
+            })
             .collect();
         DeflectionMapTable {
             start_rad,
-            step_rad: Self::STEP_RAD,
-            maps,
+            steps_per_rad: 1.0 / Self::STEP_RAD,
+            last_point: (points - 1) as f64,
+            cells,
         }
     }
 
-    /// W at θ3 by linear interpolation, clamped to the table's ends.
-    pub fn at(&self, theta3_rad: f64) -> Matrix4 {
-        let last = self.maps.len() - 1;
-        let x = ((theta3_rad - self.start_rad) / self.step_rad).clamp(0.0, last as f64);
-        // x ≥ 0 after the clamp, so truncation is the floor.
-        let cell = (x as usize).min(last.saturating_sub(1));
-        let f = x - cell as f64;
-        let (low, high) = (&self.maps[cell], &self.maps[(cell + 1).min(last)]);
-        low + (high - low) * f
+    /// W(θ3) a (m): the deflections from the readings `a` (m/s²), W linearly
+    /// interpolated in θ3 and clamped to the table's ends.
+    #[inline(always)]
+    pub fn deflections(&self, theta3_rad: f64, a: &[f64; 4]) -> [f64; 4] {
+        let x = ((theta3_rad - self.start_rad) * self.steps_per_rad).clamp(0.0, self.last_point);
+        // x ≥ 0 after the clamp, so truncation is the floor; a signed
+        // conversion is one instruction where an unsigned one takes several.
+        let index = (x as i64 as usize).min(self.cells.len() - 1);
+        let f = x - index as f64;
+        let cell = &self.cells[index];
+        let mut delta = [0.0; 4];
+        for c in 0..4 {
+            for i in 0..4 {
+                delta[i] += (cell.start[c][i] + f * cell.change[c][i]) * a[c];
+            }
+        }
+        delta
     }
 }
 
@@ -109,18 +137,17 @@ impl DeflectionMapTable {
 #[derive(Debug, Clone)]
 pub struct LinearizedEstimator {
     maps: DeflectionMapTable,
-    joint_rates: [FilteredDerivative; 3],
-    vibration_rates: [FilteredDerivative; 4],
+    joint_rates: FilteredDerivative<3>,
+    vibration_rates: FilteredDerivative<4>,
 }
 
 impl LinearizedEstimator {
     /// `nominal` is the controller's model of the arm.
     pub fn new(config: LinearizedEstimatorConfig, nominal: &Model) -> Self {
-        let d = FilteredDerivative::new(config.rate_filter_s, config.sample_period_s);
         LinearizedEstimator {
             maps: DeflectionMapTable::new(nominal),
-            joint_rates: [d; 3],
-            vibration_rates: [d; 4],
+            joint_rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
+            vibration_rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
         }
     }
 
@@ -134,10 +161,12 @@ impl LinearizedEstimator {
         }
     }
 
+    #[inline]
     fn vibration(&self, measurement: &Measurement) -> [f64; 4] {
-        let w = self.maps.at(measurement.joint_angles_rad[2]);
-        let a = &measurement.tip_accelerations_m_s2;
-        std::array::from_fn(|i| (0..4).map(|c| w[(i, c)] * a[c]).sum())
+        self.maps.deflections(
+            measurement.joint_angles_rad[2],
+            &measurement.tip_accelerations_m_s2,
+        )
     }
 }
 
@@ -147,24 +176,18 @@ impl Observer for LinearizedEstimator {
     }
 
     fn reset(&mut self, measurement: &Measurement) {
-        let vibration = self.vibration(measurement);
-        for j in 0..3 {
-            self.joint_rates[j].reset(measurement.joint_angles_rad[j]);
-        }
-        for i in 0..4 {
-            self.vibration_rates[i].reset(vibration[i]);
-        }
+        self.joint_rates.reset(&measurement.joint_angles_rad);
+        self.vibration_rates.reset(&self.vibration(measurement));
     }
 
+    #[inline(always)]
     fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
         let vibration = self.vibration(measurement);
         StateEstimate {
             joint_angles_rad: measurement.joint_angles_rad,
-            joint_velocities_rad_s: std::array::from_fn(|j| {
-                self.joint_rates[j].update(measurement.joint_angles_rad[j])
-            }),
+            joint_velocities_rad_s: self.joint_rates.update(&measurement.joint_angles_rad),
             vibration_m: vibration,
-            vibration_rates_m_s: std::array::from_fn(|i| self.vibration_rates[i].update(vibration[i])),
+            vibration_rates_m_s: self.vibration_rates.update(&vibration),
         }
     }
 }
@@ -218,19 +241,33 @@ mod tests {
     }
 
     /// The table equals the map at its grid points and interpolates it to
-    /// the accuracy its step promises in between.
+    /// the accuracy its step promises in between (each column of W read
+    /// off with a unit reading).
     #[test]
     fn table_interpolates_the_map() {
         let model = robots::thesis();
         let table = DeflectionMapTable::new(&model);
+        let tabulated = |theta3: f64| {
+            Matrix4::from_fn(|i, c| {
+                let mut unit = [0.0; 4];
+                unit[c] = 1.0;
+                table.deflections(theta3, &unit)[i]
+            })
+        };
         for theta3 in [-1.2, 0.0, 0.7301, 1.5] {
             let exact = deflection_map(&model, theta3);
-            let err = (table.at(theta3) - exact).norm() / exact.norm();
+            let err = (tabulated(theta3) - exact).norm() / exact.norm();
             assert!(err < 1e-5, "θ3 = {theta3}: {err}");
         }
-        let on_grid = table.start_rad + 17.0 * table.step_rad;
-        let err = (table.at(on_grid) - deflection_map(&model, on_grid)).norm();
+        let on_grid = table.start_rad + 17.0 * DeflectionMapTable::STEP_RAD;
+        let err = (tabulated(on_grid) - deflection_map(&model, on_grid)).norm();
         assert!(err <= 1e-12 * deflection_map(&model, on_grid).norm());
+        // Beyond the table's ends: its end values.
+        let last = table.start_rad + table.last_point * DeflectionMapTable::STEP_RAD;
+        assert!(
+            (tabulated(10.0) - deflection_map(&model, last)).norm()
+                <= 1e-12 * deflection_map(&model, last).norm()
+        );
     }
 
     /// With gravity only (arm at rest), the map returns the static sag: the

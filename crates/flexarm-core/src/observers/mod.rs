@@ -35,6 +35,7 @@ pub struct StateEstimate {
 impl StateEstimate {
     /// x − x_ref in the order of [`crate::linearize::STATE_NAMES`]: joint errors
     /// against the reference, deflections against zero vibration.
+    #[inline]
     pub fn deviation(&self, reference: &JointReference) -> [f64; STATES] {
         let mut x = [0.0; STATES];
         for j in 0..3 {

@@ -43,9 +43,8 @@ pub mod regressor;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams};
 use super::{Controller, JointReference, Measurement, saturate};
-use crate::gain_schedule::{Gain, GainSchedule};
+use crate::gain_schedule::ScheduleLookup;
 use crate::kinematics::DOF;
-use crate::linearize::STATES;
 use crate::model::Model;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
@@ -149,7 +148,7 @@ pub struct InverseDynamicsController {
     /// The nominal model's static sag, tabulated for the per-step lookup.
     sag: StaticSagTable,
     estimator: LinearizedEstimator,
-    schedule: Option<Arc<GainSchedule>>,
+    schedule: Option<Arc<ScheduleLookup>>,
     friction: Option<FrictionCompensation>,
     torque_constant_n_m_per_v: [f64; 3],
     voltage_limit_v: [f64; 3],
@@ -160,7 +159,6 @@ pub struct InverseDynamicsController {
     error_double_integral: [f64; 3],
     /// Voltages of the previous sample (for the estimator), clamped at the nominal limits.
     last_volts: [f64; 3],
-    gain: Gain,
 }
 
 impl InverseDynamicsController {
@@ -171,7 +169,7 @@ impl InverseDynamicsController {
     pub fn new(
         config: InverseDynamicsConfig,
         nominal: &Model,
-        schedule: Option<Arc<GainSchedule>>,
+        schedule: Option<Arc<ScheduleLookup>>,
     ) -> Result<Self, InverseDynamicsError> {
         let period = config.sample_period_s;
         if !(period > 0.0 && period.is_finite()) {
@@ -184,9 +182,9 @@ impl InverseDynamicsController {
         }
         if config.vibration_regulator {
             let s = schedule.as_ref().ok_or(InverseDynamicsError::MissingSchedule)?;
-            if (s.sample_time_s - period).abs() > 1e-9 * period {
+            if (s.sample_time_s() - period).abs() > 1e-9 * period {
                 return Err(InverseDynamicsError::SchedulePeriodMismatch {
-                    schedule_s: s.sample_time_s,
+                    schedule_s: s.sample_time_s(),
                     controller_s: period,
                 });
             }
@@ -216,7 +214,6 @@ impl InverseDynamicsController {
             error_integral: [0.0; 3],
             error_double_integral: [0.0; 3],
             last_volts: [0.0; 3],
-            gain: [[0.0; STATES]; 3],
             model: nominal.clone(),
             sag: StaticSagTable::new(nominal),
             config,
@@ -229,14 +226,17 @@ impl InverseDynamicsController {
     }
 
     /// −K_δ [δ̇_v; δ_v] of eq 10.52 at the current shoulder and elbow angles (V).
-    fn vibration_volts(&mut self, estimate: &StateEstimate, reference: &JointReference) -> [f64; 3] {
+    fn vibration_volts(&self, estimate: &StateEstimate, reference: &JointReference) -> [f64; 3] {
         let Some(schedule) = &self.schedule else {
             return [0.0; 3];
         };
         let theta = &estimate.joint_angles_rad;
-        schedule.gain_at(theta[1], theta[2], &mut self.gain);
-        let x = estimate.deviation(reference);
-        std::array::from_fn(|r| -(3..7).chain(10..14).map(|c| self.gain[r][c] * x[c]).sum::<f64>())
+        // Only the vibration states [δ̇; δ] feed back; the joint rows are the outer loop's.
+        let mut x = estimate.deviation(reference);
+        for c in (0..3).chain(7..10) {
+            x[c] = 0.0;
+        }
+        schedule.feedback(theta[1], theta[2], &x)
     }
 }
 

@@ -2,7 +2,7 @@ use super::*;
 use crate::control::pd::{PdConfig, PdController};
 use crate::dynamics;
 use crate::experiments;
-use crate::gain_schedule::{AngleGrid, ScheduleDesign};
+use crate::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
 use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
 use crate::robots;
 use crate::sensors::AccelerometerConfig;
@@ -14,8 +14,8 @@ const RUN_S: f64 = 3.0;
 
 /// A 2 ms schedule over the standard manoeuvre's range (shoulder 50°-90°,
 /// elbow −40°-0°), coarser than the thesis' 0.1 rad to keep the tests quick.
-fn schedule() -> Arc<GainSchedule> {
-    static SCHEDULE: OnceLock<Arc<GainSchedule>> = OnceLock::new();
+fn schedule() -> Arc<ScheduleLookup> {
+    static SCHEDULE: OnceLock<Arc<ScheduleLookup>> = OnceLock::new();
     SCHEDULE
         .get_or_init(|| {
             let model = robots::thesis();
@@ -25,7 +25,9 @@ fn schedule() -> Arc<GainSchedule> {
                 elbow: AngleGrid::covering(-0.8, 0.0, 0.2),
                 ..ScheduleDesign::thesis(&model)
             };
-            Arc::new(GainSchedule::build(&model, &design).unwrap())
+            Arc::new(ScheduleLookup::from(
+                &GainSchedule::build(&model, &design).unwrap(),
+            ))
         })
         .clone()
 }

@@ -1,0 +1,281 @@
+//! The schedule laid out for the real-time loop (§8.7-8.8: a gain lookup
+//! every 1 ms sample on the arm's DSP).
+//!
+//! Gains are stored by rows padded to 16 entries, so that blending the four
+//! corners of a cell and the product u = −K x run on whole SIMD registers
+//! (four-wide inside [`crate::simd::widest`]); the grids' reciprocal steps
+//! are precomputed so that locating an angle costs a multiply, a clamp and
+//! one float-to-integer conversion.
+
+use super::{AngleGrid, Gain, GainSchedule};
+use crate::linearize::STATES;
+
+/// A row's length with its padding: four registers of four.
+const PADDED: usize = 16;
+const LANES: usize = 4;
+
+/// A gain K (u = −K x, volts) by rows, each padded with zeros to 16 entries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackedGain {
+    rows: [[f64; PADDED]; 3],
+}
+
+impl From<&Gain> for PackedGain {
+    fn from(gain: &Gain) -> Self {
+        PackedGain {
+            rows: std::array::from_fn(|r| std::array::from_fn(|c| if c < STATES { gain[r][c] } else { 0.0 })),
+        }
+    }
+}
+
+impl PackedGain {
+    /// u = −K x (volts), x in the order of [`crate::linearize::STATE_NAMES`].
+    /// Each row's products accumulate in four lanes (four chains of four,
+    /// then the lanes' sum): a fixed summation order the compiler keeps in
+    /// registers, instead of one dependent chain of fourteen.
+    #[inline(always)]
+    pub fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
+        let padded = Self::padded(x);
+        let mut u = [0.0; 3];
+        for (u, row) in u.iter_mut().zip(&self.rows) {
+            let mut lanes = [0.0; LANES];
+            for (k, x) in row.chunks_exact(LANES).zip(padded.chunks_exact(LANES)) {
+                for lane in 0..LANES {
+                    lanes[lane] += k[lane] * x[lane];
+                }
+            }
+            *u = -((lanes[0] + lanes[1]) + (lanes[2] + lanes[3]));
+        }
+        u
+    }
+
+    /// x with two zeros appended, the length of a padded row.
+    #[inline(always)]
+    fn padded(x: &[f64; STATES]) -> [f64; PADDED] {
+        let mut padded = [0.0; PADDED];
+        padded[..STATES].copy_from_slice(x);
+        padded
+    }
+}
+
+/// An [`AngleGrid`] prepared for locating angles in it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CellLocator {
+    start_rad: f64,
+    steps_per_rad: f64,
+    /// Index of the last point, as a float for the clamp.
+    last_point: f64,
+    last_cell: usize,
+    /// 1, or 0 on a one-point grid (the "next" point is the point itself).
+    next: usize,
+}
+
+impl CellLocator {
+    fn new(grid: &AngleGrid) -> Self {
+        let last_point = grid.points.saturating_sub(1);
+        CellLocator {
+            start_rad: grid.start_rad,
+            steps_per_rad: 1.0 / grid.step_rad,
+            last_point: last_point as f64,
+            last_cell: grid.points.saturating_sub(2),
+            next: last_point.min(1),
+        }
+    }
+
+    /// The cell holding `angle_rad` (clamped to the grid): its first point,
+    /// the point after it, and the fraction of the way between them.
+    fn locate(&self, angle_rad: f64) -> (usize, usize, f64) {
+        let x = ((angle_rad - self.start_rad) * self.steps_per_rad).clamp(0.0, self.last_point);
+        // x ≥ 0 after the clamp, so truncation is the floor; a signed
+        // conversion is one instruction where an unsigned one takes several.
+        let cell = (x as i64 as usize).min(self.last_cell);
+        (cell, cell + self.next, x - cell as f64)
+    }
+}
+
+/// A [`GainSchedule`] ready for the loop: bilinear interpolation between grid
+/// points, clamped at the grid's edges; nothing allocated per lookup.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleLookup {
+    sample_time_s: f64,
+    shoulder: CellLocator,
+    elbow: CellLocator,
+    elbow_points: usize,
+    /// Row-major like [`GainSchedule::gains`]: shoulder outer, elbow inner.
+    gains: Vec<PackedGain>,
+}
+
+impl From<&GainSchedule> for ScheduleLookup {
+    fn from(schedule: &GainSchedule) -> Self {
+        ScheduleLookup {
+            sample_time_s: schedule.sample_time_s,
+            shoulder: CellLocator::new(&schedule.shoulder),
+            elbow: CellLocator::new(&schedule.elbow),
+            elbow_points: schedule.elbow.points,
+            gains: schedule.gains.iter().map(PackedGain::from).collect(),
+        }
+    }
+}
+
+impl ScheduleLookup {
+    /// The sample time the gains were discretised for (s).
+    pub fn sample_time_s(&self) -> f64 {
+        self.sample_time_s
+    }
+
+    /// u = −K(shoulder, elbow) x (volts; angles in rad, x in the order of
+    /// [`crate::linearize::STATE_NAMES`]), K blended from the cell's four
+    /// corners.
+    #[inline(always)]
+    pub fn feedback(&self, shoulder_rad: f64, elbow_rad: f64, x: &[f64; STATES]) -> [f64; 3] {
+        let (s0, s1, fs) = self.shoulder.locate(shoulder_rad);
+        let (e0, e1, fe) = self.elbow.locate(elbow_rad);
+        let at = |s: usize, e: usize| self.gains[s * self.elbow_points + e].rows.as_flattened();
+        let [k00, k01, k10, k11] = [at(s0, e0), at(s0, e1), at(s1, e0), at(s1, e1)];
+        let [w00, w01, w10, w11] = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
+        // The blend as one flat loop over all 48 numbers: the form the
+        // vectoriser turns into whole-register (four-wide) operations.
+        let mut blended = PackedGain {
+            rows: [[0.0; PADDED]; 3],
+        };
+        for (i, k) in blended.rows.as_flattened_mut().iter_mut().enumerate() {
+            *k = w00 * k00[i] + w01 * k01[i] + w10 * k10[i] + w11 * k11[i];
+        }
+        blended.feedback(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm_design;
+    use crate::gain_schedule::ScheduleDesign;
+    use crate::model::Model;
+    use crate::robots;
+
+    /// K at (shoulder, elbow) read off the lookup column by column: the
+    /// feedback on a unit state is minus that column.
+    fn gain_at(lookup: &ScheduleLookup, shoulder_rad: f64, elbow_rad: f64) -> Gain {
+        let mut gain = [[0.0; STATES]; 3];
+        for c in 0..STATES {
+            let mut unit = [0.0; STATES];
+            unit[c] = 1.0;
+            let u = lookup.feedback(shoulder_rad, elbow_rad, &unit);
+            for r in 0..3 {
+                gain[r][c] = -u[r];
+            }
+        }
+        gain
+    }
+
+    fn small(model: &Model) -> ScheduleDesign {
+        ScheduleDesign {
+            shoulder: AngleGrid {
+                start_rad: 0.2,
+                step_rad: 0.1,
+                points: 3,
+            },
+            elbow: AngleGrid {
+                start_rad: -0.5,
+                step_rad: 0.1,
+                points: 4,
+            },
+            ..ScheduleDesign::thesis(model)
+        }
+    }
+
+    /// At grid points the lookup is a fresh discrete LQR solve there.
+    #[test]
+    fn lookup_at_grid_points_equals_a_fresh_design() {
+        let model = robots::thesis();
+        let design = small(&model);
+        let lookup = ScheduleLookup::from(&GainSchedule::build(&model, &design).unwrap());
+        for (s, e) in [(0, 0), (1, 2), (2, 3)] {
+            let (shoulder, elbow) = (design.shoulder.angle(s), design.elbow.angle(e));
+            let k = gain_at(&lookup, shoulder, elbow);
+            let fresh = arm_design::lqr_at(
+                &model,
+                [0.0, shoulder, elbow],
+                design.options,
+                &design.state_weights,
+                &design.input_weights,
+                Some(design.sample_time_s),
+            )
+            .unwrap();
+            for r in 0..3 {
+                for c in 0..STATES {
+                    approx::assert_abs_diff_eq!(k[r][c], fresh.regulator.gain[(r, c)], epsilon = 1e-12);
+                }
+            }
+        }
+    }
+
+    /// Inside a cell the gain is the bilinear blend of its corners; outside
+    /// the grid it is the edge value.
+    #[test]
+    fn lookup_interpolates_bilinearly_and_clamps() {
+        let model = robots::thesis();
+        let design = small(&model);
+        let schedule = GainSchedule::build(&model, &design).unwrap();
+        let lookup = ScheduleLookup::from(&schedule);
+        let corner = |s: usize, e: usize| schedule.gains[s * design.elbow.points + e];
+        let (fs, fe) = (0.25, 0.6);
+        let blended = gain_at(
+            &lookup,
+            design.shoulder.angle(1) + fs * 0.1,
+            design.elbow.angle(2) + fe * 0.1,
+        );
+        for r in 0..3 {
+            for c in 0..STATES {
+                let expected = (1.0 - fs) * ((1.0 - fe) * corner(1, 2)[r][c] + fe * corner(1, 3)[r][c])
+                    + fs * ((1.0 - fe) * corner(2, 2)[r][c] + fe * corner(2, 3)[r][c]);
+                approx::assert_abs_diff_eq!(
+                    blended[r][c],
+                    expected,
+                    epsilon = 1e-12 * expected.abs().max(1.0)
+                );
+            }
+        }
+        assert_eq!(gain_at(&lookup, 5.0, -5.0), corner(2, 0));
+        // The fused blend and product is the product with the blended gain.
+        let x: [f64; STATES] = std::array::from_fn(|c| (c as f64 * 0.61).sin());
+        let (shoulder, elbow) = (design.shoulder.angle(1) + 0.031, design.elbow.angle(0) + 0.077);
+        let fused = lookup.feedback(shoulder, elbow, &x);
+        let separate = PackedGain::from(&gain_at(&lookup, shoulder, elbow)).feedback(&x);
+        for r in 0..3 {
+            approx::assert_abs_diff_eq!(
+                fused[r],
+                separate[r],
+                epsilon = 1e-12 * separate[r].abs().max(1.0)
+            );
+        }
+    }
+
+    /// A one-point grid in either angle is a constant in that angle.
+    #[test]
+    fn one_point_grid_is_constant() {
+        let grid = AngleGrid {
+            start_rad: 0.4,
+            step_rad: 0.1,
+            points: 1,
+        };
+        let locator = CellLocator::new(&grid);
+        for angle in [-3.0, 0.4, 0.45, 7.0] {
+            assert_eq!(locator.locate(angle), (0, 0, 0.0));
+        }
+    }
+
+    /// The column form's product is the matrix-vector product −K x.
+    #[test]
+    fn feedback_is_minus_k_x() {
+        let gain: Gain =
+            std::array::from_fn(|r| std::array::from_fn(|c| (r as f64 + 1.0) * (c as f64 - 6.5)));
+        let x: [f64; STATES] = std::array::from_fn(|c| ((c * 7) % 5) as f64 - 2.0);
+        let k = nalgebra::SMatrix::<f64, 3, STATES>::from_fn(|r, c| gain[r][c]);
+        let expected = -(k * nalgebra::SVector::<f64, STATES>::from_column_slice(&x));
+        let u = PackedGain::from(&gain).feedback(&x);
+        for r in 0..3 {
+            approx::assert_abs_diff_eq!(u[r], expected[r], epsilon = 1e-12);
+        }
+    }
+}
