@@ -90,6 +90,20 @@ impl Biquad {
         self.state = [0.0; 2];
     }
 
+    /// The recursion as a state-space model with the state of [`Biquad::update`]
+    /// (direct form II transposed): s⁺ = A s + B u, y = C s + D u, returned as
+    /// (A, B, C, D), so that an observer can carry the filter as model states.
+    pub fn state_space(&self) -> ([[f64; 2]; 2], [f64; 2], [f64; 2], f64) {
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        (
+            [[-a1, 1.0], [-a2, 0.0]],
+            [b1 - a1 * b0, b2 - a2 * b0],
+            [1.0, 0.0],
+            b0,
+        )
+    }
+
     /// |H(e^{jωT})| at `frequency_hz`.
     pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
         let w = std::f64::consts::TAU * frequency_hz / sample_rate_hz;
@@ -119,6 +133,11 @@ impl BandPass {
 
     pub fn update(&mut self, u: f64) -> f64 {
         self.low.update(self.high.update(u))
+    }
+
+    /// The sections in the order the signal passes them: high-pass, low-pass.
+    pub fn sections(&self) -> [&Biquad; 2] {
+        [&self.high, &self.low]
     }
 
     pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {

@@ -18,12 +18,17 @@
 //! I is a leaky integrator 1/(s + ε) (corner 0.2 Hz by default, five times
 //! below the band): bias and noise that get through the band-pass cannot make
 //! the integral drift, and in the pass band it integrates.
+//!
+//! [`ChainModel`] is the same chain (band-pass, then integrator) as a linear
+//! state-space model, for an observer that must know the chain's lag inside
+//! its correction loop ([`super::quasi_linear`]).
 
 use crate::accelerometers;
 use crate::control::filters::BandPass;
 use crate::dynamics::Matrix4;
 use crate::kinematics::{self, DOF, PointMass, V3, cross, dot};
 use crate::model::Model;
+use nalgebra::{SMatrix, SVector};
 use num_dual::Dual64;
 
 /// The leaky integrator 1/(s + ε), discretised exactly for a held input:
@@ -170,6 +175,63 @@ impl TipVelocityFilters {
     }
 }
 
+/// States of [`ChainModel`] per channel: high-pass [s0, s1], low-pass [s0, s1], integral.
+pub const CHAIN_STATES: usize = 5;
+pub type ChainMatrix = SMatrix<f64, CHAIN_STATES, CHAIN_STATES>;
+pub type ChainVector = SVector<f64, CHAIN_STATES>;
+
+/// One channel's band-pass followed by the leaky integrator, w⁺ = F w + L a,
+/// with w the filters' own states (those of [`BandPass::update`] and
+/// [`LeakyIntegrator::update`]) after the sample and the output (the
+/// velocity, m/s) the integral, `w[CHAIN_OUTPUT]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainModel {
+    pub transition: ChainMatrix,
+    pub input: ChainVector,
+}
+
+/// Index of the integral (the chain's output) in a [`ChainVector`].
+pub const CHAIN_OUTPUT: usize = 4;
+
+impl ChainModel {
+    /// The chain of [`TipVelocityFilters`] with the same settings.
+    pub fn new(band_hz: [f64; 2], leak_hz: f64, sample_period_s: f64) -> Self {
+        let band = BandPass::new(band_hz[0], band_hz[1], 1.0 / sample_period_s);
+        let [high, low] = band.sections();
+        let (ah, bh, ch, dh) = high.state_space();
+        let (al, bl, cl, dl) = low.state_space();
+        let integrator = LeakyIntegrator::new(leak_hz, sample_period_s);
+        let (p, g) = (integrator.pole, integrator.gain);
+        let mut f = ChainMatrix::zeros();
+        let mut l = ChainVector::zeros();
+        for r in 0..2 {
+            // High-pass on the input a.
+            l[r] = bh[r];
+            // Low-pass on y_h = ch·s_h + dh·a.
+            l[2 + r] = bl[r] * dh;
+            for c in 0..2 {
+                f[(r, c)] = ah[r][c];
+                f[(2 + r, 2 + c)] = al[r][c];
+                f[(2 + r, c)] = bl[r] * ch[c];
+            }
+            // Integral of y_l = cl·s_l + dl·y_h.
+            f[(CHAIN_OUTPUT, 2 + r)] = g * cl[r];
+            f[(CHAIN_OUTPUT, r)] = g * dl * ch[r];
+        }
+        f[(CHAIN_OUTPUT, CHAIN_OUTPUT)] = p;
+        l[CHAIN_OUTPUT] = g * dl * dh;
+        ChainModel {
+            transition: f,
+            input: l,
+        }
+    }
+
+    /// One sample: the states after the input `a` held over the period.
+    pub fn step(&self, w: &ChainVector, a: f64) -> ChainVector {
+        self.transition * w + self.input * a
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,5 +286,31 @@ mod tests {
             y = i.update(u);
         }
         approx::assert_relative_eq!(y, u / leak, max_relative = 1e-9);
+    }
+
+    /// The state-space chain is the filters themselves: on an arbitrary input
+    /// (gravity's step plus two tones in and out of the band) its output is the
+    /// band-pass then leaky integrator sample for sample, to rounding. (The
+    /// two forms round differently, e.g. b1 − a1·b0 of the high-pass cancels to
+    /// 1e-16 relative, and the poles at 1 − 1e-3 amplify such errors about 1e6
+    /// times: 1e-9 of the output's scale.)
+    #[test]
+    fn chain_model_is_the_band_pass_and_integrator() {
+        let (band, leak, dt) = ([1.0, 40.0], 0.2, 2e-4);
+        let model = ChainModel::new(band, leak, dt);
+        let mut bp = BandPass::new(band[0], band[1], 1.0 / dt);
+        let mut integrator = LeakyIntegrator::new(leak, dt);
+        let mut w = ChainVector::zeros();
+        let (mut worst, mut scale) = (0.0f64, 0.0f64);
+        for k in 0..20_000 {
+            let t = k as f64 * dt;
+            let a = 9.81 + (2.0 * 6.0 * t).sin() + 0.3 * (700.0 * t).cos();
+            w = model.step(&w, a);
+            let y = integrator.update(bp.update(a));
+            worst = worst.max((w[CHAIN_OUTPUT] - y).abs());
+            scale = scale.max(y.abs());
+        }
+        assert!(scale > 0.1, "{scale}");
+        assert!(worst < 1e-9 * scale, "{worst} of {scale}");
     }
 }
