@@ -4,8 +4,24 @@
 //! tip velocities computed by the nonlinear kinematics at the estimate.
 //!
 //! - Measurements y = [θ1, θ2, θ3, v2y, v2z, v3y, v3z] (eq 8.21): encoders and
-//!   the integrated accelerometers, both sides through the same band-pass and
-//!   leaky integrator ([`super::tip_velocities`]).
+//!   the integrated accelerometers ([`TipVelocitySensing`]).
+//! - The accelerometers' velocities are only what passes their 1-40 Hz
+//!   band-pass, integrated by a leaky integrator ([`super::tip_velocities`]):
+//!   2 + 2 + 1 filter states per channel between the arm and the measurement,
+//!   with phase lead below a few hertz and lag above. A gain designed for
+//!   unfiltered velocities feeds that lag back inside the correction loop: on
+//!   the Figure 8.29 trapezoid it left errors larger than the signals, and
+//!   with a faster gain the loop goes unstable. So the design here carries
+//!   the chain: the model is augmented with the 20 filter states, driven by
+//!   the linearised specific force a_k = C_v (x_k − x_{k−1})/T + G x_k (the
+//!   sensor-axis velocity's rate over the period plus gravity along the
+//!   tilted axes, eq 8.14 at rest), and the Kalman gain corrects the arm's
+//!   states and the model's filter states from the filtered innovation. At
+//!   run time the model side of the chain is driven by the same quantity
+//!   from the nonlinear kinematics at the estimate ([`ChainModel`]). This is
+//!   a deviation from the thesis, whose design (eqs 8.21-8.24) names the
+//!   velocities but not the filters; with [`TipVelocitySensing::Direct`]
+//!   (velocity sensors, or a model's outputs) the design is eq 8.21 as written.
 //! - The gain is the steady-state Kalman gain of the cost of eq 8.22 on the
 //!   zero-order-hold model at the loop's period: `dlqe` with the sampled
 //!   equivalents Q_xx·T and Q_yy/T of the continuous weights, so the design
@@ -23,8 +39,10 @@
 //!   i.e. decaying faster than α, with α twice the LQR's slowest rate by
 //!   default ([`QuasiLinearConfig::min_decay_rate_per_s`]; checked in a test).
 //! - The discrete observer is the current-estimator form of `dlqe`:
-//!   x̂⁻ = Ad x̂ + Bd (u − u0), x̂ = x̂⁻ + M (y − ŷ(x̂⁻)), error poles those of
-//!   A − A M C.
+//!   x̂⁻ = Φ x̂ + Γ (u − u0), x̂ = x̂⁻ + M (y − ŷ(x̂⁻)), error poles those of
+//!   Φ − Φ M C (Φ = Ad, or the augmented model with the chain). The filter
+//!   states carry no process noise of their own (the chain is known exactly);
+//!   the prescribed degree of stability applies to all of them.
 //!
 //! The state is the deviation x = [q̇; q] − [0; q0] from the operating point,
 //! q0 including the static sag there. The estimate reports the vibration: the
@@ -32,7 +50,9 @@
 //! δ − q0_δ − S (θ − θ0), S = ∂sag/∂θ at the operating point (what the model
 //! holds quasi-statically, and what band-passed sensors cannot correct).
 
-use super::tip_velocities::{TipVelocityFilters, sensor_velocities};
+use super::tip_velocities::{
+    CHAIN_OUTPUT, CHAIN_STATES, ChainModel, ChainVector, LeakyIntegrator, sensor_velocities,
+};
 use super::{Observer, StateEstimate};
 use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS, diagonal, lqr_at};
 use crate::control::Measurement;
@@ -48,6 +68,10 @@ use thiserror::Error;
 
 /// Outputs of eq 8.21.
 pub const OUTPUTS: usize = 7;
+/// Filter states of the four accelerometer channels ([`ChainModel`]).
+pub const CHAIN_TOTAL: usize = 4 * CHAIN_STATES;
+/// The arm's states plus the filter states.
+pub const AUGMENTED: usize = STATES + CHAIN_TOTAL;
 /// Q_yy of eq 8.24.
 pub const THESIS_OUTPUT_WEIGHTS: [f64; OUTPUTS] = [0.05, 0.05, 0.05, 0.5, 0.5, 0.5, 0.5];
 /// q of Q_xx = q·I (eq 8.23 is lost; see the module docs).
@@ -69,6 +93,17 @@ pub enum ObserverError {
     BadSetting { what: &'static str, value: f64 },
 }
 
+/// How the tip velocities of eq 8.21 are measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TipVelocitySensing {
+    /// Band-passed accelerometers (`band_hz`, §8.4) integrated by leaky
+    /// integrators with the corner `leak_hz`; the design carries the chain.
+    Accelerometers { band_hz: [f64; 2], leak_hz: f64 },
+    /// The sensor-axis velocities themselves, unfiltered
+    /// ([`QuasiLinearObserver::update_with_tip_velocities`]).
+    Direct,
+}
+
 /// Everything that defines a quasi-linear observer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuasiLinearConfig {
@@ -80,10 +115,8 @@ pub struct QuasiLinearConfig {
     pub process_weight: f64,
     /// diag(Q_yy).
     pub output_weights: [f64; OUTPUTS],
-    /// The accelerometers' band-pass (Hz), mirrored on the predicted velocities.
-    pub band_hz: [f64; 2],
-    /// Corner of the velocity integrators (Hz).
-    pub leak_hz: f64,
+    /// Where the tip velocities come from.
+    pub sensing: TipVelocitySensing,
     /// Every observer pole decays faster than this (1/s); `None` for twice
     /// the slowest closed-loop rate of the §8.3 LQR (eqs 8.8-8.9 weights) at
     /// the operating point, the criterion of §8.9.1.
@@ -99,8 +132,10 @@ impl QuasiLinearConfig {
             operating_point_rad: [0.0, 0.0, std::f64::consts::FRAC_PI_2],
             process_weight: THESIS_PROCESS_WEIGHT,
             output_weights: THESIS_OUTPUT_WEIGHTS,
-            band_hz: [1.0, 40.0],
-            leak_hz: 0.2,
+            sensing: TipVelocitySensing::Accelerometers {
+                band_hz: [1.0, 40.0],
+                leak_hz: 0.2,
+            },
             min_decay_rate_per_s: None,
         }
     }
@@ -111,16 +146,24 @@ impl QuasiLinearConfig {
 pub struct QuasiLinearDesign {
     pub linear: LinearModel,
     pub sample_period_s: f64,
-    /// Zero-order-hold model.
+    /// Zero-order-hold model of the arm (14 states).
     pub ad: Mat,
     pub bd: Mat,
-    /// 7 × 14 output matrix at the operating point (eq 8.21).
+    pub sensing: TipVelocitySensing,
+    /// The accelerometer channels' chain, for [`TipVelocitySensing::Accelerometers`].
+    pub chain: Option<ChainModel>,
+    /// Φ, Γ: the observer's model, Ad and Bd or the arm augmented with the
+    /// chain (states [w; x], w channel by channel: see [`Self::arm_states`]).
+    pub transition: Mat,
+    pub input: Mat,
+    /// 7 × n output matrix at the operating point (eq 8.21; the chain's
+    /// integrals for the accelerometers).
     pub c: Mat,
-    /// M, from the Riccati equation of the shifted model e^{αT}·Ad.
+    /// M, from the Riccati equation of the shifted model e^{αT}·Φ.
     pub estimator: Estimator,
     /// α (1/s).
     pub min_decay_rate_per_s: f64,
-    /// Poles of Ad − Ad M C (z-plane): the observer's error dynamics.
+    /// Poles of Φ − Φ M C (z-plane): the observer's error dynamics.
     pub poles: Vec<Complex>,
     /// ∂[δ2y, δ2z, δ3y, δ3z]/∂θ of the static sag at the operating point (m/rad).
     pub sag_slope: [[f64; 3]; 4],
@@ -132,30 +175,59 @@ impl QuasiLinearDesign {
         for (what, value) in [
             ("observer sample period", ts),
             ("process weight", config.process_weight),
-            ("velocity leak corner", config.leak_hz),
         ] {
             if !(value > 0.0 && value.is_finite()) {
                 return Err(ObserverError::BadSetting { what, value });
             }
         }
+        let chain = match config.sensing {
+            TipVelocitySensing::Direct => None,
+            TipVelocitySensing::Accelerometers { band_hz, leak_hz } => {
+                let nyquist_hz = 0.5 / ts;
+                for (what, value) in [
+                    ("velocity leak corner", leak_hz),
+                    ("band-pass lower corner", band_hz[0]),
+                    ("band-pass width", band_hz[1] - band_hz[0]),
+                    ("band-pass margin below Nyquist", nyquist_hz - band_hz[1]),
+                ] {
+                    if !(value > 0.0 && value.is_finite()) {
+                        return Err(ObserverError::BadSetting { what, value });
+                    }
+                }
+                Some(ChainModel::new(band_hz, leak_hz, ts))
+            }
+        };
         let theta = config.operating_point_rad;
         let point = OperatingPoint::StaticEquilibrium { theta };
         let linear = linearize::linearize(nominal, point, LinearizeOptions::default())?;
         let (ad, bd) = c2d(&linear.a, &linear.b, ts)?;
-        // Angle rows pick θ; velocity rows are e·J at q0, linear in q̇.
-        let mut c = Mat::zeros(OUTPUTS, STATES);
-        for j in 0..3 {
-            c[(j, DOF + j)] = 1.0;
-        }
+        // C_v: sensor-axis velocities e·J at q0, linear in q̇.
+        let mut cv = Mat::zeros(4, STATES);
         for j in 0..DOF {
             let mut unit = [0.0; DOF];
             unit[j] = 1.0;
             let along = sensor_velocities(nominal, &linear.q0, &unit).along_axes_m_s;
             for ch in 0..4 {
-                c[(3 + ch, j)] = along[ch];
+                cv[(ch, j)] = along[ch];
             }
         }
-        let qn = Mat::identity(STATES, STATES) * (config.process_weight * ts);
+        let (transition, input, c) = match &chain {
+            None => {
+                let mut c = Mat::zeros(OUTPUTS, STATES);
+                for j in 0..3 {
+                    c[(j, DOF + j)] = 1.0;
+                }
+                c.view_mut((3, 0), (4, STATES)).copy_from(&cv);
+                (ad.clone(), bd.clone(), c)
+            }
+            Some(chain) => augment(&ad, &bd, &cv, &gravity_along_axes(nominal, &linear.q0), chain, ts),
+        };
+        let n = transition.nrows();
+        let x0 = n - STATES;
+        let mut qn = Mat::zeros(n, n);
+        for i in x0..n {
+            qn[(i, i)] = config.process_weight * ts;
+        }
         let rn = diagonal("output weights", &config.output_weights, OUTPUTS)? / ts;
         let alpha = match config.min_decay_rate_per_s {
             Some(alpha) if alpha >= 0.0 && alpha.is_finite() => alpha,
@@ -167,15 +239,19 @@ impl QuasiLinearDesign {
             }
             None => 2.0 * slowest_decay_rate(&regulated_poles(nominal, theta)?),
         };
-        let shifted = &ad * (alpha * ts).exp();
-        let estimator = dlqe(&shifted, &Mat::identity(STATES, STATES), &c, &qn, &rn)?;
-        let poles = analysis::eigenvalues(&(&ad - &ad * &estimator.gain * &c));
+        let shifted = &transition * (alpha * ts).exp();
+        let estimator = dlqe(&shifted, &Mat::identity(n, n), &c, &qn, &rn)?;
+        let poles = analysis::eigenvalues(&(&transition - &transition * &estimator.gain * &c));
         let sag_slope = sag_slope(nominal, &theta)?;
         Ok(QuasiLinearDesign {
             linear,
             sample_period_s: ts,
             ad,
             bd,
+            sensing: config.sensing,
+            chain,
+            transition,
+            input,
             c,
             estimator,
             min_decay_rate_per_s: alpha,
@@ -184,10 +260,70 @@ impl QuasiLinearDesign {
         })
     }
 
+    /// Where the arm's 14 states start in the design's state (after the filter states).
+    pub fn arm_states(&self) -> usize {
+        self.transition.nrows() - STATES
+    }
+
     /// The observer's error poles as continuous rates, s = ln(z)/T (rad/s).
     pub fn continuous_poles(&self) -> Vec<Complex> {
         self.poles.iter().map(|z| z.ln() / self.sample_period_s).collect()
     }
+}
+
+/// G = ∂(g e·up)/∂q at rest at q0 (4 × 14, on the position states): how
+/// gravity's component along the sensor axes changes as they tilt (eq 8.14;
+/// the velocity terms of the reading are second order at rest).
+fn gravity_along_axes(model: &Model, q0: &[f64; DOF]) -> Mat {
+    let h = 1e-6;
+    let mut g = Mat::zeros(4, STATES);
+    for j in 0..DOF {
+        let at = |s: f64| {
+            let mut q = *q0;
+            q[j] += s;
+            sensor_velocities(model, &q, &[0.0; DOF]).transport_m_s2
+        };
+        let (plus, minus) = (at(h), at(-h));
+        for ch in 0..4 {
+            g[(ch, DOF + j)] = (plus[ch] - minus[ch]) / (2.0 * h);
+        }
+    }
+    g
+}
+
+/// The arm with the accelerometer chains (module docs): with
+/// a_k = C_v (x_k − x_{k−1})/T + G x_k and x_k = Ad x_{k−1} + Bd du,
+/// a_k = H x_{k−1} + E du, H = C_v (Ad − I)/T + G Ad, E = (C_v/T + G) Bd, and
+/// per channel w_k = F w_{k−1} + L a_k. Returns (Φ, Γ, C) on the state
+/// [w; x], filter states first (block upper triangular).
+fn augment(ad: &Mat, bd: &Mat, cv: &Mat, g: &Mat, chain: &ChainModel, ts: f64) -> (Mat, Mat, Mat) {
+    let h = cv * (ad - Mat::identity(STATES, STATES)) / ts + g * ad;
+    let e = (cv / ts + g) * bd;
+    let x0 = CHAIN_TOTAL;
+    let mut phi = Mat::zeros(AUGMENTED, AUGMENTED);
+    let mut gamma = Mat::zeros(AUGMENTED, 3);
+    let mut c = Mat::zeros(OUTPUTS, AUGMENTED);
+    phi.view_mut((x0, x0), (STATES, STATES)).copy_from(ad);
+    gamma.view_mut((x0, 0), (STATES, 3)).copy_from(bd);
+    for j in 0..3 {
+        c[(j, x0 + DOF + j)] = 1.0;
+    }
+    for ch in 0..4 {
+        let base = ch * CHAIN_STATES;
+        for r in 0..CHAIN_STATES {
+            for k in 0..CHAIN_STATES {
+                phi[(base + r, base + k)] = chain.transition[(r, k)];
+            }
+            for k in 0..STATES {
+                phi[(base + r, x0 + k)] = chain.input[r] * h[(ch, k)];
+            }
+            for k in 0..3 {
+                gamma[(base + r, k)] = chain.input[r] * e[(ch, k)];
+            }
+        }
+        c[(3 + ch, base + CHAIN_OUTPUT)] = 1.0;
+    }
+    (phi, gamma, c)
 }
 
 /// Closed-loop poles (continuous) of the §8.3 LQR at the static equilibrium at `theta`.
@@ -239,38 +375,81 @@ pub(crate) enum TipVelocitySource<'a> {
 #[derive(Debug, Clone)]
 pub struct QuasiLinearObserver {
     model: Model,
+    sample_period_s: f64,
     ad: SMatrix<f64, STATES, STATES>,
     bd: SMatrix<f64, STATES, 3>,
-    gain: SMatrix<f64, STATES, OUTPUTS>,
+    /// The accelerometer chains; `None` for direct velocities.
+    chains: Option<Chains>,
+    /// M in the order [x; w]; the rows of the filter states are zero for direct velocities.
+    gain: SMatrix<f64, AUGMENTED, OUTPUTS>,
     q0: [f64; DOF],
     u0: [f64; 3],
     sag_slope: [[f64; 3]; 4],
     x: StateVector,
-    velocities: TipVelocityFilters,
     last_time_s: f64,
+}
+
+/// Both sides of the four accelerometer channels at run time.
+#[derive(Debug, Clone)]
+struct Chains {
+    model: ChainModel,
+    /// The model side's filter states, channel by channel (part of the estimate).
+    w: [ChainVector; 4],
+    /// The integrals of the readings (the measured side).
+    measured: [LeakyIntegrator; 4],
+    /// Sensor-axis velocities at the previous corrected estimate (m/s).
+    previous_along_m_s: [f64; 4],
+}
+
+impl Chains {
+    /// At rest, the filters at zero as the sensors' own start.
+    fn reset(&mut self) {
+        self.w = [ChainVector::zeros(); 4];
+        self.measured.iter_mut().for_each(LeakyIntegrator::reset);
+        self.previous_along_m_s = [0.0; 4];
+    }
 }
 
 impl QuasiLinearObserver {
     /// Designs the observer on the `nominal` model (the controller's).
     pub fn new(config: &QuasiLinearConfig, nominal: &Model) -> Result<Self, ObserverError> {
         Ok(Self::from_design(
-            config,
             &QuasiLinearDesign::new(config, nominal)?,
             nominal,
         ))
     }
 
-    pub fn from_design(config: &QuasiLinearConfig, design: &QuasiLinearDesign, nominal: &Model) -> Self {
+    pub fn from_design(design: &QuasiLinearDesign, nominal: &Model) -> Self {
+        let ts = design.sample_period_s;
+        let chains = match (design.sensing, design.chain) {
+            (TipVelocitySensing::Accelerometers { leak_hz, .. }, Some(model)) => Some(Chains {
+                model,
+                w: [ChainVector::zeros(); 4],
+                measured: [LeakyIntegrator::new(leak_hz, ts); 4],
+                previous_along_m_s: [0.0; 4],
+            }),
+            _ => None,
+        };
+        // Run-time order [x; w].
+        let (gain, x0) = (&design.estimator.gain, design.arm_states());
+        let design_row = |r: usize| if r < STATES { x0 + r } else { r - STATES };
         QuasiLinearObserver {
             model: nominal.clone(),
+            sample_period_s: ts,
             ad: SMatrix::from_fn(|r, c| design.ad[(r, c)]),
             bd: SMatrix::from_fn(|r, c| design.bd[(r, c)]),
-            gain: SMatrix::from_fn(|r, c| design.estimator.gain[(r, c)]),
+            chains,
+            gain: SMatrix::from_fn(|r, c| {
+                if r < STATES || x0 > 0 {
+                    gain[(design_row(r), c)]
+                } else {
+                    0.0
+                }
+            }),
             q0: design.linear.q0,
             u0: design.linear.u0,
             sag_slope: design.sag_slope,
             x: StateVector::zeros(),
-            velocities: TipVelocityFilters::new(config.band_hz, config.leak_hz, config.sample_period_s),
             last_time_s: f64::NEG_INFINITY,
         }
     }
@@ -281,7 +460,9 @@ impl QuasiLinearObserver {
     }
 
     /// One sample with the sensor-axis tip velocities known directly (velocity
-    /// sensors, or a model's outputs) instead of integrated accelerometers.
+    /// sensors, or a model's outputs) instead of integrated accelerometers,
+    /// for a design with [`TipVelocitySensing::Direct`]. (An accelerometer
+    /// design has no use for them: it corrects from the joint angles only.)
     pub fn update_with_tip_velocities(
         &mut self,
         time_s: f64,
@@ -301,7 +482,9 @@ impl QuasiLinearObserver {
     }
 
     /// Predict with the held input, correct with y − ŷ (eq 8.20) and, for the
-    /// sliding observer, `switching` · sign(θ − θ̂) (eq 8.25).
+    /// sliding observer, `switching` · sign(θ − θ̂) (eq 8.25). Readings that
+    /// do not match the design (accelerometer readings for a direct design,
+    /// or the reverse) leave the velocity innovation at zero.
     pub(crate) fn step(
         &mut self,
         time_s: f64,
@@ -318,28 +501,44 @@ impl QuasiLinearObserver {
         }
         let (q, qd) = self.state();
         let model_side = sensor_velocities(&self.model, &q, &qd);
-        let (measured, predicted) = match source {
-            TipVelocitySource::Direct(v) => (*v, model_side.along_axes_m_s),
-            TipVelocitySource::Readings(readings) => {
-                let f = if advanced {
-                    self.velocities.update(readings, &model_side)
-                } else {
-                    self.velocities.current()
-                };
-                (f.measured_m_s, f.predicted_m_s)
+        let velocity_error: [f64; 4] = match (source, self.chains.as_mut()) {
+            (TipVelocitySource::Direct(v), None) => {
+                std::array::from_fn(|c| v[c] - model_side.along_axes_m_s[c])
             }
+            (TipVelocitySource::Readings(readings), Some(ch)) => {
+                if advanced {
+                    for c in 0..4 {
+                        ch.measured[c].update(readings[c]);
+                        // The model's reading over the period: eq 8.14 as the
+                        // rate of e·ṙ plus the transport terms.
+                        let rate =
+                            (model_side.along_axes_m_s[c] - ch.previous_along_m_s[c]) / self.sample_period_s;
+                        ch.w[c] = ch.model.step(&ch.w[c], rate + model_side.transport_m_s2[c]);
+                    }
+                }
+                std::array::from_fn(|c| ch.measured[c].value() - ch.w[c][CHAIN_OUTPUT])
+            }
+            _ => [0.0; 4],
         };
         let angle_error: [f64; 3] = std::array::from_fn(|j| joint_angles_rad[j] - q[j]);
         let innovation = SVector::<f64, OUTPUTS>::from_fn(|i, _| {
             if i < 3 {
                 angle_error[i]
             } else {
-                measured[i - 3] - predicted[i - 3]
+                velocity_error[i - 3]
             }
         });
-        self.x += self.gain * innovation;
+        let correction = self.gain * innovation;
+        self.x += correction.fixed_rows::<STATES>(0);
         if let Some(ks) = switching {
             self.x += ks * SVector::<f64, 3>::from_fn(|j, _| sign(angle_error[j]));
+        }
+        let (q, qd) = self.state();
+        if let Some(ch) = self.chains.as_mut() {
+            for c in 0..4 {
+                ch.w[c] += correction.fixed_rows::<CHAIN_STATES>(STATES + c * CHAIN_STATES);
+            }
+            ch.previous_along_m_s = sensor_velocities(&self.model, &q, &qd).along_axes_m_s;
         }
         self.last_time_s = time_s;
         self.estimate()
@@ -369,7 +568,9 @@ impl QuasiLinearObserver {
         for i in 0..4 {
             self.x[DOF + 3 + i] = (0..3).map(|j| self.sag_slope[i][j] * self.x[DOF + j]).sum();
         }
-        self.velocities.reset(&[0.0; 4]);
+        if let Some(ch) = self.chains.as_mut() {
+            ch.reset();
+        }
         self.last_time_s = time_s;
     }
 }
@@ -529,7 +730,7 @@ pub(crate) mod tests {
         let model = robots::thesis();
         let config = QuasiLinearConfig::thesis(1e-3);
         let design = QuasiLinearDesign::new(&config, &model).unwrap();
-        let mut observer = QuasiLinearObserver::from_design(&config, &design, &model);
+        let mut observer = QuasiLinearObserver::from_design(&design, &model);
         let start = design.linear.q0;
         observer.reset_at(0.0, &[start[0], start[1], start[2]]);
         let (steps, n) = (2000, 1000);
