@@ -95,6 +95,20 @@ impl Biquad {
         y
     }
 
+    /// The recursion as a state-space model with the state of [`Biquad::update`]
+    /// (direct form II transposed): s⁺ = A s + B u, y = C s + D u, returned as
+    /// (A, B, C, D), so that an observer can carry the filter as model states.
+    pub fn state_space(&self) -> ([[f64; 2]; 2], [f64; 2], [f64; 2], f64) {
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        (
+            [[-a1, 1.0], [-a2, 0.0]],
+            [b1 - a1 * b0, b2 - a2 * b0],
+            [1.0, 0.0],
+            b0,
+        )
+    }
+
     /// |H(e^{jωT})| at `frequency_hz`.
     pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
         let w = std::f64::consts::TAU * frequency_hz / sample_rate_hz;
@@ -130,6 +144,11 @@ impl BandPass {
     pub fn settle(&mut self, u: f64) {
         let through_high = self.high.settle(u);
         self.low.settle(through_high);
+    }
+
+    /// The sections in the order the signal passes them: high-pass, low-pass.
+    pub fn sections(&self) -> [&Biquad; 2] {
+        [&self.high, &self.low]
     }
 
     pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
