@@ -100,11 +100,7 @@ fn quasi_triangular(a: &Mat) -> Mat {
             let h = Mat::identity(n, n) - &v * v.transpose() * (2.0 / v.norm_squared());
             &h * &balanced * &h
         };
-        let tolerances = [f64::EPSILON, crate::lyapunov::SCHUR_FALLBACK_TOLERANCE];
-        if let Some(schur) = tolerances
-            .into_iter()
-            .find_map(|tol| candidate.clone().try_schur(tol, max_iterations))
-        {
+        if let Some(schur) = candidate.try_schur(f64::EPSILON, max_iterations) {
             return schur.unpack().1;
         }
     }

@@ -162,9 +162,6 @@ pub(crate) fn symmetrize(m: &mut Mat) {
     }
 }
 
-/// Deflation tolerance of the QR iteration's second attempt (relative).
-pub(crate) const SCHUR_FALLBACK_TOLERANCE: f64 = 64.0 * f64::EPSILON;
-
 /// Real Schur decomposition A = U T Uᵀ with the block structure of T.
 pub(crate) struct RealSchur {
     u: Mat,
@@ -180,15 +177,11 @@ impl RealSchur {
     pub(crate) fn new(a: &Mat) -> Result<Self, LinearError> {
         let n = a.nrows();
         let max_iter = 30 * n + 100;
-        // Deflation at rounding level (ε) can stall on clustered, repeated
-        // eigenvalues (e.g. an observer model with identical filter blocks); a
-        // second pass deflates at 64 ε, still a backward error at rounding level.
-        let schur = [f64::EPSILON, SCHUR_FALLBACK_TOLERANCE]
-            .into_iter()
-            .find_map(|tol| nalgebra::linalg::Schur::try_new(a.clone(), tol, max_iter))
-            .ok_or_else(|| LinearError::IllConditioned {
+        let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, max_iter).ok_or_else(|| {
+            LinearError::IllConditioned {
                 reason: format!("real Schur form: QR iteration did not converge in {max_iter} iterations"),
-            })?;
+            }
+        })?;
         let (u, t) = schur.unpack();
         let mut blocks = Vec::with_capacity(n);
         let mut i = 0;
