@@ -95,15 +95,26 @@ impl Biquad {
         y
     }
 
-    /// The recursion as a state-space model with the state of [`Biquad::update`]
-    /// (direct form II transposed): s⁺ = A s + B u, y = C s + D u, returned as
-    /// (A, B, C, D), so that an observer can carry the filter as model states.
+    /// The section as a state-space model s⁺ = A s + B u, y = C s + D u,
+    /// returned as (A, B, C, D), so that an observer can carry the filter as
+    /// model states. The state is not that of [`Biquad::update`] (direct form
+    /// II transposed, whose companion matrix [[−a1, 1], [−a2, 0]] has nearly
+    /// parallel eigenvectors when the poles are near z = 1: condition ~2/ω,
+    /// 10³ for the 1 Hz high-pass at 5 kHz) but its real modal form,
+    /// A = [[σ, ω], [−ω, σ]] for the poles σ ± jω, a normal matrix: the
+    /// similarity s_df = T s, T = [[1, 0], [a1/2, ω]], with C = [1, 0]
+    /// unchanged. Both Butterworth sections have complex poles at any cutoff
+    /// strictly between 0 and Nyquist: ω² = a2 − a1²/4 = 2k²/(1 + √2k + k²)².
     pub fn state_space(&self) -> ([[f64; 2]; 2], [f64; 2], [f64; 2], f64) {
         let [b0, b1, b2] = self.b;
         let [a1, a2] = self.a;
+        let sigma = -0.5 * a1;
+        let omega = (a2 - sigma * sigma).sqrt();
+        // Direct-form input column, then T⁻¹ = [[1, 0], [−a1/(2ω), 1/ω]].
+        let (d0, d1) = (b1 - a1 * b0, b2 - a2 * b0);
         (
-            [[-a1, 1.0], [-a2, 0.0]],
-            [b1 - a1 * b0, b2 - a2 * b0],
+            [[sigma, omega], [-omega, sigma]],
+            [d0, (sigma * d0 + d1) / omega],
             [1.0, 0.0],
             b0,
         )

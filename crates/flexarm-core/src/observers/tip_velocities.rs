@@ -181,13 +181,18 @@ pub type ChainMatrix = SMatrix<f64, CHAIN_STATES, CHAIN_STATES>;
 pub type ChainVector = SVector<f64, CHAIN_STATES>;
 
 /// One channel's band-pass followed by the leaky integrator, w⁺ = F w + L a,
-/// with w the filters' own states (those of [`BandPass::update`] and
-/// [`LeakyIntegrator::update`]) after the sample and the output (the
-/// velocity, m/s) the integral, `w[CHAIN_OUTPUT]`.
+/// with w the states after the sample: the two sections' in their real modal
+/// coordinates ([`crate::control::filters::Biquad::state_space`], well
+/// conditioned with the poles near z = 1, unlike the direct form that
+/// [`BandPass::update`] runs), then the integral of
+/// [`LeakyIntegrator::update`], the output (the velocity, m/s),
+/// `w[CHAIN_OUTPUT]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainModel {
     pub transition: ChainMatrix,
     pub input: ChainVector,
+    /// (I − F)⁻¹ L: the steady state per unit of a constant input.
+    steady_per_input: ChainVector,
 }
 
 /// Index of the integral (the chain's output) in a [`ChainVector`].
@@ -220,10 +225,22 @@ impl ChainModel {
         }
         f[(CHAIN_OUTPUT, CHAIN_OUTPUT)] = p;
         l[CHAIN_OUTPUT] = g * dl * dh;
+        // Every pole of F is inside the unit circle (the sections' and e^{−εT}),
+        // so I − F is invertible for any valid band and leak.
+        let steady_per_input = (ChainMatrix::identity() - f)
+            .try_inverse()
+            .map_or(ChainVector::zeros(), |inverse| inverse * l);
         ChainModel {
             transition: f,
             input: l,
+            steady_per_input,
         }
+    }
+
+    /// The states after a constant input `a` held forever ([`BandPass::settle`]
+    /// for the filters; the band-pass blocks the constant, so the integral is 0).
+    pub fn settled(&self, a: f64) -> ChainVector {
+        self.steady_per_input * a
     }
 
     /// One sample: the states after the input `a` held over the period.
@@ -312,5 +329,32 @@ mod tests {
         }
         assert!(scale > 0.1, "{scale}");
         assert!(worst < 1e-9 * scale, "{worst} of {scale}");
+    }
+
+    /// The settled chain is the settled band-pass and integrator: on the same
+    /// constant input (gravity along an axis) it stays where it is, and its
+    /// output, like that of [`BandPass::settle`]'s filters, stays at zero (the
+    /// high-pass blocks the constant) — to rounding, i.e. 10⁻⁹ of the start-up
+    /// transient (0.62 m/s) that the same step gives the chain started at zero.
+    #[test]
+    fn settled_chain_is_a_fixed_point_with_zero_output() {
+        let (band, leak, dt, a) = ([1.0, 40.0], 0.2, 2e-4, 9.81);
+        let model = ChainModel::new(band, leak, dt);
+        let mut bp = BandPass::new(band[0], band[1], 1.0 / dt);
+        bp.settle(a);
+        let mut integrator = LeakyIntegrator::new(leak, dt);
+        let (mut settled, mut cold) = (model.settled(a), ChainVector::zeros());
+        let (mut transient, mut worst) = (0.0f64, 0.0f64);
+        for _ in 0..20_000 {
+            settled = model.step(&settled, a);
+            cold = model.step(&cold, a);
+            let y = integrator.update(bp.update(a));
+            transient = transient.max(cold[CHAIN_OUTPUT].abs());
+            worst = worst.max(settled[CHAIN_OUTPUT].abs()).max(y.abs());
+        }
+        assert!(transient > 0.5, "{transient}");
+        assert!(worst < 1e-9 * transient, "{worst} of {transient}");
+        let drift = (settled - model.settled(a)).norm();
+        assert!(drift < 1e-9 * model.settled(a).norm(), "{drift}");
     }
 }
