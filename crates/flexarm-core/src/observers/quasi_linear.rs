@@ -35,14 +35,48 @@
 //!   closed-loop pole of the §8.3 LQR at the same point is 3.27 rad/s. So the
 //!   design takes Q_xx = 10·I ([`THESIS_PROCESS_WEIGHT`]) with a prescribed
 //!   degree of stability (Anderson & Moore): the Riccati equation is solved
-//!   for e^{αT}·Ad, which puts every pole of A − A M C inside |z| < e^{−αT},
-//!   i.e. decaying faster than α, with α twice the LQR's slowest rate by
-//!   default ([`QuasiLinearConfig::min_decay_rate_per_s`]; checked in a test).
+//!   for e^{αT}·Φ, which puts every pole of Φ − Φ M C inside |z| < e^{−αT},
+//!   i.e. decaying faster than α ([`QuasiLinearConfig::min_decay_rate_per_s`];
+//!   checked in a test).
+//! - α = 40 rad/s by default ([`DEFAULT_MIN_DECAY_RATE_PER_S`]), not the
+//!   3.27 rad/s of "twice as fast" read as twice the LQR's slowest rate
+//!   (still available as `None`; the default is 12 times faster than that,
+//!   so it meets the criterion). On the Figure 8.29 run (`flexarm observe
+//!   --observer quasi-linear`, high-gain PD, 5 kHz) the slow reading leaves
+//!   joint-velocity RMS errors of 0.095/0.154/0.305 rad/s against signals
+//!   of 0.36 rad/s — the "poor" joint velocities the thesis itself reports —
+//!   because the model's errors (joint friction, gravity away from the
+//!   operating point) are corrected only at α. With α = 10, 20, 40 rad/s
+//!   they are 0.045/0.061/0.143, 0.027/0.034/0.080 and 0.014/0.018/0.036,
+//!   with the vibration-rate errors falling too (δ̇3y 157 → 16 mm/s); at
+//!   60 rad/s the δ̇3z estimate starts to ring (37 mm/s against 11 at 40),
+//!   and with Q_xx = 1000·I the observer diverges there. 40 rad/s keeps a
+//!   factor 1.5 to that edge.
+//! - The chain's filters are carried in real modal coordinates
+//!   ([`crate::control::filters::Biquad::state_space`]): in the direct form's
+//!   companion coordinates the 1 Hz high-pass's two eigenvectors are nearly
+//!   parallel (condition ≈ 2·10³ at 5 kHz), and at 5 kHz the 34-state
+//!   Riccati equation lost its residual (10⁻⁸ to 10⁻⁶ against the 10⁻⁹
+//!   accepted) or its Newton–Hewer fallback did not converge at α = 40 rad/s,
+//!   at Q_xx = 10³·I with α = 20 rad/s, and at Q_xx = 10⁵·I for any α. In
+//!   modal coordinates it solves at every setting tried (Q_xx = 10·I to
+//!   10⁵·I, α = 3.27 to 40 rad/s, 1 and 5 kHz; a test covers the hardest).
+//!   A design that weights the velocity channels out (Q_yy → ∞ there) still
+//!   fails, with a typed error: the filters' modes, unstable in the shifted
+//!   model, are then all but undetectable. Use [`TipVelocitySensing::Direct`]
+//!   with no velocities for an angles-only observer.
 //! - The discrete observer is the current-estimator form of `dlqe`:
 //!   x̂⁻ = Φ x̂ + Γ (u − u0), x̂ = x̂⁻ + M (y − ŷ(x̂⁻)), error poles those of
 //!   Φ − Φ M C (Φ = Ad, or the augmented model with the chain). The filter
-//!   states carry no process noise of their own (the chain is known exactly);
-//!   the prescribed degree of stability applies to all of them.
+//!   states carry no process noise of their own (the chain is known exactly;
+//!   the arm's noise reaches them through the specific force), and the
+//!   prescribed degree of stability applies to them too: the model's chain
+//!   is corrected, so an error in it dies out faster than α instead of at
+//!   the filters' own 0.2 Hz and 1 Hz. (Left uncorrected, with only the
+//!   arm's states corrected, the same gain makes the observer diverge.)
+//! - At a reset the model's chain is put in the steady state of the reading
+//!   at rest there (gravity along the axes), as the sensors have been on long
+//!   before the run (`sim::run` settles them likewise): no start-up transient.
 //!
 //! The state is the deviation x = [q̇; q] − [0; q0] from the operating point,
 //! q0 including the static sag there. The estimate reports the vibration: the
@@ -62,7 +96,7 @@ use crate::linearize::{self, LinearModel, LinearizeError, LinearizeOptions, Oper
 use crate::model::Model;
 use flexarm_linear::design::{Estimator, dlqe};
 use flexarm_linear::discretize::c2d;
-use flexarm_linear::{Complex, LinearError, Mat, analysis};
+use flexarm_linear::{Complex, LinearError, Mat};
 use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
@@ -76,6 +110,8 @@ pub const AUGMENTED: usize = STATES + CHAIN_TOTAL;
 pub const THESIS_OUTPUT_WEIGHTS: [f64; OUTPUTS] = [0.05, 0.05, 0.05, 0.5, 0.5, 0.5, 0.5];
 /// q of Q_xx = q·I (eq 8.23 is lost; see the module docs).
 pub const THESIS_PROCESS_WEIGHT: f64 = 10.0;
+/// α of the default design (1/s): every observer pole decays faster (module docs).
+pub const DEFAULT_MIN_DECAY_RATE_PER_S: f64 = 40.0;
 
 pub type StateVector = SVector<f64, STATES>;
 /// The switching gain of the sliding observer, 14 × 3.
@@ -119,13 +155,14 @@ pub struct QuasiLinearConfig {
     pub sensing: TipVelocitySensing,
     /// Every observer pole decays faster than this (1/s); `None` for twice
     /// the slowest closed-loop rate of the §8.3 LQR (eqs 8.8-8.9 weights) at
-    /// the operating point, the criterion of §8.9.1.
+    /// the operating point, the literal reading of §8.9.1's criterion.
     pub min_decay_rate_per_s: Option<f64>,
 }
 
 impl QuasiLinearConfig {
     /// §8.9.1 at the given loop period: θ2 = 0, θ3 = 90°, eq 8.24 weights,
-    /// the 1-40 Hz band, integrators leaking below 0.2 Hz.
+    /// the 1-40 Hz band, integrators leaking below 0.2 Hz, and the poles
+    /// faster than [`DEFAULT_MIN_DECAY_RATE_PER_S`] (module docs).
     pub fn thesis(sample_period_s: f64) -> Self {
         QuasiLinearConfig {
             sample_period_s,
@@ -136,7 +173,7 @@ impl QuasiLinearConfig {
                 band_hz: [1.0, 40.0],
                 leak_hz: 0.2,
             },
-            min_decay_rate_per_s: None,
+            min_decay_rate_per_s: Some(DEFAULT_MIN_DECAY_RATE_PER_S),
         }
     }
 }
@@ -241,7 +278,10 @@ impl QuasiLinearDesign {
         };
         let shifted = &transition * (alpha * ts).exp();
         let estimator = dlqe(&shifted, &Mat::identity(n, n), &c, &qn, &rn)?;
-        let poles = analysis::eigenvalues(&(&transition - &transition * &estimator.gain * &c));
+        // The Riccati solver's closed-loop poles are those of the shifted
+        // model, e^{αT}(Φ − Φ M C).
+        let unshift = (-alpha * ts).exp();
+        let poles = estimator.poles.iter().map(|z| z * unshift).collect();
         let sag_slope = sag_slope(nominal, &theta)?;
         Ok(QuasiLinearDesign {
             linear,
@@ -402,9 +442,10 @@ struct Chains {
 }
 
 impl Chains {
-    /// At rest, the filters at zero as the sensors' own start.
-    fn reset(&mut self) {
-        self.w = [ChainVector::zeros(); 4];
+    /// At rest under the specific force `rest_m_s2`: the model's filters in its
+    /// steady state, the integrals at zero (what settled band-passes put out).
+    fn reset(&mut self, rest_m_s2: &[f64; 4]) {
+        self.w = rest_m_s2.map(|a| self.model.settled(a));
         self.measured.iter_mut().for_each(LeakyIntegrator::reset);
         self.previous_along_m_s = [0.0; 4];
     }
@@ -568,8 +609,9 @@ impl QuasiLinearObserver {
         for i in 0..4 {
             self.x[DOF + 3 + i] = (0..3).map(|j| self.sag_slope[i][j] * self.x[DOF + j]).sum();
         }
+        let (q, _) = self.state();
         if let Some(ch) = self.chains.as_mut() {
-            ch.reset();
+            ch.reset(&sensor_velocities(&self.model, &q, &[0.0; DOF]).transport_m_s2);
         }
         self.last_time_s = time_s;
     }
@@ -608,192 +650,4 @@ impl Observer for QuasiLinearObserver {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
-    use super::*;
-    use crate::robots;
-    use nalgebra::DVector;
-
-    /// The zero-order-hold linear model as the plant, x⁺ = Ad x + Bd (u − u0),
-    /// its joint angles and the sensor-axis tip velocities its state implies,
-    /// and the state it would report as a [`StateEstimate`].
-    pub(crate) struct LinearPlant<'a> {
-        pub model: &'a Model,
-        pub design: &'a QuasiLinearDesign,
-        pub x: DVector<f64>,
-    }
-
-    impl LinearPlant<'_> {
-        pub fn q(&self) -> ([f64; DOF], [f64; DOF]) {
-            let q0 = self.design.linear.q0;
-            (
-                std::array::from_fn(|i| q0[i] + self.x[DOF + i]),
-                std::array::from_fn(|i| self.x[i]),
-            )
-        }
-
-        pub fn advance(&mut self, du: &[f64; 3]) {
-            self.x = &self.design.ad * &self.x + &self.design.bd * DVector::from_column_slice(du);
-        }
-
-        pub fn tip_velocities(&self) -> [f64; 4] {
-            let (q, qd) = self.q();
-            sensor_velocities(self.model, &q, &qd).along_axes_m_s
-        }
-
-        /// The estimate's coordinates of a deviation x: angles, joint
-        /// velocities, deflections and rates beyond the linear sag.
-        pub fn as_estimate(&self, x: &DVector<f64>) -> [f64; 14] {
-            let s = &self.design.sag_slope;
-            let beyond = |i: usize, o: usize| x[o + 3 + i] - (0..3).map(|j| s[i][j] * x[o + j]).sum::<f64>();
-            std::array::from_fn(|k| match k {
-                0..3 => self.design.linear.q0[k] + x[DOF + k],
-                3..6 => x[k - 3],
-                6..10 => beyond(k - 6, DOF),
-                _ => beyond(k - 10, 0),
-            })
-        }
-    }
-
-    pub(crate) fn estimate_vector(e: &StateEstimate) -> [f64; 14] {
-        let mut v = [0.0; 14];
-        v[..3].copy_from_slice(&e.joint_angles_rad);
-        v[3..6].copy_from_slice(&e.joint_velocities_rad_s);
-        v[6..10].copy_from_slice(&e.vibration_m);
-        v[10..].copy_from_slice(&e.vibration_rates_m_s);
-        v
-    }
-
-    /// The plant's start: off the operating point in the joints and vibrating.
-    pub(crate) fn wrong_start() -> DVector<f64> {
-        let mut x = DVector::zeros(STATES);
-        x[DOF] = 1e-3;
-        x[DOF + 1] = -1e-3;
-        x[DOF + 2] = 2e-3;
-        x[DOF + 4] = -1e-4;
-        x[DOF + 5] = 2e-4;
-        x[5] = 2e-3;
-        x
-    }
-
-    /// A known input wobble about u0 (V).
-    pub(crate) fn input(k: usize) -> [f64; 3] {
-        let t = k as f64 * 1e-3;
-        [
-            0.03 * (3.0 * t).sin(),
-            0.02 * (5.0 * t).cos(),
-            -0.025 * (4.0 * t).sin(),
-        ]
-    }
-
-    /// Runs `step` (time, angles, tip velocities, applied volts) against the
-    /// linear plant for `steps` samples after a reset at the operating point;
-    /// returns the norms of the estimate error at every sample and the plant.
-    pub(crate) fn track<'a>(
-        model: &'a Model,
-        design: &'a QuasiLinearDesign,
-        steps: usize,
-        mut step: impl FnMut(f64, &[f64; 3], &[f64; 4], &[f64; 3]) -> StateEstimate,
-    ) -> Vec<f64> {
-        let mut plant = LinearPlant {
-            model,
-            design,
-            x: wrong_start(),
-        };
-        let u0 = design.linear.u0;
-        let mut errors = Vec::with_capacity(steps);
-        for k in 1..=steps {
-            let du = input(k - 1);
-            plant.advance(&du);
-            let (q, _) = plant.q();
-            let volts = std::array::from_fn(|j| u0[j] + du[j]);
-            let estimate = step(
-                k as f64 * 1e-3,
-                &[q[0], q[1], q[2]],
-                &plant.tip_velocities(),
-                &volts,
-            );
-            let (truth, est) = (plant.as_estimate(&plant.x), estimate_vector(&estimate));
-            errors.push((0..14).map(|i| (truth[i] - est[i]).powi(2)).sum::<f64>().sqrt());
-        }
-        errors
-    }
-
-    /// On the linear plant with exact tip velocities, the error follows the
-    /// observer's error dynamics e⁺ = (I − M C) Ad e (its poles those of
-    /// A − A M C): after N = 1000 samples (1 s) it matches that prediction
-    /// within 5 % and is below κ·ρᴺ of its start, ρ the largest pole modulus
-    /// and κ the transient growth of the prediction's norm. By 2 s it is down
-    /// more than 1000 times. (The plant's tip velocities are nonlinear in its
-    /// state, so the comparison holds to the second-order terms: small motions.)
-    #[test]
-    fn error_decays_at_the_observer_poles_on_the_linear_plant() {
-        let model = robots::thesis();
-        let config = QuasiLinearConfig::thesis(1e-3);
-        let design = QuasiLinearDesign::new(&config, &model).unwrap();
-        let mut observer = QuasiLinearObserver::from_design(&design, &model);
-        let start = design.linear.q0;
-        observer.reset_at(0.0, &[start[0], start[1], start[2]]);
-        let (steps, n) = (2000, 1000);
-        let errors = track(&model, &design, steps, |t, angles, v, u| {
-            observer.update_with_tip_velocities(t, angles, v, u)
-        });
-        // The linear prediction of the error, from the reset's error.
-        let plant = LinearPlant {
-            model: &model,
-            design: &design,
-            x: wrong_start(),
-        };
-        let e_matrix = (Mat::identity(STATES, STATES) - &design.estimator.gain * &design.c) * &design.ad;
-        // The reset at the operating point's angles estimates x = 0.
-        let mut e = plant.x.clone();
-        let zero = plant.as_estimate(&DVector::zeros(STATES));
-        let norm = |e: &DVector<f64>| {
-            let v = plant.as_estimate(e);
-            (0..14).map(|i| (v[i] - zero[i]).powi(2)).sum::<f64>().sqrt()
-        };
-        let initial = norm(&e);
-        let mut growth: f64 = 1.0;
-        for _ in 0..n {
-            e = &e_matrix * e;
-            growth = growth.max(norm(&e) / initial);
-        }
-        let rho = design.poles.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let (predicted, at_n) = (norm(&e), errors[n - 1]);
-        approx::assert_relative_eq!(at_n, predicted, max_relative = 0.05);
-        assert!(
-            at_n < growth * rho.powi(n as i32) * initial,
-            "{at_n} of {initial}"
-        );
-        assert!(
-            errors[steps - 1] < 1e-3 * initial,
-            "{} of {initial}",
-            errors[steps - 1]
-        );
-    }
-
-    /// §8.9.1: "twice as fast as the linearised system under regulator
-    /// control": the slowest observer pole decays more than twice as fast as
-    /// the slowest pole of the §8.3 LQR (eqs 8.8-8.9 weights) at θ2 = 0, θ3 = 90°;
-    /// and without the prescribed degree of stability even 1000 times the
-    /// weight does not get there (the zero of the module docs).
-    #[test]
-    fn observer_is_twice_as_fast_as_the_regulated_arm() {
-        let model = robots::thesis();
-        let config = QuasiLinearConfig::thesis(1e-3);
-        let design = QuasiLinearDesign::new(&config, &model).unwrap();
-        let regulator = slowest_decay_rate(&regulated_poles(&model, config.operating_point_rad).unwrap());
-        let observer = slowest_decay_rate(&design.continuous_poles());
-        assert!(observer > 2.0 * regulator, "{observer} vs {regulator}");
-        let unshifted = QuasiLinearConfig {
-            process_weight: 1000.0 * THESIS_PROCESS_WEIGHT,
-            min_decay_rate_per_s: Some(0.0),
-            ..config
-        };
-        let unshifted = QuasiLinearDesign::new(&unshifted, &model).unwrap();
-        let rate = slowest_decay_rate(&unshifted.continuous_poles());
-        assert!(
-            rate < 2.0 * regulator && rate > regulator,
-            "{rate} vs {regulator}"
-        );
-    }
-}
+pub(crate) mod tests;

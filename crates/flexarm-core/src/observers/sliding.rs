@@ -85,7 +85,7 @@ impl Observer for SlidingObserver {
 mod tests {
     use super::*;
     use crate::observers::quasi_linear::QuasiLinearDesign;
-    use crate::observers::quasi_linear::tests::track;
+    use crate::observers::quasi_linear::tests::{direct, track};
     use crate::robots;
 
     /// With K_s = 0 the sliding observer is the quasi-linear one, bit for bit,
@@ -124,7 +124,7 @@ mod tests {
         use crate::linearize::STATES;
         use flexarm_linear::Mat;
         let model = robots::thesis();
-        let config = QuasiLinearConfig::thesis(1e-3);
+        let config = direct(1e-3);
         let design = QuasiLinearDesign::new(&config, &model).unwrap();
         let mut sliding = SlidingObserver::new(&config, THESIS_SWITCHING_GAIN, &model).unwrap();
         let q0 = design.linear.q0;
@@ -133,8 +133,9 @@ mod tests {
             ..Default::default()
         });
         let steps = 2000;
-        let errors = track(&model, &design, steps, |t, angles, v, u| {
-            sliding.update_with_tip_velocities(t, angles, v, u)
+        let errors = track(&model, &design, 1.0, steps, |s, u| {
+            let m = &s.measurement;
+            sliding.update_with_tip_velocities(m.time_s, &m.joint_angles_rad, &s.tip_velocities_m_s, u)
         });
         // T: estimate coordinates of a deviation (linear part).
         let s = &design.sag_slope;
