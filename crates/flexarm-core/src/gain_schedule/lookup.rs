@@ -14,8 +14,10 @@ use crate::linearize::STATES;
 const PADDED: usize = 16;
 const LANES: usize = 4;
 
-/// A gain K (u = −K x, volts) by rows, each padded with zeros to 16 entries.
+/// A gain K (u = −K x, volts) by rows, each padded with zeros to 16 entries;
+/// cache-line aligned, so that no four-wide load straddles two lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(64))]
 pub struct PackedGain {
     rows: [[f64; PADDED]; 3],
 }

@@ -75,8 +75,10 @@ pub struct DeflectionMapTable {
 }
 
 /// One table interval: W at its start and W's change over it, by columns
-/// (`[c][i]` = W[(i, c)]), so that W(θ3) a runs four-wide.
+/// (`[c][i]` = W[(i, c)]), so that W(θ3) a runs four-wide; cache-line
+/// aligned, so that no four-wide load straddles two lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(64))]
 struct MapCell {
     start: [[f64; 4]; 4],
     change: [[f64; 4]; 4],
