@@ -1,11 +1,15 @@
 //! The schedule laid out for the real-time loop (§8.7-8.8: a gain lookup
 //! every 1 ms sample on the arm's DSP).
 //!
-//! Gains are stored by rows padded to 16 entries, so that blending the four
-//! corners of a cell and the product u = −K x run on whole SIMD registers
-//! (four-wide inside [`crate::simd::widest`]); the grids' reciprocal steps
-//! are precomputed so that locating an angle costs a multiply, a clamp and
-//! one float-to-integer conversion.
+//! Gains are stored as flat runs of numbers whose blend over a cell's four
+//! corners, and whose product u = −K x, run on whole SIMD registers
+//! (four-wide inside [`crate::simd::widest`]): rows padded to 16 entries in
+//! general, and only the 22 structurally non-zero entries when the arm's
+//! in-plane and out-of-plane motions decouple (§8.3), as they do at every
+//! static equilibrium of an arm symmetric about its vertical plane (the
+//! thesis arm: the cross entries of all 672 thesis gains are exactly zero).
+//! The grids' reciprocal steps are precomputed so that locating an angle
+//! costs a multiply, a clamp and one float-to-integer conversion.
 
 use super::{AngleGrid, Gain, GainSchedule};
 use crate::linearize::STATES;
@@ -14,50 +18,123 @@ use crate::linearize::STATES;
 const PADDED: usize = 16;
 const LANES: usize = 4;
 
+/// The states of the motion out of the arm's vertical plane (base angle,
+/// δ2z, δ3z and their rates) and in it, in [`crate::linearize::STATE_NAMES`] order.
+const OUT_OF_PLANE: [usize; 6] = [0, 4, 6, 7, 11, 13];
+const IN_PLANE: [usize; 8] = [1, 2, 3, 5, 8, 9, 10, 12];
+/// Cross entries up to this fraction of the gain's largest count as zero.
+const DECOUPLED_TOLERANCE: f64 = 1e-12;
+
+/// a·b over runs whose length is a multiple of four, accumulated in four
+/// lanes (four chains, then the lanes' sum): a fixed summation order the
+/// compiler keeps in registers.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut lanes = [0.0; LANES];
+    for (a, b) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
+        for lane in 0..LANES {
+            lanes[lane] += a[lane] * b[lane];
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+}
+
 /// A gain K (u = −K x, volts) by rows, each padded with zeros to 16 entries;
 /// cache-line aligned, so that no four-wide load straddles two lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(align(64))]
 pub struct PackedGain {
-    rows: [[f64; PADDED]; 3],
+    numbers: [f64; 3 * PADDED],
 }
 
 impl From<&Gain> for PackedGain {
     fn from(gain: &Gain) -> Self {
         PackedGain {
-            rows: std::array::from_fn(|r| std::array::from_fn(|c| if c < STATES { gain[r][c] } else { 0.0 })),
+            numbers: std::array::from_fn(|i| {
+                let (row, column) = (i / PADDED, i % PADDED);
+                if column < STATES { gain[row][column] } else { 0.0 }
+            }),
         }
     }
 }
 
 impl PackedGain {
     /// u = −K x (volts), x in the order of [`crate::linearize::STATE_NAMES`].
-    /// Each row's products accumulate in four lanes (four chains of four,
-    /// then the lanes' sum): a fixed summation order the compiler keeps in
-    /// registers, instead of one dependent chain of fourteen.
     #[inline(always)]
     pub fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
-        let padded = Self::padded(x);
+        let mut padded = [0.0; PADDED];
+        padded[..STATES].copy_from_slice(x);
         let mut u = [0.0; 3];
-        for (u, row) in u.iter_mut().zip(&self.rows) {
-            let mut lanes = [0.0; LANES];
-            for (k, x) in row.chunks_exact(LANES).zip(padded.chunks_exact(LANES)) {
-                for lane in 0..LANES {
-                    lanes[lane] += k[lane] * x[lane];
-                }
-            }
-            *u = -((lanes[0] + lanes[1]) + (lanes[2] + lanes[3]));
+        for (u, row) in u.iter_mut().zip(self.numbers.chunks_exact(PADDED)) {
+            *u = -dot(row, &padded);
         }
         u
     }
+}
 
-    /// x with two zeros appended, the length of a padded row.
-    #[inline(always)]
-    fn padded(x: &[f64; STATES]) -> [f64; PADDED] {
-        let mut padded = [0.0; PADDED];
-        padded[..STATES].copy_from_slice(x);
-        padded
+/// A decoupled gain's non-zero entries: the base row on the out-of-plane
+/// states (six, padded to eight), then the shoulder and elbow rows on the
+/// in-plane ones (eight each).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(64))]
+struct SplitGain {
+    numbers: [f64; 24],
+}
+
+impl SplitGain {
+    /// The split form of `gain`, if its cross entries vanish.
+    fn new(gain: &Gain) -> Option<Self> {
+        let largest = gain.iter().flatten().fold(0.0_f64, |m, k| m.max(k.abs()));
+        let small = |k: f64| k.abs() <= DECOUPLED_TOLERANCE * largest;
+        let decoupled = IN_PLANE.iter().all(|&c| small(gain[0][c]))
+            && OUT_OF_PLANE
+                .iter()
+                .all(|&c| small(gain[1][c]) && small(gain[2][c]));
+        decoupled.then(|| {
+            let mut numbers = [0.0; 24];
+            for (i, &c) in OUT_OF_PLANE.iter().enumerate() {
+                numbers[i] = gain[0][c];
+            }
+            for (i, &c) in IN_PLANE.iter().enumerate() {
+                numbers[8 + i] = gain[1][c];
+                numbers[16 + i] = gain[2][c];
+            }
+            SplitGain { numbers }
+        })
     }
+
+    #[inline(always)]
+    fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
+        let mut out_of_plane = [0.0; 8];
+        for (i, &c) in OUT_OF_PLANE.iter().enumerate() {
+            out_of_plane[i] = x[c];
+        }
+        let in_plane = IN_PLANE.map(|c| x[c]);
+        let k = &self.numbers;
+        [
+            -dot(&k[..8], &out_of_plane),
+            -dot(&k[8..16], &in_plane),
+            -dot(&k[16..], &in_plane),
+        ]
+    }
+}
+
+/// The schedule's gains in the layout the loop reads.
+#[derive(Debug, Clone, PartialEq)]
+enum Gains {
+    Dense(Vec<PackedGain>),
+    Split(Vec<SplitGain>),
+}
+
+/// Σ w_i k_i over a cell's four corners, as one flat loop: the form the
+/// vectoriser turns into whole-register (four-wide) operations.
+#[inline(always)]
+fn blend<const N: usize>([k00, k01, k10, k11]: [&[f64; N]; 4], [w00, w01, w10, w11]: [f64; 4]) -> [f64; N] {
+    let mut blended = [0.0; N];
+    for (i, k) in blended.iter_mut().enumerate() {
+        *k = w00 * k00[i] + w01 * k01[i] + w10 * k10[i] + w11 * k11[i];
+    }
+    blended
 }
 
 /// An [`AngleGrid`] prepared for locating angles in it.
@@ -104,17 +181,21 @@ pub struct ScheduleLookup {
     elbow: CellLocator,
     elbow_points: usize,
     /// Row-major like [`GainSchedule::gains`]: shoulder outer, elbow inner.
-    gains: Vec<PackedGain>,
+    gains: Gains,
 }
 
 impl From<&GainSchedule> for ScheduleLookup {
     fn from(schedule: &GainSchedule) -> Self {
+        let split: Option<Vec<SplitGain>> = schedule.gains.iter().map(SplitGain::new).collect();
         ScheduleLookup {
             sample_time_s: schedule.sample_time_s,
             shoulder: CellLocator::new(&schedule.shoulder),
             elbow: CellLocator::new(&schedule.elbow),
             elbow_points: schedule.elbow.points,
-            gains: schedule.gains.iter().map(PackedGain::from).collect(),
+            gains: match split {
+                Some(split) => Gains::Split(split),
+                None => Gains::Dense(schedule.gains.iter().map(PackedGain::from).collect()),
+            },
         }
     }
 }
@@ -125,6 +206,12 @@ impl ScheduleLookup {
         self.sample_time_s
     }
 
+    /// Whether every gain decouples the in-plane and out-of-plane motions
+    /// (and the lookup reads only their non-zero entries).
+    pub fn is_decoupled(&self) -> bool {
+        matches!(self.gains, Gains::Split(_))
+    }
+
     /// u = −K(shoulder, elbow) x (volts; angles in rad, x in the order of
     /// [`crate::linearize::STATE_NAMES`]), K blended from the cell's four
     /// corners.
@@ -132,18 +219,18 @@ impl ScheduleLookup {
     pub fn feedback(&self, shoulder_rad: f64, elbow_rad: f64, x: &[f64; STATES]) -> [f64; 3] {
         let (s0, s1, fs) = self.shoulder.locate(shoulder_rad);
         let (e0, e1, fe) = self.elbow.locate(elbow_rad);
-        let at = |s: usize, e: usize| self.gains[s * self.elbow_points + e].rows.as_flattened();
-        let [k00, k01, k10, k11] = [at(s0, e0), at(s0, e1), at(s1, e0), at(s1, e1)];
-        let [w00, w01, w10, w11] = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
-        // The blend as one flat loop over all 48 numbers: the form the
-        // vectoriser turns into whole-register (four-wide) operations.
-        let mut blended = PackedGain {
-            rows: [[0.0; PADDED]; 3],
-        };
-        for (i, k) in blended.rows.as_flattened_mut().iter_mut().enumerate() {
-            *k = w00 * k00[i] + w01 * k01[i] + w10 * k10[i] + w11 * k11[i];
+        let corners = [(s0, e0), (s0, e1), (s1, e0), (s1, e1)].map(|(s, e)| s * self.elbow_points + e);
+        let weights = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
+        match &self.gains {
+            Gains::Split(gains) => SplitGain {
+                numbers: blend(corners.map(|i| &gains[i].numbers), weights),
+            }
+            .feedback(x),
+            Gains::Dense(gains) => PackedGain {
+                numbers: blend(corners.map(|i| &gains[i].numbers), weights),
+            }
+            .feedback(x),
         }
-        blended.feedback(x)
     }
 }
 
@@ -213,13 +300,10 @@ mod tests {
     }
 
     /// Inside a cell the gain is the bilinear blend of its corners; outside
-    /// the grid it is the edge value.
-    #[test]
-    fn lookup_interpolates_bilinearly_and_clamps() {
-        let model = robots::thesis();
-        let design = small(&model);
-        let schedule = GainSchedule::build(&model, &design).unwrap();
-        let lookup = ScheduleLookup::from(&schedule);
+    /// the grid it is the edge value; blending and applying at once equals
+    /// applying the blended gain.
+    fn assert_bilinear(schedule: &GainSchedule, design: &ScheduleDesign) {
+        let lookup = ScheduleLookup::from(schedule);
         let corner = |s: usize, e: usize| schedule.gains[s * design.elbow.points + e];
         let (fs, fe) = (0.25, 0.6);
         let blended = gain_at(
@@ -253,6 +337,32 @@ mod tests {
         }
     }
 
+    /// The thesis arm is symmetric about its vertical plane, so every gain
+    /// decouples (the split layout); the blend is bilinear.
+    #[test]
+    fn thesis_schedule_decouples_and_interpolates_bilinearly() {
+        let model = robots::thesis();
+        let design = small(&model);
+        let schedule = GainSchedule::build(&model, &design).unwrap();
+        assert!(ScheduleLookup::from(&schedule).is_decoupled());
+        assert_bilinear(&schedule, &design);
+    }
+
+    /// A schedule with cross couplings (here added by hand) takes the dense
+    /// layout, with the same interpolation.
+    #[test]
+    fn coupled_schedule_interpolates_bilinearly() {
+        let model = robots::thesis();
+        let design = small(&model);
+        let mut schedule = GainSchedule::build(&model, &design).unwrap();
+        for (i, gain) in schedule.gains.iter_mut().enumerate() {
+            gain[0][IN_PLANE[i % 8]] = 0.1 * (i as f64 + 1.0);
+            gain[2][OUT_OF_PLANE[i % 6]] = -0.2;
+        }
+        assert!(!ScheduleLookup::from(&schedule).is_decoupled());
+        assert_bilinear(&schedule, &design);
+    }
+
     /// A one-point grid in either angle is a constant in that angle.
     #[test]
     fn one_point_grid_is_constant() {
@@ -267,7 +377,7 @@ mod tests {
         }
     }
 
-    /// The column form's product is the matrix-vector product −K x.
+    /// Both layouts' products are the matrix-vector product −K x.
     #[test]
     fn feedback_is_minus_k_x() {
         let gain: Gain =
@@ -276,6 +386,22 @@ mod tests {
         let k = nalgebra::SMatrix::<f64, 3, STATES>::from_fn(|r, c| gain[r][c]);
         let expected = -(k * nalgebra::SVector::<f64, STATES>::from_column_slice(&x));
         let u = PackedGain::from(&gain).feedback(&x);
+        for r in 0..3 {
+            approx::assert_abs_diff_eq!(u[r], expected[r], epsilon = 1e-12);
+        }
+        assert!(SplitGain::new(&gain).is_none());
+        // The same with the cross entries zeroed, in the split layout.
+        let mut decoupled = gain;
+        for c in IN_PLANE {
+            decoupled[0][c] = 0.0;
+        }
+        for c in OUT_OF_PLANE {
+            decoupled[1][c] = 0.0;
+            decoupled[2][c] = 0.0;
+        }
+        let k = nalgebra::SMatrix::<f64, 3, STATES>::from_fn(|r, c| decoupled[r][c]);
+        let expected = -(k * nalgebra::SVector::<f64, STATES>::from_column_slice(&x));
+        let u = SplitGain::new(&decoupled).unwrap().feedback(&x);
         for r in 0..3 {
             approx::assert_abs_diff_eq!(u[r], expected[r], epsilon = 1e-12);
         }
