@@ -33,3 +33,40 @@ fn controller_update(bencher: divan::Bencher, key: &str) {
         controller.update(divan::black_box(&stream[k]), &reference)
     });
 }
+
+/// `update` of the observer named by `key` (`flexarm observe`'s names) at
+/// 1 kHz on the same stream, the previous voltages held at zero: the cost an
+/// observer adds to a controller step.
+#[divan::bench(args = ["linear", "ls", "quasi-linear", "sliding"], sample_count = 100, sample_size = 1000)]
+fn observer_update(bencher: divan::Bencher, key: &str) {
+    use flexarm_core::observers::Observer;
+    use flexarm_core::observers::least_squares::{LeastSquaresConfig, LeastSquaresEstimator};
+    use flexarm_core::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
+    use flexarm_core::observers::quasi_linear::{QuasiLinearConfig, QuasiLinearObserver};
+    use flexarm_core::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN};
+    let nominal = designs().nominal();
+    let period = 1e-3;
+    let mut observer: Box<dyn Observer> = match key {
+        "linear" => Box::new(LinearizedEstimator::new(
+            LinearizedEstimatorConfig::thesis(),
+            nominal,
+        )),
+        "ls" => Box::new(LeastSquaresEstimator::new(LeastSquaresConfig::thesis(), nominal)),
+        "quasi-linear" => Box::new(
+            QuasiLinearObserver::new(&QuasiLinearConfig::thesis(period), nominal).expect("thesis design"),
+        ),
+        _ => Box::new(
+            SlidingObserver::new(&QuasiLinearConfig::thesis(period), THESIS_SWITCHING_GAIN, nominal)
+                .expect("thesis design"),
+        ),
+    };
+    let (_, stream) = cost_probe(period, STREAM);
+    observer.reset(&stream[0]);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % STREAM;
+        observer
+            .update(divan::black_box(&stream[k]), &[0.0; 3])
+            .joint_velocities_rad_s
+    });
+}
