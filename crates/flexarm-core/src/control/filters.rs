@@ -129,14 +129,40 @@ impl Biquad {
         )
     }
 
-    /// |H(e^{jωT})| at `frequency_hz`.
-    pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
+    /// The section that turns the Butterworth high-pass at `from_hz` into the
+    /// one at `to_hz` (same rate, same prewarping): C = HP_to/HP_from, so that
+    /// HP_from · C = HP_to exactly. Both high-passes have the double zero
+    /// (1 − z⁻¹)², which cancels: C's zeros are HP_from's poles and its poles
+    /// HP_to's, its gain the ratio of their normalisations. Stable whenever
+    /// HP_to is (any corner strictly between 0 and Nyquist); with `to_hz` below
+    /// `from_hz` it is a lag-lead that removes the phase lead HP_from has
+    /// above its corner down to what HP_to has.
+    pub fn high_pass_corner_shift(from_hz: f64, to_hz: f64, sample_rate_hz: f64) -> Self {
+        let (from, to) = (
+            Self::butterworth_high_pass(from_hz, sample_rate_hz),
+            Self::butterworth_high_pass(to_hz, sample_rate_hz),
+        );
+        let gain = to.b[0] / from.b[0];
+        Biquad {
+            b: [gain, gain * from.a[0], gain * from.a[1]],
+            a: to.a,
+            state: [0.0; 2],
+        }
+    }
+
+    /// H(e^{jωT}) at `frequency_hz`.
+    pub fn response(&self, frequency_hz: f64, sample_rate_hz: f64) -> nalgebra::Complex<f64> {
         let w = std::f64::consts::TAU * frequency_hz / sample_rate_hz;
         let z1 = nalgebra::Complex::from_polar(1.0, -w);
         let z2 = z1 * z1;
         let num = z1 * self.b[1] + z2 * self.b[2] + self.b[0];
         let den = z1 * self.a[0] + z2 * self.a[1] + 1.0;
-        (num / den).norm()
+        num / den
+    }
+
+    /// |H(e^{jωT})| at `frequency_hz`.
+    pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
+        self.response(frequency_hz, sample_rate_hz).norm()
     }
 }
 
@@ -172,8 +198,13 @@ impl BandPass {
         [&self.high, &self.low]
     }
 
+    /// H(e^{jωT}) of the two sections in series at `frequency_hz`.
+    pub fn response(&self, frequency_hz: f64, sample_rate_hz: f64) -> nalgebra::Complex<f64> {
+        self.high.response(frequency_hz, sample_rate_hz) * self.low.response(frequency_hz, sample_rate_hz)
+    }
+
     pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> f64 {
-        self.high.gain(frequency_hz, sample_rate_hz) * self.low.gain(frequency_hz, sample_rate_hz)
+        self.response(frequency_hz, sample_rate_hz).norm()
     }
 }
 
@@ -269,5 +300,47 @@ mod tests {
             }
         }
         approx::assert_relative_eq!(peak, bp.gain(20.0, fs), max_relative = 1e-3);
+    }
+
+    /// The corner shift times the 1 Hz high-pass is the 0.2 Hz high-pass:
+    /// against the analog Butterworth s²/(s² + √2ω_c s + ω_c²) at the
+    /// prewarped frequency (the bilinear map's s = 2f_s tan(ωT/2)), in
+    /// magnitude and phase; run on a sampled sine it settles to the same
+    /// phase; and it has no gain at DC to recover (a constant stays rejected).
+    #[test]
+    fn corner_shift_turns_one_high_pass_into_another() {
+        let fs = 1000.0;
+        let shift = Biquad::high_pass_corner_shift(1.0, 0.2, fs);
+        let high = Biquad::butterworth_high_pass(1.0, fs);
+        let analog = |f: f64, corner: f64| {
+            let warp = |x: f64| (std::f64::consts::PI * x / fs).tan();
+            let s = nalgebra::Complex::new(0.0, warp(f) / warp(corner));
+            s * s / (s * s + s * std::f64::consts::SQRT_2 + 1.0)
+        };
+        for f in [0.05, 0.2, 2.0, 3.0, 5.0, 9.0, 100.0] {
+            let chain = high.response(f, fs) * shift.response(f, fs);
+            let err = (chain - analog(f, 0.2)).norm() / analog(f, 0.2).norm();
+            assert!(err < 1e-8, "{f} Hz: {err}");
+        }
+        // The 1 Hz high-pass leads by 27.9° at 3 Hz (180° − atan2(3√2, −8)); the chain by 5.4°.
+        let lead = |h: nalgebra::Complex<f64>| h.arg().to_degrees();
+        approx::assert_abs_diff_eq!(lead(high.response(3.0, fs)), 27.94, epsilon = 0.01);
+        approx::assert_abs_diff_eq!(
+            lead(high.response(3.0, fs) * shift.response(3.0, fs)),
+            5.41,
+            epsilon = 0.01
+        );
+        // Through the filters in series, a 3 Hz cosine comes out as |H| cos(ωt + arg H).
+        let (mut a, mut b) = (high, shift);
+        let h = analog(3.0, 0.2);
+        let omega = std::f64::consts::TAU * 3.0;
+        for k in 0..20_000 {
+            let t = k as f64 / fs;
+            let y = b.update(a.update((omega * t).cos()));
+            if k > 15_000 {
+                approx::assert_abs_diff_eq!(y, h.norm() * (omega * t + h.arg()).cos(), epsilon = 1e-6);
+            }
+        }
+        assert!((high.response(0.0, fs) * shift.response(0.0, fs)).norm() < 1e-12);
     }
 }
