@@ -108,10 +108,20 @@ fn gs_lqr_update_allocates_nothing() {
     assert!(sum.is_finite());
 }
 
+/// With and without the estimator's phase compensation (the same
+/// estimator serves GS-LQR and INV-GS).
 #[test]
 fn mrac_update_allocates_nothing() {
+    use flexarm_core::observers::phase_compensation::PhaseCompensation;
     let model = robots::thesis();
-    let mut mrac = MracController::new(MracConfig::thesis(), &model).unwrap();
+    for phase_compensation in [None, Some(PhaseCompensation::thesis_sensors())] {
+        let mut config = MracConfig::thesis();
+        config.estimator.phase_compensation = phase_compensation;
+        mrac_runs_without_allocating(MracController::new(config, &model).unwrap());
+    }
+}
+
+fn mrac_runs_without_allocating(mut mrac: MracController) {
     let reference = |k: usize| JointReference {
         angles_rad: [0.7, 0.9 - 1e-4 * k as f64, -0.7],
         velocities_rad_s: [0.0, -0.1, 0.0],

@@ -10,8 +10,11 @@
 //! the general form of eq 8.15, with the frames taken undeformed and the
 //! unmeasured axial component of the forearm's specific force left out (both
 //! vanish to first order in δ when the arm is straight, θ3 = 0). Band-passed
-//! readings (1-40 Hz) remove the sag, so the result is the vibration.
+//! readings (1-40 Hz) remove the sag, so the result is the vibration, with
+//! the band-pass' phase (21° ahead at 3 Hz); [`PhaseCompensation`] optionally
+//! lowers the high-pass corner first (module [`super::phase_compensation`]).
 
+use super::phase_compensation::{PhaseCompensation, PhaseCompensator};
 use super::{Observer, StateEstimate};
 use crate::control::Measurement;
 use crate::control::filters::FilteredDerivative;
@@ -26,6 +29,8 @@ pub struct LinearizedEstimatorConfig {
     pub sample_period_s: f64,
     /// Time constant of the differentiators giving θ̇ and δ̇ (s).
     pub rate_filter_s: f64,
+    /// `None` (the thesis) uses the band-passed readings as they are.
+    pub phase_compensation: Option<PhaseCompensation>,
 }
 
 impl LinearizedEstimatorConfig {
@@ -35,6 +40,7 @@ impl LinearizedEstimatorConfig {
         LinearizedEstimatorConfig {
             sample_period_s: 1e-3,
             rate_filter_s: 5e-3,
+            phase_compensation: None,
         }
     }
 }
@@ -141,6 +147,7 @@ pub struct LinearizedEstimator {
     maps: DeflectionMapTable,
     joint_rates: FilteredDerivative<3>,
     vibration_rates: FilteredDerivative<4>,
+    compensation: Option<PhaseCompensator>,
 }
 
 impl LinearizedEstimator {
@@ -150,6 +157,9 @@ impl LinearizedEstimator {
             maps: DeflectionMapTable::new(nominal),
             joint_rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
             vibration_rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
+            compensation: config
+                .phase_compensation
+                .map(|c| PhaseCompensator::new(c, nominal.params.g, config.sample_period_s)),
         }
     }
 
@@ -163,6 +173,8 @@ impl LinearizedEstimator {
         }
     }
 
+    /// W(θ3) a of the readings as they come (at rest, with the sensors
+    /// settled, also what the compensated readings are).
     #[inline]
     fn vibration(&self, measurement: &Measurement) -> [f64; 4] {
         self.maps.deflections(
@@ -180,11 +192,20 @@ impl Observer for LinearizedEstimator {
     fn reset(&mut self, measurement: &Measurement) {
         self.joint_rates.reset(&measurement.joint_angles_rad);
         self.vibration_rates.reset(&self.vibration(measurement));
+        if let Some(c) = &mut self.compensation {
+            c.reset(&measurement.joint_angles_rad);
+        }
     }
 
     #[inline(always)]
     fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
-        let vibration = self.vibration(measurement);
+        let theta = &measurement.joint_angles_rad;
+        let vibration = match &mut self.compensation {
+            Some(c) => self
+                .maps
+                .deflections(theta[2], &c.update(theta, &measurement.tip_accelerations_m_s2)),
+            None => self.vibration(measurement),
+        };
         StateEstimate {
             joint_angles_rad: measurement.joint_angles_rad,
             joint_velocities_rad_s: self.joint_rates.update(&measurement.joint_angles_rad),

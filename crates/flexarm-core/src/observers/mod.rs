@@ -8,6 +8,7 @@
 
 pub mod least_squares;
 pub mod linearized;
+pub mod phase_compensation;
 pub mod quasi_linear;
 pub mod sliding;
 pub mod tip_velocities;

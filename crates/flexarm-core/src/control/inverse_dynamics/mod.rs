@@ -47,6 +47,7 @@ use crate::gain_schedule::ScheduleLookup;
 use crate::kinematics::DOF;
 use crate::model::Model;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
+use crate::observers::phase_compensation::PhaseCompensation;
 use crate::observers::{Observer, StateEstimate};
 use crate::static_sag::StaticSagTable;
 use regressor::PARAMETERS;
@@ -95,6 +96,9 @@ pub struct InverseDynamicsConfig {
     pub friction_compensation: Option<FrictionCompensationParams>,
     /// Time constant of the estimator's differentiators (s).
     pub rate_filter_s: f64,
+    /// The estimator's deflection phase compensation; `None` (the thesis)
+    /// uses the band-passed readings as they are.
+    pub phase_compensation: Option<PhaseCompensation>,
 }
 
 impl InverseDynamicsConfig {
@@ -111,6 +115,7 @@ impl InverseDynamicsConfig {
             vibration_regulator: true,
             friction_compensation: Some(FrictionCompensationParams::thesis()),
             rate_filter_s: LinearizedEstimatorConfig::thesis().rate_filter_s,
+            phase_compensation: None,
         }
     }
 
@@ -193,6 +198,7 @@ impl InverseDynamicsController {
             LinearizedEstimatorConfig {
                 sample_period_s: period,
                 rate_filter_s: config.rate_filter_s,
+                phase_compensation: config.phase_compensation,
             },
             nominal,
         );
