@@ -18,6 +18,7 @@ use flexarm_core::dynamics;
 use flexarm_core::model::Model;
 use flexarm_core::observers::least_squares::{LeastSquaresConfig, LeastSquaresEstimator};
 use flexarm_core::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
+use flexarm_core::observers::phase_compensation::PhaseCompensation;
 use flexarm_core::observers::quasi_linear::{QuasiLinearConfig, QuasiLinearObserver};
 use flexarm_core::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN};
 use flexarm_core::observers::watch::{ObservedController, TimedEstimate};
@@ -52,6 +53,11 @@ pub struct Args {
     /// Print the RMS table as JSON.
     #[arg(long)]
     json: bool,
+    /// `linear` only: the high-pass corner its deflections see (Hz); below the
+    /// accelerometers' 1 Hz, the phase compensation of
+    /// `observers::phase_compensation`. Default: the thesis' band-passed estimate.
+    #[arg(long)]
+    deflection_high_pass_hz: Option<f64>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -98,6 +104,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let pd = PdConfig::thesis_high();
     let period = pd.sample_period_s;
     let name = observer_key(args.observer);
+    let sensor_band_hz = AccelerometerConfig::default().band_hz;
+    if let Some(hz) = args.deflection_high_pass_hz {
+        anyhow::ensure!(
+            matches!(args.observer, ObserverArg::Linear),
+            "--deflection-high-pass-hz applies to the linear observer only"
+        );
+        anyhow::ensure!(
+            hz > 0.0 && hz < sensor_band_hz[0],
+            "--deflection-high-pass-hz must lie between 0 and the accelerometers' {} Hz",
+            sensor_band_hz[0]
+        );
+    }
     let (log, estimates) = match args.observer {
         ObserverArg::Ls => {
             let config = LeastSquaresConfig {
@@ -114,6 +132,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ObserverArg::Linear => {
             let config = LinearizedEstimatorConfig {
                 sample_period_s: period,
+                phase_compensation: args.deflection_high_pass_hz.map(|corner_hz| PhaseCompensation {
+                    sensor_band_hz,
+                    corner_hz,
+                }),
                 ..LinearizedEstimatorConfig::thesis()
             };
             watch(

@@ -11,6 +11,7 @@ use crate::control::lqr::LqrConfig;
 use crate::control::mrac::MracConfig;
 use crate::control::pd::PdConfig;
 use crate::controllers::ControllerSettings;
+use crate::observers::phase_compensation::PhaseCompensation;
 use crate::sensors::AccelerometerConfig;
 use crate::toml_file::{Bound, FileError};
 use serde::{Deserialize, Serialize};
@@ -108,6 +109,7 @@ struct LqrSection {
     input_weights: Option<[f64; 3]>,
     design_point_deg: Option<[f64; 3]>,
     rate_filter_s: Option<f64>,
+    deflection_high_pass_hz: Option<f64>,
     gravity_compensation: Option<bool>,
     friction_compensation: Option<bool>,
 }
@@ -124,6 +126,7 @@ struct MracSection {
     alpha: Option<f64>,
     beta: Option<f64>,
     rate_filter_s: Option<f64>,
+    deflection_high_pass_hz: Option<f64>,
     gravity_compensation: Option<bool>,
     friction_compensation: Option<bool>,
 }
@@ -142,6 +145,7 @@ struct InverseDynamicsSection {
     adaptation: Option<bool>,
     vibration_regulator: Option<bool>,
     rate_filter_s: Option<f64>,
+    deflection_high_pass_hz: Option<f64>,
     friction_compensation: Option<bool>,
 }
 
@@ -188,6 +192,41 @@ fn set_angles(slot: &mut [f64; 3], given_deg: Option<[f64; 3]>, key: &str) -> Re
         *slot = checked(key, deg, Bound::Finite)?.map(f64::to_radians);
     }
     Ok(())
+}
+
+/// `deflection_high_pass_hz`: the high-pass corner the linearised
+/// estimator's deflections see (Hz). The accelerometers' own corner (the
+/// thesis) is no compensation; a lower one is the phase compensation of
+/// [`crate::observers::phase_compensation`] for the band `band_hz`.
+fn set_compensation(
+    slot: &mut Option<PhaseCompensation>,
+    given_hz: Option<f64>,
+    key: &str,
+    band_hz: [f64; 2],
+) -> Result<(), Invalid> {
+    let corner_hz = match given_hz {
+        Some(hz) => checked(key, [hz], Bound::Positive)?[0],
+        None => slot.map_or(band_hz[0], |c| c.corner_hz),
+    };
+    if corner_hz > band_hz[0] {
+        return Err((
+            key.to_string(),
+            format!(
+                "must not exceed the accelerometers' high-pass corner {} Hz, got {corner_hz}",
+                band_hz[0]
+            ),
+        ));
+    }
+    *slot = (corner_hz < band_hz[0]).then_some(PhaseCompensation {
+        sensor_band_hz: band_hz,
+        corner_hz,
+    });
+    Ok(())
+}
+
+/// What `deflection_high_pass_hz` prints for this setting.
+fn compensation_corner(slot: &Option<PhaseCompensation>, band_hz: [f64; 2]) -> f64 {
+    slot.map_or(band_hz[0], |c| c.corner_hz)
 }
 
 fn set_friction(
@@ -273,6 +312,7 @@ impl ExperimentFile {
             Bound::NonNegative,
         )?;
 
+        let band = s.accelerometers.band_hz;
         let c = &mut s.controllers;
         self.pd.apply(&mut c.pd, "pd", friction)?;
         self.pd_high.apply(&mut c.pd_high, "pd_high", friction)?;
@@ -282,10 +322,10 @@ impl ExperimentFile {
                 "a schedule has no single design point (it covers the shoulder × elbow grid)".into(),
             ));
         }
-        self.lqr.apply(&mut c.lqr, "lqr", friction)?;
-        self.gs_lqr.apply(&mut c.gs_lqr, "gs_lqr", friction)?;
-        self.mrac.apply(&mut c.mrac, "mrac", friction)?;
-        self.inv_gs.apply(&mut c.inv_gs, "inv_gs", friction)?;
+        self.lqr.apply(&mut c.lqr, "lqr", friction, band)?;
+        self.gs_lqr.apply(&mut c.gs_lqr, "gs_lqr", friction, band)?;
+        self.mrac.apply(&mut c.mrac, "mrac", friction, band)?;
+        self.inv_gs.apply(&mut c.inv_gs, "inv_gs", friction, band)?;
         Ok(s)
     }
 
@@ -312,10 +352,10 @@ impl ExperimentFile {
             },
             pd: PdSection::from(&c.pd),
             pd_high: PdSection::from(&c.pd_high),
-            lqr: LqrSection::from_config(&c.lqr, true),
-            gs_lqr: LqrSection::from_config(&c.gs_lqr, false),
-            mrac: MracSection::from(&c.mrac),
-            inv_gs: InverseDynamicsSection::from(&c.inv_gs),
+            lqr: LqrSection::from_config(&c.lqr, true, a.band_hz),
+            gs_lqr: LqrSection::from_config(&c.gs_lqr, false, a.band_hz),
+            mrac: MracSection::from_config(&c.mrac, a.band_hz),
+            inv_gs: InverseDynamicsSection::from_config(&c.inv_gs, a.band_hz),
         }
     }
 }
@@ -366,7 +406,13 @@ impl From<&PdConfig> for PdSection {
 }
 
 impl LqrSection {
-    fn apply(self, c: &mut LqrConfig, k: &str, friction: FrictionCompensationParams) -> Result<(), Invalid> {
+    fn apply(
+        self,
+        c: &mut LqrConfig,
+        k: &str,
+        friction: FrictionCompensationParams,
+        band_hz: [f64; 2],
+    ) -> Result<(), Invalid> {
         set_rate(
             &mut c.sample_period_s,
             self.sample_rate_hz,
@@ -395,18 +441,25 @@ impl LqrSection {
             &format!("{k}.rate_filter_s"),
             Bound::Positive,
         )?;
+        set_compensation(
+            &mut c.estimator.phase_compensation,
+            self.deflection_high_pass_hz,
+            &format!("{k}.deflection_high_pass_hz"),
+            band_hz,
+        )?;
         c.gravity_compensation = self.gravity_compensation.unwrap_or(c.gravity_compensation);
         set_friction(&mut c.friction_compensation, self.friction_compensation, friction);
         Ok(())
     }
 
-    fn from_config(c: &LqrConfig, fixed: bool) -> Self {
+    fn from_config(c: &LqrConfig, fixed: bool, band_hz: [f64; 2]) -> Self {
         LqrSection {
             sample_rate_hz: Some(1.0 / c.sample_period_s),
             state_weights: Some(c.state_weights),
             input_weights: Some(c.input_weights),
             design_point_deg: fixed.then(|| c.design_angles_rad.map(f64::to_degrees)),
             rate_filter_s: Some(c.estimator.rate_filter_s),
+            deflection_high_pass_hz: Some(compensation_corner(&c.estimator.phase_compensation, band_hz)),
             gravity_compensation: Some(c.gravity_compensation),
             friction_compensation: Some(c.friction_compensation.is_some()),
         }
@@ -414,7 +467,13 @@ impl LqrSection {
 }
 
 impl MracSection {
-    fn apply(self, c: &mut MracConfig, k: &str, friction: FrictionCompensationParams) -> Result<(), Invalid> {
+    fn apply(
+        self,
+        c: &mut MracConfig,
+        k: &str,
+        friction: FrictionCompensationParams,
+        band_hz: [f64; 2],
+    ) -> Result<(), Invalid> {
         set_rate(
             &mut c.sample_period_s,
             self.sample_rate_hz,
@@ -461,14 +520,20 @@ impl MracSection {
             &format!("{k}.rate_filter_s"),
             Bound::Positive,
         )?;
+        set_compensation(
+            &mut c.estimator.phase_compensation,
+            self.deflection_high_pass_hz,
+            &format!("{k}.deflection_high_pass_hz"),
+            band_hz,
+        )?;
         c.gravity_compensation = self.gravity_compensation.unwrap_or(c.gravity_compensation);
         set_friction(&mut c.friction_compensation, self.friction_compensation, friction);
         Ok(())
     }
 }
 
-impl From<&MracConfig> for MracSection {
-    fn from(c: &MracConfig) -> Self {
+impl MracSection {
+    fn from_config(c: &MracConfig, band_hz: [f64; 2]) -> Self {
         MracSection {
             sample_rate_hz: Some(1.0 / c.sample_period_s),
             design_point_deg: Some(c.design_angles_rad.map(f64::to_degrees)),
@@ -478,6 +543,7 @@ impl From<&MracConfig> for MracSection {
             alpha: Some(c.integral_adaptation),
             beta: Some(c.proportional_adaptation),
             rate_filter_s: Some(c.estimator.rate_filter_s),
+            deflection_high_pass_hz: Some(compensation_corner(&c.estimator.phase_compensation, band_hz)),
             gravity_compensation: Some(c.gravity_compensation),
             friction_compensation: Some(c.friction_compensation.is_some()),
         }
@@ -490,6 +556,7 @@ impl InverseDynamicsSection {
         c: &mut InverseDynamicsConfig,
         k: &str,
         friction: FrictionCompensationParams,
+        band_hz: [f64; 2],
     ) -> Result<(), Invalid> {
         set_rate(
             &mut c.sample_period_s,
@@ -537,13 +604,19 @@ impl InverseDynamicsSection {
             &format!("{k}.rate_filter_s"),
             Bound::Positive,
         )?;
+        set_compensation(
+            &mut c.phase_compensation,
+            self.deflection_high_pass_hz,
+            &format!("{k}.deflection_high_pass_hz"),
+            band_hz,
+        )?;
         set_friction(&mut c.friction_compensation, self.friction_compensation, friction);
         Ok(())
     }
 }
 
-impl From<&InverseDynamicsConfig> for InverseDynamicsSection {
-    fn from(c: &InverseDynamicsConfig) -> Self {
+impl InverseDynamicsSection {
+    fn from_config(c: &InverseDynamicsConfig, band_hz: [f64; 2]) -> Self {
         InverseDynamicsSection {
             sample_rate_hz: Some(1.0 / c.sample_period_s),
             proportional_per_s2: Some(c.outer_loop.proportional_per_s2),
@@ -554,6 +627,7 @@ impl From<&InverseDynamicsConfig> for InverseDynamicsSection {
             adaptation: Some(c.adaptation_weights.is_some()),
             vibration_regulator: Some(c.vibration_regulator),
             rate_filter_s: Some(c.rate_filter_s),
+            deflection_high_pass_hz: Some(compensation_corner(&c.phase_compensation, band_hz)),
             friction_compensation: Some(c.friction_compensation.is_some()),
         }
     }
@@ -597,6 +671,38 @@ mod tests {
         assert!(s.controllers.pd_high.friction_compensation.is_none());
         assert_eq!(s.controllers.pd_high.gains, PdConfig::thesis_high().gains);
         assert!(s.controllers.pd.friction_compensation.is_some());
+    }
+
+    /// `deflection_high_pass_hz` at the sensors' corner is the thesis (no
+    /// compensation); below it, the compensation for the file's band; above
+    /// it, refused. The printed file reads back to the same settings.
+    #[test]
+    fn deflection_corner_selects_the_phase_compensation() {
+        let thesis = ExperimentSettings::thesis();
+        assert!(thesis.to_toml_string().contains("deflection_high_pass_hz = 1.0"));
+        let same = "[gs_lqr]\ndeflection_high_pass_hz = 1.0\n";
+        assert_eq!(ExperimentSettings::from_toml_str("x.toml", same).unwrap(), thesis);
+        let text = "[accelerometers]\nband_hz = [2.0, 30.0]\n[mrac]\ndeflection_high_pass_hz = 0.2\n";
+        let s = ExperimentSettings::from_toml_str("x.toml", text).unwrap();
+        assert_eq!(
+            s.controllers.mrac.estimator.phase_compensation,
+            Some(PhaseCompensation {
+                sensor_band_hz: [2.0, 30.0],
+                corner_hz: 0.2
+            })
+        );
+        assert_eq!(s.controllers.gs_lqr.estimator.phase_compensation, None);
+        assert_eq!(s.controllers.inv_gs.phase_compensation, None);
+        assert_eq!(
+            ExperimentSettings::from_toml_str("printed.toml", &s.to_toml_string()).unwrap(),
+            s
+        );
+        let err = ExperimentSettings::from_toml_str("x.toml", "[inv_gs]\ndeflection_high_pass_hz = 1.5\n")
+            .unwrap_err();
+        assert_eq!(
+            (err.key.as_str(), err.line),
+            ("inv_gs.deflection_high_pass_hz", Some(2))
+        );
     }
 
     /// Bad values name the file, the line and the dotted key, and say why.
