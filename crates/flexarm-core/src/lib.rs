@@ -13,6 +13,7 @@
 //! - [`metrics`], [`experiments`]: the measures and standard tests of Chapter 11.
 
 pub mod accelerometers;
+pub mod angle_grid;
 pub mod arm_design;
 pub mod comparison;
 pub mod control;

@@ -6,6 +6,7 @@
 //! over the elbow's range; a lookup is a blend and a 4 × 4 Cholesky solve,
 //! where [`crate::dynamics::static_deflection`] evaluates the potential five times.
 
+use crate::angle_grid::{AngleGrid, CellLocator};
 use crate::dynamics::{Matrix4, deflection_quadratic};
 use crate::model::Model;
 use nalgebra::SVector;
@@ -25,8 +26,8 @@ struct Parts {
 /// δ_s over (θ2, θ3) from tables in θ3 (linear interpolation).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StaticSagTable {
-    start_rad: f64,
-    step_rad: f64,
+    grid: AngleGrid,
+    locator: CellLocator,
     parts: Vec<Parts>,
 }
 
@@ -36,12 +37,10 @@ impl StaticSagTable {
 
     /// Covers the elbow's joint limits plus a margin of 0.1 rad.
     pub fn new(model: &Model) -> Self {
-        let joint = &model.joints[2];
-        let start_rad = joint.lower_limit_rad - 0.1;
-        let points = ((joint.upper_limit_rad + 0.1 - start_rad) / Self::STEP_RAD).ceil() as usize + 1;
-        let parts = (0..points)
+        let grid = AngleGrid::elbow_range(model, Self::STEP_RAD);
+        let parts = (0..grid.points)
             .map(|i| {
-                let theta3 = start_rad + i as f64 * Self::STEP_RAD;
+                let theta3 = grid.angle(i);
                 // θ2 = 0, π/2, π put up along y, x, −y of the link-2 frame.
                 let at = |theta2: f64| deflection_quadratic(model, &[0.0, theta2, theta3]);
                 let (h0, g0) = at(0.0);
@@ -58,8 +57,8 @@ impl StaticSagTable {
             })
             .collect();
         StaticSagTable {
-            start_rad,
-            step_rad: Self::STEP_RAD,
+            locator: grid.locator(),
+            grid,
             parts,
         }
     }
@@ -67,12 +66,8 @@ impl StaticSagTable {
     /// [δ2y, δ2z, δ3y, δ3z] (m) at the joint angles (θ1 plays no part);
     /// `None` if the deflection stiffness is singular there.
     pub fn at(&self, theta: &[f64; 3]) -> Option<[f64; 4]> {
-        let last = self.parts.len() - 1;
-        let x = ((theta[2] - self.start_rad) / self.step_rad).clamp(0.0, last as f64);
-        // x ≥ 0 after the clamp, so truncation is the floor.
-        let cell = (x as usize).min(last.saturating_sub(1));
-        let f = x - cell as f64;
-        let (a, b) = (&self.parts[cell], &self.parts[(cell + 1).min(last)]);
+        let (cell, next, f) = self.locator.locate(theta[2]);
+        let (a, b) = (&self.parts[cell], &self.parts[next]);
         let (s2, c2) = theta[1].sin_cos();
         let blend = |pa: Matrix4, pb: Matrix4| pa + (pb - pa) * f;
         let blend_v = |va: Vector4, vb: Vector4| va + (vb - va) * f;
@@ -94,7 +89,7 @@ mod tests {
     fn lookup_equals_the_direct_static_deflection() {
         let model = robots::thesis();
         let table = StaticSagTable::new(&model);
-        let on_grid = table.start_rad + 40.0 * table.step_rad;
+        let on_grid = table.grid.angle(40);
         for theta in [
             [0.0, 0.0, 0.0],
             [0.4, 0.87, -0.70],

@@ -11,7 +11,8 @@
 //! The grids' reciprocal steps are precomputed so that locating an angle
 //! costs a multiply, a clamp and one float-to-integer conversion.
 
-use super::{AngleGrid, Gain, GainSchedule};
+use super::{Gain, GainSchedule};
+use crate::angle_grid::CellLocator;
 use crate::linearize::STATES;
 
 /// A row's length with its padding: four registers of four.
@@ -137,41 +138,6 @@ fn blend<const N: usize>([k00, k01, k10, k11]: [&[f64; N]; 4], [w00, w01, w10, w
     blended
 }
 
-/// An [`AngleGrid`] prepared for locating angles in it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct CellLocator {
-    start_rad: f64,
-    steps_per_rad: f64,
-    /// Index of the last point, as a float for the clamp.
-    last_point: f64,
-    last_cell: usize,
-    /// 1, or 0 on a one-point grid (the "next" point is the point itself).
-    next: usize,
-}
-
-impl CellLocator {
-    fn new(grid: &AngleGrid) -> Self {
-        let last_point = grid.points.saturating_sub(1);
-        CellLocator {
-            start_rad: grid.start_rad,
-            steps_per_rad: 1.0 / grid.step_rad,
-            last_point: last_point as f64,
-            last_cell: grid.points.saturating_sub(2),
-            next: last_point.min(1),
-        }
-    }
-
-    /// The cell holding `angle_rad` (clamped to the grid): its first point,
-    /// the point after it, and the fraction of the way between them.
-    fn locate(&self, angle_rad: f64) -> (usize, usize, f64) {
-        let x = ((angle_rad - self.start_rad) * self.steps_per_rad).clamp(0.0, self.last_point);
-        // x ≥ 0 after the clamp, so truncation is the floor; a signed
-        // conversion is one instruction where an unsigned one takes several.
-        let cell = (x as i64 as usize).min(self.last_cell);
-        (cell, cell + self.next, x - cell as f64)
-    }
-}
-
 /// A [`GainSchedule`] ready for the loop: bilinear interpolation between grid
 /// points, clamped at the grid's edges; nothing allocated per lookup.
 #[derive(Debug, Clone, PartialEq)]
@@ -189,8 +155,8 @@ impl From<&GainSchedule> for ScheduleLookup {
         let split: Option<Vec<SplitGain>> = schedule.gains.iter().map(SplitGain::new).collect();
         ScheduleLookup {
             sample_time_s: schedule.sample_time_s,
-            shoulder: CellLocator::new(&schedule.shoulder),
-            elbow: CellLocator::new(&schedule.elbow),
+            shoulder: schedule.shoulder.locator(),
+            elbow: schedule.elbow.locator(),
             elbow_points: schedule.elbow.points,
             gains: match split {
                 Some(split) => Gains::Split(split),
@@ -238,7 +204,7 @@ impl ScheduleLookup {
 mod tests {
     use super::*;
     use crate::arm_design;
-    use crate::gain_schedule::ScheduleDesign;
+    use crate::gain_schedule::{AngleGrid, ScheduleDesign};
     use crate::model::Model;
     use crate::robots;
 
@@ -361,20 +327,6 @@ mod tests {
         }
         assert!(!ScheduleLookup::from(&schedule).is_decoupled());
         assert_bilinear(&schedule, &design);
-    }
-
-    /// A one-point grid in either angle is a constant in that angle.
-    #[test]
-    fn one_point_grid_is_constant() {
-        let grid = AngleGrid {
-            start_rad: 0.4,
-            step_rad: 0.1,
-            points: 1,
-        };
-        let locator = CellLocator::new(&grid);
-        for angle in [-3.0, 0.4, 0.45, 7.0] {
-            assert_eq!(locator.locate(angle), (0, 0, 0.0));
-        }
     }
 
     /// Both layouts' products are the matrix-vector product −K x.

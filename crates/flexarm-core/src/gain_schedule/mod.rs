@@ -6,6 +6,7 @@
 
 mod lookup;
 
+pub use crate::angle_grid::AngleGrid;
 pub use lookup::{PackedGain, ScheduleLookup};
 
 use crate::arm_design::{self, DesignError};
@@ -15,30 +16,6 @@ use serde::{Deserialize, Serialize};
 
 /// Version of the stored schedule format; bump when the layout changes.
 pub const FORMAT_VERSION: u32 = 1;
-
-/// A uniform grid of angles: start, step (rad) and number of points.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct AngleGrid {
-    pub start_rad: f64,
-    pub step_rad: f64,
-    pub points: usize,
-}
-
-impl AngleGrid {
-    /// Covers [from, to] with the given step (the last point may fall short of `to`).
-    pub fn covering(from_rad: f64, to_rad: f64, step_rad: f64) -> Self {
-        let points = ((to_rad - from_rad) / step_rad + 1e-9).floor() as usize + 1;
-        AngleGrid {
-            start_rad: from_rad,
-            step_rad,
-            points,
-        }
-    }
-
-    pub fn angle(&self, index: usize) -> f64 {
-        self.start_rad + index as f64 * self.step_rad
-    }
-}
 
 /// One gain matrix K (3 × 14, u = −K x in volts).
 pub type Gain = [[f64; STATES]; 3];

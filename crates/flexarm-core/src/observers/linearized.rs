@@ -16,6 +16,7 @@
 
 use super::phase_compensation::{PhaseCompensation, PhaseCompensator};
 use super::{Observer, StateEstimate};
+use crate::angle_grid::{AngleGrid, CellLocator};
 use crate::control::Measurement;
 use crate::control::filters::FilteredDerivative;
 use crate::dynamics::{self, Matrix4};
@@ -73,10 +74,8 @@ pub fn deflection_map(model: &Model, theta3_rad: f64) -> Matrix4 {
 /// interpolates instead of evaluating kinematics and inverting K_el.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeflectionMapTable {
-    start_rad: f64,
-    steps_per_rad: f64,
-    /// Index of the last grid point, as a float for the clamp.
-    last_point: f64,
+    grid: AngleGrid,
+    locator: CellLocator,
     cells: Vec<MapCell>,
 }
 
@@ -97,13 +96,11 @@ impl DeflectionMapTable {
 
     /// Covers the elbow's joint limits plus a margin of 0.1 rad.
     pub fn new(model: &Model) -> Self {
-        let joint = &model.joints[2];
-        let start_rad = joint.lower_limit_rad - 0.1;
-        let points = ((joint.upper_limit_rad + 0.1 - start_rad) / Self::STEP_RAD).ceil() as usize + 1;
+        let grid = AngleGrid::elbow_range(model, Self::STEP_RAD);
         let by_columns =
             |w: &Matrix4| -> [[f64; 4]; 4] { std::array::from_fn(|c| std::array::from_fn(|i| w[(i, c)])) };
-        let maps: Vec<Matrix4> = (0..points)
-            .map(|i| deflection_map(model, start_rad + i as f64 * Self::STEP_RAD))
+        let maps: Vec<Matrix4> = (0..grid.points)
+            .map(|i| deflection_map(model, grid.angle(i)))
             .collect();
         let cells = maps
             .windows(2)
@@ -113,9 +110,8 @@ impl DeflectionMapTable {
             })
             .collect();
         DeflectionMapTable {
-            start_rad,
-            steps_per_rad: 1.0 / Self::STEP_RAD,
-            last_point: (points - 1) as f64,
+            locator: grid.locator(),
+            grid,
             cells,
         }
     }
@@ -124,11 +120,7 @@ impl DeflectionMapTable {
     /// interpolated in θ3 and clamped to the table's ends.
     #[inline(always)]
     pub fn deflections(&self, theta3_rad: f64, a: &[f64; 4]) -> [f64; 4] {
-        let x = ((theta3_rad - self.start_rad) * self.steps_per_rad).clamp(0.0, self.last_point);
-        // x ≥ 0 after the clamp, so truncation is the floor; a signed
-        // conversion is one instruction where an unsigned one takes several.
-        let index = (x as i64 as usize).min(self.cells.len() - 1);
-        let f = x - index as f64;
+        let (index, _, f) = self.locator.locate(theta3_rad);
         let cell = &self.cells[index];
         let mut delta = [0.0; 4];
         for c in 0..4 {
@@ -282,11 +274,11 @@ mod tests {
             let err = (tabulated(theta3) - exact).norm() / exact.norm();
             assert!(err < 1e-5, "θ3 = {theta3}: {err}");
         }
-        let on_grid = table.start_rad + 17.0 * DeflectionMapTable::STEP_RAD;
+        let on_grid = table.grid.angle(17);
         let err = (tabulated(on_grid) - deflection_map(&model, on_grid)).norm();
         assert!(err <= 1e-12 * deflection_map(&model, on_grid).norm());
         // Beyond the table's ends: its end values.
-        let last = table.start_rad + table.last_point * DeflectionMapTable::STEP_RAD;
+        let last = table.grid.angle(table.grid.points - 1);
         assert!(
             (tabulated(10.0) - deflection_map(&model, last)).norm()
                 <= 1e-12 * deflection_map(&model, last).norm()
