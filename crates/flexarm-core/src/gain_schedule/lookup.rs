@@ -110,7 +110,10 @@ impl SplitGain {
         for (i, &c) in OUT_OF_PLANE.iter().enumerate() {
             out_of_plane[i] = x[c];
         }
-        let in_plane = IN_PLANE.map(|c| x[c]);
+        let mut in_plane = [0.0; 8];
+        for (i, &c) in IN_PLANE.iter().enumerate() {
+            in_plane[i] = x[c];
+        }
         let k = &self.numbers;
         [
             -dot(&k[..8], &out_of_plane),
