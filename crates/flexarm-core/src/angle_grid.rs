@@ -54,9 +54,11 @@ pub(crate) struct CellLocator {
     steps_per_rad: f64,
     /// Index of the last point, as a float for the clamp.
     last_point: f64,
-    last_cell: usize,
+    /// Indices as signed integers: converting them to and from floats is
+    /// one instruction each, where unsigned conversions take several.
+    last_cell: i64,
     /// 1, or 0 on a one-point grid (the "next" point is the point itself).
-    next: usize,
+    next: i64,
 }
 
 impl CellLocator {
@@ -66,8 +68,8 @@ impl CellLocator {
             start_rad: grid.start_rad,
             steps_per_rad: 1.0 / grid.step_rad,
             last_point: last_point as f64,
-            last_cell: grid.points.saturating_sub(2),
-            next: last_point.min(1),
+            last_cell: grid.points.saturating_sub(2) as i64,
+            next: last_point.min(1) as i64,
         }
     }
 
@@ -76,10 +78,9 @@ impl CellLocator {
     #[inline(always)]
     pub(crate) fn locate(&self, angle_rad: f64) -> (usize, usize, f64) {
         let x = ((angle_rad - self.start_rad) * self.steps_per_rad).clamp(0.0, self.last_point);
-        // x ≥ 0 after the clamp, so truncation is the floor; a signed
-        // conversion is one instruction where an unsigned one takes several.
-        let cell = (x as i64 as usize).min(self.last_cell);
-        (cell, cell + self.next, x - cell as f64)
+        // x ≥ 0 after the clamp, so truncation is the floor.
+        let cell = (x as i64).min(self.last_cell);
+        (cell as usize, (cell + self.next) as usize, x - cell as f64)
     }
 }
 

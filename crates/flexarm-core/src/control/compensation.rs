@@ -9,25 +9,24 @@ use crate::model::Model;
 /// Voltages that balance gravity on the rigid arm with lumped masses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GravityCompensation {
-    elbow_mass_kg: f64,
-    tip_mass_kg: f64,
-    l2_m: f64,
-    l3_m: f64,
-    gravity_m_s2: f64,
-    torque_constant_n_m_per_v: [f64; 3],
+    /// Shoulder volts per unit cos θ2: (m2 + m3) g l2 / K_T2.
+    shoulder_v_per_cos2: f64,
+    /// Shoulder volts per unit cos(θ2 + θ3): m3 g l3 / K_T2.
+    shoulder_v_per_cos23: f64,
+    /// Elbow volts per unit cos(θ2 + θ3): m3 g l3 / K_T3.
+    elbow_v_per_cos23: f64,
     cosine: &'static CosineTable,
 }
 
 impl GravityCompensation {
     pub fn new(nominal: &Model) -> Self {
         let p = &nominal.params;
+        let [_, shoulder, elbow] = nominal.joints.map(|j| j.torque_constant_n_m_per_v);
+        let tip_moment_n_m = p.m3 * p.g * p.l3;
         GravityCompensation {
-            elbow_mass_kg: p.m2,
-            tip_mass_kg: p.m3,
-            l2_m: p.l2,
-            l3_m: p.l3,
-            gravity_m_s2: p.g,
-            torque_constant_n_m_per_v: nominal.joints.map(|j| j.torque_constant_n_m_per_v),
+            shoulder_v_per_cos2: (p.m2 + p.m3) * p.g * p.l2 / shoulder,
+            shoulder_v_per_cos23: tip_moment_n_m / shoulder,
+            elbow_v_per_cos23: tip_moment_n_m / elbow,
             cosine: CosineTable::shared(),
         }
     }
@@ -38,13 +37,10 @@ impl GravityCompensation {
     pub fn volts(&self, joint_angles_rad: &[f64; 3]) -> [f64; 3] {
         let c2 = self.cosine.cos(joint_angles_rad[1]);
         let c23 = self.cosine.cos(joint_angles_rad[1] + joint_angles_rad[2]);
-        let elbow_torque = self.tip_mass_kg * self.gravity_m_s2 * self.l3_m * c23;
-        let shoulder_torque = self.elbow_mass_kg * self.gravity_m_s2 * self.l2_m * c2
-            + self.tip_mass_kg * self.gravity_m_s2 * (self.l2_m * c2 + self.l3_m * c23);
         [
             0.0,
-            shoulder_torque / self.torque_constant_n_m_per_v[1],
-            elbow_torque / self.torque_constant_n_m_per_v[2],
+            self.shoulder_v_per_cos2 * c2 + self.shoulder_v_per_cos23 * c23,
+            self.elbow_v_per_cos23 * c23,
         ]
     }
 }
@@ -80,19 +76,28 @@ impl FrictionCompensationParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionCompensation {
     pub params: FrictionCompensationParams,
-    torque_constant_n_m_per_v: [f64; 3],
+    /// T_v, T_T and T_h over each joint's torque constant (V).
+    moving_v: [f64; 3],
+    at_rest_v: [f64; 3],
+    dither_v: [f64; 3],
 }
 
 impl FrictionCompensation {
     pub fn new(params: FrictionCompensationParams, nominal: &Model) -> Self {
+        let volts = |torques_n_m: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|j| torques_n_m[j] / nominal.joints[j].torque_constant_n_m_per_v)
+        };
         FrictionCompensation {
+            moving_v: volts(params.moving_torque_n_m),
+            at_rest_v: volts(params.at_rest_torque_n_m),
+            dither_v: volts(params.dither_torque_n_m),
             params,
-            torque_constant_n_m_per_v: nominal.joints.map(|j| j.torque_constant_n_m_per_v),
         }
     }
 
     /// Eq 7.7: T_v sgn(θ̇) when moving, T_T sgn(u) near rest (u the feedback
-    /// voltage), plus the square-wave dither ±T_h at `time_s`.
+    /// voltage), plus the square-wave dither ±T_h at `time_s`. Written as
+    /// selects, so that the real-time step has no data-dependent branches.
     #[inline]
     pub fn volts(&self, time_s: f64, velocity_rad_s: &[f64; 3], feedback_v: &[f64; 3]) -> [f64; 3] {
         let p = &self.params;
@@ -100,13 +105,13 @@ impl FrictionCompensation {
         let square = if phase < 0.5 { 1.0 } else { -1.0 };
         std::array::from_fn(|j| {
             let coulomb = if velocity_rad_s[j].abs() >= p.velocity_threshold_rad_s {
-                p.moving_torque_n_m[j] * velocity_rad_s[j].signum()
+                self.moving_v[j] * 1.0_f64.copysign(velocity_rad_s[j])
             } else if feedback_v[j] != 0.0 {
-                p.at_rest_torque_n_m[j] * feedback_v[j].signum()
+                self.at_rest_v[j] * 1.0_f64.copysign(feedback_v[j])
             } else {
                 0.0
             };
-            (coulomb + square * p.dither_torque_n_m[j]) / self.torque_constant_n_m_per_v[j]
+            coulomb + square * self.dither_v[j]
         })
     }
 }

@@ -8,6 +8,7 @@
 //! in-plane and out-of-plane motions decouple (§8.3), as they do at every
 //! static equilibrium of an arm symmetric about its vertical plane (the
 //! thesis arm: the cross entries of all 672 thesis gains are exactly zero).
+//! A fixed gain ([`PackedGain`]) takes the same two layouts.
 //! The grids' reciprocal steps are precomputed so that locating an angle
 //! costs a multiply, a clamp and one float-to-integer conversion.
 
@@ -40,29 +41,26 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
-/// A gain K (u = −K x, volts) by rows, each padded with zeros to 16 entries;
-/// cache-line aligned, so that no four-wide load straddles two lines.
+/// A gain by rows, each padded with zeros to 16 entries; cache-line
+/// aligned, so that no four-wide load straddles two lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(align(64))]
-pub struct PackedGain {
+struct DenseGain {
     numbers: [f64; 3 * PADDED],
 }
 
-impl From<&Gain> for PackedGain {
-    fn from(gain: &Gain) -> Self {
-        PackedGain {
+impl DenseGain {
+    fn new(gain: &Gain) -> Self {
+        DenseGain {
             numbers: std::array::from_fn(|i| {
                 let (row, column) = (i / PADDED, i % PADDED);
                 if column < STATES { gain[row][column] } else { 0.0 }
             }),
         }
     }
-}
 
-impl PackedGain {
-    /// u = −K x (volts), x in the order of [`crate::linearize::STATE_NAMES`].
     #[inline(always)]
-    pub fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
+    fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
         let mut padded = [0.0; PADDED];
         padded[..STATES].copy_from_slice(x);
         let mut u = [0.0; 3];
@@ -123,10 +121,47 @@ impl SplitGain {
     }
 }
 
+/// A gain K (u = −K x, volts) laid out for the loop: only its structurally
+/// non-zero entries when it decouples, all of them otherwise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackedGain(Layout);
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Layout {
+    Split(SplitGain),
+    Dense(DenseGain),
+}
+
+impl From<&Gain> for PackedGain {
+    fn from(gain: &Gain) -> Self {
+        PackedGain(match SplitGain::new(gain) {
+            Some(split) => Layout::Split(split),
+            None => Layout::Dense(DenseGain::new(gain)),
+        })
+    }
+}
+
+impl PackedGain {
+    /// u = −K x (volts), x in the order of [`crate::linearize::STATE_NAMES`].
+    #[inline(always)]
+    pub fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
+        match &self.0 {
+            Layout::Split(gain) => gain.feedback(x),
+            Layout::Dense(gain) => gain.feedback(x),
+        }
+    }
+
+    /// Whether K decouples the in-plane and out-of-plane motions (and
+    /// [`PackedGain::feedback`] reads only their non-zero entries).
+    pub fn is_decoupled(&self) -> bool {
+        matches!(self.0, Layout::Split(_))
+    }
+}
+
 /// The schedule's gains in the layout the loop reads.
 #[derive(Debug, Clone, PartialEq)]
 enum Gains {
-    Dense(Vec<PackedGain>),
+    Dense(Vec<DenseGain>),
     Split(Vec<SplitGain>),
 }
 
@@ -163,7 +198,7 @@ impl From<&GainSchedule> for ScheduleLookup {
             elbow_points: schedule.elbow.points,
             gains: match split {
                 Some(split) => Gains::Split(split),
-                None => Gains::Dense(schedule.gains.iter().map(PackedGain::from).collect()),
+                None => Gains::Dense(schedule.gains.iter().map(DenseGain::new).collect()),
             },
         }
     }
@@ -188,15 +223,32 @@ impl ScheduleLookup {
     pub fn feedback(&self, shoulder_rad: f64, elbow_rad: f64, x: &[f64; STATES]) -> [f64; 3] {
         let (s0, s1, fs) = self.shoulder.locate(shoulder_rad);
         let (e0, e1, fe) = self.elbow.locate(elbow_rad);
-        let corners = [(s0, e0), (s0, e1), (s1, e0), (s1, e1)].map(|(s, e)| s * self.elbow_points + e);
+        let (row0, row1) = (s0 * self.elbow_points, s1 * self.elbow_points);
+        let [c00, c01, c10, c11] = [row0 + e0, row0 + e1, row1 + e0, row1 + e1];
         let weights = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
         match &self.gains {
             Gains::Split(gains) => SplitGain {
-                numbers: blend(corners.map(|i| &gains[i].numbers), weights),
+                numbers: blend(
+                    [
+                        &gains[c00].numbers,
+                        &gains[c01].numbers,
+                        &gains[c10].numbers,
+                        &gains[c11].numbers,
+                    ],
+                    weights,
+                ),
             }
             .feedback(x),
-            Gains::Dense(gains) => PackedGain {
-                numbers: blend(corners.map(|i| &gains[i].numbers), weights),
+            Gains::Dense(gains) => DenseGain {
+                numbers: blend(
+                    [
+                        &gains[c00].numbers,
+                        &gains[c01].numbers,
+                        &gains[c10].numbers,
+                        &gains[c11].numbers,
+                    ],
+                    weights,
+                ),
             }
             .feedback(x),
         }
@@ -356,7 +408,9 @@ mod tests {
         }
         let k = nalgebra::SMatrix::<f64, 3, STATES>::from_fn(|r, c| decoupled[r][c]);
         let expected = -(k * nalgebra::SVector::<f64, STATES>::from_column_slice(&x));
-        let u = SplitGain::new(&decoupled).unwrap().feedback(&x);
+        let packed = PackedGain::from(&decoupled);
+        assert!(packed.is_decoupled() && !PackedGain::from(&gain).is_decoupled());
+        let u = packed.feedback(&x);
         for r in 0..3 {
             approx::assert_abs_diff_eq!(u[r], expected[r], epsilon = 1e-12);
         }
