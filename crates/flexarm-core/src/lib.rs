@@ -37,7 +37,7 @@ pub mod robot;
 pub mod robots;
 pub mod sensors;
 pub mod sim;
-mod simd;
+pub mod simd;
 mod spd_solve;
 pub mod static_sag;
 pub mod statistics;

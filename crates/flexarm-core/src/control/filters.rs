@@ -1,5 +1,7 @@
 //! Discrete filters shared by the controllers.
 
+use crate::simd::Lanes;
+
 /// The filtered differentiator s/(τs + 1) of eq 7.2 in discrete time, on N
 /// channels with the same τ: the first-order lag x⁺ = a x + (1 − a) e
 /// (a = exp(−T/τ), the lag 1/(τs + 1) discretised exactly for a
@@ -44,6 +46,21 @@ impl<const N: usize> FilteredDerivative<N> {
             self.lagged[i] = self.pole * self.lagged[i] + self.input_weight * inputs[i];
         }
         output
+    }
+}
+
+impl FilteredDerivative<4> {
+    /// [`FilteredDerivative::update`] in the lanes `V` of the running
+    /// variant (module [`crate::simd`]).
+    #[inline(always)]
+    pub fn update_in<V: Lanes>(&mut self, inputs: &[f64; 4]) -> [f64; 4] {
+        let (inputs, lagged) = (V::load(inputs), V::load(&self.lagged));
+        let output = inputs.sub(lagged).mul(V::splat(self.gain_per_s));
+        self.lagged = V::splat(self.pole)
+            .mul(lagged)
+            .add(V::splat(self.input_weight).mul(inputs))
+            .to_array();
+        output.to_array()
     }
 }
 

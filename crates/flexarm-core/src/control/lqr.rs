@@ -11,7 +11,7 @@ use crate::linearize::STATES;
 use crate::model::Model;
 use crate::observers::Observer;
 use crate::observers::linearized::LinearizedEstimatorConfig;
-use crate::simd::Sample;
+use crate::simd::{Lanes, Sample};
 use std::sync::Arc;
 
 /// Where the feedback gain comes from.
@@ -132,13 +132,13 @@ impl<O: Observer> Controller for LqrController<O> {
 
 impl<O: Observer> Sample for LqrController<O> {
     #[inline(always)]
-    fn sample(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
-        let estimate = self.observer.update(measurement, &self.applied_v);
+    fn sample<V: Lanes>(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+        let estimate = self.observer.update_in::<V>(measurement, &self.applied_v);
         let x = estimate.deviation(reference);
         let theta = &estimate.joint_angles_rad;
         let feedback = match &self.gains {
-            GainSource::Fixed(gain) => gain.feedback(&x),
-            GainSource::Scheduled(schedule) => schedule.feedback(theta[1], theta[2], &x),
+            GainSource::Fixed(gain) => gain.feedback_in::<V>(&x),
+            GainSource::Scheduled(schedule) => schedule.feedback_in::<V>(theta[1], theta[2], &x),
         };
         let gravity = match &self.gravity {
             Some(compensation) => compensation.volts(theta),
@@ -153,5 +153,55 @@ impl<O: Observer> Sample for LqrController<O> {
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
         self.applied_v = saturate(&command, &self.voltage_limit_v);
         command
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::angle_grid::AngleGrid;
+    use crate::controllers::cost_probe;
+    use crate::gain_schedule::{GainSchedule, ScheduleDesign};
+    use crate::observers::linearized::LinearizedEstimator;
+    use crate::robots;
+    use crate::simd::Portable;
+
+    /// The step as the loop runs it (AVX2 kernels where the CPU has them)
+    /// gives the portable variant's bits, scheduled (on a small grid around
+    /// the probe's posture, θ2 = 0.87, θ3 = −0.70) and fixed.
+    #[test]
+    fn wide_step_gives_the_portable_bits() {
+        let model = robots::thesis();
+        let design = ScheduleDesign {
+            shoulder: AngleGrid {
+                start_rad: 0.7,
+                step_rad: 0.1,
+                points: 3,
+            },
+            elbow: AngleGrid {
+                start_rad: -0.8,
+                step_rad: 0.1,
+                points: 3,
+            },
+            ..ScheduleDesign::thesis(&model)
+        };
+        let schedule = GainSchedule::build(&model, &design).unwrap();
+        let lookup = Arc::new(ScheduleLookup::from(&schedule));
+        let fixed = PackedGain::from(&schedule.gains[4]);
+        for gains in [GainSource::Scheduled(lookup), GainSource::Fixed(Box::new(fixed))] {
+            let config = LqrConfig::thesis_scheduled();
+            let estimator = LinearizedEstimator::new(config.estimator_at_rate(), &model);
+            let mut wide = LqrController::new(config, gains, estimator, &model);
+            let mut portable = wide.clone();
+            let (reference, stream) = cost_probe(1e-3, 200);
+            wide.reset(&stream[0], &reference);
+            portable.reset(&stream[0], &reference);
+            for measurement in &stream {
+                let expected = portable.sample::<Portable>(measurement, &reference);
+                let got = wide.update(measurement, &reference);
+                assert_eq!(got.map(f64::to_bits), expected.map(f64::to_bits));
+                assert!(got.iter().any(|&u| u != 0.0));
+            }
+        }
     }
 }

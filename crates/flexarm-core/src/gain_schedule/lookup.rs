@@ -15,10 +15,10 @@
 use super::{Gain, GainSchedule};
 use crate::angle_grid::CellLocator;
 use crate::linearize::STATES;
+use crate::simd::{Lanes, Portable};
 
-/// A row's length with its padding: four registers of four.
-const PADDED: usize = 16;
-const LANES: usize = 4;
+/// A padded row's runs of four lanes: the 14 states and two zeros.
+const RUNS: usize = 4;
 
 /// The states of the motion out of the arm's vertical plane (base angle,
 /// δ2z, δ3z and their rates) and in it, in [`crate::linearize::STATE_NAMES`] order.
@@ -27,57 +27,69 @@ const IN_PLANE: [usize; 8] = [1, 2, 3, 5, 8, 9, 10, 12];
 /// Cross entries up to this fraction of the gain's largest count as zero.
 const DECOUPLED_TOLERANCE: f64 = 1e-12;
 
-/// a·b over runs whose length is a multiple of four, accumulated in four
-/// lanes (four chains, then the lanes' sum): a fixed summation order the
-/// compiler keeps in registers.
+/// `values[indices[l]]` in lane l, zero in lanes past `indices`.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut lanes = [0.0; LANES];
-    for (a, b) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
-        for lane in 0..LANES {
-            lanes[lane] += a[lane] * b[lane];
-        }
+fn gather(values: &[f64], indices: &[usize]) -> [f64; 4] {
+    let mut lanes = [0.0; 4];
+    for (lane, &i) in lanes.iter_mut().zip(indices) {
+        *lane = values[i];
     }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+    lanes
 }
 
-/// A gain by rows, each padded with zeros to 16 entries; cache-line
-/// aligned, so that no four-wide load straddles two lines.
+/// Σ_i a_i ⊙ b_i over runs of lanes, then the lanes' sum.
+#[inline(always)]
+fn dot<V: Lanes>(a: &[V], b: &[V]) -> f64 {
+    let mut chains = a[0].mul(b[0]);
+    for i in 1..a.len() {
+        chains = chains.add(a[i].mul(b[i]));
+    }
+    chains.sum()
+}
+
+/// A gain by rows, each padded with zeros to four runs of four;
+/// cache-line aligned, so that no four-wide load straddles two lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(align(64))]
 struct DenseGain {
-    numbers: [f64; 3 * PADDED],
+    runs: [[f64; 4]; 3 * RUNS],
 }
 
 impl DenseGain {
     fn new(gain: &Gain) -> Self {
-        DenseGain {
-            numbers: std::array::from_fn(|i| {
-                let (row, column) = (i / PADDED, i % PADDED);
-                if column < STATES { gain[row][column] } else { 0.0 }
-            }),
+        let mut runs = [[0.0; 4]; 3 * RUNS];
+        for (row, gain_row) in gain.iter().enumerate() {
+            for (c, &k) in gain_row.iter().enumerate() {
+                runs[row * RUNS + c / 4][c % 4] = k;
+            }
         }
+        DenseGain { runs }
     }
 
+    /// u = −K x with K's runs in lanes.
     #[inline(always)]
-    fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
-        let mut padded = [0.0; PADDED];
-        padded[..STATES].copy_from_slice(x);
-        let mut u = [0.0; 3];
-        for (u, row) in u.iter_mut().zip(self.numbers.chunks_exact(PADDED)) {
-            *u = -dot(row, &padded);
-        }
-        u
+    fn apply<V: Lanes>(k: &[V; 3 * RUNS], x: &[f64; STATES]) -> [f64; 3] {
+        let padded = [
+            V::new(gather(x, &[0, 1, 2, 3])),
+            V::new(gather(x, &[4, 5, 6, 7])),
+            V::new(gather(x, &[8, 9, 10, 11])),
+            V::new(gather(x, &[12, 13])),
+        ];
+        [
+            -dot(&k[..RUNS], &padded),
+            -dot(&k[RUNS..2 * RUNS], &padded),
+            -dot(&k[2 * RUNS..], &padded),
+        ]
     }
 }
 
-/// A decoupled gain's non-zero entries: the base row on the out-of-plane
-/// states (six, padded to eight), then the shoulder and elbow rows on the
-/// in-plane ones (eight each).
+/// A decoupled gain's non-zero entries as runs of four: the base row on the
+/// out-of-plane states (six, padded to eight), then the shoulder and elbow
+/// rows on the in-plane ones (eight each).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(align(64))]
 struct SplitGain {
-    numbers: [f64; 24],
+    runs: [[f64; 4]; 6],
 }
 
 impl SplitGain {
@@ -89,36 +101,66 @@ impl SplitGain {
             && OUT_OF_PLANE
                 .iter()
                 .all(|&c| small(gain[1][c]) && small(gain[2][c]));
-        decoupled.then(|| {
-            let mut numbers = [0.0; 24];
-            for (i, &c) in OUT_OF_PLANE.iter().enumerate() {
-                numbers[i] = gain[0][c];
-            }
-            for (i, &c) in IN_PLANE.iter().enumerate() {
-                numbers[8 + i] = gain[1][c];
-                numbers[16 + i] = gain[2][c];
-            }
-            SplitGain { numbers }
+        decoupled.then(|| SplitGain {
+            runs: [
+                gather(&gain[0], &OUT_OF_PLANE[..4]),
+                gather(&gain[0], &OUT_OF_PLANE[4..]),
+                gather(&gain[1], &IN_PLANE[..4]),
+                gather(&gain[1], &IN_PLANE[4..]),
+                gather(&gain[2], &IN_PLANE[..4]),
+                gather(&gain[2], &IN_PLANE[4..]),
+            ],
         })
     }
 
+    /// u = −K x with K's runs in lanes.
     #[inline(always)]
-    fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
-        let mut out_of_plane = [0.0; 8];
-        for (i, &c) in OUT_OF_PLANE.iter().enumerate() {
-            out_of_plane[i] = x[c];
-        }
-        let mut in_plane = [0.0; 8];
-        for (i, &c) in IN_PLANE.iter().enumerate() {
-            in_plane[i] = x[c];
-        }
-        let k = &self.numbers;
+    fn apply<V: Lanes>(k: &[V; 6], x: &[f64; STATES]) -> [f64; 3] {
+        let out_of_plane = [
+            V::new(gather(x, &OUT_OF_PLANE[..4])),
+            V::new(gather(x, &OUT_OF_PLANE[4..])),
+        ];
+        let in_plane = [
+            V::new(gather(x, &IN_PLANE[..4])),
+            V::new(gather(x, &IN_PLANE[4..])),
+        ];
         [
-            -dot(&k[..8], &out_of_plane),
-            -dot(&k[8..16], &in_plane),
-            -dot(&k[16..], &in_plane),
+            -dot(&k[..2], &out_of_plane),
+            -dot(&k[2..4], &in_plane),
+            -dot(&k[4..], &in_plane),
         ]
     }
+}
+
+/// A gain's runs loaded into lanes.
+#[inline(always)]
+fn load<V: Lanes, const N: usize>(runs: &[[f64; 4]; N]) -> [V; N] {
+    let mut lanes = [V::splat(0.0); N];
+    for (lane, run) in lanes.iter_mut().zip(runs) {
+        *lane = V::load(run);
+    }
+    lanes
+}
+
+/// Σ w_i k_i over a cell's four corners, run by run, in lanes.
+#[inline(always)]
+fn blend<V: Lanes, const N: usize>(corners: [&[[f64; 4]; N]; 4], weights: [f64; 4]) -> [V; N] {
+    let [k00, k01, k10, k11] = corners;
+    let [w00, w01, w10, w11] = [
+        V::splat(weights[0]),
+        V::splat(weights[1]),
+        V::splat(weights[2]),
+        V::splat(weights[3]),
+    ];
+    let mut blended = [V::splat(0.0); N];
+    for (i, k) in blended.iter_mut().enumerate() {
+        *k = w00
+            .mul(V::load(&k00[i]))
+            .add(w01.mul(V::load(&k01[i])))
+            .add(w10.mul(V::load(&k10[i])))
+            .add(w11.mul(V::load(&k11[i])));
+    }
+    blended
 }
 
 /// A gain K (u = −K x, volts) laid out for the loop: only its structurally
@@ -143,11 +185,16 @@ impl From<&Gain> for PackedGain {
 
 impl PackedGain {
     /// u = −K x (volts), x in the order of [`crate::linearize::STATE_NAMES`].
-    #[inline(always)]
     pub fn feedback(&self, x: &[f64; STATES]) -> [f64; 3] {
+        self.feedback_in::<Portable>(x)
+    }
+
+    /// [`PackedGain::feedback`] computed in the lanes `V` of the running variant.
+    #[inline(always)]
+    pub(crate) fn feedback_in<V: Lanes>(&self, x: &[f64; STATES]) -> [f64; 3] {
         match &self.0 {
-            Layout::Split(gain) => gain.feedback(x),
-            Layout::Dense(gain) => gain.feedback(x),
+            Layout::Split(gain) => SplitGain::apply(&load::<V, 6>(&gain.runs), x),
+            Layout::Dense(gain) => DenseGain::apply(&load::<V, { 3 * RUNS }>(&gain.runs), x),
         }
     }
 
@@ -163,17 +210,6 @@ impl PackedGain {
 enum Gains {
     Dense(Vec<DenseGain>),
     Split(Vec<SplitGain>),
-}
-
-/// Σ w_i k_i over a cell's four corners, as one flat loop: the form the
-/// vectoriser turns into whole-register (four-wide) operations.
-#[inline(always)]
-fn blend<const N: usize>([k00, k01, k10, k11]: [&[f64; N]; 4], [w00, w01, w10, w11]: [f64; 4]) -> [f64; N] {
-    let mut blended = [0.0; N];
-    for (i, k) in blended.iter_mut().enumerate() {
-        *k = w00 * k00[i] + w01 * k01[i] + w10 * k10[i] + w11 * k11[i];
-    }
-    blended
 }
 
 /// A [`GainSchedule`] ready for the loop: bilinear interpolation between grid
@@ -219,38 +255,42 @@ impl ScheduleLookup {
     /// u = −K(shoulder, elbow) x (volts; angles in rad, x in the order of
     /// [`crate::linearize::STATE_NAMES`]), K blended from the cell's four
     /// corners.
-    #[inline(always)]
     pub fn feedback(&self, shoulder_rad: f64, elbow_rad: f64, x: &[f64; STATES]) -> [f64; 3] {
+        self.feedback_in::<Portable>(shoulder_rad, elbow_rad, x)
+    }
+
+    /// [`ScheduleLookup::feedback`] computed in the lanes `V` of the running variant.
+    #[inline(always)]
+    pub(crate) fn feedback_in<V: Lanes>(
+        &self,
+        shoulder_rad: f64,
+        elbow_rad: f64,
+        x: &[f64; STATES],
+    ) -> [f64; 3] {
         let (s0, s1, fs) = self.shoulder.locate(shoulder_rad);
         let (e0, e1, fe) = self.elbow.locate(elbow_rad);
         let (row0, row1) = (s0 * self.elbow_points, s1 * self.elbow_points);
         let [c00, c01, c10, c11] = [row0 + e0, row0 + e1, row1 + e0, row1 + e1];
         let weights = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
         match &self.gains {
-            Gains::Split(gains) => SplitGain {
-                numbers: blend(
-                    [
-                        &gains[c00].numbers,
-                        &gains[c01].numbers,
-                        &gains[c10].numbers,
-                        &gains[c11].numbers,
-                    ],
-                    weights,
-                ),
+            Gains::Split(gains) => {
+                let corners = [
+                    &gains[c00].runs,
+                    &gains[c01].runs,
+                    &gains[c10].runs,
+                    &gains[c11].runs,
+                ];
+                SplitGain::apply(&blend::<V, 6>(corners, weights), x)
             }
-            .feedback(x),
-            Gains::Dense(gains) => DenseGain {
-                numbers: blend(
-                    [
-                        &gains[c00].numbers,
-                        &gains[c01].numbers,
-                        &gains[c10].numbers,
-                        &gains[c11].numbers,
-                    ],
-                    weights,
-                ),
+            Gains::Dense(gains) => {
+                let corners = [
+                    &gains[c00].runs,
+                    &gains[c01].runs,
+                    &gains[c10].runs,
+                    &gains[c11].runs,
+                ];
+                DenseGain::apply(&blend::<V, { 3 * RUNS }>(corners, weights), x)
             }
-            .feedback(x),
         }
     }
 }

@@ -22,6 +22,7 @@ use crate::control::filters::FilteredDerivative;
 use crate::dynamics::{self, Matrix4};
 use crate::kinematics::{self, DOF};
 use crate::model::Model;
+use crate::simd::{Lanes, Portable};
 
 /// Settings of the linearised estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,17 +119,25 @@ impl DeflectionMapTable {
 
     /// W(θ3) a (m): the deflections from the readings `a` (m/s²), W linearly
     /// interpolated in θ3 and clamped to the table's ends.
-    #[inline(always)]
     pub fn deflections(&self, theta3_rad: f64, a: &[f64; 4]) -> [f64; 4] {
+        self.deflections_in::<Portable>(theta3_rad, a)
+    }
+
+    /// [`DeflectionMapTable::deflections`] in the lanes `V` of the running
+    /// variant: W_start a + f (ΔW a), column by column.
+    #[inline(always)]
+    fn deflections_in<V: Lanes>(&self, theta3_rad: f64, a: &[f64; 4]) -> [f64; 4] {
         let (index, _, f) = self.locator.locate(theta3_rad);
         let cell = &self.cells[index];
-        let mut delta = [0.0; 4];
-        for c in 0..4 {
-            for i in 0..4 {
-                delta[i] += (cell.start[c][i] + f * cell.change[c][i]) * a[c];
-            }
+        let reading = V::splat(a[0]);
+        let mut at_start = V::load(&cell.start[0]).mul(reading);
+        let mut change = V::load(&cell.change[0]).mul(reading);
+        for c in 1..4 {
+            let reading = V::splat(a[c]);
+            at_start = at_start.add(V::load(&cell.start[c]).mul(reading));
+            change = change.add(V::load(&cell.change[c]).mul(reading));
         }
-        delta
+        at_start.add(change.mul(V::splat(f))).to_array()
     }
 }
 
@@ -160,16 +169,16 @@ impl LinearizedEstimator {
     pub fn at_rest(&self, measurement: &Measurement) -> StateEstimate {
         StateEstimate {
             joint_angles_rad: measurement.joint_angles_rad,
-            vibration_m: self.vibration(measurement),
+            vibration_m: self.vibration::<Portable>(measurement),
             ..Default::default()
         }
     }
 
     /// W(θ3) a of the readings as they come (at rest, with the sensors
     /// settled, also what the compensated readings are).
-    #[inline]
-    fn vibration(&self, measurement: &Measurement) -> [f64; 4] {
-        self.maps.deflections(
+    #[inline(always)]
+    fn vibration<V: Lanes>(&self, measurement: &Measurement) -> [f64; 4] {
+        self.maps.deflections_in::<V>(
             measurement.joint_angles_rad[2],
             &measurement.tip_accelerations_m_s2,
         )
@@ -183,26 +192,31 @@ impl Observer for LinearizedEstimator {
 
     fn reset(&mut self, measurement: &Measurement) {
         self.joint_rates.reset(&measurement.joint_angles_rad);
-        self.vibration_rates.reset(&self.vibration(measurement));
+        self.vibration_rates
+            .reset(&self.vibration::<Portable>(measurement));
         if let Some(c) = &mut self.compensation {
             c.reset(&measurement.joint_angles_rad);
         }
     }
 
+    fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate {
+        self.update_in::<Portable>(measurement, applied_volts)
+    }
+
     #[inline(always)]
-    fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
+    fn update_in<V: Lanes>(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
         let theta = &measurement.joint_angles_rad;
         let vibration = match &mut self.compensation {
             Some(c) => self
                 .maps
-                .deflections(theta[2], &c.update(theta, &measurement.tip_accelerations_m_s2)),
-            None => self.vibration(measurement),
+                .deflections_in::<V>(theta[2], &c.update(theta, &measurement.tip_accelerations_m_s2)),
+            None => self.vibration::<V>(measurement),
         };
         StateEstimate {
             joint_angles_rad: measurement.joint_angles_rad,
             joint_velocities_rad_s: self.joint_rates.update(&measurement.joint_angles_rad),
             vibration_m: vibration,
-            vibration_rates_m_s: self.vibration_rates.update(&vibration),
+            vibration_rates_m_s: self.vibration_rates.update_in::<V>(&vibration),
         }
     }
 }

@@ -16,6 +16,7 @@ pub mod watch;
 
 use crate::control::{JointReference, Measurement};
 use crate::linearize::STATES;
+use crate::simd::Lanes;
 
 /// The estimated state, split as the thesis' state vector x = [q̇; q] (eq 6.27).
 ///
@@ -60,4 +61,15 @@ pub trait Observer {
     /// One sample: the estimate at `measurement.time_s`, given the voltages
     /// that were applied (after saturation) since the previous sample.
     fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate;
+
+    /// [`Observer::update`] with its kernels in the lanes `V` of the running
+    /// variant (module [`crate::simd`]); observers without such kernels keep
+    /// this default.
+    #[inline(always)]
+    fn update_in<V: Lanes>(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate
+    where
+        Self: Sized,
+    {
+        self.update(measurement, applied_volts)
+    }
 }
