@@ -60,6 +60,13 @@ pub trait Lanes: Copy + sealed::Sealed {
     /// (l0 + l2) + (l1 + l3).
     fn sum(self) -> f64;
     fn to_array(self) -> [f64; 4];
+    fn abs(self) -> Self;
+    /// ±1 with each lane's sign bit (`1.0_f64.copysign(x)`).
+    fn sign(self) -> Self;
+    /// Lane by lane: `then` where `self ≥ bound`, `otherwise` elsewhere (and where NaN).
+    fn select_ge(self, bound: Self, then: Self, otherwise: Self) -> Self;
+    /// Lane by lane: `then` where `self ≠ 0`, zero elsewhere.
+    fn where_nonzero(self, then: Self) -> Self;
 }
 
 mod sealed {
@@ -110,6 +117,34 @@ impl Lanes for Portable {
     #[inline(always)]
     fn to_array(self) -> [f64; 4] {
         self.0
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Portable(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn sign(self) -> Self {
+        Portable(self.0.map(|x| 1.0_f64.copysign(x)))
+    }
+    #[inline(always)]
+    fn select_ge(self, bound: Self, then: Self, otherwise: Self) -> Self {
+        let mut lanes = otherwise.0;
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if self.0[l] >= bound.0[l] {
+                *lane = then.0[l];
+            }
+        }
+        Portable(lanes)
+    }
+    #[inline(always)]
+    fn where_nonzero(self, then: Self) -> Self {
+        let mut lanes = [0.0; 4];
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if self.0[l] != 0.0 {
+                *lane = then.0[l];
+            }
+        }
+        Portable(lanes)
     }
 }
 
@@ -163,6 +198,31 @@ mod avx {
             let mut lanes = [0.0; 4];
             unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), self.0) };
             lanes
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            Avx(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn sign(self) -> Self {
+            unsafe {
+                let sign_bits = _mm256_and_pd(_mm256_set1_pd(-0.0), self.0);
+                Avx(_mm256_or_pd(sign_bits, _mm256_set1_pd(1.0)))
+            }
+        }
+        #[inline(always)]
+        fn select_ge(self, bound: Self, then: Self, otherwise: Self) -> Self {
+            unsafe {
+                let at_least = _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, bound.0);
+                Avx(_mm256_blendv_pd(otherwise.0, then.0, at_least))
+            }
+        }
+        #[inline(always)]
+        fn where_nonzero(self, then: Self) -> Self {
+            unsafe {
+                let nonzero = _mm256_cmp_pd::<_CMP_NEQ_UQ>(self.0, _mm256_setzero_pd());
+                Avx(_mm256_and_pd(nonzero, then.0))
+            }
         }
     }
 }
@@ -238,5 +298,14 @@ mod tests {
         assert_eq!(a.mul(Portable::splat(2.0)), Portable([2.0, -4.0, 7.0, 0.5]));
         // (1e16 + (−1e16)) + (1 + 1) = 2, where (1e16 + 1) + (−1e16 + 1) = 0 in floats.
         assert_eq!(Portable::new([1e16, 1.0, -1e16, 1.0]).sum(), 2.0);
+        let x = Portable::new([-2.0, 0.0, -0.0, f64::NAN]);
+        assert_eq!(x.abs().to_array()[..3], [2.0, 0.0, 0.0]);
+        assert_eq!(x.sign().to_array()[..3], [-1.0, 1.0, -1.0]);
+        let (ones, twos) = (Portable::splat(1.0), Portable::splat(2.0));
+        assert_eq!(
+            x.select_ge(Portable::splat(0.0), ones, twos),
+            Portable([2.0, 1.0, 1.0, 2.0])
+        );
+        assert_eq!(x.where_nonzero(ones), Portable([1.0, 0.0, 0.0, 1.0]));
     }
 }

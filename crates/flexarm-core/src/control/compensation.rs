@@ -5,6 +5,7 @@
 
 use crate::cosine_table::CosineTable;
 use crate::model::Model;
+use crate::simd::{Lanes, Portable};
 
 /// Voltages that balance gravity on the rigid arm with lumped masses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,16 +77,22 @@ impl FrictionCompensationParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionCompensation {
     pub params: FrictionCompensationParams,
-    /// T_v, T_T and T_h over each joint's torque constant (V).
-    moving_v: [f64; 3],
-    at_rest_v: [f64; 3],
-    dither_v: [f64; 3],
+    /// T_v, T_T and T_h over each joint's torque constant (V), a joint per
+    /// lane and zero in the fourth: every lane the kernel loads is defined
+    /// (an undefined one may hold a subnormal, which costs a microcode assist).
+    moving_v: [f64; 4],
+    at_rest_v: [f64; 4],
+    dither_v: [f64; 4],
 }
 
 impl FrictionCompensation {
     pub fn new(params: FrictionCompensationParams, nominal: &Model) -> Self {
-        let volts = |torques_n_m: [f64; 3]| -> [f64; 3] {
-            std::array::from_fn(|j| torques_n_m[j] / nominal.joints[j].torque_constant_n_m_per_v)
+        let volts = |torques_n_m: [f64; 3]| -> [f64; 4] {
+            let mut lanes = [0.0; 4];
+            for (j, lane) in lanes.iter_mut().take(3).enumerate() {
+                *lane = torques_n_m[j] / nominal.joints[j].torque_constant_n_m_per_v;
+            }
+            lanes
         };
         FrictionCompensation {
             moving_v: volts(params.moving_torque_n_m),
@@ -96,23 +103,36 @@ impl FrictionCompensation {
     }
 
     /// Eq 7.7: T_v sgn(θ̇) when moving, T_T sgn(u) near rest (u the feedback
-    /// voltage), plus the square-wave dither ±T_h at `time_s`. Written as
-    /// selects, so that the real-time step has no data-dependent branches.
-    #[inline]
+    /// voltage), plus the square-wave dither ±T_h at `time_s`.
     pub fn volts(&self, time_s: f64, velocity_rad_s: &[f64; 3], feedback_v: &[f64; 3]) -> [f64; 3] {
+        self.volts_in::<Portable>(time_s, velocity_rad_s, feedback_v)
+    }
+
+    /// [`FrictionCompensation::volts`] in the lanes `V` of the running variant
+    /// (module [`crate::simd`]), the joints side by side: selects, so that the
+    /// real-time step has no data-dependent branches.
+    #[inline(always)]
+    pub(crate) fn volts_in<V: Lanes>(
+        &self,
+        time_s: f64,
+        velocity_rad_s: &[f64; 3],
+        feedback_v: &[f64; 3],
+    ) -> [f64; 3] {
         let p = &self.params;
         let phase = (time_s * p.dither_frequency_hz).fract();
         let square = if phase < 0.5 { 1.0 } else { -1.0 };
-        std::array::from_fn(|j| {
-            let coulomb = if velocity_rad_s[j].abs() >= p.velocity_threshold_rad_s {
-                self.moving_v[j] * 1.0_f64.copysign(velocity_rad_s[j])
-            } else if feedback_v[j] != 0.0 {
-                self.at_rest_v[j] * 1.0_f64.copysign(feedback_v[j])
-            } else {
-                0.0
-            };
-            coulomb + square * self.dither_v[j]
-        })
+        let lanes = |[a, b, c]: [f64; 3]| V::new([a, b, c, 0.0]);
+        let (velocity, feedback) = (lanes(*velocity_rad_s), lanes(*feedback_v));
+        let at_rest = feedback.where_nonzero(V::load(&self.at_rest_v).mul(feedback.sign()));
+        let coulomb = velocity.abs().select_ge(
+            V::splat(p.velocity_threshold_rad_s),
+            V::load(&self.moving_v).mul(velocity.sign()),
+            at_rest,
+        );
+        let [a, b, c, _] = coulomb
+            .add(V::splat(square).mul(V::load(&self.dither_v)))
+            .to_array();
+        [a, b, c]
     }
 }
 

@@ -146,7 +146,7 @@ impl<O: Observer> Sample for LqrController<O> {
         };
         let friction = match &self.friction {
             Some(compensation) => {
-                compensation.volts(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
+                compensation.volts_in::<V>(measurement.time_s, &estimate.joint_velocities_rad_s, &feedback)
             }
             None => [0.0; 3],
         };
