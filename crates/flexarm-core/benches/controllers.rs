@@ -2,6 +2,14 @@
 //! cost): median time of `update` on `controllers::cost_probe`'s measurements
 //! (the standard test's end posture with vibration). The maximum sampling
 //! rate on one core is 1 / median.
+//!
+//! Timings on a shared machine drift by up to 1.7x between runs; the
+//! instruction count of a step does not. It is read with callgrind from the
+//! built bench (the count of the `update` calls over `--sample-count 2
+//! --sample-size 1000`, i.e. divided by 2000):
+//! `valgrind --tool=callgrind --toggle-collect='*LqrController*Controller*update*'
+//! target/release/deps/controllers-<hash> --bench --sample-count 2 --sample-size 1000
+//! --exact controllers::controller_update::gs-lqr`.
 
 use flexarm_core::control::Controller;
 use flexarm_core::controllers::{ControllerChoice, Designs, cost_probe};

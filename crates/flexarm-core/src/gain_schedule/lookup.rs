@@ -1,13 +1,14 @@
 //! The schedule laid out for the real-time loop (§8.7-8.8: a gain lookup
 //! every 1 ms sample on the arm's DSP).
 //!
-//! Gains are stored as flat runs of numbers whose blend over a cell's four
-//! corners, and whose product u = −K x, run on whole SIMD registers
-//! (four-wide inside [`crate::simd::widest`]): rows padded to 16 entries in
-//! general, and only the 22 structurally non-zero entries when the arm's
-//! in-plane and out-of-plane motions decouple (§8.3), as they do at every
-//! static equilibrium of an arm symmetric about its vertical plane (the
-//! thesis arm: the cross entries of all 672 thesis gains are exactly zero).
+//! Gains are stored as runs of four numbers, so that their blend over a
+//! cell's four corners and the product u = −K x run on whole registers (the
+//! lanes of [`crate::simd::Lanes`], AVX inside [`crate::simd::widest`]):
+//! rows padded to 16 entries in general, and only the 22 structurally
+//! non-zero entries when the arm's in-plane and out-of-plane motions
+//! decouple (§8.3), as they do at every static equilibrium of an arm
+//! symmetric about its vertical plane (the thesis arm: the cross entries of
+//! all 672 thesis gains are exactly zero).
 //! A fixed gain ([`PackedGain`]) takes the same two layouts.
 //! The grids' reciprocal steps are precomputed so that locating an angle
 //! costs a multiply, a clamp and one float-to-integer conversion.
@@ -270,29 +271,33 @@ impl ScheduleLookup {
         let (s0, s1, fs) = self.shoulder.locate(shoulder_rad);
         let (e0, e1, fe) = self.elbow.locate(elbow_rad);
         let (row0, row1) = (s0 * self.elbow_points, s1 * self.elbow_points);
-        let [c00, c01, c10, c11] = [row0 + e0, row0 + e1, row1 + e0, row1 + e1];
+        let corners = [row0 + e0, row0 + e1, row1 + e0, row1 + e1];
         let weights = [(1.0 - fs) * (1.0 - fe), (1.0 - fs) * fe, fs * (1.0 - fe), fs * fe];
         match &self.gains {
             Gains::Split(gains) => {
-                let corners = [
-                    &gains[c00].runs,
-                    &gains[c01].runs,
-                    &gains[c10].runs,
-                    &gains[c11].runs,
-                ];
-                SplitGain::apply(&blend::<V, 6>(corners, weights), x)
+                SplitGain::apply(&blend::<V, 6>(runs_at(gains, corners, |g| &g.runs), weights), x)
             }
-            Gains::Dense(gains) => {
-                let corners = [
-                    &gains[c00].runs,
-                    &gains[c01].runs,
-                    &gains[c10].runs,
-                    &gains[c11].runs,
-                ];
-                DenseGain::apply(&blend::<V, { 3 * RUNS }>(corners, weights), x)
-            }
+            Gains::Dense(gains) => DenseGain::apply(
+                &blend::<V, { 3 * RUNS }>(runs_at(gains, corners, |g| &g.runs), weights),
+                x,
+            ),
         }
     }
+}
+
+/// The runs of the gains at the cell's four corners.
+#[inline(always)]
+fn runs_at<'a, G, const N: usize>(
+    gains: &'a [G],
+    [c00, c01, c10, c11]: [usize; 4],
+    runs: impl Fn(&'a G) -> &'a [[f64; 4]; N],
+) -> [&'a [[f64; 4]; N]; 4] {
+    [
+        runs(&gains[c00]),
+        runs(&gains[c01]),
+        runs(&gains[c10]),
+        runs(&gains[c11]),
+    ]
 }
 
 #[cfg(test)]
