@@ -49,18 +49,30 @@ impl<const N: usize> FilteredDerivative<N> {
     }
 }
 
-impl FilteredDerivative<4> {
+impl<const N: usize> FilteredDerivative<N> {
     /// [`FilteredDerivative::update`] in the lanes `V` of the running
-    /// variant (module [`crate::simd`]).
+    /// variant (module [`crate::simd`]), four channels at a time.
     #[inline(always)]
-    pub fn update_in<V: Lanes>(&mut self, inputs: &[f64; 4]) -> [f64; 4] {
-        let (inputs, lagged) = (V::load(inputs), V::load(&self.lagged));
-        let output = inputs.sub(lagged).mul(V::splat(self.gain_per_s));
-        self.lagged = V::splat(self.pole)
-            .mul(lagged)
-            .add(V::splat(self.input_weight).mul(inputs))
-            .to_array();
-        output.to_array()
+    pub fn update_in<V: Lanes>(&mut self, inputs: &[f64; N]) -> [f64; N] {
+        const { assert!(N.is_multiple_of(4), "a bank of whole registers") };
+        let (pole, input_weight, gain) = (
+            V::splat(self.pole),
+            V::splat(self.input_weight),
+            V::splat(self.gain_per_s),
+        );
+        let mut output = [0.0; N];
+        let runs = inputs
+            .as_chunks::<4>()
+            .0
+            .iter()
+            .zip(self.lagged.as_chunks_mut::<4>().0)
+            .zip(output.as_chunks_mut::<4>().0);
+        for ((inputs, lagged), output) in runs {
+            let (inputs, previous) = (V::load(inputs), V::load(lagged));
+            *output = inputs.sub(previous).mul(gain).to_array();
+            *lagged = pole.mul(previous).add(input_weight.mul(inputs)).to_array();
+        }
+        output
     }
 }
 

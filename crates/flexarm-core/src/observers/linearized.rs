@@ -146,8 +146,8 @@ impl DeflectionMapTable {
 #[derive(Debug, Clone)]
 pub struct LinearizedEstimator {
     maps: DeflectionMapTable,
-    joint_rates: FilteredDerivative<3>,
-    vibration_rates: FilteredDerivative<4>,
+    /// θ̇ and δ̇ by one bank on [θ1, θ2, θ3, 0, δ2y, δ2z, δ3y, δ3z] (two registers).
+    rates: FilteredDerivative<8>,
     compensation: Option<PhaseCompensator>,
 }
 
@@ -156,8 +156,7 @@ impl LinearizedEstimator {
     pub fn new(config: LinearizedEstimatorConfig, nominal: &Model) -> Self {
         LinearizedEstimator {
             maps: DeflectionMapTable::new(nominal),
-            joint_rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
-            vibration_rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
+            rates: FilteredDerivative::new(config.rate_filter_s, config.sample_period_s),
             compensation: config
                 .phase_compensation
                 .map(|c| PhaseCompensator::new(c, nominal.params.g, config.sample_period_s)),
@@ -191,9 +190,9 @@ impl Observer for LinearizedEstimator {
     }
 
     fn reset(&mut self, measurement: &Measurement) {
-        self.joint_rates.reset(&measurement.joint_angles_rad);
-        self.vibration_rates
-            .reset(&self.vibration::<Portable>(measurement));
+        let vibration = self.vibration::<Portable>(measurement);
+        self.rates
+            .reset(&rate_channels(&measurement.joint_angles_rad, &vibration));
         if let Some(c) = &mut self.compensation {
             c.reset(&measurement.joint_angles_rad);
         }
@@ -212,13 +211,32 @@ impl Observer for LinearizedEstimator {
                 .deflections_in::<V>(theta[2], &c.update(theta, &measurement.tip_accelerations_m_s2)),
             None => self.vibration::<V>(measurement),
         };
+        let [
+            theta1_rate,
+            theta2_rate,
+            theta3_rate,
+            _,
+            d2y_rate,
+            d2z_rate,
+            d3y_rate,
+            d3z_rate,
+        ] = self.rates.update_in::<V>(&rate_channels(theta, &vibration));
         StateEstimate {
             joint_angles_rad: measurement.joint_angles_rad,
-            joint_velocities_rad_s: self.joint_rates.update(&measurement.joint_angles_rad),
+            joint_velocities_rad_s: [theta1_rate, theta2_rate, theta3_rate],
             vibration_m: vibration,
-            vibration_rates_m_s: self.vibration_rates.update_in::<V>(&vibration),
+            vibration_rates_m_s: [d2y_rate, d2z_rate, d3y_rate, d3z_rate],
         }
     }
+}
+
+/// The differentiator bank's channels: the joint angles (and a zero, so
+/// that every lane is defined) then the vibration.
+#[inline(always)]
+fn rate_channels(theta: &[f64; 3], vibration: &[f64; 4]) -> [f64; 8] {
+    let [t1, t2, t3] = *theta;
+    let [d2y, d2z, d3y, d3z] = *vibration;
+    [t1, t2, t3, 0.0, d2y, d2z, d3y, d3z]
 }
 
 #[cfg(test)]
