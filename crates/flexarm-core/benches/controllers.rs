@@ -78,3 +78,35 @@ fn observer_update(bencher: divan::Bencher, key: &str) {
             .joint_velocities_rad_s
     });
 }
+
+/// The gain kernel alone, u = −K x with K fixed or looked up in the schedule
+/// at the probe's posture: the part the C peers time (24 and 40 ns). Called
+/// from outside a controller sample, so this is the portable (baseline SSE2)
+/// variant; the controller steps above run the AVX one.
+#[divan::bench(args = ["fixed", "scheduled"], sample_count = 100, sample_size = 1000)]
+fn gain_feedback(bencher: divan::Bencher, key: &str) {
+    let (reference, stream) = cost_probe(1e-3, STREAM);
+    let states: Vec<[f64; 14]> = stream
+        .iter()
+        .map(|m| {
+            let mut x = [0.0; 14];
+            for j in 0..3 {
+                x[7 + j] = m.joint_angles_rad[j] - reference.angles_rad[j];
+            }
+            x[10..14].copy_from_slice(&m.tip_accelerations_m_s2.map(|a| 1e-4 * a));
+            x
+        })
+        .collect();
+    let fixed = designs().fixed_lqr().expect("thesis design");
+    let schedule = designs().schedule(1e-3).expect("thesis schedule");
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % STREAM;
+        let x = divan::black_box(&states[k]);
+        if key == "fixed" {
+            fixed.feedback(x)
+        } else {
+            schedule.feedback(stream[k].joint_angles_rad[1], stream[k].joint_angles_rad[2], x)
+        }
+    });
+}
