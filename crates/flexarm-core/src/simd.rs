@@ -1,7 +1,7 @@
 //! One run-time switch to the CPU's wider vector units for a whole
 //! controller sample, and the four-lane values its kernels compute with.
 //!
-//! [`widest`] compiles a sample with AVX2 where the CPU has it, so that its
+//! `widest` compiles a sample with AVX2 where the CPU has it, so that its
 //! small fixed-size loops are four-wide there and two-wide (SSE2, the x86-64
 //! baseline) elsewhere. The kernels whose data arrive as scalars (the gain
 //! blend and u = −K x, which gather the state) are written on [`Lanes`],

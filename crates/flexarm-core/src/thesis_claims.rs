@@ -98,7 +98,7 @@ const RANKED_MEASURES: [(StandardTest, &str); 14] = [
     (StandardTest::Disturbance, "settle_z_s"),
 ];
 
-/// Each controller's rank (1 = best) averaged over [`RANKED_MEASURES`] at one
+/// Each controller's rank (1 = best) averaged over `RANKED_MEASURES` at one
 /// payload, best first; ties share the better rank.
 pub fn mean_ranks(c: &Comparison, payload_delta_kg: f64) -> Vec<(ControllerChoice, f64)> {
     let who = &c.plan.controllers;

@@ -73,7 +73,7 @@ impl MracDesign {
     }
 
     /// The reference model 9.3 sampled with a zero-order hold on r:
-    /// x_m[k+1] = Φ x_m[k] + Γ r[k].
+    /// `x_m[k+1] = Φ x_m[k] + Γ r[k]`.
     pub fn discrete_reference_model(
         &self,
         sample_period_s: f64,
