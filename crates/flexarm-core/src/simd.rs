@@ -1,14 +1,17 @@
 //! One run-time switch to the CPU's wider vector units for a whole
 //! controller sample, and the four-lane values its kernels compute with.
 //!
-//! `widest` compiles a sample with AVX2 where the CPU has it, so that its
-//! small fixed-size loops are four-wide there and two-wide (SSE2, the x86-64
-//! baseline) elsewhere. The kernels whose data arrive as scalars (the gain
-//! blend and u = −K x, which gather the state) are written on [`Lanes`],
+//! `widest` compiles a sample with AVX2 where the CPU has it. The sample's
+//! kernels (the gain blend and u = −K x, the deflection map, the rate
+//! differentiators, the friction compensation) are written on [`Lanes`],
 //! whose AVX variant is explicit 256-bit instructions: the compiler's own
-//! vectoriser leaves them scalar there. No FMA is enabled, Rust never
-//! contracts a multiply and an add on its own, and [`Lanes::sum`] adds in
-//! one fixed order, so every path gives the same bits.
+//! vectoriser leaves them scalar, because their data arrive as scalars and
+//! are gathered. Elsewhere they run on the portable variant. No FMA is
+//! enabled, Rust never contracts a multiply and an add on its own, and
+//! [`Lanes::sum`] adds in one fixed order, so every path gives the same bits.
+//! Every lane a kernel loads must be defined (pad three-joint data with an
+//! explicit zero): an undefined lane may hold a subnormal, whose microcode
+//! assist costs more than the whole step.
 
 use crate::control::{JointReference, Measurement};
 

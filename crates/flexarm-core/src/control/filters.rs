@@ -47,9 +47,7 @@ impl<const N: usize> FilteredDerivative<N> {
         }
         output
     }
-}
 
-impl<const N: usize> FilteredDerivative<N> {
     /// [`FilteredDerivative::update`] in the lanes `V` of the running
     /// variant (module [`crate::simd`]), four channels at a time.
     #[inline(always)]
