@@ -9,12 +9,11 @@ use crate::progress::DelayedProgress;
 use crate::report::{self, CostRow, Figure};
 use crate::{experiment_arg, plots, robot_arg, step_cost};
 use anyhow::{Context, bail};
-use flexarm_core::comparison::{self, Comparison, ComparisonPlan};
+use flexarm_core::comparison::{self, Comparison, ComparisonPlan, RepeatSummary};
 use flexarm_core::controllers::{ControllerChoice, Designs};
 use flexarm_core::experiments::{self, StandardTest};
-use flexarm_core::metrics::NamedMeasure;
+use flexarm_core::metrics::{self, Measure};
 use flexarm_core::sim::RunLog;
-use flexarm_core::statistics::MeanStd;
 use flexarm_core::thesis_claims;
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
@@ -54,24 +53,21 @@ pub struct Args {
     experiment: Option<PathBuf>,
 }
 
+/// A row of Tables 11.2-11.3: the measure's key and label.
+pub struct MeasureRow {
+    pub key: &'static str,
+    pub label: &'static str,
+}
+
 /// The test's measure keys and labels in table order.
-pub fn measure_rows(test: StandardTest) -> Vec<NamedMeasure> {
-    use flexarm_core::metrics::{DisturbanceMeasures, TrackingMeasures};
-    match test {
-        StandardTest::Tracking => TrackingMeasures {
-            steady_state_error_deg: [0.0; 3],
-            max_tracking_error_deg: [0.0; 3],
-            max_deflection_mm: [0.0; 2],
-            settling_time_s: [None; 2],
-        }
-        .named(),
-        StandardTest::Disturbance => DisturbanceMeasures {
-            energy_mm2_s: [0.0; 2],
-            settling_time_s: [None; 2],
-            peak_deflection_mm: [0.0; 2],
-        }
-        .named(),
-    }
+pub fn measure_rows(test: StandardTest) -> Vec<MeasureRow> {
+    let rows: &[(&'static str, &'static str)] = match test {
+        StandardTest::Tracking => &metrics::TRACKING_ROWS,
+        StandardTest::Disturbance => &metrics::DISTURBANCE_ROWS,
+    };
+    rows.iter()
+        .map(|&(key, label)| MeasureRow { key, label })
+        .collect()
 }
 
 pub fn test_key(test: StandardTest) -> &'static str {
@@ -191,7 +187,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Mean ± std per controller and payload, one row per measure.
+/// Mean ± std per controller and payload, one row per measure, with the
+/// count of runs that settled where some did not.
 fn console_table(c: &Comparison, test: StandardTest) -> String {
     let rows = measure_rows(test);
     let width = rows.iter().map(|m| m.label.chars().count()).max().unwrap_or(10) + 2;
@@ -199,27 +196,58 @@ fn console_table(c: &Comparison, test: StandardTest) -> String {
         StandardTest::Tracking => "Table 11.2 analogue: trajectory tracking (mean ± std)",
         StandardTest::Disturbance => "Table 11.3 analogue: disturbance rejection (mean ± std)",
     };
-    let mut out = format!("{heading}\n{:<width$}", "measure");
     let columns = c.plan.columns();
-    for (k, p) in &columns {
-        out += &format!("{:>16}", format!("{} {}", k.key(), payload_key(*p)));
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|m| {
+            columns
+                .iter()
+                .map(|&(k, p)| c.statistics(k, p, test, m.key).text())
+                .collect()
+        })
+        .collect();
+    let titles: Vec<String> = columns
+        .iter()
+        .map(|(k, p)| format!("{} {}", k.key(), payload_key(*p)))
+        .collect();
+    let cell_width = cells
+        .iter()
+        .flatten()
+        .chain(&titles)
+        .map(|t| t.chars().count())
+        .max()
+        .unwrap_or(10)
+        + 2;
+    let mut out = format!("{heading}\n{:<width$}", "measure");
+    for t in &titles {
+        out += &format!("{t:>cell_width$}");
     }
     out += "\n";
-    for m in &rows {
+    for (m, row) in rows.iter().zip(&cells) {
         out += &format!("{}{}", m.label, " ".repeat(width - m.label.chars().count()));
-        for &(k, p) in &columns {
-            out += &format!("{:>16}", report::mean_std_text(c.statistics(k, p, test, m.key)));
+        for cell in row {
+            out += &format!("{cell:>cell_width$}");
         }
         out += "\n";
     }
     out
 }
 
-fn stats_json(s: Option<MeanStd>) -> Value {
-    match s {
-        Some(s) => json!({"mean": s.mean, "std": s.std, "n": s.n}),
-        None => json!({"mean": null, "std": null, "n": 0}),
-    }
+/// A measure over the repeats: the statistics of the runs with a value, the
+/// counts of those without, and why (`null` statistics when none has one).
+fn stats_json(s: RepeatSummary) -> Value {
+    let (mean, std, n) = s
+        .stats
+        .map_or((None, None, 0), |m| (Some(m.mean), Some(m.std), m.n));
+    json!({
+        "mean": mean,
+        "std": std,
+        "n": n,
+        "runs": s.runs,
+        "not_settled": s.not_settled,
+        "too_short": s.too_short,
+        "note": s.first_missing.and_then(|m| m.reason()),
+    })
 }
 
 fn summary_json(
@@ -298,6 +326,7 @@ fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
             "seed",
             "measure",
             "value",
+            "status",
         ])?;
         for r in &c.results {
             for m in r.measures.named() {
@@ -308,7 +337,8 @@ fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
                     r.case.repeat.to_string(),
                     r.seed.to_string(),
                     m.key.into(),
-                    m.value.map_or(String::new(), |v| format!("{v:.9e}")),
+                    m.value.value().map_or(String::new(), |v| format!("{v:.9e}")),
+                    run_status(m.value).into(),
                 ])?;
             }
         }
@@ -316,6 +346,19 @@ fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
         Ok(())
     })
 }
+
+/// The `status` column of runs.csv: a value, or why the value column is empty.
+pub fn run_status(m: Measure) -> &'static str {
+    match m {
+        Measure::Value(_) => STATUS_MEASURED,
+        Measure::NotSettled { .. } => STATUS_NOT_SETTLED,
+        Measure::TooShort { .. } => STATUS_TOO_SHORT,
+    }
+}
+
+pub const STATUS_MEASURED: &str = "measured";
+pub const STATUS_NOT_SETTLED: &str = "not-settled";
+pub const STATUS_TOO_SHORT: &str = "too-short";
 
 /// The two tables' statistics as CSV, with Table 11.2's published values.
 fn write_tables_csv(c: &Comparison, dir: &Path) -> anyhow::Result<()> {
@@ -332,6 +375,9 @@ fn write_tables_csv(c: &Comparison, dir: &Path) -> anyhow::Result<()> {
                 "mean",
                 "std",
                 "n",
+                "runs",
+                "not_settled",
+                "too_short",
                 "thesis",
             ])?;
             for (i, m) in measure_rows(test).iter().enumerate() {
@@ -344,9 +390,12 @@ fn write_tables_csv(c: &Comparison, dir: &Path) -> anyhow::Result<()> {
                             m.key.to_string(),
                             k.key().into(),
                             payload_key(p),
-                            num(s.map(|s| s.mean)),
-                            num(s.map(|s| s.std)),
-                            s.map_or(0, |s| s.n).to_string(),
+                            num(s.stats.map(|s| s.mean)),
+                            num(s.stats.map(|s| s.std)),
+                            s.stats.map_or(0, |s| s.n).to_string(),
+                            s.runs.to_string(),
+                            s.not_settled.to_string(),
+                            s.too_short.to_string(),
                             num(thesis),
                         ])?;
                     }
@@ -386,6 +435,7 @@ fn write_figures(c: &Comparison, dir: &Path) -> anyhow::Result<Vec<Figure>> {
         let thinned = RunLog {
             controller: log.controller.clone(),
             rows: log.rows.iter().step_by(PLOT_EVERY).copied().collect(),
+            ..RunLog::default()
         };
         let svgs: Vec<PathBuf> = plots::write_run_plots(&thinned, &run_dir, &label)?;
         figures.push(Figure {

@@ -98,19 +98,38 @@ pub fn measures_table(title: &str, measures: &[NamedMeasure], reference: Option<
     out += &format!("{:<width$}{:>12}{head_ref}\n", "measure", "simulated");
     out += &format!("{}\n", "-".repeat(width + 12 + ref_width));
     for (i, m) in measures.iter().enumerate() {
-        let value = m.value.map_or("not settled".to_string(), |v| format!("{v:.2}"));
+        let value = m.value.cell(2);
         let pad = width - m.label.chars().count();
         let reference = reference
             .and_then(|(_, values)| values.get(i))
             .map_or(String::new(), |v| format!("{v:>ref_width$.1}"));
         out += &format!("{}{}{value:>12}{reference}\n", m.label, " ".repeat(pad));
     }
+    for m in measures {
+        if let Some(reason) = m.value.reason() {
+            out += &format!("  {}: {reason}\n", m.label);
+        }
+    }
     out
+}
+
+/// Each measure as a JSON number or `null`, and the reasons for the `null`s.
+pub fn measures_json(measures: &[NamedMeasure]) -> (serde_json::Value, serde_json::Value) {
+    let values = measures
+        .iter()
+        .map(|m| (m.key.to_string(), serde_json::json!(m.value)))
+        .collect::<serde_json::Map<_, _>>();
+    let reasons = measures
+        .iter()
+        .filter_map(|m| Some((m.key.to_string(), serde_json::json!(m.value.reason()?))))
+        .collect::<serde_json::Map<_, _>>();
+    (values.into(), reasons.into())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use flexarm_core::metrics::Measure;
 
     #[test]
     fn failed_write_leaves_no_file() {
@@ -133,12 +152,12 @@ mod tests {
             NamedMeasure {
                 key: "a",
                 label: "θ1 error (deg)",
-                value: Some(1.234),
+                value: Measure::Value(1.234),
             },
             NamedMeasure {
                 key: "b",
                 label: "T settling (s)",
-                value: None,
+                value: Measure::NotSettled { observed_s: 9.0 },
             },
         ];
         let t = measures_table("T", &measures, Some(("thesis", &[2.0, 5.5])));
@@ -146,5 +165,11 @@ mod tests {
         assert!(lines[3].contains("1.23") && lines[3].ends_with("2.0"));
         assert!(lines[4].contains("not settled") && lines[4].ends_with("5.5"));
         assert_eq!(lines[3].chars().count(), lines[4].chars().count());
+        assert!(lines[5].contains("T settling (s): not settled within the 9.00 s observed"));
+        let (values, reasons) = measures_json(&measures);
+        assert_eq!(values["b"], serde_json::Value::Null);
+        assert_eq!(values["a"], serde_json::json!(1.234));
+        assert!(reasons["b"].as_str().unwrap().starts_with("not settled"));
+        assert!(reasons.get("a").is_none());
     }
 }

@@ -268,6 +268,7 @@ mod tests {
         RunLog {
             controller: "pd".into(),
             rows: (0..n).map(row).collect(),
+            ..RunLog::default()
         }
     }
 

@@ -4,11 +4,11 @@
 
 use crate::compare_cmd::{measure_rows, payload_key, test_key};
 use anyhow::Context;
-use flexarm_core::comparison::{Case, Comparison};
+use flexarm_core::comparison::{Case, Comparison, values};
 use flexarm_core::controllers::ControllerChoice;
 use flexarm_core::experiments::{self, StandardTest};
-use flexarm_core::statistics::{MeanStd, welch_t_test};
-use flexarm_core::thesis_claims::Claim;
+use flexarm_core::statistics::welch_t_test;
+use flexarm_core::thesis_claims::{Claim, Verdict};
 use std::fmt::Write;
 use std::path::PathBuf;
 
@@ -39,19 +39,13 @@ pub struct Report<'a> {
     pub figures: &'a [Figure],
 }
 
-pub fn mean_std_text(s: Option<MeanStd>) -> String {
-    match s {
-        None => "not settled".into(),
-        Some(s) if s.n > 1 => format!("{:.2}±{:.2}", s.mean, s.std),
-        Some(s) => format!("{:.2}", s.mean),
-    }
-}
-
-fn verdict(holds: Option<bool>) -> &'static str {
-    match holds {
-        Some(true) => "agrees",
-        Some(false) => "DISAGREES",
-        None => "not run",
+/// CSS class of a verdict's cell.
+fn verdict_class(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Agrees => "agrees",
+        Verdict::Disagrees => "disagrees",
+        Verdict::Inconclusive => "inconclusive",
+        Verdict::CannotJudge => "cannot-judge",
     }
 }
 
@@ -61,7 +55,7 @@ pub fn claims_text(claims: &[Claim]) -> String {
         let _ = writeln!(
             out,
             "  [{}] {} ({})\n      {}",
-            verdict(c.holds),
+            c.verdict.text(),
             c.statement,
             c.source,
             c.evidence
@@ -117,11 +111,14 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
          <style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}}\
          table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}\
          th:first-child,td:first-child{{text-align:left}}.thesis{{color:#888;font-size:85%}}\
-         .agrees{{color:#060}}.DISAGREES{{color:#b00;font-weight:bold}}svg{{max-width:100%;height:auto}}\
+         .agrees{{color:#060}}.disagrees{{color:#b00;font-weight:bold}}.inconclusive,.cannot-judge{{color:#a60}}svg{{max-width:100%;height:auto}}\
          details{{margin:.5em 0}}</style></head><body><h1>flexarm: controller comparison (Chapter 11)</h1><p>{}</p>\
          <p>Values are mean ± sample standard deviation over the repeats, which differ only by the \
          accelerometer noise seed (PD reads no noisy sensor, so its repeats coincide). Grey: the thesis' \
-         experimental Table 11.2. Settling times of runs that never settled are left out of the mean.</p>",
+         experimental Table 11.2. Where some runs did not settle within the record (a settled signal stays in \
+         its band for the last 0.5 s), the cell says how many did and the mean is of those; n/a: the runs \
+         are too short for the measure's window. A claim is decided only by a difference larger than twice \
+         the standard error of the repeats and 5 % of the larger mean; otherwise it is inconclusive.</p>",
         escape(r.title)
     );
     for test in [StandardTest::Tracking, StandardTest::Disturbance] {
@@ -130,10 +127,10 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
     h += "<h2>The thesis' ordering against the simulation (§11.3)</h2><table><tr><th>claim</th><th>source</th>\
           <th>verdict</th><th>simulated evidence</th></tr>";
     for claim in r.claims {
-        let v = verdict(claim.holds);
+        let (v, class) = (claim.verdict.text(), verdict_class(claim.verdict));
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td class=\"{v}\">{v}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"{class}\">{v}</td><td>{}</td></tr>",
             escape(claim.statement),
             claim.source,
             escape(&claim.evidence)
@@ -192,11 +189,7 @@ fn table_html(c: &Comparison, test: StandardTest) -> String {
             let thesis = thesis.map_or(String::new(), |v| {
                 format!("<br><span class=\"thesis\">{v:.1}</span>")
             });
-            let _ = write!(
-                h,
-                "<td>{}{thesis}</td>",
-                mean_std_text(c.statistics(k, p, test, m.key))
-            );
+            let _ = write!(h, "<td>{}{thesis}</td>", c.statistics(k, p, test, m.key).text());
         }
         h += "</tr>";
     }
@@ -228,15 +221,17 @@ fn payload_tests_html(c: &Comparison) -> String {
         for m in measure_rows(test) {
             let _ = write!(h, "<tr><td>{} ({})</td>", escape(m.label), test_key(test));
             for &k in &c.plan.controllers {
-                let w = welch_t_test(
-                    &c.samples(k, light, test, m.key),
-                    &c.samples(k, heavy, test, m.key),
-                );
-                let cell = w.map_or("–".into(), |w| format!("{:.3}", w.p_value));
+                let (a, b) = (c.samples(k, light, test, m.key), c.samples(k, heavy, test, m.key));
+                let (va, vb) = (values(&a), values(&b));
+                let mut cell = welch_t_test(&va, &vb).map_or("–".into(), |w| format!("{:.3}", w.p_value));
+                if va.len() < a.len() || vb.len() < b.len() {
+                    cell += &format!(" ({} + {} of {} runs)", va.len(), vb.len(), a.len() + b.len());
+                }
                 let _ = write!(h, "<td>{cell}</td>");
             }
             h += "</tr>";
         }
     }
-    h + "</table><p>–: no spread on either side (deterministic runs) or too few settled runs.</p>"
+    h + "</table><p>–: no spread on either side (deterministic runs) or fewer than two runs with a value on a \
+         side. In brackets: how many runs entered, where some had no value (not settled, or too short).</p>"
 }

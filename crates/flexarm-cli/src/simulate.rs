@@ -1,6 +1,6 @@
 //! `flexarm simulate`: the standard tests of §11.3 on the simulated arm.
 
-use crate::output::{measures_table, write_atomically, write_run_csv};
+use crate::output::{measures_json, measures_table, write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
 use crate::{experiment_arg, plots, robot_arg};
 use anyhow::Context;
@@ -181,15 +181,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let csv_path = args.out.join("run.csv");
     write_run_csv(&result.log, &csv_path)?;
     let plot_paths = plots::write_run_plots(&result.log, &args.out, &label)?;
+    let (values, reasons) = measures_json(&measures);
+    let log = &result.log;
     let summary = serde_json::json!({
         "robot": robot.spec.name,
         "controller": controller.key(),
         "test": test_key(test),
         "payload_delta_kg": args.payload_delta,
-        "integrator": format!("{:?}", experiment.integrator),
+        "integrator": experiment.integrator.as_used(log.chunk_s),
+        "controller_rate_hz": 1.0 / log.sample_period_s,
+        "log_period_s": log.log_period_s,
         "duration_s": experiment.duration(),
         "wall_time_s": wall_s,
-        "measures": measures.iter().map(|m| (m.key.to_string(), serde_json::json!(m.value))).collect::<serde_json::Map<_, _>>(),
+        "measures": values,
+        "measure_notes": reasons,
         "thesis_table_11_2": reference.map(|r| measures.iter().zip(r).map(|(m, v)| (m.key.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>()),
     });
     let summary_path = args.out.join("summary.json");

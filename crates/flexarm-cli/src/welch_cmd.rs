@@ -2,6 +2,7 @@
 //! over the repeats that `flexarm compare` stored in `runs.csv` (the
 //! statistical comparison the thesis' operator program offered).
 
+use crate::compare_cmd::{STATUS_MEASURED, STATUS_NOT_SETTLED, STATUS_TOO_SHORT};
 use anyhow::{Context, bail};
 use flexarm_core::statistics::{MeanStd, welch_t_test};
 use std::path::PathBuf;
@@ -29,6 +30,36 @@ pub struct Args {
     json: bool,
 }
 
+/// One controller's runs of the measure: the values, and the runs without one.
+#[derive(Default)]
+struct Side {
+    values: Vec<f64>,
+    not_settled: usize,
+    too_short: usize,
+}
+
+impl Side {
+    fn runs(&self) -> usize {
+        self.values.len() + self.not_settled + self.too_short
+    }
+
+    /// "(n = 4 of 5 runs; 1 not settled, left out)"
+    fn count_text(&self) -> String {
+        let mut text = format!("n = {}", self.values.len());
+        if self.values.len() < self.runs() {
+            text += &format!(" of {} runs;", self.runs());
+            if self.not_settled > 0 {
+                text += &format!(" {} not settled", self.not_settled);
+            }
+            if self.too_short > 0 {
+                text += &format!(" {} too short for the measure", self.too_short);
+            }
+            text += ", left out";
+        }
+        text
+    }
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let path = &args.runs;
     let mut reader = csv::Reader::from_path(path)
@@ -40,34 +71,68 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .position(|h| h == name)
             .with_context(|| format!("{}: no column {name:?}", path.display()))
     };
-    let (c, p, t, m, v) = (
+    let (c, p, t, m, v, st) = (
         column("controller")?,
         column("payload_delta_kg")?,
         column("test")?,
         column("measure")?,
         column("value")?,
+        column("status")?,
     );
     let payload: f64 = args
         .payload
         .parse()
         .with_context(|| format!("--payload: {:?} is not a number", args.payload))?;
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    for (line, record) in reader.records().enumerate() {
-        let record = record.with_context(|| format!("{}: row {}", path.display(), line + 2))?;
-        let same_payload = record[p].parse::<f64>().is_ok_and(|x| (x - payload).abs() < 1e-9);
-        if !same_payload || record[t] != *args.test || record[m] != *args.measure {
+    let (mut a, mut b) = (Side::default(), Side::default());
+    for (row, record) in reader.records().enumerate() {
+        let line = row + 2;
+        let record = record.with_context(|| format!("{}:{line}", path.display()))?;
+        let row_payload: f64 = record[p]
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite())
+            .with_context(|| {
+                format!(
+                    "{}:{line}: payload_delta_kg {:?} is not a number",
+                    path.display(),
+                    &record[p]
+                )
+            })?;
+        if (row_payload - payload).abs() >= 1e-9 || record[t] != *args.test || record[m] != *args.measure {
             continue;
         }
-        // An empty value is a run that never settled: not a number, left out.
-        let value = record[v].parse::<f64>().unwrap_or(f64::NAN);
-        if record[c] == *args.a {
-            a.push(value);
+        let side = if record[c] == *args.a {
+            &mut a
         } else if record[c] == *args.b {
-            b.push(value);
+            &mut b
+        } else {
+            continue;
+        };
+        match &record[st] {
+            STATUS_MEASURED => {
+                let value = record[v]
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .with_context(|| {
+                        format!(
+                            "{}:{line}: value {:?} is not a finite number",
+                            path.display(),
+                            &record[v]
+                        )
+                    })?;
+                side.values.push(value);
+            }
+            STATUS_NOT_SETTLED => side.not_settled += 1,
+            STATUS_TOO_SHORT => side.too_short += 1,
+            other => bail!(
+                "{}:{line}: status {other:?} is not one of {STATUS_MEASURED}, {STATUS_NOT_SETTLED}, {STATUS_TOO_SHORT}",
+                path.display()
+            ),
         }
     }
-    for (who, samples) in [(&args.a, &a), (&args.b, &b)] {
-        if samples.is_empty() {
+    for (who, side) in [(&args.a, &a), (&args.b, &b)] {
+        if side.runs() == 0 {
             bail!(
                 "{}: no runs of {who:?} for measure {:?}, test {:?}, payload {}",
                 path.display(),
@@ -77,22 +142,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             );
         }
     }
-    let (sa, sb) = (MeanStd::of(&a), MeanStd::of(&b));
-    let test = welch_t_test(&a, &b);
+    let (sa, sb) = (MeanStd::of(&a.values), MeanStd::of(&b.values));
+    let test = welch_t_test(&a.values, &b.values);
+    let counts = |s: &Side| serde_json::json!({"runs": s.runs(), "not_settled": s.not_settled, "too_short": s.too_short});
     if args.json {
         outln!(
             "{}",
-            serde_json::json!({"a": sa, "b": sb, "welch": test, "measure": args.measure})
+            serde_json::json!({"a": sa, "b": sb, "a_runs": counts(&a), "b_runs": counts(&b), "welch": test, "measure": args.measure})
         );
         return Ok(());
     }
-    let describe = |s: Option<MeanStd>| {
-        s.map_or("no finite value".into(), |s| {
-            format!("{:.4} ± {:.4} (n = {})", s.mean, s.std, s.n)
-        })
+    let describe = |s: Option<MeanStd>, side: &Side| match s {
+        None => format!("no value ({})", side.count_text()),
+        Some(s) => format!("{:.4} ± {:.4} ({})", s.mean, s.std, side.count_text()),
     };
-    outln!("{} {}: {}", args.measure, args.a, describe(sa));
-    outln!("{} {}: {}", args.measure, args.b, describe(sb));
+    outln!("{} {}: {}", args.measure, args.a, describe(sa, &a));
+    outln!("{} {}: {}", args.measure, args.b, describe(sb, &b));
     match test {
         Some(w) => outln!(
             "Welch t = {:.3}, {:.1} degrees of freedom, two-sided p = {:.4}",
@@ -100,7 +165,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             w.degrees_of_freedom,
             w.p_value
         ),
-        None => outln!("Welch's test is undefined: fewer than two finite values on a side, or no spread"),
+        None => outln!("Welch's test is undefined: fewer than two values on a side, or no spread"),
+    }
+    if a.not_settled + b.not_settled > 0 {
+        outln!(
+            "note: runs that did not settle are left out; their settling times are longer than the record allowed, so the test is of the settled runs only"
+        );
     }
     Ok(())
 }

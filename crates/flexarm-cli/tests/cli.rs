@@ -320,7 +320,24 @@ fn compare_writes_report_and_summary_matching_simulate() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let pd = &summary["tracking"]["pd"]["0.0"]["theta1_max_deg"];
-    let gs = &summary["disturbance"]["gs-lqr"]["0.0"]["energy_z_mm2"];
+    // 1.5 s runs hold the first peak after the impulse, not the 10 s energy window.
+    let gs = &summary["disturbance"]["gs-lqr"]["0.0"]["peak_z_mm"];
+    let energy = &summary["disturbance"]["gs-lqr"]["0.0"]["energy_z_mm2"];
+    assert_eq!(
+        (&energy["mean"], &energy["too_short"], &energy["runs"]),
+        (
+            &serde_json::Value::Null,
+            &serde_json::json!(2),
+            &serde_json::json!(2)
+        )
+    );
+    assert!(
+        energy["note"]
+            .as_str()
+            .unwrap()
+            .contains("needs the record until 10.50 s"),
+        "{energy}"
+    );
     assert!(pd["mean"].is_f64() && pd["std"].is_f64() && gs["mean"].is_f64());
     assert_eq!(pd["std"], 0.0, "PD reads no noisy sensor: its repeats coincide");
     assert!(
@@ -354,7 +371,7 @@ fn compare_writes_report_and_summary_matching_simulate() {
         "--b",
         "pd",
         "--measure",
-        "energy_z_mm2",
+        "peak_z_mm",
         "--test",
         "disturbance",
         "--json",
@@ -375,6 +392,100 @@ fn compare_writes_report_and_summary_matching_simulate() {
         "x",
     ]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("no runs of \"nope\""));
+}
+
+/// A run too short for a measure's window reports "n/a" with the reason, in
+/// the table and as `null` in summary.json, never a 0; the settings are
+/// recorded as used (the RK4 step cut to the 5 kHz controller's period).
+#[test]
+fn simulate_marks_measures_without_data_and_records_settings_as_used() {
+    let dir = scratch_dir("short");
+    let out = flexarm(&[
+        "simulate",
+        "--duration",
+        "0.8",
+        "--step",
+        "0.01",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let row = stdout
+        .lines()
+        .find(|l| l.starts_with("δy max after manoeuvre"))
+        .unwrap();
+    assert!(row.contains("n/a") && !row.contains("0.00"), "{row}");
+    assert!(
+        stdout.contains("the run ends at 0.80 s, this measure needs the record until 1.50 s"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in ["delta_y_max_mm", "settle_z_s", "theta1_ss_deg", "theta1_max_deg"] {
+        assert_eq!(summary["measures"][key], serde_json::Value::Null, "{key}");
+        assert!(
+            summary["measure_notes"][key].as_str().unwrap().starts_with("n/a"),
+            "{key}"
+        );
+    }
+    let integrator = &summary["integrator"];
+    assert_eq!(integrator["method"], "rk4");
+    approx_eq(integrator["step_s"].as_f64().unwrap(), 2e-4);
+    approx_eq(integrator["requested_step_s"].as_f64().unwrap(), 0.01);
+    approx_eq(summary["controller_rate_hz"].as_f64().unwrap(), 5000.0);
+}
+
+/// `welch` refuses a malformed value with its line instead of skipping it,
+/// and counts the runs that did not settle instead of dropping them unmarked.
+#[test]
+fn welch_refuses_malformed_values_and_counts_unsettled_runs() {
+    let dir = scratch_dir("welch");
+    let runs = dir.join("runs.csv");
+    let header = "controller,payload_delta_kg,test,repeat,seed,measure,value,status\n";
+    let row = |c: &str, r: usize, v: &str, status: &str| {
+        format!("{c},0.0,tracking,{r},{},settle_y_s,{v},{status}\n", r + 1)
+    };
+    let mut text = header.to_string();
+    for (r, v) in ["1.0", "2.0", "3.0"].iter().enumerate() {
+        text += &row("a", r, v, "measured");
+    }
+    text += &row("a", 3, "", "not-settled");
+    for (r, v) in ["5.0", "6.0", "7.0"].iter().enumerate() {
+        text += &row("b", r, v, "measured");
+    }
+    std::fs::write(&runs, &text).unwrap();
+    let args = [
+        "welch",
+        "--runs",
+        runs.to_str().unwrap(),
+        "--a",
+        "a",
+        "--b",
+        "b",
+        "--measure",
+        "settle_y_s",
+    ];
+    let out = flexarm(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("2.0000 ± 1.0000 (n = 3 of 4 runs; 1 not settled, left out)"),
+        "{stdout}"
+    );
+    // Means 2 and 6, both variances 1, n = 3: t = −4 / sqrt(2/3).
+    assert!(
+        stdout.contains(&format!("Welch t = {:.3}", -4.0 / (2.0f64 / 3.0).sqrt())),
+        "{stdout}"
+    );
+    std::fs::write(&runs, text.replacen("2.0,measured", "2.O,measured", 1)).unwrap();
+    let out = flexarm(&args);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("runs.csv:3: value \"2.O\" is not a finite number"),
+        "{err}"
+    );
 }
 
 fn approx_eq(a: f64, b: f64) {

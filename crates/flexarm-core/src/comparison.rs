@@ -6,6 +6,7 @@
 
 use crate::controllers::{ControllerChoice, Designs};
 use crate::experiments::{self, Experiment, ExperimentError, Measures, StandardTest};
+use crate::metrics::Measure;
 use crate::sensors::AccelerometerConfig;
 use crate::sim::RunLog;
 use crate::statistics::{MeanStd, WelchTest, welch_t_test};
@@ -159,38 +160,33 @@ impl Comparison {
         })
     }
 
-    /// Values of the measure `key` (see `metrics::*::named`) over the repeats;
-    /// a settling time that never came is NaN.
+    /// The measure `key` (see `metrics::*::named`) of each repeat, in repeat order.
     pub fn samples(
         &self,
         controller: ControllerChoice,
         payload_delta_kg: f64,
         test: StandardTest,
         key: &str,
-    ) -> Vec<f64> {
+    ) -> Vec<Measure> {
         self.runs(controller, payload_delta_kg, test)
-            .map(|r| {
-                r.measures
-                    .named()
-                    .iter()
-                    .find(|m| m.key == key)
-                    .and_then(|m| m.value)
-                    .unwrap_or(f64::NAN)
-            })
+            .filter_map(|r| r.measures.named().iter().find(|m| m.key == key).map(|m| m.value))
             .collect()
     }
 
+    /// The measure over the repeats: statistics of the runs with a value, and
+    /// how many had none.
     pub fn statistics(
         &self,
         controller: ControllerChoice,
         payload_delta_kg: f64,
         test: StandardTest,
         key: &str,
-    ) -> Option<MeanStd> {
-        MeanStd::of(&self.samples(controller, payload_delta_kg, test, key))
+    ) -> RepeatSummary {
+        RepeatSummary::of(&self.samples(controller, payload_delta_kg, test, key))
     }
 
-    /// Welch's t-test between two controllers on one measure.
+    /// Welch's t-test between two controllers on one measure, over the runs
+    /// with a value (see [`RepeatSummary`] for how many that is).
     pub fn welch(
         &self,
         a: ControllerChoice,
@@ -200,9 +196,69 @@ impl Comparison {
         key: &str,
     ) -> Option<WelchTest> {
         welch_t_test(
-            &self.samples(a, payload_delta_kg, test, key),
-            &self.samples(b, payload_delta_kg, test, key),
+            &values(&self.samples(a, payload_delta_kg, test, key)),
+            &values(&self.samples(b, payload_delta_kg, test, key)),
         )
+    }
+}
+
+/// The numbers among `measures`.
+pub fn values(measures: &[Measure]) -> Vec<f64> {
+    measures.iter().filter_map(|m| m.value()).collect()
+}
+
+/// One measure over the repeats of a case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RepeatSummary {
+    /// Mean and standard deviation of the runs that have a value (`None`: none has).
+    pub stats: Option<MeanStd>,
+    /// Runs in the case.
+    pub runs: usize,
+    /// Runs whose settling time had not come by the end of the record.
+    pub not_settled: usize,
+    /// Runs too short for the measure's window; one of them, for its reason.
+    pub too_short: usize,
+    pub first_missing: Option<Measure>,
+}
+
+impl RepeatSummary {
+    pub fn of(measures: &[Measure]) -> Self {
+        let count = |f: fn(&Measure) -> bool| measures.iter().filter(|m| f(m)).count();
+        RepeatSummary {
+            stats: MeanStd::of(&values(measures)),
+            runs: measures.len(),
+            not_settled: count(|m| matches!(m, Measure::NotSettled { .. })),
+            too_short: count(|m| matches!(m, Measure::TooShort { .. })),
+            first_missing: measures.iter().copied().find(|m| m.value().is_none()),
+        }
+    }
+
+    /// Runs with a value.
+    pub fn measured(&self) -> usize {
+        self.runs - self.not_settled - self.too_short
+    }
+
+    /// "7.39 ± 2.58", with "4 of 5 settled" when some runs did not settle,
+    /// "not settled (0 of 5)", or "n/a" when the runs were too short.
+    pub fn text(&self) -> String {
+        let Some(s) = self.stats else {
+            return if self.not_settled > 0 {
+                format!("not settled (0 of {})", self.runs)
+            } else {
+                "n/a".into()
+            };
+        };
+        let mut text = if s.n > 1 {
+            format!("{:.2} ± {:.2}", s.mean, s.std)
+        } else {
+            format!("{:.2}", s.mean)
+        };
+        if self.not_settled > 0 {
+            text += &format!(", {} of {} settled", self.measured(), self.runs);
+        } else if self.too_short > 0 {
+            text += &format!(", {} of {} measured", self.measured(), self.runs);
+        }
+        text
     }
 }
 
@@ -232,21 +288,46 @@ mod tests {
         .unwrap();
         assert_eq!(calls.into_inner(), 4);
         assert_eq!(c.results.len(), 4);
-        let key = "energy_z_mm2";
-        let v = c.samples(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key);
+        // The 1 s runs are too short for the 10 s energy window; the first peak is there.
+        let key = "peak_z_mm";
+        let v = values(&c.samples(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key));
         assert_eq!(v.len(), 2);
         assert_ne!(v[0], v[1], "different seeds, different noise");
         let again = run(&designs, &plan, &|_, _| {}).unwrap();
         assert_eq!(
-            again.samples(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key),
+            values(&again.samples(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key)),
             v
         );
         let s = c
             .statistics(ControllerChoice::Lqr, 0.0, StandardTest::Disturbance, key)
+            .stats
             .unwrap();
         approx::assert_abs_diff_eq!(s.mean, 0.5 * (v[0] + v[1]), epsilon = 1e-12);
         approx::assert_abs_diff_eq!(s.std, (v[0] - v[1]).abs() / 2f64.sqrt(), epsilon = 1e-12);
         let logs = c.results.iter().filter(|r| r.log.is_some()).count();
         assert_eq!(logs, 2, "one kept log per test");
+    }
+
+    /// Runs that did not settle are counted, not silently dropped: the mean is
+    /// of the settled ones and the text says how many those are.
+    #[test]
+    fn unsettled_and_short_runs_are_counted_where_the_statistics_are_shown() {
+        let settled = [7.0, 9.0, 5.0, 7.0].map(Measure::Value);
+        let mut runs = settled.to_vec();
+        runs.push(Measure::NotSettled { observed_s: 9.0 });
+        let s = RepeatSummary::of(&runs);
+        assert_eq!((s.runs, s.not_settled, s.measured()), (5, 1, 4));
+        approx::assert_abs_diff_eq!(s.stats.unwrap().mean, 7.0, epsilon = 1e-12);
+        assert_eq!(
+            s.text(),
+            format!("7.00 ± {:.2}, 4 of 5 settled", (8.0f64 / 3.0).sqrt())
+        );
+        let none = RepeatSummary::of(&[Measure::NotSettled { observed_s: 9.0 }; 3]);
+        assert_eq!(none.text(), "not settled (0 of 3)");
+        let short = RepeatSummary::of(&[Measure::TooShort {
+            needed_until_s: 1.5,
+            record_ends_s: 0.8,
+        }]);
+        assert_eq!((short.text().as_str(), short.too_short), ("n/a", 1));
     }
 }

@@ -227,12 +227,65 @@ pub fn run_with(
     let mut plant = Plant::new(plant_model, experiment.integrator, PlantOptions::default());
     let log = sim::run(&mut plant, controller.as_mut(), &config, progress)?;
     let measures = match experiment.test {
-        StandardTest::Tracking => Measures::Tracking(metrics::tracking_measures(&log, STANDARD_RISE_TIME_S)),
+        StandardTest::Tracking => {
+            Measures::Tracking(metrics::tracking_measures(&log.signals, STANDARD_RISE_TIME_S))
+        }
         StandardTest::Disturbance => Measures::Disturbance(metrics::disturbance_measures(
-            &log,
+            &log.signals,
             DISTURBANCE_TIME_S,
             DISTURBANCE_WINDOW_S,
         )),
     };
     Ok(ExperimentResult { log, measures })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots;
+
+    /// The measures come from the full-rate signals: logging every sample or
+    /// one row a second gives the same numbers to the bit.
+    #[test]
+    fn measures_do_not_depend_on_the_log_rate() {
+        let designs = Designs::new(&robots::thesis());
+        let mut e = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
+        e.duration_s = Some(2.0);
+        let dense = run_with(&designs, &e, &mut |_| {}).unwrap();
+        e.log_period_s = 1.0;
+        let sparse = run_with(&designs, &e, &mut |_| {}).unwrap();
+        assert_eq!(sparse.log.rows.len(), 3, "rows at 0, 1, 2 s");
+        assert!(dense.log.rows.len() > 1000);
+        assert_eq!(dense.measures, sparse.measures);
+        // The peak error is mid-manoeuvre, between the sparse rows.
+        let Measures::Tracking(m) = dense.measures else {
+            unreachable!()
+        };
+        let peak = m.max_tracking_error_deg[0].value().unwrap().abs();
+        let at_rows = sparse
+            .log
+            .rows
+            .iter()
+            .map(|r| (r.reference_rad[0] - r.joint_angles_rad[0]).to_degrees().abs())
+            .fold(0.0, f64::max);
+        assert!(peak > 2.0 * at_rows, "{peak} vs {at_rows}");
+    }
+
+    /// A controller rate that leaves fewer than a few samples in the run is refused.
+    #[test]
+    fn too_few_controller_samples_are_refused() {
+        let designs = Designs::new(&robots::thesis());
+        let mut e = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
+        // PD runs at 5 kHz: 1 ms is 5 samples.
+        e.duration_s = Some(1e-3);
+        let err = run_with(&designs, &e, &mut |_| {}).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ExperimentError::Simulation(SimError::TooFewSamples { samples: 5, .. })
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("at least 10"), "{err}");
+    }
 }

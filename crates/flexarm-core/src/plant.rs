@@ -65,6 +65,43 @@ impl Default for Integrator {
     }
 }
 
+/// The integrator as a run used it, for records (summary files).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "method", rename_all = "kebab-case")]
+pub enum IntegratorUsed {
+    Rk4 {
+        /// The longest step taken: the requested one, cut to the plant's
+        /// advance between two samples when that is shorter.
+        step_s: f64,
+        requested_step_s: f64,
+    },
+    Dopri5 {
+        relative_tolerance: f64,
+        absolute_tolerance: f64,
+        /// Also at most the plant's advance between two samples.
+        max_step_s: f64,
+        min_step_s: f64,
+    },
+}
+
+impl Integrator {
+    /// What a run that advances the plant `chunk_s` at a time used.
+    pub fn as_used(&self, chunk_s: f64) -> IntegratorUsed {
+        match *self {
+            Integrator::Rk4 { step_s } => IntegratorUsed::Rk4 {
+                step_s: step_s.min(chunk_s),
+                requested_step_s: step_s,
+            },
+            Integrator::DormandPrince(t) => IntegratorUsed::Dopri5 {
+                relative_tolerance: t.relative,
+                absolute_tolerance: t.absolute,
+                max_step_s: t.max_step_s.min(chunk_s),
+                min_step_s: t.min_step_s,
+            },
+        }
+    }
+}
+
 /// Switches for the dissipative and driving terms (all on for a real arm).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantOptions {

@@ -23,7 +23,25 @@ pub enum SimError {
         "accelerometer settings: non-negative noise and a pass band below the Nyquist frequency are needed"
     )]
     BadAccelerometers,
+    #[error(
+        "the controller's sample rate of {rate_hz} Hz gives only {samples} samples in the {duration_s} s run; \
+         at least {MIN_CONTROLLER_SAMPLES} are needed: raise the rate or lengthen the run"
+    )]
+    TooFewSamples {
+        rate_hz: f64,
+        duration_s: f64,
+        samples: usize,
+    },
 }
+
+/// Fewest controller samples a run may have: below it the controller hardly
+/// acts and the measures would describe the initial state, not the control.
+pub const MIN_CONTROLLER_SAMPLES: usize = 10;
+
+/// Longest interval between two [`SignalSample`]s (s): the plant is advanced
+/// in chunks no longer than this, whatever the controller's rate, so the
+/// measures see the motion at least at 1 kHz.
+pub const MAX_SIGNAL_PERIOD_S: f64 = 1e-3;
 
 /// An impulsive load at the tip (§11.3.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,11 +86,33 @@ pub struct LogRow {
     pub tip_accelerations_m_s2: [f64; 4],
 }
 
+/// What the performance measures (§11.2) are computed from, at the full rate
+/// of the simulation: at every controller sample and every accelerometer
+/// sub-sample, at most [`MAX_SIGNAL_PERIOD_S`] apart, whatever the log rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SignalSample {
+    pub time_s: f64,
+    /// θ_ref(t) − θ(t), per joint (rad).
+    pub tracking_error_rad: [f64; 3],
+    /// End-point vibration [y, z] (m), as [`LogRow::tip_vibration_m`].
+    pub tip_vibration_m: [f64; 2],
+}
+
 /// The recorded run.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RunLog {
     pub controller: String,
+    /// Logged rows, at the log rate (for CSV and plots).
     pub rows: Vec<LogRow>,
+    /// The measures' signals, at the full rate.
+    pub signals: Vec<SignalSample>,
+    /// The controller's sample period (s).
+    pub sample_period_s: f64,
+    /// The interval between logged rows as used: whole controller samples (s).
+    pub log_period_s: f64,
+    /// How far the plant is advanced at a time, between two signal samples (s);
+    /// a fixed integrator step longer than this is cut to it.
+    pub chunk_s: f64,
 }
 
 impl RunLog {
@@ -100,11 +140,14 @@ pub fn run(
         }
     }
     let samples = (config.duration_s / period).round() as usize;
+    if samples < MIN_CONTROLLER_SAMPLES {
+        return Err(SimError::TooFewSamples {
+            rate_hz: 1.0 / period,
+            duration_s: config.duration_s,
+            samples,
+        });
+    }
     let log_every = ((config.log_period_s / period).round() as usize).max(1);
-    let mut log = RunLog {
-        controller: controller.name().to_string(),
-        rows: Vec::with_capacity(samples / log_every + 2),
-    };
     let mut state = config.initial_state;
     let mut impulse = config.impulse;
     let report_every = (samples / 100).max(1);
@@ -113,6 +156,17 @@ pub fn run(
     let sub_steps = config
         .accelerometers
         .map_or(1, |c| ((period * c.sample_rate_hz).round() as usize).max(1));
+    // Plant chunks per sub-step, so that signal samples are at most MAX_SIGNAL_PERIOD_S apart.
+    let chunks = ((period / sub_steps as f64 / MAX_SIGNAL_PERIOD_S).ceil() as usize).max(1);
+    let chunk_s = period / (sub_steps * chunks) as f64;
+    let mut log = RunLog {
+        controller: controller.name().to_string(),
+        rows: Vec::with_capacity(samples / log_every + 2),
+        signals: Vec::with_capacity(samples * sub_steps * chunks + 1),
+        sample_period_s: period,
+        log_period_s: log_every as f64 * period,
+        chunk_s,
+    };
     let mut sensors = match config.accelerometers {
         Some(c) => {
             let effective = AccelerometerConfig {
@@ -133,6 +187,8 @@ pub fn run(
         ));
     }
     let mut readings = [0.0; CHANNELS];
+    log.signals
+        .push(signal_sample(&plant.model, &config.trajectory, &state));
     controller.reset(
         &measure(&plant.model, &state, readings),
         &config.trajectory.sample(state.time_s),
@@ -157,11 +213,21 @@ pub fn run(
             ));
         }
         match sensors.as_mut() {
-            None => plant.advance(&mut state, &volts, period)?,
+            None => {
+                for _ in 0..chunks {
+                    plant.advance(&mut state, &volts, chunk_s)?;
+                    log.signals
+                        .push(signal_sample(&plant.model, &config.trajectory, &state));
+                }
+            }
             Some(sensors) => {
                 let mut sum = [0.0; CHANNELS];
                 for _ in 0..sub_steps {
-                    plant.advance(&mut state, &volts, period / sub_steps as f64)?;
+                    for _ in 0..chunks {
+                        plant.advance(&mut state, &volts, chunk_s)?;
+                        log.signals
+                            .push(signal_sample(&plant.model, &config.trajectory, &state));
+                    }
                     let qdd = plant.accelerations(&state, &volts);
                     let reading = sensors.sample(
                         state.time_s,
@@ -189,6 +255,15 @@ pub fn run(
     ));
     progress(1.0);
     Ok(log)
+}
+
+fn signal_sample(model: &Model, trajectory: &Trajectory, state: &PlantState) -> SignalSample {
+    let reference = trajectory.sample(state.time_s).angles_rad;
+    SignalSample {
+        time_s: state.time_s,
+        tracking_error_rad: std::array::from_fn(|j| reference[j] - state.q[j]),
+        tip_vibration_m: tip_vibration(model, &state.q),
+    }
 }
 
 /// Encoder readings (the true angles quantised to whole counts) and the

@@ -2,11 +2,44 @@
 //! checkable claims and evaluated on a simulated comparison, so a report can
 //! say where the simulation agrees and where it does not. Nothing here is
 //! tuned: a claim that fails is reported as failing.
+//!
+//! Every comparison is of one quantity over the repeats of two cases. A
+//! difference decides a claim only when it exceeds both twice the standard
+//! error of the difference of the means (the run-to-run spread) and
+//! [`RELATIVE_TOLERANCE`] of the larger mean; otherwise the claim is
+//! "inconclusive", as it is when runs that did not settle leave the order
+//! open. A claim that needs a controller, a payload or a measure the
+//! comparison does not have is "cannot judge".
 
 use crate::comparison::Comparison;
 use crate::controllers::ControllerChoice;
-use crate::experiments::{DISTURBANCE_TIME_S, Experiment, STANDARD_RISE_TIME_S, StandardTest};
+use crate::experiments::StandardTest;
+use crate::metrics::{Measure, SETTLE_HOLD_S};
 use serde::Serialize;
+
+/// What the simulation says of a claim.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    Agrees,
+    Disagrees,
+    /// The differences are inside the spread or the tolerance, or unsettled runs leave them open.
+    Inconclusive,
+    /// A controller, payload or measure the claim needs is missing (not run, or the runs too short).
+    CannotJudge,
+}
+
+impl Verdict {
+    /// As the console and the report print it.
+    pub fn text(self) -> &'static str {
+        match self {
+            Verdict::Agrees => "agrees",
+            Verdict::Disagrees => "DISAGREES",
+            Verdict::Inconclusive => "inconclusive",
+            Verdict::CannotJudge => "cannot judge",
+        }
+    }
+}
 
 /// One statement of Chapter 11 and what the simulation says of it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -14,11 +47,15 @@ pub struct Claim {
     /// Where the thesis says it.
     pub source: &'static str,
     pub statement: &'static str,
-    /// `None` when the comparison lacks a controller or payload the claim needs.
-    pub holds: Option<bool>,
+    pub verdict: Verdict,
     /// The simulated numbers the verdict rests on.
     pub evidence: String,
 }
+
+/// Differences smaller than this fraction of the larger mean do not decide a
+/// claim: the model's parameters are estimates (Table 3.4), and a few per cent
+/// of a simulated measure says nothing about the order of the real controllers.
+pub const RELATIVE_TOLERANCE: f64 = 0.05;
 
 const NOMINAL: f64 = 0.0;
 const HEAVY: f64 = 0.5;
@@ -33,49 +70,179 @@ const VIBRATION_MEASURES: [(StandardTest, &str); 6] = [
     (StandardTest::Disturbance, "energy_z_mm2"),
 ];
 
-/// Mean of a measure, a run that never settled counting as the whole window
-/// (a lower bound on its settling time).
-fn mean(c: &Comparison, who: ControllerChoice, payload: f64, test: StandardTest, key: &str) -> Option<f64> {
-    if !c.plan.controllers.contains(&who) || !c.plan.payload_deltas_kg.contains(&payload) {
-        return None;
-    }
-    let mut run = Experiment::new(test, who);
-    run.duration_s = c.plan.duration_s;
-    let observed_from = match test {
-        StandardTest::Tracking => STANDARD_RISE_TIME_S,
-        StandardTest::Disturbance => DISTURBANCE_TIME_S,
-    };
-    let window = run.duration() - observed_from;
-    let values: Vec<f64> = c
-        .samples(who, payload, test, key)
-        .into_iter()
-        .map(|v| if v.is_nan() { window } else { v })
-        .collect();
-    (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+/// A quantity of one run: its value, or — for a settling time that had not
+/// come — a lower bound on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sample {
+    value: f64,
+    /// The true value is at least `value`.
+    censored: bool,
 }
 
-fn sum_of(
+/// A quantity over the repeats of one case; `Err` says why there is none.
+type Samples = Result<Vec<Sample>, String>;
+
+/// Σ |measure| over `keys`, per repeat of a case.
+fn per_run(
     c: &Comparison,
     who: ControllerChoice,
     payload: f64,
     test: StandardTest,
     keys: &[&str],
-) -> Option<f64> {
-    keys.iter()
-        .map(|k| mean(c, who, payload, test, k).map(f64::abs))
-        .sum()
+) -> Samples {
+    if !c.plan.controllers.contains(&who) || !c.plan.payload_deltas_kg.contains(&payload) {
+        return Err(format!("{} at Δm = {payload} kg was not run", who.key()));
+    }
+    let columns: Vec<Vec<Measure>> = keys.iter().map(|k| c.samples(who, payload, test, k)).collect();
+    let runs = columns.first().map_or(0, Vec::len);
+    if runs == 0 {
+        return Err(format!("no {} runs of {}", test_name(test), who.key()));
+    }
+    (0..runs)
+        .map(|i| {
+            let mut sample = Sample {
+                value: 0.0,
+                censored: false,
+            };
+            for (key, column) in keys.iter().zip(&columns) {
+                match column[i] {
+                    Measure::Value(v) => sample.value += v.abs(),
+                    // It settles after observed − hold, if ever.
+                    Measure::NotSettled { observed_s } => {
+                        sample.value += (observed_s - SETTLE_HOLD_S).max(0.0);
+                        sample.censored = true;
+                    }
+                    Measure::TooShort { .. } => {
+                        return Err(format!("{key} of {} is n/a (the runs are too short)", who.key()));
+                    }
+                }
+            }
+            Ok(sample)
+        })
+        .collect()
 }
 
-/// Mean relative change of the vibration measures from the nominal to the heavier payload.
-fn payload_sensitivity(c: &Comparison, who: ControllerChoice) -> Option<f64> {
-    let changes: Option<Vec<f64>> = VIBRATION_MEASURES
-        .iter()
-        .map(|&(test, key)| {
-            let (a, b) = (mean(c, who, NOMINAL, test, key)?, mean(c, who, HEAVY, test, key)?);
-            Some((b - a).abs() / a.abs().max(1e-9))
-        })
-        .collect();
-    changes.map(|v| v.iter().sum::<f64>() / v.len() as f64)
+fn test_name(test: StandardTest) -> &'static str {
+    match test {
+        StandardTest::Tracking => "tracking",
+        StandardTest::Disturbance => "disturbance",
+    }
+}
+
+/// How two quantities compare over their repeats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Order {
+    Less,
+    Greater,
+    /// Inside the spread or the tolerance, or left open by unsettled runs.
+    Open,
+}
+
+fn mean_and_variance_of_mean(s: &[Sample]) -> (f64, f64) {
+    let n = s.len() as f64;
+    let mean = s.iter().map(|x| x.value).sum::<f64>() / n;
+    let var = if s.len() > 1 {
+        s.iter().map(|x| (x.value - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var / n)
+}
+
+/// Whether `a` is decisively smaller or larger than `b`.
+fn order(a: &[Sample], b: &[Sample]) -> Order {
+    let ((ma, va), (mb, vb)) = (mean_and_variance_of_mean(a), mean_and_variance_of_mean(b));
+    let margin = (2.0 * (va + vb).sqrt()).max(RELATIVE_TOLERANCE * ma.abs().max(mb.abs()));
+    let censored = |s: &[Sample]| s.iter().any(|x| x.censored);
+    if (ma - mb).abs() <= margin {
+        Order::Open
+    } else if ma < mb {
+        // a's lower bounds are below b: a's true values may not be.
+        if censored(a) { Order::Open } else { Order::Less }
+    } else if censored(b) {
+        Order::Open
+    } else {
+        Order::Greater
+    }
+}
+
+/// "6.94 ± 0.01" over the repeats, with how many runs had not settled.
+fn describe(s: &Samples) -> String {
+    match s {
+        Err(why) => format!("– ({why})"),
+        Ok(s) => {
+            let (mean, var) = mean_and_variance_of_mean(s);
+            let n = s.len() as f64;
+            let std = (var * n).sqrt();
+            let censored = s.iter().filter(|x| x.censored).count();
+            let mut text = if s.len() > 1 {
+                format!("{mean:.2} ± {std:.2}")
+            } else {
+                format!("{mean:.2}")
+            };
+            if censored > 0 {
+                text = format!("≥ {text} ({censored} of {} not settled)", s.len());
+            }
+            text
+        }
+    }
+}
+
+/// The verdict on "`a` is smaller than `b`".
+fn smaller(a: &Samples, b: &Samples) -> Verdict {
+    match (a, b) {
+        (Ok(a), Ok(b)) => match order(a, b) {
+            Order::Less => Verdict::Agrees,
+            Order::Greater => Verdict::Disagrees,
+            Order::Open => Verdict::Inconclusive,
+        },
+        _ => Verdict::CannotJudge,
+    }
+}
+
+/// All of several verdicts: disagrees if one does, agrees if all do.
+fn all(verdicts: &[Verdict]) -> Verdict {
+    if verdicts.is_empty() || verdicts.contains(&Verdict::CannotJudge) {
+        Verdict::CannotJudge
+    } else if verdicts.contains(&Verdict::Disagrees) {
+        Verdict::Disagrees
+    } else if verdicts.contains(&Verdict::Inconclusive) {
+        Verdict::Inconclusive
+    } else {
+        Verdict::Agrees
+    }
+}
+
+/// Per repeat, the mean relative change of the vibration measures from the
+/// nominal to the heavier payload (repeat i of both payloads has the same
+/// noise seed). `Err` with "cannot judge" when a case is missing, with
+/// "inconclusive" when unsettled runs make the change unknown.
+fn payload_sensitivity(c: &Comparison, who: ControllerChoice) -> Result<Vec<Sample>, (Verdict, String)> {
+    let cannot = |why| (Verdict::CannotJudge, why);
+    let mut total: Vec<Sample> = Vec::new();
+    for &(test, key) in &VIBRATION_MEASURES {
+        let a = per_run(c, who, NOMINAL, test, &[key]).map_err(cannot)?;
+        let b = per_run(c, who, HEAVY, test, &[key]).map_err(cannot)?;
+        if a.iter().chain(&b).any(|s| s.censored) {
+            return Err((
+                Verdict::Inconclusive,
+                format!("{key} of {} did not settle in every run", who.key()),
+            ));
+        }
+        let n = a.len().min(b.len());
+        total.resize(
+            n,
+            Sample {
+                value: 0.0,
+                censored: false,
+            },
+        );
+        for (i, t) in total.iter_mut().enumerate() {
+            let change = (b[i].value - a[i].value).abs() / a[i].value.abs().max(1e-9);
+            t.value += 100.0 * change / VIBRATION_MEASURES.len() as f64;
+        }
+    }
+    Ok(total)
 }
 
 /// Every measure of Tables 11.2 and 11.3 that ranks the controllers (smaller
@@ -98,21 +265,24 @@ const RANKED_MEASURES: [(StandardTest, &str); 14] = [
     (StandardTest::Disturbance, "settle_z_s"),
 ];
 
-/// Each controller's rank (1 = best) averaged over `RANKED_MEASURES` at one
-/// payload, best first; ties share the better rank.
-pub fn mean_ranks(c: &Comparison, payload_delta_kg: f64) -> Vec<(ControllerChoice, f64)> {
+/// Each controller's rank (1 = best) averaged over the measures of
+/// `RANKED_MEASURES` that every controller has at one payload, best first,
+/// with the number of measures counted. On each measure a controller's rank
+/// is 1 + the number of controllers decisively better than it (see
+/// [`RELATIVE_TOLERANCE`]), so controllers within the spread share a rank.
+pub fn mean_ranks(c: &Comparison, payload_delta_kg: f64) -> (Vec<(ControllerChoice, f64)>, usize) {
     let who = &c.plan.controllers;
     let mut total = vec![0.0; who.len()];
     let mut counted = 0usize;
     for &(test, key) in &RANKED_MEASURES {
-        let values: Option<Vec<f64>> = who
+        let samples: Result<Vec<Vec<Sample>>, String> = who
             .iter()
-            .map(|&k| mean(c, k, payload_delta_kg, test, key).map(f64::abs))
+            .map(|&k| per_run(c, k, payload_delta_kg, test, &[key]))
             .collect();
-        let Some(values) = values else { continue };
+        let Ok(samples) = samples else { continue };
         counted += 1;
-        for (i, v) in values.iter().enumerate() {
-            total[i] += 1.0 + values.iter().filter(|o| *o < v).count() as f64;
+        for (i, v) in samples.iter().enumerate() {
+            total[i] += 1.0 + samples.iter().filter(|o| order(o, v) == Order::Less).count() as f64;
         }
     }
     let mut ranks: Vec<(ControllerChoice, f64)> = who
@@ -121,12 +291,12 @@ pub fn mean_ranks(c: &Comparison, payload_delta_kg: f64) -> Vec<(ControllerChoic
         .map(|(&k, t)| (k, t / counted.max(1) as f64))
         .collect();
     ranks.sort_by(|a, b| a.1.total_cmp(&b.1));
-    ranks
+    (ranks, counted)
 }
 
 /// The claims of §11.3.1-11.3.2 on `comparison`.
 pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
-    use ControllerChoice::{GsLqr, Pd, PdHigh};
+    use ControllerChoice::{GsLqr, InvGs, Mrac, Pd, PdHigh};
     use StandardTest::{Disturbance, Tracking};
     let c = comparison;
     let max_errors = ["theta1_max_deg", "theta2_max_deg", "theta3_max_deg"];
@@ -135,259 +305,168 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
     let mut claims = Vec::new();
 
     let (hi, lo) = (
-        sum_of(c, PdHigh, NOMINAL, Tracking, &max_errors),
-        sum_of(c, Pd, NOMINAL, Tracking, &max_errors),
+        per_run(c, PdHigh, NOMINAL, Tracking, &max_errors),
+        per_run(c, Pd, NOMINAL, Tracking, &max_errors),
     );
     claims.push(Claim {
         source: "§11.3.1",
         statement: "The high-gain PD has the best joint tracking of the two PD sets",
-        holds: hi.zip(lo).map(|(h, l)| h < l),
-        evidence: format!("Σ|θ max| pd-high {} deg vs pd {} deg", fmt(hi), fmt(lo)),
+        verdict: smaller(&hi, &lo),
+        evidence: format!(
+            "Σ|θ max| pd-high {} deg vs pd {} deg",
+            describe(&hi),
+            describe(&lo)
+        ),
     });
     let (hi, lo) = (
-        sum_of(c, PdHigh, NOMINAL, Tracking, &settling),
-        sum_of(c, Pd, NOMINAL, Tracking, &settling),
+        per_run(c, PdHigh, NOMINAL, Tracking, &settling),
+        per_run(c, Pd, NOMINAL, Tracking, &settling),
     );
     claims.push(Claim {
         source: "§11.3.1",
         statement: "The low-gain PD has better vibrational performance (shorter settling) than the high-gain PD",
-        holds: hi.zip(lo).map(|(h, l)| l < h),
-        evidence: format!("T_y + T_z pd {} s vs pd-high {} s", fmt(lo), fmt(hi)),
+        verdict: smaller(&lo, &hi),
+        evidence: format!("T_y + T_z pd {} s vs pd-high {} s", describe(&lo), describe(&hi)),
     });
-    let gs = mean(c, GsLqr, NOMINAL, Tracking, "settle_y_s");
-    let others: Vec<(ControllerChoice, f64)> = c
+    let gs = per_run(c, GsLqr, NOMINAL, Tracking, &["settle_y_s"]);
+    let others: Vec<(ControllerChoice, Samples)> = c
         .plan
         .controllers
         .iter()
         .filter(|&&o| o != GsLqr)
-        .filter_map(|&o| Some((o, mean(c, o, NOMINAL, Tracking, "settle_y_s")?)))
+        .map(|&o| (o, per_run(c, o, NOMINAL, Tracking, &["settle_y_s"])))
         .collect();
+    let versus: Vec<Verdict> = others.iter().map(|(_, o)| smaller(&gs, o)).collect();
     claims.push(Claim {
         source: "§11.3.1",
         statement: "GS-LQR damps the vertical vibration best at the nominal payload",
-        holds: gs.map(|g| others.iter().all(|(_, o)| g <= *o)),
+        verdict: if others.is_empty() {
+            Verdict::CannotJudge
+        } else {
+            all(&versus)
+        },
         evidence: format!(
             "T_y gs-lqr {} s; {}",
-            fmt(gs),
+            describe(&gs),
             others
                 .iter()
-                .map(|(o, v)| format!("{} {v:.2} s", o.key()))
+                .map(|(o, v)| format!("{} {} s", o.key(), describe(v)))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
     });
-    let z = |p| sum_of(c, GsLqr, p, Tracking, &["delta_z_max_mm"]);
-    let tz = |p| mean(c, GsLqr, p, Tracking, "settle_z_s");
+    let z = |p| per_run(c, GsLqr, p, Tracking, &["delta_z_max_mm"]);
+    let tz = |p| per_run(c, GsLqr, p, Tracking, &["settle_z_s"]);
     claims.push(Claim {
         source: "§11.3.1, §11.3.2",
         statement: "GS-LQR deteriorates in the horizontal direction with +0.5 kg",
-        holds: z(NOMINAL)
-            .zip(z(HEAVY))
-            .zip(tz(NOMINAL).zip(tz(HEAVY)))
-            .map(|((z0, z1), (t0, t1))| z1 > z0 && t1 > t0),
+        verdict: all(&[smaller(&z(NOMINAL), &z(HEAVY)), smaller(&tz(NOMINAL), &tz(HEAVY))]),
         evidence: format!(
             "gs-lqr δz max {} → {} mm, T_z {} → {} s",
-            fmt(z(NOMINAL)),
-            fmt(z(HEAVY)),
-            fmt(tz(NOMINAL)),
-            fmt(tz(HEAVY))
+            describe(&z(NOMINAL)),
+            describe(&z(HEAVY)),
+            describe(&tz(NOMINAL)),
+            describe(&tz(HEAVY))
         ),
     });
-    let adaptive: Vec<ControllerChoice> = ["mrac", "inv-gs"]
-        .iter()
-        .filter_map(|k| ControllerChoice::from_key(k))
-        .collect();
     let gs = payload_sensitivity(c, GsLqr);
-    let sens: Vec<(ControllerChoice, Option<f64>)> =
-        adaptive.iter().map(|&a| (a, payload_sensitivity(c, a))).collect();
+    let adaptive = [Mrac, InvGs].map(|a| (a, payload_sensitivity(c, a)));
+    let missing: Vec<Verdict> = std::iter::once(&gs)
+        .chain(adaptive.iter().map(|(_, s)| s))
+        .filter_map(|s| s.as_ref().err().map(|e| e.0))
+        .collect();
+    let as_samples = |s: &Result<Vec<Sample>, (Verdict, String)>| -> Samples { s.clone().map_err(|e| e.1) };
     claims.push(Claim {
         source: "§11.3.1, §11.3.2",
         statement: "MRAC and INV-GS keep their performance with +0.5 kg better than GS-LQR",
-        holds: (!sens.is_empty())
-            .then_some(())
-            .and(gs)
-            .and_then(|g| {
-                sens.iter()
-                    .map(|(_, s)| s.map(|s| s < g))
-                    .collect::<Option<Vec<bool>>>()
-            })
-            .map(|v| v.iter().all(|b| *b)),
+        verdict: if missing.contains(&Verdict::CannotJudge) {
+            Verdict::CannotJudge
+        } else if !missing.is_empty() {
+            Verdict::Inconclusive
+        } else {
+            all(&adaptive
+                .each_ref()
+                .map(|(_, s)| smaller(&as_samples(s), &as_samples(&gs))))
+        },
         evidence: format!(
-            "mean relative change of the vibration measures: gs-lqr {}; {}",
-            pct(gs),
-            sens.iter()
-                .map(|(a, s)| format!("{} {}", a.key(), pct(*s)))
+            "mean relative change of the vibration measures per repeat (%): gs-lqr {}; {}",
+            describe(&as_samples(&gs)),
+            adaptive
+                .iter()
+                .map(|(a, s)| format!("{} {}", a.key(), describe(&as_samples(s))))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
     });
-    let pd = sum_of(c, Pd, NOMINAL, Disturbance, &energy);
-    let non_collocated: Vec<(ControllerChoice, Option<f64>)> = c
+    let pd = per_run(c, Pd, NOMINAL, Disturbance, &energy);
+    let non_collocated: Vec<(ControllerChoice, Samples)> = c
         .plan
         .controllers
         .iter()
         .filter(|o| o.uses_accelerometers())
-        .map(|&o| (o, sum_of(c, o, NOMINAL, Disturbance, &energy)))
+        .map(|&o| (o, per_run(c, o, NOMINAL, Disturbance, &energy)))
         .collect();
+    let versus: Vec<Verdict> = non_collocated.iter().map(|(_, e)| smaller(e, &pd)).collect();
     claims.push(Claim {
         source: "§11.3.2, Table 11.3",
         statement: "The non-collocated controllers remove the end-point vibration energy faster than PD",
-        holds: pd.and_then(|p| {
-            (!non_collocated.is_empty()).then(|| non_collocated.iter().all(|(_, e)| e.is_some_and(|e| e < p)))
-        }),
+        verdict: all(&versus),
         evidence: format!(
             "E_y + E_z pd {} mm²·s; {}",
-            fmt(pd),
+            describe(&pd),
             non_collocated
                 .iter()
-                .map(|(o, e)| format!("{} {}", o.key(), fmt(*e)))
+                .map(|(o, e)| format!("{} {}", o.key(), describe(e)))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
     });
-    let best_two = |p: f64| -> Option<bool> {
-        let ranks = mean_ranks(c, p);
-        let adaptive: Vec<ControllerChoice> = ["mrac", "inv-gs"]
-            .iter()
-            .filter_map(|k| ControllerChoice::from_key(k))
-            .collect();
-        let present = adaptive.iter().all(|a| c.plan.controllers.contains(a))
+    let best_two = |p: f64| -> Verdict {
+        let (ranks, counted) = mean_ranks(c, p);
+        let present = [Mrac, InvGs].iter().all(|a| c.plan.controllers.contains(a))
             && c.plan.payload_deltas_kg.contains(&p)
-            && ranks.len() > 2;
-        present.then(|| ranks.iter().take(2).all(|(k, _)| adaptive.contains(k)))
+            && ranks.len() > 2
+            && counted > 0;
+        if !present {
+            return Verdict::CannotJudge;
+        }
+        let rank = |adaptive: bool| {
+            ranks
+                .iter()
+                .filter(move |(k, _)| [Mrac, InvGs].contains(k) == adaptive)
+                .map(|r| r.1)
+        };
+        let worst_adaptive = rank(true).fold(f64::NEG_INFINITY, f64::max);
+        let best_other = rank(false).fold(f64::INFINITY, f64::min);
+        match worst_adaptive.total_cmp(&best_other) {
+            std::cmp::Ordering::Less => Verdict::Agrees,
+            std::cmp::Ordering::Greater => Verdict::Disagrees,
+            std::cmp::Ordering::Equal => Verdict::Inconclusive,
+        }
     };
-    let describe = |p: f64| {
-        mean_ranks(c, p)
-            .iter()
-            .map(|(k, r)| format!("{} {r:.1}", k.key()))
-            .collect::<Vec<_>>()
-            .join(", ")
+    let ranks_text = |p: f64| {
+        let (ranks, counted) = mean_ranks(c, p);
+        format!(
+            "Δm {p:.1} ({counted} measures): {}",
+            ranks
+                .iter()
+                .map(|(k, r)| format!("{} {r:.2}", k.key()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
     };
     claims.push(Claim {
         source: "§11.3.1",
         statement: "MRAC and INV-GS have the best performance overall",
-        holds: best_two(NOMINAL).zip(best_two(HEAVY)).map(|(a, b)| a && b),
+        verdict: all(&[best_two(NOMINAL), best_two(HEAVY)]),
         evidence: format!(
-            "mean rank over the 14 measures of Tables 11.2-11.3: Δm 0.0: {}; Δm 0.5: {}",
-            describe(NOMINAL),
-            describe(HEAVY)
+            "mean rank over the measures of Tables 11.2-11.3, ties within the spread shared: {}; {}",
+            ranks_text(NOMINAL),
+            ranks_text(HEAVY)
         ),
     });
     claims
 }
 
-fn fmt(v: Option<f64>) -> String {
-    v.map_or("–".into(), |v| format!("{v:.2}"))
-}
-
-fn pct(v: Option<f64>) -> String {
-    v.map_or("–".into(), |v| format!("{:.0} %", 100.0 * v))
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::comparison::{Case, CaseResult, ComparisonPlan};
-    use crate::experiments::Measures;
-    use crate::metrics::{DisturbanceMeasures, TrackingMeasures};
-
-    fn tracking(
-        controller: ControllerChoice,
-        payload_delta_kg: f64,
-        delta_z_mm: f64,
-        t_z: f64,
-    ) -> CaseResult {
-        CaseResult {
-            case: Case {
-                controller,
-                payload_delta_kg,
-                test: StandardTest::Tracking,
-                repeat: 0,
-            },
-            seed: 1,
-            measures: Measures::Tracking(TrackingMeasures {
-                steady_state_error_deg: [0.0; 3],
-                max_tracking_error_deg: [1.0; 3],
-                max_deflection_mm: [1.0, delta_z_mm],
-                settling_time_s: [Some(1.0), Some(t_z)],
-            }),
-            log: None,
-        }
-    }
-
-    fn disturbance(controller: ControllerChoice, energy: f64) -> CaseResult {
-        CaseResult {
-            case: Case {
-                controller,
-                payload_delta_kg: NOMINAL,
-                test: StandardTest::Disturbance,
-                repeat: 0,
-            },
-            seed: 1,
-            measures: Measures::Disturbance(DisturbanceMeasures {
-                energy_mm2_s: [energy; 2],
-                settling_time_s: [None; 2],
-                peak_deflection_mm: [1.0; 2],
-            }),
-            log: None,
-        }
-    }
-
-    fn verdict(claims: &[Claim], fragment: &str) -> Option<bool> {
-        claims
-            .iter()
-            .find(|c| c.statement.contains(fragment))
-            .unwrap()
-            .holds
-    }
-
-    /// Verdicts follow the numbers: a GS-LQR that vibrates more horizontally
-    /// with the payload confirms the thesis, one that vibrates less refutes it;
-    /// a claim about controllers that did not run has no verdict.
-    #[test]
-    fn verdicts_follow_the_numbers() {
-        let plan = ComparisonPlan {
-            controllers: vec![ControllerChoice::Pd, ControllerChoice::GsLqr],
-            ..ComparisonPlan::thesis()
-        };
-        let comparison = |heavy_z: f64| Comparison {
-            plan: plan.clone(),
-            results: vec![
-                tracking(ControllerChoice::GsLqr, NOMINAL, 3.0, 4.0),
-                tracking(ControllerChoice::GsLqr, HEAVY, heavy_z, heavy_z + 1.0),
-                disturbance(ControllerChoice::Pd, 100.0),
-                disturbance(ControllerChoice::GsLqr, 40.0),
-            ],
-        };
-        let worse = evaluate(&comparison(6.0));
-        assert_eq!(verdict(&worse, "deteriorates in the horizontal"), Some(true));
-        assert_eq!(verdict(&worse, "energy faster than PD"), Some(true));
-        let better = evaluate(&comparison(2.0));
-        assert_eq!(verdict(&better, "deteriorates in the horizontal"), Some(false));
-        assert_eq!(verdict(&better, "high-gain PD has the best"), None);
-    }
-
-    /// Ranks count how many controllers beat each one on each measure.
-    #[test]
-    fn mean_ranks_count_the_better_controllers() {
-        let plan = ComparisonPlan {
-            controllers: vec![ControllerChoice::Pd, ControllerChoice::GsLqr],
-            ..ComparisonPlan::thesis()
-        };
-        let c = Comparison {
-            plan,
-            results: vec![
-                tracking(ControllerChoice::Pd, NOMINAL, 3.0, 4.0),
-                tracking(ControllerChoice::GsLqr, NOMINAL, 2.0, 5.0),
-                disturbance(ControllerChoice::Pd, 100.0),
-                disturbance(ControllerChoice::GsLqr, 40.0),
-            ],
-        };
-        // Tracking: equal on 8 measures (both rank 1), GS-LQR better on δz, worse on T_z;
-        // disturbance: GS-LQR better on both energies, equal on the two (unsettled) times.
-        let ranks = mean_ranks(&c, NOMINAL);
-        assert_eq!(ranks[0].0, ControllerChoice::GsLqr);
-        approx::assert_abs_diff_eq!(ranks[0].1, 15.0 / 14.0, epsilon = 1e-12);
-        approx::assert_abs_diff_eq!(ranks[1].1, 17.0 / 14.0, epsilon = 1e-12);
-    }
-}
+mod tests;

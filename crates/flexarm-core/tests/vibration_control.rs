@@ -4,17 +4,21 @@
 //! the PD of Table 7.1 after the same impulse.
 
 use flexarm_core::controllers::{ControllerChoice, Designs};
-use flexarm_core::experiments::{self, Experiment, Measures, StandardTest};
-use flexarm_core::robots;
+use flexarm_core::experiments::{self, DISTURBANCE_TIME_S, Experiment, StandardTest};
+use flexarm_core::{metrics, robots};
 
+/// ∫ δ² dt (mm²·s) over the 4 s after the impulse, [y, z]: a shorter window
+/// than Table 11.3's 10 s (whose measure is then n/a), to keep the test quick.
 fn energies(designs: &Designs, controller: ControllerChoice) -> [f64; 2] {
     let mut e = Experiment::new(StandardTest::Disturbance, controller);
-    e.duration_s = Some(4.5);
+    e.duration_s = Some(DISTURBANCE_TIME_S + 4.0);
     let result = experiments::run_with(designs, &e, &mut |_| {}).unwrap();
-    match result.measures {
-        Measures::Disturbance(m) => m.energy_mm2_s,
-        Measures::Tracking(_) => unreachable!("a disturbance test"),
-    }
+    let signals = &result.log.signals;
+    let t: Vec<f64> = signals.iter().map(|s| s.time_s).collect();
+    std::array::from_fn(|a| {
+        let x: Vec<f64> = signals.iter().map(|s| 1e3 * s.tip_vibration_m[a]).collect();
+        metrics::energy(&t, &x, DISTURBANCE_TIME_S, DISTURBANCE_TIME_S + 4.0)
+    })
 }
 
 #[test]
