@@ -11,7 +11,7 @@ use crate::{experiment_arg, plots, robot_arg, step_cost};
 use anyhow::{Context, bail};
 use flexarm_core::comparison::{self, Comparison, ComparisonPlan, RepeatSummary};
 use flexarm_core::controllers::{ControllerChoice, Designs};
-use flexarm_core::experiments::{self, StandardTest};
+use flexarm_core::experiments::{self, Experiment, StandardTest};
 use flexarm_core::metrics::{self, Measure};
 use flexarm_core::sim::RunLog;
 use flexarm_core::thesis_claims;
@@ -303,6 +303,7 @@ fn summary_json(
         .collect();
     json!({
         "robot": robot,
+        "settings": settings_json(c),
         "repeats": c.plan.repeats,
         "first_seed": c.plan.first_seed,
         "wall_time_s": wall_s,
@@ -311,6 +312,42 @@ fn summary_json(
         "thesis_table_11_2": thesis,
         "claims": claims,
         "step_cost": cost,
+    })
+}
+
+/// The settings as the runs used them: durations per test, and per controller
+/// its rate, the log interval and the integrator (from each controller's first run).
+fn settings_json(c: &Comparison) -> Value {
+    let duration = |test| {
+        let mut e = Experiment::new(test, ControllerChoice::Pd);
+        e.duration_s = c.plan.duration_s;
+        e.duration()
+    };
+    let controllers: Map<String, Value> = c
+        .plan
+        .controllers
+        .iter()
+        .filter_map(|&k| {
+            let r = c
+                .results
+                .iter()
+                .find(|r| r.case.controller == k && r.log.is_some())?;
+            let log = r.log.as_ref()?;
+            let integrator = Experiment::new(r.case.test, k).integrator.as_used(log.chunk_s);
+            let v = json!({
+                "controller_rate_hz": 1.0 / log.sample_period_s,
+                "log_period_s": log.log_period_s,
+                "integrator": integrator,
+            });
+            Some((k.key().to_string(), v))
+        })
+        .collect();
+    json!({
+        "duration_s": {
+            "tracking": duration(StandardTest::Tracking),
+            "disturbance": duration(StandardTest::Disturbance),
+        },
+        "controllers": controllers,
     })
 }
 

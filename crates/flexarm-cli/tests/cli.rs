@@ -340,6 +340,20 @@ fn compare_writes_report_and_summary_matching_simulate() {
     );
     assert!(pd["mean"].is_f64() && pd["std"].is_f64() && gs["mean"].is_f64());
     assert_eq!(pd["std"], 0.0, "PD reads no noisy sensor: its repeats coincide");
+    let settings = &summary["settings"];
+    assert_eq!(settings["duration_s"]["disturbance"], 1.5);
+    approx_eq(
+        settings["controllers"]["gs-lqr"]["controller_rate_hz"]
+            .as_f64()
+            .unwrap(),
+        1000.0,
+    );
+    approx_eq(
+        settings["controllers"]["pd"]["integrator"]["step_s"]
+            .as_f64()
+            .unwrap(),
+        1e-4,
+    );
     assert!(
         gs["std"].as_f64().unwrap() > 0.0,
         "GS-LQR repeats see different noise"
