@@ -210,23 +210,29 @@ fn console_table(c: &Comparison, test: StandardTest) -> String {
         .iter()
         .map(|(k, p)| format!("{} {}", k.key(), payload_key(*p)))
         .collect();
-    let cell_width = cells
+    // Each column as wide as its widest cell.
+    let widths: Vec<usize> = titles
         .iter()
-        .flatten()
-        .chain(&titles)
-        .map(|t| t.chars().count())
-        .max()
-        .unwrap_or(10)
-        + 2;
+        .enumerate()
+        .map(|(i, t)| {
+            cells
+                .iter()
+                .map(|row| row[i].chars().count())
+                .chain([t.chars().count()])
+                .max()
+                .unwrap_or(10)
+                + 2
+        })
+        .collect();
     let mut out = format!("{heading}\n{:<width$}", "measure");
-    for t in &titles {
-        out += &format!("{t:>cell_width$}");
+    for (t, w) in titles.iter().zip(&widths) {
+        out += &format!("{t:>w$}");
     }
     out += "\n";
     for (m, row) in rows.iter().zip(&cells) {
         out += &format!("{}{}", m.label, " ".repeat(width - m.label.chars().count()));
-        for cell in row {
-            out += &format!("{cell:>cell_width$}");
+        for (cell, w) in row.iter().zip(&widths) {
+            out += &format!("{cell:>w$}");
         }
         out += "\n";
     }

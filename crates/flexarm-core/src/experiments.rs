@@ -269,6 +269,15 @@ mod tests {
             .map(|r| (r.reference_rad[0] - r.joint_angles_rad[0]).to_degrees().abs())
             .fold(0.0, f64::max);
         assert!(peak > 2.0 * at_rows, "{peak} vs {at_rows}");
+        // The signals pass through every logged row (same clock, same state).
+        let rows = &dense.log.rows[..dense.log.rows.len() - 1];
+        let mut signals = dense.log.signals.iter();
+        for row in rows {
+            let s = signals
+                .find(|s| s.time_s == row.time_s)
+                .expect("a signal sample at each row's time");
+            assert_eq!(s.tip_vibration_m, row.tip_vibration_m, "at {} s", row.time_s);
+        }
     }
 
     /// A controller rate that leaves fewer than a few samples in the run is refused.

@@ -187,8 +187,12 @@ pub fn run(
         ));
     }
     let mut readings = [0.0; CHANNELS];
-    log.signals
-        .push(signal_sample(&plant.model, &config.trajectory, &state));
+    log.signals.push(signal_sample(
+        &plant.model,
+        &config.trajectory,
+        &state,
+        state.time_s,
+    ));
     controller.reset(
         &measure(&plant.model, &state, readings),
         &config.trajectory.sample(state.time_s),
@@ -212,21 +216,32 @@ pub fn run(
                 readings,
             ));
         }
+        // The signal's times as the controller's clock counts them (the plant's
+        // clock sums chunks and drifts by round-off across sample boundaries).
+        let chunk_time = |chunk: usize| {
+            if chunk == sub_steps * chunks {
+                config.initial_state.time_s + (k + 1) as f64 * period
+            } else {
+                t + chunk as f64 * chunk_s
+            }
+        };
         match sensors.as_mut() {
             None => {
-                for _ in 0..chunks {
+                for c in 1..=chunks {
                     plant.advance(&mut state, &volts, chunk_s)?;
+                    let time_s = chunk_time(c);
                     log.signals
-                        .push(signal_sample(&plant.model, &config.trajectory, &state));
+                        .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
                 }
             }
             Some(sensors) => {
                 let mut sum = [0.0; CHANNELS];
-                for _ in 0..sub_steps {
-                    for _ in 0..chunks {
+                for s in 0..sub_steps {
+                    for c in 1..=chunks {
                         plant.advance(&mut state, &volts, chunk_s)?;
+                        let time_s = chunk_time(s * chunks + c);
                         log.signals
-                            .push(signal_sample(&plant.model, &config.trajectory, &state));
+                            .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
                     }
                     let qdd = plant.accelerations(&state, &volts);
                     let reading = sensors.sample(
@@ -257,10 +272,11 @@ pub fn run(
     Ok(log)
 }
 
-fn signal_sample(model: &Model, trajectory: &Trajectory, state: &PlantState) -> SignalSample {
-    let reference = trajectory.sample(state.time_s).angles_rad;
+/// The measures' signals at `state`, stamped `time_s`.
+fn signal_sample(model: &Model, trajectory: &Trajectory, state: &PlantState, time_s: f64) -> SignalSample {
+    let reference = trajectory.sample(time_s).angles_rad;
     SignalSample {
-        time_s: state.time_s,
+        time_s,
         tracking_error_rad: std::array::from_fn(|j| reference[j] - state.q[j]),
         tip_vibration_m: tip_vibration(model, &state.q),
     }
