@@ -7,6 +7,7 @@
 use crate::output::{write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
 use crate::report::{self, CostRow, Figure};
+use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, robot_arg, step_cost};
 use anyhow::{Context, bail};
 use flexarm_core::comparison::{self, Comparison, ComparisonPlan};
@@ -126,7 +127,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let progress = Mutex::new(DelayedProgress::new("comparison"));
     let result = comparison::run(&designs, &plan, &|done, total| {
         if let Ok(mut p) = progress.lock() {
-            p.update(done as f64 / total as f64);
+            p.update_count(done, total, "runs");
         }
     })?;
     progress.into_inner().map(DelayedProgress::finish).ok();
@@ -160,8 +161,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     outln!("{}", report::claims_text(&claims));
     outln!("{}", report::cost_text(&costs));
 
-    let out = &args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let folder = RunFolder::begin(&args.out, "compare")?;
+    let out = folder.dir();
     write_runs_csv(&result, &out.join("runs.csv"))?;
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
@@ -182,10 +183,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         use std::io::Write;
         Ok(w.write_all(html.as_bytes())?)
     })?;
+    folder.commit()?;
+    let out = &args.out;
     outln!(
         "wrote {}, {}, runs.csv, table_11_2.csv, table_11_3.csv and the representative runs' CSV and SVG in {}",
-        report_path.display(),
-        summary_path.display(),
+        out.join("report.html").display(),
+        out.join("summary.json").display(),
         out.display()
     );
     Ok(())

@@ -1,8 +1,8 @@
 //! `flexarm`: the command-line front end. A thin adapter over flexarm-core:
 //! it parses arguments, loads robot files, runs the library and writes files.
 
-/// `print!`/`println!` that end the program quietly when stdout is closed
-/// (output piped into `head`), instead of panicking.
+/// `print!`/`println!` that stop printing quietly when stdout is closed
+/// (output piped into `head`), instead of panicking; the command goes on.
 macro_rules! out {
     ($($arg:tt)*) => { $crate::stdout::write(format_args!($($arg)*)) };
 }
@@ -16,6 +16,7 @@ mod design_cmd;
 mod dynamics_cmd;
 mod experiment_arg;
 mod ik_cmd;
+mod interrupt;
 mod linear_cmd;
 mod maps_cmd;
 mod observe_cmd;
@@ -25,6 +26,7 @@ mod progress;
 mod report;
 mod robot_arg;
 mod robot_cmd;
+mod run_folder;
 mod schedule_cmd;
 mod simulate;
 mod stdout;

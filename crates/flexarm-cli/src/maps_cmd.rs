@@ -6,6 +6,7 @@ use crate::linear_cmd::PointArgs;
 use crate::output::write_atomically;
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::robot_arg;
+use crate::run_folder::RunFolder;
 use anyhow::Context;
 use clap::ValueEnum;
 use flexarm_core::linearize::{LinearizeOptions, Signal, output_row};
@@ -84,8 +85,8 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
                 .map_or((f64::NAN, f64::NAN), |m| (m.frequency_hz, m.damping_ratio))
         })
     };
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let csv = args.out.join("modal_map.csv");
+    let folder = RunFolder::begin(&args.out, "modal-map")?;
+    let csv = folder.dir().join("modal_map.csv");
     write_atomically(&csv, |w| {
         writeln!(
             w,
@@ -131,10 +132,12 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
         .collect();
     let kind = if args.locked { "joint-locked" } else { "unlocked" };
     let svg = write_xy_figure(
-        &args.out.join("modal_map.svg"),
+        &folder.dir().join("modal_map.svg"),
         &format!("Dominant {kind} modes over the workspace"),
         &panels,
     )?;
+    let (csv, svg) = (folder.final_path(&csv), folder.final_path(&svg));
+    folder.commit()?;
     outln!(
         "{} configurations; wrote {}, {}",
         map.len(),
@@ -220,8 +223,8 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         .iter()
         .map(|g| (20.0 * g[(0, 0)].norm().log10(), g[(0, 0)].arg().to_degrees()))
         .collect();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let csv = args.out.join("frf.csv");
+    let folder = RunFolder::begin(&args.out, "frf")?;
+    let csv = folder.dir().join("frf.csv");
     write_atomically(&csv, |w| {
         writeln!(w, "frequency_hz,magnitude_db,phase_deg")?;
         for (f, (m, p)) in hz.iter().zip(&response) {
@@ -248,7 +251,9 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         panel("magnitude", &format!("dB ({unit})"), |r| r.0),
         panel("phase", "phase (deg)", |r| r.1),
     ];
-    let svg = write_xy_figure(&args.out.join("frf.svg"), "Frequency response", &panels)?;
+    let svg = write_xy_figure(&folder.dir().join("frf.svg"), "Frequency response", &panels)?;
+    let (csv, svg) = (folder.final_path(&csv), folder.final_path(&svg));
+    folder.commit()?;
     outln!("wrote {}, {}", csv.display(), svg.display());
     Ok(())
 }

@@ -11,7 +11,7 @@ use crate::output::write_atomically;
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::progress::DelayedProgress;
 use crate::robot_arg;
-use anyhow::Context;
+use crate::run_folder::RunFolder;
 use clap::ValueEnum;
 use flexarm_core::control::pd::{PdConfig, PdController};
 use flexarm_core::dynamics;
@@ -190,14 +190,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
 
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let csv_path = args.out.join("observe.csv");
+    let folder = RunFolder::begin(&args.out, "observe")?;
+    let csv_path = folder.dir().join("observe.csv");
     write_csv(&compared, &csv_path)?;
     let title = format!("{name} observer, pd-high, Δm = {} kg", args.payload_delta);
-    let plots = write_plots(&compared, &args.out, &title)?;
+    let plots = write_plots(&compared, folder.dir(), &title)?;
+    let written: Vec<PathBuf> = std::iter::once(&csv_path)
+        .chain(&plots)
+        .map(|p| folder.final_path(p))
+        .collect();
+    folder.commit()?;
     if !args.json {
-        outln!("\nwrote {}", csv_path.display());
-        for p in plots {
+        outln!("\nwrote {}", written[0].display());
+        for p in &written[1..] {
             outln!("wrote {}", p.display());
         }
     }

@@ -1,32 +1,104 @@
-//! Files a run leaves behind: written under a temporary name and renamed into
-//! place, so an interrupted run never leaves a file that looks complete.
+//! Files a run leaves behind: written under a temporary name unique to the
+//! process and renamed into place, so an interrupted run never leaves a file
+//! that looks complete and two runs never write into one temporary file; a
+//! target that is not a regular file (a symbolic link, a folder, a device)
+//! is never replaced.
 
+use crate::interrupt;
 use anyhow::Context;
 use flexarm_core::metrics::NamedMeasure;
 use flexarm_core::sim::RunLog;
+use std::fs::Metadata;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A name for this process's `n`-th temporary or staging entry: process id,
+/// start time and a counter, so that no other run, now or earlier, has it.
+pub fn unique_suffix() -> String {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    static STARTED: std::sync::OnceLock<u128> = std::sync::OnceLock::new();
+    let started = STARTED.get_or_init(|| {
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH);
+        now.map_or(0, |d| d.as_nanos())
+    });
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    format!("{}-{started:x}-{n}", std::process::id())
+}
+
+/// What the entry of `meta` is when it is not a regular file ("symbolic
+/// link", "directory", "fifo", ...); `None` for a regular file.
+pub fn non_regular_kind(meta: &Metadata) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    Some(match () {
+        _ if t.is_file() => return None,
+        _ if t.is_symlink() => "symbolic link",
+        _ if t.is_dir() => "directory",
+        _ if t.is_fifo() => "fifo",
+        _ if t.is_char_device() || t.is_block_device() => "device",
+        _ if t.is_socket() => "socket",
+        _ => "special file",
+    })
+}
+
+/// Refuses a `path` that exists and is not a regular file: replacing it would
+/// destroy a link, a folder or a device node instead of writing a file.
+pub fn ensure_replaceable(path: &Path) -> anyhow::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(meta) => match non_regular_kind(&meta) {
+            Some(kind) => anyhow::bail!(
+                "{} is a {kind}, not a regular file: refusing to replace it",
+                path.display()
+            ),
+            None => Ok(()),
+        },
+        Err(err) if err.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(err) => Err(err).with_context(|| format!("inspecting {}", path.display())),
+    }
+}
+
+/// Writes `path` via a temporary sibling unique to this process: `fill`
+/// writes the (new, empty) temporary file, which is then renamed onto `path`
+/// unless `path` is not a regular file. The temporary file is removed on
+/// failure and on Ctrl-C.
+pub fn write_via_temporary(
+    path: &Path,
+    fill: impl FnOnce(&Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    ensure_replaceable(path)?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
+    let tmp: PathBuf = path.with_file_name(format!(".{name}.{}.tmp", unique_suffix()));
+    interrupt::register(&tmp)?;
+    let written = (|| -> anyhow::Result<()> {
+        std::fs::File::create_new(&tmp)?;
+        fill(&tmp)
+    })()
+    .with_context(|| format!("writing {}", path.display()));
+    let result = written.and_then(|()| {
+        ensure_replaceable(path)?;
+        std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    interrupt::unregister(&tmp);
+    result
+}
 
 /// Writes `path` atomically: `write` fills a temporary sibling, then it is renamed.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp"));
-    let result = (|| -> anyhow::Result<()> {
-        let file = std::fs::File::create(&tmp)?;
+    write_via_temporary(path, |tmp| {
+        let file = std::fs::OpenOptions::new().write(true).open(tmp)?;
         let mut writer = std::io::BufWriter::new(file);
         write(&mut writer)?;
         writer.flush()?;
         writer.get_ref().sync_all()?;
-        std::fs::rename(&tmp, path)?;
         Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("writing {}", path.display()))
+    })
 }
 
 /// Column names of the time-series CSV, SI units in the names.

@@ -2,13 +2,13 @@
 //! axes, and on top of them the figures of a simulation run: joint tracking,
 //! link deflections and amplifier voltages against time.
 
+use crate::output::write_via_temporary;
 use anyhow::{Context, bail};
 use flexarm_core::sim::{LogRow, RunLog};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use std::fs;
 use std::path::{Path, PathBuf};
 
 const FONT: &str = "sans-serif";
@@ -112,23 +112,15 @@ fn time_panel(
 
 /// Writes a figure of panels stacked vertically under `heading` to `path`
 /// (SVG, 900 px wide, 230 px per panel and at least 500 high) via a temporary
-/// file (`.name.tmp` beside it) renamed once complete, and returns `path`.
+/// file renamed once complete ([`write_via_temporary`]), and returns `path`.
 /// Series take colours by their index within the panel; panels of several
 /// series get a legend. Non-finite points are skipped. A panel without
 /// series or finite points, or with x ≤ 0 on a logarithmic axis, is an error
 /// naming it, and then nothing is written.
 pub fn write_xy_figure(path: &Path, heading: &str, panels: &[XyPanel]) -> anyhow::Result<PathBuf> {
-    let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = panels.iter().map(finite).collect::<anyhow::Result<Vec<_>>>();
-    let result = result.and_then(|panels| {
-        render(&tmp, heading, &panels)?;
-        Ok(fs::rename(&tmp, path)?)
-    });
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("writing plot {}", path.display()))?;
+    let panels = panels.iter().map(finite).collect::<anyhow::Result<Vec<_>>>();
+    let panels = panels.with_context(|| format!("writing plot {}", path.display()))?;
+    write_via_temporary(path, |tmp| render(tmp, heading, &panels))?;
     Ok(path.to_path_buf())
 }
 
@@ -240,6 +232,7 @@ fn log_tick(v: &f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs;
 
     /// A fresh, empty directory for one test.
     fn temp_dir(name: &str) -> PathBuf {

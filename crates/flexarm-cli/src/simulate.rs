@@ -2,6 +2,7 @@
 
 use crate::output::{measures_table, write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
+use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, robot_arg};
 use anyhow::Context;
 use clap::ValueEnum;
@@ -177,10 +178,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         )
     );
 
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let csv_path = args.out.join("run.csv");
+    let folder = RunFolder::begin(&args.out, "simulate")?;
+    let csv_path = folder.dir().join("run.csv");
     write_run_csv(&result.log, &csv_path)?;
-    let plot_paths = plots::write_run_plots(&result.log, &args.out, &label)?;
+    let plot_paths = plots::write_run_plots(&result.log, folder.dir(), &label)?;
     let summary = serde_json::json!({
         "robot": robot.spec.name,
         "controller": controller.key(),
@@ -192,13 +193,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "measures": measures.iter().map(|m| (m.key.to_string(), serde_json::json!(m.value))).collect::<serde_json::Map<_, _>>(),
         "thesis_table_11_2": reference.map(|r| measures.iter().zip(r).map(|(m, v)| (m.key.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>()),
     });
-    let summary_path = args.out.join("summary.json");
+    let summary_path = folder.dir().join("summary.json");
     write_atomically(&summary_path, |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         Ok(())
     })?;
-    outln!("\nwrote {}, {}", csv_path.display(), summary_path.display());
-    for p in plot_paths {
+    let written: Vec<PathBuf> = [csv_path, summary_path]
+        .iter()
+        .chain(&plot_paths)
+        .map(|p| folder.final_path(p))
+        .collect();
+    folder.commit()?;
+    outln!("\nwrote {}, {}", written[0].display(), written[1].display());
+    for p in &written[2..] {
         outln!("wrote {}", p.display());
     }
     Ok(())
