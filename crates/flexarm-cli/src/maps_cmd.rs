@@ -5,8 +5,8 @@
 use crate::linear_cmd::PointArgs;
 use crate::output::write_atomically;
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
-use crate::robot_arg;
 use crate::run_folder::RunFolder;
+use crate::{progress, robot_arg};
 use anyhow::Context;
 use clap::ValueEnum;
 use flexarm_core::linearize::{LinearizeOptions, Signal, output_row};
@@ -73,7 +73,9 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
         joints_locked: args.locked,
     };
     let rad = |v: &[f64]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
-    let map = modal::modal_map(&model, &rad(&shoulder), &rad(&elbow), options)?;
+    let map = progress::counting("modal map", "configurations", |report| {
+        modal::modal_map(&model, &rad(&shoulder), &rad(&elbow), options, report)
+    })?;
     // Frequency and damping of the dominant four at each point (NaN if absent).
     let dominant = |point: &modal::MapPoint| -> [(f64, f64); 4] {
         DOMINANT.map(|(plane, rank, _)| {

@@ -7,6 +7,7 @@
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// Seconds between plain progress lines unless `FLEXARM_PROGRESS_INTERVAL_S` says otherwise.
@@ -81,6 +82,20 @@ impl DelayedProgress {
     pub fn finish(self) {
         self.bar.finish_and_clear();
     }
+}
+
+/// Runs `work` under a progress display of `message`, handing it a
+/// `progress(done, total)` callback, callable from any thread, that reports
+/// `done` of `total` `items` (e.g. "configurations").
+pub fn counting<T>(message: &str, items: &str, work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> T) -> T {
+    let progress = Mutex::new(DelayedProgress::new(message));
+    let result = work(&|done, total| {
+        if let Ok(mut p) = progress.lock() {
+            p.update_count(done, total, items);
+        }
+    });
+    progress.into_inner().map(DelayedProgress::finish).ok();
+    result
 }
 
 /// The interval of plain lines: `FLEXARM_PROGRESS_INTERVAL_S` if it is a

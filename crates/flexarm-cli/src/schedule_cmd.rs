@@ -2,7 +2,7 @@
 //! stored as a versioned JSON file for the GS-LQR.
 
 use crate::output::write_atomically;
-use crate::robot_arg;
+use crate::{progress, robot_arg};
 use anyhow::Context;
 use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
 use std::path::PathBuf;
@@ -48,7 +48,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     design.options.gravity = !args.no_gravity;
     design.options.damping = !args.no_damping;
     let started = Instant::now();
-    let schedule = GainSchedule::build(&model, &design)?;
+    let schedule = progress::counting("gain schedule", "configurations", |report| {
+        GainSchedule::build_reporting(&model, &design, report)
+    })?;
     let elapsed = started.elapsed().as_secs_f64();
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -304,8 +304,8 @@ fn a_closed_standard_output_does_not_stop_the_files() {
 #[test]
 fn long_work_reports_progress_on_a_pipe() {
     let dir = scratch_dir("progress");
-    let mut child = simulate(&dir, "3.0", "0")
-        .env("FLEXARM_PROGRESS_INTERVAL_S", "0.1")
+    let mut child = simulate(&dir, "10.0", "0")
+        .env("FLEXARM_PROGRESS_INTERVAL_S", "0.02")
         .spawn()
         .unwrap();
     let mut err = String::new();
@@ -321,5 +321,37 @@ fn long_work_reports_progress_on_a_pipe() {
     assert!(
         !err.contains('\r') && !err.contains('\u{1b}'),
         "a terminal bar on a pipe: {err:?}"
+    );
+
+    // The gain schedule over the joint ranges at 0.1 rad: 21 × 32 designs, a second or so.
+    let out = flexarm()
+        .args(["schedule", "--out"])
+        .arg(dir.join("gains.json"))
+        .env("FLEXARM_PROGRESS_INTERVAL_S", "0.02")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let counts: Vec<(usize, usize)> = err
+        .lines()
+        .filter_map(|l| l.strip_prefix("gain schedule: "))
+        .map(|rest| {
+            let counts = rest
+                .split('(')
+                .nth(1)
+                .unwrap()
+                .split(" configurations")
+                .next()
+                .unwrap();
+            let (done, total) = counts.split_once(" of ").unwrap();
+            (done.parse().unwrap(), total.parse().unwrap())
+        })
+        .collect();
+    assert!(!counts.is_empty(), "progress lines: {err}");
+    assert!(
+        counts
+            .iter()
+            .all(|&(done, total)| total == 21 * 32 && done <= total),
+        "{counts:?}"
     );
 }

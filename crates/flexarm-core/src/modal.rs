@@ -9,6 +9,7 @@ use crate::linearize::{LinearModel, LinearizeError, LinearizeOptions, OperatingP
 use crate::model::Model;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// In the arm's vertical plane (the y deflections) or out of it (z); docs/conventions.md §1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -105,25 +106,30 @@ pub struct MapPoint {
 /// 5.10-5.12), about the static equilibrium at each point, base angle 0 (it
 /// changes nothing, §5.1.4). Points are spread over the available cores;
 /// the result is in row-major order (shoulder outer, elbow inner).
+/// `progress(done, total)` is called from the worker threads after each point.
 pub fn modal_map(
     model: &Model,
     shoulder_rad: &[f64],
     elbow_rad: &[f64],
     options: LinearizeOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<MapPoint>, LinearizeError> {
     let grid: Vec<(f64, f64)> = shoulder_rad
         .iter()
         .flat_map(|&s| elbow_rad.iter().map(move |&e| (s, e)))
         .collect();
+    let done = AtomicUsize::new(0);
     let point = |&(shoulder, elbow): &(f64, f64)| {
         let at = OperatingPoint::StaticEquilibrium {
             theta: [0.0, shoulder, elbow],
         };
-        linearize(model, at, options).map(|lin| MapPoint {
+        let point = linearize(model, at, options).map(|lin| MapPoint {
             shoulder_rad: shoulder,
             elbow_rad: elbow,
             modes: modes(&lin),
-        })
+        });
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, grid.len());
+        point
     };
     crate::parallel::try_map(&grid, point)
 }
@@ -220,7 +226,7 @@ mod tests {
         };
         let shoulder = [-0.4, 0.3, 1.2];
         let elbow = [-1.2, -0.4, 0.5, 1.3];
-        let map = modal_map(&model, &shoulder, &elbow, options).unwrap();
+        let map = modal_map(&model, &shoulder, &elbow, options, &|_, _| {}).unwrap();
         assert_eq!(map.len(), 12);
         for (e_index, _) in elbow.iter().enumerate() {
             let in_plane = |s_index: usize| -> Vec<f64> {

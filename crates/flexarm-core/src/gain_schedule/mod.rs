@@ -13,6 +13,7 @@ use crate::arm_design::{self, DesignError};
 use crate::linearize::{LinearizeOptions, STATES};
 use crate::model::Model;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Version of the stored schedule format; bump when the layout changes.
 pub const FORMAT_VERSION: u32 = 1;
@@ -70,10 +71,21 @@ impl GainSchedule {
     /// Designs every grid point (discrete LQR at the static equilibrium there),
     /// spread over the available cores.
     pub fn build(model: &Model, design: &ScheduleDesign) -> Result<Self, DesignError> {
+        Self::build_reporting(model, design, &|_, _| {})
+    }
+
+    /// [`GainSchedule::build`], calling `progress(done, total)` from the
+    /// worker threads after each grid point.
+    pub fn build_reporting(
+        model: &Model,
+        design: &ScheduleDesign,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, DesignError> {
         let points: Vec<(f64, f64)> = (0..design.shoulder.points)
             .flat_map(|s| (0..design.elbow.points).map(move |e| (s, e)))
             .map(|(s, e)| (design.shoulder.angle(s), design.elbow.angle(e)))
             .collect();
+        let done = AtomicUsize::new(0);
         let solve = |&(shoulder, elbow): &(f64, f64)| -> Result<Gain, DesignError> {
             let d = arm_design::lqr_at(
                 model,
@@ -83,6 +95,7 @@ impl GainSchedule {
                 &design.input_weights,
                 Some(design.sample_time_s),
             )?;
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, points.len());
             Ok(std::array::from_fn(|r| {
                 std::array::from_fn(|c| d.regulator.gain[(r, c)])
             }))
