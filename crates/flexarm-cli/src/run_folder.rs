@@ -44,10 +44,11 @@ pub struct RunFolder {
 impl RunFolder {
     /// Starts the run of `command` into the folder `out`, created if missing.
     pub fn begin(out: &Path, command: &'static str) -> anyhow::Result<Self> {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        if !out.is_dir() {
-            bail!("{} exists and is not a directory", out.display());
+        if let Some(meta) = std::fs::metadata(out).ok().filter(|m| !m.is_dir()) {
+            let kind = non_regular_kind(&meta).unwrap_or("regular file");
+            bail!("{} is a {kind}, not a directory to write into", out.display());
         }
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let run = unique_suffix();
         let staging = out.join(format!(".flexarm-staging-{run}"));
         interrupt::register(&staging)?;
@@ -82,16 +83,7 @@ impl RunFolder {
     pub fn commit(self) -> anyhow::Result<()> {
         let mut files = Vec::new();
         collect_files(&self.staging, Path::new(""), &mut files)?;
-        let lock_path = self.out.join(".flexarm.lock");
-        ensure_replaceable(&lock_path)?;
-        let lock = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&lock_path)
-            .with_context(|| format!("opening {}", lock_path.display()))?;
-        lock.lock()
-            .with_context(|| format!("locking {}", lock_path.display()))?;
+        let _lock = lock(&self.out)?;
 
         let manifest_path = self.out.join(format!(".flexarm-run-{}.json", self.command));
         let pending_path = self
@@ -147,6 +139,30 @@ impl Drop for RunFolder {
     }
 }
 
+/// Takes the exclusive lock on `out/.flexarm.lock`, waiting (and saying so)
+/// while another run holds it; it is released when the returned file is
+/// dropped or the process ends.
+fn lock(out: &Path) -> anyhow::Result<std::fs::File> {
+    let path = out.join(".flexarm.lock");
+    ensure_replaceable(&path)?;
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("opening {}", path.display()))?;
+    let locked = match file.try_lock() {
+        Err(std::fs::TryLockError::WouldBlock) => {
+            eprintln!("waiting for another run to finish writing into {}", out.display());
+            file.lock()
+        }
+        Err(std::fs::TryLockError::Error(err)) => Err(err),
+        Ok(()) => Ok(()),
+    };
+    locked.with_context(|| format!("locking {}", path.display()))?;
+    Ok(file)
+}
+
 /// `std::fs::rename` with an error naming the target.
 fn rename(from: &Path, to: &Path) -> anyhow::Result<()> {
     std::fs::rename(from, to).with_context(|| format!("moving {} into place", to.display()))
@@ -158,7 +174,10 @@ fn collect_files(dir: &Path, rel: &Path, files: &mut Vec<PathBuf>) -> anyhow::Re
     for entry in entries {
         let entry = entry.with_context(|| format!("reading {}", dir.display()))?;
         let rel = rel.join(entry.file_name());
-        if entry.file_type()?.is_dir() {
+        let file_type = entry
+            .file_type()
+            .with_context(|| format!("reading {}", entry.path().display()))?;
+        if file_type.is_dir() {
             collect_files(&entry.path(), &rel, files)?;
         } else {
             files.push(rel);
@@ -335,6 +354,18 @@ mod tests {
             names(&out),
             [".flexarm-run-compare.json", ".flexarm.lock", "a.csv", "runs"]
         );
+    }
+
+    #[test]
+    fn an_output_folder_that_is_a_file_is_refused() {
+        let out = scratch("file").join("results");
+        std::fs::write(&out, "precious").unwrap();
+        let err = RunFolder::begin(&out, "compare").err().unwrap();
+        assert!(
+            format!("{err:#}").ends_with("results is a regular file, not a directory to write into"),
+            "{err:#}"
+        );
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious");
     }
 
     #[test]
