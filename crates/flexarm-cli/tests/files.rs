@@ -242,51 +242,90 @@ fn concurrent_runs_into_one_folder_leave_the_files_of_one_run() {
 
 #[test]
 fn an_interrupted_run_leaves_the_previous_run_intact() {
-    let dir = scratch_dir("interrupted");
-    let (status, err) = stderr_of(simulate(&dir, "0.3", "0").spawn().unwrap());
-    assert!(status.success(), "{err}");
-    let before = snapshot(&dir);
-    let names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-
-    // A longer run, interrupted as soon as it starts writing files.
-    let mut child = simulate(&dir, "2.0", "0.3").spawn().unwrap();
-    let started = Instant::now();
-    let writing = loop {
-        let new = std::fs::read_dir(&dir)
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let dir = scratch_dir(&format!("interrupted-{signal}"));
+        let (status, err) = stderr_of(simulate(&dir, "0.3", "0").spawn().unwrap());
+        assert!(status.success(), "{err}");
+        let before = snapshot(&dir);
+        let names: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
-            .any(|e| !names.contains(&e.unwrap().file_name()));
-        if new {
-            break true;
-        }
-        if child.try_wait().unwrap().is_some() || started.elapsed() > Duration::from_secs(60) {
-            break false;
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    };
-    assert!(writing, "the run never started writing");
-    let pid = child.id().to_string();
-    assert!(
-        Command::new("kill")
-            .args(["-INT", &pid])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let (status, err) = stderr_of(child);
+            .map(|e| e.unwrap().file_name())
+            .collect();
 
-    assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
-    if status.success() {
-        // The signal came while the finished run was moved into place, which
-        // completes first: then the folder is the new run's, whole.
-        assert_eq!(assert_one_run(&dir), 0.3);
-    } else {
-        assert_eq!(status.code(), Some(130), "{err}");
-        assert!(snapshot(&dir) == before, "the previous run's files changed");
-        assert_one_run(&dir);
+        // A longer run, interrupted as soon as it starts writing files.
+        let mut child = simulate(&dir, "2.0", "0.3").spawn().unwrap();
+        let started = Instant::now();
+        let writing = loop {
+            let new = std::fs::read_dir(&dir)
+                .unwrap()
+                .any(|e| !names.contains(&e.unwrap().file_name()));
+            if new {
+                break true;
+            }
+            if child.try_wait().unwrap().is_some() || started.elapsed() > Duration::from_secs(60) {
+                break false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        assert!(writing, "the run never started writing");
+        let pid = child.id().to_string();
+        assert!(
+            Command::new("kill")
+                .args([&format!("-{signal}"), &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+        let (status, err) = stderr_of(child);
+
+        assert!(leftovers(&dir).is_empty(), "SIG{signal}: {:?}", leftovers(&dir));
+        assert!(
+            status.success() || status.code() == Some(code),
+            "SIG{signal}: {status:?} {err}"
+        );
+        if snapshot(&dir) == before {
+            assert_eq!(status.code(), Some(code), "SIG{signal}: {err}");
+        } else {
+            // The signal came while the finished run was moved into place,
+            // which completes first: then the folder is the new run's, whole.
+            assert_eq!(assert_one_run(&dir), 0.3, "SIG{signal}");
+        }
     }
+}
+
+/// A second `compare` with other controllers leaves only its own case
+/// folders under `runs/`, and the user's own files where they were.
+#[test]
+fn a_new_comparison_removes_the_previous_ones_case_folders_only() {
+    let dir = scratch_dir("compare-stale");
+    std::fs::write(dir.join("notes.txt"), "the user's").unwrap();
+    for controller in ["pd", "pd-high"] {
+        let out = flexarm()
+            .args([
+                "compare",
+                "--controllers",
+                controller,
+                "--payloads",
+                "0",
+                "--repeats",
+                "1",
+            ])
+            .args(["--duration", "0.5", "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let mut cases: Vec<String> = std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    cases.sort();
+    assert_eq!(cases, ["pd-high_0.0_disturbance", "pd-high_0.0_tracking"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
+        "the user's"
+    );
 }
 
 #[test]
