@@ -5,10 +5,9 @@
 //! HTML report with the figures of Chapter 11.
 
 use crate::output::{write_atomically, write_run_csv};
-use crate::progress::DelayedProgress;
 use crate::report::{self, CostRow, Figure};
 use crate::run_folder::RunFolder;
-use crate::{experiment_arg, plots, robot_arg, step_cost};
+use crate::{experiment_arg, plots, progress, robot_arg, step_cost};
 use anyhow::{Context, bail};
 use flexarm_core::comparison::{self, Comparison, ComparisonPlan};
 use flexarm_core::controllers::{ControllerChoice, Designs};
@@ -19,7 +18,6 @@ use flexarm_core::statistics::MeanStd;
 use flexarm_core::thesis_claims;
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -124,13 +122,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let designs = Designs::with_settings(&robot.model, settings.controllers);
 
     let started = Instant::now();
-    let progress = Mutex::new(DelayedProgress::new("comparison"));
-    let result = comparison::run(&designs, &plan, &|done, total| {
-        if let Ok(mut p) = progress.lock() {
-            p.update_count(done, total, "runs");
-        }
+    let result = progress::counting("comparison", "runs", |report| {
+        comparison::run(&designs, &plan, report)
     })?;
-    progress.into_inner().map(DelayedProgress::finish).ok();
     let wall_s = started.elapsed().as_secs_f64();
 
     let costs = plan

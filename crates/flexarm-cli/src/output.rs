@@ -13,8 +13,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// A name for this process's `n`-th temporary or staging entry: process id,
-/// start time and a counter, so that no other run, now or earlier, has it.
+/// A suffix for a temporary or staging name, different at every call: the
+/// process id, the time of the first call and a counter, so that no other
+/// run, now or earlier, uses the same name.
 pub fn unique_suffix() -> String {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     static STARTED: std::sync::OnceLock<u128> = std::sync::OnceLock::new();

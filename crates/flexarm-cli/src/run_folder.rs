@@ -83,6 +83,7 @@ impl RunFolder {
     pub fn commit(self) -> anyhow::Result<()> {
         let mut files = Vec::new();
         collect_files(&self.staging, Path::new(""), &mut files)?;
+        files.sort();
         let _lock = lock(&self.out)?;
 
         let manifest_path = self.out.join(format!(".flexarm-run-{}.json", self.command));
@@ -112,7 +113,7 @@ impl RunFolder {
             .with_context(|| format!("writing {}", staged_manifest.display()))?;
 
         // From here to the end a signal waits: the move is short and must not be cut.
-        let mut pending = interrupt::defer();
+        let mut deferred = interrupt::defer();
         rename(&staged_manifest, &pending_path)?;
         for rel in &files {
             let target = self.out.join(rel);
@@ -126,7 +127,7 @@ impl RunFolder {
         }
         rename(&pending_path, &manifest_path)?;
         let _ = std::fs::remove_dir_all(&self.staging);
-        pending.retain(|p| *p != self.staging);
+        deferred.retain(|p| *p != self.staging);
         Ok(())
     }
 }
@@ -168,7 +169,8 @@ fn rename(from: &Path, to: &Path) -> anyhow::Result<()> {
     std::fs::rename(from, to).with_context(|| format!("moving {} into place", to.display()))
 }
 
-/// The regular files under `dir`, relative to the staging folder (`rel` is `dir`'s path there).
+/// The files (all entries but folders) under `dir`, relative to the staging
+/// folder (`rel` is `dir`'s path there).
 fn collect_files(dir: &Path, rel: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
     let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
     for entry in entries {
@@ -183,7 +185,6 @@ fn collect_files(dir: &Path, rel: &Path, files: &mut Vec<PathBuf>) -> anyhow::Re
             files.push(rel);
         }
     }
-    files.sort();
     Ok(())
 }
 
