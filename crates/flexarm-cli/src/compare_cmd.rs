@@ -5,9 +5,9 @@
 //! HTML report with the figures of Chapter 11.
 
 use crate::output::{write_atomically, write_run_csv};
-use crate::progress::DelayedProgress;
 use crate::report::{self, CostRow, Figure};
-use crate::{experiment_arg, plots, robot_arg, step_cost};
+use crate::run_folder::RunFolder;
+use crate::{experiment_arg, plots, progress, robot_arg, step_cost};
 use anyhow::{Context, bail};
 use flexarm_core::comparison::{self, Comparison, ComparisonPlan, RepeatSummary};
 use flexarm_core::controllers::{ControllerChoice, Designs};
@@ -17,7 +17,6 @@ use flexarm_core::sim::RunLog;
 use flexarm_core::thesis_claims;
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -119,13 +118,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let designs = Designs::with_settings(&robot.model, settings.controllers);
 
     let started = Instant::now();
-    let progress = Mutex::new(DelayedProgress::new("comparison"));
-    let result = comparison::run(&designs, &plan, &|done, total| {
-        if let Ok(mut p) = progress.lock() {
-            p.update(done as f64 / total as f64);
-        }
+    let result = progress::counting("comparison", "runs", |report| {
+        comparison::run(&designs, &plan, report)
     })?;
-    progress.into_inner().map(DelayedProgress::finish).ok();
     let wall_s = started.elapsed().as_secs_f64();
 
     let costs = plan
@@ -156,8 +151,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     outln!("{}", report::claims_text(&claims));
     outln!("{}", report::cost_text(&costs));
 
-    let out = &args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let folder = RunFolder::begin(&args.out, "compare")?;
+    let out = folder.dir();
     write_runs_csv(&result, &out.join("runs.csv"))?;
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
@@ -178,10 +173,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         use std::io::Write;
         Ok(w.write_all(html.as_bytes())?)
     })?;
+    folder.commit()?;
+    let out = &args.out;
     outln!(
         "wrote {}, {}, runs.csv, table_11_2.csv, table_11_3.csv and the representative runs' CSV and SVG in {}",
-        report_path.display(),
-        summary_path.display(),
+        out.join("report.html").display(),
+        out.join("summary.json").display(),
         out.display()
     );
     Ok(())
