@@ -4,16 +4,19 @@
 //! as console tables, `summary.json`, CSV of every number, and an offline
 //! HTML report with the figures of Chapter 11.
 
+use crate::limits_arg::{self, LimitsArg};
 use crate::output::{write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
 use crate::report::{self, CostRow, Figure};
 use crate::{experiment_arg, plots, robot_arg, step_cost};
 use anyhow::{Context, bail};
+use flexarm_core::Model;
 use flexarm_core::comparison::{self, Comparison, ComparisonPlan};
 use flexarm_core::controllers::{ControllerChoice, Designs};
 use flexarm_core::experiments::{self, StandardTest};
 use flexarm_core::metrics::NamedMeasure;
 use flexarm_core::sim::RunLog;
+use flexarm_core::small_deflection;
 use flexarm_core::statistics::MeanStd;
 use flexarm_core::thesis_claims;
 use serde_json::{Map, Value, json};
@@ -52,6 +55,8 @@ pub struct Args {
     /// Controller and sensor settings over the thesis' (see `flexarm experiment`).
     #[arg(long)]
     experiment: Option<PathBuf>,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 /// The test's measure keys and labels in table order.
@@ -111,6 +116,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(d) = args.duration.filter(|d| !(*d > 0.0 && d.is_finite())) {
         bail!("--duration must be a positive number, got {d}");
     }
+    // Refuse a robot whose joint ranges exclude a test before designing anything.
+    let mut warnings = robot.warnings.clone();
+    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+        let check = experiments::check_limits(&robot.model, test);
+        args.limits.judge("compare", check, &mut warnings)?;
+    }
     let plan = ComparisonPlan {
         controllers,
         payload_deltas_kg: args.payloads.clone(),
@@ -118,6 +129,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         first_seed: args.seed,
         duration_s: args.duration,
         accelerometers: settings.accelerometers,
+        allow_outside_limits: args.limits.allow_outside_limits,
         ..ComparisonPlan::thesis()
     };
     let designs = Designs::with_settings(&robot.model, settings.controllers);
@@ -131,6 +143,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     })?;
     progress.into_inner().map(DelayedProgress::finish).ok();
     let wall_s = started.elapsed().as_secs_f64();
+    deflection_warnings(&result, &robot.model, &mut warnings)?;
 
     let costs = plan
         .controllers
@@ -165,7 +178,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     write_runs_csv(&result, &out.join("runs.csv"))?;
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
-    let summary = summary_json(&result, &robot.spec.name, wall_s, &claims, &costs);
+    let mut summary = summary_json(&result, &robot.spec.name, wall_s, &claims, &costs);
+    summary["warnings"] = json!(warnings);
     let summary_path = out.join("summary.json");
     write_atomically(&summary_path, |w| {
         Ok(serde_json::to_writer_pretty(&mut *w, &summary)?)
@@ -188,6 +202,26 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         summary_path.display(),
         out.display()
     );
+    Ok(())
+}
+
+/// Warns of every representative run (first repeat of each case) whose
+/// deflections leave the small-deflection model; the other repeats differ
+/// from it by sensor noise only.
+fn deflection_warnings(c: &Comparison, nominal: &Model, warnings: &mut Vec<String>) -> anyhow::Result<()> {
+    for r in &c.results {
+        let Some(log) = &r.log else { continue };
+        let plant = nominal.with_payload_delta(r.case.payload_delta_kg)?;
+        if let Err(beyond) = small_deflection::check_run(&plant, log) {
+            let case = format!(
+                "{} {} Δm = {} kg",
+                r.case.controller.key(),
+                test_key(r.case.test),
+                r.case.payload_delta_kg
+            );
+            limits_arg::warn(format!("{case}: {beyond}"), warnings);
+        }
+    }
     Ok(())
 }
 

@@ -1,7 +1,7 @@
 //! `flexarm lqr`, `flexarm poles`, `flexarm ctrb`: design and analysis on the
 //! arm linearised at a configuration (§8.1, §8.3, Table 7.2).
 
-use crate::linear_cmd::PointArgs;
+use crate::linear_cmd::{Point, PointArgs};
 use clap::ValueEnum;
 use flexarm_core::arm_design::{self, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use flexarm_core::control::pd::PdGains;
@@ -26,6 +26,7 @@ pub struct LqrArgs {
 
 fn lqr(
     args: &PointArgs,
+    point: &Point,
     rxx: &Option<Vec<f64>>,
     ruu: &Option<Vec<f64>>,
     ts: Option<f64>,
@@ -39,8 +40,8 @@ fn lqr(
     let rxx = rxx.clone().unwrap_or(THESIS_STATE_WEIGHTS.to_vec());
     let ruu = ruu.clone().unwrap_or(THESIS_INPUT_WEIGHTS.to_vec());
     Ok(arm_design::lqr_at(
-        &args.model()?,
-        args.theta()?,
+        &point.model,
+        point.theta,
         args.options(false),
         &rxx,
         &ruu,
@@ -53,7 +54,8 @@ fn pairs(poles: &[Complex]) -> Vec<[f64; 2]> {
 }
 
 pub fn run_lqr(args: &LqrArgs) -> anyhow::Result<()> {
-    let d = lqr(&args.point, &args.rxx, &args.ruu, args.ts)?;
+    let point = args.point.point()?;
+    let d = lqr(&args.point, &point, &args.rxx, &args.ruu, args.ts)?;
     let gain: Vec<Vec<f64>> = (0..3)
         .map(|r| d.regulator.gain.row(r).iter().copied().collect())
         .collect();
@@ -63,6 +65,7 @@ pub fn run_lqr(args: &LqrArgs) -> anyhow::Result<()> {
             "closed_loop_poles": pairs(&d.regulator.closed_loop_poles),
             "sample_time_s": d.sample_time_s,
             "state": flexarm_core::linearize::STATE_NAMES,
+            "warnings": point.warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
@@ -109,21 +112,27 @@ pub struct PolesArgs {
 }
 
 pub fn run_poles(args: &PolesArgs) -> anyhow::Result<()> {
+    let point = args.point.point()?;
     let poles = match args.controller {
         PolesController::Pd | PolesController::PdHigh => {
             let gains = match args.controller {
                 PolesController::Pd => PdGains::thesis(),
                 _ => PdGains::thesis_high(),
             };
-            let (model, theta) = (args.point.model()?, args.point.theta()?);
-            arm_design::pd_closed_loop_poles(&model, theta, &gains, args.point.options(false))?
+            arm_design::pd_closed_loop_poles(&point.model, point.theta, &gains, args.point.options(false))?
         }
-        PolesController::Lqr => lqr(&args.point, &None, &None, None)?.regulator.closed_loop_poles,
+        PolesController::Lqr => {
+            lqr(&args.point, &point, &None, &None, None)?
+                .regulator
+                .closed_loop_poles
+        }
     };
     if args.json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&serde_json::json!({ "poles": pairs(&poles) }))?
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "poles": pairs(&poles), "warnings": point.warnings })
+            )?
         );
         return Ok(());
     }
@@ -150,7 +159,8 @@ pub struct CtrbArgs {
 }
 
 pub fn run_ctrb(args: &CtrbArgs) -> anyhow::Result<()> {
-    let lin = args.point.linear_model(false)?;
+    let point = args.point.point()?;
+    let lin = args.point.linear_model(&point, false)?;
     let modes = analysis::uncontrollable_modes(&lin.a, &lin.b, None);
     let mut hz: Vec<f64> = modes
         .iter()
@@ -159,7 +169,7 @@ pub fn run_ctrb(args: &CtrbArgs) -> anyhow::Result<()> {
         .collect();
     hz.sort_by(f64::total_cmp);
     if args.json {
-        let out = serde_json::json!({ "controllable": modes.is_empty(), "uncontrollable_modes_hz": hz });
+        let out = serde_json::json!({ "controllable": modes.is_empty(), "uncontrollable_modes_hz": hz, "warnings": point.warnings });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }

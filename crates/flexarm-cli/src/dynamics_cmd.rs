@@ -1,7 +1,9 @@
 //! `flexarm dynamics`: D(q), C(q, q̇) q̇, ∂V/∂q and the mass positions at one state.
 
+use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
 use flexarm_core::dynamics;
+use flexarm_core::joint_limits::JointLimits;
 use flexarm_core::kinematics::{self, DOF};
 
 #[derive(clap::Args)]
@@ -9,7 +11,8 @@ pub struct Args {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
-    /// q = θ1,θ2,θ3 (rad), δ2y,δ2z,δ3y,δ3z (m).
+    /// q = θ1,θ2,θ3 (rad, model convention; checked against the joint
+    /// limits), δ2y,δ2z,δ3y,δ3z (m).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
     q: Vec<f64>,
     /// q̇ in rad/s and m/s (default zero).
@@ -18,6 +21,8 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -27,6 +32,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(v) => seven("--qdot", v)?,
         None => [0.0; DOF],
     };
+    let mut warnings = robot.warnings.clone();
+    let check = JointLimits::of(&robot.model).check(&[q[0], q[1], q[2]]);
+    args.limits.judge("--q", check, &mut warnings)?;
     let terms = dynamics::terms(&robot.model, &q, &qd);
     let (elbow, tip) = kinematics::mass_positions(&robot.model, &q);
     if args.json {
@@ -36,6 +44,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "gravity_stiffness": terms.potential_gradient,
             "tip_position": tip,
             "elbow_position": elbow,
+            "warnings": warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());

@@ -1,8 +1,10 @@
 //! `flexarm ik`: joint angles that put the rigid arm's tip at a point (Appendix C.3).
 
+use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
 use clap::ValueEnum;
 use flexarm_core::inverse_kinematics::{ElbowPosture, inverse_kinematics};
+use flexarm_core::joint_limits::JointLimits;
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Elbow {
@@ -23,6 +25,8 @@ pub struct Args {
     elbow: Elbow,
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -30,22 +34,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.tip.len() == 3,
         "--tip needs three coordinates x,y,z in metres"
     );
-    let model = robot_arg::load(&args.robot)?.model;
+    let robot = robot_arg::load(&args.robot)?;
+    let (model, mut warnings) = (robot.model, robot.warnings);
     let posture = match args.elbow {
         Elbow::Up => ElbowPosture::Up,
         Elbow::Down => ElbowPosture::Down,
     };
     let theta = inverse_kinematics(&model, &[args.tip[0], args.tip[1], args.tip[2]], posture)?;
     let deg = theta.map(f64::to_degrees);
-    let outside: Vec<&str> = ["base", "shoulder", "elbow"]
-        .iter()
-        .zip(model.joints.iter().zip(theta))
-        .filter(|(_, (j, t))| *t < j.lower_limit_rad || *t > j.upper_limit_rad)
-        .map(|(name, _)| *name)
-        .collect();
+    let limits = JointLimits::of(&model);
+    let outside: Vec<&str> = limits.violations(&theta).map(|v| v.joint).collect();
+    args.limits
+        .judge("the joint angles for --tip", limits.check(&theta), &mut warnings)?;
     if args.json {
-        let out =
-            serde_json::json!({ "theta_rad": theta, "theta_deg": deg, "outside_joint_limits": outside });
+        let out = serde_json::json!({
+            "theta_rad": theta,
+            "theta_deg": deg,
+            "outside_joint_limits": outside,
+            "warnings": warnings,
+        });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
@@ -55,8 +62,5 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         deg[1],
         deg[2]
     );
-    if !outside.is_empty() {
-        outln!("warning: outside the joint limits of {}", outside.join(", "));
-    }
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! `flexarm linearize` and `flexarm modal`: the arm linearised about its static
 //! equilibrium at given joint angles (docs/conventions.md §8: x = [q̇; q], volts in).
 
+use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
+use flexarm_core::joint_limits::JointLimits;
 use flexarm_core::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
 use flexarm_core::modal;
 
@@ -12,7 +14,7 @@ pub struct PointArgs {
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// Joint angles θ1,θ2,θ3 in degrees (model convention); the links sit at
-    /// their static deflection there.
+    /// their static deflection there. Checked against the robot's joint limits.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
     at: Vec<f64>,
     /// Leave gravity out (as the thesis' Chapter 7-8 design models do, §7.4).
@@ -21,24 +23,40 @@ pub struct PointArgs {
     /// Leave joint viscous and structural damping out.
     #[arg(long)]
     no_damping: bool,
+    #[command(flatten)]
+    limits: LimitsArg,
+}
+
+/// The robot and the joint angles a linear-analysis command works at.
+pub struct Point {
+    pub model: flexarm_core::Model,
+    /// `--at` in radians, inside the joint limits unless allowed otherwise.
+    pub theta: [f64; 3],
+    /// The robot's and the limits' warnings, for the JSON output.
+    pub warnings: Vec<String>,
 }
 
 impl PointArgs {
-    /// The joint angles in radians.
-    pub fn theta(&self) -> anyhow::Result<[f64; 3]> {
+    /// Loads the robot and checks `--at` against its joint limits.
+    pub fn point(&self) -> anyhow::Result<Point> {
         anyhow::ensure!(
             self.at.len() == 3 && self.at.iter().all(|v| v.is_finite()),
             "--at needs three joint angles in degrees, e.g. --at 0,40,-40"
         );
-        Ok([
+        let theta = [
             self.at[0].to_radians(),
             self.at[1].to_radians(),
             self.at[2].to_radians(),
-        ])
-    }
-
-    pub fn model(&self) -> anyhow::Result<flexarm_core::Model> {
-        Ok(robot_arg::load(&self.robot)?.model)
+        ];
+        let robot = robot_arg::load(&self.robot)?;
+        let mut warnings = robot.warnings;
+        let check = JointLimits::of(&robot.model).check(&theta);
+        self.limits.judge("--at", check, &mut warnings)?;
+        Ok(Point {
+            model: robot.model,
+            theta,
+            warnings,
+        })
     }
 
     pub fn options(&self, joints_locked: bool) -> LinearizeOptions {
@@ -49,10 +67,10 @@ impl PointArgs {
         }
     }
 
-    pub fn linear_model(&self, joints_locked: bool) -> anyhow::Result<LinearModel> {
-        let at = OperatingPoint::StaticEquilibrium { theta: self.theta()? };
+    pub fn linear_model(&self, point: &Point, joints_locked: bool) -> anyhow::Result<LinearModel> {
+        let at = OperatingPoint::StaticEquilibrium { theta: point.theta };
         Ok(linearize::linearize(
-            &self.model()?,
+            &point.model,
             at,
             self.options(joints_locked),
         )?)
@@ -70,8 +88,10 @@ pub struct LinearArgs {
 }
 
 impl LinearArgs {
-    fn linear_model(&self) -> anyhow::Result<LinearModel> {
-        self.point.linear_model(self.locked)
+    /// The linearisation and the warnings to report with it.
+    fn linear_model(&self) -> anyhow::Result<(LinearModel, Vec<String>)> {
+        let point = self.point.point()?;
+        Ok((self.point.linear_model(&point, self.locked)?, point.warnings))
     }
 }
 
@@ -85,7 +105,7 @@ pub struct LinearizeArgs {
 }
 
 pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
-    let lin = args.linear.linear_model()?;
+    let (lin, warnings) = args.linear.linear_model()?;
     let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
         (0..m.nrows())
             .map(|r| m.row(r).iter().copied().collect())
@@ -98,6 +118,7 @@ pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
             "state": STATE_NAMES,
             "q0": lin.q0,
             "u0_v": lin.u0,
+            "warnings": warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
@@ -134,12 +155,14 @@ pub struct ModalArgs {
 }
 
 pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
-    let modes = modal::modes(&args.linear.linear_model()?);
+    let (lin, warnings) = args.linear.linear_model()?;
+    let modes = modal::modes(&lin);
     if args.json {
         let out = serde_json::json!({
             "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
             "damping": modes.iter().map(|m| m.damping_ratio).collect::<Vec<_>>(),
             "modes": modes,
+            "warnings": warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());

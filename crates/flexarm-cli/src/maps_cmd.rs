@@ -2,12 +2,14 @@
 //! workspace (Figures 5.10-5.12) and frequency responses (Figures 6.2-6.5),
 //! as CSV and SVG.
 
+use crate::limits_arg::LimitsArg;
 use crate::linear_cmd::PointArgs;
 use crate::output::write_atomically;
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::robot_arg;
 use anyhow::Context;
 use clap::ValueEnum;
+use flexarm_core::joint_limits::JointLimits;
 use flexarm_core::linearize::{LinearizeOptions, Signal, output_row};
 use flexarm_core::modal::{self, Plane};
 use flexarm_linear::Mat;
@@ -52,6 +54,8 @@ pub struct ModalMapArgs {
     no_damping: bool,
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 /// The dominant four: first and second mode in each plane (§5.1.3).
@@ -65,14 +69,20 @@ const DOMINANT: [(Plane, usize, &str); 4] = [
 pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
     let shoulder = grid("--shoulder", &args.shoulder)?;
     let elbow = grid("--elbow", &args.elbow)?;
-    let model = robot_arg::load(&args.robot)?.model;
+    let robot = robot_arg::load(&args.robot)?;
+    let (model, mut warnings) = (robot.model, robot.warnings);
     let options = LinearizeOptions {
         gravity: !args.no_gravity,
         damping: !args.no_damping,
         joints_locked: args.locked,
     };
     let rad = |v: &[f64]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
-    let map = modal::modal_map(&model, &rad(&shoulder), &rad(&elbow), options)?;
+    let (shoulder_rad, elbow_rad) = (rad(&shoulder), rad(&elbow));
+    let check = JointLimits::of(&model).check_grid(&shoulder_rad, &elbow_rad);
+    // The map writes no JSON: the warnings go to stderr only.
+    args.limits
+        .judge("--shoulder × --elbow grid", check, &mut warnings)?;
+    let map = modal::modal_map(&model, &shoulder_rad, &elbow_rad, options)?;
     // Frequency and damping of the dominant four at each point (NaN if absent).
     let dominant = |point: &modal::MapPoint| -> [(f64, f64); 4] {
         DOMINANT.map(|(plane, rank, _)| {
@@ -196,8 +206,8 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         (2..=100_000).contains(&args.points),
         "--points must be between 2 and 100000"
     );
-    let model = args.point.model()?;
-    let lin = args.point.linear_model(false)?;
+    let point = args.point.point()?;
+    let (model, lin) = (&point.model, args.point.linear_model(&point, false)?);
     let signal = match args.output {
         OutputSignal::Theta1 => Signal::JointAngle(0),
         OutputSignal::Theta2 => Signal::JointAngle(1),
@@ -206,7 +216,7 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         OutputSignal::TipAccZ => Signal::TipAcceleration { out_of_plane: true },
     };
     let input = args.input as usize;
-    let (c, d) = output_row(&model, &lin, signal);
+    let (c, d) = output_row(model, &lin, signal);
     let system = StateSpace::new(
         lin.a.clone(),
         lin.b.columns(input, 1).into_owned(),

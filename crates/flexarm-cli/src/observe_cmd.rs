@@ -3,10 +3,13 @@
 //!
 //! The trajectory (Figure 8.29 gives its shape, not its numbers): from the
 //! observers' linearisation point θ = (0°, 0°, 90°), a 1.5 s hold while the
-//! accelerometers' 1 Hz band-pass settles after switch-on, every joint +0.5 rad
-//! in 1 s (fifth order), a 2 s hold, back in 1 s, a 1.5 s hold: 7 s. The RMS
-//! errors are taken from the start of the motion (1.5 s) to the end.
+//! accelerometers' 1 Hz band-pass settles after switch-on, every joint 0.5 rad
+//! in 1 s (fifth order; base and shoulder up, the elbow, which starts at its
+//! 90° limit of Table 3.5, down), a 2 s hold, back in 1 s, a 1.5 s hold: 7 s.
+//! The RMS errors are taken from the start of the motion (1.5 s) to the end.
+//! The trapezoid is checked against the robot's joint limits.
 
+use crate::limits_arg::LimitsArg;
 use crate::output::write_atomically;
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::progress::DelayedProgress;
@@ -15,6 +18,7 @@ use anyhow::Context;
 use clap::ValueEnum;
 use flexarm_core::control::pd::{PdConfig, PdController};
 use flexarm_core::dynamics;
+use flexarm_core::joint_limits::JointLimits;
 use flexarm_core::model::Model;
 use flexarm_core::observers::least_squares::{LeastSquaresConfig, LeastSquaresEstimator};
 use flexarm_core::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
@@ -29,10 +33,13 @@ use flexarm_core::sim::{self, LogRow, RunConfig};
 use flexarm_core::trajectory::Trajectory;
 use std::path::PathBuf;
 
+/// Start and end of the trapezoid: the observers' linearisation point (rad).
+const START: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
 /// Hold before the motion (s): the sensors' band-pass settles.
 const SETTLE_S: f64 = 1.5;
-/// Joint excursion of the trapezoid (rad) and its ramp time (s).
-const EXCURSION_RAD: f64 = 0.5;
+/// Joint excursions of the trapezoid (rad), into the thesis' joint ranges
+/// from the start, and its ramp time (s).
+const EXCURSION_RAD: [f64; 3] = [0.5, 0.5, -0.5];
 const RAMP_S: f64 = 1.0;
 const TOP_HOLD_S: f64 = 2.0;
 const END_HOLD_S: f64 = 1.5;
@@ -58,6 +65,8 @@ pub struct Args {
     /// `observers::phase_compensation`. Default: the thesis' band-passed estimate.
     #[arg(long)]
     deflection_high_pass_hz: Option<f64>,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -100,6 +109,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let robot = robot_arg::load(&args.robot)?;
     let nominal = &robot.model;
+    let mut warnings = robot.warnings.clone();
+    let check = JointLimits::of(nominal).check_trajectory(&trapezoid(START)?);
+    args.limits.judge("the observe trapezoid", check, &mut warnings)?;
     let plant_model = nominal.with_payload_delta(args.payload_delta)?;
     let pd = PdConfig::thesis_high();
     let period = pd.sample_period_s;
@@ -174,6 +186,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "window_s": [SETTLE_S, end],
             "rms_error": table(&errors),
             "rms_true": table(&truths),
+            "warnings": warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -215,7 +228,7 @@ fn observer_key(o: ObserverArg) -> &'static str {
 
 /// The trapezoid of Figure 8.29 (module docs) from `start`.
 fn trapezoid(start: [f64; 3]) -> anyhow::Result<Trajectory> {
-    let top = start.map(|a| a + EXCURSION_RAD);
+    let top: [f64; 3] = std::array::from_fn(|j| start[j] + EXCURSION_RAD[j]);
     Ok(Trajectory::hold(start)
         .then_hold(SETTLE_S)?
         .then_step(top, RAMP_S)?
@@ -231,8 +244,7 @@ fn watch<O: Observer>(
     nominal: &Model,
     name: &str,
 ) -> anyhow::Result<(sim::RunLog, Vec<TimedEstimate>)> {
-    let start = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
-    let trajectory = trapezoid(start)?;
+    let trajectory = trapezoid(START)?;
     let duration = trajectory.end_time_s();
     let pd = PdController::new(PdConfig::thesis_high(), nominal);
     let period = PdConfig::thesis_high().sample_period_s;
@@ -240,7 +252,7 @@ fn watch<O: Observer>(
     let config = RunConfig {
         duration_s: duration,
         log_period_s: period,
-        initial_state: PlantState::at_rest(plant_model, start),
+        initial_state: PlantState::at_rest(plant_model, START),
         trajectory,
         impulse: None,
         accelerometers: Some(AccelerometerConfig::default()),

@@ -1,16 +1,21 @@
 //! `--robot NAME|FILE.toml`: an embedded robot by name, or a robot file.
 
+use crate::limits_arg;
 use anyhow::Context;
-use flexarm_core::{Model, RobotSpec, robots};
+use flexarm_core::{Model, RobotSpec, robots, small_deflection};
 use std::path::Path;
 
 /// The robot a user named, parsed and built.
 pub struct LoadedRobot {
     pub spec: RobotSpec,
     pub model: Model,
+    /// Doubts about the robot itself (a static sag beyond the small-deflection
+    /// model), already printed to stderr; commands add them to their JSON.
+    pub warnings: Vec<String>,
 }
 
-/// Loads an embedded robot (`thesis`, `thesis-estimated`) or a TOML file.
+/// Loads an embedded robot (`thesis`, `thesis-estimated`) or a TOML file,
+/// and warns when its static deflection is beyond the small-deflection model.
 pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
     let spec = match robots::embedded_spec(arg) {
         Some(parsed) => parsed?,
@@ -28,5 +33,13 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
         }
     };
     let model = Model::new(&spec).with_context(|| format!("building the model of robot {:?}", spec.name))?;
-    Ok(LoadedRobot { spec, model })
+    let mut warnings = Vec::new();
+    if let Err(beyond) = small_deflection::check_static(&model) {
+        limits_arg::warn(format!("{arg}: {beyond}"), &mut warnings);
+    }
+    Ok(LoadedRobot {
+        spec,
+        model,
+        warnings,
+    })
 }

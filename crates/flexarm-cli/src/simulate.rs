@@ -1,5 +1,6 @@
 //! `flexarm simulate`: the standard tests of §11.3 on the simulated arm.
 
+use crate::limits_arg::{self, LimitsArg};
 use crate::output::{measures_table, write_atomically, write_run_csv};
 use crate::progress::DelayedProgress;
 use crate::{experiment_arg, plots, robot_arg};
@@ -52,6 +53,8 @@ pub struct Args {
     /// Disturbance impulse at the tip, forearm y and z (N·s).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
     impulse: Vec<f64>,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -125,6 +128,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     experiment.duration_s = args.duration;
     experiment.log_period_s = 1.0 / args.log_rate;
     experiment.impulse_n_s = [args.impulse[0], args.impulse[1]];
+    experiment.allow_outside_limits = args.limits.allow_outside_limits;
     if experiment.accelerometers.is_some() {
         let disconnection = args.disconnect.as_deref().map(parse_disconnection).transpose()?;
         experiment.accelerometers = Some(AccelerometerConfig {
@@ -154,9 +158,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let mut progress = DelayedProgress::new(&label);
     let started = Instant::now();
-    let result = experiments::run_with(&designs, &experiment, &mut |f| progress.update(f))?;
+    let result = experiments::run_with(&designs, &experiment, &mut |f| progress.update(f))
+        .map_err(limits_arg::hint)?;
     let wall_s = started.elapsed().as_secs_f64();
     progress.finish();
+    let mut warnings = robot.warnings.clone();
+    for w in &result.warnings {
+        limits_arg::warn(w.clone(), &mut warnings);
+    }
 
     let measures = result.measures.named();
     let reference = match test {
@@ -190,6 +199,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "duration_s": experiment.duration(),
         "wall_time_s": wall_s,
         "measures": measures.iter().map(|m| (m.key.to_string(), serde_json::json!(m.value))).collect::<serde_json::Map<_, _>>(),
+        "warnings": warnings,
         "thesis_table_11_2": reference.map(|r| measures.iter().zip(r).map(|(m, v)| (m.key.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>()),
     });
     let summary_path = args.out.join("summary.json");

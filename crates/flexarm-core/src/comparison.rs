@@ -28,6 +28,9 @@ pub struct ComparisonPlan {
     pub duration_s: Option<f64>,
     /// Tip sensors of the controllers that use them; each repeat replaces the seed.
     pub accelerometers: AccelerometerConfig,
+    /// Run the tests even where their reference leaves the robot's joint
+    /// ranges ([`Experiment::allow_outside_limits`]).
+    pub allow_outside_limits: bool,
 }
 
 impl ComparisonPlan {
@@ -47,6 +50,7 @@ impl ComparisonPlan {
             log_period_s: 1e-3,
             duration_s: None,
             accelerometers: AccelerometerConfig::default(),
+            allow_outside_limits: false,
         }
     }
 
@@ -123,6 +127,7 @@ pub fn run(
         experiment.payload_delta_kg = case.payload_delta_kg;
         experiment.duration_s = plan.duration_s;
         experiment.log_period_s = plan.log_period_s;
+        experiment.allow_outside_limits = plan.allow_outside_limits;
         if let Some(a) = experiment.accelerometers.as_mut() {
             *a = AccelerometerConfig {
                 seed,

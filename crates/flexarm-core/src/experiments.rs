@@ -3,10 +3,12 @@
 
 pub use crate::controllers::ControllerChoice;
 use crate::controllers::{BuildError, Designs};
+use crate::joint_limits::{JointLimits, TrajectoryOutsideLimits};
 use crate::metrics::{self, DisturbanceMeasures, TrackingMeasures};
 use crate::model::{Model, ModelError};
 use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
 use crate::sim::{self, RunConfig, RunLog, SimError, TipImpulse};
+use crate::small_deflection;
 use crate::trajectory::Trajectory;
 use serde::Serialize;
 use thiserror::Error;
@@ -50,6 +52,9 @@ pub struct Experiment {
     /// Tip accelerometers; [`Experiment::new`] fits them to the controllers
     /// that use them (§8.4) and leaves them off for PD.
     pub accelerometers: Option<crate::sensors::AccelerometerConfig>,
+    /// Run even if the test's reference leaves the robot's joint ranges,
+    /// recording a warning instead of refusing ([`ExperimentError::OutsideLimits`]).
+    pub allow_outside_limits: bool,
 }
 
 impl Experiment {
@@ -65,6 +70,7 @@ impl Experiment {
             accelerometers: controller
                 .uses_accelerometers()
                 .then(crate::sensors::AccelerometerConfig::default),
+            allow_outside_limits: false,
         }
     }
 
@@ -161,6 +167,10 @@ pub fn thesis_table_11_1_max_rate_hz(controller: ControllerChoice) -> Option<f64
 pub struct ExperimentResult {
     pub log: RunLog,
     pub measures: Measures,
+    /// What makes the numbers doubtful, one sentence each: a reference
+    /// outside the joint ranges (allowed by the experiment), deflections
+    /// beyond the small-deflection model ([`crate::small_deflection`]).
+    pub warnings: Vec<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -171,6 +181,13 @@ pub enum ExperimentError {
     Simulation(#[from] SimError),
     #[error("controller design failed: {0}")]
     Controller(#[from] BuildError),
+    /// Refused before running unless [`Experiment::allow_outside_limits`].
+    #[error("the {test} test leaves the joint range of robot {robot:?}: {outside}")]
+    OutsideLimits {
+        test: &'static str,
+        robot: String,
+        outside: TrajectoryOutsideLimits,
+    },
 }
 
 /// The standard manoeuvre of §11.3.1 in model coordinates (rad).
@@ -178,6 +195,31 @@ pub fn standard_manoeuvre() -> Trajectory {
     Trajectory::hold(STANDARD_START_DEG.map(f64::to_radians))
         .then_step(STANDARD_END_DEG.map(f64::to_radians), STANDARD_RISE_TIME_S)
         .expect("the standard manoeuvre is well formed")
+}
+
+/// The joint reference of a standard test in model coordinates (rad): the
+/// manoeuvre, or a hold of its end posture for the disturbance test.
+pub fn reference(test: StandardTest) -> Trajectory {
+    match test {
+        StandardTest::Tracking => standard_manoeuvre(),
+        StandardTest::Disturbance => Trajectory::hold(STANDARD_END_DEG.map(f64::to_radians)),
+    }
+}
+
+/// `Err` when `test`'s reference leaves `model`'s joint ranges: [`run_with`]
+/// checks it before designing or simulating anything, so a robot whose
+/// limits exclude the standard manoeuvre is refused, not run.
+pub fn check_limits(model: &Model, test: StandardTest) -> Result<(), ExperimentError> {
+    JointLimits::of(model)
+        .check_trajectory(&reference(test))
+        .map_err(|outside| ExperimentError::OutsideLimits {
+            test: match test {
+                StandardTest::Tracking => "tracking",
+                StandardTest::Disturbance => "disturbance",
+            },
+            robot: model.name.clone(),
+            outside,
+        })
 }
 
 /// Runs `experiment` on a plant built from `nominal` (plus the payload change)
@@ -199,23 +241,20 @@ pub fn run_with(
     let plant_model = designs
         .nominal()
         .with_payload_delta(experiment.payload_delta_kg)?;
+    let trajectory = reference(experiment.test);
+    let start = trajectory.initial_angles_rad();
+    let impulse = (experiment.test == StandardTest::Disturbance).then_some(TipImpulse {
+        time_s: DISTURBANCE_TIME_S,
+        impulse_n_s: experiment.impulse_n_s,
+    });
+    let mut warnings = Vec::new();
+    if let Err(err) = check_limits(&plant_model, experiment.test) {
+        if !experiment.allow_outside_limits {
+            return Err(err);
+        }
+        warnings.push(err.to_string());
+    }
     let mut controller = experiment.controller.build(designs)?;
-    let end = STANDARD_END_DEG.map(f64::to_radians);
-    let (trajectory, start, impulse) = match experiment.test {
-        StandardTest::Tracking => (
-            standard_manoeuvre(),
-            STANDARD_START_DEG.map(f64::to_radians),
-            None,
-        ),
-        StandardTest::Disturbance => (
-            Trajectory::hold(end),
-            end,
-            Some(TipImpulse {
-                time_s: DISTURBANCE_TIME_S,
-                impulse_n_s: experiment.impulse_n_s,
-            }),
-        ),
-    };
     let config = RunConfig {
         duration_s: experiment.duration(),
         log_period_s: experiment.log_period_s,
@@ -234,5 +273,76 @@ pub fn run_with(
             DISTURBANCE_WINDOW_S,
         )),
     };
-    Ok(ExperimentResult { log, measures })
+    if let Err(beyond) = small_deflection::check_run(&plant.model, &log) {
+        warnings.push(beyond.to_string());
+    }
+    Ok(ExperimentResult {
+        log,
+        measures,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::RobotSpec;
+    use crate::robots;
+
+    /// The thesis robot with one line of its file changed.
+    fn thesis_with(from: &str, to: &str) -> Model {
+        let text = robots::embedded_text("thesis").unwrap().replacen(from, to, 1);
+        Model::new(&RobotSpec::from_toml_str("changed.toml", &text).unwrap()).unwrap()
+    }
+
+    /// A shoulder stopping at 80° cannot start the manoeuvre at the vertical
+    /// home (θ2 = 90°): refused before anything runs, naming the joint and the
+    /// time; its disturbance test (θ2 = 50°) is inside and runs; allowed, the
+    /// tracking test runs and records why its numbers are doubtful.
+    #[test]
+    fn a_robot_whose_limits_exclude_the_manoeuvre_is_refused_before_running() {
+        // The shoulder's is the first upper limit of 90° in the file.
+        let model = thesis_with("upper_limit_deg = 90.0\n", "upper_limit_deg = 80.0\n");
+        let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
+        experiment.duration_s = Some(0.01);
+        let mut calls = 0;
+        let err = run(&model, &experiment, &mut |_| calls += 1).unwrap_err();
+        assert_eq!(calls, 0, "nothing ran");
+        let ExperimentError::OutsideLimits { outside, .. } = &err else {
+            panic!("{err}");
+        };
+        assert_eq!((outside.time_s, outside.outside.joint), (0.0, "shoulder"));
+        assert!(
+            err.to_string()
+                .contains("shoulder angle 90.000° is above its limit 80.000°"),
+            "{err}"
+        );
+        let mut disturbance = experiment.clone();
+        disturbance.test = StandardTest::Disturbance;
+        assert!(
+            run(&model, &disturbance, &mut |_| {})
+                .unwrap()
+                .warnings
+                .is_empty()
+        );
+        experiment.allow_outside_limits = true;
+        let result = run(&model, &experiment, &mut |_| calls += 1).unwrap();
+        assert!(calls > 0);
+        assert_eq!(result.warnings, vec![err.to_string()]);
+    }
+
+    /// A forearm of EI = 0.5 N·m² hangs 3.2 m below a 0.635 m tube at the
+    /// disturbance posture: the run says so in its warnings.
+    #[test]
+    fn a_run_beyond_small_deflections_is_flagged() {
+        let model = thesis_with("bending_rigidity_n_m2 = 140.0", "bending_rigidity_n_m2 = 0.5");
+        let mut experiment = Experiment::new(StandardTest::Disturbance, ControllerChoice::Pd);
+        experiment.duration_s = Some(0.01);
+        let result = run(&model, &experiment, &mut |_| {}).unwrap();
+        assert_eq!(result.warnings.len(), 1, "{:?}", result.warnings);
+        let text = &result.warnings[0];
+        assert!(text.contains("largest deflection in the run: link3"), "{text}");
+        let thesis = run(&robots::thesis(), &experiment, &mut |_| {}).unwrap();
+        assert!(thesis.warnings.is_empty(), "{:?}", thesis.warnings);
+    }
 }

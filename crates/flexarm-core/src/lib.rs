@@ -7,7 +7,8 @@
 //!
 //! - [`robot`], [`robots`]: the robot file and the embedded robots.
 //! - [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6.
-//! - [`inverse_kinematics`]: Appendix C.3.
+//! - [`inverse_kinematics`]: Appendix C.3; [`joint_limits`]: the ranges every angle is checked against.
+//! - [`small_deflection`]: where the linear-deflection model stops being valid.
 //! - [`integrate`], [`plant`], [`sim`]: the simulated arm and the sampled-data loop.
 //! - [`trajectory`], [`control`]: eq 7.8 references and the controllers.
 //! - [`metrics`], [`experiments`]: the measures and standard tests of Chapter 11.
@@ -25,6 +26,7 @@ pub mod experiments;
 pub mod gain_schedule;
 pub mod integrate;
 pub mod inverse_kinematics;
+pub mod joint_limits;
 pub mod kinematics;
 pub mod linearize;
 pub mod metrics;
@@ -38,6 +40,7 @@ pub mod robots;
 pub mod sensors;
 pub mod sim;
 pub mod simd;
+pub mod small_deflection;
 mod spd_solve;
 pub mod static_sag;
 pub mod statistics;

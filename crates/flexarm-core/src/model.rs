@@ -35,6 +35,9 @@ pub struct ModelParams {
     /// Position lengths l2, l3 (m): shoulder→elbow mass, elbow→tip mass.
     pub l2: f64,
     pub l3: f64,
+    /// Flexible length of the upper arm (m): the span its deflection δ2 is
+    /// measured against (`small_deflection`).
+    pub l2_flexible: f64,
     /// Flexible length of the forearm (m), whose tip slope is 3δ3/(2L3).
     pub l3_flexible: f64,
     /// Point masses m2 (elbow) and m3 (tip), kg.
@@ -85,6 +88,7 @@ impl Model {
         let params = ModelParams {
             l2: spec.link2.position_length_m,
             l3,
+            l2_flexible: len2,
             l3_flexible: len3,
             m2: spec.masses.elbow_mass_kg,
             m3: spec.masses.tip_mass_kg,

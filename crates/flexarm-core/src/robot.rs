@@ -218,6 +218,19 @@ impl RobotSpec {
                 ));
             }
         }
+        // The flexible tube is a part of the link between the two masses.
+        for (name, link) in [("link2", &self.link2), ("link3", &self.link3)] {
+            if link.flexible_length_m > link.position_length_m {
+                return Err((
+                    format!("{name}.flexible_length_m"),
+                    format!(
+                        "flexible length {} m exceeds the link's position length {} m \
+                         (the flexible tube is part of the link)",
+                        link.flexible_length_m, link.position_length_m
+                    ),
+                ));
+            }
+        }
         if self.structural_damping.first_mode_damping_ratio >= 1.0 {
             return Err((
                 "structural_damping.first_mode_damping_ratio".into(),
@@ -270,6 +283,30 @@ mod tests {
         let expected_line = text.lines().position(|l| l.contains("= -1.0")).unwrap() + 1;
         assert_eq!(err.line, Some(expected_line));
         assert!(err.reason.contains("positive"));
+    }
+
+    /// A forearm whose flexible tube (0.8 m) is longer than the link (0.75 m)
+    /// is refused at load, naming the file, the line and the key.
+    #[test]
+    fn flexible_length_beyond_the_link_is_rejected_with_its_key() {
+        let text = thesis_text().replacen(
+            "position_length_m = 0.75\nflexible_length_m = 0.635",
+            "position_length_m = 0.75\nflexible_length_m = 0.8",
+            1,
+        );
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert_eq!(err.key, "link3.flexible_length_m");
+        let expected_line = text.lines().position(|l| l == "flexible_length_m = 0.8").unwrap() + 1;
+        assert_eq!(err.line, Some(expected_line));
+        assert!(
+            err.reason.contains("0.8 m exceeds") && err.reason.contains("0.75 m"),
+            "{}",
+            err.reason
+        );
+        assert!(
+            err.to_string()
+                .starts_with(&format!("my.toml:{expected_line}: link3.flexible_length_m"))
+        );
     }
 
     #[test]

@@ -95,6 +95,15 @@ impl Trajectory {
         self.segments.last().map_or(self.initial_rad, |s| s.to_rad)
     }
 
+    /// The initial angles and the end of every segment, with their times (s).
+    /// Each joint moves monotonically between consecutive waypoints (the
+    /// blend 6τ⁵ − 15τ⁴ + 10τ³ rises monotonically on [0, 1]), so the
+    /// waypoints bound every angle the trajectory ever asks for.
+    pub fn waypoints(&self) -> impl Iterator<Item = (f64, [f64; 3])> + '_ {
+        std::iter::once((0.0, self.initial_rad))
+            .chain(self.segments.iter().map(|s| (s.start_s + s.duration_s, s.to_rad)))
+    }
+
     /// The reference at time `t_s`; no allocation, O(log n) in the segments.
     pub fn sample(&self, t_s: f64) -> JointReference {
         let index = self.segments.partition_point(|s| s.start_s + s.duration_s < t_s);
@@ -174,6 +183,24 @@ mod tests {
                 let acc = (b.velocities_rad_s[j] - a.velocities_rad_s[j]) / (2.0 * h);
                 approx::assert_abs_diff_eq!(v, r.velocities_rad_s[j], epsilon = 1e-8);
                 approx::assert_abs_diff_eq!(acc, r.accelerations_rad_s2[j], epsilon = 1e-6);
+            }
+        }
+    }
+
+    /// Densely sampled, no angle leaves the range spanned by the waypoints,
+    /// and the range's ends are reached.
+    #[test]
+    fn waypoints_bound_the_whole_trajectory() {
+        let t = step().then_step([-0.2, 1.4, 0.5], 0.7).unwrap();
+        let waypoints: Vec<_> = t.waypoints().collect();
+        assert_eq!(waypoints.len(), 4);
+        assert_eq!(waypoints[3], (2.2, [-0.2, 1.4, 0.5]));
+        for j in 0..3 {
+            let lo = waypoints.iter().map(|w| w.1[j]).fold(f64::INFINITY, f64::min);
+            let hi = waypoints.iter().map(|w| w.1[j]).fold(f64::NEG_INFINITY, f64::max);
+            for k in 0..=2200 {
+                let a = t.sample(k as f64 * 1e-3).angles_rad[j];
+                assert!((lo..=hi).contains(&a), "joint {j} at {k} ms: {a}");
             }
         }
     }

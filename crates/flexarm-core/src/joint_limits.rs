@@ -1,0 +1,191 @@
+//! The joint ranges of the robot file (`lower_limit_deg`, `upper_limit_deg`,
+//! Table 3.5), checked wherever joint angles enter a computation: a result
+//! computed at angles the arm cannot reach looks as plausible as any other.
+//!
+//! The limits are in **model coordinates** (docs/conventions.md §2), the
+//! convention of every angle the library takes; the error says so, because
+//! the operator's angles (from the vertical home) differ by sign and offset.
+
+use crate::model::Model;
+use crate::trajectory::Trajectory;
+use thiserror::Error;
+
+/// Joint names in the order of θ1, θ2, θ3, as the robot file's `[joints.*]` tables.
+pub const JOINT_NAMES: [&str; 3] = ["base", "shoulder", "elbow"];
+
+/// Slack on the limits (rad), for the rounding of degree-radian conversions
+/// and of grid arithmetic: an angle written as the limit itself is inside.
+const TOLERANCE_RAD: f64 = 1e-9;
+
+/// Which end of a joint's range was crossed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bound {
+    Lower,
+    Upper,
+}
+
+impl Bound {
+    fn relation(self) -> &'static str {
+        match self {
+            Bound::Lower => "below",
+            Bound::Upper => "above",
+        }
+    }
+
+    fn key(self) -> &'static str {
+        match self {
+            Bound::Lower => "lower_limit_deg",
+            Bound::Upper => "upper_limit_deg",
+        }
+    }
+}
+
+/// A joint angle outside its range: which joint, the angle and the limit
+/// (degrees, model convention) and the robot file key that sets the limit.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "{joint} angle {angle_deg:.3}° is {} its limit {limit_deg:.3}° (model convention, \
+     docs/conventions.md §2; robot file key joints.{joint}.{})",
+    .bound.relation(),
+    .bound.key()
+)]
+pub struct OutsideLimits {
+    pub joint: &'static str,
+    pub angle_deg: f64,
+    pub limit_deg: f64,
+    pub bound: Bound,
+}
+
+/// A trajectory that asks for an angle outside the limits, and when.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("at t = {time_s:.3} s the reference has the {outside}")]
+pub struct TrajectoryOutsideLimits {
+    pub time_s: f64,
+    pub outside: OutsideLimits,
+}
+
+/// The three joints' ranges (rad, model coordinates).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    pub lower_rad: [f64; 3],
+    pub upper_rad: [f64; 3],
+}
+
+impl JointLimits {
+    /// The limits of `model`'s robot file.
+    pub fn of(model: &Model) -> Self {
+        JointLimits {
+            lower_rad: model.joints.map(|j| j.lower_limit_rad),
+            upper_rad: model.joints.map(|j| j.upper_limit_rad),
+        }
+    }
+
+    /// Every joint whose angle (rad, model coordinates) is outside its range.
+    pub fn violations(&self, theta_rad: &[f64; 3]) -> impl Iterator<Item = OutsideLimits> + '_ {
+        let theta = *theta_rad;
+        (0..3).filter_map(move |j| {
+            let (lo, hi, angle) = (self.lower_rad[j], self.upper_rad[j], theta[j]);
+            // NaN counts as outside.
+            let (bound, limit) = if angle.is_nan() || angle < lo - TOLERANCE_RAD {
+                (Bound::Lower, lo)
+            } else if angle > hi + TOLERANCE_RAD {
+                (Bound::Upper, hi)
+            } else {
+                return None;
+            };
+            Some(OutsideLimits {
+                joint: JOINT_NAMES[j],
+                angle_deg: angle.to_degrees(),
+                limit_deg: limit.to_degrees(),
+                bound,
+            })
+        })
+    }
+
+    /// `Ok` when every angle (rad, model coordinates) is within its range;
+    /// otherwise the first joint outside.
+    pub fn check(&self, theta_rad: &[f64; 3]) -> Result<(), OutsideLimits> {
+        self.violations(theta_rad).next().map_or(Ok(()), Err)
+    }
+
+    /// Checks every angle `trajectory` will ever ask for: its waypoints bound
+    /// it ([`Trajectory::waypoints`]).
+    pub fn check_trajectory(&self, trajectory: &Trajectory) -> Result<(), TrajectoryOutsideLimits> {
+        for (time_s, angles) in trajectory.waypoints() {
+            self.check(&angles)
+                .map_err(|outside| TrajectoryOutsideLimits { time_s, outside })?;
+        }
+        Ok(())
+    }
+
+    /// Checks every point of a shoulder × elbow grid (rad), the maps over
+    /// the workspace. The base angle changes no mode or deflection
+    /// (docs/conventions.md §1) and is not checked.
+    pub fn check_grid(&self, shoulder_rad: &[f64], elbow_rad: &[f64]) -> Result<(), OutsideLimits> {
+        let base = self.lower_rad[0];
+        for &s in shoulder_rad {
+            for &e in elbow_rad {
+                self.check(&[base, s, e])?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots;
+
+    /// The thesis' ranges (Table 3.5: base ±135°, shoulder −30..90°,
+    /// elbow ±90°): the ends are inside, a hair beyond them is not, and the
+    /// error names the joint, the angle, the limit, the convention and the key.
+    #[test]
+    fn thesis_limits_accept_their_ends_and_name_what_is_outside() {
+        let limits = JointLimits::of(&robots::thesis());
+        let rad = |d: [f64; 3]| d.map(f64::to_radians);
+        assert!(limits.check(&rad([-135.0, -30.0, 90.0])).is_ok());
+        assert!(limits.check(&rad([135.0, 90.0, -90.0])).is_ok());
+        let err = limits.check(&rad([0.0, 90.01, 0.0])).unwrap_err();
+        assert_eq!((err.joint, err.bound), ("shoulder", Bound::Upper));
+        approx::assert_abs_diff_eq!(err.angle_deg, 90.01, epsilon = 1e-9);
+        approx::assert_abs_diff_eq!(err.limit_deg, 90.0, epsilon = 1e-9);
+        let text = err.to_string();
+        for part in [
+            "shoulder angle 90.010°",
+            "above",
+            "90.000°",
+            "model convention",
+            "joints.shoulder.upper_limit_deg",
+        ] {
+            assert!(text.contains(part), "{text:?} lacks {part:?}");
+        }
+        let err = limits.check(&rad([0.0, 0.0, -100.0])).unwrap_err();
+        assert_eq!((err.joint, err.bound), ("elbow", Bound::Lower));
+        let all: Vec<_> = limits
+            .violations(&rad([140.0, 0.0, -100.0]))
+            .map(|v| v.joint)
+            .collect();
+        assert_eq!(all, ["base", "elbow"]);
+        // NaN is never inside.
+        assert!(limits.check(&[f64::NAN, 0.0, 0.0]).is_err());
+    }
+
+    /// A trajectory is refused at the first waypoint outside, with its time;
+    /// a grid at the first point outside.
+    #[test]
+    fn trajectories_and_grids_are_checked_point_by_point() {
+        let limits = JointLimits::of(&robots::thesis());
+        let inside = Trajectory::hold([0.0, 1.0, 0.0])
+            .then_step([0.5, 0.5, -0.5], 1.0)
+            .unwrap();
+        assert!(limits.check_trajectory(&inside).is_ok());
+        let beyond = inside.then_step([0.5, 0.5, 2.0], 1.0).unwrap();
+        let err = limits.check_trajectory(&beyond).unwrap_err();
+        assert_eq!(err.time_s, 2.0);
+        assert_eq!(err.outside.joint, "elbow");
+        assert!(limits.check_grid(&[0.0, 1.0], &[-1.0, 1.0]).is_ok());
+        let err = limits.check_grid(&[0.0, 1.6], &[0.0]).unwrap_err();
+        assert_eq!(err.joint, "shoulder");
+    }
+}
