@@ -133,6 +133,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ..ComparisonPlan::thesis()
     };
     let designs = Designs::with_settings(&robot.model, settings.controllers);
+    for &c in &plan.controllers {
+        let check = experiments::check_design_point(&designs, c);
+        args.limits.judge("compare", check, &mut warnings)?;
+    }
 
     let started = Instant::now();
     let progress = Mutex::new(DelayedProgress::new("comparison"));
@@ -140,7 +144,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         if let Ok(mut p) = progress.lock() {
             p.update(done as f64 / total as f64);
         }
-    })?;
+    })
+    .map_err(limits_arg::hint)?;
     progress.into_inner().map(DelayedProgress::finish).ok();
     let wall_s = started.elapsed().as_secs_f64();
     deflection_warnings(&result, &robot.model, &mut warnings)?;

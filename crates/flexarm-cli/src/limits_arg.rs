@@ -46,7 +46,9 @@ pub fn warn(text: String, warnings: &mut Vec<String>) {
 /// that refused the run (the library does not know the CLI's flags).
 pub fn hint(err: ExperimentError) -> anyhow::Error {
     match err {
-        ExperimentError::OutsideLimits { .. } => anyhow::anyhow!("{err}; {FLAG} runs it anyway"),
+        ExperimentError::OutsideLimits { .. } | ExperimentError::DesignPointOutsideLimits { .. } => {
+            anyhow::anyhow!("{err}; {FLAG} runs it anyway")
+        }
         other => other.into(),
     }
 }

@@ -3,11 +3,16 @@
 //!
 //! The trajectory (Figure 8.29 gives its shape, not its numbers): from the
 //! observers' linearisation point θ = (0°, 0°, 90°), a 1.5 s hold while the
-//! accelerometers' 1 Hz band-pass settles after switch-on, every joint 0.5 rad
-//! in 1 s (fifth order; base and shoulder up, the elbow, which starts at its
-//! 90° limit of Table 3.5, down), a 2 s hold, back in 1 s, a 1.5 s hold: 7 s.
-//! The RMS errors are taken from the start of the motion (1.5 s) to the end.
-//! The trapezoid is checked against the robot's joint limits.
+//! accelerometers' 1 Hz band-pass settles after switch-on, every joint +0.5 rad
+//! in 1 s (fifth order), a 2 s hold, back in 1 s, a 1.5 s hold: 7 s. The RMS
+//! errors are taken from the start of the motion (1.5 s) to the end.
+//!
+//! The trapezoid is checked against the robot's joint limits, and on the
+//! thesis arm it leaves them: the elbow starts at its 90° limit (Table 3.5)
+//! and reaches 118.6°, so `observe` needs `--allow-outside-limits` and
+//! records the warning. Turning the elbow's excursion inward (to 61.4°) is
+//! not a drop-in fix: there the sliding observer diverges (NaN from
+//! t ≈ 2.6 s) and the least-squares δ3y error grows to 30 mm.
 
 use crate::limits_arg::LimitsArg;
 use crate::output::write_atomically;
@@ -37,9 +42,8 @@ use std::path::PathBuf;
 const START: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
 /// Hold before the motion (s): the sensors' band-pass settles.
 const SETTLE_S: f64 = 1.5;
-/// Joint excursions of the trapezoid (rad), into the thesis' joint ranges
-/// from the start, and its ramp time (s).
-const EXCURSION_RAD: [f64; 3] = [0.5, 0.5, -0.5];
+/// Joint excursion of the trapezoid (rad) and its ramp time (s).
+const EXCURSION_RAD: f64 = 0.5;
 const RAMP_S: f64 = 1.0;
 const TOP_HOLD_S: f64 = 2.0;
 const END_HOLD_S: f64 = 1.5;
@@ -228,7 +232,7 @@ fn observer_key(o: ObserverArg) -> &'static str {
 
 /// The trapezoid of Figure 8.29 (module docs) from `start`.
 fn trapezoid(start: [f64; 3]) -> anyhow::Result<Trajectory> {
-    let top: [f64; 3] = std::array::from_fn(|j| start[j] + EXCURSION_RAD[j]);
+    let top = start.map(|a| a + EXCURSION_RAD);
     Ok(Trajectory::hold(start)
         .then_hold(SETTLE_S)?
         .then_step(top, RAMP_S)?

@@ -394,12 +394,22 @@ fn observe_sliding_json_reports_rms_errors() {
         "--observer",
         "sliding",
         "--json",
+        "--allow-outside-limits",
         "--out",
         dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["observer"], "sliding");
+    // The elbow goes from its 90° limit to 90° + 0.5 rad = 118.648°.
+    let warnings = v["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1);
+    assert!(
+        warnings[0]
+            .as_str()
+            .unwrap()
+            .contains("elbow angle 118.648° is above its limit 90.000°")
+    );
     let errors = v["rms_error"].as_object().unwrap();
     assert_eq!(errors.len(), 11);
     assert!(errors.values().all(|e| e.as_f64().is_some_and(f64::is_finite)));

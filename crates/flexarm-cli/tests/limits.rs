@@ -203,30 +203,54 @@ fn simulate_and_compare_refuse_a_robot_whose_limits_exclude_the_manoeuvre() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// `observe`'s trapezoid takes the elbow from 90° to 90° − 0.5 rad = 61.4°:
-/// a robot whose elbow stops at 70° is refused before the run.
+/// An experiment file that designs the LQR at an elbow of 120° (beyond the
+/// thesis' 90°) is refused by `simulate` before running, naming the key.
 #[test]
-fn observe_refuses_a_trapezoid_outside_the_limits() {
-    let dir = scratch_dir("observe");
-    let robot = robot_file(
-        &dir,
-        "stiff-elbow.toml",
-        "lower_limit_deg = -90.0\n",
-        "lower_limit_deg = 70.0\n",
-    );
+fn a_design_point_outside_the_limits_is_refused() {
+    let dir = scratch_dir("design-point");
+    let text = String::from_utf8(flexarm(&["experiment"]).stdout).unwrap();
+    let from = "design_point_deg = [0.0, 0.0, 90.0]";
+    assert!(text.contains(from));
+    let file = dir.join("exp.toml");
+    std::fs::write(
+        &file,
+        text.replacen(from, "design_point_deg = [0.0, 0.0, 120.0]", 1),
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
     let out = flexarm(&[
-        "observe",
-        "--observer",
-        "ls",
-        "--robot",
-        &robot,
+        "simulate",
+        "--controller",
+        "lqr",
+        "--experiment",
+        file.to_str().unwrap(),
+        "--duration",
+        "0.01",
         "--out",
-        dir.to_str().unwrap(),
+        out_dir.to_str().unwrap(),
     ]);
     assert!(!out.status.success());
     let err = stderr(&out);
     assert!(
-        err.contains("the observe trapezoid: at t = 2.500 s the reference has the elbow angle 61.35"),
+        err.contains("the lqr controller's design point (design_point_deg): elbow angle 120.000° is above its limit 90.000°")
+            && err.contains("--allow-outside-limits"),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `observe`'s trapezoid takes the elbow from its 90° limit to
+/// 90° + 0.5 rad = 118.648° at t = 2.5 s: refused on the thesis robot before
+/// the run (the allowed run is `cli.rs`' observe test).
+#[test]
+fn observe_refuses_a_trapezoid_outside_the_limits() {
+    let dir = scratch_dir("observe");
+    let out = flexarm(&["observe", "--observer", "ls", "--out", dir.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(
+        err.contains("the observe trapezoid: the reference at t = 2.500 s: elbow angle 118.648° is above its limit 90.000°"),
         "{err}"
     );
     assert!(!dir.join("observe.csv").exists());

@@ -3,7 +3,7 @@
 
 pub use crate::controllers::ControllerChoice;
 use crate::controllers::{BuildError, Designs};
-use crate::joint_limits::{JointLimits, TrajectoryOutsideLimits};
+use crate::joint_limits::{JointLimits, OutsideLimits, TrajectoryOutsideLimits};
 use crate::metrics::{self, DisturbanceMeasures, TrackingMeasures};
 use crate::model::{Model, ModelError};
 use crate::plant::{Integrator, Plant, PlantOptions, PlantState};
@@ -188,6 +188,13 @@ pub enum ExperimentError {
         robot: String,
         outside: TrajectoryOutsideLimits,
     },
+    /// A controller designed at angles outside the joint ranges (an
+    /// experiment file's `design_point_deg`); refused like the reference.
+    #[error("the {controller} controller's design point (design_point_deg): {outside}")]
+    DesignPointOutsideLimits {
+        controller: &'static str,
+        outside: OutsideLimits,
+    },
 }
 
 /// The standard manoeuvre of §11.3.1 in model coordinates (rad).
@@ -222,6 +229,23 @@ pub fn check_limits(model: &Model, test: StandardTest) -> Result<(), ExperimentE
         })
 }
 
+/// `Err` when `controller` is designed at one configuration (the fixed
+/// LQR, §8.5; the MRAC's reference model, §9.8) outside `designs`' joint ranges.
+pub fn check_design_point(designs: &Designs, controller: ControllerChoice) -> Result<(), ExperimentError> {
+    let settings = designs.settings();
+    let theta = match controller {
+        ControllerChoice::Lqr => settings.lqr.design_angles_rad,
+        ControllerChoice::Mrac => settings.mrac.design_angles_rad,
+        _ => return Ok(()),
+    };
+    JointLimits::of(designs.nominal())
+        .check(&theta)
+        .map_err(|outside| ExperimentError::DesignPointOutsideLimits {
+            controller: controller.key(),
+            outside,
+        })
+}
+
 /// Runs `experiment` on a plant built from `nominal` (plus the payload change)
 /// under a controller built on `nominal`, designing what it needs afresh.
 pub fn run(
@@ -248,7 +272,11 @@ pub fn run_with(
         impulse_n_s: experiment.impulse_n_s,
     });
     let mut warnings = Vec::new();
-    if let Err(err) = check_limits(&plant_model, experiment.test) {
+    let checks = [
+        check_limits(&plant_model, experiment.test),
+        check_design_point(designs, experiment.controller),
+    ];
+    for err in checks.into_iter().filter_map(Result::err) {
         if !experiment.allow_outside_limits {
             return Err(err);
         }
@@ -329,6 +357,32 @@ mod tests {
         let result = run(&model, &experiment, &mut |_| calls += 1).unwrap();
         assert!(calls > 0);
         assert_eq!(result.warnings, vec![err.to_string()]);
+    }
+
+    /// An LQR designed at an elbow of 120° (beyond the thesis' 90°) is refused
+    /// before running, naming the controller and the key; PD has no design point.
+    #[test]
+    fn a_design_point_outside_the_limits_is_refused() {
+        let model = robots::thesis();
+        let mut settings = crate::controllers::ControllerSettings::thesis();
+        settings.lqr.design_angles_rad = [0.0, 0.0, 120f64.to_radians()];
+        let designs = Designs::with_settings(&model, settings);
+        let mut experiment = Experiment::new(StandardTest::Disturbance, ControllerChoice::Lqr);
+        experiment.duration_s = Some(0.01);
+        let err = run_with(&designs, &experiment, &mut |_| {}).unwrap_err();
+        assert!(matches!(
+            err,
+            ExperimentError::DesignPointOutsideLimits {
+                controller: "lqr",
+                ..
+            }
+        ));
+        assert!(
+            err.to_string()
+                .contains("design_point_deg): elbow angle 120.000° is above its limit 90.000°"),
+            "{err}"
+        );
+        assert!(check_design_point(&designs, ControllerChoice::Pd).is_ok());
     }
 
     /// A forearm of EI = 0.5 N·m² hangs 3.2 m below a 0.635 m tube at the

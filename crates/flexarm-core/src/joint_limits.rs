@@ -58,7 +58,7 @@ pub struct OutsideLimits {
 
 /// A trajectory that asks for an angle outside the limits, and when.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("at t = {time_s:.3} s the reference has the {outside}")]
+#[error("the reference at t = {time_s:.3} s: {outside}")]
 pub struct TrajectoryOutsideLimits {
     pub time_s: f64,
     pub outside: OutsideLimits,
