@@ -17,6 +17,7 @@ mod dynamics_cmd;
 mod experiment_arg;
 mod ik_cmd;
 mod interrupt;
+mod limits_arg;
 mod linear_cmd;
 mod maps_cmd;
 mod observe_cmd;

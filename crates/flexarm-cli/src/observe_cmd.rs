@@ -6,7 +6,15 @@
 //! accelerometers' 1 Hz band-pass settles after switch-on, every joint +0.5 rad
 //! in 1 s (fifth order), a 2 s hold, back in 1 s, a 1.5 s hold: 7 s. The RMS
 //! errors are taken from the start of the motion (1.5 s) to the end.
+//!
+//! The trapezoid is checked against the robot's joint limits, and on the
+//! thesis arm it leaves them: the elbow starts at its 90° limit (Table 3.5)
+//! and reaches 118.6°, so `observe` needs `--allow-outside-limits` and
+//! records the warning. Turning the elbow's excursion inward (to 61.4°) is
+//! not a drop-in fix: there the sliding observer diverges (NaN from
+//! t ≈ 2.6 s) and the least-squares δ3y error grows to 30 mm.
 
+use crate::limits_arg::LimitsArg;
 use crate::output::write_atomically;
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::progress::DelayedProgress;
@@ -15,6 +23,7 @@ use crate::run_folder::RunFolder;
 use clap::ValueEnum;
 use flexarm_core::control::pd::{PdConfig, PdController};
 use flexarm_core::dynamics;
+use flexarm_core::joint_limits::JointLimits;
 use flexarm_core::model::Model;
 use flexarm_core::observers::least_squares::{LeastSquaresConfig, LeastSquaresEstimator};
 use flexarm_core::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
@@ -29,6 +38,8 @@ use flexarm_core::sim::{self, LogRow, RunConfig};
 use flexarm_core::trajectory::Trajectory;
 use std::path::PathBuf;
 
+/// Start and end of the trapezoid: the observers' linearisation point (rad).
+const START: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
 /// Hold before the motion (s): the sensors' band-pass settles.
 const SETTLE_S: f64 = 1.5;
 /// Joint excursion of the trapezoid (rad) and its ramp time (s).
@@ -58,6 +69,8 @@ pub struct Args {
     /// `observers::phase_compensation`. Default: the thesis' band-passed estimate.
     #[arg(long)]
     deflection_high_pass_hz: Option<f64>,
+    #[command(flatten)]
+    limits: LimitsArg,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -100,6 +113,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let robot = robot_arg::load(&args.robot)?;
     let nominal = &robot.model;
+    let mut warnings = robot.warnings.clone();
+    let check = JointLimits::of(nominal).check_trajectory(&trapezoid(START)?);
+    args.limits.judge("the observe trapezoid", check, &mut warnings)?;
     let plant_model = nominal.with_payload_delta(args.payload_delta)?;
     let pd = PdConfig::thesis_high();
     let period = pd.sample_period_s;
@@ -174,6 +190,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "window_s": [SETTLE_S, end],
             "rms_error": table(&errors),
             "rms_true": table(&truths),
+            "warnings": warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -236,8 +253,7 @@ fn watch<O: Observer>(
     nominal: &Model,
     name: &str,
 ) -> anyhow::Result<(sim::RunLog, Vec<TimedEstimate>)> {
-    let start = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
-    let trajectory = trapezoid(start)?;
+    let trajectory = trapezoid(START)?;
     let duration = trajectory.end_time_s();
     let pd = PdController::new(PdConfig::thesis_high(), nominal);
     let period = PdConfig::thesis_high().sample_period_s;
@@ -245,7 +261,7 @@ fn watch<O: Observer>(
     let config = RunConfig {
         duration_s: duration,
         log_period_s: period,
-        initial_state: PlantState::at_rest(plant_model, start),
+        initial_state: PlantState::at_rest(plant_model, START),
         trajectory,
         impulse: None,
         accelerometers: Some(AccelerometerConfig::default()),
