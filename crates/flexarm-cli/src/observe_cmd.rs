@@ -174,6 +174,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let compared = compare(&log, &estimates, &plant_model);
     let end = compared.time_s.last().copied().unwrap_or(0.0);
     let (errors, truths) = rms(&compared, SETTLE_S);
+    // A diverged estimate must not be printed as a table of numbers.
+    if let Some(((key, _), error)) = QUANTITIES.iter().zip(&errors).find(|(_, v)| !v.is_finite()) {
+        anyhow::bail!(
+            "observer {name} diverged: the RMS error of its {key} estimate over {SETTLE_S}-{end:.1} s is {error}"
+        );
+    }
 
     if args.json {
         let table = |values: &[f64; 11]| {
