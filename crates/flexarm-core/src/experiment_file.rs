@@ -717,7 +717,7 @@ mod tests {
         );
 
         let err = ExperimentSettings::from_toml_str("exp.toml", "[mrac]\nalpah = 1.0\n").unwrap_err();
-        assert_eq!((err.key.as_str(), err.line), ("alpah", Some(2)));
+        assert_eq!((err.key.as_str(), err.line), ("mrac.alpah", Some(2)));
 
         let err =
             ExperimentSettings::from_toml_str("exp.toml", "[pd]\nproportional_v_per_rad = [1.0, 2.0]\n")
@@ -732,5 +732,67 @@ mod tests {
             ExperimentSettings::from_toml_str("exp.toml", "[gs_lqr]\ndesign_point_deg = [0.0, 0.0, 0.0]\n")
                 .unwrap_err();
         assert_eq!(err.line, Some(2));
+    }
+
+    /// Every array of the printed file, one entry longer or shorter, is
+    /// refused at its line and dotted key with the expected length (a longer
+    /// one used to be cut to the schema's length silently).
+    #[test]
+    fn every_array_must_have_the_schema_length() {
+        let text = ExperimentSettings::thesis().to_toml_string();
+        let mut section = String::new();
+        let mut arrays = 0;
+        for (i, line) in text.lines().enumerate() {
+            if let Some(name) = line.strip_prefix('[') {
+                section = name.trim_end_matches(']').to_string();
+                continue;
+            }
+            let Some((key, value)) = line.split_once(" = [") else {
+                continue;
+            };
+            arrays += 1;
+            let entries: Vec<&str> = value.trim_end_matches(']').split(", ").collect();
+            let longer = format!("{key} = [{}, 1.0]", entries.join(", "));
+            let shorter = format!("{key} = [{}]", entries[..entries.len() - 1].join(", "));
+            for changed in [longer, shorter] {
+                let mut lines: Vec<&str> = text.lines().collect();
+                lines[i] = &changed;
+                let mutated = lines.join("\n");
+                let err = ExperimentSettings::from_toml_str("exp.toml", &mutated).unwrap_err();
+                assert_eq!(err.key, format!("{section}.{key}"), "{changed}");
+                assert_eq!(err.line, Some(i + 1), "{changed}");
+                let expected = format!("expected an array of length {}", entries.len());
+                assert!(err.reason.ends_with(&expected), "{changed}: {err}");
+            }
+        }
+        assert_eq!(arrays, 23, "the printed file's arrays");
+    }
+
+    /// Type errors and duplicates name the dotted key (not the value, not
+    /// "(syntax)"), and the message says the key once.
+    #[test]
+    fn type_errors_and_duplicates_name_the_key_once() {
+        let cases = [
+            ("[pd]\ngravity_compensation = 1\n", "pd.gravity_compensation", 2),
+            (
+                "[pd]\nderivative_v_s_per_rad = [1.0, \"a\", 3.0]\n",
+                "pd.derivative_v_s_per_rad",
+                2,
+            ),
+            ("mrac.alpha = \"high\"\n", "mrac.alpha", 1),
+            (
+                "[lqr]\nrate_filter_s = 0.1\nrate_filter_s = 0.2\n",
+                "lqr.rate_filter_s",
+                3,
+            ),
+            ("[lqr]\nrate_filter_s = 0.1\n[lqr]\n", "lqr", 3),
+            ("[mrac]\nalpah = 1.0\n", "mrac.alpah", 2),
+        ];
+        for (text, key, line) in cases {
+            let err = ExperimentSettings::from_toml_str("exp.toml", text).unwrap_err();
+            assert_eq!((err.key.as_str(), err.line), (key, Some(line)), "{text}");
+            let last = key.rsplit('.').next().unwrap();
+            assert_eq!(err.to_string().matches(last).count(), 1, "{err}");
+        }
     }
 }

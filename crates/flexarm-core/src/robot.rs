@@ -241,13 +241,12 @@ mod tests {
     fn unknown_key_is_named_with_its_line() {
         let text = thesis_text().replace("tip_mass_kg", "tip_mass_kgs");
         let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
-        assert_eq!(err.key, "tip_mass_kgs");
+        assert_eq!(err.key, "masses.tip_mass_kgs");
         let expected_line = text.lines().position(|l| l.starts_with("tip_mass_kgs")).unwrap() + 1;
         assert_eq!(err.line, Some(expected_line));
-        assert!(
-            err.to_string()
-                .starts_with(&format!("my.toml:{expected_line}: tip_mass_kgs"))
-        );
+        assert!(err.to_string().starts_with(&format!(
+            "my.toml:{expected_line}: masses.tip_mass_kgs: unknown field,"
+        )));
     }
 
     #[test]
@@ -258,8 +257,8 @@ mod tests {
             .map(|l| format!("{l}\n"))
             .collect();
         let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
-        assert_eq!(err.key, "tip_mass_kg");
-        assert!(err.reason.contains("missing"), "{}", err.reason);
+        assert_eq!(err.key, "masses.tip_mass_kg");
+        assert_eq!(err.reason, "missing field");
     }
 
     #[test]
@@ -284,8 +283,26 @@ mod tests {
     fn wrong_type_is_reported_not_panicked() {
         let text = thesis_text().replacen("elbow_mass_kg = 9.1", "elbow_mass_kg = \"heavy\"", 1);
         let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
-        assert!(err.line.is_some());
-        assert!(!err.reason.is_empty());
+        assert_eq!(err.key, "masses.elbow_mass_kg");
+        assert_eq!(
+            err.line,
+            text.lines().position(|l| l.contains("heavy")).map(|i| i + 1)
+        );
+        assert!(err.reason.starts_with("invalid type: string"), "{}", err.reason);
+    }
+
+    /// A key given twice, or a table header repeated, is named.
+    #[test]
+    fn duplicate_key_is_named() {
+        let text = thesis_text().replacen("tip_mass_kg = 1.9", "tip_mass_kg = 1.9\ntip_mass_kg = 2.0", 1);
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        let line = text.lines().position(|l| l == "tip_mass_kg = 2.0").unwrap() + 1;
+        assert_eq!((err.key.as_str(), err.line), ("masses.tip_mass_kg", Some(line)));
+        assert!(err.reason.contains("duplicate"), "{}", err.reason);
+
+        let text = thesis_text().replacen("[link3]", "[link2]", 1);
+        let err = RobotSpec::from_toml_str("my.toml", &text).unwrap_err();
+        assert_eq!(err.key, "link2");
     }
 
     #[test]

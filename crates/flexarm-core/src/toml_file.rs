@@ -2,8 +2,11 @@
 //! common: errors that name the file, the line, the dotted key and the
 //! reason, and range checks on numbers.
 
+use serde::Serialize;
 use serde::de::DeserializeOwned;
+use std::ops::Range;
 use thiserror::Error;
+use toml::de::{DeTable, DeValue};
 
 /// A file that could not be accepted: where, which key, and why.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -31,15 +34,110 @@ impl FileError {
     }
 }
 
-/// Deserialises `text`; syntax, unknown-key, missing-key and type errors
-/// carry toml's line and the key it names.
-pub fn parse<T: DeserializeOwned>(source_name: &str, text: &str) -> Result<T, FileError> {
-    toml::from_str(text).map_err(|e| FileError {
+/// Deserialises `text`; syntax, duplicate-key, unknown-key, missing-key,
+/// type and array-length errors carry the line and the dotted key they
+/// concern. Arrays must have exactly the schema's length: serde reads the
+/// first N entries of a longer array into `[f64; N]` and drops the rest, so
+/// the lengths are compared with `T` serialised back.
+pub fn parse<T: DeserializeOwned + Serialize>(source_name: &str, text: &str) -> Result<T, FileError> {
+    let error = |span: Range<usize>, key: String, reason: String| FileError {
         source_name: source_name.to_string(),
-        line: e.span().map(|s| line_of_offset(text, s.start)),
-        key: key_from_message(e.message()),
-        reason: e.message().trim().to_string(),
+        line: Some(line_of_offset(text, span.start)),
+        key,
+        reason,
+    };
+    let doc = DeTable::parse(text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        let key = key_on_line(text, span.start);
+        error(span, key, e.message().trim().to_string())
+    })?;
+    let value = T::deserialize(toml::de::Deserializer::from(doc.clone())).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        let path = key_path(doc.get_ref(), &span).unwrap_or_default();
+        let (key, reason) = key_and_reason(path, e.message().trim());
+        error(span, key, reason)
+    })?;
+    let schema = toml::Value::try_from(&value).map_err(|e| error(0..0, "(file)".into(), e.to_string()))?;
+    let schema = schema.as_table().cloned().unwrap_or_default();
+    check_lengths(doc.get_ref(), &schema, "").map_err(|(span, key, reason)| error(span, key, reason))?;
+    Ok(value)
+}
+
+/// The dotted key of a serde error at the entry `path`, and the reason
+/// without the key repeated: "unknown field `x`" is at `x` already, "missing
+/// field `x`" is at the table that lacks it and names `x` as the key.
+fn key_and_reason(mut path: Vec<String>, message: &str) -> (String, String) {
+    let named = message
+        .split('`')
+        .nth(1)
+        .filter(|_| message.starts_with("unknown field") || message.starts_with("missing field"));
+    if let Some(name) = named {
+        if path.last().map(String::as_str) != Some(name) {
+            path.push(name.to_string());
+        }
+        let reason = message.replacen(&format!(" `{name}`"), "", 1);
+        return (path.join("."), reason);
+    }
+    let key = if path.is_empty() {
+        "(file)".to_string()
+    } else {
+        path.join(".")
+    };
+    (key, message.to_string())
+}
+
+/// The keys down to the innermost entry whose key or value encloses `span`
+/// (a table's span for a missing key, a value's for a type error, a key's
+/// for an unknown key). Every table is searched: a `[header]` table's own
+/// span is its header, which does not enclose its keys.
+fn key_path(table: &DeTable, span: &Range<usize>) -> Option<Vec<String>> {
+    let encloses = |outer: Range<usize>| outer.start <= span.start && span.end <= outer.end;
+    table.iter().find_map(|(k, v)| {
+        let inner = match v.get_ref() {
+            DeValue::Table(inner) => key_path(inner, span),
+            _ => None,
+        };
+        let here = encloses(k.span()) || encloses(v.span());
+        (inner.is_some() || here).then(|| {
+            let mut path = vec![k.get_ref().to_string()];
+            path.extend(inner.unwrap_or_default());
+            path
+        })
     })
+}
+
+/// Compares the length of every array in `given` with the one in `schema`
+/// (the same keys, deserialised and serialised back): `Err((span, key, reason))`.
+fn check_lengths(
+    given: &DeTable,
+    schema: &toml::Table,
+    prefix: &str,
+) -> Result<(), (Range<usize>, String, String)> {
+    for (k, v) in given {
+        let key = if prefix.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", k.get_ref())
+        };
+        match (v.get_ref(), schema.get(k.get_ref().as_ref())) {
+            (DeValue::Table(inner), Some(toml::Value::Table(inner_schema))) => {
+                check_lengths(inner, inner_schema, &key)?;
+            }
+            (DeValue::Array(items), Some(toml::Value::Array(expected))) if items.len() != expected.len() => {
+                return Err((
+                    v.span(),
+                    key,
+                    format!(
+                        "invalid length {}, expected an array of length {}",
+                        items.len(),
+                        expected.len()
+                    ),
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// The admissible range of a number.
@@ -65,16 +163,49 @@ impl Bound {
 }
 
 fn line_of_offset(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
-/// The key a serde/toml message names in backticks, e.g. "missing field `tip_mass_kg`".
-fn key_from_message(message: &str) -> String {
-    message
-        .split('`')
-        .nth(1)
-        .map(str::to_string)
-        .unwrap_or_else(|| "(syntax)".to_string())
+/// The dotted key a syntax error at `offset` concerns (e.g. a duplicated
+/// key): the table header of its line, or the key before `=` on its line
+/// under the header above.
+fn key_on_line(text: &str, offset: usize) -> String {
+    let line_no = line_of_offset(text, offset);
+    let mut table = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        let header = line.strip_prefix('[').and_then(|l| l.strip_suffix(']'));
+        if i + 1 == line_no {
+            let key = match header {
+                Some(h) => return h.trim_matches(['[', ']', ' ']).to_string(),
+                None => match line.split_once('=') {
+                    Some((k, _)) if is_bare_key(k) => k.trim(),
+                    _ => return "(syntax)".to_string(),
+                },
+            };
+            return if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            };
+        }
+        if let Some(h) = header {
+            table = h.trim_matches(['[', ']', ' ']).to_string();
+        }
+    }
+    "(syntax)".to_string()
+}
+
+/// A key as these files write them: letters, digits, `_`, `-` and dots.
+fn is_bare_key(s: &str) -> bool {
+    let s = s.trim();
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
 }
 
 /// Finds the line of a dotted key (`joints.elbow.inertia_kg_m2`) by following
