@@ -47,7 +47,8 @@ pub fn expm(a: &Mat) -> Mat {
 /// # Errors
 /// [`LinearError::DimensionMismatch`] if `a` is not square or `b` has a different
 /// number of rows; [`LinearError::InvalidArgument`] if the sample time is not positive
-/// and finite or a matrix has a non-finite entry.
+/// and finite or a matrix has a non-finite entry; [`LinearError::IllConditioned`]
+/// if e^{AT} overflows (a sample time far too long for the dynamics).
 pub fn c2d(a: &Mat, b: &Mat, sample_time_s: f64) -> Result<(Mat, Mat), LinearError> {
     check_state_input(a, b)?;
     check_sample_time(sample_time_s)?;
@@ -58,7 +59,7 @@ pub fn c2d(a: &Mat, b: &Mat, sample_time_s: f64) -> Result<(Mat, Mat), LinearErr
     let mut block = Mat::zeros(n + m, n + m);
     block.view_mut((0, 0), (n, n)).copy_from(&(a * sample_time_s));
     block.view_mut((0, n), (n, m)).copy_from(&(b * sample_time_s));
-    let e = expm(&block);
+    let e = sampled_exponential(&block, sample_time_s)?;
     Ok((
         e.view((0, 0), (n, n)).into_owned(),
         e.view((0, n), (n, m)).into_owned(),
@@ -98,7 +99,8 @@ pub struct DiscreteCost {
 /// # Errors
 /// [`LinearError::DimensionMismatch`] if the shapes disagree (A n×n, B n×m, Q n×n,
 /// R m×m); [`LinearError::InvalidArgument`] if the sample time is not positive and
-/// finite or an entry is non-finite.
+/// finite or an entry is non-finite; [`LinearError::IllConditioned`] if the
+/// exponential overflows.
 pub fn discrete_cost(
     a: &Mat,
     b: &Mat,
@@ -140,7 +142,7 @@ pub fn discrete_cost(
     cbar.view_mut((0, 0), (k, k)).copy_from(&(-abar.transpose()));
     cbar.view_mut((0, k), (k, k)).copy_from(&bbar);
     cbar.view_mut((k, k), (k, k)).copy_from(&abar);
-    let dbar = expm(&(cbar * sample_time_s));
+    let dbar = sampled_exponential(&(cbar * sample_time_s), sample_time_s)?;
     let e1 = dbar.view((0, k), (k, k));
     let d2 = dbar.view((k, k), (k, k));
     let w = d2.transpose() * e1;
@@ -229,6 +231,19 @@ pub(crate) fn check_sample_time(sample_time_s: f64) -> Result<(), LinearError> {
 }
 
 /// Every entry finite.
+/// e^M for M already scaled by the sample time, refused when it overflows
+/// (a sample time far too long for the dynamics: e^{AT} has no finite value).
+fn sampled_exponential(m: &Mat, sample_time_s: f64) -> Result<Mat, LinearError> {
+    let e = expm(m);
+    if e.iter().all(|v| v.is_finite()) {
+        Ok(e)
+    } else {
+        Err(LinearError::IllConditioned {
+            reason: format!("the exponential overflows at the sample time {sample_time_s} s"),
+        })
+    }
+}
+
 pub(crate) fn check_finite(m: &Mat, name: &str) -> Result<(), LinearError> {
     if m.iter().all(|v| v.is_finite()) {
         Ok(())
@@ -281,6 +296,25 @@ mod tests {
             assert_relative_eq!(ad[(0, 0)], (a * t).exp(), max_relative = 1e-14);
             assert_relative_eq!(bd[(0, 0)], (a * t).exp_m1() * b / a, max_relative = 1e-13);
         }
+    }
+
+    /// A sample time far too long for an unstable system (e^{1e300} has no
+    /// finite value) is refused, in c2d and in the discrete cost, instead of
+    /// returning infinities and NaN.
+    #[test]
+    fn an_overflowing_exponential_is_refused() {
+        let a = Mat::from_row_slice(1, 1, &[1.0]);
+        let b = Mat::from_row_slice(1, 1, &[1.0]);
+        let q = Mat::identity(1, 1);
+        assert!(matches!(
+            c2d(&a, &b, 1e300),
+            Err(LinearError::IllConditioned { .. })
+        ));
+        assert!(matches!(
+            discrete_cost(&a, &b, &q, &q, 1e300),
+            Err(LinearError::IllConditioned { .. })
+        ));
+        assert!(c2d(&a, &b, 1.0).is_ok());
     }
 
     #[test]
