@@ -11,7 +11,7 @@
 //! names the case, its mutations and the mutated text.
 
 use flexarm_core::arm_design;
-use flexarm_core::control::{Controller, Measurement};
+use flexarm_core::control::Measurement;
 use flexarm_core::controllers::{ControllerChoice, Designs, cost_probe};
 use flexarm_core::dynamics;
 use flexarm_core::experiment_file::ExperimentSettings;
