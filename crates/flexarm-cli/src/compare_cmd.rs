@@ -32,15 +32,21 @@ pub struct Args {
     /// Runs per case, each with its own accelerometer noise seed.
     #[arg(long, default_value_t = 5)]
     repeats: usize,
-    /// Controllers to compare, by key.
-    #[arg(long, value_delimiter = ',', default_value = "pd,pd-high,gs-lqr,mrac,inv-gs")]
+    /// Controllers to compare, comma-separated keys: pd, pd-high, lqr,
+    /// gs-lqr, mrac, inv-gs (see `flexarm simulate --help`).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "pd,pd-high,gs-lqr,mrac,inv-gs"
+    )]
     controllers: Vec<String>,
-    /// Payload changes at the tip (kg).
+    /// Payload changes at the tip (kg), comma-separated, e.g. `-0.2,0,0.5`.
     #[arg(
         long,
         value_delimiter = ',',
         default_value = "0.0,0.5",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     payloads: Vec<f64>,
     /// Simulated time per run (s); default 10 s, or the impulse plus 10 s.

@@ -12,14 +12,15 @@ pub struct LqrArgs {
     #[command(flatten)]
     point: PointArgs,
     /// State weights R_xx over x = [q̇; q] (14 numbers; default eq 8.8).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     rxx: Option<Vec<f64>>,
     /// Input weights R_uu (3 numbers; default eq 8.9).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     ruu: Option<Vec<f64>>,
     /// Sample time (s): design the discrete equivalent (Appendix B.2.1).
     #[arg(long)]
     ts: Option<f64>,
+    /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }
@@ -93,8 +94,11 @@ pub fn run_lqr(args: &LqrArgs) -> anyhow::Result<()> {
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum PolesController {
+    /// The Table 7.1 PD gains with their derivative filters.
     Pd,
+    /// The high PD gains of §7.4.
     PdHigh,
+    /// The continuous LQR with the eq 8.8-8.9 weights, designed at `--at`.
     Lqr,
 }
 
@@ -102,8 +106,10 @@ pub enum PolesController {
 pub struct PolesArgs {
     #[command(flatten)]
     point: PointArgs,
+    /// The loop to close.
     #[arg(long, value_enum, default_value_t = PolesController::Pd)]
     controller: PolesController,
+    /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }
@@ -145,6 +151,7 @@ fn print_poles(poles: &[Complex], sample_time_s: Option<f64>) {
 pub struct CtrbArgs {
     #[command(flatten)]
     point: PointArgs,
+    /// Print JSON instead of a sentence.
     #[arg(long)]
     json: bool,
 }

@@ -10,10 +10,10 @@ pub struct Args {
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// q = θ1,θ2,θ3 (rad), δ2y,δ2z,δ3y,δ3z (m).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
     q: Vec<f64>,
     /// q̇ in rad/s and m/s (default zero).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     qdot: Option<Vec<f64>>,
     /// Print JSON instead of a table.
     #[arg(long)]

@@ -14,13 +14,16 @@ enum Elbow {
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// Tip position x,y,z (m) from the shoulder in the base frame, z up.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
     tip: Vec<f64>,
+    /// Which of the two solutions: the elbow above or below the shoulder-tip line.
     #[arg(long, value_enum, default_value_t = Elbow::Up)]
     elbow: Elbow,
+    /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }

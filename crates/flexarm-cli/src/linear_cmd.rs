@@ -13,7 +13,7 @@ pub struct PointArgs {
     robot: String,
     /// Joint angles θ1,θ2,θ3 in degrees (model convention); the links sit at
     /// their static deflection there.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
     at: Vec<f64>,
     /// Leave gravity out (as the thesis' Chapter 7-8 design models do, §7.4).
     #[arg(long)]

@@ -111,3 +111,83 @@ fn main() -> std::process::ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::{CommandFactory, Parser};
+
+    /// Every option of every command has a help line, and every value of an
+    /// enumerated option has a description (what `--help` shows).
+    #[test]
+    fn every_option_and_value_has_help() {
+        let mut missing = Vec::new();
+        for command in Cli::command().get_subcommands() {
+            for arg in command.get_arguments() {
+                let long = arg.get_long().unwrap_or(arg.get_id().as_str());
+                let name = format!("{} --{long}", command.get_name());
+                if ["help", "version"].contains(&arg.get_id().as_str()) {
+                    continue;
+                }
+                if arg.get_help().is_none() {
+                    missing.push(name.clone());
+                }
+                let values = if arg.get_action().takes_values() {
+                    arg.get_possible_values()
+                } else {
+                    Vec::new() // a flag's hidden true/false
+                };
+                for value in values {
+                    if value.get_help().is_none() {
+                        missing.push(format!("{name} {}", value.get_name()));
+                    }
+                }
+            }
+        }
+        assert!(missing.is_empty(), "no help line: {missing:?}");
+    }
+
+    /// Lists and ranges may start with a negative number, as the README's
+    /// tour writes them (`--at -30,45,0`, `--shoulder -30:90:10`).
+    #[test]
+    fn lists_and_ranges_may_start_with_a_negative_number() {
+        let commands: [&[&str]; 12] = [
+            &["modal", "--at", "-30,45,0", "--locked"],
+            &["linearize", "--at", "-30,45,0"],
+            &["lqr", "--at", "-30,45,0", "--rxx", "-1,1"],
+            &["lqr", "--at", "0,0,90", "--ruu", "-1,1,1"],
+            &["poles", "--at", "-1e-3,0,0"],
+            &["frf", "--at", "-30,0,0", "--input", "base", "--output", "theta1"],
+            &["dynamics", "--q", "-0.1,0,0,0,0,0,0", "--qdot", "-1,0,0,0,0,0,0"],
+            &["ik", "--tip", "-1.2,0.3,0.6"],
+            &["simulate", "--impulse", "-0.5,0.5"],
+            &["compare", "--payloads", "-0.2,0"],
+            &["modal-map", "--shoulder", "-30:90:10", "--elbow", "-90:90:10"],
+            &["ctrb", "--at", "-90,-30,-90"],
+        ];
+        for args in commands {
+            let line = [&["flexarm"], args].concat();
+            if let Err(e) = Cli::try_parse_from(&line) {
+                panic!("{line:?}: {e}");
+            }
+        }
+    }
+
+    /// Structurally: every comma list accepts a leading `-` (clap otherwise
+    /// takes `-30,45,0` for a short option).
+    #[test]
+    fn every_comma_list_allows_a_leading_minus() {
+        for command in Cli::command().get_subcommands() {
+            for arg in command.get_arguments() {
+                if arg.get_value_delimiter() == Some(',') {
+                    assert!(
+                        arg.is_allow_hyphen_values_set(),
+                        "{} --{}",
+                        command.get_name(),
+                        arg.get_id()
+                    );
+                }
+            }
+        }
+    }
+}

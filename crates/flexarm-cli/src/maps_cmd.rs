@@ -36,6 +36,7 @@ fn grid(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
 
 #[derive(clap::Args)]
 pub struct ModalMapArgs {
+    /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// Shoulder angles FROM:TO:STEP (deg).
@@ -44,12 +45,16 @@ pub struct ModalMapArgs {
     /// Elbow angles FROM:TO:STEP (deg).
     #[arg(long, allow_hyphen_values = true)]
     elbow: String,
+    /// Hold the joints: the joint-locked modes.
     #[arg(long)]
     locked: bool,
+    /// Leave gravity out of the linearisation.
     #[arg(long)]
     no_gravity: bool,
+    /// Leave joint viscous and structural damping out.
     #[arg(long)]
     no_damping: bool,
+    /// Output directory (modal_map.csv, modal_map.svg).
     #[arg(long, default_value = "out")]
     out: PathBuf,
 }
@@ -146,15 +151,21 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Joint {
+    /// θ1, about the vertical.
     Base,
+    /// θ2.
     Shoulder,
+    /// θ3.
     Elbow,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum OutputSignal {
+    /// Base angle θ1.
     Theta1,
+    /// Shoulder angle θ2.
     Theta2,
+    /// Elbow angle θ3.
     Theta3,
     /// Tip acceleration along the forearm's y axis (in the arm's plane).
     TipAccY,
@@ -169,13 +180,16 @@ pub struct FrfArgs {
     /// Driving joint (its amplifier voltage is the input).
     #[arg(long, value_enum)]
     input: Joint,
+    /// Measured signal (the output of the response).
     #[arg(long, value_enum)]
     output: OutputSignal,
     /// Frequency range FROM:TO in Hz (log grid).
     #[arg(long, default_value = "0.1:50")]
     range: String,
+    /// Number of frequencies on the log grid.
     #[arg(long, default_value_t = 400)]
     points: usize,
+    /// Output directory (frf.csv and frf.svg).
     #[arg(long, default_value = "out")]
     out: PathBuf,
 }

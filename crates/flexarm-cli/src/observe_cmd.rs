@@ -39,6 +39,7 @@ const END_HOLD_S: f64 = 1.5;
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The state observer to run.
     #[arg(long, value_enum)]
     observer: ObserverArg,
     /// Mass added to the plant's tip (kg); controller and observer keep the nominal model.

@@ -10,6 +10,7 @@ use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// Output file (JSON).
@@ -21,8 +22,10 @@ pub struct Args {
     /// Grid step in both angles (rad); the thesis used 0.1.
     #[arg(long, default_value_t = 0.1)]
     step: f64,
+    /// Leave gravity out of the design models.
     #[arg(long)]
     no_gravity: bool,
+    /// Leave joint viscous and structural damping out of the design models.
     #[arg(long)]
     no_damping: bool,
 }

@@ -18,8 +18,10 @@ pub struct Args {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
+    /// The controller under test.
     #[arg(long, value_enum, default_value_t = ControllerArg::Pd)]
     controller: ControllerArg,
+    /// The standard test of §11.3.
     #[arg(long, value_enum, default_value_t = TestArg::Tracking)]
     test: TestArg,
     /// Mass added to the plant's tip (kg); the controller keeps the nominal model.
@@ -31,6 +33,7 @@ pub struct Args {
     /// Simulated time (s); default 10 s, or the impulse plus 10 s for the disturbance test.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
+    /// How the plant is integrated between controller samples.
     #[arg(long, value_enum, default_value_t = IntegratorArg::Rk4)]
     integrator: IntegratorArg,
     /// RK4 step (s).
@@ -49,8 +52,8 @@ pub struct Args {
     /// one of a2y, a2z, a3y, a3z (the hazard of §12.2.4), e.g. `a3z@2.0`.
     #[arg(long)]
     disconnect: Option<String>,
-    /// Disturbance impulse at the tip, forearm y and z (N·s).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
+    /// Disturbance impulse at the tip, Y,Z along the forearm's y and z (N·s).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
     impulse: Vec<f64>,
 }
 
@@ -80,7 +83,9 @@ enum TestArg {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum IntegratorArg {
+    /// Classical Runge-Kutta at the fixed `--step`.
     Rk4,
+    /// Adaptive Dormand-Prince 5(4) at the tolerance `--rtol`.
     Dopri5,
 }
 

@@ -23,8 +23,10 @@ pub struct Args {
     /// Payload change (kg), as written in runs.csv.
     #[arg(long, default_value = "0.0", allow_negative_numbers = true)]
     payload: String,
+    /// Standard test, as written in runs.csv: tracking or disturbance.
     #[arg(long, default_value = "tracking")]
     test: String,
+    /// Print the result as JSON.
     #[arg(long)]
     json: bool,
 }
