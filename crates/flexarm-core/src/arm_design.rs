@@ -22,6 +22,19 @@ pub enum DesignError {
         expected: usize,
         got: usize,
     },
+    /// The design at one configuration failed: which one (a schedule has many).
+    #[error("at θ = {} deg: {source}", degrees_text(theta_rad))]
+    AtPoint {
+        theta_rad: [f64; 3],
+        source: Box<DesignError>,
+    },
+}
+
+/// `(0, 40, -40)`: joint angles in degrees, rounded to 1e-6 deg so that a
+/// round trip through radians prints as written.
+pub fn degrees_text(theta_rad: &[f64; 3]) -> String {
+    let [a, b, c] = theta_rad.map(|t| (t.to_degrees() * 1e6).round() / 1e6 + 0.0);
+    format!("({a}, {b}, {c})")
 }
 
 /// R_xx of eq 8.8 over x = [q̇; q] (the thesis' state order, eq 6.27).
@@ -66,19 +79,25 @@ pub fn lqr_at(
 ) -> Result<ArmRegulator, DesignError> {
     let q = diagonal("state weights", rxx, STATES)?;
     let r = diagonal("input weights", ruu, 3)?;
-    let linear = linearize::linearize(model, OperatingPoint::StaticEquilibrium { theta }, options)?;
-    let regulator = match sample_time_s {
-        None => lqr(&linear.a, &linear.b, &q, &r, None)?,
-        Some(ts) => {
-            let cost = discrete_cost(&linear.a, &linear.b, &q, &r, ts)?;
-            let (ad, bd) = c2d(&linear.a, &linear.b, ts)?;
-            dlqr(&ad, &bd, &cost.q, &cost.r, Some(&cost.n))?
-        }
+    let design = || -> Result<ArmRegulator, DesignError> {
+        let linear = linearize::linearize(model, OperatingPoint::StaticEquilibrium { theta }, options)?;
+        let regulator = match sample_time_s {
+            None => lqr(&linear.a, &linear.b, &q, &r, None)?,
+            Some(ts) => {
+                let cost = discrete_cost(&linear.a, &linear.b, &q, &r, ts)?;
+                let (ad, bd) = c2d(&linear.a, &linear.b, ts)?;
+                dlqr(&ad, &bd, &cost.q, &cost.r, Some(&cost.n))?
+            }
+        };
+        Ok(ArmRegulator {
+            linear,
+            regulator,
+            sample_time_s,
+        })
     };
-    Ok(ArmRegulator {
-        linear,
-        regulator,
-        sample_time_s,
+    design().map_err(|e| DesignError::AtPoint {
+        theta_rad: theta,
+        source: Box::new(e),
     })
 }
 

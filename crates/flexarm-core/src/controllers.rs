@@ -17,14 +17,24 @@ use crate::observers::linearized::LinearizedEstimator;
 use std::sync::{Arc, Mutex, OnceLock};
 use thiserror::Error;
 
-/// Why a controller could not be built on the nominal model.
+/// Why a controller could not be built on the nominal model: which
+/// controller, and why (a design error names its design point).
 #[derive(Debug, Clone, PartialEq, Error)]
-pub enum BuildError {
+#[error("{controller}: {reason}")]
+pub struct BuildError {
+    /// The controller's key (`lqr`, `gs-lqr`, …).
+    pub controller: &'static str,
+    pub reason: BuildFailure,
+}
+
+/// What failed in a controller's build.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BuildFailure {
     #[error(transparent)]
     Design(#[from] DesignError),
-    #[error("MRAC design: {0}")]
+    #[error(transparent)]
     Mrac(#[from] MracError),
-    #[error("inverse dynamics: {0}")]
+    #[error(transparent)]
     InverseDynamics(#[from] InverseDynamicsError),
 }
 
@@ -81,6 +91,13 @@ impl ControllerChoice {
 
     /// A fresh controller instance on the nominal model and with the settings of `designs`.
     pub fn build(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildError> {
+        self.build_unnamed(designs).map_err(|reason| BuildError {
+            controller: self.key(),
+            reason,
+        })
+    }
+
+    fn build_unnamed(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildFailure> {
         let (nominal, settings) = (&designs.nominal, &designs.settings);
         Ok(match self {
             ControllerChoice::Pd => Box::new(PdController::new(settings.pd.clone(), nominal)),
@@ -237,5 +254,34 @@ impl Designs {
                 Ok(PackedGain::from(&gain))
             })
             .clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A design that fails names the controller and the design point: the
+    /// fixed LQR's, or the schedule's grid point (a sample time of 1e300 s
+    /// has no finite discrete model anywhere).
+    #[test]
+    fn a_failed_design_names_the_controller_and_the_point() {
+        let mut settings = ControllerSettings::thesis();
+        settings.lqr.sample_period_s = 1e300;
+        settings.gs_lqr.sample_period_s = 1e300;
+        let designs = Designs::with_settings(&crate::robots::thesis(), settings);
+        let err = ControllerChoice::Lqr
+            .build(&designs)
+            .err()
+            .expect("the design fails");
+        assert_eq!(err.controller, "lqr");
+        let text = err.to_string();
+        assert!(text.starts_with("lqr: at θ = (0, 0, 90) deg: "), "{text}");
+        assert!(text.ends_with("overflows at the sample time 1e300 s"), "{text}");
+        let err = ControllerChoice::GsLqr
+            .build(&designs)
+            .err()
+            .expect("the design fails");
+        assert!(err.to_string().starts_with("gs-lqr: at θ = (0, "), "{err}");
     }
 }

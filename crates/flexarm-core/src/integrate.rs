@@ -8,10 +8,20 @@ use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntegrationError {
-    #[error("step size fell below {min_step_s:e} s at t = {time_s} s (stiff or diverging system)")]
+    #[error("step size fell below {min_step_s:e} s at t = {} s (stiff or diverging system)", time_text(*time_s))]
     StepTooSmall { time_s: f64, min_step_s: f64 },
-    #[error("the state became non-finite at t = {time_s} s")]
+    #[error("the state became non-finite at t = {} s", time_text(*time_s))]
     NonFinite { time_s: f64 },
+}
+
+/// A simulated time as a reader wants it: rounded to the nanosecond (time
+/// accumulated in steps of 0.1 s reads 0.3, not 0.30000000000000004).
+fn time_text(t: f64) -> String {
+    if t.abs() < 1e6 {
+        format!("{}", (t * 1e9).round() / 1e9)
+    } else {
+        format!("{t:e}")
+    }
 }
 
 /// One classical Runge-Kutta step of size `h` from `x`, given k1 = f(t, x)
@@ -176,6 +186,18 @@ impl DormandPrince {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Times in errors are rounded: no `0.30000000000000004 s`.
+    #[test]
+    fn error_times_are_rounded() {
+        let err = IntegrationError::NonFinite { time_s: 0.1 + 0.2 };
+        assert_eq!(err.to_string(), "the state became non-finite at t = 0.3 s");
+        let err = IntegrationError::StepTooSmall {
+            time_s: 3.0 * 0.1,
+            min_step_s: 1e-12,
+        };
+        assert!(err.to_string().contains(" at t = 0.3 s "), "{err}");
+    }
 
     /// Harmonic oscillator x'' = −ω² x, exact solution cos(ωt).
     fn oscillator(omega: f64) -> impl FnMut(f64, &[f64; 2]) -> [f64; 2] {

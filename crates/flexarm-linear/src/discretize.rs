@@ -239,7 +239,7 @@ fn sampled_exponential(m: &Mat, sample_time_s: f64) -> Result<Mat, LinearError> 
         Ok(e)
     } else {
         Err(LinearError::IllConditioned {
-            reason: format!("the exponential overflows at the sample time {sample_time_s} s"),
+            reason: format!("the exponential overflows at the sample time {sample_time_s:e} s"),
         })
     }
 }
