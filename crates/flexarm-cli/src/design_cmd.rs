@@ -39,14 +39,15 @@ fn lqr(
     }
     let rxx = rxx.clone().unwrap_or(THESIS_STATE_WEIGHTS.to_vec());
     let ruu = ruu.clone().unwrap_or(THESIS_INPUT_WEIGHTS.to_vec());
-    Ok(arm_design::lqr_at(
-        &args.model()?,
-        args.theta()?,
+    let (model, theta) = (args.model()?, args.theta()?);
+    args.named(arm_design::lqr_at(
+        &model,
+        theta,
         args.options(false),
         &rxx,
         &ruu,
         ts,
-    )?)
+    ))
 }
 
 fn pairs(poles: &[Complex]) -> Vec<[f64; 2]> {
@@ -122,7 +123,8 @@ pub fn run_poles(args: &PolesArgs) -> anyhow::Result<()> {
                 _ => PdGains::thesis_high(),
             };
             let (model, theta) = (args.point.model()?, args.point.theta()?);
-            arm_design::pd_closed_loop_poles(&model, theta, &gains, args.point.options(false))?
+            let poles = arm_design::pd_closed_loop_poles(&model, theta, &gains, args.point.options(false));
+            args.point.named(poles)?
         }
         PolesController::Lqr => lqr(&args.point, &None, &None, None)?.regulator.closed_loop_poles,
     };

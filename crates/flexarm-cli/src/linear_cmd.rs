@@ -2,6 +2,7 @@
 //! equilibrium at given joint angles (docs/conventions.md §8: x = [q̇; q], volts in).
 
 use crate::robot_arg;
+use anyhow::Context;
 use flexarm_core::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
 use flexarm_core::modal;
 
@@ -51,11 +52,17 @@ impl PointArgs {
 
     pub fn linear_model(&self, joints_locked: bool) -> anyhow::Result<LinearModel> {
         let at = OperatingPoint::StaticEquilibrium { theta: self.theta()? };
-        Ok(linearize::linearize(
-            &self.model()?,
-            at,
-            self.options(joints_locked),
-        )?)
+        let model = self.model()?;
+        self.named(linearize::linearize(&model, at, self.options(joints_locked)))
+    }
+
+    /// A model-level result with the robot (file or embedded name) named:
+    /// the library's error says where and why, not for which robot.
+    pub fn named<T, E>(&self, result: Result<T, E>) -> anyhow::Result<T>
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        result.with_context(|| format!("robot {}", self.robot))
     }
 }
 

@@ -27,6 +27,6 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
             RobotSpec::from_toml_str(arg, &text)?
         }
     };
-    let model = Model::new(&spec).with_context(|| format!("building the model of robot {:?}", spec.name))?;
+    let model = Model::new(&spec).with_context(|| format!("robot {arg}"))?;
     Ok(LoadedRobot { spec, model })
 }

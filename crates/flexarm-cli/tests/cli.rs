@@ -515,3 +515,45 @@ fn disconnect_cuts_one_accelerometer() {
     let out = flexarm(&["simulate", "--controller", "pd", "--disconnect", "a3y@1"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("reads no accelerometer"));
 }
+
+/// Model-level and file-level errors say each thing once: the robot file,
+/// then where and why (no static equilibrium: which angles, which link,
+/// which keys); a file error names its file once; a negative first list
+/// entry is a number.
+#[test]
+fn errors_name_the_robot_and_the_cause_once() {
+    let dir = scratch_dir("heavy");
+    let text = String::from_utf8(flexarm(&["robot", "--show", "thesis"]).stdout)
+        .unwrap()
+        .replacen("tip_mass_kg = 1.9", "tip_mass_kg = 190.0", 1);
+    let file = dir.join("heavy.toml");
+    std::fs::write(&file, &text).unwrap();
+    let out = flexarm(&[
+        "modal",
+        "--robot",
+        file.to_str().unwrap(),
+        "--at",
+        "-0,0,90",
+        "--locked",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with(&format!(
+            "error: robot {}: no static equilibrium at θ = (0, 0, 90) deg: link3 gives way",
+            file.display()
+        )),
+        "{err}"
+    );
+    assert!(err.contains("masses.tip_mass_kg"), "{err}");
+
+    std::fs::write(
+        &file,
+        text.replacen("tip_mass_kg = 190.0", "tip_mass_kg = [1.9]", 1),
+    )
+    .unwrap();
+    let out = flexarm(&["modal", "--robot", file.to_str().unwrap(), "--at", "0,0,90"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("heavy.toml").count(), 1, "{err}");
+    assert!(err.contains(":12: masses.tip_mass_kg: invalid type"), "{err}");
+}

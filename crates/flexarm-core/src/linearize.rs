@@ -66,10 +66,60 @@ pub struct LinearModel {
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum LinearizeError {
-    #[error("no static equilibrium at the given joint angles (singular deflection stiffness)")]
-    NoEquilibrium,
+    /// The links' deflection stiffness under gravity is not positive definite
+    /// at these angles: `cause` says which link and which robot-file keys.
+    #[error(
+        "no static equilibrium at θ = {} deg: {cause}",
+        crate::arm_design::degrees_text(theta_rad)
+    )]
+    NoEquilibrium {
+        theta_rad: [f64; 3],
+        cause: &'static str,
+    },
     #[error("the mass matrix is not positive definite at the operating point")]
     SingularMassMatrix,
+}
+
+/// [`dynamics::static_deflection`], or why there is none: which link gives
+/// way, named by the robot-file keys that set its stiffness and its load.
+pub fn static_deflection(model: &Model, theta: &[f64; 3]) -> Result<[f64; 4], LinearizeError> {
+    dynamics::static_deflection(model, theta).ok_or_else(|| {
+        let (h, _) = dynamics::deflection_quadratic(model, theta);
+        let elastic = dynamics::elastic_stiffness(model, theta[2]);
+        let finite = h.iter().all(|v| v.is_finite()) && elastic.cholesky().is_some();
+        let cause = match softest_link(&h).filter(|_| finite) {
+            Some(2) => {
+                "link2 gives way under gravity: link2.bending_rigidity_n_m2 and \
+                 link2.torsional_rigidity_n_m2 are too low (or link2.flexible_length_m too long) \
+                 for masses.elbow_mass_kg, masses.tip_mass_kg and gravity_m_s2"
+            }
+            Some(_) => {
+                "link3 gives way under gravity: link3.bending_rigidity_n_m2 is too low \
+                 (or link3.flexible_length_m too long) for masses.tip_mass_kg and gravity_m_s2"
+            }
+            None => {
+                "the links' stiffness is not finite and positive (link2, link3: \
+                 bending_rigidity_n_m2, torsional_rigidity_n_m2, flexible_length_m)"
+            }
+        };
+        LinearizeError::NoEquilibrium {
+            theta_rad: *theta,
+            cause,
+        }
+    })
+}
+
+/// The link (2 or 3) whose deflections dominate the softest direction of the
+/// deflection stiffness `h` (over δ2y, δ2z, δ3y, δ3z); `None` when the
+/// (capped) eigen-decomposition does not converge.
+fn softest_link(h: &dynamics::Matrix4) -> Option<u8> {
+    let eigen = h.try_symmetric_eigen(f64::EPSILON, 1000)?;
+    let v = eigen.eigenvectors.column(eigen.eigenvalues.imin());
+    Some(if v[0].abs().max(v[1].abs()) >= v[2].abs().max(v[3].abs()) {
+        2
+    } else {
+        3
+    })
 }
 
 /// Linearises `model` about `point`.
@@ -85,7 +135,7 @@ pub fn linearize(
     let q0 = match point {
         OperatingPoint::Configuration { q } => q,
         OperatingPoint::StaticEquilibrium { theta } => {
-            let d = dynamics::static_deflection(&model, &theta).ok_or(LinearizeError::NoEquilibrium)?;
+            let d = static_deflection(&model, &theta)?;
             [theta[0], theta[1], theta[2], d[0], d[1], d[2], d[3]]
         }
     };
@@ -173,6 +223,27 @@ pub fn output_row(model: &Model, lin: &LinearModel, signal: Signal) -> (Vec<f64>
 mod tests {
     use super::*;
     use crate::robots;
+
+    /// A forearm standing up under a 100 times heavier tip buckles: the error
+    /// names the angles, the link and the robot-file keys.
+    #[test]
+    fn no_equilibrium_names_the_angles_the_link_and_the_keys() {
+        let mut spec = robots::embedded_spec("thesis").unwrap().unwrap();
+        spec.masses.tip_mass_kg *= 100.0;
+        let model = Model::new(&spec).unwrap();
+        let theta = [0.0, 0.0, 90f64.to_radians()];
+        let at = OperatingPoint::StaticEquilibrium { theta };
+        let err = linearize(&model, at, LinearizeOptions::default()).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("no static equilibrium at θ = (0, 0, 90) deg: link3 gives way"),
+            "{text}"
+        );
+        assert!(
+            text.contains("link3.bending_rigidity_n_m2") && text.contains("masses.tip_mass_kg"),
+            "{text}"
+        );
+    }
 
     /// The dual-number Jacobian equals central finite differences of the
     /// forward dynamics (f64) at a configuration away from equilibrium.

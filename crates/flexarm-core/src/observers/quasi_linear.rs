@@ -90,7 +90,6 @@ use super::tip_velocities::{
 use super::{Observer, StateEstimate};
 use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS, diagonal, lqr_at};
 use crate::control::Measurement;
-use crate::dynamics;
 use crate::kinematics::DOF;
 use crate::linearize::{self, LinearModel, LinearizeError, LinearizeOptions, OperatingPoint, STATES};
 use crate::model::Model;
@@ -392,7 +391,7 @@ fn sag_slope(model: &Model, theta: &[f64; 3]) -> Result<[[f64; 3]; 4], ObserverE
         let at = |s: f64| {
             let mut t = *theta;
             t[j] += s;
-            dynamics::static_deflection(model, &t).ok_or(LinearizeError::NoEquilibrium)
+            linearize::static_deflection(model, &t)
         };
         let (plus, minus) = (at(h)?, at(-h)?);
         for i in 0..4 {
