@@ -148,10 +148,14 @@ mod tests {
     }
 
     /// Lists and ranges may start with a negative number, as the README's
-    /// tour writes them (`--at -30,45,0`, `--shoulder -30:90:10`).
+    /// tour writes them (`--at -30,45,0`, `--shoulder -30:90:10`); a
+    /// negative frequency then gets the command's own message.
     #[test]
     fn lists_and_ranges_may_start_with_a_negative_number() {
-        let commands: [&[&str]; 12] = [
+        let commands: [&[&str]; 13] = [
+            &[
+                "frf", "--at", "0,0,0", "--input", "base", "--output", "theta1", "--range", "-1:5",
+            ],
             &["modal", "--at", "-30,45,0", "--locked"],
             &["linearize", "--at", "-30,45,0"],
             &["lqr", "--at", "-30,45,0", "--rxx", "-1,1"],

@@ -184,7 +184,7 @@ pub struct FrfArgs {
     #[arg(long, value_enum)]
     output: OutputSignal,
     /// Frequency range FROM:TO in Hz (log grid).
-    #[arg(long, default_value = "0.1:50")]
+    #[arg(long, default_value = "0.1:50", allow_hyphen_values = true)]
     range: String,
     /// Number of frequencies on the log grid.
     #[arg(long, default_value_t = 400)]

@@ -557,3 +557,39 @@ fn errors_name_the_robot_and_the_cause_once() {
     assert_eq!(err.matches("heavy.toml").count(), 1, "{err}");
     assert!(err.contains(":12: masses.tip_mass_kg: invalid type"), "{err}");
 }
+
+/// A failed design says the controller, the design point and the reason
+/// once, with the period of a 1e-300 Hz rate as 1e300 s.
+#[test]
+fn a_failed_design_says_its_reason_once() {
+    let dir = scratch_dir("design");
+    let file = dir.join("slow.toml");
+    std::fs::write(&file, "[mrac]\nsample_rate_hz = 1e-300\n").unwrap();
+    let out = flexarm(&[
+        "simulate",
+        "--controller",
+        "mrac",
+        "--experiment",
+        file.to_str().unwrap(),
+        "--duration",
+        "0.1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("error: controller design failed: mrac: "),
+        "{err}"
+    );
+    assert_eq!(err.matches("overflows").count(), 1, "{err}");
+    assert!(err.contains("at the sample time 1e300 s"), "{err}");
+
+    let out = flexarm(&["lqr", "--at", "0,0,90", "--ts", "1e300"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("error: robot thesis: at θ = (0, 0, 90) deg: "),
+        "{err}"
+    );
+    assert_eq!(err.matches("overflows").count(), 1, "{err}");
+}

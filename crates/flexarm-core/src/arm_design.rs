@@ -22,11 +22,13 @@ pub enum DesignError {
         expected: usize,
         got: usize,
     },
-    /// The design at one configuration failed: which one (a schedule has many).
-    #[error("at θ = {} deg: {source}", degrees_text(theta_rad))]
+    /// The design at one configuration failed: which one (a schedule has
+    /// many). `cause` is in the message, not a `source`, so an error chain
+    /// says it once.
+    #[error("at θ = {} deg: {cause}", degrees_text(theta_rad))]
     AtPoint {
         theta_rad: [f64; 3],
-        source: Box<DesignError>,
+        cause: Box<DesignError>,
     },
 }
 
@@ -97,7 +99,7 @@ pub fn lqr_at(
     };
     design().map_err(|e| DesignError::AtPoint {
         theta_rad: theta,
-        source: Box::new(e),
+        cause: Box::new(e),
     })
 }
 

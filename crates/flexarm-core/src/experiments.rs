@@ -169,8 +169,16 @@ pub enum ExperimentError {
     Model(#[from] ModelError),
     #[error(transparent)]
     Simulation(#[from] SimError),
+    /// The message includes the build error's; it is not also the
+    /// `source`, so an error chain (`{:#}`) says it once.
     #[error("controller design failed: {0}")]
-    Controller(#[from] BuildError),
+    Controller(BuildError),
+}
+
+impl From<BuildError> for ExperimentError {
+    fn from(e: BuildError) -> Self {
+        ExperimentError::Controller(e)
+    }
 }
 
 /// The standard manoeuvre of §11.3.1 in model coordinates (rad).

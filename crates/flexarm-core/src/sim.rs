@@ -15,14 +15,22 @@ use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
+    /// The message includes the integrator's; it is not also the `source`,
+    /// so an error chain (`{:#}`) says it once.
     #[error("simulation diverged: {0}")]
-    Integration(#[from] IntegrationError),
+    Integration(IntegrationError),
     #[error("{what} must be positive and finite, got {value}")]
     BadSetting { what: &'static str, value: f64 },
     #[error(
         "accelerometer settings: non-negative noise and a pass band below the Nyquist frequency are needed"
     )]
     BadAccelerometers,
+}
+
+impl From<IntegrationError> for SimError {
+    fn from(e: IntegrationError) -> Self {
+        SimError::Integration(e)
+    }
 }
 
 /// An impulsive load at the tip (§11.3.2).

@@ -239,9 +239,21 @@ fn sampled_exponential(m: &Mat, sample_time_s: f64) -> Result<Mat, LinearError> 
         Ok(e)
     } else {
         Err(LinearError::IllConditioned {
-            reason: format!("the exponential overflows at the sample time {sample_time_s:e} s"),
+            reason: format!(
+                "the exponential overflows at the sample time {} s",
+                seconds_text(sample_time_s)
+            ),
         })
     }
+}
+
+/// A time in scientific notation to six significant digits, trailing zeros
+/// dropped: `1e300` for the period of a 1e-300 Hz rate (not 9.999999999999999e299).
+fn seconds_text(t: f64) -> String {
+    let text = format!("{t:.5e}");
+    let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+    format!("{mantissa}e{exponent}")
 }
 
 pub(crate) fn check_finite(m: &Mat, name: &str) -> Result<(), LinearError> {
@@ -315,6 +327,8 @@ mod tests {
             Err(LinearError::IllConditioned { .. })
         ));
         assert!(c2d(&a, &b, 1.0).is_ok());
+        let err = c2d(&a, &b, 1.0 / 1e-300).unwrap_err().to_string();
+        assert!(err.ends_with("overflows at the sample time 1e300 s"), "{err}");
     }
 
     #[test]
