@@ -4,7 +4,7 @@
 //! extreme or malformed values, arrays lengthened or shortened, the file cut
 //! short). For every case: no panic, no hang (a per-case time limit), and when
 //! the loader accepts the file, every number that the commands would print
-//! from it (dynamics, static deflection, locked modes, an LQR design; the
+//! from it (dynamics, static deflection, locked and unlocked modes, an LQR design; the
 //! controllers' first outputs) is finite, or the call returned an error.
 //!
 //! Reproducible: case `i` of a file uses the seed `SEED + i`, and a failure
@@ -136,7 +136,7 @@ fn finite(what: &str, values: impl IntoIterator<Item = f64>) -> Result<(), Strin
     }
 }
 
-/// The numbers `flexarm dynamics`, `modal --locked` and `lqr` would print for
+/// The numbers `flexarm dynamics`, `modal [--locked]` and `lqr` would print for
 /// an accepted robot file (errors are fine, non-finite numbers are not).
 fn check_robot(text: &str) -> Result<(), String> {
     let Ok(spec) = RobotSpec::from_toml_str("fuzz.toml", text) else {
@@ -157,10 +157,13 @@ fn check_robot(text: &str) -> Result<(), String> {
         joints_locked: true,
         ..Default::default()
     };
-    if let Ok(lin) = linearize::linearize(&model, OperatingPoint::StaticEquilibrium { theta }, locked) {
-        for mode in modal::modes(&lin) {
-            finite("a locked mode", [mode.frequency_hz, mode.damping_ratio])?;
-            finite("a locked mode shape", mode.shape_magnitude)?;
+    for options in [locked, LinearizeOptions::default()] {
+        let at = OperatingPoint::StaticEquilibrium { theta };
+        if let Ok(lin) = linearize::linearize(&model, at, options) {
+            for mode in modal::modes(&lin) {
+                finite("a mode", [mode.frequency_hz, mode.damping_ratio])?;
+                finite("a mode shape", mode.shape_magnitude)?;
+            }
         }
     }
     let weights = (arm_design::THESIS_STATE_WEIGHTS, arm_design::THESIS_INPUT_WEIGHTS);
