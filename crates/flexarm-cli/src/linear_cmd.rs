@@ -3,6 +3,7 @@
 
 use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
+use anyhow::Context;
 use flexarm_core::joint_limits::JointLimits;
 use flexarm_core::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
 use flexarm_core::modal;
@@ -15,7 +16,7 @@ pub struct PointArgs {
     robot: String,
     /// Joint angles θ1,θ2,θ3 in degrees (model convention); the links sit at
     /// their static deflection there. Checked against the robot's joint limits.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
     at: Vec<f64>,
     /// Leave gravity out (as the thesis' Chapter 7-8 design models do, §7.4).
     #[arg(long)]
@@ -69,11 +70,20 @@ impl PointArgs {
 
     pub fn linear_model(&self, point: &Point, joints_locked: bool) -> anyhow::Result<LinearModel> {
         let at = OperatingPoint::StaticEquilibrium { theta: point.theta };
-        Ok(linearize::linearize(
+        self.named(linearize::linearize(
             &point.model,
             at,
             self.options(joints_locked),
-        )?)
+        ))
+    }
+
+    /// A model-level result with the robot (file or embedded name) named:
+    /// the library's error says where and why, not for which robot.
+    pub fn named<T, E>(&self, result: Result<T, E>) -> anyhow::Result<T>
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        result.with_context(|| format!("robot {}", self.robot))
     }
 }
 

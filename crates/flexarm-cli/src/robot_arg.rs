@@ -32,7 +32,7 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
             RobotSpec::from_toml_str(arg, &text)?
         }
     };
-    let model = Model::new(&spec).with_context(|| format!("building the model of robot {:?}", spec.name))?;
+    let model = Model::new(&spec).with_context(|| format!("robot {arg}"))?;
     let mut warnings = Vec::new();
     if let Err(beyond) = small_deflection::check_static(&model) {
         limits_arg::warn(format!("{arg}: {beyond}"), &mut warnings);

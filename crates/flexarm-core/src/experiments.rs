@@ -179,8 +179,10 @@ pub enum ExperimentError {
     Model(#[from] ModelError),
     #[error(transparent)]
     Simulation(#[from] SimError),
+    /// The message includes the build error's; it is not also the
+    /// `source`, so an error chain (`{:#}`) says it once.
     #[error("controller design failed: {0}")]
-    Controller(#[from] BuildError),
+    Controller(BuildError),
     /// Refused before running unless [`Experiment::allow_outside_limits`].
     #[error("the {test} test leaves the joint range of robot {robot:?}: {outside}")]
     OutsideLimits {
@@ -195,6 +197,12 @@ pub enum ExperimentError {
         controller: &'static str,
         outside: OutsideLimits,
     },
+}
+
+impl From<BuildError> for ExperimentError {
+    fn from(e: BuildError) -> Self {
+        ExperimentError::Controller(e)
+    }
 }
 
 /// The standard manoeuvre of §11.3.1 in model coordinates (rad).

@@ -15,8 +15,10 @@ use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
+    /// The message includes the integrator's; it is not also the `source`,
+    /// so an error chain (`{:#}`) says it once.
     #[error("simulation diverged: {0}")]
-    Integration(#[from] IntegrationError),
+    Integration(IntegrationError),
     #[error("{what} must be positive and finite, got {value}")]
     BadSetting { what: &'static str, value: f64 },
     #[error(
@@ -32,6 +34,12 @@ pub enum SimError {
         duration_s: f64,
         samples: usize,
     },
+}
+
+impl From<IntegrationError> for SimError {
+    fn from(e: IntegrationError) -> Self {
+        SimError::Integration(e)
+    }
 }
 
 /// Fewest controller samples a run may have: below it the controller hardly
