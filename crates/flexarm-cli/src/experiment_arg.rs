@@ -2,7 +2,6 @@
 //! defaults (docs/experiment-file.md), and `flexarm experiment`, which prints
 //! them as a complete file to start from.
 
-use anyhow::Context;
 use flexarm_core::experiment_file::ExperimentSettings;
 use std::path::PathBuf;
 
@@ -12,7 +11,8 @@ pub fn load(path: Option<&PathBuf>) -> anyhow::Result<ExperimentSettings> {
         return Ok(ExperimentSettings::thesis());
     };
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading experiment file {name}"))?;
+    let limit = flexarm_core::bounds::MAX_SETTINGS_FILE_BYTES as u64;
+    let text = crate::input::read_text_limited(path, limit, "experiment file")?;
     Ok(ExperimentSettings::from_toml_str(&name, &text)?)
 }
 

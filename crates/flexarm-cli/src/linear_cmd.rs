@@ -2,6 +2,7 @@
 //! equilibrium at given joint angles (docs/conventions.md §8: x = [q̇; q], volts in).
 
 use crate::robot_arg;
+use anyhow::Context;
 use flexarm_core::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
 use flexarm_core::modal;
 
@@ -134,7 +135,9 @@ pub struct ModalArgs {
 }
 
 pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
-    let modes = modal::modes(&args.linear.linear_model()?);
+    let point = &args.linear.point;
+    let modes = modal::modes(&args.linear.linear_model()?)
+        .with_context(|| format!("modes of robot {:?} at θ = {:?} deg", point.robot, point.at))?;
     if args.json {
         let out = serde_json::json!({
             "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),

@@ -16,6 +16,7 @@ mod design_cmd;
 mod dynamics_cmd;
 mod experiment_arg;
 mod ik_cmd;
+mod input;
 mod linear_cmd;
 mod maps_cmd;
 mod observe_cmd;

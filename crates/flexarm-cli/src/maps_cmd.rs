@@ -29,7 +29,7 @@ fn grid(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
         step > 0.0 && from <= to && [from, to, step].iter().all(|v| v.is_finite()),
         "{flag} {text:?}: need FROM <= TO and a positive STEP"
     );
-    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    let n = (((to - from) / step + 1e-9).floor() as usize).saturating_add(1);
     anyhow::ensure!(n <= 2000, "{flag} {text:?}: {n} points is too many");
     Ok((0..n).map(|i| from + i as f64 * step).collect())
 }
@@ -72,7 +72,8 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
         joints_locked: args.locked,
     };
     let rad = |v: &[f64]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
-    let map = modal::modal_map(&model, &rad(&shoulder), &rad(&elbow), options)?;
+    let map = modal::modal_map(&model, &rad(&shoulder), &rad(&elbow), options)
+        .with_context(|| format!("modal map of robot {:?}", args.robot))?;
     // Frequency and damping of the dominant four at each point (NaN if absent).
     let dominant = |point: &modal::MapPoint| -> [(f64, f64); 4] {
         DOMINANT.map(|(plane, rank, _)| {

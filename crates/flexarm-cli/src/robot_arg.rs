@@ -23,7 +23,8 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
                     names.join(", ")
                 );
             }
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading robot file {arg}"))?;
+            let limit = flexarm_core::bounds::MAX_SETTINGS_FILE_BYTES as u64;
+            let text = crate::input::read_text_limited(path, limit, "robot file")?;
             RobotSpec::from_toml_str(arg, &text)?
         }
     };

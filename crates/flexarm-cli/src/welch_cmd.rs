@@ -31,8 +31,9 @@ pub struct Args {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let path = &args.runs;
-    let mut reader = csv::Reader::from_path(path)
-        .with_context(|| format!("{}: cannot open (run `flexarm compare` first)", path.display()))?;
+    let bytes = crate::input::read_limited(path, flexarm_core::bounds::MAX_RUNS_CSV_BYTES, "runs file")
+        .context("run `flexarm compare` first")?;
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
     let header = reader.headers()?.clone();
     let column = |name: &str| {
         header

@@ -16,7 +16,8 @@ pub struct AngleGrid {
 impl AngleGrid {
     /// Covers [from, to] with the given step (the last point may fall short of `to`).
     pub fn covering(from_rad: f64, to_rad: f64, step_rad: f64) -> Self {
-        let points = ((to_rad - from_rad) / step_rad + 1e-9).floor() as usize + 1;
+        // Saturating: a tiny step asks for more points than a usize holds.
+        let points = (((to_rad - from_rad) / step_rad + 1e-9).floor() as usize).saturating_add(1);
         AngleGrid {
             start_rad: from_rad,
             step_rad,

@@ -22,6 +22,8 @@ pub enum DesignError {
         expected: usize,
         got: usize,
     },
+    #[error("a gain schedule of {points} configurations exceeds the limit of {limit} (a larger grid step)")]
+    TooManyGridPoints { points: usize, limit: usize },
 }
 
 /// R_xx of eq 8.8 over x = [q̇; q] (the thesis' state order, eq 6.27).

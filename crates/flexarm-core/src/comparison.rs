@@ -4,10 +4,11 @@
 //! seeds, spread over all cores. Results stay per run; statistics are taken
 //! on demand, so any two controllers can be tested against each other.
 
+use crate::bounds::MAX_COMPARISON_RUNS;
 use crate::controllers::{ControllerChoice, Designs};
 use crate::experiments::{self, Experiment, ExperimentError, Measures, StandardTest};
 use crate::sensors::AccelerometerConfig;
-use crate::sim::RunLog;
+use crate::sim::{RunLog, SimError};
 use crate::statistics::{MeanStd, WelchTest, welch_t_test};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -111,6 +112,23 @@ pub fn run(
     plan: &ComparisonPlan,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Comparison, ExperimentError> {
+    let runs = [
+        plan.controllers.len(),
+        plan.payload_deltas_kg.len(),
+        2,
+        plan.repeats,
+    ]
+    .iter()
+    .fold(1usize, |n, &k| n.saturating_mul(k));
+    if runs > MAX_COMPARISON_RUNS {
+        return Err(SimError::TooMuchWork {
+            what: "comparison runs",
+            count: runs as f64,
+            limit: MAX_COMPARISON_RUNS as f64,
+            hint: "fewer repeats, controllers or payloads",
+        }
+        .into());
+    }
     // Design what the controllers share before the workers start, once.
     for c in &plan.controllers {
         c.build(designs)?;
@@ -118,7 +136,7 @@ pub fn run(
     let cases = plan.cases();
     let done = AtomicUsize::new(0);
     let results = crate::parallel::try_map(&cases, |case| -> Result<CaseResult, ExperimentError> {
-        let seed = plan.first_seed + case.repeat as u64;
+        let seed = plan.first_seed.wrapping_add(case.repeat as u64);
         let mut experiment = Experiment::new(case.test, case.controller);
         experiment.payload_delta_kg = case.payload_delta_kg;
         experiment.duration_s = plan.duration_s;

@@ -12,6 +12,7 @@
 //! C q̇ = Σ m Jᵀ J̇ q̇, with J the Jacobian of each mass position; the factor
 //! C = Σ m Jᵀ J̇ makes Ḋ − 2C skew-symmetric (§10.2, property 4).
 
+use crate::eigen::{self, EigenError};
 use crate::kinematics::{self, ArmKinematics, DOF, Scalar, V3, dot};
 use crate::model::{Model, ModelParams};
 use crate::spd_solve::solve_spd7_in_place;
@@ -279,9 +280,11 @@ pub fn static_deflection(model: &Model, theta: &[f64; 3]) -> Option<[f64; 4]> {
 
 /// Natural frequencies (rad/s, ascending) of the joint-locked arm about its
 /// static equilibrium at `theta`: the zeros of §4.5, the "locked" modes of Table 6.2.
-pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Vec<f64> {
+/// Empty when there is no equilibrium or the deflection mass matrix is not
+/// positive definite; an error when the eigenvalue iteration does not converge.
+pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Result<Vec<f64>, EigenError> {
     let Some(delta) = static_deflection(model, theta) else {
-        return Vec::new();
+        return Ok(Vec::new());
     };
     let (h, _) = deflection_quadratic(model, theta);
     let q = [
@@ -290,19 +293,21 @@ pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Vec<
     let d = Matrix7::from(mass_matrix(model, &q));
     let m = d.fixed_view::<4, 4>(3, 3).into_owned();
     let Some(chol) = m.cholesky() else {
-        return Vec::new();
+        return Ok(Vec::new());
     };
     // Symmetric form L⁻¹ H L⁻ᵀ of the generalised problem H φ = ω² M φ.
-    let l_inv = chol.l().try_inverse().expect("Cholesky factor is invertible");
+    // A triangular solve, not `try_inverse` (its determinant underflows on tiny masses).
+    let Some(l_inv) = chol.l().solve_lower_triangular(&SMatrix::<f64, 4, 4>::identity()) else {
+        return Ok(Vec::new());
+    };
     let a = l_inv * h * l_inv.transpose();
-    let mut w: Vec<f64> = a
-        .symmetric_eigen()
-        .eigenvalues
+    let a = nalgebra::DMatrix::from_fn(4, 4, |r, c| a[(r, c)]);
+    let mut w: Vec<f64> = eigen::symmetric_eigenvalues(&a, "the joint-locked arm's stiffness over mass")?
         .iter()
         .map(|&lambda| lambda.max(0.0).sqrt())
         .collect();
     w.sort_by(f64::total_cmp);
-    w
+    Ok(w)
 }
 
 /// Solves D q̈ = f with the joints marked `locked` held (q̈_i = 0); returns q̈

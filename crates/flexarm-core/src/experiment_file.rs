@@ -34,6 +34,7 @@ impl ExperimentSettings {
 
     /// Parses an experiment file over the thesis' defaults and checks every value.
     pub fn from_toml_str(source_name: &str, text: &str) -> Result<Self, FileError> {
+        crate::bounds::check_settings_file_size(source_name, text)?;
         let file: ExperimentFile = crate::toml_file::parse(source_name, text)?;
         file.resolve()
             .map_err(|(key, reason)| FileError::at_key(source_name, text, key, reason))

@@ -12,6 +12,15 @@ pub enum IntegrationError {
     StepTooSmall { time_s: f64, min_step_s: f64 },
     #[error("the state became non-finite at t = {time_s} s")]
     NonFinite { time_s: f64 },
+    #[error(
+        "more than {limit:e} integrator steps by t = {time_s} s (the limit of one run; \
+         a looser tolerance or a shorter run stays under it)"
+    )]
+    TooManySteps { time_s: f64, limit: f64 },
+    #[error(
+        "the time step no longer advances the clock at t = {time_s} s (a step too small for the run's length)"
+    )]
+    NoProgress { time_s: f64 },
 }
 
 /// One classical Runge-Kutta step of size `h` from `x`, given k1 = f(t, x)

@@ -15,11 +15,13 @@
 pub mod accelerometers;
 pub mod angle_grid;
 pub mod arm_design;
+pub mod bounds;
 pub mod comparison;
 pub mod control;
 pub mod controllers;
 mod cosine_table;
 pub mod dynamics;
+pub mod eigen;
 pub mod experiment_file;
 pub mod experiments;
 pub mod gain_schedule;

@@ -235,11 +235,11 @@ mod tests {
         // Deflection block of the locked system: states 3..7 and 10..14.
         let idx = [3, 4, 5, 6, 10, 11, 12, 13];
         let sub = DMatrix::from_fn(8, 8, |r, c| lin.a[(idx[r], idx[c])]);
-        let mut eig: Vec<_> = sub.complex_eigenvalues().iter().copied().collect();
+        let mut eig = crate::eigen::complex_eigenvalues(&sub, "the deflection block").unwrap();
         eig.retain(|l| l.im > 0.0);
         let mut w: Vec<f64> = eig.iter().map(|l| l.im).collect();
         w.sort_by(f64::total_cmp);
-        let expected = dynamics::locked_natural_frequencies_rad_s(&model, &theta);
+        let expected = dynamics::locked_natural_frequencies_rad_s(&model, &theta).unwrap();
         for (a, b) in w.iter().zip(&expected) {
             approx::assert_relative_eq!(a, b, max_relative = 1e-9);
         }

@@ -4,11 +4,13 @@
 //! Chapter 5 measured with the brakes on), each mode labelled by the plane it
 //! moves in and the link that deflects most.
 
+use crate::eigen::{self, EigenError};
 use crate::kinematics::DOF;
 use crate::linearize::{LinearModel, LinearizeError, LinearizeOptions, OperatingPoint, STATES, linearize};
 use crate::model::Model;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
+use thiserror::Error;
 
 /// In the arm's vertical plane (the y deflections) or out of it (z); docs/conventions.md §1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -42,10 +44,11 @@ pub struct Mode {
 
 /// The oscillatory modes of `lin` (poles with positive imaginary part), by
 /// ascending natural frequency. Real poles (rigid-body or unstable motion) and
-/// the zero poles of locked joints are not modes and are left out.
-pub fn modes(lin: &LinearModel) -> Vec<Mode> {
+/// the zero poles of locked joints are not modes and are left out. An
+/// eigenvalue iteration that does not converge is an error, not a hang.
+pub fn modes(lin: &LinearModel) -> Result<Vec<Mode>, EigenError> {
     let a = &lin.a;
-    let eigenvalues = a.complex_eigenvalues();
+    let eigenvalues = eigen::complex_eigenvalues(a, "the linearised arm's A matrix")?;
     let mut modes: Vec<Mode> = eigenvalues
         .iter()
         // Locked joints leave exact zero eigenvalues that rounding may split.
@@ -89,7 +92,7 @@ pub fn modes(lin: &LinearModel) -> Vec<Mode> {
             modes[i].plane = Plane::OutOfPlane;
         }
     }
-    modes
+    Ok(modes)
 }
 
 /// The modes at one configuration of a map.
@@ -101,16 +104,49 @@ pub struct MapPoint {
     pub modes: Vec<Mode>,
 }
 
+/// Why a modal map was not computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ModalMapError {
+    #[error(
+        "a modal map of {points} configurations exceeds the limit of {limit} \
+         (fewer or coarser angles, e.g. a larger step)"
+    )]
+    TooManyPoints { points: usize, limit: usize },
+    #[error("at shoulder {shoulder_deg:.4}°, elbow {elbow_deg:.4}°")]
+    Linearize {
+        shoulder_deg: f64,
+        elbow_deg: f64,
+        #[source]
+        source: LinearizeError,
+    },
+    #[error("at shoulder {shoulder_deg:.4}°, elbow {elbow_deg:.4}°")]
+    Eigen {
+        shoulder_deg: f64,
+        elbow_deg: f64,
+        #[source]
+        source: EigenError,
+    },
+}
+
 /// Modes over a grid of shoulder × elbow angles (the analogue of Figures
 /// 5.10-5.12), about the static equilibrium at each point, base angle 0 (it
 /// changes nothing, §5.1.4). Points are spread over the available cores;
-/// the result is in row-major order (shoulder outer, elbow inner).
+/// the result is in row-major order (shoulder outer, elbow inner). At most
+/// [`crate::bounds::MAX_GRID_POINTS`] points; an error names the configuration
+/// where it arose.
 pub fn modal_map(
     model: &Model,
     shoulder_rad: &[f64],
     elbow_rad: &[f64],
     options: LinearizeOptions,
-) -> Result<Vec<MapPoint>, LinearizeError> {
+) -> Result<Vec<MapPoint>, ModalMapError> {
+    let points = shoulder_rad.len().saturating_mul(elbow_rad.len());
+    if points > crate::bounds::MAX_GRID_POINTS {
+        return Err(ModalMapError::TooManyPoints {
+            points,
+            limit: crate::bounds::MAX_GRID_POINTS,
+        });
+    }
     let grid: Vec<(f64, f64)> = shoulder_rad
         .iter()
         .flat_map(|&s| elbow_rad.iter().map(move |&e| (s, e)))
@@ -119,10 +155,20 @@ pub fn modal_map(
         let at = OperatingPoint::StaticEquilibrium {
             theta: [0.0, shoulder, elbow],
         };
-        linearize(model, at, options).map(|lin| MapPoint {
+        let (shoulder_deg, elbow_deg) = (shoulder.to_degrees(), elbow.to_degrees());
+        let lin = linearize(model, at, options).map_err(|source| ModalMapError::Linearize {
+            shoulder_deg,
+            elbow_deg,
+            source,
+        })?;
+        Ok(MapPoint {
             shoulder_rad: shoulder,
             elbow_rad: elbow,
-            modes: modes(&lin),
+            modes: modes(&lin).map_err(|source| ModalMapError::Eigen {
+                shoulder_deg,
+                elbow_deg,
+                source,
+            })?,
         })
     };
     crate::parallel::try_map(&grid, point)
@@ -169,6 +215,7 @@ mod tests {
             )
             .unwrap(),
         )
+        .unwrap()
     }
 
     /// The eigenvectors satisfy A v = λ v (residual), checked on the unlocked arm.
@@ -182,7 +229,8 @@ mod tests {
             LinearizeOptions::default(),
         )
         .unwrap();
-        for lambda in lin.a.complex_eigenvalues().iter().filter(|l| l.im > 1.0) {
+        let eigenvalues = eigen::complex_eigenvalues(&lin.a, "A").unwrap();
+        for lambda in eigenvalues.iter().filter(|l| l.im > 1.0) {
             let v = eigenvector(&lin.a, *lambda);
             let av = lin.a.map(|x| Complex::new(x, 0.0)) * &v;
             let residual = (av - v.map(|x| x * lambda)).norm() / lambda.norm();
@@ -197,7 +245,7 @@ mod tests {
     fn straight_arm_locked_modes_come_in_plane_pairs() {
         let m = locked([0.0; 3], false);
         assert_eq!(m.len(), 4);
-        let w = dynamics::locked_natural_frequencies_rad_s(&robots::thesis(), &[0.0; 3]);
+        let w = dynamics::locked_natural_frequencies_rad_s(&robots::thesis(), &[0.0; 3]).unwrap();
         for (mode, w) in m.iter().zip(&w) {
             approx::assert_relative_eq!(mode.frequency_hz * std::f64::consts::TAU, w, max_relative = 1e-9);
             assert!(mode.damping_ratio.abs() < 1e-9);
@@ -247,5 +295,42 @@ mod tests {
     fn first_locked_mode_has_the_specified_damping() {
         let m = locked([0.0; 3], true);
         approx::assert_relative_eq!(m[0].damping_ratio, 0.01, max_relative = 1e-3);
+    }
+
+    /// A robot whose base inertia is 1e-20 kg·m² (it passed the robot file's
+    /// validation): nalgebra's uncapped QR iteration looped forever on its A
+    /// matrix at this configuration (`flexarm modal` hung); now a typed error.
+    #[test]
+    fn an_ill_conditioned_arm_is_an_eigen_error_not_a_hang() {
+        let mut model = robots::thesis();
+        model.joints[0].inertia_kg_m2 = 1e-20;
+        let theta = [0.0, 40f64.to_radians(), -40f64.to_radians()];
+        let lin = linearize(
+            &model,
+            OperatingPoint::StaticEquilibrium { theta },
+            LinearizeOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            modes(&lin),
+            Err(EigenError::NoConvergence {
+                what: "the linearised arm's A matrix",
+                iterations: eigen::iteration_cap(STATES),
+            })
+        );
+    }
+
+    /// A map beyond the limit is refused before any point is computed.
+    #[test]
+    fn a_map_of_too_many_points_is_refused() {
+        let angles: Vec<f64> = (0..400).map(|i| f64::from(i) * 1e-3).collect();
+        let err = modal_map(&robots::thesis(), &angles, &angles, LinearizeOptions::default()).unwrap_err();
+        assert_eq!(
+            err,
+            ModalMapError::TooManyPoints {
+                points: 160_000,
+                limit: crate::bounds::MAX_GRID_POINTS
+            }
+        );
     }
 }

@@ -13,6 +13,8 @@ pub enum ModelError {
     NonPositiveTipMass { delta_kg: f64, tip_mass_kg: f64 },
     #[error("the joint-locked model has no positive first natural frequency; check masses and stiffnesses")]
     NoLockedMode,
+    #[error(transparent)]
+    Eigen(#[from] crate::eigen::EigenError),
 }
 
 /// Per-joint constants, robot side (Tables 5.6, 5.7, 3.5).
@@ -114,7 +116,7 @@ impl Model {
             structural_damping_s: 0.0,
             first_mode_damping_ratio: spec.structural_damping.first_mode_damping_ratio,
         };
-        let omega1 = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3])
+        let omega1 = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3])?
             .into_iter()
             .find(|w| *w > 0.0)
             .ok_or(ModelError::NoLockedMode)?;

@@ -90,6 +90,10 @@ pub struct Plant {
     pub options: PlantOptions,
     integrator: Integrator,
     adaptive: DormandPrince,
+    /// Integrator steps taken since construction, against
+    /// [`crate::bounds::MAX_INTEGRATOR_STEPS`]: the adaptive integrator's step
+    /// count is known only as it runs.
+    steps_taken: f64,
 }
 
 type State = [f64; 2 * DOF];
@@ -105,7 +109,13 @@ impl Plant {
             options,
             integrator,
             adaptive: DormandPrince::new(tolerances),
+            steps_taken: 0.0,
         }
+    }
+
+    /// How the plant is integrated.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
     }
 
     /// Advances `state` by `duration_s` with the amplifier voltages held (ZOH).
@@ -136,6 +146,16 @@ impl Plant {
             };
             if x_new.iter().any(|v| !v.is_finite()) {
                 return Err(IntegrationError::NonFinite { time_s: state.time_s });
+            }
+            if t_new <= state.time_s {
+                return Err(IntegrationError::NoProgress { time_s: state.time_s });
+            }
+            self.steps_taken += 1.0;
+            if self.steps_taken > crate::bounds::MAX_INTEGRATOR_STEPS {
+                return Err(IntegrationError::TooManySteps {
+                    time_s: state.time_s,
+                    limit: crate::bounds::MAX_INTEGRATOR_STEPS,
+                });
             }
             x = x_new;
             state.time_s = t_new;

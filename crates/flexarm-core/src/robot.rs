@@ -110,6 +110,7 @@ pub struct StructuralDamping {
 impl RobotSpec {
     /// Parses and validates a robot file. `source_name` is quoted in errors.
     pub fn from_toml_str(source_name: &str, text: &str) -> Result<Self, RobotFileError> {
+        crate::bounds::check_settings_file_size(source_name, text)?;
         let spec: RobotSpec = crate::toml_file::parse(source_name, text)?;
         spec.validate()
             .map_err(|(key, reason)| FileError::at_key(source_name, text, key, reason))?;

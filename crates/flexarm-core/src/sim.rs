@@ -3,12 +3,13 @@
 //! (Table 3.5), exactly as it would drive the real arm.
 
 use crate::accelerometers::tip_specific_force;
+use crate::bounds::{MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS};
 use crate::control::{Controller, Measurement, saturate};
 use crate::dynamics;
 use crate::integrate::IntegrationError;
 use crate::kinematics::{self, DOF};
 use crate::model::Model;
-use crate::plant::{Plant, PlantState};
+use crate::plant::{Integrator, Plant, PlantState};
 use crate::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
 use crate::trajectory::Trajectory;
 use thiserror::Error;
@@ -23,6 +24,73 @@ pub enum SimError {
         "accelerometer settings: non-negative noise and a pass band below the Nyquist frequency are needed"
     )]
     BadAccelerometers,
+    #[error("too much work: {count:.3e} {what}, more than the limit of {limit:e} ({hint})")]
+    TooMuchWork {
+        what: &'static str,
+        count: f64,
+        limit: f64,
+        hint: &'static str,
+    },
+}
+
+/// The work a run implies, computed from its settings before it starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedWork {
+    /// Controller samples × accelerometer samples per controller period ×
+    /// integrator steps per accelerometer sample (for the adaptive integrator,
+    /// the fewest its largest step allows).
+    pub integrator_steps: f64,
+    pub logged_rows: f64,
+}
+
+impl PlannedWork {
+    /// The work of running a controller of period `period_s` for `config`
+    /// on a plant integrated by `integrator`; all settings positive.
+    pub fn of(period_s: f64, config: &RunConfig, integrator: Integrator) -> Self {
+        let samples = (config.duration_s / period_s).round().max(1.0);
+        let sub_steps = config
+            .accelerometers
+            .map_or(1.0, |c| (period_s * c.sample_rate_hz).round().max(1.0));
+        let step_s = match integrator {
+            Integrator::Rk4 { step_s } => step_s,
+            Integrator::DormandPrince(t) => t.max_step_s,
+        };
+        let per_sub_step = (period_s / sub_steps / step_s).ceil().max(1.0);
+        let log_every = (config.log_period_s / period_s).round().max(1.0);
+        PlannedWork {
+            integrator_steps: samples * sub_steps * per_sub_step,
+            logged_rows: samples / log_every + 2.0,
+        }
+    }
+
+    /// Refuses work beyond [`MAX_INTEGRATOR_STEPS`] or [`MAX_LOG_ROWS`] (or not a number).
+    pub fn check(&self) -> Result<(), SimError> {
+        let checks = [
+            (
+                "integrator steps",
+                self.integrator_steps,
+                MAX_INTEGRATOR_STEPS,
+                "shorten the duration, lower the controller or accelerometer rate, or take a larger integrator step",
+            ),
+            (
+                "logged rows",
+                self.logged_rows,
+                MAX_LOG_ROWS,
+                "lower the log rate or shorten the duration",
+            ),
+        ];
+        for (what, count, limit, hint) in checks {
+            if count.is_nan() || count > limit {
+                return Err(SimError::TooMuchWork {
+                    what,
+                    count,
+                    limit,
+                    hint,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// An impulsive load at the tip (§11.3.2).
@@ -99,6 +167,7 @@ pub fn run(
             return Err(SimError::BadSetting { what, value });
         }
     }
+    PlannedWork::of(period, config, plant.integrator()).check()?;
     let samples = (config.duration_s / period).round() as usize;
     let log_every = ((config.log_period_s / period).round() as usize).max(1);
     let mut log = RunLog {

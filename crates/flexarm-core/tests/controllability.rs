@@ -34,7 +34,8 @@ fn only_the_vertical_arm_has_uncontrollable_modes() {
                         },
                     )
                     .unwrap(),
-                );
+                )
+                .unwrap();
                 for m in hidden.iter().filter(|m| m.im > 0.0) {
                     let hz = m.norm() / std::f64::consts::TAU;
                     assert!(

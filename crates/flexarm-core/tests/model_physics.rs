@@ -40,8 +40,12 @@ fn mass_matrix_is_symmetric_positive_definite() {
         let (q, _) = random_state(&mut rng);
         let d = Matrix7::from(dynamics::mass_matrix(&model, &q));
         assert_abs_diff_eq!((d - d.transpose()).norm(), 0.0, epsilon = 1e-14);
-        let eig = d.symmetric_eigen().eigenvalues;
-        assert!(eig.min() > 0.0, "D not positive definite at {q:?}: {eig}");
+        let d = nalgebra::DMatrix::from_fn(7, 7, |r, c| d[(r, c)]);
+        let eig = flexarm_core::eigen::symmetric_eigenvalues(&d, "D").unwrap();
+        assert!(
+            eig.iter().all(|l| *l > 0.0),
+            "D not positive definite at {q:?}: {eig:?}"
+        );
     }
 }
 
@@ -217,7 +221,7 @@ fn locked_frequencies_of_the_straight_arm_match_the_two_mass_cantilever() {
     let root = (trace * trace - 4.0 * det).sqrt();
     let first = (2.0 / (trace + root)).sqrt();
     let second = (2.0 / (trace - root)).sqrt();
-    let w = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3]);
+    let w = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3]).unwrap();
     for (computed, expected) in w.iter().zip([first, first, second, second]) {
         assert_abs_diff_eq!(*computed, expected, epsilon = 1e-9 * expected);
     }
@@ -250,10 +254,12 @@ fn base_angle_changes_no_natural_frequency() {
         }
     }
     for theta23 in [[0.0, 0.0], [0.7, -0.7], [1.2, 0.9], [-0.3, 1.4]] {
-        let reference = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0, theta23[0], theta23[1]]);
+        let reference =
+            dynamics::locked_natural_frequencies_rad_s(&model, &[0.0, theta23[0], theta23[1]]).unwrap();
         assert_eq!(reference.len(), 4);
         for theta1 in [-2.0, -0.4, 0.9, 2.3] {
-            let w = dynamics::locked_natural_frequencies_rad_s(&model, &[theta1, theta23[0], theta23[1]]);
+            let w = dynamics::locked_natural_frequencies_rad_s(&model, &[theta1, theta23[0], theta23[1]])
+                .unwrap();
             for (a, b) in w.iter().zip(&reference) {
                 assert_abs_diff_eq!(a, b, epsilon = 1e-9 * b);
             }
@@ -266,7 +272,7 @@ fn base_angle_changes_no_natural_frequency() {
 #[test]
 fn structural_damping_gives_the_requested_first_mode_ratio() {
     let model = robots::thesis();
-    let w = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3]);
+    let w = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3]).unwrap();
     assert_abs_diff_eq!(model.structural_damping_s * w[0] / 2.0, 0.01, epsilon = 1e-12);
     // Damping below 2 % on the dominant four modes keeps the residual vibration
     // of the real arm (Tables 5.2-5.5 measured 0.2-1.4 %).

@@ -242,7 +242,7 @@ mod tests {
         let reg = dlqr(&a, &b, &q, &r, None).unwrap();
         assert_relative_eq!(reg.riccati, x_ref, max_relative = 1e-11);
         assert_relative_eq!(reg.gain, k_ref, max_relative = 1e-11);
-        let eig = (&a - &b * &k_ref).complex_eigenvalues();
+        let eig = reference_eigenvalues(&(&a - &b * &k_ref));
         let mut expected: Vec<(f64, f64)> = eig.iter().map(|l| (l.re, l.im)).collect();
         expected.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
         assert_poles(&reg.closed_loop_poles, &expected, 1e-11);
@@ -325,8 +325,7 @@ mod tests {
         assert_relative_eq!(est.covariance, p, max_relative = 1e-9);
         assert_relative_eq!(est.gain, m_ref, max_relative = 1e-9);
         assert!(spectral_radius(&(&ad - &ad * &est.gain * &c)) < 1.0);
-        let mut expected: Vec<(f64, f64)> = (&ad - &ad * &m_ref * &c)
-            .complex_eigenvalues()
+        let mut expected: Vec<(f64, f64)> = reference_eigenvalues(&(&ad - &ad * &m_ref * &c))
             .iter()
             .map(|l| (l.re, l.im))
             .collect();

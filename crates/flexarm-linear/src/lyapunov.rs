@@ -465,9 +465,21 @@ pub(crate) mod test_systems {
         Mat::from_fn(rows, cols, |_, _| rng.random_range(-1.0..1.0))
     }
 
+    /// Eigenvalues by nalgebra's Schur routine (not ours), with an iteration cap:
+    /// nalgebra's own `complex_eigenvalues()` has none and can loop forever.
+    pub(crate) fn reference_eigenvalues(m: &Mat) -> Vec<crate::Complex> {
+        let cap = 30 * m.nrows() + 100;
+        nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, cap)
+            .expect("reference eigenvalues converge")
+            .complex_eigenvalues()
+            .iter()
+            .copied()
+            .collect()
+    }
+
     /// Largest real part of the eigenvalues (nalgebra's eigenvalue routine, not ours).
     pub(crate) fn max_real_part(m: &Mat) -> f64 {
-        m.complex_eigenvalues()
+        reference_eigenvalues(m)
             .iter()
             .map(|l| l.re)
             .fold(f64::NEG_INFINITY, f64::max)
@@ -475,7 +487,7 @@ pub(crate) mod test_systems {
 
     /// Spectral radius (nalgebra's eigenvalue routine, not ours).
     pub(crate) fn spectral_radius(m: &Mat) -> f64 {
-        m.complex_eigenvalues()
+        reference_eigenvalues(m)
             .iter()
             .map(|l| l.norm())
             .fold(0.0, f64::max)

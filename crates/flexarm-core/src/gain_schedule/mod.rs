@@ -68,8 +68,15 @@ impl ScheduleDesign {
 
 impl GainSchedule {
     /// Designs every grid point (discrete LQR at the static equilibrium there),
-    /// spread over the available cores.
+    /// spread over the available cores; at most [`crate::bounds::MAX_GRID_POINTS`].
     pub fn build(model: &Model, design: &ScheduleDesign) -> Result<Self, DesignError> {
+        let count = design.shoulder.points.saturating_mul(design.elbow.points);
+        if count > crate::bounds::MAX_GRID_POINTS {
+            return Err(DesignError::TooManyGridPoints {
+                points: count,
+                limit: crate::bounds::MAX_GRID_POINTS,
+            });
+        }
         let points: Vec<(f64, f64)> = (0..design.shoulder.points)
             .flat_map(|s| (0..design.elbow.points).map(move |e| (s, e)))
             .map(|(s, e)| (design.shoulder.angle(s), design.elbow.angle(e)))

@@ -124,7 +124,10 @@ fn zero_state_weight_with_unstable_a() {
     let b = m(2, 1, &[1.0, 1.0]);
     let x = dare(&a, &b, &Mat::zeros(2, 2), &s(1.0), None).unwrap();
     let k = dare_gain(&a, &b, &s(1.0), None, &x);
-    let mut poles: Vec<f64> = (&a - &b * k).complex_eigenvalues().iter().map(|l| l.re).collect();
+    let mut poles: Vec<f64> = reference_eigenvalues(&(&a - &b * k))
+        .iter()
+        .map(|l| l.re)
+        .collect();
     poles.sort_by(f64::total_cmp);
     assert_relative_eq!(poles[0], 0.5, epsilon = 1e-12);
     assert_relative_eq!(poles[1], 1.0 / 1.5, epsilon = 1e-12);

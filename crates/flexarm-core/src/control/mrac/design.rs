@@ -131,8 +131,8 @@ mod tests {
         );
         assert!(b_gap.norm() < 1e-12 * d.b_m.norm(), "{}", b_gap.norm());
         // And A_m is the LQR closed loop: stable, so P > 0 with Q > 0.
-        let p_eigen = d.p.symmetric_eigenvalues();
-        assert!(p_eigen.min() > 0.0, "{p_eigen}");
+        let p_eigen = crate::eigen::symmetric_eigenvalues(&to_dynamic(&d.p), "P").unwrap();
+        assert!(p_eigen.iter().all(|l| *l > 0.0), "{p_eigen:?}");
         let q = StateMatrix::from_diagonal(&StateVector::from_column_slice(&THESIS_LYAPUNOV_WEIGHTS));
         let residual = d.a_m.transpose() * d.p + d.p * d.a_m + q;
         assert!(residual.norm() < 1e-9 * q.norm(), "{}", residual.norm());
