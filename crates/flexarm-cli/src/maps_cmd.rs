@@ -172,7 +172,7 @@ pub struct FrfArgs {
     input: Joint,
     #[arg(long, value_enum)]
     output: OutputSignal,
-    /// Frequency range FROM:TO in Hz (log grid).
+    /// Frequency range FROM:TO in Hz (log grid), at most 30 decades.
     #[arg(long, default_value = "0.1:50")]
     range: String,
     #[arg(long, default_value_t = 400)]
@@ -186,10 +186,11 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         .range
         .split_once(':')
         .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)))
-        .filter(|(a, b)| *a > 0.0 && b > a && b.is_finite())
+        // At most 30 decades: the plot's log axis loops forever when TO/FROM overflows.
+        .filter(|(a, b)| *a > 0.0 && b > a && b / a <= 1e30)
         .with_context(|| {
             format!(
-                "--range {:?}: expected FROM:TO in Hz with 0 < FROM < TO",
+                "--range {:?}: expected FROM:TO in Hz with 0 < FROM < TO, spanning at most 30 decades",
                 args.range
             )
         })?;

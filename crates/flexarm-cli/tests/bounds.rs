@@ -55,7 +55,12 @@ fn robot_file(dir: &std::path::Path, name: &str, from: &str, to: &str) -> String
 #[test]
 fn modal_on_an_ill_conditioned_robot_ends_with_an_error() {
     let dir = scratch_dir("modal");
-    let robot = robot_file(&dir, "tiny-base.toml", "inertia_kg_m2 = 2.4", "inertia_kg_m2 = 1e-20");
+    let robot = robot_file(
+        &dir,
+        "tiny-base.toml",
+        "inertia_kg_m2 = 2.4",
+        "inertia_kg_m2 = 1e-20",
+    );
     let err = refused(&["modal", "--robot", &robot, "--at", "0,40,-40"]);
     assert!(err.contains("tiny-base.toml"), "{err}");
 }
@@ -67,7 +72,10 @@ fn simulate_refuses_runs_beyond_the_work_limits() {
     let dir = scratch_dir("simulate");
     let out = dir.to_str().unwrap();
     let err = refused(&["simulate", "--duration", "1e9", "--out", out]);
-    assert!(err.contains("integrator steps, more than the limit of 1e8"), "{err}");
+    assert!(
+        err.contains("integrator steps, more than the limit of 1e8"),
+        "{err}"
+    );
     let err = refused(&["simulate", "--step", "1e-12", "--out", out]);
     assert!(err.contains("integrator steps"), "{err}");
     let err = refused(&["simulate", "--duration", "2000", "--out", out]);
@@ -77,7 +85,10 @@ fn simulate_refuses_runs_beyond_the_work_limits() {
     let err = refused(&["simulate", "--experiment", exp.to_str().unwrap(), "--out", out]);
     assert!(err.contains("integrator steps"), "{err}");
     let err = refused(&["compare", "--repeats", "1000000000", "--out", out]);
-    assert!(err.contains("comparison runs, more than the limit of 1e4"), "{err}");
+    assert!(
+        err.contains("comparison runs, more than the limit of 1e4"),
+        "{err}"
+    );
 }
 
 /// A 1000 × 1000 modal map or a schedule on a 10⁻⁵ rad grid ran for hours
@@ -95,7 +106,25 @@ fn huge_grids_are_refused() {
         "--out",
         out,
     ]);
-    assert!(err.contains("1000000 configurations exceeds the limit of 100000"), "{err}");
+    assert!(
+        err.contains("1000000 configurations exceeds the limit of 100000"),
+        "{err}"
+    );
+    // A frequency range whose TO/FROM overflows hung the plot's log axis.
+    let err = refused(&[
+        "frf",
+        "--at",
+        "0,0,0",
+        "--input",
+        "base",
+        "--output",
+        "theta1",
+        "--range",
+        "1e-200:1e200",
+        "--out",
+        out,
+    ]);
+    assert!(err.contains("at most 30 decades"), "{err}");
     let file = dir.join("s.json");
     let err = refused(&["schedule", "--step", "1e-5", "--out", file.to_str().unwrap()]);
     assert!(err.contains("exceeds the limit of 100000"), "{err}");
@@ -106,12 +135,23 @@ fn huge_grids_are_refused() {
 #[test]
 fn oversize_input_files_are_refused() {
     let dir = scratch_dir("files");
-    let robot = robot_file(&dir, "big.toml", "[masses]", &format!("{}[masses]", "# pad\n".repeat(400_000)));
+    let robot = robot_file(
+        &dir,
+        "big.toml",
+        "[masses]",
+        &format!("{}[masses]", "# pad\n".repeat(400_000)),
+    );
     let err = refused(&["modal", "--robot", &robot, "--at", "0,40,-40"]);
-    assert!(err.contains("big.toml is larger than the limit of 1048576 bytes"), "{err}");
+    assert!(
+        err.contains("big.toml is larger than the limit of 1048576 bytes"),
+        "{err}"
+    );
     let runs = dir.join("runs.csv");
     let row = "pd,0.0,tracking,0,1,theta1_max_deg,1.0\n";
-    let text = format!("controller,payload_delta_kg,test,repeat,seed,measure,value\n{}", row.repeat(1_800_000));
+    let text = format!(
+        "controller,payload_delta_kg,test,repeat,seed,measure,value\n{}",
+        row.repeat(1_800_000)
+    );
     std::fs::write(&runs, text).unwrap();
     let err = refused(&[
         "welch",
