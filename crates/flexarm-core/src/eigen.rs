@@ -3,8 +3,9 @@
 //! nalgebra's convenience methods (`complex_eigenvalues()`, `symmetric_eigen()`,
 //! `symmetric_eigenvalues()`, `Schur::new`, `SymmetricEigen::new`) pass
 //! `max_niter = 0`, which nalgebra 0.35 reads as "no limit": on a matrix its QR
-//! iteration cannot deflate (all zeros, a non-finite entry, some undamped
-//! ± pairs; nalgebra issues #611, #1291, #1528) they never return. These
+//! iteration cannot deflate (a non-finite entry, some ill-conditioned or
+//! ± symmetric spectra; nalgebra issues #611, #1528, and the linearised arm of
+//! a robot with a base inertia of 1e-20 kg·m²) they never return. These
 //! wrappers use the `try_new` forms with a cap and return [`EigenError`].
 
 use nalgebra::linalg::{Schur, SymmetricEigen};
@@ -40,10 +41,6 @@ fn check_finite(m: &DMatrix<f64>, what: &'static str) -> Result<(), EigenError> 
 /// The eigenvalues of the square matrix `a` (any order).
 pub fn complex_eigenvalues(a: &DMatrix<f64>, what: &'static str) -> Result<Vec<Complex<f64>>, EigenError> {
     check_finite(a, what)?;
-    if a.iter().all(|v| *v == 0.0) {
-        // nalgebra scales by the largest entry: 0/0 would make the matrix NaN.
-        return Ok(vec![Complex::new(0.0, 0.0); a.nrows()]);
-    }
     let iterations = iteration_cap(a.nrows());
     let schur = Schur::try_new(a.clone(), f64::EPSILON, iterations)
         .ok_or(EigenError::NoConvergence { what, iterations })?;
@@ -53,9 +50,6 @@ pub fn complex_eigenvalues(a: &DMatrix<f64>, what: &'static str) -> Result<Vec<C
 /// The eigenvalues of the symmetric matrix `a` (its lower triangle is read), any order.
 pub fn symmetric_eigenvalues(a: &DMatrix<f64>, what: &'static str) -> Result<Vec<f64>, EigenError> {
     check_finite(a, what)?;
-    if a.iter().all(|v| *v == 0.0) {
-        return Ok(vec![0.0; a.nrows()]);
-    }
     let iterations = iteration_cap(a.nrows());
     let eigen = SymmetricEigen::try_new(a.clone(), f64::EPSILON, iterations)
         .ok_or(EigenError::NoConvergence { what, iterations })?;
@@ -88,10 +82,10 @@ mod tests {
         approx::assert_abs_diff_eq!(l[1], 3.0, epsilon = 1e-14);
     }
 
-    /// The matrices on which nalgebra's uncapped methods never return: all
-    /// zeros (0/0 scaling, issue #1291), a NaN entry, and the zero-diagonal
-    /// tridiagonal of issue #1528. Each answers at once: the zero matrix with
-    /// its eigenvalues, the others with a typed error or their eigenvalues.
+    /// Matrices on which nalgebra's uncapped QR may never return: a NaN entry
+    /// and the zero-diagonal tridiagonal of issue #1528 (and, fixed in 0.35,
+    /// all zeros, issue #1291). Each answers at once, with its eigenvalues or
+    /// a typed error.
     #[test]
     fn matrices_that_hang_nalgebra_return() {
         let zeros = DMatrix::<f64>::zeros(3, 3);
