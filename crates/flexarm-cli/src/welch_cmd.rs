@@ -31,8 +31,8 @@ pub struct Args {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let path = &args.runs;
-    let bytes = crate::input::read_limited(path, flexarm_core::bounds::MAX_RUNS_CSV_BYTES, "runs file")
-        .context("run `flexarm compare` first")?;
+    let what = "runs file (written by `flexarm compare`)";
+    let bytes = crate::input::read_limited(path, flexarm_core::bounds::MAX_RUNS_CSV_BYTES, what)?;
     let mut reader = csv::Reader::from_reader(bytes.as_slice());
     let header = reader.headers()?.clone();
     let column = |name: &str| {

@@ -11,6 +11,8 @@
 //! - [`integrate`], [`plant`], [`sim`]: the simulated arm and the sampled-data loop.
 //! - [`trajectory`], [`control`]: eq 7.8 references and the controllers.
 //! - [`metrics`], [`experiments`]: the measures and standard tests of Chapter 11.
+//! - [`bounds`], [`eigen`]: the limits that keep every run finite, and
+//!   eigenvalues with an iteration cap.
 
 pub mod accelerometers;
 pub mod angle_grid;
