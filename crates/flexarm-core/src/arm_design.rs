@@ -109,7 +109,7 @@ pub fn pd_closed_loop_poles(
         a[(filter, theta_col)] = -1.0 / tau;
         a[(filter, filter)] = -1.0 / tau;
     }
-    Ok(analysis::eigenvalues(&a))
+    Ok(analysis::try_eigenvalues(&a)?)
 }
 
 /// Natural frequency (rad/s) and damping ratio of a continuous pole.

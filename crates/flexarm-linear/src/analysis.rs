@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 use nalgebra::linalg::balancing::balance_parlett_reinsch;
 
 use crate::discretize::default_rank_tolerance;
-use crate::{Complex, Mat};
+use crate::{Complex, LinearError, Mat};
 
 /// Default relative tolerance of the PBH tests ([`uncontrollable_modes`]): a mode is
 /// declared uncontrollable when σ_min([A − λI, B]) ≤ 1e-12 · ‖[A, B]‖₂, in the
@@ -40,26 +40,38 @@ pub const DEFAULT_PBH_RELATIVE_TOLERANCE: f64 = 1e-12;
 ///
 /// # Panics
 /// If `a` is not square, has a non-finite entry, or QR fails on every rotation tried
-/// (never observed).
+/// (never observed); [`try_eigenvalues`] returns these as errors.
 #[must_use]
 pub fn eigenvalues(a: &Mat) -> Vec<Complex> {
-    assert!(
-        a.is_square(),
-        "eigenvalues: the matrix must be square, got {}×{}",
-        a.nrows(),
-        a.ncols()
-    );
-    assert!(
-        a.iter().all(|v| v.is_finite()),
-        "eigenvalues: the matrix has a non-finite entry"
-    );
+    try_eigenvalues(a).unwrap_or_else(|e| panic!("eigenvalues: {e}"))
+}
+
+/// [`eigenvalues`], with a typed error where it panics: for matrices from user input.
+///
+/// # Errors
+/// [`LinearError::DimensionMismatch`] if `a` is not square, [`LinearError::IllConditioned`]
+/// if it has a non-finite entry or QR does not converge (within its iteration cap) on
+/// any rotation tried.
+pub fn try_eigenvalues(a: &Mat) -> Result<Vec<Complex>, LinearError> {
+    if !a.is_square() {
+        return Err(LinearError::DimensionMismatch {
+            what: format!("eigenvalues of a {}×{} matrix", a.nrows(), a.ncols()),
+        });
+    }
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(LinearError::IllConditioned {
+            reason: "eigenvalues: the matrix has a non-finite entry".into(),
+        });
+    }
     let n = a.nrows();
     let mut values = Vec::with_capacity(n);
     match n {
         0 => {}
         1 => values.push(Complex::new(a[(0, 0)], 0.0)),
         _ => {
-            let t = quasi_triangular(a);
+            let t = quasi_triangular(a).ok_or_else(|| LinearError::IllConditioned {
+                reason: format!("eigenvalues: the QR algorithm did not converge for this {n}×{n} matrix"),
+            })?;
             let mut k = 0;
             while k < n {
                 if k + 1 < n && t[(k + 1, k)] != 0.0 {
@@ -76,7 +88,7 @@ pub fn eigenvalues(a: &Mat) -> Vec<Complex> {
         }
     }
     sort_complex(&mut values);
-    values
+    Ok(values)
 }
 
 /// Sorts by real part, then imaginary part (the order of [`eigenvalues`] and
@@ -85,8 +97,9 @@ pub(crate) fn sort_complex(values: &mut [Complex]) {
     values.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
 }
 
-/// The quasi-upper-triangular factor T of a real Schur form of `a` (n ≥ 2).
-fn quasi_triangular(a: &Mat) -> Mat {
+/// The quasi-upper-triangular factor T of a real Schur form of `a` (n ≥ 2);
+/// `None` when QR reaches its iteration cap on every rotation tried.
+fn quasi_triangular(a: &Mat) -> Option<Mat> {
     let n = a.nrows();
     let max_iterations = 100 * n.max(10);
     let mut balanced = a.clone();
@@ -101,10 +114,10 @@ fn quasi_triangular(a: &Mat) -> Mat {
             &h * &balanced * &h
         };
         if let Some(schur) = candidate.try_schur(f64::EPSILON, max_iterations) {
-            return schur.unpack().1;
+            return Some(schur.unpack().1);
         }
     }
-    panic!("eigenvalues: the QR algorithm did not converge for this {n}×{n} matrix");
+    None
 }
 
 /// Eigenvalues of [[a, b], [c, d]], real or a conjugate pair.
@@ -694,5 +707,22 @@ mod tests {
         assert!(test.fails(Complex::new(-2.0, 0.0) + offset));
         assert!(!test.fails(Complex::new(-1.0, 0.0) + offset));
         assert!(!test.fails(Complex::new(-3.0, 0.0) + offset));
+    }
+
+    /// Matrices that make `eigenvalues` panic are typed errors from
+    /// `try_eigenvalues`; a good one gives the same values.
+    #[test]
+    fn try_eigenvalues_returns_errors_where_eigenvalues_panics() {
+        let mut a = Mat::from_row_slice(2, 2, &[0.0, 1.0, -4.0, 0.0]);
+        assert_eq!(try_eigenvalues(&a).unwrap(), eigenvalues(&a));
+        a[(0, 1)] = f64::NAN;
+        assert!(matches!(
+            try_eigenvalues(&a),
+            Err(LinearError::IllConditioned { .. })
+        ));
+        assert!(matches!(
+            try_eigenvalues(&Mat::zeros(2, 3)),
+            Err(LinearError::DimensionMismatch { .. })
+        ));
     }
 }
