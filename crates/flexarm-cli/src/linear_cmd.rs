@@ -166,7 +166,9 @@ pub struct ModalArgs {
 
 pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
     let (lin, warnings) = args.linear.linear_model()?;
-    let modes = modal::modes(&lin);
+    let point = &args.linear.point;
+    let modes = modal::modes(&lin)
+        .with_context(|| format!("modes of robot {:?} at θ = {:?} deg", point.robot, point.at))?;
     if args.json {
         let out = serde_json::json!({
             "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),

@@ -32,7 +32,7 @@ fn grid(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
         step > 0.0 && from <= to && [from, to, step].iter().all(|v| v.is_finite()),
         "{flag} {text:?}: need FROM <= TO and a positive STEP"
     );
-    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    let n = (((to - from) / step + 1e-9).floor() as usize).saturating_add(1);
     anyhow::ensure!(n <= 2000, "{flag} {text:?}: {n} points is too many");
     Ok((0..n).map(|i| from + i as f64 * step).collect())
 }
@@ -90,6 +90,7 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
         .judge("--shoulder × --elbow grid", check, &mut warnings)?;
     let map = progress::counting("modal map", "configurations", |report| {
         modal::modal_map(&model, &shoulder_rad, &elbow_rad, options, report)
+            .with_context(|| format!("modal map of robot {:?}", args.robot))
     })?;
     // Frequency and damping of the dominant four at each point (NaN if absent).
     let dominant = |point: &modal::MapPoint| -> [(f64, f64); 4] {
@@ -198,7 +199,7 @@ pub struct FrfArgs {
     /// Measured signal (the output of the response).
     #[arg(long, value_enum)]
     output: OutputSignal,
-    /// Frequency range FROM:TO in Hz (log grid).
+    /// Frequency range FROM:TO in Hz (log grid), at most 30 decades.
     #[arg(long, default_value = "0.1:50", allow_hyphen_values = true)]
     range: String,
     /// Number of frequencies on the log grid.
@@ -214,10 +215,11 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         .range
         .split_once(':')
         .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)))
-        .filter(|(a, b)| *a > 0.0 && b > a && b.is_finite())
+        // At most 30 decades: the plot's log axis loops forever when TO/FROM overflows.
+        .filter(|(a, b)| *a > 0.0 && b > a && b / a <= 1e30)
         .with_context(|| {
             format!(
-                "--range {:?}: expected FROM:TO in Hz with 0 < FROM < TO",
+                "--range {:?}: expected FROM:TO in Hz with 0 < FROM < TO, spanning at most 30 decades",
                 args.range
             )
         })?;

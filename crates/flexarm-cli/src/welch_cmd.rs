@@ -64,8 +64,9 @@ impl Side {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let path = &args.runs;
-    let mut reader = csv::Reader::from_path(path)
-        .with_context(|| format!("{}: cannot open (run `flexarm compare` first)", path.display()))?;
+    let what = "runs file (written by `flexarm compare`)";
+    let bytes = crate::input::read_limited(path, flexarm_core::bounds::MAX_RUNS_CSV_BYTES, what)?;
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
     let header = reader.headers()?.clone();
     let column = |name: &str| {
         header

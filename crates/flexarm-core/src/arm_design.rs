@@ -22,6 +22,8 @@ pub enum DesignError {
         expected: usize,
         got: usize,
     },
+    #[error("a gain schedule of {points} configurations exceeds the limit of {limit} (a larger grid step)")]
+    TooManyGridPoints { points: usize, limit: usize },
     /// The design at one configuration failed: which one (a schedule has
     /// many). `cause` is in the message, not a `source`, so an error chain
     /// says it once.
@@ -128,7 +130,7 @@ pub fn pd_closed_loop_poles(
         a[(filter, theta_col)] = -1.0 / tau;
         a[(filter, filter)] = -1.0 / tau;
     }
-    Ok(analysis::eigenvalues(&a))
+    Ok(analysis::try_eigenvalues(&a)?)
 }
 
 /// Natural frequency (rad/s) and damping ratio of a continuous pole.

@@ -160,7 +160,8 @@ fn check_robot(text: &str) -> Result<(), String> {
     for options in [locked, LinearizeOptions::default()] {
         let at = OperatingPoint::StaticEquilibrium { theta };
         if let Ok(lin) = linearize::linearize(&model, at, options) {
-            for mode in modal::modes(&lin) {
+            // A non-converging eigenvalue iteration is an error, not a hang.
+            for mode in modal::modes(&lin).unwrap_or_default() {
                 finite("a mode", [mode.frequency_hz, mode.damping_ratio])?;
                 finite("a mode shape", mode.shape_magnitude)?;
             }
