@@ -2,7 +2,9 @@
 //! `flexarm_core::bounds` are refused before the work starts, with the limit
 //! they exceed, and an integrator that stops advancing is an error.
 
-use flexarm_core::bounds::{MAX_COMPARISON_RUNS, MAX_GRID_POINTS, MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS};
+use flexarm_core::bounds::{
+    MAX_COMPARISON_RUNS, MAX_GRID_POINTS, MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS, MAX_SIGNAL_SAMPLES,
+};
 use flexarm_core::comparison::{self, ComparisonPlan};
 use flexarm_core::controllers::{ControllerChoice, ControllerSettings, Designs};
 use flexarm_core::experiment_file::ExperimentSettings;
@@ -34,7 +36,17 @@ fn planned_work_counts_steps_and_rows() {
     let work = PlannedWork::of(2e-4, &config, Integrator::Rk4 { step_s: 1e-4 });
     assert_eq!(work.integrator_steps, 5e4 * 4.0);
     assert_eq!(work.logged_rows, 1e4 + 2.0);
+    assert_eq!(work.signal_samples, 5e4 * 4.0 + 1.0);
     assert_eq!(work.check(), Ok(()));
+    // A 10 Hz controller without accelerometers: the plant is still advanced
+    // (and the signals sampled) every millisecond, 100 chunks a period.
+    let slow = RunConfig {
+        accelerometers: None,
+        ..config
+    };
+    let work = PlannedWork::of(0.1, &slow, Integrator::Rk4 { step_s: 1e-4 });
+    assert_eq!(work.signal_samples, 100.0 * 100.0 + 1.0);
+    assert_eq!(work.integrator_steps, 100.0 * 100.0 * 10.0);
 }
 
 fn refused(designs: &Designs, e: &Experiment) -> (&'static str, f64, f64) {
@@ -74,6 +86,16 @@ fn runs_beyond_the_limits_are_refused_before_they_start() {
     assert_eq!(
         refused(&designs, &logged),
         ("logged rows", 2e6 + 2.0, MAX_LOG_ROWS)
+    );
+    // 3000 s of a 1 kHz controller with 4 kHz accelerometers, logged once a second.
+    let lqr = Experiment {
+        duration_s: Some(3000.0),
+        log_period_s: 1.0,
+        ..Experiment::new(StandardTest::Disturbance, ControllerChoice::Lqr)
+    };
+    assert_eq!(
+        refused(&designs, &lqr),
+        ("signal samples for the measures", 1.2e7 + 1.0, MAX_SIGNAL_SAMPLES)
     );
     let mut settings = ControllerSettings::thesis();
     settings.pd.sample_period_s = 1e-9;
