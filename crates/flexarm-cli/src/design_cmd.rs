@@ -174,7 +174,9 @@ pub struct CtrbArgs {
 pub fn run_ctrb(args: &CtrbArgs) -> anyhow::Result<()> {
     let point = args.point.point()?;
     let lin = args.point.linear_model(&point, false)?;
-    let modes = analysis::uncontrollable_modes(&lin.a, &lin.b, None);
+    let modes = args
+        .point
+        .named(analysis::uncontrollable_modes(&lin.a, &lin.b, None))?;
     let mut hz: Vec<f64> = modes
         .iter()
         .filter(|m| m.im >= 0.0)

@@ -89,7 +89,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (mut a, mut b) = (Side::default(), Side::default());
     for (row, record) in reader.records().enumerate() {
         let line = row + 2;
-        let record = record.with_context(|| format!("{}:{line}", path.display()))?;
+        // The csv error names the line itself.
+        let record = record.with_context(|| path.display().to_string())?;
         let row_payload: f64 = record[p]
             .parse()
             .ok()

@@ -19,7 +19,7 @@ fn only_the_vertical_arm_has_uncontrollable_modes() {
                 f64::from(elbow_deg).to_radians(),
             ];
             let lin = linearize(&model, OperatingPoint::StaticEquilibrium { theta }, options).unwrap();
-            let hidden = uncontrollable_modes(&lin.a, &lin.b, None);
+            let hidden = uncontrollable_modes(&lin.a, &lin.b, None).unwrap();
             if shoulder_deg == 90 && elbow_deg == 0 {
                 // Two out-of-plane bending modes (a conjugate pair each), at the
                 // out-of-plane locked frequencies: the base is decoupled from them.

@@ -193,23 +193,41 @@ pub fn obsv(a: &Mat, c: &Mat) -> Mat {
 ///
 /// The default tolerance is max(rows, cols) · σ_max · ε, as [`crate::discretize::pinv`]
 /// and NumPy's `matrix_rank`. An empty matrix has rank 0.
+/// [`LinearError::IterationLimit`] if the singular value decomposition does not converge.
 ///
 /// # Panics
 /// If `m` has a non-finite entry or `tolerance` is negative or NaN.
-#[must_use]
-pub fn rank(m: &Mat, tolerance: Option<f64>) -> usize {
+pub fn rank(m: &Mat, tolerance: Option<f64>) -> Result<usize, LinearError> {
     let (rows, cols) = m.shape();
     if rows == 0 || cols == 0 {
-        return 0;
+        return Ok(0);
     }
     assert!(
         m.iter().all(|v| v.is_finite()),
         "rank: the matrix has a non-finite entry"
     );
-    let singular_values = m.clone().svd_unordered(false, false).singular_values;
+    let singular_values = svd(m.clone(), false, false)?.singular_values;
     let tol = tolerance.unwrap_or_else(|| default_rank_tolerance(rows, cols, &singular_values));
     assert!(tol >= 0.0, "rank: the tolerance must be non-negative, got {tol}");
-    singular_values.iter().filter(|&&s| s > tol).count()
+    Ok(singular_values.iter().filter(|&&s| s > tol).count())
+}
+
+/// nalgebra's singular value decomposition (unordered, its default tolerance
+/// 5ε, for `f64` and complex `f64`) with an iteration cap: by default it
+/// iterates without a limit.
+pub(crate) fn svd<T: nalgebra::ComplexField>(
+    m: DMatrix<T>,
+    compute_u: bool,
+    compute_v: bool,
+) -> Result<nalgebra::SVD<T, nalgebra::Dyn, nalgebra::Dyn>, LinearError> {
+    let iterations = 30 * m.nrows().max(m.ncols()) + 100;
+    let eps: T::RealField = nalgebra::convert(5.0 * f64::EPSILON);
+    nalgebra::SVD::try_new_unordered(m, compute_u, compute_v, eps, iterations).ok_or(
+        LinearError::IterationLimit {
+            what: "singular value decomposition",
+            iterations,
+        },
+    )
 }
 
 /// The eigenvalues of A whose modes B cannot move: the PBH test, λ is uncontrollable
@@ -241,10 +259,12 @@ pub fn rank(m: &Mat, tolerance: Option<f64>) -> usize {
 /// and at the cluster's mean — the mean is accurate even for a defective eigenvalue
 /// whose members are not — and reported once, as the mean, if any of them fails.
 ///
+/// [`LinearError::IterationLimit`] (or the eigenvalues' error) if a decomposition does
+/// not converge.
+///
 /// # Panics
 /// If the shapes disagree, an entry is non-finite or `tolerance` is negative or NaN.
-#[must_use]
-pub fn uncontrollable_modes(a: &Mat, b: &Mat, tolerance: Option<f64>) -> Vec<Complex> {
+pub fn uncontrollable_modes(a: &Mat, b: &Mat, tolerance: Option<f64>) -> Result<Vec<Complex>, LinearError> {
     assert!(
         a.is_square(),
         "uncontrollable_modes: A must be square, got {}×{}",
@@ -267,10 +287,10 @@ pub fn uncontrollable_modes(a: &Mat, b: &Mat, tolerance: Option<f64>) -> Vec<Com
     );
     let n = a.nrows();
     if n == 0 {
-        return Vec::new();
+        return Ok(Vec::new());
     }
-    let lambdas = eigenvalues(a);
-    let test = PbhTest::new(a, b, relative);
+    let lambdas = try_eigenvalues(a)?;
+    let test = PbhTest::new(a, b, relative)?;
 
     let mut found = Vec::new();
     let mut used = vec![false; n];
@@ -286,7 +306,7 @@ pub fn uncontrollable_modes(a: &Mat, b: &Mat, tolerance: Option<f64>) -> Vec<Com
             used[j] = true;
         }
         if members.len() == 1 {
-            if test.fails(lambdas[i]) {
+            if test.fails(lambdas[i])? {
                 found.push(lambdas[i]);
             }
         } else {
@@ -297,13 +317,17 @@ pub fn uncontrollable_modes(a: &Mat, b: &Mat, tolerance: Option<f64>) -> Vec<Com
             } else {
                 mean
             };
-            if test.fails(mean) || members.iter().any(|&j| test.fails(lambdas[j])) {
+            let mut fails = test.fails(mean)?;
+            for &j in &members {
+                fails = fails || test.fails(lambdas[j])?;
+            }
+            if fails {
                 found.push(mean);
             }
         }
     }
     sort_complex(&mut found);
-    found
+    Ok(found)
 }
 
 /// The rescaled pair of [`uncontrollable_modes`] and its thresholds.
@@ -319,11 +343,11 @@ struct PbhTest {
 }
 
 impl PbhTest {
-    fn new(a: &Mat, b: &Mat, relative: f64) -> Self {
+    fn new(a: &Mat, b: &Mat, relative: f64) -> Result<Self, LinearError> {
         let (n, m) = (a.nrows(), b.ncols());
         let mut a_balanced = a.clone();
         let d = balance_parlett_reinsch(&mut a_balanced);
-        let norm_a = spectral_norm(&a_balanced);
+        let norm_a = spectral_norm(&a_balanced)?;
         let target = if norm_a > 0.0 { norm_a } else { 1.0 };
         let mut ab = Mat::zeros(n, n + m);
         ab.view_mut((0, 0), (n, n)).copy_from(&a_balanced);
@@ -335,47 +359,51 @@ impl PbhTest {
             }
             ab.view_mut((0, n + j), (n, 1)).copy_from(&column);
         }
-        Self {
-            threshold: relative * spectral_norm(&ab),
+        Ok(Self {
+            threshold: relative * spectral_norm(&ab)?,
             radius: f64::EPSILON.sqrt() * target,
             diagonal: (0..n).map(|i| a_balanced[(i, i)]).collect(),
             m: ab.map(|v| Complex::new(v, 0.0)),
-        }
+        })
     }
 
     /// Whether [A − λI, B] is rank deficient at λ or, after refinement, near it.
-    fn fails(&self, lambda: Complex) -> bool {
+    fn fails(&self, lambda: Complex) -> Result<bool, LinearError> {
         const NEWTON_STEPS: usize = 4;
         let mut current = lambda;
         for step in 0..=NEWTON_STEPS {
-            let (sigma, correction) = self.smallest_singular_value(current, step < NEWTON_STEPS);
+            let (sigma, correction) = self.smallest_singular_value(current, step < NEWTON_STEPS)?;
             if sigma <= self.threshold {
-                return true;
+                return Ok(true);
             }
             // σ is 1-Lipschitz in λ: nothing within the disk can reach the threshold.
             if sigma > self.threshold + self.radius {
-                return false;
+                return Ok(false);
             }
             let Some(correction) = correction else {
-                return false;
+                return Ok(false);
             };
             current += correction;
             if (current - lambda).norm() > self.radius {
-                return false;
+                return Ok(false);
             }
         }
-        false
+        Ok(false)
     }
 
     /// σ_min([A − λI, B]) and, if asked, the Newton correction σ · conj(u₁ᴴ v₁) towards
     /// the nearby λ where σ vanishes.
-    fn smallest_singular_value(&self, lambda: Complex, with_correction: bool) -> (f64, Option<Complex>) {
+    fn smallest_singular_value(
+        &self,
+        lambda: Complex,
+        with_correction: bool,
+    ) -> Result<(f64, Option<Complex>), LinearError> {
         let n = self.diagonal.len();
         let mut m = self.m.clone();
         for i in 0..n {
             m[(i, i)] = Complex::new(self.diagonal[i], 0.0) - lambda;
         }
-        let svd = m.svd_unordered(with_correction, with_correction);
+        let svd = svd(m, with_correction, with_correction)?;
         let (index, sigma) = svd
             .singular_values
             .iter()
@@ -391,7 +419,7 @@ impl PbhTest {
             }
             _ => None,
         };
-        (sigma, correction)
+        Ok((sigma, correction))
     }
 }
 
@@ -401,8 +429,7 @@ impl PbhTest {
 ///
 /// # Panics
 /// As [`uncontrollable_modes`].
-#[must_use]
-pub fn unobservable_modes(a: &Mat, c: &Mat, tolerance: Option<f64>) -> Vec<Complex> {
+pub fn unobservable_modes(a: &Mat, c: &Mat, tolerance: Option<f64>) -> Result<Vec<Complex>, LinearError> {
     assert!(
         a.is_square(),
         "unobservable_modes: A must be square, got {}×{}",
@@ -423,9 +450,8 @@ pub fn unobservable_modes(a: &Mat, c: &Mat, tolerance: Option<f64>) -> Vec<Compl
 ///
 /// # Panics
 /// As [`uncontrollable_modes`].
-#[must_use]
-pub fn is_controllable(a: &Mat, b: &Mat) -> bool {
-    uncontrollable_modes(a, b, None).is_empty()
+pub fn is_controllable(a: &Mat, b: &Mat) -> Result<bool, LinearError> {
+    Ok(uncontrollable_modes(a, b, None)?.is_empty())
 }
 
 /// Whether every mode of A is seen by C: the PBH test on the dual pair, as
@@ -433,30 +459,47 @@ pub fn is_controllable(a: &Mat, b: &Mat) -> bool {
 ///
 /// # Panics
 /// As [`unobservable_modes`].
-#[must_use]
-pub fn is_observable(a: &Mat, c: &Mat) -> bool {
-    unobservable_modes(a, c, None).is_empty()
+pub fn is_observable(a: &Mat, c: &Mat) -> Result<bool, LinearError> {
+    Ok(unobservable_modes(a, c, None)?.is_empty())
 }
 
 /// ‖m‖₂, the largest singular value (0 for an empty matrix).
-fn spectral_norm(m: &Mat) -> f64 {
+fn spectral_norm(m: &Mat) -> Result<f64, LinearError> {
     if m.is_empty() {
-        return 0.0;
+        return Ok(0.0);
     }
-    m.clone()
-        .svd_unordered(false, false)
+    Ok(svd(m.clone(), false, false)?
         .singular_values
         .iter()
         .copied()
-        .fold(0.0, f64::max)
+        .fold(0.0, f64::max))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
     use approx::assert_relative_eq;
     use rand::{Rng, SeedableRng, rngs::StdRng};
     use std::f64::consts::PI;
+
+    /// With a NaN entry nalgebra's convergence test never holds: the capped
+    /// decomposition stops at its cap with the typed error; on a finite matrix
+    /// it gives the singular values of nalgebra's uncapped one.
+    #[test]
+    fn the_singular_value_decomposition_is_capped() {
+        let mut m = Mat::from_row_slice(3, 3, &[4.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 2.0]);
+        let capped = svd(m.clone(), false, false).unwrap().singular_values;
+        assert_eq!(capped, m.clone().svd_unordered(false, false).singular_values);
+        m[(1, 1)] = f64::NAN;
+        assert_eq!(
+            svd(m, false, false).map(|_| ()),
+            Err(LinearError::IterationLimit {
+                what: "singular value decomposition",
+                iterations: 190
+            })
+        );
+    }
 
     fn close(x: Complex, y: Complex, tol: f64) -> bool {
         (x - y).norm() <= tol * y.norm().max(1.0)
@@ -549,9 +592,9 @@ mod tests {
             Mat::from_row_slice(3, 3, &[0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0])
         );
         assert_eq!(obsv(&chain, &c), Mat::identity(3, 3));
-        assert_eq!(rank(&k, None), 3);
-        assert_eq!(rank(&obsv(&chain, &c), None), 3);
-        assert!(is_controllable(&chain, &b) && is_observable(&chain, &c));
+        assert_eq!(rank(&k, None).unwrap(), 3);
+        assert_eq!(rank(&obsv(&chain, &c), None).unwrap(), 3);
+        assert!(is_controllable(&chain, &b).unwrap() && is_observable(&chain, &c).unwrap());
 
         // A fourth state ẋ4 = −2 x4, neither driven nor measured.
         let mut a = Mat::zeros(4, 4);
@@ -561,22 +604,22 @@ mod tests {
         let c4 = Mat::from_row_slice(1, 4, &[1.0, 0.0, 0.0, 0.0]);
         assert_eq!(ctrb(&a, &b4).shape(), (4, 4));
         assert_eq!(obsv(&a, &c4).shape(), (4, 4));
-        assert_eq!(rank(&ctrb(&a, &b4), None), 3);
-        assert_eq!(rank(&obsv(&a, &c4), None), 3);
-        assert!(!is_controllable(&a, &b4) && !is_observable(&a, &c4));
+        assert_eq!(rank(&ctrb(&a, &b4), None).unwrap(), 3);
+        assert_eq!(rank(&obsv(&a, &c4), None).unwrap(), 3);
+        assert!(!is_controllable(&a, &b4).unwrap() && !is_observable(&a, &c4).unwrap());
         assert_same_set(
-            &uncontrollable_modes(&a, &b4, None),
+            &uncontrollable_modes(&a, &b4, None).unwrap(),
             &[Complex::new(-2.0, 0.0)],
             1e-12,
         );
         assert_same_set(
-            &unobservable_modes(&a, &c4, None),
+            &unobservable_modes(&a, &c4, None).unwrap(),
             &[Complex::new(-2.0, 0.0)],
             1e-12,
         );
         // Driving x4 as well makes the pair controllable.
         let b42 = Mat::from_row_slice(4, 2, &[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
-        assert!(is_controllable(&a, &b42));
+        assert!(is_controllable(&a, &b42).unwrap());
     }
 
     #[test]
@@ -594,14 +637,14 @@ mod tests {
     #[test]
     fn rank_tolerance() {
         let d = Mat::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 1e-3, 1e-10, 0.0]));
-        assert_eq!(rank(&d, None), 3);
-        assert_eq!(rank(&d, Some(1e-6)), 2);
-        assert_eq!(rank(&Mat::zeros(0, 2), None), 0);
-        assert_eq!(rank(&Mat::zeros(3, 2), None), 0);
+        assert_eq!(rank(&d, None).unwrap(), 3);
+        assert_eq!(rank(&d, Some(1e-6)).unwrap(), 2);
+        assert_eq!(rank(&Mat::zeros(0, 2), None).unwrap(), 0);
+        assert_eq!(rank(&Mat::zeros(3, 2), None).unwrap(), 0);
         // Rank 2 of a 3×3 product of 3×2 and 2×3 factors.
         let u = Mat::from_row_slice(3, 2, &[1.0, 0.0, 2.0, 1.0, -1.0, 3.0]);
         let v = Mat::from_row_slice(2, 3, &[1.0, 1.0, 0.0, 0.0, 1.0, 4.0]);
-        assert_eq!(rank(&(u * v), None), 2);
+        assert_eq!(rank(&(u * v), None).unwrap(), 2);
     }
 
     /// A lightly damped modal model with `modes` oscillators (ζ = 1 %, log-spaced
@@ -649,11 +692,11 @@ mod tests {
         // Forming T A T⁻¹ moves the eigenvalues by about cond(T) ε ‖A‖, hence 1e-6.
         for (modes, hidden, seed) in [(7, 3, 1), (7, 0, 2), (7, 6, 3), (14, 9, 4), (14, 0, 5)] {
             let (a, b, c, pair) = hidden_mode_system(modes, Some(hidden), seed);
-            let found = uncontrollable_modes(&a, &b, None);
+            let found = uncontrollable_modes(&a, &b, None).unwrap();
             assert_same_set(&found, &pair, 1e-6);
-            let unseen = unobservable_modes(&a, &c, None);
+            let unseen = unobservable_modes(&a, &c, None).unwrap();
             assert_same_set(&unseen, &pair, 1e-6);
-            assert!(!is_controllable(&a, &b) && !is_observable(&a, &c));
+            assert!(!is_controllable(&a, &b).unwrap() && !is_observable(&a, &c).unwrap());
         }
     }
 
@@ -661,11 +704,11 @@ mod tests {
     fn uncontrollable_modes_is_empty_when_b_excites_everything() {
         for (modes, seed) in [(7, 6), (7, 7), (14, 8), (14, 9)] {
             let (a, b, c, _) = hidden_mode_system(modes, None, seed);
-            assert!(uncontrollable_modes(&a, &b, None).is_empty());
-            assert!(unobservable_modes(&a, &c, None).is_empty());
-            assert!(is_controllable(&a, &b) && is_observable(&a, &c));
+            assert!(uncontrollable_modes(&a, &b, None).unwrap().is_empty());
+            assert!(unobservable_modes(&a, &c, None).unwrap().is_empty());
+            assert!(is_controllable(&a, &b).unwrap() && is_observable(&a, &c).unwrap());
             // One input alone still reaches every mode, at any scale of its units.
-            assert!(is_controllable(&a, &(b.columns(0, 1) * 1e-6)));
+            assert!(is_controllable(&a, &(b.columns(0, 1) * 1e-6)).unwrap());
         }
     }
 
@@ -682,12 +725,12 @@ mod tests {
         // λ = −0.03 ± j√(9 − 0.0009), each once.
         let wd = (w2 - 0.03_f64.powi(2)).sqrt();
         assert_same_set(
-            &uncontrollable_modes(&a, &b, None),
+            &uncontrollable_modes(&a, &b, None).unwrap(),
             &[Complex::new(-0.03, -wd), Complex::new(-0.03, wd)],
             1e-10,
         );
         let b2 = Mat::from_row_slice(4, 2, &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
-        assert!(is_controllable(&a, &b2));
+        assert!(is_controllable(&a, &b2).unwrap());
     }
 
     #[test]
@@ -697,16 +740,17 @@ mod tests {
         // controllable eigenvalue offered the same way is not flagged.
         let a = Mat::from_row_slice(3, 3, &[-1.0, 5.0, 0.0, 0.0, -3.0, 0.0, 0.0, 0.0, -2.0]);
         let b = Mat::from_column_slice(3, 1, &[1.0, 1.0, 0.0]);
-        let test = PbhTest::new(&a, &b, DEFAULT_PBH_RELATIVE_TOLERANCE);
-        let offset = Complex::new(3e-10, 2e-10) * spectral_norm(&a);
+        let test = PbhTest::new(&a, &b, DEFAULT_PBH_RELATIVE_TOLERANCE).unwrap();
+        let offset = Complex::new(3e-10, 2e-10) * spectral_norm(&a).unwrap();
         assert!(
             test.smallest_singular_value(Complex::new(-2.0, 0.0) + offset, false)
+                .unwrap()
                 .0
                 > test.threshold
         );
-        assert!(test.fails(Complex::new(-2.0, 0.0) + offset));
-        assert!(!test.fails(Complex::new(-1.0, 0.0) + offset));
-        assert!(!test.fails(Complex::new(-3.0, 0.0) + offset));
+        assert!(test.fails(Complex::new(-2.0, 0.0) + offset).unwrap());
+        assert!(!test.fails(Complex::new(-1.0, 0.0) + offset).unwrap());
+        assert!(!test.fails(Complex::new(-3.0, 0.0) + offset).unwrap());
     }
 
     /// Matrices that make `eigenvalues` panic are typed errors from

@@ -164,24 +164,24 @@ pub fn discrete_cost(
 /// pseudo-inverses where a gain or input matrix is not square or not of full rank.
 ///
 /// A matrix with a non-finite entry has no meaningful pseudo-inverse; the result is
-/// then all NaN.
+/// then all NaN. [`LinearError::IterationLimit`] if the decomposition does not converge.
 ///
 /// # Panics
 /// If `tolerance` is negative or NaN.
-#[must_use]
-pub fn pinv(m: &Mat, tolerance: Option<f64>) -> Mat {
+pub fn pinv(m: &Mat, tolerance: Option<f64>) -> Result<Mat, LinearError> {
     let (rows, cols) = m.shape();
     if rows == 0 || cols == 0 {
-        return Mat::zeros(cols, rows);
+        return Ok(Mat::zeros(cols, rows));
     }
     if m.iter().any(|v| !v.is_finite()) {
-        return Mat::from_element(cols, rows, f64::NAN);
+        return Ok(Mat::from_element(cols, rows, f64::NAN));
     }
-    let svd = m.clone().svd_unordered(true, true);
+    let svd = crate::analysis::svd(m.clone(), true, true)?;
     let tol = tolerance.unwrap_or_else(|| default_rank_tolerance(rows, cols, &svd.singular_values));
     assert!(tol >= 0.0, "pinv: the tolerance must be non-negative, got {tol}");
-    svd.pseudo_inverse(tol)
-        .expect("U and V were computed and the tolerance is non-negative")
+    Ok(svd
+        .pseudo_inverse(tol)
+        .expect("U and V were computed and the tolerance is non-negative"))
 }
 
 /// max(rows, cols) · σ_max · ε: the rank tolerance shared by [`pinv`] and
@@ -451,7 +451,7 @@ mod tests {
             3,
             &[1.0, 2.0, 3.0, 0.5, -1.0, -0.5, 2.0, 0.0, 2.0, -1.0, 4.0, 3.0],
         );
-        let p = pinv(&m, None);
+        let p = pinv(&m, None).unwrap();
         assert_eq!(p.shape(), (3, 4));
         let tol = 1e-13;
         assert_relative_eq!(&m * &p * &m, m, epsilon = tol);
@@ -469,12 +469,12 @@ mod tests {
         let m = Mat::from_row_slice(2, 2, &[4.0, 7.0, 2.0, 6.0]);
         // inverse = [[6, −7], [−2, 4]] / 10.
         let expected = Mat::from_row_slice(2, 2, &[0.6, -0.7, -0.2, 0.4]);
-        assert_relative_eq!(pinv(&m, None), expected, epsilon = 1e-14);
+        assert_relative_eq!(pinv(&m, None).unwrap(), expected, epsilon = 1e-14);
         // diag(1, 1e-9): the default keeps 1e-9, a tolerance of 1e-6 drops it.
         let d = Mat::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 1e-9]));
-        assert_relative_eq!(pinv(&d, None)[(1, 1)], 1e9, max_relative = 1e-12);
-        assert_eq!(pinv(&d, Some(1e-6))[(1, 1)], 0.0);
-        assert_eq!(pinv(&Mat::zeros(0, 3), None).shape(), (3, 0));
-        assert_eq!(pinv(&Mat::zeros(2, 3), None), Mat::zeros(3, 2));
+        assert_relative_eq!(pinv(&d, None).unwrap()[(1, 1)], 1e9, max_relative = 1e-12);
+        assert_eq!(pinv(&d, Some(1e-6)).unwrap()[(1, 1)], 0.0);
+        assert_eq!(pinv(&Mat::zeros(0, 3), None).unwrap().shape(), (3, 0));
+        assert_eq!(pinv(&Mat::zeros(2, 3), None).unwrap(), Mat::zeros(3, 2));
     }
 }

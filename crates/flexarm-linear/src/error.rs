@@ -20,6 +20,8 @@ pub enum LinearError {
     IllConditioned { reason: String },
     #[error("no convergence after {iterations} iterations (relative change {change:e})")]
     NoConvergence { iterations: usize, change: f64 },
+    #[error("{what}: no convergence in {iterations} iterations")]
+    IterationLimit { what: &'static str, iterations: usize },
     #[error("solution rejected: relative residual {residual:e} exceeds {tolerance:e}")]
     Residual { residual: f64, tolerance: f64 },
 }

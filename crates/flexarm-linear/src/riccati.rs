@@ -772,8 +772,12 @@ pub(crate) fn is_stabilizable(a: &Mat, b: &Mat, discrete: bool) -> bool {
                 Complex::new(b[(i, j - n)], 0.0)
             }
         });
-        let sigma_min = pbh
-            .singular_values()
+        // A decomposition that does not converge decides nothing: in doubt, stabilisable.
+        let Ok(svd) = crate::analysis::svd(pbh, false, false) else {
+            continue;
+        };
+        let sigma_min = svd
+            .singular_values
             .iter()
             .fold(f64::INFINITY, |acc, &s| acc.min(s));
         if sigma_min <= 1e-9 * scale {

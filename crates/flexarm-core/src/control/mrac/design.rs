@@ -120,7 +120,7 @@ mod tests {
         let d = MracDesign::new(&MracConfig::thesis(), &robots::thesis()).unwrap();
         let lin = linear_arm();
         let b = &lin.b;
-        let projector = Mat::identity(STATES, STATES) - b * pinv(b, None);
+        let projector = Mat::identity(STATES, STATES) - b * pinv(b, None).unwrap();
         let a_gap = &projector * (to_dynamic(&d.a_m) - &lin.a);
         let b_gap = &projector * to_dynamic(&d.b_m);
         assert!(
