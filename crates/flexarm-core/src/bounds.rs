@@ -17,8 +17,8 @@ pub const MAX_INTEGRATOR_STEPS: f64 = 1e8;
 pub const MAX_LOG_ROWS: f64 = 1e6;
 
 /// Full-rate signal samples of one simulation run, the measures' input
-/// (`sim::SignalSample`, 48 bytes each): 2500 s at the 4 kHz of the
-/// accelerometer controllers' sub-samples.
+/// (`sim::SignalSample`, 48 bytes each): 2000 s of a 5 kHz controller, 10⁴ s
+/// of a 1 kHz one.
 pub const MAX_SIGNAL_SAMPLES: f64 = 1e7;
 
 /// Configurations of a modal map or a gain schedule (shoulder × elbow points);

@@ -52,9 +52,40 @@ pub struct PlannedWork {
     /// the fewest its largest step allows).
     pub integrator_steps: f64,
     pub logged_rows: f64,
-    /// Controller samples × accelerometer samples per period × plant chunks
-    /// per accelerometer sample ([`MAX_SIGNAL_PERIOD_S`]).
+    /// Controller samples × signal samples per period ([`MAX_SIGNAL_PERIOD_S`]), plus the first.
     pub signal_samples: f64,
+}
+
+/// How a controller period is cut up (counts as `f64`, so that absurd
+/// settings overflow nothing before the work check refuses them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Chunking {
+    /// Accelerometer samples per period (at least one).
+    sub_steps: f64,
+    /// Plant advances per accelerometer sample, none longer than [`MAX_SIGNAL_PERIOD_S`].
+    chunks: f64,
+    /// A signal sample every `stride` plant advances (and at the period's end):
+    /// at most [`MAX_SIGNAL_PERIOD_S`] apart, no denser than that needs.
+    stride: f64,
+}
+
+impl Chunking {
+    fn of(period_s: f64, accelerometers: Option<AccelerometerConfig>) -> Self {
+        let sub_steps = accelerometers.map_or(1.0, |c| (period_s * c.sample_rate_hz).round().max(1.0));
+        let chunks = (period_s / sub_steps / MAX_SIGNAL_PERIOD_S).ceil().max(1.0);
+        let per_period = (period_s / MAX_SIGNAL_PERIOD_S).ceil().max(1.0);
+        let stride = (sub_steps * chunks / per_period).floor().max(1.0);
+        Chunking {
+            sub_steps,
+            chunks,
+            stride,
+        }
+    }
+
+    /// Signal samples per controller period.
+    fn signals_per_period(&self) -> f64 {
+        (self.sub_steps * self.chunks / self.stride).ceil()
+    }
 }
 
 impl PlannedWork {
@@ -62,20 +93,18 @@ impl PlannedWork {
     /// on a plant integrated by `integrator`; all settings positive.
     pub fn of(period_s: f64, config: &RunConfig, integrator: Integrator) -> Self {
         let samples = (config.duration_s / period_s).round().max(1.0);
-        let sub_steps = config
-            .accelerometers
-            .map_or(1.0, |c| (period_s * c.sample_rate_hz).round().max(1.0));
+        let cut = Chunking::of(period_s, config.accelerometers);
         let step_s = match integrator {
             Integrator::Rk4 { step_s } => step_s,
             Integrator::DormandPrince(t) => t.max_step_s,
         };
-        let chunks = (period_s / sub_steps / MAX_SIGNAL_PERIOD_S).ceil().max(1.0);
-        let per_chunk = (period_s / sub_steps / chunks / step_s).ceil().max(1.0);
+        let pieces = cut.sub_steps * cut.chunks;
+        let per_chunk = (period_s / pieces / step_s).ceil().max(1.0);
         let log_every = (config.log_period_s / period_s).round().max(1.0);
         PlannedWork {
-            integrator_steps: samples * sub_steps * chunks * per_chunk,
+            integrator_steps: samples * pieces * per_chunk,
             logged_rows: samples / log_every + 2.0,
-            signal_samples: samples * sub_steps * chunks + 1.0,
+            signal_samples: samples * cut.signals_per_period() + 1.0,
         }
     }
 
@@ -175,8 +204,8 @@ pub struct LogRow {
 }
 
 /// What the performance measures (§11.2) are computed from, at the full rate
-/// of the simulation: at every controller sample and every accelerometer
-/// sub-sample, at most [`MAX_SIGNAL_PERIOD_S`] apart, whatever the log rate.
+/// of the simulation: at every controller sample, and between samples so that
+/// none is more than [`MAX_SIGNAL_PERIOD_S`] apart, whatever the log rate.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SignalSample {
     pub time_s: f64,
@@ -240,18 +269,16 @@ pub fn run(
     let mut state = config.initial_state;
     let mut impulse = config.impulse;
     let report_every = (samples / 100).max(1);
-    // Accelerometer samples per controller period (at least one); the filters
-    // are designed for the rate that results.
-    let sub_steps = config
-        .accelerometers
-        .map_or(1, |c| ((period * c.sample_rate_hz).round() as usize).max(1));
-    // Plant chunks per sub-step, so that signal samples are at most MAX_SIGNAL_PERIOD_S apart.
-    let chunks = ((period / sub_steps as f64 / MAX_SIGNAL_PERIOD_S).ceil() as usize).max(1);
+    // Accelerometer samples per controller period (the filters are designed
+    // for the rate that results), plant chunks per sample, signal stride;
+    // bounded by the work check above.
+    let cut = Chunking::of(period, config.accelerometers);
+    let (sub_steps, chunks, stride) = (cut.sub_steps as usize, cut.chunks as usize, cut.stride as usize);
     let chunk_s = period / (sub_steps * chunks) as f64;
     let mut log = RunLog {
         controller: controller.name().to_string(),
         rows: Vec::with_capacity(samples / log_every + 2),
-        signals: Vec::with_capacity(samples * sub_steps * chunks + 1),
+        signals: Vec::with_capacity(samples * cut.signals_per_period() as usize + 1),
         sample_period_s: period,
         log_period_s: log_every as f64 * period,
         chunk_s,
@@ -305,10 +332,13 @@ pub fn run(
                 readings,
             ));
         }
-        // The signal's times as the controller's clock counts them (the plant's
-        // clock sums chunks and drifts by round-off across sample boundaries).
+        // Whether chunk (1-based) of this period ends with a signal sample, and
+        // its time as the controller's clock counts it (the plant's clock sums
+        // chunks and drifts by round-off across sample boundaries).
+        let pieces = sub_steps * chunks;
+        let signal_at = |chunk: usize| chunk.is_multiple_of(stride) || chunk == pieces;
         let chunk_time = |chunk: usize| {
-            if chunk == sub_steps * chunks {
+            if chunk == pieces {
                 config.initial_state.time_s + (k + 1) as f64 * period
             } else {
                 t + chunk as f64 * chunk_s
@@ -318,9 +348,11 @@ pub fn run(
             None => {
                 for c in 1..=chunks {
                     plant.advance(&mut state, &volts, chunk_s)?;
-                    let time_s = chunk_time(c);
-                    log.signals
-                        .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
+                    if signal_at(c) {
+                        let time_s = chunk_time(c);
+                        log.signals
+                            .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
+                    }
                 }
             }
             Some(sensors) => {
@@ -328,9 +360,12 @@ pub fn run(
                 for s in 0..sub_steps {
                     for c in 1..=chunks {
                         plant.advance(&mut state, &volts, chunk_s)?;
-                        let time_s = chunk_time(s * chunks + c);
-                        log.signals
-                            .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
+                        let piece = s * chunks + c;
+                        if signal_at(piece) {
+                            let time_s = chunk_time(piece);
+                            log.signals
+                                .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
+                        }
                     }
                     let qdd = plant.accelerations(&state, &volts);
                     let reading = sensors.sample(

@@ -36,7 +36,8 @@ fn planned_work_counts_steps_and_rows() {
     let work = PlannedWork::of(2e-4, &config, Integrator::Rk4 { step_s: 1e-4 });
     assert_eq!(work.integrator_steps, 5e4 * 4.0);
     assert_eq!(work.logged_rows, 1e4 + 2.0);
-    assert_eq!(work.signal_samples, 5e4 * 4.0 + 1.0);
+    // One signal sample per 0.2 ms controller period, not per accelerometer sample.
+    assert_eq!(work.signal_samples, 5e4 + 1.0);
     assert_eq!(work.check(), Ok(()));
     // A 10 Hz controller without accelerometers: the plant is still advanced
     // (and the signals sampled) every millisecond, 100 chunks a period.
@@ -87,10 +88,12 @@ fn runs_beyond_the_limits_are_refused_before_they_start() {
         refused(&designs, &logged),
         ("logged rows", 2e6 + 2.0, MAX_LOG_ROWS)
     );
-    // 3000 s of a 1 kHz controller with 4 kHz accelerometers, logged once a second.
+    // 12 000 s of a 1 kHz controller, logged once a second, one RK4 step per
+    // accelerometer sample (4.8e7 steps: within their limit).
     let lqr = Experiment {
-        duration_s: Some(3000.0),
+        duration_s: Some(12_000.0),
         log_period_s: 1.0,
+        integrator: Integrator::Rk4 { step_s: 1e-3 },
         ..Experiment::new(StandardTest::Disturbance, ControllerChoice::Lqr)
     };
     assert_eq!(
