@@ -2,7 +2,9 @@
 //! refused quickly with a message naming the limit. The binary runs as a
 //! child process killed after a timeout, so a hang fails the test.
 
-use std::path::PathBuf;
+mod common;
+
+use common::{robot_file, scratch_dir};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -31,22 +33,6 @@ fn refused(args: &[&str]) -> String {
     let out = flexarm_within(60, args);
     assert!(!out.status.success(), "flexarm {args:?} succeeded");
     String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-bounds-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// The thesis robot file with one line replaced, written to `dir/name`.
-fn robot_file(dir: &std::path::Path, name: &str, from: &str, to: &str) -> String {
-    let text = String::from_utf8(flexarm_within(60, &["robot", "--show", "thesis"]).stdout).unwrap();
-    assert!(text.contains(from));
-    let path = dir.join(name);
-    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
-    path.to_str().unwrap().to_string()
 }
 
 /// A base inertia of 1e-20 kg·m² passed validation, and `modal` at

@@ -1,21 +1,8 @@
 //! The `flexarm` binary as a user runs it.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn flexarm(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_flexarm"))
-        .args(args)
-        .output()
-        .expect("flexarm runs")
-}
-
-fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{flexarm, scratch_dir};
 
 /// The straight horizontal rigid arm: tip at l2 + l3 = 1.6 m along x0, D symmetric,
 /// and the shoulder gravity torque (m2 l2 + m3 (l2 + l3)) g of eq 7.5.

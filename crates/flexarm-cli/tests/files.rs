@@ -3,21 +3,17 @@
 //! runs (concurrent or interrupted), writes its files even when nobody reads
 //! its standard output, and shows progress on a pipe.
 
+mod common;
+
+use common::scratch_dir;
 use std::collections::BTreeMap;
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn flexarm() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flexarm"))
-}
-
-fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-files-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// A short `simulate` run into `dir` with a payload change that tells the runs apart.

@@ -3,31 +3,11 @@
 //! outside the robot file's ranges unless `--allow-outside-limits` turns the
 //! error into a recorded warning; absurd robots are refused or flagged.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn flexarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexarm"))
-        .args(args)
-        .output()
-        .expect("flexarm runs")
-}
-
-fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-limits-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// The thesis robot file with one text replaced, written to `dir/name`.
-fn robot_file(dir: &Path, name: &str, from: &str, to: &str) -> String {
-    let text = String::from_utf8(flexarm(&["robot", "--show", "thesis"]).stdout).unwrap();
-    assert!(text.contains(from), "{from:?} not in the thesis robot file");
-    let path = dir.join(name);
-    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
-    path.to_str().unwrap().to_string()
-}
+use common::{flexarm, robot_file, scratch_dir};
+use std::path::Path;
+use std::process::Output;
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
