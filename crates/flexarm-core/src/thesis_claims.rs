@@ -166,8 +166,9 @@ fn order(a: &[Sample], b: &[Sample]) -> Order {
     }
 }
 
-/// "6.94 ± 0.01" over the repeats, with how many runs had not settled.
-fn describe(s: &Samples) -> String {
+/// "6.94 ± 0.01 deg" over the repeats, with how many runs had not settled;
+/// "– (why)" without a unit when there is no number.
+fn describe(s: &Samples, unit: &str) -> String {
     match s {
         Err(why) => format!("– ({why})"),
         Ok(s) => {
@@ -176,9 +177,9 @@ fn describe(s: &Samples) -> String {
             let std = (var * n).sqrt();
             let censored = s.iter().filter(|x| x.censored).count();
             let mut text = if s.len() > 1 {
-                format!("{mean:.2} ± {std:.2}")
+                format!("{mean:.2} ± {std:.2}{unit}")
             } else {
-                format!("{mean:.2}")
+                format!("{mean:.2}{unit}")
             };
             if censored > 0 {
                 text = format!("≥ {text} ({censored} of {} not settled)", s.len());
@@ -313,9 +314,9 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         statement: "The high-gain PD has the best joint tracking of the two PD sets",
         verdict: smaller(&hi, &lo),
         evidence: format!(
-            "Σ|θ max| pd-high {} deg vs pd {} deg",
-            describe(&hi),
-            describe(&lo)
+            "Σ|θ max| pd-high {} vs pd {}",
+            describe(&hi, " deg"),
+            describe(&lo, " deg")
         ),
     });
     let (hi, lo) = (
@@ -326,7 +327,7 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         source: "§11.3.1",
         statement: "The low-gain PD has better vibrational performance (shorter settling) than the high-gain PD",
         verdict: smaller(&lo, &hi),
-        evidence: format!("T_y + T_z pd {} s vs pd-high {} s", describe(&lo), describe(&hi)),
+        evidence: format!("T_y + T_z pd {} vs pd-high {}", describe(&lo, " s"), describe(&hi, " s")),
     });
     let gs = per_run(c, GsLqr, NOMINAL, Tracking, &["settle_y_s"]);
     let others: Vec<(ControllerChoice, Samples)> = c
@@ -346,11 +347,11 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
             all(&versus)
         },
         evidence: format!(
-            "T_y gs-lqr {} s; {}",
-            describe(&gs),
+            "T_y gs-lqr {}; {}",
+            describe(&gs, " s"),
             others
                 .iter()
-                .map(|(o, v)| format!("{} {} s", o.key(), describe(v)))
+                .map(|(o, v)| format!("{} {}", o.key(), describe(v, " s")))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -362,11 +363,11 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         statement: "GS-LQR deteriorates in the horizontal direction with +0.5 kg",
         verdict: all(&[smaller(&z(NOMINAL), &z(HEAVY)), smaller(&tz(NOMINAL), &tz(HEAVY))]),
         evidence: format!(
-            "gs-lqr δz max {} → {} mm, T_z {} → {} s",
-            describe(&z(NOMINAL)),
-            describe(&z(HEAVY)),
-            describe(&tz(NOMINAL)),
-            describe(&tz(HEAVY))
+            "gs-lqr δz max {} → {}, T_z {} → {}",
+            describe(&z(NOMINAL), " mm"),
+            describe(&z(HEAVY), " mm"),
+            describe(&tz(NOMINAL), " s"),
+            describe(&tz(HEAVY), " s")
         ),
     });
     let gs = payload_sensitivity(c, GsLqr);
@@ -389,11 +390,11 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
                 .map(|(_, s)| smaller(&as_samples(s), &as_samples(&gs))))
         },
         evidence: format!(
-            "mean relative change of the vibration measures per repeat (%): gs-lqr {}; {}",
-            describe(&as_samples(&gs)),
+            "mean relative change of the vibration measures per repeat: gs-lqr {}; {}",
+            describe(&as_samples(&gs), " %"),
             adaptive
                 .iter()
-                .map(|(a, s)| format!("{} {}", a.key(), describe(&as_samples(s))))
+                .map(|(a, s)| format!("{} {}", a.key(), describe(&as_samples(s), " %")))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -412,11 +413,11 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         statement: "The non-collocated controllers remove the end-point vibration energy faster than PD",
         verdict: all(&versus),
         evidence: format!(
-            "E_y + E_z pd {} mm²·s; {}",
-            describe(&pd),
+            "E_y + E_z pd {}; {}",
+            describe(&pd, " mm²·s"),
             non_collocated
                 .iter()
-                .map(|(o, e)| format!("{} {}", o.key(), describe(e)))
+                .map(|(o, e)| format!("{} {}", o.key(), describe(e, " mm²·s")))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
