@@ -3,8 +3,8 @@
 
 use crate::linear_cmd::{Point, PointArgs};
 use clap::ValueEnum;
-use flexarm_core::arm_design::{self, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
-use flexarm_core::control::pd::PdGains;
+use flexarm_control::arm_design::{self, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
+use flexarm_control::pd::PdGains;
 use flexarm_linear::{Complex, analysis};
 
 #[derive(clap::Args)]
@@ -65,7 +65,7 @@ pub fn run_lqr(args: &LqrArgs) -> anyhow::Result<()> {
             "gain": gain,
             "closed_loop_poles": pairs(&d.regulator.closed_loop_poles),
             "sample_time_s": d.sample_time_s,
-            "state": flexarm_core::linearize::STATE_NAMES,
+            "state": flexarm_model::linearize::STATE_NAMES,
             "warnings": point.warnings,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?);
@@ -79,7 +79,7 @@ pub fn run_lqr(args: &LqrArgs) -> anyhow::Result<()> {
     outln!(
         "{:>4}{}",
         "",
-        flexarm_core::linearize::STATE_NAMES
+        flexarm_model::linearize::STATE_NAMES
             .iter()
             .map(|s| format!("{s:>10}"))
             .collect::<String>()

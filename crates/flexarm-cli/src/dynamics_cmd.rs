@@ -2,9 +2,9 @@
 
 use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
-use flexarm_core::dynamics;
-use flexarm_core::joint_limits::JointLimits;
-use flexarm_core::kinematics::{self, DOF};
+use flexarm_model::dynamics;
+use flexarm_model::joint_limits::JointLimits;
+use flexarm_model::kinematics::{self, DOF};
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -2,7 +2,7 @@
 //! defaults (docs/experiment-file.md), and `flexarm experiment`, which prints
 //! them as a complete file to start from.
 
-use flexarm_core::experiment_file::ExperimentSettings;
+use flexarm_study::experiment_file::ExperimentSettings;
 use std::path::PathBuf;
 
 /// The thesis' settings, or those of the file a user named.
@@ -11,7 +11,7 @@ pub fn load(path: Option<&PathBuf>) -> anyhow::Result<ExperimentSettings> {
         return Ok(ExperimentSettings::thesis());
     };
     let name = path.display().to_string();
-    let limit = flexarm_core::bounds::MAX_SETTINGS_FILE_BYTES as u64;
+    let limit = flexarm_model::bounds::MAX_SETTINGS_FILE_BYTES as u64;
     let text = crate::input::read_text_limited(path, limit, "experiment file")?;
     Ok(ExperimentSettings::from_toml_str(&name, &text)?)
 }

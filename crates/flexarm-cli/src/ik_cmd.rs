@@ -3,8 +3,8 @@
 use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
 use clap::ValueEnum;
-use flexarm_core::inverse_kinematics::{ElbowPosture, inverse_kinematics};
-use flexarm_core::joint_limits::JointLimits;
+use flexarm_model::inverse_kinematics::{ElbowPosture, inverse_kinematics};
+use flexarm_model::joint_limits::JointLimits;
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Elbow {

@@ -3,7 +3,7 @@
 //! error by default; with the switch they are a warning, printed to stderr
 //! and recorded in the command's JSON output (`"warnings"`).
 
-use flexarm_core::experiments::ExperimentError;
+use flexarm_study::experiments::ExperimentError;
 use std::fmt::Display;
 
 /// The switch, flattened into each command's arguments.

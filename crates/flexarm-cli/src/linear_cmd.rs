@@ -4,9 +4,9 @@
 use crate::limits_arg::LimitsArg;
 use crate::robot_arg;
 use anyhow::Context;
-use flexarm_core::joint_limits::JointLimits;
-use flexarm_core::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
-use flexarm_core::modal;
+use flexarm_model::joint_limits::JointLimits;
+use flexarm_model::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
+use flexarm_model::modal;
 
 /// Where and how to linearise; shared by the linear-analysis commands.
 #[derive(clap::Args)]
@@ -30,7 +30,7 @@ pub struct PointArgs {
 
 /// The robot and the joint angles a linear-analysis command works at.
 pub struct Point {
-    pub model: flexarm_core::Model,
+    pub model: flexarm_model::Model,
     /// `--at` in radians, inside the joint limits unless allowed otherwise.
     pub theta: [f64; 3],
     /// The robot's and the limits' warnings, for the JSON output.

@@ -1,4 +1,4 @@
-//! `flexarm`: the command-line front end. A thin adapter over flexarm-core:
+//! `flexarm`: the command-line front end. A thin adapter over the library crates (ARCHITECTURE.md):
 //! it parses arguments, loads robot files, runs the library and writes files.
 
 /// `print!`/`println!` that stop printing quietly when stdout is closed

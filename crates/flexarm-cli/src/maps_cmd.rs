@@ -10,11 +10,11 @@ use crate::run_folder::RunFolder;
 use crate::{progress, robot_arg};
 use anyhow::Context;
 use clap::ValueEnum;
-use flexarm_core::joint_limits::JointLimits;
-use flexarm_core::linearize::{LinearizeOptions, Signal, output_row};
-use flexarm_core::modal::{self, Plane};
 use flexarm_linear::Mat;
 use flexarm_linear::state_space::{StateSpace, log_space};
+use flexarm_model::joint_limits::JointLimits;
+use flexarm_model::linearize::{LinearizeOptions, Signal, output_row};
+use flexarm_model::modal::{self, Plane};
 use std::io::Write;
 use std::path::PathBuf;
 

@@ -6,8 +6,8 @@
 
 use crate::interrupt;
 use anyhow::Context;
-use flexarm_core::metrics::NamedMeasure;
-use flexarm_core::sim::RunLog;
+use flexarm_sim::sim::RunLog;
+use flexarm_study::metrics::NamedMeasure;
 use std::fs::Metadata;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -202,7 +202,7 @@ pub fn measures_json(measures: &[NamedMeasure]) -> (serde_json::Value, serde_jso
 #[cfg(test)]
 mod tests {
     use super::*;
-    use flexarm_core::metrics::Measure;
+    use flexarm_study::metrics::Measure;
 
     #[test]
     fn failed_write_leaves_no_file() {

@@ -4,7 +4,7 @@
 
 use crate::output::write_via_temporary;
 use anyhow::{Context, bail};
-use flexarm_core::sim::{LogRow, RunLog};
+use flexarm_sim::sim::{LogRow, RunLog};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::element::DashedPathElement;

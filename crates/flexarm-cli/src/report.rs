@@ -4,11 +4,11 @@
 
 use crate::compare_cmd::{measure_rows, payload_key, test_key};
 use anyhow::Context;
-use flexarm_core::comparison::{Case, Comparison, values};
-use flexarm_core::controllers::ControllerChoice;
-use flexarm_core::experiments::{self, StandardTest};
-use flexarm_core::statistics::welch_t_test;
-use flexarm_core::thesis_claims::{Claim, Verdict};
+use flexarm_control::controllers::ControllerChoice;
+use flexarm_study::comparison::{Case, Comparison, values};
+use flexarm_study::experiments::{self, StandardTest};
+use flexarm_study::statistics::welch_t_test;
+use flexarm_study::thesis_claims::{Claim, Verdict};
 use std::fmt::Write;
 use std::path::PathBuf;
 

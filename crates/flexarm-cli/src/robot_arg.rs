@@ -2,7 +2,8 @@
 
 use crate::limits_arg;
 use anyhow::Context;
-use flexarm_core::{Model, RobotSpec, robots, small_deflection};
+use flexarm_model::{Model, RobotSpec, robots};
+use flexarm_sim::small_deflection;
 use std::path::Path;
 
 /// The robot a user named, parsed and built.
@@ -28,7 +29,7 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
                     names.join(", ")
                 );
             }
-            let limit = flexarm_core::bounds::MAX_SETTINGS_FILE_BYTES as u64;
+            let limit = flexarm_model::bounds::MAX_SETTINGS_FILE_BYTES as u64;
             let text = crate::input::read_text_limited(path, limit, "robot file")?;
             RobotSpec::from_toml_str(arg, &text)?
         }

@@ -1,7 +1,7 @@
 //! `flexarm robot`: the embedded robots, and a starting point for your own file.
 
 use crate::robot_arg;
-use flexarm_core::robots;
+use flexarm_model::robots;
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -4,7 +4,7 @@
 use crate::output::write_atomically;
 use crate::{progress, robot_arg};
 use anyhow::Context;
-use flexarm_core::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
+use flexarm_control::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign};
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -7,11 +7,11 @@ use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, robot_arg};
 use anyhow::Context;
 use clap::ValueEnum;
-use flexarm_core::controllers::Designs;
-use flexarm_core::experiments::{self, ControllerChoice, Experiment, StandardTest};
-use flexarm_core::integrate::Tolerances;
-use flexarm_core::plant::Integrator;
-use flexarm_core::sensors::{AccelerometerConfig, Disconnection};
+use flexarm_control::controllers::Designs;
+use flexarm_sim::integrate::Tolerances;
+use flexarm_sim::plant::Integrator;
+use flexarm_sim::sensors::{AccelerometerConfig, Disconnection};
+use flexarm_study::experiments::{self, ControllerChoice, Experiment, StandardTest};
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -1,7 +1,7 @@
 //! What one controller step costs on this machine (Table 11.1's "maximum
 //! allowable sampling rate"): a measurement taken when asked, not a test.
 
-use flexarm_core::controllers::{ControllerChoice, Designs, cost_probe};
+use flexarm_control::controllers::{ControllerChoice, Designs, cost_probe};
 use std::time::Instant;
 
 /// Median wall time of one `update` (ns) over several batches of

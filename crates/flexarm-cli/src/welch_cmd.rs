@@ -4,7 +4,7 @@
 
 use crate::compare_cmd::{STATUS_MEASURED, STATUS_NOT_SETTLED, STATUS_TOO_SHORT};
 use anyhow::{Context, bail};
-use flexarm_core::statistics::{MeanStd, welch_t_test};
+use flexarm_study::statistics::{MeanStd, welch_t_test};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -65,7 +65,7 @@ impl Side {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let path = &args.runs;
     let what = "runs file (written by `flexarm compare`)";
-    let bytes = crate::input::read_limited(path, flexarm_core::bounds::MAX_RUNS_CSV_BYTES, what)?;
+    let bytes = crate::input::read_limited(path, flexarm_model::bounds::MAX_RUNS_CSV_BYTES, what)?;
     let mut reader = csv::Reader::from_reader(bytes.as_slice());
     let header = reader.headers()?.clone();
     let column = |name: &str| {

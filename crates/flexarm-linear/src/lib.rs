@@ -1,7 +1,7 @@
 //! flexarm-linear: linear systems and control design in the vocabulary of
 //! python-control and MATLAB's Control System Toolbox — `lqr`, `dlqr`, `lqe`,
 //! `care`, `dare`, `lyap`, `dlyap`, `c2d` — on nalgebra matrices. Independent of
-//! any robot: flexarm-core linearises its models into these types.
+//! any robot: flexarm-model linearises its models into these types.
 //!
 //! Conventions (as python-control):
 //! - `lyap(a, q)` solves A X + X Aᵀ + Q = 0; `dlyap(a, q)` solves A X Aᵀ − X + Q = 0.

@@ -3,7 +3,7 @@
 //! y\[k\] = C x\[k\] + D u\[k\] (discrete, sample time T): poles, stability, frequency,
 //! step and impulse responses, zero-order-hold discretisation.
 //!
-//! flexarm-core linearises the arm into this type; the thesis' analysis of §4.5 (the
+//! flexarm-model linearises the arm into this type; the thesis' analysis of §4.5 (the
 //! poles are the eigenvalues of the state matrix) and its frequency responses
 //! (eq 7.3) are methods here.
 

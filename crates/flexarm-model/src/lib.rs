@@ -1,4 +1,39 @@
-//! flexarm-model: robot models of manipulators with flexible links. A robot
-//! spec is compiled once into an immutable model; a workspace sized at compile
-//! time holds the scratch buffers; the dynamics are functions of
-//! (model, workspace, q, q̇, τ). No I/O.
+//! flexarm-model: robot models of manipulators with flexible links, after
+//! *Modelling and experimental vibration control of a two-link 3D manipulator
+//! with flexible links* (1994). A robot spec is compiled once into an
+//! immutable model; the dynamics are functions of the model and the state.
+//! No I/O: apps read and write files.
+//!
+//! Frames, sign conventions, units and state ordering are written once in
+//! `docs/conventions.md`; doc comments refer to its sections.
+//!
+//! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
+//! - [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
+//!   [`accelerometers`]: the specific force at the tip sensors.
+//! - [`linearize`], [`modal`], [`static_sag`]: linear models, modes, static deflection.
+//! - [`inverse_kinematics`]: Appendix C.3; [`joint_limits`]: the ranges every angle is checked against.
+//! - [`trajectory`]: eq 7.8 references and the standard manoeuvre of §11.3.
+//! - [`bounds`], [`eigen`], [`parallel`], [`angle_grid`]: the limits that keep every run
+//!   finite, eigenvalues with an iteration cap, work split over cores, grids of joint angles.
+
+pub mod accelerometers;
+pub mod angle_grid;
+pub mod bounds;
+pub mod dynamics;
+pub mod eigen;
+pub mod inverse_kinematics;
+pub mod joint_limits;
+pub mod kinematics;
+pub mod linearize;
+pub mod modal;
+pub mod model;
+pub mod parallel;
+pub mod robot;
+pub mod robots;
+mod spd_solve;
+pub mod static_sag;
+pub mod toml_file;
+pub mod trajectory;
+
+pub use model::Model;
+pub use robot::RobotSpec;

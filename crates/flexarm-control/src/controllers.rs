@@ -1,0 +1,285 @@
+//! The controllers the standard tests can run, by name, and the off-line
+//! designs they share (the gain schedule of §8.7, the fixed LQR of §8.3),
+//! computed once per nominal model however many runs use them.
+
+use crate::arm_design::{self, DesignError};
+use crate::gain_schedule::{Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
+use crate::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError};
+use crate::lqr::{GainSource, LqrConfig, LqrController};
+use crate::mrac::{MracConfig, MracController, MracError};
+use crate::observers::linearized::LinearizedEstimator;
+use crate::pd::{PdConfig, PdController};
+use crate::{Controller, JointReference, Measurement};
+use flexarm_model::linearize::LinearizeOptions;
+use flexarm_model::model::Model;
+use std::sync::{Arc, Mutex, OnceLock};
+use thiserror::Error;
+
+/// Why a controller could not be built on the nominal model: which
+/// controller, and why (a design error names its design point).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{controller}: {reason}")]
+pub struct BuildError {
+    /// The controller's key (`lqr`, `gs-lqr`, …).
+    pub controller: &'static str,
+    pub reason: BuildFailure,
+}
+
+/// What failed in a controller's build.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BuildFailure {
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    #[error(transparent)]
+    Mrac(#[from] MracError),
+    #[error(transparent)]
+    InverseDynamics(#[from] InverseDynamicsError),
+}
+
+/// A controller of the thesis, as the CLI and reports name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ControllerChoice {
+    /// Table 7.1 gains (Chapter 7).
+    Pd,
+    /// The high gains of §7.4.
+    PdHigh,
+    /// LQR designed at the fixed point of §8.5 (θ2 = 0, θ3 = 90°).
+    Lqr,
+    /// Gain-scheduled LQR of §8.7-8.8.
+    GsLqr,
+    /// Model reference adaptive control with the enhanced reference model (§9.8-9.10).
+    Mrac,
+    /// Adaptive inverse dynamics with the scheduled vibration regulator (eq 10.52, §10.11).
+    InvGs,
+}
+
+impl ControllerChoice {
+    /// Every controller, in the column order of Table 11.2 (LQR, not in the
+    /// table, after GS-LQR).
+    pub const ALL: [ControllerChoice; 6] = [
+        ControllerChoice::Pd,
+        ControllerChoice::PdHigh,
+        ControllerChoice::GsLqr,
+        ControllerChoice::Mrac,
+        ControllerChoice::InvGs,
+        ControllerChoice::Lqr,
+    ];
+
+    /// The controller whose [`ControllerChoice::key`] is `key`.
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.key() == key)
+    }
+
+    /// Report key (`pd`, `pd-high`, `lqr`, `gs-lqr`), as in summary.json.
+    pub fn key(self) -> &'static str {
+        match self {
+            ControllerChoice::Pd => "pd",
+            ControllerChoice::PdHigh => "pd-high",
+            ControllerChoice::Lqr => "lqr",
+            ControllerChoice::GsLqr => "gs-lqr",
+            ControllerChoice::Mrac => "mrac",
+            ControllerChoice::InvGs => "inv-gs",
+        }
+    }
+
+    /// Whether the controller reads the tip accelerometers (Table 11.1's sensors row).
+    pub fn uses_accelerometers(self) -> bool {
+        !matches!(self, ControllerChoice::Pd | ControllerChoice::PdHigh)
+    }
+
+    /// A fresh controller instance on the nominal model and with the settings of `designs`.
+    pub fn build(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildError> {
+        self.build_unnamed(designs).map_err(|reason| BuildError {
+            controller: self.key(),
+            reason,
+        })
+    }
+
+    fn build_unnamed(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildFailure> {
+        let (nominal, settings) = (&designs.nominal, &designs.settings);
+        Ok(match self {
+            ControllerChoice::Pd => Box::new(PdController::new(settings.pd.clone(), nominal)),
+            ControllerChoice::PdHigh => Box::new(PdController::new(settings.pd_high.clone(), nominal)),
+            ControllerChoice::Lqr => {
+                let config = settings.lqr.clone();
+                let estimator = LinearizedEstimator::new(config.estimator_at_rate(), nominal);
+                let gain = GainSource::Fixed(Box::new(designs.fixed_lqr()?));
+                Box::new(LqrController::new(config, gain, estimator, nominal))
+            }
+            ControllerChoice::GsLqr => {
+                let config = settings.gs_lqr.clone();
+                let estimator = LinearizedEstimator::new(config.estimator_at_rate(), nominal);
+                let gain = GainSource::Scheduled(designs.schedule(config.sample_period_s)?);
+                Box::new(LqrController::new(config, gain, estimator, nominal))
+            }
+            ControllerChoice::Mrac => Box::new(MracController::new(settings.mrac.clone(), nominal)?),
+            ControllerChoice::InvGs => {
+                let config = settings.inv_gs.clone();
+                let schedule = designs.schedule(config.sample_period_s)?;
+                Box::new(InverseDynamicsController::new(config, nominal, Some(schedule))?)
+            }
+        })
+    }
+}
+
+/// The workload on which a controller step is timed (Table 11.1's cost), for
+/// benches and reports alike: the standard test's end posture (model
+/// coordinates), held, with the joints and tip sensors wobbling at the first
+/// mode's 2.8 Hz, `count` samples at `period_s`.
+pub fn cost_probe(period_s: f64, count: usize) -> (JointReference, Vec<Measurement>) {
+    let posture = [0.70, 0.87, -0.70];
+    let reference = JointReference {
+        angles_rad: posture,
+        ..Default::default()
+    };
+    let stream = (0..count)
+        .map(|k| {
+            let t = k as f64 * period_s;
+            let wobble = (std::f64::consts::TAU * 2.8 * t).sin();
+            Measurement {
+                time_s: t,
+                joint_angles_rad: [
+                    posture[0] + 1e-3 * wobble,
+                    posture[1] - 1e-3 * wobble,
+                    posture[2] + 5e-4 * wobble,
+                ],
+                tip_accelerations_m_s2: [0.3 * wobble, -0.2 * wobble, 0.5 * wobble, 0.4 * wobble],
+            }
+        })
+        .collect();
+    (reference, stream)
+}
+
+/// Every controller's parameters (thesis values by default; an experiment
+/// file overrides them, `flexarm_study::experiment_file`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSettings {
+    pub pd: PdConfig,
+    pub pd_high: PdConfig,
+    pub lqr: LqrConfig,
+    pub gs_lqr: LqrConfig,
+    pub mrac: MracConfig,
+    pub inv_gs: InverseDynamicsConfig,
+}
+
+impl ControllerSettings {
+    pub fn thesis() -> Self {
+        ControllerSettings {
+            pd: PdConfig::thesis(),
+            pd_high: PdConfig::thesis_high(),
+            lqr: LqrConfig::thesis_fixed(),
+            gs_lqr: LqrConfig::thesis_scheduled(),
+            mrac: MracConfig::thesis(),
+            inv_gs: InverseDynamicsConfig::thesis(),
+        }
+    }
+}
+
+/// Off-line designs on one nominal model, computed on first use and shared
+/// (thread-safe) by every controller built from them.
+#[derive(Debug)]
+pub struct Designs {
+    nominal: Model,
+    settings: ControllerSettings,
+    /// Gain schedules by sample time (s): 1 kHz for GS-LQR, 500 Hz for INV-GS.
+    schedules: Mutex<Vec<(f64, Arc<ScheduleLookup>)>>,
+    fixed_lqr: OnceLock<Result<PackedGain, DesignError>>,
+}
+
+impl Designs {
+    /// With the thesis' controller settings.
+    pub fn new(nominal: &Model) -> Self {
+        Self::with_settings(nominal, ControllerSettings::thesis())
+    }
+
+    pub fn with_settings(nominal: &Model, settings: ControllerSettings) -> Self {
+        Designs {
+            nominal: nominal.clone(),
+            settings,
+            schedules: Mutex::new(Vec::new()),
+            fixed_lqr: OnceLock::new(),
+        }
+    }
+
+    pub fn nominal(&self) -> &Model {
+        &self.nominal
+    }
+
+    pub fn settings(&self) -> &ControllerSettings {
+        &self.settings
+    }
+
+    /// The schedule of §8.7 over the thesis' grid (`ScheduleDesign::thesis`)
+    /// with the GS-LQR's weights, discretised at `sample_time_s` (INV-GS
+    /// schedules the same design at its own rate), built on both cores the
+    /// first time it is asked for.
+    pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<ScheduleLookup>, DesignError> {
+        let mut schedules = self
+            .schedules
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, s)) = schedules.iter().find(|(t, _)| *t == sample_time_s) {
+            return Ok(s.clone());
+        }
+        let design = ScheduleDesign {
+            sample_time_s,
+            state_weights: self.settings.gs_lqr.state_weights.to_vec(),
+            input_weights: self.settings.gs_lqr.input_weights.to_vec(),
+            ..ScheduleDesign::thesis(&self.nominal)
+        };
+        let schedule = Arc::new(ScheduleLookup::from(&GainSchedule::build(
+            &self.nominal,
+            &design,
+        )?));
+        schedules.push((sample_time_s, schedule.clone()));
+        Ok(schedule)
+    }
+
+    /// The fixed LQR's discrete gain at its design point.
+    pub fn fixed_lqr(&self) -> Result<PackedGain, DesignError> {
+        let config = &self.settings.lqr;
+        self.fixed_lqr
+            .get_or_init(|| {
+                let d = arm_design::lqr_at(
+                    &self.nominal,
+                    config.design_angles_rad,
+                    LinearizeOptions::default(),
+                    &config.state_weights,
+                    &config.input_weights,
+                    Some(config.sample_period_s),
+                )?;
+                let gain: Gain = std::array::from_fn(|r| std::array::from_fn(|c| d.regulator.gain[(r, c)]));
+                Ok(PackedGain::from(&gain))
+            })
+            .clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A design that fails names the controller and the design point: the
+    /// fixed LQR's, or the schedule's grid point (a sample time of 1e300 s
+    /// has no finite discrete model anywhere).
+    #[test]
+    fn a_failed_design_names_the_controller_and_the_point() {
+        let mut settings = ControllerSettings::thesis();
+        settings.lqr.sample_period_s = 1e300;
+        settings.gs_lqr.sample_period_s = 1e300;
+        let designs = Designs::with_settings(&flexarm_model::robots::thesis(), settings);
+        let err = ControllerChoice::Lqr
+            .build(&designs)
+            .err()
+            .expect("the design fails");
+        assert_eq!(err.controller, "lqr");
+        let text = err.to_string();
+        assert!(text.starts_with("lqr: at θ = (0, 0, 90) deg: "), "{text}");
+        assert!(text.ends_with("overflows at the sample time 1e300 s"), "{text}");
+        let err = ControllerChoice::GsLqr
+            .build(&designs)
+            .err()
+            .expect("the design fails");
+        assert!(err.to_string().starts_with("gs-lqr: at θ = (0, "), "{err}");
+    }
+}

@@ -1,0 +1,215 @@
+//! Controllers must run in a hard real-time loop: no heap allocation per step.
+//! A counting global allocator (this test binary only) checks it.
+
+use flexarm_control::mrac::{MracConfig, MracController};
+use flexarm_control::pd::{PdConfig, PdController};
+use flexarm_control::{Controller, JointReference, Measurement};
+use flexarm_model::robots;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Counts this thread's allocations (tests run on parallel threads).
+struct Counting;
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn pd_update_allocates_nothing() {
+    let model = robots::thesis();
+    for config in [PdConfig::thesis(), PdConfig::thesis_high()] {
+        let mut pd = PdController::new(config, &model);
+        let reference = JointReference {
+            angles_rad: [0.7, 0.9, -0.7],
+            ..Default::default()
+        };
+        pd.reset(&Measurement::default(), &reference);
+        let before = allocations();
+        let mut sum = 0.0;
+        for k in 0..10_000 {
+            let m = Measurement {
+                time_s: k as f64 * 2e-4,
+                joint_angles_rad: [0.001 * k as f64; 3],
+                ..Default::default()
+            };
+            sum += pd.update(&m, &reference)[0];
+        }
+        assert_eq!(allocations(), before, "PD allocated in update");
+        assert!(sum.is_finite());
+    }
+}
+
+#[test]
+fn gain_schedule_lookup_allocates_nothing() {
+    use flexarm_control::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign, ScheduleLookup};
+    let model = robots::thesis();
+    let design = ScheduleDesign {
+        shoulder: AngleGrid {
+            start_rad: 0.0,
+            step_rad: 0.2,
+            points: 2,
+        },
+        elbow: AngleGrid {
+            start_rad: 0.0,
+            step_rad: 0.2,
+            points: 2,
+        },
+        ..ScheduleDesign::thesis(&model)
+    };
+    let schedule = ScheduleLookup::from(&GainSchedule::build(&model, &design).unwrap());
+    let x = [1e-3; 14];
+    let before = allocations();
+    let mut sum = 0.0;
+    for i in 0..1000 {
+        sum += schedule.feedback(0.0002 * i as f64, 0.1, &x)[0];
+    }
+    assert_eq!(allocations(), before, "lookup allocated");
+    assert!(sum.is_finite());
+}
+
+#[test]
+fn gs_lqr_update_allocates_nothing() {
+    use flexarm_control::controllers::{ControllerChoice, Designs};
+    let designs = Designs::new(&robots::thesis());
+    let mut controller = ControllerChoice::GsLqr.build(&designs).unwrap();
+    let reference = JointReference {
+        angles_rad: [0.7, 0.9, -0.7],
+        ..Default::default()
+    };
+    controller.reset(&Measurement::default(), &reference);
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..10_000 {
+        let m = Measurement {
+            time_s: k as f64 * 1e-3,
+            joint_angles_rad: [0.7, 0.0001 * k as f64, -0.7],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.05 * (k as f64).sin(), 0.3],
+        };
+        sum += controller.update(&m, &reference)[1];
+    }
+    assert_eq!(allocations(), before, "GS-LQR allocated in update");
+    assert!(sum.is_finite());
+}
+
+/// With and without the estimator's phase compensation (the same
+/// estimator serves GS-LQR and INV-GS).
+#[test]
+fn mrac_update_allocates_nothing() {
+    use flexarm_control::observers::phase_compensation::PhaseCompensation;
+    let model = robots::thesis();
+    for phase_compensation in [None, Some(PhaseCompensation::thesis_sensors())] {
+        let mut config = MracConfig::thesis();
+        config.estimator.phase_compensation = phase_compensation;
+        mrac_runs_without_allocating(MracController::new(config, &model).unwrap());
+    }
+}
+
+fn mrac_runs_without_allocating(mut mrac: MracController) {
+    let reference = |k: usize| JointReference {
+        angles_rad: [0.7, 0.9 - 1e-4 * k as f64, -0.7],
+        velocities_rad_s: [0.0, -0.1, 0.0],
+        ..Default::default()
+    };
+    let measurement = |k: usize| Measurement {
+        time_s: k as f64 * 1e-3,
+        joint_angles_rad: [0.6 + 1e-5 * k as f64, 0.8, -0.6],
+        tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
+    };
+    mrac.reset(&measurement(0), &reference(0));
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..5_000 {
+        sum += mrac.update(&measurement(k), &reference(k))[1];
+    }
+    assert_eq!(allocations(), before, "MRAC allocated in update");
+    assert!(sum.is_finite());
+}
+
+#[test]
+fn inverse_dynamics_update_allocates_nothing() {
+    use flexarm_control::gain_schedule::{AngleGrid, GainSchedule, ScheduleDesign, ScheduleLookup};
+    use flexarm_control::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController};
+    use std::sync::Arc;
+    let model = robots::thesis();
+    let grid = AngleGrid {
+        start_rad: 0.6,
+        step_rad: 0.4,
+        points: 2,
+    };
+    let design = ScheduleDesign {
+        sample_time_s: 2e-3,
+        shoulder: grid,
+        elbow: AngleGrid {
+            start_rad: -0.6,
+            ..grid
+        },
+        ..ScheduleDesign::thesis(&model)
+    };
+    let schedule = Arc::new(ScheduleLookup::from(
+        &GainSchedule::build(&model, &design).unwrap(),
+    ));
+    let mut controller =
+        InverseDynamicsController::new(InverseDynamicsConfig::thesis(), &model, Some(schedule)).unwrap();
+    let reference = JointReference {
+        angles_rad: [0.7, 0.9, -0.7],
+        velocities_rad_s: [0.1, -0.2, 0.3],
+        accelerations_rad_s2: [1.0, -1.0, 0.5],
+    };
+    controller.reset(&Measurement::default(), &reference);
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..5_000 {
+        let m = Measurement {
+            time_s: k as f64 * 2e-3,
+            joint_angles_rad: [0.0001 * k as f64, 0.9, -0.7],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
+        };
+        sum += controller.update(&m, &reference)[1];
+    }
+    assert_eq!(allocations(), before, "inverse dynamics allocated in update");
+    assert!(sum.is_finite());
+}
+
+#[test]
+fn quasi_linear_and_sliding_observer_updates_allocate_nothing() {
+    use flexarm_control::observers::Observer;
+    use flexarm_control::observers::quasi_linear::{QuasiLinearConfig, QuasiLinearObserver};
+    use flexarm_control::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN};
+    let model = robots::thesis();
+    let config = QuasiLinearConfig::thesis(2e-4);
+    let quasi = QuasiLinearObserver::new(&config, &model).unwrap();
+    let sliding = SlidingObserver::new(&config, THESIS_SWITCHING_GAIN, &model).unwrap();
+    let observers: [Box<dyn Observer>; 2] = [Box::new(quasi), Box::new(sliding)];
+    for mut observer in observers {
+        let at = |k: usize| Measurement {
+            time_s: k as f64 * 2e-4,
+            joint_angles_rad: [1e-4 * k as f64, 0.01, 1.5],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.05, 0.3],
+        };
+        observer.reset(&at(0));
+        let before = allocations();
+        let mut sum = 0.0;
+        for k in 0..5000 {
+            sum += observer.update(&at(k), &[0.5, 1.0, -0.2]).joint_velocities_rad_s[0];
+        }
+        assert_eq!(allocations(), before, "{} allocated in update", observer.name());
+        assert!(sum.is_finite());
+    }
+}

@@ -1,0 +1,492 @@
+//! The sampled-data simulator: a controller running at its own rate drives
+//! the simulated arm through a zero-order hold, reading quantised encoders
+//! (Table 3.5), exactly as it would drive the real arm.
+
+use crate::integrate::IntegrationError;
+use crate::plant::{Integrator, Plant, PlantState};
+use crate::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
+use flexarm_control::{Controller, Measurement, saturate};
+use flexarm_model::accelerometers::tip_specific_force;
+use flexarm_model::bounds::{MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS, MAX_SIGNAL_SAMPLES};
+use flexarm_model::dynamics;
+use flexarm_model::kinematics::{self, DOF};
+use flexarm_model::model::Model;
+use flexarm_model::trajectory::Trajectory;
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// The message includes the integrator's; it is not also the `source`,
+    /// so an error chain (`{:#}`) says it once.
+    #[error("simulation diverged: {0}")]
+    Integration(IntegrationError),
+    #[error("{what} must be positive and finite, got {value}")]
+    BadSetting { what: &'static str, value: f64 },
+    #[error(
+        "accelerometer settings: non-negative noise and a pass band below the Nyquist frequency are needed"
+    )]
+    BadAccelerometers,
+    #[error(
+        "the controller's sample rate of {rate_hz} Hz gives only {samples} samples in the {duration_s} s run; \
+         at least {MIN_CONTROLLER_SAMPLES} are needed: raise the rate or lengthen the run"
+    )]
+    TooFewSamples {
+        rate_hz: f64,
+        duration_s: f64,
+        samples: usize,
+    },
+    #[error("too much work: {count:.3e} {what}, more than the limit of {limit:e} ({hint})")]
+    TooMuchWork {
+        what: &'static str,
+        count: f64,
+        limit: f64,
+        hint: &'static str,
+    },
+}
+
+/// The work a run implies, computed from its settings before it starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedWork {
+    /// Controller samples × accelerometer samples per controller period ×
+    /// integrator steps per accelerometer sample (for the adaptive integrator,
+    /// the fewest its largest step allows).
+    pub integrator_steps: f64,
+    pub logged_rows: f64,
+    /// Controller samples × signal samples per period ([`MAX_SIGNAL_PERIOD_S`]), plus the first.
+    pub signal_samples: f64,
+}
+
+/// How a controller period is cut up (counts as `f64`, so that absurd
+/// settings overflow nothing before the work check refuses them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Chunking {
+    /// Accelerometer samples per period (at least one).
+    sub_steps: f64,
+    /// Plant advances per accelerometer sample, none longer than [`MAX_SIGNAL_PERIOD_S`].
+    chunks: f64,
+    /// A signal sample every `stride` plant advances (and at the period's end):
+    /// at most [`MAX_SIGNAL_PERIOD_S`] apart, no denser than that needs.
+    stride: f64,
+}
+
+impl Chunking {
+    fn of(period_s: f64, accelerometers: Option<AccelerometerConfig>) -> Self {
+        let sub_steps = accelerometers.map_or(1.0, |c| (period_s * c.sample_rate_hz).round().max(1.0));
+        let chunks = (period_s / sub_steps / MAX_SIGNAL_PERIOD_S).ceil().max(1.0);
+        let per_period = (period_s / MAX_SIGNAL_PERIOD_S).ceil().max(1.0);
+        let stride = (sub_steps * chunks / per_period).floor().max(1.0);
+        Chunking {
+            sub_steps,
+            chunks,
+            stride,
+        }
+    }
+
+    /// Signal samples per controller period.
+    fn signals_per_period(&self) -> f64 {
+        (self.sub_steps * self.chunks / self.stride).ceil()
+    }
+}
+
+impl PlannedWork {
+    /// The work of running a controller of period `period_s` for `config`
+    /// on a plant integrated by `integrator`; all settings positive.
+    pub fn of(period_s: f64, config: &RunConfig, integrator: Integrator) -> Self {
+        let samples = (config.duration_s / period_s).round().max(1.0);
+        let cut = Chunking::of(period_s, config.accelerometers);
+        let step_s = match integrator {
+            Integrator::Rk4 { step_s } => step_s,
+            Integrator::DormandPrince(t) => t.max_step_s,
+        };
+        let pieces = cut.sub_steps * cut.chunks;
+        let per_chunk = (period_s / pieces / step_s).ceil().max(1.0);
+        let log_every = (config.log_period_s / period_s).round().max(1.0);
+        PlannedWork {
+            integrator_steps: samples * pieces * per_chunk,
+            logged_rows: samples / log_every + 2.0,
+            signal_samples: samples * cut.signals_per_period() + 1.0,
+        }
+    }
+
+    /// Refuses work beyond [`MAX_INTEGRATOR_STEPS`], [`MAX_LOG_ROWS`] or
+    /// [`MAX_SIGNAL_SAMPLES`] (or not a number).
+    pub fn check(&self) -> Result<(), SimError> {
+        let checks = [
+            (
+                "integrator steps",
+                self.integrator_steps,
+                MAX_INTEGRATOR_STEPS,
+                "shorten the duration, lower the controller or accelerometer rate, or take a larger integrator step",
+            ),
+            (
+                "logged rows",
+                self.logged_rows,
+                MAX_LOG_ROWS,
+                "lower the log rate or shorten the duration",
+            ),
+            (
+                "signal samples for the measures",
+                self.signal_samples,
+                MAX_SIGNAL_SAMPLES,
+                "shorten the duration or lower the accelerometer rate",
+            ),
+        ];
+        for (what, count, limit, hint) in checks {
+            if count.is_nan() || count > limit {
+                return Err(SimError::TooMuchWork {
+                    what,
+                    count,
+                    limit,
+                    hint,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl From<IntegrationError> for SimError {
+    fn from(e: IntegrationError) -> Self {
+        SimError::Integration(e)
+    }
+}
+
+/// Fewest controller samples a run may have: below it the controller hardly
+/// acts and the measures would describe the initial state, not the control.
+pub const MIN_CONTROLLER_SAMPLES: usize = 10;
+
+/// Longest interval between two [`SignalSample`]s (s): the plant is advanced
+/// in chunks no longer than this, whatever the controller's rate, so the
+/// measures see the motion at least at 1 kHz.
+pub const MAX_SIGNAL_PERIOD_S: f64 = 1e-3;
+
+/// An impulsive load at the tip (§11.3.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipImpulse {
+    pub time_s: f64,
+    /// Along the undeformed forearm's y (in the arm's vertical plane) and z
+    /// (out of it) axes, N·s (docs/conventions.md §4).
+    pub impulse_n_s: [f64; 2],
+}
+
+/// One simulation run: initial state, reference, disturbances, and logging.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    pub duration_s: f64,
+    /// Interval between logged rows (s); rounded to whole controller samples.
+    pub log_period_s: f64,
+    pub initial_state: PlantState,
+    pub trajectory: Trajectory,
+    pub impulse: Option<TipImpulse>,
+    /// Tip accelerometers sampled at their own rate (several samples per
+    /// controller period, averaged); `None` for controllers that use only encoders.
+    pub accelerometers: Option<AccelerometerConfig>,
+}
+
+/// One logged sample of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LogRow {
+    pub time_s: f64,
+    /// True joint angles (rad).
+    pub joint_angles_rad: [f64; 3],
+    /// Desired joint angles (rad).
+    pub reference_rad: [f64; 3],
+    pub joint_velocities_rad_s: [f64; 3],
+    /// Link-tip deflections [δ2y, δ2z, δ3y, δ3z] in their link frames (m).
+    pub deflections_m: [f64; 4],
+    /// End-point vibration: tip displacement minus its static (gravity)
+    /// value at the same joint angles, in the forearm frame [y, z] (m).
+    pub tip_vibration_m: [f64; 2],
+    /// Amplifier voltages after saturation (V).
+    pub voltages_v: [f64; 3],
+    /// The accelerometer readings the controller was given (m/s²).
+    pub tip_accelerations_m_s2: [f64; 4],
+}
+
+/// What the performance measures (§11.2) are computed from, at the full rate
+/// of the simulation: at every controller sample, and between samples so that
+/// none is more than [`MAX_SIGNAL_PERIOD_S`] apart, whatever the log rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SignalSample {
+    pub time_s: f64,
+    /// θ_ref(t) − θ(t), per joint (rad).
+    pub tracking_error_rad: [f64; 3],
+    /// End-point vibration [y, z] (m), as [`LogRow::tip_vibration_m`].
+    pub tip_vibration_m: [f64; 2],
+}
+
+/// The recorded run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunLog {
+    pub controller: String,
+    /// Logged rows, at the log rate (for CSV and plots).
+    pub rows: Vec<LogRow>,
+    /// The measures' signals, at the full rate.
+    pub signals: Vec<SignalSample>,
+    /// The controller's sample period (s).
+    pub sample_period_s: f64,
+    /// The interval between logged rows as used: whole controller samples (s).
+    pub log_period_s: f64,
+    /// How far the plant is advanced at a time, between two signal samples (s);
+    /// a fixed integrator step longer than this is cut to it.
+    pub chunk_s: f64,
+}
+
+impl RunLog {
+    pub fn times(&self) -> Vec<f64> {
+        self.rows.iter().map(|r| r.time_s).collect()
+    }
+}
+
+/// Runs `controller` against `plant` for `config.duration_s`. `progress` is
+/// called with the fraction done, about a hundred times per run.
+pub fn run(
+    plant: &mut Plant,
+    controller: &mut dyn Controller,
+    config: &RunConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunLog, SimError> {
+    let period = controller.sample_period_s();
+    for (what, value) in [
+        ("controller sample period", period),
+        ("duration", config.duration_s),
+        ("log period", config.log_period_s),
+    ] {
+        if !(value > 0.0 && value.is_finite()) {
+            return Err(SimError::BadSetting { what, value });
+        }
+    }
+    PlannedWork::of(period, config, plant.integrator()).check()?;
+    let samples = (config.duration_s / period).round() as usize;
+    if samples < MIN_CONTROLLER_SAMPLES {
+        return Err(SimError::TooFewSamples {
+            rate_hz: 1.0 / period,
+            duration_s: config.duration_s,
+            samples,
+        });
+    }
+    let log_every = ((config.log_period_s / period).round() as usize).max(1);
+    let mut state = config.initial_state;
+    let mut impulse = config.impulse;
+    let report_every = (samples / 100).max(1);
+    // Accelerometer samples per controller period (the filters are designed
+    // for the rate that results), plant chunks per sample, signal stride;
+    // bounded by the work check above.
+    let cut = Chunking::of(period, config.accelerometers);
+    let (sub_steps, chunks, stride) = (cut.sub_steps as usize, cut.chunks as usize, cut.stride as usize);
+    let chunk_s = period / (sub_steps * chunks) as f64;
+    let mut log = RunLog {
+        controller: controller.name().to_string(),
+        rows: Vec::with_capacity(samples / log_every + 2),
+        signals: Vec::with_capacity(samples * cut.signals_per_period() as usize + 1),
+        sample_period_s: period,
+        log_period_s: log_every as f64 * period,
+        chunk_s,
+    };
+    let mut sensors = match config.accelerometers {
+        Some(c) => {
+            let effective = AccelerometerConfig {
+                sample_rate_hz: sub_steps as f64 / period,
+                ..c
+            };
+            Some(TipAccelerometers::new(effective).ok_or(SimError::BadAccelerometers)?)
+        }
+        None => None,
+    };
+    if let Some(sensors) = sensors.as_mut() {
+        // Held at rest before the run (q̈ = 0): the reading the filters settled on.
+        sensors.settle(&tip_specific_force(
+            &plant.model,
+            &state.q,
+            &state.qd,
+            &[0.0; DOF],
+        ));
+    }
+    let mut readings = [0.0; CHANNELS];
+    log.signals.push(signal_sample(
+        &plant.model,
+        &config.trajectory,
+        &state,
+        state.time_s,
+    ));
+    controller.reset(
+        &measure(&plant.model, &state, readings),
+        &config.trajectory.sample(state.time_s),
+    );
+    for k in 0..samples {
+        let t = config.initial_state.time_s + k as f64 * period;
+        state.time_s = t;
+        if let Some(i) = impulse.filter(|i| i.time_s <= t) {
+            plant.apply_tip_impulse(&mut state, i.impulse_n_s);
+            impulse = None;
+        }
+        let reference = config.trajectory.sample(t);
+        let command = controller.update(&measure(&plant.model, &state, readings), &reference);
+        let volts = saturate(&command, &plant.model.joints.map(|j| j.voltage_limit_v));
+        if k % log_every == 0 {
+            log.rows.push(log_row(
+                &plant.model,
+                &state,
+                &reference.angles_rad,
+                &volts,
+                readings,
+            ));
+        }
+        // Whether chunk (1-based) of this period ends with a signal sample, and
+        // its time as the controller's clock counts it (the plant's clock sums
+        // chunks and drifts by round-off across sample boundaries).
+        let pieces = sub_steps * chunks;
+        let signal_at = |chunk: usize| chunk.is_multiple_of(stride) || chunk == pieces;
+        let chunk_time = |chunk: usize| {
+            if chunk == pieces {
+                config.initial_state.time_s + (k + 1) as f64 * period
+            } else {
+                t + chunk as f64 * chunk_s
+            }
+        };
+        match sensors.as_mut() {
+            None => {
+                for c in 1..=chunks {
+                    plant.advance(&mut state, &volts, chunk_s)?;
+                    if signal_at(c) {
+                        let time_s = chunk_time(c);
+                        log.signals
+                            .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
+                    }
+                }
+            }
+            Some(sensors) => {
+                let mut sum = [0.0; CHANNELS];
+                for s in 0..sub_steps {
+                    for c in 1..=chunks {
+                        plant.advance(&mut state, &volts, chunk_s)?;
+                        let piece = s * chunks + c;
+                        if signal_at(piece) {
+                            let time_s = chunk_time(piece);
+                            log.signals
+                                .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
+                        }
+                    }
+                    let qdd = plant.accelerations(&state, &volts);
+                    let reading = sensors.sample(
+                        state.time_s,
+                        &tip_specific_force(&plant.model, &state.q, &state.qd, &qdd),
+                    );
+                    for c in 0..CHANNELS {
+                        sum[c] += reading[c];
+                    }
+                }
+                readings = sum.map(|s| s / sub_steps as f64);
+            }
+        }
+        if k % report_every == 0 {
+            progress(k as f64 / samples as f64);
+        }
+    }
+    let reference = config.trajectory.sample(state.time_s);
+    let last = log.rows.last().map_or([0.0; 3], |r| r.voltages_v);
+    log.rows.push(log_row(
+        &plant.model,
+        &state,
+        &reference.angles_rad,
+        &last,
+        readings,
+    ));
+    progress(1.0);
+    Ok(log)
+}
+
+/// The measures' signals at `state`, stamped `time_s`.
+fn signal_sample(model: &Model, trajectory: &Trajectory, state: &PlantState, time_s: f64) -> SignalSample {
+    let reference = trajectory.sample(time_s).angles_rad;
+    SignalSample {
+        time_s,
+        tracking_error_rad: std::array::from_fn(|j| reference[j] - state.q[j]),
+        tip_vibration_m: tip_vibration(model, &state.q),
+    }
+}
+
+/// Encoder readings (the true angles quantised to whole counts) and the
+/// latest accelerometer readings.
+fn measure(model: &Model, state: &PlantState, tip_accelerations_m_s2: [f64; CHANNELS]) -> Measurement {
+    Measurement {
+        time_s: state.time_s,
+        tip_accelerations_m_s2,
+        joint_angles_rad: std::array::from_fn(|j| {
+            let count = model.joints[j].encoder_resolution_rad;
+            if count > 0.0 {
+                (state.q[j] / count).round() * count
+            } else {
+                state.q[j]
+            }
+        }),
+    }
+}
+
+fn log_row(
+    model: &Model,
+    state: &PlantState,
+    reference: &[f64; 3],
+    volts: &[f64; 3],
+    tip_accelerations_m_s2: [f64; CHANNELS],
+) -> LogRow {
+    let theta = [state.q[0], state.q[1], state.q[2]];
+    let deflections_m = [state.q[3], state.q[4], state.q[5], state.q[6]];
+    LogRow {
+        time_s: state.time_s,
+        joint_angles_rad: theta,
+        reference_rad: *reference,
+        joint_velocities_rad_s: [state.qd[0], state.qd[1], state.qd[2]],
+        deflections_m,
+        tip_vibration_m: tip_vibration(model, &state.q),
+        voltages_v: *volts,
+        tip_accelerations_m_s2,
+    }
+}
+
+/// Tip displacement relative to the static deflection at the same joint angles
+/// (what the tip accelerometers see: the vibration, not the sag), forearm frame.
+pub fn tip_vibration(model: &Model, q: &[f64; DOF]) -> [f64; 2] {
+    let theta = [q[0], q[1], q[2]];
+    let Some(delta) = dynamics::static_deflection(model, &theta) else {
+        let d = kinematics::tip_deflection_in_forearm_frame(model, q);
+        return [d[1], d[2]];
+    };
+    // Both deflected positions share the rigid one, so their difference is the vibration.
+    let static_q = [
+        theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+    ];
+    let tip = |q: &[f64; DOF]| kinematics::evaluate(model, q, &[0.0; DOF]).tip.position;
+    let (now, sag) = (tip(q), tip(&static_q));
+    // F2 → F3 is R23ᵀ.
+    let (s3, c3) = q[2].sin_cos();
+    let d = [now[0] - sag[0], now[1] - sag[1], now[2] - sag[2]];
+    [-s3 * d[0] + c3 * d[1], d[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flexarm_model::robots;
+
+    /// Zero at the static equilibrium; elsewhere the difference of the two tip
+    /// deflections (each against the rigid arm) computed by the kinematics.
+    #[test]
+    fn tip_vibration_is_the_deflection_beyond_the_sag() {
+        let model = robots::thesis();
+        let theta = [0.3, 0.6, -0.9];
+        let delta = dynamics::static_deflection(&model, &theta).unwrap();
+        let mut q = [
+            theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
+        ];
+        let at_rest = tip_vibration(&model, &q);
+        assert!(at_rest[0].abs() < 1e-15 && at_rest[1].abs() < 1e-15);
+        let sag = kinematics::tip_deflection_in_forearm_frame(&model, &q);
+        q[5] += 2e-3;
+        q[6] -= 1e-3;
+        let now = kinematics::tip_deflection_in_forearm_frame(&model, &q);
+        let v = tip_vibration(&model, &q);
+        approx::assert_abs_diff_eq!(v[0], now[1] - sag[1], epsilon = 1e-15);
+        approx::assert_abs_diff_eq!(v[1], now[2] - sag[2], epsilon = 1e-15);
+    }
+}
