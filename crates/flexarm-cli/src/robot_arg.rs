@@ -34,7 +34,7 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
             RobotSpec::from_toml_str(arg, &text)?
         }
     };
-    let model = Model::new(&spec).with_context(|| format!("robot {arg}"))?;
+    let model = flexarm_model::compile(&spec).with_context(|| format!("robot {arg}"))?;
     let mut warnings = Vec::new();
     if let Err(beyond) = small_deflection::check_static(&model) {
         limits_arg::warn(format!("{arg}: {beyond}"), &mut warnings);

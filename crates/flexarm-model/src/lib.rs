@@ -8,7 +8,7 @@
 //! `docs/conventions.md`; doc comments refer to its sections.
 //!
 //! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
-//! - [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
+//! - [`mod@compile`], [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
 //!   [`accelerometers`]: the specific force at the tip sensors.
 //! - [`linearize`], [`modal`], [`static_sag`]: linear models, modes, static deflection.
 //! - [`inverse_kinematics`]: Appendix C.3; [`joint_limits`]: the ranges every angle is checked against.
@@ -19,6 +19,7 @@
 pub mod accelerometers;
 pub mod angle_grid;
 pub mod bounds;
+pub mod compile;
 pub mod dynamics;
 pub mod eigen;
 pub mod inverse_kinematics;
@@ -35,5 +36,6 @@ pub mod static_sag;
 pub mod toml_file;
 pub mod trajectory;
 
+pub use compile::compile;
 pub use model::Model;
 pub use robot::RobotSpec;

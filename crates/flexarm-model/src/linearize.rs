@@ -234,7 +234,7 @@ mod tests {
     fn no_equilibrium_names_the_angles_the_link_and_the_keys() {
         let mut spec = robots::embedded_spec("thesis").unwrap().unwrap();
         spec.masses.tip_mass_kg *= 100.0;
-        let model = Model::new(&spec).unwrap();
+        let model = crate::compile(&spec).unwrap();
         let theta = [0.0, 0.0, 90f64.to_radians()];
         let at = OperatingPoint::StaticEquilibrium { theta };
         let err = linearize(&model, at, LinearizeOptions::default()).unwrap_err();

@@ -42,7 +42,7 @@ fn build(name: &str) -> Model {
     let spec = embedded_spec(name)
         .expect("embedded robot exists")
         .expect("embedded robot file is valid");
-    Model::new(&spec).expect("embedded robot builds")
+    crate::compile(&spec).expect("embedded robot builds")
 }
 
 #[cfg(test)]
@@ -52,7 +52,7 @@ mod tests {
         for name in super::names() {
             let spec = super::embedded_spec(name).unwrap().unwrap();
             assert_eq!(spec.name, name);
-            crate::model::Model::new(&spec).unwrap();
+            crate::compile(&spec).unwrap();
         }
     }
 }

@@ -189,7 +189,7 @@ mod tests {
             "bending_rigidity_n_m2 = 0.5",
             1,
         );
-        let model = Model::new(&RobotSpec::from_toml_str("limp.toml", &text).unwrap()).unwrap();
+        let model = flexarm_model::compile(&RobotSpec::from_toml_str("limp.toml", &text).unwrap()).unwrap();
         let err = check_static(&model).unwrap_err();
         let expected = 1.9 * 9.81 * 0.635f64.powi(3) / (3.0 * 0.5);
         assert_eq!(err.largest.link, "link3");

@@ -319,7 +319,7 @@ mod tests {
     /// The thesis robot with one line of its file changed.
     fn thesis_with(from: &str, to: &str) -> Model {
         let text = robots::embedded_text("thesis").unwrap().replacen(from, to, 1);
-        Model::new(&RobotSpec::from_toml_str("changed.toml", &text).unwrap()).unwrap()
+        flexarm_model::compile(&RobotSpec::from_toml_str("changed.toml", &text).unwrap()).unwrap()
     }
 
     /// A shoulder stopping at 80° cannot start the manoeuvre at the vertical

@@ -142,7 +142,7 @@ fn check_robot(text: &str) -> Result<(), String> {
     let Ok(spec) = RobotSpec::from_toml_str("fuzz.toml", text) else {
         return Ok(());
     };
-    let Ok(model) = Model::new(&spec) else {
+    let Ok(model) = flexarm_model::compile(&spec) else {
         return Ok(());
     };
     let home = [0.0; DOF];
