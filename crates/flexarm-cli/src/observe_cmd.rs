@@ -37,6 +37,7 @@ use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sensors::AccelerometerConfig;
 use flexarm_sim::sim::{self, LogRow, RunConfig};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// Start and end of the trapezoid: the observers' linearisation point (rad).
 const START: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
@@ -268,18 +269,18 @@ fn watch<O: Observer>(
     let config = RunConfig {
         duration_s: duration,
         log_period_s: period,
-        initial_state: PlantState::at_rest(plant_model, START),
+        initial_state: PlantState::at_rest(plant_model, &START),
         trajectory,
         impulse: None,
         accelerometers: Some(AccelerometerConfig::default()),
     };
-    let mut plant = Plant::new(
-        plant_model.clone(),
+    let plant = Plant::new(
+        Arc::new(plant_model.clone()),
         Integrator::Rk4 { step_s: 1e-4 },
         PlantOptions::default(),
     );
     let mut progress = DelayedProgress::new(&format!("observe ({name})"));
-    let log = sim::run(&mut plant, &mut watched, &config, &mut |f| progress.update(f))?;
+    let log = sim::run(plant, &mut watched, &config, &mut |f| progress.update(f))?;
     progress.finish();
     Ok((log, watched.estimates().to_vec()))
 }

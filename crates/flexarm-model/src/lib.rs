@@ -7,6 +7,8 @@
 //! Frames, sign conventions, units and state ordering are written once in
 //! `docs/conventions.md`; doc comments refer to its sections.
 //!
+//! - [`arm`]: the model interface every arm implements ([`arm::ArmModel`], [`arm::ArmData`]);
+//!   [`reduced_arm`]: the reduced model behind it.
 //! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
 //! - [`mod@compile`], [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
 //!   [`accelerometers`]: the specific force at the tip sensors.
@@ -18,6 +20,7 @@
 
 pub mod accelerometers;
 pub mod angle_grid;
+pub mod arm;
 pub mod bounds;
 pub mod compile;
 pub mod dynamics;
@@ -29,6 +32,7 @@ pub mod linearize;
 pub mod modal;
 pub mod model;
 pub mod parallel;
+pub mod reduced_arm;
 pub mod robot;
 pub mod robots;
 mod spd_solve;
@@ -36,6 +40,7 @@ pub mod static_sag;
 pub mod toml_file;
 pub mod trajectory;
 
+pub use arm::{ArmData, ArmModel, Dims, DriveInputs};
 pub use compile::compile;
 pub use model::Model;
 pub use robot::RobotSpec;

@@ -1,4 +1,5 @@
-//! Explicit integrators for x' = f(t, x) on fixed-size states: classical RK4
+//! Explicit integrators for x' = f(t, x) on states sized at construction
+//! (slices; the stages live in the integrator, nothing is allocated per step): classical RK4
 //! at a fixed step and Dormand-Prince 5(4) with PI step-size control
 //! (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4-5). Both are restarted
 //! by the caller at every discontinuity (a new held input, a friction event),
@@ -33,23 +34,57 @@ fn time_text(t: f64) -> String {
     }
 }
 
-/// One classical Runge-Kutta step of size `h` from `x`, given k1 = f(t, x)
-/// (the caller has it already when it checked events at `t`).
-pub fn rk4_step<const N: usize>(
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
-    t: f64,
-    x: &[f64; N],
-    k1: &[f64; N],
-    h: f64,
-) -> [f64; N] {
-    let k2 = f(t + 0.5 * h, &axpy(x, 0.5 * h, k1));
-    let k3 = f(t + 0.5 * h, &axpy(x, 0.5 * h, &k2));
-    let k4 = f(t + h, &axpy(x, h, &k3));
-    std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+/// The right-hand side x' = f(t, x), written into its third argument.
+pub trait RightHandSide: FnMut(f64, &[f64], &mut [f64]) {}
+impl<F: FnMut(f64, &[f64], &mut [f64])> RightHandSide for F {}
+
+/// Classical Runge-Kutta at the step the caller gives, with its stages.
+#[derive(Debug, Clone)]
+pub struct Rk4 {
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    stage: Vec<f64>,
 }
 
-fn axpy<const N: usize>(x: &[f64; N], a: f64, y: &[f64; N]) -> [f64; N] {
-    std::array::from_fn(|i| x[i] + a * y[i])
+impl Rk4 {
+    /// Stages for states of `n` components.
+    pub fn new(n: usize) -> Self {
+        Rk4 {
+            k2: vec![0.0; n],
+            k3: vec![0.0; n],
+            k4: vec![0.0; n],
+            stage: vec![0.0; n],
+        }
+    }
+
+    /// One step of size `h` from `x` into `out`, given k1 = f(t, x) (the
+    /// caller has it already when it checked events at `t`).
+    pub fn step(
+        &mut self,
+        f: &mut impl RightHandSide,
+        t: f64,
+        x: &[f64],
+        k1: &[f64],
+        h: f64,
+        out: &mut [f64],
+    ) {
+        axpy(x, 0.5 * h, k1, &mut self.stage);
+        f(t + 0.5 * h, &self.stage, &mut self.k2);
+        axpy(x, 0.5 * h, &self.k2, &mut self.stage);
+        f(t + 0.5 * h, &self.stage, &mut self.k3);
+        axpy(x, h, &self.k3, &mut self.stage);
+        f(t + h, &self.stage, &mut self.k4);
+        for i in 0..x.len() {
+            out[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+        }
+    }
+}
+
+fn axpy(x: &[f64], a: f64, y: &[f64], out: &mut [f64]) {
+    for i in 0..x.len() {
+        out[i] = x[i] + a * y[i];
+    }
 }
 
 /// Tolerances and limits of the adaptive integrator.
@@ -78,6 +113,9 @@ pub struct DormandPrince {
     pub tolerances: Tolerances,
     step_s: f64,
     previous_error: f64,
+    /// The seven stages and the stage argument, for states of one size.
+    k: [Vec<f64>; 7],
+    stage: Vec<f64>,
 }
 
 // Butcher tableau of DOPRI5.
@@ -124,45 +162,52 @@ const E: [f64; 7] = [
 ];
 
 impl DormandPrince {
-    pub fn new(tolerances: Tolerances) -> Self {
+    /// A stepper for states of `n` components.
+    pub fn new(tolerances: Tolerances, n: usize) -> Self {
         DormandPrince {
             tolerances,
             step_s: 1e-4,
             previous_error: 1e-4,
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            stage: vec![0.0; n],
         }
     }
 
-    /// Takes one accepted step from (t, x) towards `t_end` (never past it) and
-    /// returns the new time and state. `k1` is f(t, x).
-    pub fn step<const N: usize>(
+    /// Takes one accepted step from (t, x) towards `t_end` (never past it),
+    /// writes the new state into `x_new` and returns the new time. `k1` is f(t, x).
+    pub fn step(
         &mut self,
-        f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+        f: &mut impl RightHandSide,
         t: f64,
-        x: &[f64; N],
-        k1: &[f64; N],
+        x: &[f64],
+        k1: &[f64],
         t_end: f64,
-    ) -> Result<(f64, [f64; N]), IntegrationError> {
+        x_new: &mut [f64],
+    ) -> Result<f64, IntegrationError> {
         let tol = self.tolerances;
+        let n = x.len();
         loop {
             let remaining = t_end - t;
             let h = self.step_s.min(tol.max_step_s).min(remaining);
-            let mut k = [[0.0; N]; 7];
-            k[0] = *k1;
+            let k = &mut self.k;
+            k[0].copy_from_slice(k1);
             for s in 1..7 {
-                let stage: [f64; N] =
-                    std::array::from_fn(|i| x[i] + h * (0..s).map(|j| A[s][j] * k[j][i]).sum::<f64>());
-                k[s] = f(t + C[s] * h, &stage);
+                for i in 0..n {
+                    self.stage[i] = x[i] + h * (0..s).map(|j| A[s][j] * k[j][i]).sum::<f64>();
+                }
+                f(t + C[s] * h, &self.stage, &mut k[s]);
             }
             // The 7th stage is evaluated at the 5th-order solution itself.
-            let x_new: [f64; N] =
-                std::array::from_fn(|i| x[i] + h * (0..6).map(|j| A[6][j] * k[j][i]).sum::<f64>());
+            for i in 0..n {
+                x_new[i] = x[i] + h * (0..6).map(|j| A[6][j] * k[j][i]).sum::<f64>();
+            }
             let mut sum = 0.0;
-            for i in 0..N {
+            for i in 0..n {
                 let err = h * (0..7).map(|j| E[j] * k[j][i]).sum::<f64>();
                 let scale = tol.absolute + tol.relative * x[i].abs().max(x_new[i].abs());
                 sum += (err / scale).powi(2);
             }
-            let error = (sum / N as f64).sqrt();
+            let error = (sum / n as f64).sqrt();
             if !error.is_finite() {
                 return Err(IntegrationError::NonFinite { time_s: t });
             }
@@ -178,8 +223,7 @@ impl DormandPrince {
                 if h < remaining || h >= self.step_s {
                     self.step_s = h * factor;
                 }
-                let t_new = if h == remaining { t_end } else { t + h };
-                return Ok((t_new, x_new));
+                return Ok(if h == remaining { t_end } else { t + h });
             }
             self.step_s = h * factor.min(1.0);
             if self.step_s < tol.min_step_s {
@@ -209,8 +253,11 @@ mod tests {
     }
 
     /// Harmonic oscillator x'' = −ω² x, exact solution cos(ωt).
-    fn oscillator(omega: f64) -> impl FnMut(f64, &[f64; 2]) -> [f64; 2] {
-        move |_, x| [x[1], -omega * omega * x[0]]
+    fn oscillator(omega: f64) -> impl FnMut(f64, &[f64], &mut [f64]) {
+        move |_, x, dx| {
+            dx[0] = x[1];
+            dx[1] = -omega * omega * x[0];
+        }
     }
 
     fn rk4_error(h: f64) -> f64 {
@@ -218,10 +265,13 @@ mod tests {
         let omega = 5.0;
         let mut f = oscillator(omega);
         let (mut t, mut x) = (0.0, [1.0, 0.0]);
+        let (mut k1, mut next) = ([0.0; 2], [0.0; 2]);
+        let mut rk4 = Rk4::new(2);
         let n = (1.0 / h).round() as usize;
         for _ in 0..n {
-            let k1 = f(t, &x);
-            x = rk4_step(&mut f, t, &x, &k1, h);
+            f(t, &x, &mut k1);
+            rk4.step(&mut f, t, &x, &k1, h, &mut next);
+            x = next;
             t += h;
         }
         (x[0] - (omega * t).cos()).abs()
@@ -237,16 +287,19 @@ mod tests {
     fn dormand_prince_meets_its_tolerance_on_the_oscillator() {
         let omega = 2.0 * std::f64::consts::PI * 3.0;
         let mut f = oscillator(omega);
-        let mut dp = DormandPrince::new(Tolerances {
+        let tolerances = Tolerances {
             relative: 1e-10,
             absolute: 1e-12,
             ..Default::default()
-        });
+        };
+        let mut dp = DormandPrince::new(tolerances, 2);
         let (mut t, mut x) = (0.0, [1.0, 0.0]);
+        let (mut k1, mut next) = ([0.0; 2], [0.0; 2]);
         let mut steps = 0;
         while t < 2.0 {
-            let k1 = f(t, &x);
-            (t, x) = dp.step(&mut f, t, &x, &k1, 2.0).unwrap();
+            f(t, &x, &mut k1);
+            t = dp.step(&mut f, t, &x, &k1, 2.0, &mut next).unwrap();
+            x = next;
             steps += 1;
         }
         assert_eq!(t, 2.0);
@@ -261,14 +314,15 @@ mod tests {
 
     #[test]
     fn dormand_prince_reports_a_blow_up() {
-        let mut f = |_: f64, x: &[f64; 1]| [x[0] * x[0]];
-        let mut dp = DormandPrince::new(Tolerances::default());
+        let mut f = |_: f64, x: &[f64], dx: &mut [f64]| dx[0] = x[0] * x[0];
+        let mut dp = DormandPrince::new(Tolerances::default(), 1);
         let (mut t, mut x) = (0.0, [1.0]);
+        let (mut k1, mut next) = ([0.0], [0.0]);
         // x' = x² from 1 blows up at t = 1.
         let result = loop {
-            let k1 = f(t, &x);
-            match dp.step(&mut f, t, &x, &k1, 2.0) {
-                Ok((tn, xn)) => (t, x) = (tn, xn),
+            f(t, &x, &mut k1);
+            match dp.step(&mut f, t, &x, &k1, 2.0, &mut next) {
+                Ok(tn) => (t, x) = (tn, next),
                 Err(e) => break e,
             }
             if t >= 2.0 {

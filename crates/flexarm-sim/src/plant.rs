@@ -1,4 +1,5 @@
-//! The simulated arm: the model of Chapter 6 with the amplifier saturation of
+//! The simulated arm: any arm of the model interface ([`ArmModel`]; the
+//! thesis' reduced model of Chapter 6 by default) with the amplifier saturation of
 //! eq 4.10, joint viscous damping and Coulomb friction with stiction (Table 5.7),
 //! and stiffness-proportional structural damping (eq 4.11), integrated in time.
 //!
@@ -9,10 +10,10 @@
 //! step, when it sticks. Mode changes happen only between integrator steps, so
 //! the right-hand side is smooth inside every step and nothing chatters.
 
-use crate::integrate::{DormandPrince, IntegrationError, Tolerances, rk4_step};
-use flexarm_model::dynamics::{self, Damping, Matrix7, Vector7};
-use flexarm_model::kinematics::DOF;
-use flexarm_model::model::Model;
+use crate::integrate::{DormandPrince, IntegrationError, Rk4, Tolerances};
+use flexarm_model::arm::{ArmData, ArmModel, DriveInputs};
+use flexarm_model::dynamics::Damping;
+use std::sync::Arc;
 
 /// Friction state of one joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,29 +24,31 @@ pub enum JointMotion {
     Sliding { direction: f64 },
 }
 
-/// The mutable state of the simulated arm (generalised coordinates of eq 6.26).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The mutable state of the simulated arm, sized by the arm's dimensions.
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlantState {
     pub time_s: f64,
-    /// q = [θ1, θ2, θ3 (rad), δ2y, δ2z, δ3y, δ3z (m)].
-    pub q: [f64; DOF],
+    /// Generalised coordinates (rad and m; the reduced model's are
+    /// [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z], eq 6.26).
+    pub q: Vec<f64>,
     /// q̇ in rad/s and m/s.
-    pub qd: [f64; DOF],
-    pub joints: [JointMotion; 3],
+    pub qd: Vec<f64>,
+    /// Friction state of each joint.
+    pub joints: Vec<JointMotion>,
 }
 
 impl PlantState {
-    /// At rest with the joints stuck at `theta` and the links at their static
-    /// deflection under gravity (or straight if that cannot be solved).
-    pub fn at_rest(model: &Model, theta: [f64; 3]) -> Self {
-        let delta = dynamics::static_deflection(model, &theta).unwrap_or([0.0; 4]);
+    /// At rest with the joints stuck at `theta_rad` and the links at their
+    /// static deflection under gravity (or straight if that cannot be solved).
+    pub fn at_rest(arm: &dyn ArmModel, theta_rad: &[f64]) -> Self {
+        let dims = arm.dims();
+        let mut q = vec![0.0; dims.coordinates];
+        arm.rest_configuration(theta_rad, &mut q);
         PlantState {
             time_s: 0.0,
-            q: [
-                theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
-            ],
-            qd: [0.0; DOF],
-            joints: [JointMotion::Stuck; 3],
+            q,
+            qd: vec![0.0; dims.coordinates],
+            joints: vec![JointMotion::Stuck; dims.joints],
         }
     }
 }
@@ -120,34 +123,80 @@ impl Default for PlantOptions {
     }
 }
 
-/// The simulated arm: an immutable model plus how to integrate it.
+/// The simulated arm: an immutable arm shared with whoever else reads it,
+/// how to integrate it, and the scratch buffers sized for it.
 #[derive(Debug, Clone)]
 pub struct Plant {
-    pub model: Model,
+    arm: Arc<dyn ArmModel>,
     pub options: PlantOptions,
     integrator: Integrator,
-    adaptive: DormandPrince,
     /// Integrator steps taken since construction, against
     /// [`flexarm_model::bounds::MAX_INTEGRATOR_STEPS`]: the adaptive integrator's step
     /// count is known only as it runs.
     steps_taken: f64,
+    work: Work,
 }
 
-type State = [f64; 2 * DOF];
+/// Everything one right-hand-side evaluation and one step write into.
+#[derive(Debug, Clone)]
+struct Work {
+    data: ArmData,
+    rk4: Rk4,
+    adaptive: DormandPrince,
+    /// x = [q; q̇], the next x and k1 = f(x).
+    x: Vec<f64>,
+    x_new: Vec<f64>,
+    k1: Vec<f64>,
+    torque: Vec<f64>,
+    friction: Vec<f64>,
+    locked: Vec<bool>,
+    lock_torque: Vec<f64>,
+}
+
+/// The arm and the plant options, which every right-hand side reads.
+#[derive(Clone, Copy)]
+struct Dynamics<'a> {
+    arm: &'a dyn ArmModel,
+    options: PlantOptions,
+}
 
 impl Plant {
-    pub fn new(model: Model, integrator: Integrator, options: PlantOptions) -> Self {
+    pub fn new(arm: Arc<dyn ArmModel>, integrator: Integrator, options: PlantOptions) -> Self {
         let tolerances = match integrator {
             Integrator::DormandPrince(t) => t,
             Integrator::Rk4 { .. } => Tolerances::default(),
         };
+        let dims = arm.dims();
+        let states = 2 * dims.coordinates;
+        let work = Work {
+            data: arm.new_data(),
+            rk4: Rk4::new(states),
+            adaptive: DormandPrince::new(tolerances, states),
+            x: vec![0.0; states],
+            x_new: vec![0.0; states],
+            k1: vec![0.0; states],
+            torque: vec![0.0; dims.joints],
+            friction: vec![0.0; dims.joints],
+            locked: vec![false; dims.joints],
+            lock_torque: vec![0.0; dims.joints],
+        };
         Plant {
-            model,
+            arm,
             options,
             integrator,
-            adaptive: DormandPrince::new(tolerances),
             steps_taken: 0.0,
+            work,
         }
+    }
+
+    /// The arm being simulated.
+    pub fn arm(&self) -> &dyn ArmModel {
+        &*self.arm
+    }
+
+    /// The arm, shared.
+    pub fn shared_arm(&self) -> Arc<dyn ArmModel> {
+        Arc::clone(&self.arm)
     }
 
     /// How the plant is integrated.
@@ -159,27 +208,44 @@ impl Plant {
     pub fn advance(
         &mut self,
         state: &mut PlantState,
-        volts: &[f64; 3],
+        volts: &[f64],
         duration_s: f64,
     ) -> Result<(), IntegrationError> {
-        let torque = self.model.joint_torques(volts);
+        let dynamics = Dynamics {
+            arm: &*self.arm,
+            options: self.options,
+        };
+        let w = &mut self.work;
+        joint_torques(dynamics.arm, volts, &mut w.torque);
         let t_end = state.time_s + duration_s;
-        let mut x: State = pack(state);
+        let n = state.q.len();
+        w.x[..n].copy_from_slice(&state.q);
+        w.x[n..].copy_from_slice(&state.qd);
         while state.time_s < t_end - 1e-12 {
-            let k1 = self.start_step(state, &mut x, &torque)?;
-            let joints = state.joints;
-            let mut f = |_t: f64, x: &State| self.derivative(x, &torque, joints).0;
-            let (t_new, x_new) = match self.integrator {
+            start_step(dynamics, w, state)?;
+            let Work {
+                data,
+                rk4,
+                adaptive,
+                x,
+                x_new,
+                k1,
+                torque,
+                friction,
+                locked,
+                lock_torque,
+            } = w;
+            let joints = &state.joints;
+            let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| {
+                dynamics.derivative(data, x, torque, joints, (friction, locked), dx, lock_torque);
+            };
+            let t_new = match self.integrator {
                 Integrator::Rk4 { step_s } => {
                     let h = step_s.min(t_end - state.time_s);
-                    (state.time_s + h, rk4_step(&mut f, state.time_s, &x, &k1, h))
+                    rk4.step(&mut f, state.time_s, x, k1, h, x_new);
+                    state.time_s + h
                 }
-                Integrator::DormandPrince(_) => {
-                    let mut dp = self.adaptive.clone();
-                    let r = dp.step(&mut f, state.time_s, &x, &k1, t_end)?;
-                    self.adaptive = dp;
-                    r
-                }
+                Integrator::DormandPrince(_) => adaptive.step(&mut f, state.time_s, x, k1, t_end, x_new)?,
             };
             if x_new.iter().any(|v| !v.is_finite()) {
                 return Err(IntegrationError::NonFinite { time_s: state.time_s });
@@ -194,143 +260,181 @@ impl Plant {
                     limit: flexarm_model::bounds::MAX_INTEGRATOR_STEPS,
                 });
             }
-            x = x_new;
+            std::mem::swap(x, x_new);
             state.time_s = t_new;
-            self.finish_step(state, &mut x);
+            dynamics.finish_step(state, x);
         }
-        unpack(&x, state);
+        state.q.copy_from_slice(&w.x[..n]);
+        state.qd.copy_from_slice(&w.x[n..]);
         Ok(())
     }
 
-    /// Checks stuck joints for breakaway at the start of a step and returns
-    /// k1 = f(x) for the friction modes that then hold.
-    fn start_step(
-        &self,
-        state: &mut PlantState,
-        x: &mut State,
-        torque: &[f64; 3],
-    ) -> Result<State, IntegrationError> {
-        loop {
-            let (dx, lock_torque) = self.derivative(x, torque, state.joints);
-            if dx.iter().any(|v| !v.is_finite()) {
-                return Err(IntegrationError::NonFinite { time_s: state.time_s });
+    /// Forward dynamics: q̈ (rad/s², m/s²) at `state` under `volts`, with every
+    /// term of the plant (saturation, damping, the state's friction modes),
+    /// into `qdd`.
+    pub fn accelerations(&mut self, state: &PlantState, volts: &[f64], qdd: &mut [f64]) {
+        let dynamics = Dynamics {
+            arm: &*self.arm,
+            options: self.options,
+        };
+        let w = &mut self.work;
+        joint_torques(dynamics.arm, volts, &mut w.torque);
+        let n = state.q.len();
+        w.x[..n].copy_from_slice(&state.q);
+        w.x[n..].copy_from_slice(&state.qd);
+        dynamics.derivative(
+            &mut w.data,
+            &w.x,
+            &w.torque,
+            &state.joints,
+            (&mut w.friction, &mut w.locked),
+            &mut w.k1,
+            &mut w.lock_torque,
+        );
+        qdd.copy_from_slice(&w.k1[n..]);
+    }
+
+    /// Applies an impulse (N·s) at the end point along the undeformed last
+    /// link's y (vertical plane) and z (out of plane) axes: Δq̇ = D⁻¹ Jᵀ P.
+    /// Joints set in motion start sliding; a singular mass matrix leaves the
+    /// state as it was.
+    pub fn apply_tip_impulse(&mut self, state: &mut PlantState, impulse_n_s: [f64; 2]) {
+        let dqd = &mut self.work.k1[..state.qd.len()];
+        if self.arm.tip_impulse_response(&state.q, impulse_n_s, dqd).is_ok() {
+            for (v, dv) in state.qd.iter_mut().zip(dqd.iter()) {
+                *v += dv;
             }
-            // Release the joint that exceeds its breakaway torque by the most.
-            let worst = (0..3)
-                .filter(|&i| state.joints[i] == JointMotion::Stuck)
-                .map(|i| (i, lock_torque[i].abs() - self.model.joints[i].stiction_n_m))
-                .filter(|(_, excess)| *excess > 0.0)
-                .max_by(|a, b| a.1.total_cmp(&b.1));
-            match worst {
-                Some((i, _)) => {
-                    // The lock pushes against the motion it prevents.
-                    state.joints[i] = JointMotion::Sliding {
-                        direction: -lock_torque[i].signum(),
+            for j in 0..state.joints.len() {
+                let v = state.qd[self.arm.drive_coordinate(j)];
+                if v != 0.0 {
+                    state.joints[j] = JointMotion::Sliding {
+                        direction: v.signum(),
                     };
                 }
-                None => return Ok(dx),
             }
         }
     }
+}
 
+/// Joint torque (N·m) from amplifier voltages, saturated at the limits (eq 4.10).
+fn joint_torques(arm: &dyn ArmModel, volts: &[f64], torque: &mut [f64]) {
+    for ((t, j), v) in torque.iter_mut().zip(arm.joints()).zip(volts) {
+        *t = v.clamp(-j.voltage_limit_v, j.voltage_limit_v) * j.torque_constant_n_m_per_v;
+    }
+}
+
+/// Checks stuck joints for breakaway at the start of a step and leaves
+/// k1 = f(x) for the friction modes that then hold in `w.k1`.
+fn start_step(dynamics: Dynamics, w: &mut Work, state: &mut PlantState) -> Result<(), IntegrationError> {
+    loop {
+        dynamics.derivative(
+            &mut w.data,
+            &w.x,
+            &w.torque,
+            &state.joints,
+            (&mut w.friction, &mut w.locked),
+            &mut w.k1,
+            &mut w.lock_torque,
+        );
+        if w.k1.iter().any(|v| !v.is_finite()) {
+            return Err(IntegrationError::NonFinite { time_s: state.time_s });
+        }
+        // Release the joint that exceeds its breakaway torque by the most.
+        let worst = (0..state.joints.len())
+            .filter(|&i| state.joints[i] == JointMotion::Stuck)
+            .map(|i| (i, w.lock_torque[i].abs() - dynamics.arm.joints()[i].stiction_n_m))
+            .filter(|(_, excess)| *excess > 0.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((i, _)) => {
+                // The lock pushes against the motion it prevents.
+                state.joints[i] = JointMotion::Sliding {
+                    direction: -w.lock_torque[i].signum(),
+                };
+            }
+            None => return Ok(()),
+        }
+    }
+}
+
+impl Dynamics<'_> {
     /// After a step: a sliding joint whose velocity reached zero sticks.
-    fn finish_step(&self, state: &mut PlantState, x: &mut State) {
+    fn finish_step(&self, state: &mut PlantState, x: &mut [f64]) {
         if !self.options.joint_friction {
             return;
         }
-        for i in 0..3 {
+        let n = state.q.len();
+        for i in 0..state.joints.len() {
+            let v = n + self.arm.drive_coordinate(i);
             if let JointMotion::Sliding { direction } = state.joints[i]
-                && x[DOF + i] * direction <= 0.0
+                && x[v] * direction <= 0.0
             {
-                x[DOF + i] = 0.0;
+                x[v] = 0.0;
                 state.joints[i] = JointMotion::Stuck;
             }
         }
     }
 
-    /// Forward dynamics: q̈ (rad/s², m/s²) at `state` under `volts`, with every
-    /// term of the plant (saturation, damping, the state's friction modes).
-    pub fn accelerations(&self, state: &PlantState, volts: &[f64; 3]) -> [f64; DOF] {
-        let (dx, _) = self.derivative(&pack(state), &self.model.joint_torques(volts), state.joints);
-        std::array::from_fn(|i| dx[DOF + i])
-    }
-
-    /// x' for x = [q; q̇] with the friction modes fixed; also the torque each
-    /// stuck joint's static friction supplies.
-    fn derivative(&self, x: &State, torque: &[f64; 3], joints: [JointMotion; 3]) -> (State, [f64; 3]) {
-        let q: [f64; DOF] = std::array::from_fn(|i| x[i]);
-        let qd: [f64; DOF] = std::array::from_fn(|i| x[DOF + i]);
-        let t = dynamics::terms(&self.model, &q, &qd);
-        let damping = Damping {
-            viscous: self.options.viscous_damping,
-            structural: self.options.structural_damping,
-        };
-        let mut force = dynamics::applied_forces(&self.model, &t, &qd, torque, damping);
-        let mut locked = [false; 3];
-        if self.options.joint_friction {
-            for i in 0..3 {
-                match joints[i] {
-                    JointMotion::Stuck => locked[i] = true,
-                    JointMotion::Sliding { direction } => {
-                        force[i] -= self.model.joints[i].coulomb_friction_n_m * direction
-                    }
+    /// x' for x = [q; q̇] with the friction modes fixed, into `dx`; also the
+    /// torque each stuck joint's static friction supplies. NaN when the mass
+    /// matrix cannot be solved (a diverged state), which the steps report.
+    #[allow(clippy::too_many_arguments)]
+    fn derivative(
+        &self,
+        data: &mut ArmData,
+        x: &[f64],
+        torque: &[f64],
+        joints: &[JointMotion],
+        (friction, locked): (&mut [f64], &mut [bool]),
+        dx: &mut [f64],
+        lock_torque: &mut [f64],
+    ) {
+        let n = x.len() / 2;
+        let (q, qd) = x.split_at(n);
+        for i in 0..joints.len() {
+            (friction[i], locked[i]) = match (self.options.joint_friction, joints[i]) {
+                (true, JointMotion::Stuck) => (0.0, true),
+                (true, JointMotion::Sliding { direction }) => {
+                    (self.arm.joints()[i].coulomb_friction_n_m * direction, false)
                 }
-            }
+                (false, _) => (0.0, false),
+            };
         }
-        let Some((qdd, lock_torque)) = dynamics::solve_accelerations(&t.mass_matrix, &force, locked) else {
-            return ([f64::NAN; 2 * DOF], [0.0; 3]);
+        let drive = DriveInputs {
+            torque_n_m: torque,
+            friction_n_m: friction,
+            locked,
+            damping: Damping {
+                viscous: self.options.viscous_damping,
+                structural: self.options.structural_damping,
+            },
         };
-        let mut dx = [0.0; 2 * DOF];
-        dx[..DOF].copy_from_slice(&qd);
-        dx[DOF..].copy_from_slice(&qdd);
-        (dx, lock_torque)
-    }
-
-    /// Applies an impulse (N·s) at the tip mass along the undeformed forearm's
-    /// y (vertical plane) and z (out of plane) axes: Δq̇ = D⁻¹ Jᵀ P. Joints set in
-    /// motion start sliding.
-    pub fn apply_tip_impulse(&self, state: &mut PlantState, impulse_n_s: [f64; 2]) {
-        let k = flexarm_model::kinematics::evaluate(&self.model, &state.q, &state.qd);
-        let (s3, c3) = state.q[2].sin_cos();
-        // Forearm y and z axes in F2: columns of R23.
-        let p_f2 = [-s3 * impulse_n_s[0], c3 * impulse_n_s[0], impulse_n_s[1]];
-        let generalized = Vector7::from_fn(|j, _| flexarm_model::kinematics::dot(k.tip.jacobian[j], p_f2));
-        let d = Matrix7::from(dynamics::mass_matrix(&self.model, &state.q));
-        if let Some(dq) = d.cholesky().map(|c| c.solve(&generalized)) {
-            for i in 0..DOF {
-                state.qd[i] += dq[i];
-            }
-            for i in 0..3 {
-                if state.qd[i] != 0.0 {
-                    state.joints[i] = JointMotion::Sliding {
-                        direction: state.qd[i].signum(),
-                    };
-                }
-            }
+        let (dq, qdd) = dx.split_at_mut(n);
+        if self
+            .arm
+            .accelerations(data, q, qd, &drive, qdd, lock_torque)
+            .is_ok()
+        {
+            dq.copy_from_slice(qd);
+        } else {
+            dq.fill(f64::NAN);
+            qdd.fill(f64::NAN);
+            lock_torque.fill(0.0);
         }
     }
-}
-
-fn pack(state: &PlantState) -> State {
-    let mut x = [0.0; 2 * DOF];
-    x[..DOF].copy_from_slice(&state.q);
-    x[DOF..].copy_from_slice(&state.qd);
-    x
-}
-
-fn unpack(x: &State, state: &mut PlantState) {
-    state.q.copy_from_slice(&x[..DOF]);
-    state.qd.copy_from_slice(&x[DOF..]);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use flexarm_model::dynamics;
+    use flexarm_model::kinematics::DOF;
     use flexarm_model::robots;
 
-    /// Total mechanical energy T + V of a state.
-    fn energy(model: &Model, s: &PlantState) -> f64 {
-        dynamics::kinetic_energy(model, &s.q, &s.qd) + dynamics::potential_energy(model, &s.q)
+    /// Total mechanical energy T + V of a state, through the arm interface.
+    fn energy(arm: &dyn ArmModel, s: &PlantState) -> f64 {
+        let (kinetic, potential) = arm.energies_j(&s.q, &s.qd);
+        kinetic + potential
     }
 
     fn conservative(integrator: Integrator) -> (Plant, PlantState) {
@@ -340,12 +444,12 @@ mod tests {
             viscous_damping: false,
             structural_damping: false,
         };
-        let plant = Plant::new(model, integrator, options);
-        let mut state = PlantState::at_rest(&plant.model, [0.2, 0.6, -0.5]);
+        let plant = Plant::new(Arc::new(model), integrator, options);
+        let mut state = PlantState::at_rest(plant.arm(), &[0.2, 0.6, -0.5]);
         state.q[3] += 0.02;
         state.q[6] -= 0.015;
-        state.qd = [0.5, -0.4, 0.8, 0.0, 0.1, -0.2, 0.0];
-        state.joints = [JointMotion::Sliding { direction: 1.0 }; 3];
+        state.qd = vec![0.5, -0.4, 0.8, 0.0, 0.1, -0.2, 0.0];
+        state.joints = vec![JointMotion::Sliding { direction: 1.0 }; 3];
         (plant, state)
     }
 
@@ -359,12 +463,12 @@ mod tests {
             ..Default::default()
         };
         let (mut plant, mut state) = conservative(Integrator::DormandPrince(tol));
-        let e0 = energy(&plant.model, &state);
-        let kinetic0 = dynamics::kinetic_energy(&plant.model, &state.q, &state.qd);
+        let e0 = energy(plant.arm(), &state);
+        let kinetic0 = plant.arm().energies_j(&state.q, &state.qd).0;
         let mut max_drift: f64 = 0.0;
         for _ in 0..100 {
             plant.advance(&mut state, &[0.0; 3], 0.1).unwrap();
-            max_drift = max_drift.max((energy(&plant.model, &state) - e0).abs());
+            max_drift = max_drift.max((energy(plant.arm(), &state) - e0).abs());
         }
         assert!((state.time_s - 10.0).abs() < 1e-9);
         // Relative to the energy that moves (the kinetic energy given).
@@ -395,11 +499,16 @@ mod tests {
     #[test]
     fn stiction_holds_below_breakaway_and_releases_above() {
         let model = robots::thesis();
-        let mut plant = Plant::new(model.clone(), Integrator::default(), PlantOptions::default());
+        let mut plant = Plant::new(
+            Arc::new(model.clone()),
+            Integrator::default(),
+            PlantOptions::default(),
+        );
         // Base joint: no gravity torque, so the applied torque meets friction alone.
-        let mut state = PlantState::at_rest(&model, [0.0, 0.0, 0.0]);
+        let mut state = PlantState::at_rest(&model, &[0.0, 0.0, 0.0]);
         // Hold the shoulder and elbow against gravity with the exact static torque.
-        let t = dynamics::terms(&model, &state.q, &[0.0; DOF]);
+        let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
+        let t = dynamics::terms(&model, &q, &[0.0; DOF]);
         let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
         let below = 0.9 * model.joints[0].stiction_n_m / model.joints[0].torque_constant_n_m_per_v;
         plant
@@ -428,13 +537,17 @@ mod tests {
             viscous_damping: false,
             structural_damping: false,
         };
-        let mut plant = Plant::new(model.clone(), Integrator::default(), options);
+        let mut plant = Plant::new(Arc::new(model.clone()), Integrator::default(), options);
         // Arm straight up: the base sees only the joint inertia and the masses on its axis.
-        let mut state = PlantState::at_rest(&model, [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+        let mut state = PlantState::at_rest(&model, &[0.0, std::f64::consts::FRAC_PI_2, 0.0]);
         let v0 = 0.3;
         state.qd[0] = v0;
         state.joints[0] = JointMotion::Sliding { direction: 1.0 };
-        let t = dynamics::terms(&model, &state.q, &state.qd);
+        let (q, qd): ([f64; DOF], [f64; DOF]) = (
+            std::array::from_fn(|i| state.q[i]),
+            std::array::from_fn(|i| state.qd[i]),
+        );
+        let t = dynamics::terms(&model, &q, &qd);
         let inertia = t.mass_matrix[0][0];
         let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
         plant.advance(&mut state, &[0.0, hold(1), hold(2)], 1.0).unwrap();

@@ -4,13 +4,11 @@
 
 use crate::integrate::IntegrationError;
 use crate::plant::{Integrator, Plant, PlantState};
-use crate::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
-use flexarm_control::{Controller, Measurement, saturate};
-use flexarm_model::accelerometers::tip_specific_force;
+use crate::sensors::{AccelerometerConfig, CHANNELS};
+use crate::simulated_arm::{PeriodCut, SignalSizeMismatch, SimulatedArm};
+use flexarm_control::Controller;
+use flexarm_model::arm::ArmModel;
 use flexarm_model::bounds::{MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS, MAX_SIGNAL_SAMPLES};
-use flexarm_model::dynamics;
-use flexarm_model::kinematics::{self, DOF};
-use flexarm_model::model::Model;
 use flexarm_model::trajectory::Trajectory;
 use thiserror::Error;
 
@@ -26,6 +24,8 @@ pub enum SimError {
         "accelerometer settings: non-negative noise and a pass band below the Nyquist frequency are needed"
     )]
     BadAccelerometers,
+    #[error(transparent)]
+    SignalSizes(#[from] SignalSizeMismatch),
     #[error(
         "the controller's sample rate of {rate_hz} Hz gives only {samples} samples in the {duration_s} s run; \
          at least {MIN_CONTROLLER_SAMPLES} are needed: raise the rate or lengthen the run"
@@ -241,7 +241,7 @@ impl RunLog {
 /// Runs `controller` against `plant` for `config.duration_s`. `progress` is
 /// called with the fraction done, about a hundred times per run.
 pub fn run(
-    plant: &mut Plant,
+    plant: Plant,
     controller: &mut dyn Controller,
     config: &RunConfig,
     progress: &mut dyn FnMut(f64),
@@ -266,7 +266,6 @@ pub fn run(
         });
     }
     let log_every = ((config.log_period_s / period).round() as usize).max(1);
-    let mut state = config.initial_state;
     let mut impulse = config.impulse;
     let report_every = (samples / 100).max(1);
     // Accelerometer samples per controller period (the filters are designed
@@ -275,6 +274,11 @@ pub fn run(
     let cut = Chunking::of(period, config.accelerometers);
     let (sub_steps, chunks, stride) = (cut.sub_steps as usize, cut.chunks as usize, cut.stride as usize);
     let chunk_s = period / (sub_steps * chunks) as f64;
+    let period_cut = PeriodCut {
+        sub_steps,
+        chunks,
+        chunk_s,
+    };
     let mut log = RunLog {
         controller: controller.name().to_string(),
         rows: Vec::with_capacity(samples / log_every + 2),
@@ -283,210 +287,109 @@ pub fn run(
         log_period_s: log_every as f64 * period,
         chunk_s,
     };
-    let mut sensors = match config.accelerometers {
-        Some(c) => {
-            let effective = AccelerometerConfig {
-                sample_rate_hz: sub_steps as f64 / period,
-                ..c
-            };
-            Some(TipAccelerometers::new(effective).ok_or(SimError::BadAccelerometers)?)
-        }
-        None => None,
-    };
-    if let Some(sensors) = sensors.as_mut() {
-        // Held at rest before the run (q̈ = 0): the reading the filters settled on.
-        sensors.settle(&tip_specific_force(
-            &plant.model,
-            &state.q,
-            &state.qd,
-            &[0.0; DOF],
-        ));
-    }
-    let mut readings = [0.0; CHANNELS];
-    log.signals.push(signal_sample(
-        &plant.model,
-        &config.trajectory,
-        &state,
-        state.time_s,
-    ));
-    controller.reset(
-        &measure(&plant.model, &state, readings),
-        &config.trajectory.sample(state.time_s),
-    );
+    let mut arm = SimulatedArm::new(
+        plant,
+        config.initial_state.clone(),
+        config.accelerometers,
+        period_cut,
+        period,
+    )?;
+    let start_s = config.initial_state.time_s;
+    log.signals
+        .push(signal_sample(arm.arm(), &config.trajectory, arm.state(), start_s));
+    controller.reset(&arm.read(), &config.trajectory.sample(start_s));
+    let pieces = period_cut.pieces();
     for k in 0..samples {
-        let t = config.initial_state.time_s + k as f64 * period;
-        state.time_s = t;
+        let t = start_s + k as f64 * period;
+        arm.set_time(t);
         if let Some(i) = impulse.filter(|i| i.time_s <= t) {
-            plant.apply_tip_impulse(&mut state, i.impulse_n_s);
+            arm.apply_tip_impulse(i.impulse_n_s);
             impulse = None;
         }
         let reference = config.trajectory.sample(t);
-        let command = controller.update(&measure(&plant.model, &state, readings), &reference);
-        let volts = saturate(&command, &plant.model.joints.map(|j| j.voltage_limit_v));
+        let volts = arm.write(&controller.update(&arm.read(), &reference));
         if k % log_every == 0 {
+            // The end-point vibration of the signal sample just taken at this
+            // state (an impulse changes q̇, not q): evaluated once per sample.
+            let vibration = log.signals.last().map_or([0.0; 2], |s| s.tip_vibration_m);
             log.rows.push(log_row(
-                &plant.model,
-                &state,
+                arm.arm(),
+                arm.state(),
+                vibration,
                 &reference.angles_rad,
                 &volts,
-                readings,
+                arm.readings(),
             ));
         }
-        // Whether chunk (1-based) of this period ends with a signal sample, and
+        // Whether piece (1-based) of this period ends with a signal sample, and
         // its time as the controller's clock counts it (the plant's clock sums
         // chunks and drifts by round-off across sample boundaries).
-        let pieces = sub_steps * chunks;
-        let signal_at = |chunk: usize| chunk.is_multiple_of(stride) || chunk == pieces;
-        let chunk_time = |chunk: usize| {
-            if chunk == pieces {
-                config.initial_state.time_s + (k + 1) as f64 * period
-            } else {
-                t + chunk as f64 * chunk_s
+        let signals = &mut log.signals;
+        let trajectory = &config.trajectory;
+        let mut after_piece = |piece: usize, state: &PlantState, arm: &dyn ArmModel| {
+            if piece.is_multiple_of(stride) || piece == pieces {
+                let time_s = if piece == pieces {
+                    start_s + (k + 1) as f64 * period
+                } else {
+                    t + piece as f64 * chunk_s
+                };
+                signals.push(signal_sample(arm, trajectory, state, time_s));
             }
         };
-        match sensors.as_mut() {
-            None => {
-                for c in 1..=chunks {
-                    plant.advance(&mut state, &volts, chunk_s)?;
-                    if signal_at(c) {
-                        let time_s = chunk_time(c);
-                        log.signals
-                            .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
-                    }
-                }
-            }
-            Some(sensors) => {
-                let mut sum = [0.0; CHANNELS];
-                for s in 0..sub_steps {
-                    for c in 1..=chunks {
-                        plant.advance(&mut state, &volts, chunk_s)?;
-                        let piece = s * chunks + c;
-                        if signal_at(piece) {
-                            let time_s = chunk_time(piece);
-                            log.signals
-                                .push(signal_sample(&plant.model, &config.trajectory, &state, time_s));
-                        }
-                    }
-                    let qdd = plant.accelerations(&state, &volts);
-                    let reading = sensors.sample(
-                        state.time_s,
-                        &tip_specific_force(&plant.model, &state.q, &state.qd, &qdd),
-                    );
-                    for c in 0..CHANNELS {
-                        sum[c] += reading[c];
-                    }
-                }
-                readings = sum.map(|s| s / sub_steps as f64);
-            }
-        }
+        arm.advance_period(&mut after_piece)?;
         if k % report_every == 0 {
             progress(k as f64 / samples as f64);
         }
     }
+    let state = arm.state();
     let reference = config.trajectory.sample(state.time_s);
     let last = log.rows.last().map_or([0.0; 3], |r| r.voltages_v);
     log.rows.push(log_row(
-        &plant.model,
-        &state,
+        arm.arm(),
+        state,
+        arm.arm().end_point_vibration_m(&state.q),
         &reference.angles_rad,
         &last,
-        readings,
+        arm.readings(),
     ));
     progress(1.0);
     Ok(log)
 }
 
 /// The measures' signals at `state`, stamped `time_s`.
-fn signal_sample(model: &Model, trajectory: &Trajectory, state: &PlantState, time_s: f64) -> SignalSample {
+fn signal_sample(
+    arm: &dyn ArmModel,
+    trajectory: &Trajectory,
+    state: &PlantState,
+    time_s: f64,
+) -> SignalSample {
     let reference = trajectory.sample(time_s).angles_rad;
     SignalSample {
         time_s,
         tracking_error_rad: std::array::from_fn(|j| reference[j] - state.q[j]),
-        tip_vibration_m: tip_vibration(model, &state.q),
-    }
-}
-
-/// Encoder readings (the true angles quantised to whole counts) and the
-/// latest accelerometer readings.
-fn measure(model: &Model, state: &PlantState, tip_accelerations_m_s2: [f64; CHANNELS]) -> Measurement {
-    Measurement {
-        time_s: state.time_s,
-        tip_accelerations_m_s2,
-        joint_angles_rad: std::array::from_fn(|j| {
-            let count = model.joints[j].encoder_resolution_rad;
-            if count > 0.0 {
-                (state.q[j] / count).round() * count
-            } else {
-                state.q[j]
-            }
-        }),
+        tip_vibration_m: arm.end_point_vibration_m(&state.q),
     }
 }
 
 fn log_row(
-    model: &Model,
+    arm: &dyn ArmModel,
     state: &PlantState,
+    tip_vibration_m: [f64; 2],
     reference: &[f64; 3],
     volts: &[f64; 3],
     tip_accelerations_m_s2: [f64; CHANNELS],
 ) -> LogRow {
     let theta = [state.q[0], state.q[1], state.q[2]];
-    let deflections_m = [state.q[3], state.q[4], state.q[5], state.q[6]];
+    let mut deflections_m = [0.0; 4];
+    arm.link_tip_deflections_m(&state.q, &mut deflections_m);
     LogRow {
         time_s: state.time_s,
         joint_angles_rad: theta,
         reference_rad: *reference,
         joint_velocities_rad_s: [state.qd[0], state.qd[1], state.qd[2]],
         deflections_m,
-        tip_vibration_m: tip_vibration(model, &state.q),
+        tip_vibration_m,
         voltages_v: *volts,
         tip_accelerations_m_s2,
-    }
-}
-
-/// Tip displacement relative to the static deflection at the same joint angles
-/// (what the tip accelerometers see: the vibration, not the sag), forearm frame.
-pub fn tip_vibration(model: &Model, q: &[f64; DOF]) -> [f64; 2] {
-    let theta = [q[0], q[1], q[2]];
-    let Some(delta) = dynamics::static_deflection(model, &theta) else {
-        let d = kinematics::tip_deflection_in_forearm_frame(model, q);
-        return [d[1], d[2]];
-    };
-    // Both deflected positions share the rigid one, so their difference is the vibration.
-    let static_q = [
-        theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
-    ];
-    let tip = |q: &[f64; DOF]| kinematics::evaluate(model, q, &[0.0; DOF]).tip.position;
-    let (now, sag) = (tip(q), tip(&static_q));
-    // F2 → F3 is R23ᵀ.
-    let (s3, c3) = q[2].sin_cos();
-    let d = [now[0] - sag[0], now[1] - sag[1], now[2] - sag[2]];
-    [-s3 * d[0] + c3 * d[1], d[2]]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use flexarm_model::robots;
-
-    /// Zero at the static equilibrium; elsewhere the difference of the two tip
-    /// deflections (each against the rigid arm) computed by the kinematics.
-    #[test]
-    fn tip_vibration_is_the_deflection_beyond_the_sag() {
-        let model = robots::thesis();
-        let theta = [0.3, 0.6, -0.9];
-        let delta = dynamics::static_deflection(&model, &theta).unwrap();
-        let mut q = [
-            theta[0], theta[1], theta[2], delta[0], delta[1], delta[2], delta[3],
-        ];
-        let at_rest = tip_vibration(&model, &q);
-        assert!(at_rest[0].abs() < 1e-15 && at_rest[1].abs() < 1e-15);
-        let sag = kinematics::tip_deflection_in_forearm_frame(&model, &q);
-        q[5] += 2e-3;
-        q[6] -= 1e-3;
-        let now = kinematics::tip_deflection_in_forearm_frame(&model, &q);
-        let v = tip_vibration(&model, &q);
-        approx::assert_abs_diff_eq!(v[0], now[1] - sag[1], epsilon = 1e-15);
-        approx::assert_abs_diff_eq!(v[1], now[2] - sag[2], epsilon = 1e-15);
     }
 }

@@ -9,6 +9,7 @@ use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
 use flexarm_sim::sim::{self, RunConfig};
 use std::f64::consts::TAU;
+use std::sync::Arc;
 
 /// The standard manoeuvre (0°, 90°, 0°) → (40°, 50°, −40°) in 1 s on the
 /// simulated arm (payload as designed, accelerometers on, friction in the
@@ -22,13 +23,13 @@ fn standard_manoeuvre_reaches_the_target() {
     let config = RunConfig {
         duration_s: 3.0,
         log_period_s: 1e-2,
-        initial_state: PlantState::at_rest(&model, STANDARD_START_DEG.map(f64::to_radians)),
+        initial_state: PlantState::at_rest(&model, &STANDARD_START_DEG.map(f64::to_radians)),
         trajectory: standard_manoeuvre(),
         impulse: None,
         accelerometers: Some(AccelerometerConfig::default()),
     };
-    let mut plant = Plant::new(model, Integrator::default(), PlantOptions::default());
-    let log = sim::run(&mut plant, &mut controller, &config, &mut |_| {}).unwrap();
+    let plant = Plant::new(Arc::new(model), Integrator::default(), PlantOptions::default());
+    let log = sim::run(plant, &mut controller, &config, &mut |_| {}).unwrap();
     let last = log.rows.last().unwrap();
     let errors_deg: [f64; 3] =
         std::array::from_fn(|j| last.joint_angles_rad[j].to_degrees() - STANDARD_END_DEG[j]);

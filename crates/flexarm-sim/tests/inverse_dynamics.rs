@@ -44,13 +44,13 @@ fn run(controller: &mut dyn Controller, payload_delta_kg: f64, options: PlantOpt
     let config = RunConfig {
         duration_s: RUN_S,
         log_period_s: 2e-3,
-        initial_state: PlantState::at_rest(&plant_model, start),
+        initial_state: PlantState::at_rest(&plant_model, &start),
         trajectory: standard_manoeuvre(),
         impulse: None,
         accelerometers: Some(AccelerometerConfig::default()),
     };
-    let mut plant = Plant::new(plant_model, Integrator::default(), options);
-    sim::run(&mut plant, controller, &config, &mut |_| {}).unwrap()
+    let plant = Plant::new(Arc::new(plant_model), Integrator::default(), options);
+    sim::run(plant, controller, &config, &mut |_| {}).unwrap()
 }
 
 fn inverse_dynamics(config: InverseDynamicsConfig) -> InverseDynamicsController {

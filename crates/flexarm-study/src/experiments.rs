@@ -14,6 +14,7 @@ use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sim::{self, RunConfig, RunLog, SimError, TipImpulse};
 use flexarm_sim::small_deflection;
 use serde::Serialize;
+use std::sync::Arc;
 use thiserror::Error;
 
 /// When the disturbance test's impulse hits (s): after the controller has
@@ -283,13 +284,17 @@ pub fn run_with(
     let config = RunConfig {
         duration_s: experiment.duration(),
         log_period_s: experiment.log_period_s,
-        initial_state: PlantState::at_rest(&plant_model, start),
+        initial_state: PlantState::at_rest(&plant_model, &start),
         trajectory,
         impulse,
         accelerometers: experiment.accelerometers,
     };
-    let mut plant = Plant::new(plant_model, experiment.integrator, PlantOptions::default());
-    let log = sim::run(&mut plant, controller.as_mut(), &config, progress)?;
+    let plant = Plant::new(
+        Arc::new(plant_model.clone()),
+        experiment.integrator,
+        PlantOptions::default(),
+    );
+    let log = sim::run(plant, controller.as_mut(), &config, progress)?;
     let measures = match experiment.test {
         StandardTest::Tracking => {
             Measures::Tracking(metrics::tracking_measures(&log.signals, STANDARD_RISE_TIME_S))
@@ -300,7 +305,7 @@ pub fn run_with(
             DISTURBANCE_WINDOW_S,
         )),
     };
-    if let Err(beyond) = small_deflection::check_run(&plant.model, &log) {
+    if let Err(beyond) = small_deflection::check_run(&plant_model, &log) {
         warnings.push(beyond.to_string());
     }
     Ok(ExperimentResult {

@@ -16,6 +16,7 @@ use flexarm_sim::sim::{PlannedWork, RunConfig, SimError};
 use flexarm_study::comparison::{self, ComparisonPlan};
 use flexarm_study::experiment_file::ExperimentSettings;
 use flexarm_study::experiments::{self, Experiment, ExperimentError, StandardTest};
+use std::sync::Arc;
 
 /// The work check counts what the run would do: 10 s at 5 kHz with four
 /// accelerometer samples per period, one 0.1 ms RK4 step (of 50 µs) each,
@@ -25,7 +26,7 @@ fn planned_work_counts_steps_and_rows() {
     let config = RunConfig {
         duration_s: 10.0,
         log_period_s: 1e-3,
-        initial_state: PlantState::at_rest(&robots::thesis(), [0.0; 3]),
+        initial_state: PlantState::at_rest(&robots::thesis(), &[0.0; 3]),
         trajectory: Trajectory::hold([0.0; 3]),
         impulse: None,
         accelerometers: Some(AccelerometerConfig {
@@ -112,11 +113,11 @@ fn runs_beyond_the_limits_are_refused_before_they_start() {
 fn an_integrator_step_that_does_not_advance_time_is_an_error() {
     let model = robots::thesis();
     let mut plant = Plant::new(
-        model.clone(),
+        Arc::new(model.clone()),
         Integrator::Rk4 { step_s: 1e-12 },
         PlantOptions::default(),
     );
-    let mut state = PlantState::at_rest(&model, [0.0, 0.5, -0.5]);
+    let mut state = PlantState::at_rest(&model, &[0.0, 0.5, -0.5]);
     state.time_s = 1e6;
     assert_eq!(
         plant.advance(&mut state, &[0.0; 3], 1e-3),

@@ -1,0 +1,245 @@
+//! The model interface every arm implements, in the spirit of MuJoCo's
+//! mjModel/mjData and Pinocchio's Model/Data: a compiled arm is immutable and
+//! shared ([`ArmModel`]); a workspace ([`ArmData`]) sized once from the arm's
+//! [`Dims`] holds every scratch buffer; the dynamics are functions of
+//! (arm, workspace, q, q̇, τ) on slices sized by the arm. Sizes are dynamic
+//! and fixed when the arm is compiled.
+//!
+//! Two arms implement it: the thesis' reduced 7-DOF model of Chapter 6
+//! ([`crate::model::Model`], hand-derived, fixed-size internals) and the
+//! general assumed-modes arm of Chapter 4. The simulated plant, its sensors and
+//! the sampled-data loop (flexarm-sim) see an arm only through this trait.
+//!
+//! Conventions (docs/conventions.md §3): q holds the joint (link-side) angles
+//! first, in joint order, then the arm's flexible coordinates; joint torques
+//! act on each joint's *drive coordinate* (the joint angle itself, or the
+//! motor angle when the joint is flexible, eq 4.48), where friction and the
+//! encoder act too.
+
+use crate::dynamics::Damping;
+use crate::model::{JointParams, ModelError};
+use std::fmt::Debug;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Dimensions of a compiled arm: the sizes of every signal and state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Dims {
+    /// Actuated joints (torque inputs, encoders).
+    pub joints: usize,
+    /// Generalised coordinates (the length of q and q̇).
+    pub coordinates: usize,
+    /// Tip accelerometer channels (y and z of each sensed link tip).
+    pub tip_channels: usize,
+}
+
+/// The forward dynamics could not be solved.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum DynamicsError {
+    /// D(q) is not positive definite: a diverged state or a degenerate arm.
+    #[error("the mass matrix is not positive definite (a diverged state or a degenerate arm)")]
+    MassMatrixNotPositiveDefinite,
+}
+
+/// What drives the joints during one evaluation of the forward dynamics.
+#[derive(Debug, Clone, Copy)]
+pub struct DriveInputs<'a> {
+    /// Joint torques from the amplifiers (N·m, eq 4.10).
+    pub torque_n_m: &'a [f64],
+    /// Coulomb friction torque of each sliding joint, opposing its motion
+    /// (N·m; 0 for stuck joints and with friction off).
+    pub friction_n_m: &'a [f64],
+    /// Joints held by static friction.
+    pub locked: &'a [bool],
+    /// Which dissipative terms act.
+    pub damping: Damping,
+}
+
+/// Scratch buffers of one arm, sized by its [`Dims`] when created by
+/// [`ArmModel::new_data`]; one per simulation, never shared between threads.
+#[derive(Debug, Clone)]
+pub struct ArmData {
+    dims: Dims,
+    /// D(q), row-major n × n.
+    pub mass: Vec<f64>,
+    /// The generalised forces other than inertia and friction: B τ − C q̇ − ∂V/∂q − damping.
+    pub force: Vec<f64>,
+    /// The factor of the (locked) mass matrix, row-major n × n.
+    factor: Vec<f64>,
+    /// Which coordinates are held, and the generalised force each lock supplies.
+    locked: Vec<bool>,
+    lock_force: Vec<f64>,
+}
+
+impl ArmData {
+    /// Buffers for an arm of `dims`.
+    pub fn new(dims: Dims) -> Self {
+        let n = dims.coordinates;
+        ArmData {
+            dims,
+            mass: vec![0.0; n * n],
+            force: vec![0.0; n],
+            factor: vec![0.0; n * n],
+            locked: vec![false; n],
+            lock_force: vec![0.0; n],
+        }
+    }
+
+    /// The dimensions the buffers were sized for.
+    pub fn dims(&self) -> Dims {
+        self.dims
+    }
+
+    /// Solves D q̈ = f (from [`ArmData::mass`] and [`ArmData::force`]) with the
+    /// drive coordinates of the joints marked in `locked_joints` held
+    /// (q̈_i = 0); `lock_torque[j]` gets the torque joint j's lock supplies. A
+    /// Cholesky factorisation in the workspace: no allocation.
+    pub fn solve_with_locked_joints(
+        &mut self,
+        arm: &dyn ArmModel,
+        locked_joints: &[bool],
+        qdd: &mut [f64],
+        lock_torque: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.locked.fill(false);
+        for (j, &held) in locked_joints.iter().enumerate() {
+            self.locked[arm.drive_coordinate(j)] = held;
+        }
+        let n = self.dims.coordinates;
+        let (a, l, locked, lock_force) = (&self.mass, &mut self.factor, &self.locked, &mut self.lock_force);
+        for r in 0..n {
+            for c in 0..n {
+                l[r * n + c] = if locked[r] || locked[c] {
+                    if r == c { 1.0 } else { 0.0 }
+                } else {
+                    a[r * n + c]
+                };
+            }
+            qdd[r] = if locked[r] { 0.0 } else { self.force[r] };
+        }
+        cholesky_solve_in_place(l, n, qdd)?;
+        for i in 0..n {
+            lock_force[i] = if locked[i] {
+                (0..n).map(|j| a[i * n + j] * qdd[j]).sum::<f64>() - self.force[i]
+            } else {
+                0.0
+            };
+        }
+        for (j, torque) in lock_torque.iter_mut().enumerate() {
+            *torque = lock_force[arm.drive_coordinate(j)];
+        }
+        Ok(())
+    }
+}
+
+/// Solves A x = b in place for symmetric positive definite A (row-major n × n,
+/// overwritten by its Cholesky factor L in the lower triangle).
+fn cholesky_solve_in_place(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), DynamicsError> {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(DynamicsError::MassMatrixNotPositiveDefinite);
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[i * n + k] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= a[k * n + i] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    Ok(())
+}
+
+/// A compiled arm: what the simulated plant, its sensors and the loop need.
+/// Every slice argument is sized by [`ArmModel::dims`]; the `data` argument
+/// comes from this arm's [`ArmModel::new_data`].
+pub trait ArmModel: Debug + Send + Sync {
+    /// Name of the robot the arm was compiled from.
+    fn name(&self) -> &str;
+    fn dims(&self) -> Dims;
+    /// Per-joint constants: actuator, friction, limits, encoder (Tables 5.6, 5.7, 3.5).
+    fn joints(&self) -> &[JointParams];
+    /// Gravity magnitude (m/s²), along −z0.
+    fn gravity_m_s2(&self) -> f64;
+    /// The coordinate a joint's torque, friction, lock and encoder act on.
+    fn drive_coordinate(&self, joint: usize) -> usize;
+    /// A workspace sized for this arm.
+    fn new_data(&self) -> ArmData {
+        ArmData::new(self.dims())
+    }
+    /// Fills `data.mass` with D(q) and `data.force` with B τ − C(q, q̇) q̇ −
+    /// ∂V/∂q − the damping terms `damping` switches on.
+    fn mass_and_forces(
+        &self,
+        data: &mut ArmData,
+        q: &[f64],
+        qd: &[f64],
+        joint_torque_n_m: &[f64],
+        damping: Damping,
+    );
+    /// q̈ under `drive` (torques less friction on the drive coordinates,
+    /// the stuck joints held); `lock_torque[j]` is the torque joint j's lock
+    /// supplies (N·m, 0 for a free joint).
+    fn accelerations(
+        &self,
+        data: &mut ArmData,
+        q: &[f64],
+        qd: &[f64],
+        drive: &DriveInputs,
+        qdd: &mut [f64],
+        lock_torque: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.mass_and_forces(data, q, qd, drive.torque_n_m, drive.damping);
+        for (j, friction) in drive.friction_n_m.iter().enumerate() {
+            data.force[self.drive_coordinate(j)] -= friction;
+        }
+        data.solve_with_locked_joints(self.as_dyn(), drive.locked, qdd, lock_torque)
+    }
+    /// This arm as a trait object (for the default methods).
+    fn as_dyn(&self) -> &dyn ArmModel;
+    /// The rest configuration with the joints at `theta_rad` and the links at
+    /// their static deflection under gravity (undeformed where that cannot be
+    /// solved), into `q`.
+    fn rest_configuration(&self, theta_rad: &[f64], q: &mut [f64]);
+    /// What the tip accelerometers measure (eq 8.14): the specific force at
+    /// each sensed tip along its deformed y and z axes (m/s²), into `out`.
+    fn tip_specific_force(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]);
+    /// End-point vibration: the end point's displacement from its static
+    /// deflection at the same joint angles, along the last link's y and z (m).
+    fn end_point_vibration_m(&self, q: &[f64]) -> [f64; 2];
+    /// Tip deflections of the flexible links in their own frames, [y, z] per link (m).
+    fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]);
+    /// The velocity change Δq̇ = D⁻¹ Jᵀ P of an impulse P (N·s) at the end
+    /// point along the undeformed last link's y and z axes, into `dqd`.
+    fn tip_impulse_response(
+        &self,
+        q: &[f64],
+        impulse_n_s: [f64; 2],
+        dqd: &mut [f64],
+    ) -> Result<(), DynamicsError>;
+    /// Kinetic and potential energy (J) of a state.
+    fn energies_j(&self, q: &[f64], qd: &[f64]) -> (f64, f64);
+    /// The same arm carrying `delta_kg` more at the end point (the payload
+    /// tests of Tables 11.2-11.3).
+    fn with_payload_delta(&self, delta_kg: f64) -> Result<Arc<dyn ArmModel>, ModelError>;
+}
