@@ -147,6 +147,13 @@ struct Work {
     x: Vec<f64>,
     x_new: Vec<f64>,
     k1: Vec<f64>,
+    joints: JointScratch,
+}
+
+/// Per-joint buffers of one right-hand side: the held torques (in) and the
+/// friction, lock flags and lock torques it derives (out).
+#[derive(Debug, Clone)]
+struct JointScratch {
     torque: Vec<f64>,
     friction: Vec<f64>,
     locked: Vec<bool>,
@@ -175,10 +182,12 @@ impl Plant {
             x: vec![0.0; states],
             x_new: vec![0.0; states],
             k1: vec![0.0; states],
-            torque: vec![0.0; dims.joints],
-            friction: vec![0.0; dims.joints],
-            locked: vec![false; dims.joints],
-            lock_torque: vec![0.0; dims.joints],
+            joints: JointScratch {
+                torque: vec![0.0; dims.joints],
+                friction: vec![0.0; dims.joints],
+                locked: vec![false; dims.joints],
+                lock_torque: vec![0.0; dims.joints],
+            },
         };
         Plant {
             arm,
@@ -216,7 +225,7 @@ impl Plant {
             options: self.options,
         };
         let w = &mut self.work;
-        joint_torques(dynamics.arm, volts, &mut w.torque);
+        joint_torques(dynamics.arm, volts, &mut w.joints.torque);
         let t_end = state.time_s + duration_s;
         let n = state.q.len();
         w.x[..n].copy_from_slice(&state.q);
@@ -230,15 +239,10 @@ impl Plant {
                 x,
                 x_new,
                 k1,
-                torque,
-                friction,
-                locked,
-                lock_torque,
+                joints,
             } = w;
-            let joints = &state.joints;
-            let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| {
-                dynamics.derivative(data, x, torque, joints, (friction, locked), dx, lock_torque);
-            };
+            let motion = &state.joints;
+            let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| dynamics.derivative(data, x, motion, joints, dx);
             let t_new = match self.integrator {
                 Integrator::Rk4 { step_s } => {
                     let h = step_s.min(t_end - state.time_s);
@@ -278,19 +282,11 @@ impl Plant {
             options: self.options,
         };
         let w = &mut self.work;
-        joint_torques(dynamics.arm, volts, &mut w.torque);
+        joint_torques(dynamics.arm, volts, &mut w.joints.torque);
         let n = state.q.len();
         w.x[..n].copy_from_slice(&state.q);
         w.x[n..].copy_from_slice(&state.qd);
-        dynamics.derivative(
-            &mut w.data,
-            &w.x,
-            &w.torque,
-            &state.joints,
-            (&mut w.friction, &mut w.locked),
-            &mut w.k1,
-            &mut w.lock_torque,
-        );
+        dynamics.derivative(&mut w.data, &w.x, &state.joints, &mut w.joints, &mut w.k1);
         qdd.copy_from_slice(&w.k1[n..]);
     }
 
@@ -327,29 +323,26 @@ fn joint_torques(arm: &dyn ArmModel, volts: &[f64], torque: &mut [f64]) {
 /// k1 = f(x) for the friction modes that then hold in `w.k1`.
 fn start_step(dynamics: Dynamics, w: &mut Work, state: &mut PlantState) -> Result<(), IntegrationError> {
     loop {
-        dynamics.derivative(
-            &mut w.data,
-            &w.x,
-            &w.torque,
-            &state.joints,
-            (&mut w.friction, &mut w.locked),
-            &mut w.k1,
-            &mut w.lock_torque,
-        );
+        dynamics.derivative(&mut w.data, &w.x, &state.joints, &mut w.joints, &mut w.k1);
         if w.k1.iter().any(|v| !v.is_finite()) {
             return Err(IntegrationError::NonFinite { time_s: state.time_s });
         }
         // Release the joint that exceeds its breakaway torque by the most.
         let worst = (0..state.joints.len())
             .filter(|&i| state.joints[i] == JointMotion::Stuck)
-            .map(|i| (i, w.lock_torque[i].abs() - dynamics.arm.joints()[i].stiction_n_m))
+            .map(|i| {
+                (
+                    i,
+                    w.joints.lock_torque[i].abs() - dynamics.arm.joints()[i].stiction_n_m,
+                )
+            })
             .filter(|(_, excess)| *excess > 0.0)
             .max_by(|a, b| a.1.total_cmp(&b.1));
         match worst {
             Some((i, _)) => {
                 // The lock pushes against the motion it prevents.
                 state.joints[i] = JointMotion::Sliding {
-                    direction: -w.lock_torque[i].signum(),
+                    direction: -w.joints.lock_torque[i].signum(),
                 };
             }
             None => return Ok(()),
@@ -375,24 +368,28 @@ impl Dynamics<'_> {
         }
     }
 
-    /// x' for x = [q; q̇] with the friction modes fixed, into `dx`; also the
-    /// torque each stuck joint's static friction supplies. NaN when the mass
-    /// matrix cannot be solved (a diverged state), which the steps report.
-    #[allow(clippy::too_many_arguments)]
+    /// x' for x = [q; q̇] with the friction modes `motion` fixed, into `dx`;
+    /// also the torque each stuck joint's static friction supplies (in
+    /// `joints.lock_torque`). NaN when the mass matrix cannot be solved (a
+    /// diverged state), which the steps report.
     fn derivative(
         &self,
         data: &mut ArmData,
         x: &[f64],
-        torque: &[f64],
-        joints: &[JointMotion],
-        (friction, locked): (&mut [f64], &mut [bool]),
+        motion: &[JointMotion],
+        joints: &mut JointScratch,
         dx: &mut [f64],
-        lock_torque: &mut [f64],
     ) {
         let n = x.len() / 2;
         let (q, qd) = x.split_at(n);
-        for i in 0..joints.len() {
-            (friction[i], locked[i]) = match (self.options.joint_friction, joints[i]) {
+        let JointScratch {
+            torque,
+            friction,
+            locked,
+            lock_torque,
+        } = joints;
+        for i in 0..motion.len() {
+            (friction[i], locked[i]) = match (self.options.joint_friction, motion[i]) {
                 (true, JointMotion::Stuck) => (0.0, true),
                 (true, JointMotion::Sliding { direction }) => {
                     (self.arm.joints()[i].coulomb_friction_n_m * direction, false)
