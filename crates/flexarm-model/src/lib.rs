@@ -2,3 +2,4 @@
 //! spec is compiled once into an immutable model; a workspace sized at compile
 //! time holds the scratch buffers; the dynamics are functions of
 //! (model, workspace, q, q̇, τ). No I/O.
+pub mod assumed_modes;

@@ -1,0 +1,371 @@
+//! Equations of motion (eq 4.45 with eqs 4.47-4.48):
+//!
+//! D(q) q̈ + C(q, q̇) q̇ + ∂V/∂q + C_d q̇ = B τ,
+//!
+//! in the particle (Kane) form of Lagrange's equations over the bodies of the
+//! model (Gauss points of the distributed mass, lumped bodies, rigid links),
+//! each with mass m, inertia I_w = R I Rᵀ and Jacobians J_v, J_ω:
+//!
+//! - D = Σ (m J_vᵀ J_v + J_ωᵀ I_w J_ω) + diag(I_own) (eqs 4.35-4.37; I_own
+//!   the motor and hub inertias that see only their own rate, eq 4.35);
+//! - C q̇ = Σ J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω), and the factor
+//!   C = Σ m J_vᵀ J̇_v + J_ωᵀ I_w J̇_ω + J_ωᵀ [ω]× I_w J_ω, for which Ḋ − 2C is
+//!   skew-symmetric;
+//! - ∂V/∂q = Σ m g J_vᵀ e_z + K q (gravity along −z, eq 4.39; strain energy
+//!   eq 4.40 and the drive springs of eq 4.48);
+//! - C_d: joint viscous damping and γ K (eq 4.11).
+
+use crate::assumed_modes::kinematics::{Frame, Scalar, V3, add, cross, dot, visit_bodies};
+use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers};
+use nalgebra::{DMatrix, DVector, DVectorView};
+use num_dual::Dual64;
+use thiserror::Error;
+
+/// Why a dynamics call could not be evaluated.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DynamicsError {
+    #[error("{what}: expected {expected} values, got {got}")]
+    WrongLength {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    #[error("singular mass matrix at coordinate {coordinate}")]
+    SingularMassMatrix { coordinate: String },
+}
+
+pub(crate) fn check_length(what: &'static str, values: &[f64], expected: usize) -> Result<(), DynamicsError> {
+    if values.len() == expected {
+        Ok(())
+    } else {
+        Err(DynamicsError::WrongLength {
+            what,
+            expected,
+            got: values.len(),
+        })
+    }
+}
+
+/// I_w = R I Rᵀ for a body's frame.
+fn world_inertia<T: Scalar>(frame: &Frame<T>, body: &Body) -> [V3<T>; 3] {
+    let r = &frame.rotation;
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let mut s = T::zero();
+            for a in 0..3 {
+                for b in 0..3 {
+                    let ib = body.inertia_kg_m2[a][b];
+                    if ib != 0.0 {
+                        s += r[a][i] * r[b][j] * ib;
+                    }
+                }
+            }
+            s
+        })
+    })
+}
+
+fn times<T: Scalar>(m: &[V3<T>; 3], v: V3<T>) -> V3<T> {
+    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
+}
+
+fn has_inertia(body: &Body) -> bool {
+    body.inertia_kg_m2 != [[0.0; 3]; 3]
+}
+
+/// Where [`terms_into`] writes: D (column-major n × n), C q̇ and ∂V/∂q.
+pub(crate) struct TermsOut<'a, T> {
+    pub(crate) mass_matrix: &'a mut [T],
+    pub(crate) velocity_product: &'a mut [T],
+    pub(crate) potential_gradient: &'a mut [T],
+}
+
+/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar.
+pub(crate) fn terms_into<T: Scalar>(
+    model: &AssumedModesModel,
+    q: &[T],
+    qd: &[T],
+    frames: &mut FrameBuffers<T>,
+    inertia_columns: &mut [V3<T>],
+    out: TermsOut<'_, T>,
+) {
+    let TermsOut {
+        mass_matrix,
+        velocity_product,
+        potential_gradient,
+    } = out;
+    let n = model.coordinate_count();
+    let g = model.gravity_m_s2;
+    mass_matrix.fill(T::zero());
+    velocity_product.fill(T::zero());
+    potential_gradient.fill(T::zero());
+    visit_bodies(model, q, qd, frames, |link, body, frame| {
+        let m = body.mass_kg;
+        let jv = &frame.linear_jacobian;
+        let jw = &frame.angular_jacobian;
+        let rotary = has_inertia(body);
+        let mut angular_force = [T::zero(); 3];
+        if rotary {
+            let iw = world_inertia(frame, body);
+            for &a in &link.active {
+                inertia_columns[a] = times(&iw, jw[a]);
+            }
+            let w = frame.angular_velocity;
+            angular_force = add(times(&iw, frame.angular_bias), cross(w, times(&iw, w)));
+        }
+        let linear_force = frame.linear_bias.map(|x| x * m);
+        for (ia, &a) in link.active.iter().enumerate() {
+            let column_a = jv[a].map(|x| x * m);
+            for &b in &link.active[ia..] {
+                let mut d = dot(column_a, jv[b]);
+                if rotary {
+                    d += dot(jw[a], inertia_columns[b]);
+                }
+                mass_matrix[a + b * n] += d;
+            }
+            let mut h = dot(jv[a], linear_force);
+            if rotary {
+                h += dot(jw[a], angular_force);
+            }
+            velocity_product[a] += h;
+            potential_gradient[a] += jv[a][2] * (m * g);
+        }
+    });
+    for a in 0..n {
+        mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
+        for b in 0..a {
+            mass_matrix[a + b * n] = mass_matrix[b + a * n];
+        }
+        let mut kq = T::zero();
+        for b in 0..n {
+            let k = model.stiffness[(a, b)];
+            if k != 0.0 {
+                kq += q[b] * k;
+            }
+        }
+        potential_gradient[a] += kq;
+    }
+}
+
+/// Fills `data.mass_matrix`, `data.velocity_product` and
+/// `data.potential_gradient` at (q, q̇). Lengths are the caller's to check.
+pub(crate) fn evaluate_terms(model: &AssumedModesModel, data: &mut AssumedModesData, q: &[f64], qd: &[f64]) {
+    terms_into(
+        model,
+        q,
+        qd,
+        &mut data.frames,
+        &mut data.inertia_columns,
+        TermsOut {
+            mass_matrix: data.mass_matrix.as_mut_slice(),
+            velocity_product: data.velocity_product.as_mut_slice(),
+            potential_gradient: data.potential_gradient.as_mut_slice(),
+        },
+    );
+}
+
+/// D(q), C(q, q̇) q̇ and ∂V/∂q, left in `data`.
+pub fn dynamics_terms(
+    model: &AssumedModesModel,
+    data: &mut AssumedModesData,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    evaluate_terms(model, data, q, qd);
+    Ok(())
+}
+
+/// Forward dynamics q̈ = D⁻¹ (B τ − C q̇ − ∂V/∂q − C_d q̇) with a Cholesky
+/// solve in the workspace (eq 4.46); the result is also in `data.acceleration`.
+/// Allocates nothing.
+pub fn forward_dynamics<'a>(
+    model: &AssumedModesModel,
+    data: &'a mut AssumedModesData,
+    q: &[f64],
+    qd: &[f64],
+    torque_n_m: &[f64],
+) -> Result<&'a DVector<f64>, DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    check_length("τ", torque_n_m, model.joint_count)?;
+    evaluate_terms(model, data, q, qd);
+    let rhs = &mut data.acceleration;
+    rhs.copy_from(&data.velocity_product);
+    *rhs += &data.potential_gradient;
+    rhs.gemv(
+        1.0,
+        &model.input,
+        &DVectorView::from_slice(torque_n_m, model.joint_count),
+        -1.0,
+    );
+    rhs.gemv(-1.0, &model.damping, &DVectorView::from_slice(qd, n), 1.0);
+    data.factor.copy_from(&data.mass_matrix);
+    cholesky_in_place(&mut data.factor).map_err(|pivot| DynamicsError::SingularMassMatrix {
+        coordinate: model.coordinate_names[pivot].clone(),
+    })?;
+    cholesky_solve(&data.factor, data.acceleration.as_mut_slice());
+    Ok(&data.acceleration)
+}
+
+/// In-place Cholesky factor L (lower triangle) of a symmetric positive
+/// definite matrix; `Err(k)` names the first pivot that is not positive.
+pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
+    let n = a.nrows();
+    let scale = (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
+    for j in 0..n {
+        let mut diagonal = a[(j, j)];
+        for k in 0..j {
+            diagonal -= a[(j, k)] * a[(j, k)];
+        }
+        if diagonal <= 1e-13 * scale || !diagonal.is_finite() {
+            return Err(j);
+        }
+        let pivot = diagonal.sqrt();
+        a[(j, j)] = pivot;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / pivot;
+        }
+    }
+    Ok(())
+}
+
+/// Solves L Lᵀ x = b in place (L from [`cholesky_in_place`]).
+pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[(i, k)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[(k, i)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+}
+
+/// The factor C(q, q̇) with Ḋ − 2C skew-symmetric (the adaptive controllers'
+/// property), from J and J̇ (dual numbers along q̇).
+pub fn coriolis_matrix(
+    model: &AssumedModesModel,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<DMatrix<f64>, DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    let qq: Vec<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
+    let vv: Vec<Dual64> = qd.iter().map(|&v| Dual64::from(v)).collect();
+    let mut frames = FrameBuffers::<Dual64>::new(n);
+    let mut c = DMatrix::zeros(n, n);
+    visit_bodies(model, &qq, &vv, &mut frames, |link, body, frame| {
+        let m = body.mass_kg;
+        let re = |v: V3<Dual64>| v.map(|x| x.re);
+        let eps = |v: V3<Dual64>| v.map(|x| x.eps);
+        let iw = has_inertia(body).then(|| world_inertia(frame, body).map(re));
+        let w = re(frame.angular_velocity);
+        for &a in &link.active {
+            let (jva, jwa) = (re(frame.linear_jacobian[a]), re(frame.angular_jacobian[a]));
+            for &b in &link.active {
+                let mut value = m * dot(jva, eps(frame.linear_jacobian[b]));
+                if let Some(iw) = &iw {
+                    let jwb = re(frame.angular_jacobian[b]);
+                    value += dot(jwa, times(iw, eps(frame.angular_jacobian[b])));
+                    value += dot(jwa, cross(w, times(iw, jwb)));
+                }
+                c[(a, b)] += value;
+            }
+        }
+    });
+    Ok(c)
+}
+
+/// Kinetic energy ½ q̇ᵀ D q̇ summed body by body, ½ Σ (m |v|² + ωᵀ I_w ω)
+/// + ½ Σ I_own q̇² (eqs 4.35-4.38), in any scalar.
+pub fn kinetic_energy<T: Scalar>(model: &AssumedModesModel, q: &[T], qd: &[T]) -> T {
+    let mut frames = FrameBuffers::<T>::new(model.coordinate_count());
+    let mut energy = T::zero();
+    visit_bodies(model, q, qd, &mut frames, |_, body, frame| {
+        let v = frame.velocity;
+        energy += dot(v, v) * (0.5 * body.mass_kg);
+        if has_inertia(body) {
+            let w = frame.angular_velocity;
+            energy += dot(w, times(&world_inertia(frame, body), w)) * 0.5;
+        }
+    });
+    for (k, &inertia) in model.own_inertia_kg_m2.iter().enumerate() {
+        energy += qd[k] * qd[k] * (0.5 * inertia);
+    }
+    energy
+}
+
+/// Potential energy Σ m g z + ½ qᵀ K q (eqs 4.39-4.41), in any scalar.
+pub fn potential_energy<T: Scalar>(model: &AssumedModesModel, q: &[T]) -> T {
+    let n = model.coordinate_count();
+    let zero = vec![T::zero(); n];
+    let mut frames = FrameBuffers::<T>::new(n);
+    let mut energy = T::zero();
+    visit_bodies(model, q, &zero, &mut frames, |_, body, frame| {
+        energy += frame.position[2] * (body.mass_kg * model.gravity_m_s2);
+    });
+    for a in 0..n {
+        for b in 0..n {
+            let k = model.stiffness[(a, b)];
+            if k != 0.0 {
+                energy += q[a] * q[b] * (0.5 * k);
+            }
+        }
+    }
+    energy
+}
+
+/// ∂²V/∂q² (gravity and elastic), exact: each column is the derivative of
+/// ∂V/∂q along a unit direction by dual numbers.
+pub fn potential_hessian(model: &AssumedModesModel, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    let mut frames = FrameBuffers::<Dual64>::new(n);
+    let mut columns = vec![[Dual64::from(0.0); 3]; n];
+    let (mut d, mut h, mut g) = (
+        vec![Dual64::from(0.0); n * n],
+        vec![Dual64::from(0.0); n],
+        vec![Dual64::from(0.0); n],
+    );
+    let zero = vec![Dual64::from(0.0); n];
+    let mut hessian = DMatrix::zeros(n, n);
+    for k in 0..n {
+        let qq: Vec<Dual64> = (0..n)
+            .map(|i| Dual64::new(q[i], if i == k { 1.0 } else { 0.0 }))
+            .collect();
+        let out = TermsOut {
+            mass_matrix: &mut d,
+            velocity_product: &mut h,
+            potential_gradient: &mut g,
+        };
+        terms_into(model, &qq, &zero, &mut frames, &mut columns, out);
+        for i in 0..n {
+            hessian[(i, k)] = g[i].eps;
+        }
+    }
+    Ok(0.5 * (&hessian + hessian.transpose()))
+}
+
+/// Kinetic and potential energy at (q, q̇), J.
+pub fn energy(model: &AssumedModesModel, q: &[f64], qd: &[f64]) -> Result<(f64, f64), DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    Ok((kinetic_energy(model, q, qd), potential_energy(model, q)))
+}

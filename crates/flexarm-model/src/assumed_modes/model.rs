@@ -1,0 +1,191 @@
+//! The compiled, immutable model and the workspace sized from it
+//! (docs: `next-phase.md` §3, MuJoCo's mjModel/mjData split).
+
+use crate::assumed_modes::kinematics::{Frame, Scalar};
+use crate::assumed_modes::shapes::Shape;
+use nalgebra::{DMatrix, DVector};
+use std::ops::Range;
+
+/// An arm compiled from an [`crate::assumed_modes::ArmSpec`]: coordinate
+/// layout, shape functions tabulated at the stations where they are needed,
+/// modal stiffness, damping and input matrices. Plain immutable data.
+#[derive(Debug, Clone)]
+pub struct AssumedModesModel {
+    pub(crate) gravity_m_s2: f64,
+    pub(crate) links: Vec<Link>,
+    pub(crate) coordinate_names: Vec<String>,
+    pub(crate) joint_count: usize,
+    pub(crate) flexible: Range<usize>,
+    /// K: ∫EIψ″ψ″ (eq 4.40), GJ/L, and the drive springs kt (eq 4.48).
+    pub(crate) stiffness: DMatrix<f64>,
+    /// Joint viscous damping plus γ K on the flexible coordinates (eq 4.11).
+    pub(crate) damping: DMatrix<f64>,
+    /// B: joint torques to generalised forces.
+    pub(crate) input: DMatrix<f64>,
+    /// Inertias that see only their own coordinate's rate (eq 4.35).
+    pub(crate) own_inertia_kg_m2: Vec<f64>,
+    pub(crate) structural_damping_s: f64,
+}
+
+/// One joint and the link it moves.
+#[derive(Debug, Clone)]
+pub(crate) struct Link {
+    pub(crate) joint_name: String,
+    /// Fixed rotation before the joint rotation, stored by columns.
+    pub(crate) fixed_rotation: [[f64; 3]; 3],
+    pub(crate) joint_coordinate: usize,
+    pub(crate) motor_coordinate: Option<usize>,
+    pub(crate) length_m: f64,
+    pub(crate) modes_y: Range<usize>,
+    pub(crate) modes_z: Range<usize>,
+    pub(crate) torsion: Option<usize>,
+    pub(crate) shapes_y: Vec<Shape>,
+    pub(crate) shapes_z: Vec<Shape>,
+    pub(crate) geometric_stiffening: bool,
+    /// Coordinates that move points of this link, ascending.
+    pub(crate) active: Vec<usize>,
+    pub(crate) tip: Station,
+    pub(crate) bodies: Vec<Body>,
+}
+
+/// Shape-function values at one point x of a link.
+#[derive(Debug, Clone)]
+pub(crate) struct Station {
+    pub(crate) x_m: f64,
+    /// (ψ, ψ′) of each y mode.
+    pub(crate) shape_y: Vec<[f64; 2]>,
+    pub(crate) shape_z: Vec<[f64; 2]>,
+    /// x/L of the linear torsion shape (eq 4.18).
+    pub(crate) twist: f64,
+    /// H_ij(x) = ∫₀ˣ ψ′_i ψ′_j ds, row-major, when stiffening is on.
+    pub(crate) foreshortening_y: Vec<f64>,
+    pub(crate) foreshortening_z: Vec<f64>,
+}
+
+/// A mass carried by a link: a Gauss point of its distributed mass, a lumped
+/// body, or a rigid link's own mass.
+#[derive(Debug, Clone)]
+pub(crate) struct Body {
+    pub(crate) station: Station,
+    pub(crate) offset_m: [f64; 3],
+    pub(crate) mass_kg: f64,
+    /// About the centre of mass, in the station frame.
+    pub(crate) inertia_kg_m2: [[f64; 3]; 3],
+    /// Whether the body needs the deflection rotation of its station (it has
+    /// rotary inertia or an offset).
+    pub(crate) rotates: bool,
+}
+
+impl AssumedModesModel {
+    /// Number of generalised coordinates n.
+    pub fn coordinate_count(&self) -> usize {
+        self.coordinate_names.len()
+    }
+
+    /// Number of joints (and torque inputs).
+    pub fn joint_count(&self) -> usize {
+        self.joint_count
+    }
+
+    /// Names in the order of q: joint angles, then per link the bending y
+    /// modes, bending z modes and torsion, then the motor angles.
+    pub fn coordinate_names(&self) -> &[String] {
+        &self.coordinate_names
+    }
+
+    /// Index of the joint (link-side) angle of joint `joint` in q.
+    pub fn joint_coordinate(&self, joint: usize) -> usize {
+        self.links[joint].joint_coordinate
+    }
+
+    /// Index of the motor angle of joint `joint` in q, if its drive is flexible.
+    pub fn motor_coordinate(&self, joint: usize) -> Option<usize> {
+        self.links[joint].motor_coordinate
+    }
+
+    /// Indices of the flexible (bending and torsion) coordinates.
+    pub fn flexible_coordinates(&self) -> Range<usize> {
+        self.flexible.clone()
+    }
+
+    /// Length of link `joint` along its undeformed axis, m.
+    pub fn link_length_m(&self, joint: usize) -> f64 {
+        self.links[joint].length_m
+    }
+
+    /// The constant stiffness matrix K (elastic links and drive springs).
+    pub fn stiffness_matrix(&self) -> &DMatrix<f64> {
+        &self.stiffness
+    }
+
+    /// The constant damping matrix (joint viscous damping and γ K).
+    pub fn damping_matrix(&self) -> &DMatrix<f64> {
+        &self.damping
+    }
+
+    /// B (n × joints): torques act on the motor angles with a flexible drive,
+    /// on the joint angles otherwise.
+    pub fn input_matrix(&self) -> &DMatrix<f64> {
+        &self.input
+    }
+
+    /// γ of C = γ K (eq 4.11), s.
+    pub fn structural_damping_s(&self) -> f64 {
+        self.structural_damping_s
+    }
+
+    pub fn gravity_m_s2(&self) -> f64 {
+        self.gravity_m_s2
+    }
+}
+
+/// Frames the kinematics pass works in, sized for n coordinates.
+#[derive(Debug, Clone)]
+pub(crate) struct FrameBuffers<T> {
+    /// Walks the chain: each joint frame, then each link's tip frame.
+    pub(crate) chain: Frame<T>,
+    /// A body's frame, rebuilt from the chain for each body.
+    pub(crate) body: Frame<T>,
+}
+
+impl<T: Scalar> FrameBuffers<T> {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            chain: Frame::new(n),
+            body: Frame::new(n),
+        }
+    }
+}
+
+/// Every scratch buffer the dynamics need, sized once from a model: forward
+/// dynamics allocates nothing.
+#[derive(Debug, Clone)]
+pub struct AssumedModesData {
+    /// D(q), symmetric positive definite (kg·m², kg·m, kg as the rows require).
+    pub mass_matrix: DMatrix<f64>,
+    /// C(q, q̇) q̇: Coriolis and centrifugal generalised forces.
+    pub velocity_product: DVector<f64>,
+    /// ∂V/∂q: gravity plus elastic and drive springs.
+    pub potential_gradient: DVector<f64>,
+    /// q̈ from the last forward-dynamics call.
+    pub acceleration: DVector<f64>,
+    pub(crate) factor: DMatrix<f64>,
+    pub(crate) frames: FrameBuffers<f64>,
+    /// I_w J_ω columns of the current body.
+    pub(crate) inertia_columns: Vec<[f64; 3]>,
+}
+
+impl AssumedModesData {
+    pub fn new(model: &AssumedModesModel) -> Self {
+        let n = model.coordinate_count();
+        Self {
+            mass_matrix: DMatrix::zeros(n, n),
+            velocity_product: DVector::zeros(n),
+            potential_gradient: DVector::zeros(n),
+            acceleration: DVector::zeros(n),
+            factor: DMatrix::zeros(n, n),
+            frames: FrameBuffers::new(n),
+            inertia_columns: vec![[0.0; 3]; n],
+        }
+    }
+}

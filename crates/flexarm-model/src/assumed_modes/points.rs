@@ -1,0 +1,97 @@
+//! Kinematics of any point of a link (eqs 4.33-4.34): position, velocity,
+//! Jacobian and the velocity-product acceleration, so that the acceleration of
+//! the point is J q̈ + J̇ q̇ (a tip accelerometer, later).
+
+use crate::assumed_modes::compile::station;
+use crate::assumed_modes::dynamics::{DynamicsError, check_length};
+use crate::assumed_modes::kinematics::walk_to_point;
+use crate::assumed_modes::model::{AssumedModesModel, FrameBuffers};
+use crate::assumed_modes::shapes::gauss_legendre_unit;
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+/// Why a point cannot be evaluated.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PointError {
+    #[error("link {joint} does not exist (the arm has {count})")]
+    UnknownLink { joint: usize, count: usize },
+    #[error("{x_m} m is outside link {joint} (length {length_m} m)")]
+    OutsideLink { joint: usize, x_m: f64, length_m: f64 },
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+}
+
+/// A point of a link at (q, q̇), base-frame coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointKinematics {
+    pub position_m: [f64; 3],
+    pub velocity_m_s: [f64; 3],
+    /// ∂v/∂q̇, 3 × n.
+    pub jacobian: DMatrix<f64>,
+    /// J̇ q̇: the acceleration at q̈ = 0, m/s².
+    pub bias_acceleration_m_s2: [f64; 3],
+    /// The deformed frame at the point, by columns (its local axes in the base frame).
+    pub rotation: [[f64; 3]; 3],
+}
+
+/// The point x (m) along link `joint`, offset by `offset_m` in the deformed
+/// frame there.
+pub fn point_kinematics(
+    model: &AssumedModesModel,
+    q: &[f64],
+    qd: &[f64],
+    joint: usize,
+    x_m: f64,
+    offset_m: [f64; 3],
+) -> Result<PointKinematics, PointError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    let link = model.links.get(joint).ok_or(PointError::UnknownLink {
+        joint,
+        count: model.links.len(),
+    })?;
+    if !(0.0..=link.length_m).contains(&x_m) {
+        return Err(PointError::OutsideLink {
+            joint,
+            x_m,
+            length_m: link.length_m,
+        });
+    }
+    let inner = gauss_legendre_unit(24).expect("the 24-point rule converges");
+    let at = station(link, x_m, &inner);
+    let mut frames = FrameBuffers::<f64>::new(n);
+    walk_to_point(model, joint, &at, offset_m, q, qd, &mut frames);
+    let f = &frames.chain;
+    let mut jacobian = DMatrix::zeros(3, n);
+    for &k in &link.active {
+        for r in 0..3 {
+            jacobian[(r, k)] = f.linear_jacobian[k][r];
+        }
+    }
+    Ok(PointKinematics {
+        position_m: f.position,
+        velocity_m_s: f.velocity,
+        jacobian,
+        bias_acceleration_m_s2: f.linear_bias,
+        rotation: f.rotation,
+    })
+}
+
+/// The tip of link `joint` (x = L).
+pub fn tip_kinematics(
+    model: &AssumedModesModel,
+    q: &[f64],
+    qd: &[f64],
+    joint: usize,
+) -> Result<PointKinematics, PointError> {
+    let length = model
+        .links
+        .get(joint)
+        .ok_or(PointError::UnknownLink {
+            joint,
+            count: model.links.len(),
+        })?
+        .length_m;
+    point_kinematics(model, q, qd, joint, length, [0.0; 3])
+}

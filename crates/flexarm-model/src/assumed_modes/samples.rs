@@ -1,0 +1,239 @@
+//! Sample robots (library data reused by tests and benches), as specs.
+
+use crate::assumed_modes::spec::{
+    ArmSpec, Axis, AxisRotation, BodySpec, FlexibleLinkSpec, JointSpec, LinkSpec, RigidLinkSpec, ShapeChoice,
+    StructuralDamping,
+};
+
+fn joint(name: &str, link: LinkSpec) -> JointSpec {
+    JointSpec {
+        name: name.to_string(),
+        fixed_rotations: Vec::new(),
+        motor_inertia_kg_m2: 0.0,
+        hub_inertia_kg_m2: 0.0,
+        drive_stiffness_n_m_rad: None,
+        viscous_damping_n_m_s_rad: 0.0,
+        link,
+    }
+}
+
+fn body(name: &str, link: &str, x_m: f64, mass_kg: f64, inertia_kg_m2: [f64; 3]) -> BodySpec {
+    BodySpec {
+        name: name.to_string(),
+        link: link.to_string(),
+        position_along_m: x_m,
+        offset_m: [0.0; 3],
+        mass_kg,
+        inertia_kg_m2: [
+            [inertia_kg_m2[0], 0.0, 0.0],
+            [0.0, inertia_kg_m2[1], 0.0],
+            [0.0, 0.0, inertia_kg_m2[2]],
+        ],
+    }
+}
+
+/// A uniform flexible link with `modes` clamped-free modes per plane.
+pub fn uniform_link(
+    length_m: f64,
+    mass_kg: f64,
+    bending_rigidity_n_m2: f64,
+    modes: usize,
+) -> FlexibleLinkSpec {
+    FlexibleLinkSpec {
+        length_m,
+        mass_per_length_kg_m: mass_kg / length_m,
+        bending_rigidity_y_n_m2: bending_rigidity_n_m2,
+        bending_rigidity_z_n_m2: bending_rigidity_n_m2,
+        torsional_rigidity_n_m2: 0.0,
+        polar_inertia_per_length_kg_m: 0.0,
+        bending_modes_y: modes,
+        bending_modes_z: modes,
+        shape: ShapeChoice::ClampedFree,
+        torsion: false,
+        geometric_stiffening: false,
+        quadrature_points: None,
+    }
+}
+
+/// A 1 m flexible link (1 kg/m, EI = 20 N·m² in both planes, GJ = 10 N·m²,
+/// two clamped-free modes per plane and torsion) on a hub of 0.5 kg·m² turning
+/// about the vertical axis, with a 0.2 kg tip body; gravity sags it along z.
+pub fn single_link_on_hub() -> ArmSpec {
+    let link = FlexibleLinkSpec {
+        torsional_rigidity_n_m2: 10.0,
+        polar_inertia_per_length_kg_m: 1e-3,
+        torsion: true,
+        ..uniform_link(1.0, 1.0, 20.0, 2)
+    };
+    let mut hub = joint("hub", LinkSpec::Flexible(link));
+    hub.hub_inertia_kg_m2 = 0.5;
+    ArmSpec {
+        gravity_m_s2: 9.81,
+        joints: vec![hub],
+        bodies: vec![body("tip", "hub", 1.0, 0.2, [1e-4, 5e-5, 5e-5])],
+        structural_damping: StructuralDamping::None,
+    }
+}
+
+/// Two flexible links (0.5 m, 0.25 kg, EI = 10 N·m², two in-plane modes each)
+/// on parallel vertical joint axes, an elbow mass of 0.5 kg and a payload of
+/// 0.2 kg: planar motion, on which gravity has no effect.
+pub fn planar_two_link() -> ArmSpec {
+    let link = FlexibleLinkSpec {
+        bending_modes_z: 0,
+        ..uniform_link(0.5, 0.25, 10.0, 2)
+    };
+    let mut shoulder = joint("shoulder", LinkSpec::Flexible(link.clone()));
+    shoulder.hub_inertia_kg_m2 = 0.1;
+    let mut elbow = joint("elbow", LinkSpec::Flexible(link));
+    elbow.hub_inertia_kg_m2 = 0.05;
+    ArmSpec {
+        gravity_m_s2: 9.81,
+        joints: vec![shoulder, elbow],
+        bodies: vec![
+            body("elbow drive", "shoulder", 0.5, 0.5, [0.0; 3]),
+            body("payload", "elbow", 0.5, 0.2, [0.0; 3]),
+        ],
+        structural_damping: StructuralDamping::None,
+    }
+}
+
+/// One of the two flexible links of [`ThesisLayout`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThesisLink {
+    pub length_m: f64,
+    pub mass_kg: f64,
+    pub bending_rigidity_n_m2: f64,
+    pub torsional_rigidity_n_m2: f64,
+    pub polar_inertia_per_length_kg_m: f64,
+}
+
+/// Parameters of the thesis' base-shoulder-elbow arm (Figure 4.1): joint
+/// order base, shoulder, elbow; indices [0, 1, 2].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThesisLayout {
+    pub gravity_m_s2: f64,
+    /// Motor-side inertias (eq 4.35), kg·m².
+    pub motor_inertias_kg_m2: [f64; 3],
+    pub hub_inertias_kg_m2: [f64; 3],
+    /// `Some` turns joint flexibility on (eq 4.48), N·m/rad.
+    pub drive_stiffnesses_n_m_rad: Option<[f64; 3]>,
+    pub viscous_damping_n_m_s_rad: [f64; 3],
+    /// Upper arm (link 2) and forearm (link 3).
+    pub links: [ThesisLink; 2],
+    pub elbow_mass_kg: f64,
+    /// Principal inertias of the elbow drive about the forearm frame's axes, kg·m².
+    pub elbow_inertia_kg_m2: [f64; 3],
+    pub payload_mass_kg: f64,
+    pub payload_inertia_kg_m2: [f64; 3],
+    pub bending_modes_per_plane: usize,
+    pub shape: ShapeChoice,
+    pub torsion: bool,
+    pub geometric_stiffening: bool,
+    pub structural_damping: StructuralDamping,
+}
+
+/// The thesis layout as a spec: the base joint rot(z0, θ1) (eq 4.19) with a
+/// link of zero length ("the first link has a length of zero", §4.1); the
+/// shoulder rot(x, 90°) rot(z, θ2) (eq 4.20) carrying the upper arm; the elbow
+/// rot(z_e2, θ3) at the upper arm's deformed tip (eqs 4.21, 4.29) carrying the
+/// forearm; the elbow drive at the upper arm's tip and the payload at the
+/// forearm's tip (eq 4.36).
+pub fn thesis_layout(p: &ThesisLayout) -> ArmSpec {
+    let flexible = |l: &ThesisLink| {
+        LinkSpec::Flexible(FlexibleLinkSpec {
+            torsional_rigidity_n_m2: l.torsional_rigidity_n_m2,
+            polar_inertia_per_length_kg_m: l.polar_inertia_per_length_kg_m,
+            torsion: p.torsion,
+            geometric_stiffening: p.geometric_stiffening,
+            shape: p.shape,
+            ..uniform_link(
+                l.length_m,
+                l.mass_kg,
+                l.bending_rigidity_n_m2,
+                p.bending_modes_per_plane,
+            )
+        })
+    };
+    let base_link = LinkSpec::Rigid(RigidLinkSpec {
+        length_m: 0.0,
+        mass_kg: 0.0,
+        centre_of_mass_m: [0.0; 3],
+        inertia_kg_m2: [[0.0; 3]; 3],
+    });
+    let mut joints = vec![
+        joint("base", base_link),
+        joint("shoulder", flexible(&p.links[0])),
+        joint("elbow", flexible(&p.links[1])),
+    ];
+    joints[1].fixed_rotations.push(AxisRotation {
+        axis: Axis::X,
+        angle_deg: 90.0,
+    });
+    for (i, j) in joints.iter_mut().enumerate() {
+        j.motor_inertia_kg_m2 = p.motor_inertias_kg_m2[i];
+        j.hub_inertia_kg_m2 = p.hub_inertias_kg_m2[i];
+        j.drive_stiffness_n_m_rad = p.drive_stiffnesses_n_m_rad.map(|k| k[i]);
+        j.viscous_damping_n_m_s_rad = p.viscous_damping_n_m_s_rad[i];
+    }
+    ArmSpec {
+        gravity_m_s2: p.gravity_m_s2,
+        joints,
+        bodies: vec![
+            body(
+                "elbow drive",
+                "shoulder",
+                p.links[0].length_m,
+                p.elbow_mass_kg,
+                p.elbow_inertia_kg_m2,
+            ),
+            body(
+                "payload",
+                "elbow",
+                p.links[1].length_m,
+                p.payload_mass_kg,
+                p.payload_inertia_kg_m2,
+            ),
+        ],
+        structural_damping: p.structural_damping,
+    }
+}
+
+/// A layout of the thesis' size for tests and benches: Table 3.4's lengths,
+/// masses, rigidities, joint inertias and drive stiffnesses; the polar and
+/// body inertias are rough guesses (tubes of the Table 3.1 diameters, a
+/// 0.1 m elbow block, a 0.03 m radius payload), not the thesis' values.
+pub fn thesis_sized_layout(bending_modes_per_plane: usize, joint_flexibility: bool) -> ThesisLayout {
+    ThesisLayout {
+        gravity_m_s2: 9.81,
+        motor_inertias_kg_m2: [1.836, 1.638, 1.01],
+        hub_inertias_kg_m2: [0.0; 3],
+        drive_stiffnesses_n_m_rad: joint_flexibility.then_some([5.82e4, 5.82e4, 2.64e4]),
+        viscous_damping_n_m_s_rad: [0.0; 3],
+        links: [
+            ThesisLink {
+                length_m: 0.635,
+                mass_kg: 0.46,
+                bending_rigidity_n_m2: 1108.31,
+                torsional_rigidity_n_m2: 874.16,
+                polar_inertia_per_length_kg_m: 1.3e-4,
+            },
+            ThesisLink {
+                length_m: 0.635,
+                mass_kg: 0.27,
+                bending_rigidity_n_m2: 202.35,
+                torsional_rigidity_n_m2: 159.5,
+                polar_inertia_per_length_kg_m: 3.5e-5,
+            },
+        ],
+        elbow_mass_kg: 5.35,
+        elbow_inertia_kg_m2: [9e-3, 9e-3, 9e-3],
+        payload_mass_kg: 1.54,
+        payload_inertia_kg_m2: [7e-4, 7e-4, 7e-4],
+        bending_modes_per_plane,
+        shape: ShapeChoice::ClampedFree,
+        torsion: true,
+        geometric_stiffening: false,
+        structural_damping: StructuralDamping::None,
+    }
+}
