@@ -200,14 +200,15 @@ pub fn thesis_layout(p: &ThesisLayout) -> ArmSpec {
 }
 
 /// A layout of the thesis' size for tests and benches: Table 3.4's lengths,
-/// masses, rigidities, joint inertias and drive stiffnesses; the polar and
-/// body inertias are rough guesses (tubes of the Table 3.1 diameters, a
-/// 0.1 m elbow block, a 0.03 m radius payload), not the thesis' values.
+/// masses, rigidities, joint inertias (as motor-side inertias) and drive
+/// stiffnesses; the link-side hub inertias (0.05 kg·m²), polar and body
+/// inertias are rough guesses (tubes of the Table 3.1 diameters, a 0.1 m
+/// elbow block, a 0.03 m radius payload), not the thesis' values.
 pub fn thesis_sized_layout(bending_modes_per_plane: usize, joint_flexibility: bool) -> ThesisLayout {
     ThesisLayout {
         gravity_m_s2: 9.81,
         motor_inertias_kg_m2: [1.836, 1.638, 1.01],
-        hub_inertias_kg_m2: [0.0; 3],
+        hub_inertias_kg_m2: [0.05; 3],
         drive_stiffnesses_n_m_rad: joint_flexibility.then_some([5.82e4, 5.82e4, 2.64e4]),
         viscous_damping_n_m_s_rad: [0.0; 3],
         links: [
