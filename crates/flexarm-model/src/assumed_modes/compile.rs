@@ -208,6 +208,8 @@ fn build_link(
         active: Vec::new(),
         tip: empty_station(0.0),
         bodies: Vec::new(),
+        mass_points: Vec::new(),
+        modal_mass: Vec::new(),
     };
     match &joint.link {
         LinkSpec::Rigid(rigid) => {
@@ -222,6 +224,7 @@ fn build_link(
                     offset_m: rigid.centre_of_mass_m,
                     mass_kg: rigid.mass_kg,
                     inertia_kg_m2: rigid.inertia_kg_m2,
+                    principal_axes: inertia_terms(&format!("{k}.inertia_kg_m2"), &rigid.inertia_kg_m2)?,
                     rotates: true,
                 });
             }
@@ -330,16 +333,73 @@ fn build_flexible(
     let inner = quadrature(FORESHORTENING_POINTS, key)?;
     link.tip = station(link, length, &inner);
     for (x, w) in quadrature(points, key)? {
-        let polar = f.polar_inertia_per_length_kg_m * length * w;
-        link.bodies.push(Body {
+        link.mass_points.push(Body {
             station: station(link, x * length, &inner),
             offset_m: [0.0; 3],
             mass_kg: f.mass_per_length_kg_m * length * w,
-            inertia_kg_m2: [[polar, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
-            rotates: polar > 0.0,
+            inertia_kg_m2: [[0.0; 3]; 3],
+            principal_axes: Vec::new(),
+            rotates: false,
         });
     }
+    let modes = f.bending_modes_y + f.bending_modes_z;
+    link.modal_mass = vec![0.0; modes * modes];
+    for point in &link.mass_points {
+        let values: Vec<f64> = point.station.shape_y.iter().chain(&point.station.shape_z).map(|s| s[0]).collect();
+        for i in 0..modes {
+            for j in 0..modes {
+                let same_plane = (i < f.bending_modes_y) == (j < f.bending_modes_y);
+                if same_plane {
+                    link.modal_mass[i * modes + j] += point.mass_kg * values[i] * values[j];
+                }
+            }
+        }
+    }
+    // The polar inertia ρJ (eq 4.18's torsion needs it) on a coarser rule:
+    // its integrand is (x/L)² to first order, exact with 3 points.
+    if f.polar_inertia_per_length_kg_m > 0.0 {
+        for (x, w) in quadrature((points / 4).max(3), key)? {
+            let inertia = [[f.polar_inertia_per_length_kg_m * length * w, 0.0, 0.0], [0.0; 3], [0.0; 3]];
+            link.bodies.push(Body {
+                station: station(link, x * length, &inner),
+                offset_m: [0.0; 3],
+                mass_kg: 0.0,
+                inertia_kg_m2: inertia,
+                principal_axes: inertia_terms(key, &inertia)?,
+                rotates: true,
+            });
+        }
+    }
     Ok(())
+}
+
+/// An inertia tensor as a sum of rank-one terms Σ d_a l_a l_aᵀ (an LDLᵀ
+/// factorisation: no iteration; zero terms dropped), so the assembly needs
+/// only projections l_a · J_ω. A negative d_a means the tensor is not
+/// positive semi-definite.
+fn inertia_terms(key: &str, inertia: &[[f64; 3]; 3]) -> Result<Vec<([f64; 3], f64)>, CompileError> {
+    let a = |r: usize, c: usize| 0.5 * (inertia[r][c] + inertia[c][r]);
+    let scale = (0..3).map(|i| a(i, i).abs()).fold(0.0, f64::max);
+    let mut l = [[0.0; 3]; 3];
+    let mut d = [0.0; 3];
+    for j in 0..3 {
+        l[j][j] = 1.0;
+        d[j] = a(j, j) - (0..j).map(|k| l[k][j] * l[k][j] * d[k]).sum::<f64>();
+        if d[j] < -1e-12 * scale {
+            return Err(CompileError::Negative {
+                key: format!("{key} (pivot {j} of the inertia tensor)"),
+                value: d[j],
+            });
+        }
+        for i in j + 1..3 {
+            l[j][i] = if d[j] > 1e-14 * scale {
+                (a(i, j) - (0..j).map(|k| l[k][i] * l[k][j] * d[k]).sum::<f64>()) / d[j]
+            } else {
+                0.0
+            };
+        }
+    }
+    Ok((0..3).filter(|&j| d[j] > 1e-14 * scale).map(|j| (l[j], d[j])).collect())
 }
 
 fn quadrature(points: usize, key: &str) -> Result<Vec<(f64, f64)>, CompileError> {
@@ -427,6 +487,7 @@ fn attach_bodies(spec: &ArmSpec, links: &mut [Link]) -> Result<(), CompileError>
             offset_m: body.offset_m,
             mass_kg: body.mass_kg,
             inertia_kg_m2: body.inertia_kg_m2,
+            principal_axes: inertia_terms(&format!("{key}.inertia_kg_m2"), &body.inertia_kg_m2)?,
             rotates: body.inertia_kg_m2 != [[0.0; 3]; 3] || body.offset_m != [0.0; 3],
         });
     }

@@ -15,8 +15,10 @@
 //!   eq 4.40 and the drive springs of eq 4.48);
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
-use crate::assumed_modes::kinematics::{Frame, Scalar, V3, add, cross, dot, visit_bodies};
-use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers};
+use crate::assumed_modes::kinematics::{
+    Frame, Scalar, V3, add, cross, dot, mode_columns, move_to_body, station_offset, visit_bodies, walk_links,
+};
+use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
 use nalgebra::{DMatrix, DVector, DVectorView};
 use num_dual::Dual64;
 use thiserror::Error;
@@ -73,64 +75,54 @@ fn has_inertia(body: &Body) -> bool {
     body.inertia_kg_m2 != [[0.0; 3]; 3]
 }
 
-/// Where [`terms_into`] writes: D (column-major n × n), C q̇ and ∂V/∂q.
+/// Where [`terms_into`] writes: D (column-major n × n, upper triangle during
+/// the assembly), C q̇ and ∂V/∂q.
 pub(crate) struct TermsOut<'a, T> {
     pub(crate) mass_matrix: &'a mut [T],
     pub(crate) velocity_product: &'a mut [T],
     pub(crate) potential_gradient: &'a mut [T],
 }
 
-/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar.
+/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: lumped bodies one by one,
+/// each link's distributed mass through its mass moments ([`add_distributed`]).
 pub(crate) fn terms_into<T: Scalar>(
     model: &AssumedModesModel,
     q: &[T],
     qd: &[T],
     frames: &mut FrameBuffers<T>,
-    inertia_columns: &mut [V3<T>],
+    scratch: &mut Scratch<T>,
     out: TermsOut<'_, T>,
 ) {
+    let n = model.coordinate_count();
+    let g = model.gravity_m_s2;
     let TermsOut {
         mass_matrix,
         velocity_product,
         potential_gradient,
     } = out;
-    let n = model.coordinate_count();
-    let g = model.gravity_m_s2;
     mass_matrix.fill(T::zero());
     velocity_product.fill(T::zero());
     potential_gradient.fill(T::zero());
-    visit_bodies(model, q, qd, frames, |link, body, frame| {
-        let m = body.mass_kg;
-        let jv = &frame.linear_jacobian;
-        let jw = &frame.angular_jacobian;
-        let rotary = has_inertia(body);
-        let mut angular_force = [T::zero(); 3];
-        if rotary {
-            let iw = world_inertia(frame, body);
-            for &a in &link.active {
-                inertia_columns[a] = times(&iw, jw[a]);
-            }
-            let w = frame.angular_velocity;
-            angular_force = add(times(&iw, frame.angular_bias), cross(w, times(&iw, w)));
+    let mut out = TermsOut {
+        mass_matrix,
+        velocity_product,
+        potential_gradient,
+    };
+    walk_links(model, q, qd, frames, |link, frames| {
+        for body in &link.bodies {
+            frames.body.copy_from(&frames.chain, &link.active);
+            move_to_body(&mut frames.body, link, body, q, qd);
+            add_body(n, g, link, body, &frames.body, scratch, &mut out);
         }
-        let linear_force = frame.linear_bias.map(|x| x * m);
-        for (ia, &a) in link.active.iter().enumerate() {
-            let column_a = jv[a].map(|x| x * m);
-            for &b in &link.active[ia..] {
-                let mut d = dot(column_a, jv[b]);
-                if rotary {
-                    d += dot(jw[a], inertia_columns[b]);
-                }
-                mass_matrix[a + b * n] += d;
-            }
-            let mut h = dot(jv[a], linear_force);
-            if rotary {
-                h += dot(jw[a], angular_force);
-            }
-            velocity_product[a] += h;
-            potential_gradient[a] += jv[a][2] * (m * g);
+        if !link.mass_points.is_empty() {
+            add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out);
         }
     });
+    let TermsOut {
+        mass_matrix,
+        potential_gradient,
+        ..
+    } = out;
     for a in 0..n {
         mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
         for b in 0..a {
@@ -147,6 +139,151 @@ pub(crate) fn terms_into<T: Scalar>(
     }
 }
 
+/// One body: m J_vᵀJ_v + Σ d (J_ωᵀ l)(lᵀ J_ω) for its rank-one inertia terms
+/// d l lᵀ, the matching velocity products and m g J_vᵀ e_z.
+fn add_body<T: Scalar>(
+    n: usize,
+    g: f64,
+    link: &Link,
+    body: &Body,
+    frame: &Frame<T>,
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let m = body.mass_kg;
+    let (jv, jw) = (&frame.linear_jacobian, &frame.angular_jacobian);
+    let active = &link.active;
+    if m != 0.0 {
+        let force = frame.linear_bias.map(|x| x * m);
+        for (ia, &a) in active.iter().enumerate() {
+            let column = jv[a].map(|x| x * m);
+            for &b in &active[ia..] {
+                out.mass_matrix[a + b * n] += dot(column, jv[b]);
+            }
+            out.velocity_product[a] += dot(jv[a], force);
+            out.potential_gradient[a] += jv[a][2] * (m * g);
+        }
+    }
+    let w = frame.angular_velocity;
+    for &(axis, d) in &body.principal_axes {
+        let u = frame.to_base(axis.map(T::from));
+        let (along_bias, along_w, w_cross_u) = (dot(u, frame.angular_bias), dot(u, w), cross(w, u));
+        for &a in active {
+            scratch.projections[a] = dot(u, jw[a]);
+        }
+        for (ia, &a) in active.iter().enumerate() {
+            let sa = scratch.projections[a] * d;
+            for &b in &active[ia..] {
+                out.mass_matrix[a + b * n] += sa * scratch.projections[b];
+            }
+            out.velocity_product[a] += sa * along_bias + dot(jw[a], w_cross_u) * along_w * d;
+        }
+    }
+}
+
+/// A link's distributed mass (eq 4.37) at its Gauss points r_k = r + ρ_k,
+/// ρ_k = R d_k, summed into mass moments first so that the cost per point does
+/// not grow with the number of coordinates. With the joint frame's Jacobians
+/// J_v, J_ω (columns a, b of the coordinates before the link's own) and the
+/// points' own columns c_ki = R ∂d_k/∂p_i:
+/// - M = Σ m_k, S = Σ m_k ρ_k, J = Σ m_k (|ρ_k|² I − ρ_k ρ_kᵀ);
+/// - D_ab = M J_va·J_vb + J_va·(J_ωb × S) + J_vb·(J_ωa × S) + J_ωaᵀ J J_ωb,
+///   D_ai = J_va·Σ m_k c_ki + J_ωa·Σ m_k ρ_k × c_ki, D_ij = Σ m_k c_ki·c_kj;
+/// - with the points' bias accelerations a_k: C q̇_a = J_va·Σ m_k a_k +
+///   J_ωa·Σ m_k ρ_k × a_k, C q̇_i = Σ m_k c_ki·a_k;
+/// - gravity m_k g e_z through the same moments.
+#[allow(clippy::too_many_arguments)]
+fn add_distributed<T: Scalar>(
+    n: usize,
+    g: f64,
+    link: &Link,
+    root: &Frame<T>,
+    q: &[T],
+    qd: &[T],
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let own = link.modes_y.start..link.modes_z.end;
+    let own_count = own.len() + usize::from(link.torsion.is_some());
+    let foreign = &link.active[..link.active.len() - own_count];
+    let zero = [T::zero(); 3];
+    for k in own.clone() {
+        scratch.mode_force[k] = zero;
+        scratch.mode_moment[k] = zero;
+    }
+    let w = root.angular_velocity;
+    let (mut mass, mut first, mut force, mut moment) = (0.0, zero, zero, zero);
+    let mut inertia = [zero; 3];
+    for point in &link.mass_points {
+        let m = point.mass_kg;
+        let offset = station_offset(link, &point.station, q, qd);
+        let rho = root.to_base(offset.d);
+        let rho_rate = root.to_base(offset.rate);
+        let acceleration = add(
+            add(root.linear_bias, cross(root.angular_bias, rho)),
+            add(
+                add(cross(w, cross(w, rho)), cross(w, rho_rate).map(|x| x * 2.0)),
+                root.to_base(offset.bias),
+            ),
+        );
+        mass += m;
+        first = add(first, rho.map(|x| x * m));
+        force = add(force, acceleration.map(|x| x * m));
+        moment = add(moment, cross(rho, acceleration).map(|x| x * m));
+        let r2 = dot(rho, rho);
+        for r in 0..3 {
+            for c in 0..3 {
+                let diagonal = if r == c { r2 } else { T::zero() };
+                inertia[r][c] += (diagonal - rho[r] * rho[c]) * m;
+            }
+        }
+        mode_columns(link, &point.station, q, |k, local| {
+            let c = root.to_base(local);
+            scratch.columns[k] = c;
+            scratch.mode_force[k] = add(scratch.mode_force[k], c.map(|x| x * m));
+            scratch.mode_moment[k] = add(scratch.mode_moment[k], cross(rho, c).map(|x| x * m));
+            out.velocity_product[k] += dot(c, acceleration) * m;
+            out.potential_gradient[k] += c[2] * (m * g);
+        });
+        if link.geometric_stiffening {
+            for i in own.clone() {
+                for j in i..own.end {
+                    out.mass_matrix[i + j * n] += dot(scratch.columns[i], scratch.columns[j]) * m;
+                }
+            }
+        }
+    }
+    if !link.geometric_stiffening {
+        let count = own.len();
+        for (i, ki) in own.clone().enumerate() {
+            for (j, kj) in own.clone().enumerate().skip(i) {
+                out.mass_matrix[ki + kj * n] += T::from(link.modal_mass[i * count + j]);
+            }
+        }
+    }
+    let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
+    for &a in foreign {
+        scratch.moment_columns[a] = cross(jw[a], first);
+        scratch.inertia_columns[a] = [dot(inertia[0], jw[a]), dot(inertia[1], jw[a]), dot(inertia[2], jw[a])];
+    }
+    for (ia, &a) in foreign.iter().enumerate() {
+        let (jva, jwa) = (jv[a], jw[a]);
+        let column = jva.map(|x| x * mass);
+        let moment_a = scratch.moment_columns[a];
+        for &b in &foreign[ia..] {
+            out.mass_matrix[a + b * n] += dot(column, jv[b])
+                + dot(jva, scratch.moment_columns[b])
+                + dot(jv[b], moment_a)
+                + dot(jwa, scratch.inertia_columns[b]);
+        }
+        for k in own.clone() {
+            out.mass_matrix[a + k * n] += dot(jva, scratch.mode_force[k]) + dot(jwa, scratch.mode_moment[k]);
+        }
+        out.velocity_product[a] += dot(jva, force) + dot(jwa, moment);
+        out.potential_gradient[a] += (jva[2] * mass + moment_a[2]) * g;
+    }
+}
+
 /// Fills `data.mass_matrix`, `data.velocity_product` and
 /// `data.potential_gradient` at (q, q̇). Lengths are the caller's to check.
 pub(crate) fn evaluate_terms(model: &AssumedModesModel, data: &mut AssumedModesData, q: &[f64], qd: &[f64]) {
@@ -155,7 +292,7 @@ pub(crate) fn evaluate_terms(model: &AssumedModesModel, data: &mut AssumedModesD
         q,
         qd,
         &mut data.frames,
-        &mut data.inertia_columns,
+        &mut data.scratch,
         TermsOut {
             mass_matrix: data.mass_matrix.as_mut_slice(),
             velocity_product: data.velocity_product.as_mut_slice(),
@@ -337,7 +474,7 @@ pub fn potential_hessian(model: &AssumedModesModel, q: &[f64]) -> Result<DMatrix
     let n = model.coordinate_count();
     check_length("q", q, n)?;
     let mut frames = FrameBuffers::<Dual64>::new(n);
-    let mut columns = vec![[Dual64::from(0.0); 3]; n];
+    let mut scratch = Scratch::<Dual64>::new(n);
     let (mut d, mut h, mut g) = (
         vec![Dual64::from(0.0); n * n],
         vec![Dual64::from(0.0); n],
@@ -354,7 +491,7 @@ pub fn potential_hessian(model: &AssumedModesModel, q: &[f64]) -> Result<DMatrix
             velocity_product: &mut h,
             potential_gradient: &mut g,
         };
-        terms_into(model, &qq, &zero, &mut frames, &mut columns, out);
+        terms_into(model, &qq, &zero, &mut frames, &mut scratch, out);
         for i in 0..n {
             hessian[(i, k)] = g[i].eps;
         }

@@ -98,7 +98,7 @@ impl<T: Scalar> Frame<T> {
         self.linear_jacobian.fill(zero);
     }
 
-    fn copy_from(&mut self, other: &Self, active: &[usize]) {
+    pub(crate) fn copy_from(&mut self, other: &Self, active: &[usize]) {
         self.rotation = other.rotation;
         self.position = other.position;
         self.angular_velocity = other.angular_velocity;
@@ -170,16 +170,16 @@ impl<T: Scalar> Frame<T> {
     }
 }
 
-/// Moves `frame` (the joint frame of `link`) to the point `station` of the
-/// link, turning it by the deflection rotation if `rotate`.
-pub(crate) fn move_to_station<T: Scalar>(
-    frame: &mut Frame<T>,
-    link: &Link,
-    station: &Station,
-    q: &[T],
-    qd: &[T],
-    rotate: bool,
-) {
+/// The offset of a link point from the link's joint frame (local
+/// coordinates): d, ḋ and the bias ∂²d/∂q² q̇ q̇ (eqs 4.30-4.32 with the
+/// foreshortening u = −½ Σ_planes pᵀ H p: ∂u/∂p = −H p, u̇ = −pᵀ H ṗ, bias −ṗᵀ H ṗ).
+pub(crate) struct Offset<T> {
+    pub(crate) d: V3<T>,
+    pub(crate) rate: V3<T>,
+    pub(crate) bias: V3<T>,
+}
+
+pub(crate) fn station_offset<T: Scalar>(link: &Link, station: &Station, q: &[T], qd: &[T]) -> Offset<T> {
     let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
     let (vy, vz) = (&qd[link.modes_y.clone()], &qd[link.modes_z.clone()]);
     let mut d = [T::from(station.x_m), T::zero(), T::zero()];
@@ -194,11 +194,7 @@ pub(crate) fn move_to_station<T: Scalar>(
     }
     let mut bias = [T::zero(); 3];
     if link.geometric_stiffening {
-        // u = −½ Σ_planes pᵀ H p: ∂u/∂p = −H p, u̇ = −pᵀ H ṗ, bias −ṗᵀ H ṗ.
-        for (p, v, h) in [
-            (py, vy, &station.foreshortening_y),
-            (pz, vz, &station.foreshortening_z),
-        ] {
+        for (p, v, h) in [(py, vy, &station.foreshortening_y), (pz, vz, &station.foreshortening_z)] {
             let m = p.len();
             for i in 0..m {
                 let (mut hp, mut hv) = (T::zero(), T::zero());
@@ -212,30 +208,41 @@ pub(crate) fn move_to_station<T: Scalar>(
             }
         }
     }
-    frame.translate(d, rate, bias, &link.active);
+    Offset { d, rate, bias }
+}
+
+/// ∂d/∂p for the link's own bending coordinates (local), in the order of
+/// q (y modes, then z modes), passed to `column` with the coordinate index.
+pub(crate) fn mode_columns<T: Scalar>(link: &Link, station: &Station, q: &[T], mut column: impl FnMut(usize, V3<T>)) {
+    let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
     for (i, s) in station.shape_y.iter().enumerate() {
-        frame.add_linear_column(
-            link.modes_y.start + i,
-            [
-                axial_column(link, &station.foreshortening_y, py, i),
-                T::from(s[0]),
-                T::zero(),
-            ],
-        );
+        let axial = axial_column(link, &station.foreshortening_y, py, i);
+        column(link.modes_y.start + i, [axial, T::from(s[0]), T::zero()]);
     }
     for (i, s) in station.shape_z.iter().enumerate() {
-        frame.add_linear_column(
-            link.modes_z.start + i,
-            [
-                axial_column(link, &station.foreshortening_z, pz, i),
-                T::zero(),
-                T::from(s[0]),
-            ],
-        );
+        let axial = axial_column(link, &station.foreshortening_z, pz, i);
+        column(link.modes_z.start + i, [axial, T::zero(), T::from(s[0])]);
     }
+}
+
+/// Moves `frame` (the joint frame of `link`) to the point `station` of the
+/// link, turning it by the deflection rotation if `rotate`.
+pub(crate) fn move_to_station<T: Scalar>(
+    frame: &mut Frame<T>,
+    link: &Link,
+    station: &Station,
+    q: &[T],
+    qd: &[T],
+    rotate: bool,
+) {
+    let Offset { d, rate, bias } = station_offset(link, station, q, qd);
+    frame.translate(d, rate, bias, &link.active);
+    mode_columns(link, station, q, |k, column| frame.add_linear_column(k, column));
     if !rotate {
         return;
     }
+    let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
+    let (vy, vz) = (&qd[link.modes_y.clone()], &qd[link.modes_z.clone()]);
     let (mut angle, mut rate) = (T::zero(), T::zero());
     for (i, s) in station.shape_y.iter().enumerate() {
         angle += py[i] * s[1];
@@ -282,7 +289,7 @@ fn axial_column<T: Scalar>(link: &Link, h: &[f64], p: &[T], i: usize) -> T {
 }
 
 /// Moves `frame` from a link's joint frame to the body's centre of mass.
-fn move_to_body<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &Body, q: &[T], qd: &[T]) {
+pub(crate) fn move_to_body<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &Body, q: &[T], qd: &[T]) {
     move_to_station(frame, link, &body.station, q, qd, body.rotates);
     if body.offset_m != [0.0; 3] {
         let zero = [T::zero(); 3];
@@ -290,14 +297,15 @@ fn move_to_body<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &Body, q: &[
     }
 }
 
-/// Walks the chain at (q, q̇) and calls `visit` with each body and its frame
-/// (at the centre of mass); `frames.chain` ends at the last link's tip.
-pub(crate) fn visit_bodies<T: Scalar>(
+/// Walks the chain at (q, q̇) and calls `visit` with each link while
+/// `frames.chain` is that link's joint frame (`frames.body` is free scratch);
+/// the chain ends at the last link's joint frame.
+pub(crate) fn walk_links<T: Scalar>(
     model: &AssumedModesModel,
     q: &[T],
     qd: &[T],
     frames: &mut FrameBuffers<T>,
-    mut visit: impl FnMut(&Link, &Body, &Frame<T>),
+    mut visit: impl FnMut(&Link, &mut FrameBuffers<T>),
 ) {
     frames.chain.reset();
     for (index, link) in model.links.iter().enumerate() {
@@ -306,12 +314,26 @@ pub(crate) fn visit_bodies<T: Scalar>(
             move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, true);
         }
         move_to_joint(&mut frames.chain, link, q, qd);
-        for body in &link.bodies {
+        visit(link, frames);
+    }
+}
+
+/// Calls `visit` with every body (lumped bodies and the Gauss points of the
+/// distributed mass) and its frame at the centre of mass.
+pub(crate) fn visit_bodies<T: Scalar>(
+    model: &AssumedModesModel,
+    q: &[T],
+    qd: &[T],
+    frames: &mut FrameBuffers<T>,
+    mut visit: impl FnMut(&Link, &Body, &Frame<T>),
+) {
+    walk_links(model, q, qd, frames, |link, frames| {
+        for body in link.bodies.iter().chain(&link.mass_points) {
             frames.body.copy_from(&frames.chain, &link.active);
             move_to_body(&mut frames.body, link, body, q, qd);
             visit(link, body, &frames.body);
         }
-    }
+    });
 }
 
 /// The fixed rotation and the joint rotation rot(z, θ) (eqs 4.19-4.21).

@@ -2,6 +2,7 @@
 //! (docs: `next-phase.md` §3, MuJoCo's mjModel/mjData split).
 
 use crate::assumed_modes::kinematics::{Frame, Scalar};
+
 use crate::assumed_modes::shapes::Shape;
 use nalgebra::{DMatrix, DVector};
 use std::ops::Range;
@@ -45,7 +46,15 @@ pub(crate) struct Link {
     /// Coordinates that move points of this link, ascending.
     pub(crate) active: Vec<usize>,
     pub(crate) tip: Station,
+    /// Lumped bodies, a rigid link's own mass, and the polar inertia of the
+    /// distributed torsion (on a 3-point rule).
     pub(crate) bodies: Vec<Body>,
+    /// The distributed mass lumped at the Gauss points: point masses.
+    pub(crate) mass_points: Vec<Body>,
+    /// Σ m_k ∂d_k/∂p_i · ∂d_k/∂p_j over the mass points (∫μψ_iψ_j per plane,
+    /// eq 4.37) for the link's own bending coordinates, row-major; used when
+    /// there is no stiffening (then it does not depend on q).
+    pub(crate) modal_mass: Vec<f64>,
 }
 
 /// Shape-function values at one point x of a link.
@@ -71,6 +80,8 @@ pub(crate) struct Body {
     pub(crate) mass_kg: f64,
     /// About the centre of mass, in the station frame.
     pub(crate) inertia_kg_m2: [[f64; 3]; 3],
+    /// The same as rank-one terms Σ d l lᵀ (local l, d in kg·m²), zero terms left out.
+    pub(crate) principal_axes: Vec<([f64; 3], f64)>,
     /// Whether the body needs the deflection rotation of its station (it has
     /// rotary inertia or an offset).
     pub(crate) rotates: bool,
@@ -157,6 +168,35 @@ impl<T: Scalar> FrameBuffers<T> {
     }
 }
 
+/// Per-coordinate scratch of the mass-matrix assembly.
+#[derive(Debug, Clone)]
+pub(crate) struct Scratch<T> {
+    /// u · J_ω columns for a principal axis u.
+    pub(crate) projections: Vec<T>,
+    /// Σ m_k ∂r_k/∂p_i and Σ m_k r_k × ∂r_k/∂p_i of a link's own modes.
+    pub(crate) mode_force: Vec<[T; 3]>,
+    pub(crate) mode_moment: Vec<[T; 3]>,
+    /// J_ω × S and J J_ω columns of the link's joint frame.
+    pub(crate) moment_columns: Vec<[T; 3]>,
+    pub(crate) inertia_columns: Vec<[T; 3]>,
+    /// ∂r_k/∂p_i of the current mass point.
+    pub(crate) columns: Vec<[T; 3]>,
+}
+
+impl<T: Scalar> Scratch<T> {
+    pub(crate) fn new(n: usize) -> Self {
+        let zero = [T::zero(); 3];
+        Self {
+            projections: vec![T::zero(); n],
+            mode_force: vec![zero; n],
+            mode_moment: vec![zero; n],
+            moment_columns: vec![zero; n],
+            inertia_columns: vec![zero; n],
+            columns: vec![zero; n],
+        }
+    }
+}
+
 /// Every scratch buffer the dynamics need, sized once from a model: forward
 /// dynamics allocates nothing.
 #[derive(Debug, Clone)]
@@ -171,8 +211,8 @@ pub struct AssumedModesData {
     pub acceleration: DVector<f64>,
     pub(crate) factor: DMatrix<f64>,
     pub(crate) frames: FrameBuffers<f64>,
-    /// I_w J_ω columns of the current body.
-    pub(crate) inertia_columns: Vec<[f64; 3]>,
+    /// Per-coordinate scratch of the current body or link.
+    pub(crate) scratch: Scratch<f64>,
 }
 
 impl AssumedModesData {
@@ -185,7 +225,7 @@ impl AssumedModesData {
             acceleration: DVector::zeros(n),
             factor: DMatrix::zeros(n, n),
             frames: FrameBuffers::new(n),
-            inertia_columns: vec![[0.0; 3]; n],
+            scratch: Scratch::new(n),
         }
     }
 }
