@@ -16,7 +16,7 @@
 //!   point and the tip (24-point rule on [0, x]), for geometric stiffening.
 
 use crate::assumed_modes::analysis::{self, Constraint, ModalError};
-use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, Link, Station};
+use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, Link, Station, StationRotation};
 use crate::assumed_modes::shapes::{Shape, ShapeError, gauss_legendre_unit};
 use crate::assumed_modes::spec::{ArmSpec, FlexibleLinkSpec, LinkSpec, ShapeChoice, StructuralDamping};
 use crate::assumed_modes::{dynamics, spec};
@@ -131,6 +131,8 @@ pub fn compile(spec: &ArmSpec) -> Result<AssumedModesModel, CompileError> {
         coordinate_names: names,
         joint_count,
         flexible,
+        stiffness_entries: entries(&stiffness),
+        damping_entries: Vec::new(),
         stiffness,
         damping,
         input,
@@ -159,7 +161,21 @@ pub fn compile(spec: &ArmSpec) -> Result<AssumedModesModel, CompileError> {
             model.damping[(i, j)] += gamma * model.stiffness[(i, j)];
         }
     }
+    model.stiffness_entries = entries(&model.stiffness);
+    model.damping_entries = entries(&model.damping);
     Ok(model)
+}
+
+fn entries(m: &DMatrix<f64>) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for c in 0..m.ncols() {
+        for r in 0..m.nrows() {
+            if m[(r, c)] != 0.0 {
+                out.push((r, c, m[(r, c)]));
+            }
+        }
+    }
+    out
 }
 
 /// The mass matrix at q = 0 must be positive definite; a failing Cholesky
@@ -209,6 +225,8 @@ fn build_link(
         tip: empty_station(0.0),
         bodies: Vec::new(),
         mass_points: Vec::new(),
+        polar_points: Vec::new(),
+        polar_moments: [0.0; 3],
         modal_mass: Vec::new(),
     };
     match &joint.link {
@@ -225,7 +243,7 @@ fn build_link(
                     mass_kg: rigid.mass_kg,
                     inertia_kg_m2: rigid.inertia_kg_m2,
                     principal_axes: inertia_terms(&format!("{k}.inertia_kg_m2"), &rigid.inertia_kg_m2)?,
-                    rotates: true,
+                    rotation: StationRotation::Full,
                 });
             }
         }
@@ -339,7 +357,7 @@ fn build_flexible(
             mass_kg: f.mass_per_length_kg_m * length * w,
             inertia_kg_m2: [[0.0; 3]; 3],
             principal_axes: Vec::new(),
-            rotates: false,
+            rotation: StationRotation::None,
         });
     }
     let modes = f.bending_modes_y + f.bending_modes_z;
@@ -355,18 +373,22 @@ fn build_flexible(
             }
         }
     }
-    // The polar inertia ρJ (eq 4.18's torsion needs it) on a coarser rule:
-    // its integrand is (x/L)² to first order, exact with 3 points.
+    // The polar inertia ρJ (eq 4.18's torsion needs it) turns with the twist
+    // alone; its integrands are at most quadratic in x, exact with 3 points.
     if f.polar_inertia_per_length_kg_m > 0.0 {
-        for (x, w) in quadrature((points / 4).max(3), key)? {
-            let inertia = [[f.polar_inertia_per_length_kg_m * length * w, 0.0, 0.0], [0.0; 3], [0.0; 3]];
-            link.bodies.push(Body {
+        for (x, w) in quadrature(3, key)? {
+            let polar = f.polar_inertia_per_length_kg_m * length * w;
+            let inertia = [[polar, 0.0, 0.0], [0.0; 3], [0.0; 3]];
+            link.polar_moments[0] += polar;
+            link.polar_moments[1] += polar * x;
+            link.polar_moments[2] += polar * x * x;
+            link.polar_points.push(Body {
                 station: station(link, x * length, &inner),
                 offset_m: [0.0; 3],
                 mass_kg: 0.0,
                 inertia_kg_m2: inertia,
                 principal_axes: inertia_terms(key, &inertia)?,
-                rotates: true,
+                rotation: StationRotation::TwistOnly,
             });
         }
     }
@@ -488,7 +510,11 @@ fn attach_bodies(spec: &ArmSpec, links: &mut [Link]) -> Result<(), CompileError>
             mass_kg: body.mass_kg,
             inertia_kg_m2: body.inertia_kg_m2,
             principal_axes: inertia_terms(&format!("{key}.inertia_kg_m2"), &body.inertia_kg_m2)?,
-            rotates: body.inertia_kg_m2 != [[0.0; 3]; 3] || body.offset_m != [0.0; 3],
+            rotation: if body.inertia_kg_m2 != [[0.0; 3]; 3] || body.offset_m != [0.0; 3] {
+                StationRotation::Full
+            } else {
+                StationRotation::None
+            },
         });
     }
     Ok(())

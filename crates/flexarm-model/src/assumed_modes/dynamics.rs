@@ -117,6 +117,9 @@ pub(crate) fn terms_into<T: Scalar>(
         if !link.mass_points.is_empty() {
             add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out);
         }
+        if let Some(torsion) = link.torsion.filter(|_| !link.polar_points.is_empty()) {
+            add_polar(n, link, torsion, &frames.chain, qd, scratch, &mut out);
+        }
     });
     let TermsOut {
         mass_matrix,
@@ -128,14 +131,9 @@ pub(crate) fn terms_into<T: Scalar>(
         for b in 0..a {
             mass_matrix[a + b * n] = mass_matrix[b + a * n];
         }
-        let mut kq = T::zero();
-        for b in 0..n {
-            let k = model.stiffness[(a, b)];
-            if k != 0.0 {
-                kq += q[b] * k;
-            }
-        }
-        potential_gradient[a] += kq;
+    }
+    for &(a, b, k) in &model.stiffness_entries {
+        potential_gradient[a] += q[b] * k;
     }
 }
 
@@ -179,6 +177,43 @@ fn add_body<T: Scalar>(
             out.velocity_product[a] += sa * along_bias + dot(jw[a], w_cross_u) * along_w * d;
         }
     }
+}
+
+/// A link's distributed polar inertia: points of inertia I_k about the
+/// joint frame's x axis e, turned by their twist t_k p_x, so ω_k = ω + e t_k ṗ_x.
+/// With s_a = e·J_ωa and the moments I0 = Σ I_k, I1 = Σ I_k t_k, I2 = Σ I_k t_k²:
+/// D_ab = I0 s_a s_b, D_a,x = I1 s_a, D_x,x = I2; C q̇_a = I0 s_a (e·J̇_ω q̇) +
+/// J_ωa·(ω × e) (I0 e·ω + I1 ṗ_x), C q̇_x = I1 (e·J̇_ω q̇).
+fn add_polar<T: Scalar>(
+    n: usize,
+    link: &Link,
+    torsion: usize,
+    root: &Frame<T>,
+    qd: &[T],
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let [i0, i1, i2] = link.polar_moments;
+    let own_count = link.modes_y.len() + link.modes_z.len() + 1;
+    let foreign = &link.active[..link.active.len() - own_count];
+    let e = root.rotation[0];
+    let w = root.angular_velocity;
+    let (along_bias, along_w, w_cross_e) = (dot(e, root.angular_bias), dot(e, w), cross(w, e));
+    let jw = &root.angular_jacobian;
+    for &a in foreign {
+        scratch.projections[a] = dot(e, jw[a]);
+    }
+    let spin = along_w * i0 + qd[torsion] * i1;
+    for (ia, &a) in foreign.iter().enumerate() {
+        let sa = scratch.projections[a];
+        for &b in &foreign[ia..] {
+            out.mass_matrix[a + b * n] += sa * scratch.projections[b] * i0;
+        }
+        out.mass_matrix[a + torsion * n] += sa * i1;
+        out.velocity_product[a] += sa * along_bias * i0 + dot(jw[a], w_cross_e) * spin;
+    }
+    out.mass_matrix[torsion + torsion * n] += T::from(i2);
+    out.velocity_product[torsion] += along_bias * i1;
 }
 
 /// A link's distributed mass (eq 4.37) at its Gauss points r_k = r + ρ_k,
@@ -339,7 +374,9 @@ pub fn forward_dynamics<'a>(
         &DVectorView::from_slice(torque_n_m, model.joint_count),
         -1.0,
     );
-    rhs.gemv(-1.0, &model.damping, &DVectorView::from_slice(qd, n), 1.0);
+    for &(a, b, c) in &model.damping_entries {
+        rhs[a] -= c * qd[b];
+    }
     data.factor.copy_from(&data.mass_matrix);
     cholesky_in_place(&mut data.factor).map_err(|pivot| DynamicsError::SingularMassMatrix {
         coordinate: model.coordinate_names[pivot].clone(),
@@ -352,23 +389,30 @@ pub fn forward_dynamics<'a>(
 /// definite matrix; `Err(k)` names the first pivot that is not positive.
 pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
-    let scale = (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
+    let s = a.as_mut_slice();
+    let scale = (0..n).map(|i| s[i + i * n].abs()).fold(0.0, f64::max);
+    // Column-major: L(i, k) = s[i + k n]; rows of L are read with stride n.
     for j in 0..n {
-        let mut diagonal = a[(j, j)];
+        let mut diagonal = s[j + j * n];
         for k in 0..j {
-            diagonal -= a[(j, k)] * a[(j, k)];
+            diagonal -= s[j + k * n] * s[j + k * n];
         }
         if diagonal <= 1e-13 * scale || !diagonal.is_finite() {
             return Err(j);
         }
         let pivot = diagonal.sqrt();
-        a[(j, j)] = pivot;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+        s[j + j * n] = pivot;
+        for k in 0..j {
+            let ljk = s[j + k * n];
+            let (before, column_j) = s.split_at_mut(j * n);
+            let column_k = &before[k * n..(k + 1) * n];
+            for i in j + 1..n {
+                column_j[i] -= column_k[i] * ljk;
             }
-            a[(i, j)] = s / pivot;
+        }
+        let column_j = &mut s[j * n..(j + 1) * n];
+        for value in &mut column_j[j + 1..] {
+            *value /= pivot;
         }
     }
     Ok(())
@@ -377,19 +421,22 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
 /// Solves L Lᵀ x = b in place (L from [`cholesky_in_place`]).
 pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
+    let s = l.as_slice();
+    for k in 0..n {
+        b[k] /= s[k + k * n];
+        let bk = b[k];
+        let column = &s[k * n..(k + 1) * n];
+        for i in k + 1..n {
+            b[i] -= column[i] * bk;
         }
-        b[i] = s / l[(i, i)];
     }
     for i in (0..n).rev() {
-        let mut s = b[i];
+        let column = &s[i * n..(i + 1) * n];
+        let mut sum = b[i];
         for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
+            sum -= column[k] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = sum / s[i + i * n];
     }
 }
 
@@ -457,13 +504,8 @@ pub fn potential_energy<T: Scalar>(model: &AssumedModesModel, q: &[T]) -> T {
     visit_bodies(model, q, &zero, &mut frames, |_, body, frame| {
         energy += frame.position[2] * (body.mass_kg * model.gravity_m_s2);
     });
-    for a in 0..n {
-        for b in 0..n {
-            let k = model.stiffness[(a, b)];
-            if k != 0.0 {
-                energy += q[a] * q[b] * (0.5 * k);
-            }
-        }
+    for &(a, b, k) in &model.stiffness_entries {
+        energy += q[a] * q[b] * (0.5 * k);
     }
     energy
 }

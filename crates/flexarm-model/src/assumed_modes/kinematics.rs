@@ -23,7 +23,7 @@
 //! (eq 4.29). The code is generic over the scalar so that dual numbers give
 //! exact derivatives (J̇, Hessians) through the same lines.
 
-use crate::assumed_modes::model::{AssumedModesModel, Body, FrameBuffers, Link, Station};
+use crate::assumed_modes::model::{AssumedModesModel, Body, FrameBuffers, Link, Station, StationRotation};
 use num_dual::DualNum;
 
 /// Scalar the kinematics run on: `f64` or a num-dual number.
@@ -226,20 +226,27 @@ pub(crate) fn mode_columns<T: Scalar>(link: &Link, station: &Station, q: &[T], m
 }
 
 /// Moves `frame` (the joint frame of `link`) to the point `station` of the
-/// link, turning it by the deflection rotation if `rotate`.
+/// link, turning it as `rotation` says.
 pub(crate) fn move_to_station<T: Scalar>(
     frame: &mut Frame<T>,
     link: &Link,
     station: &Station,
     q: &[T],
     qd: &[T],
-    rotate: bool,
+    rotation: StationRotation,
 ) {
     let Offset { d, rate, bias } = station_offset(link, station, q, qd);
     frame.translate(d, rate, bias, &link.active);
     mode_columns(link, station, q, |k, column| frame.add_linear_column(k, column));
-    if !rotate {
-        return;
+    match rotation {
+        StationRotation::None => return,
+        StationRotation::TwistOnly => {
+            if let Some(k) = link.torsion {
+                frame.rotate(0, q[k] * station.twist, qd[k] * station.twist, std::iter::once((k, station.twist)));
+            }
+            return;
+        }
+        StationRotation::Full => {}
     }
     let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
     let (vy, vz) = (&qd[link.modes_y.clone()], &qd[link.modes_z.clone()]);
@@ -290,7 +297,7 @@ fn axial_column<T: Scalar>(link: &Link, h: &[f64], p: &[T], i: usize) -> T {
 
 /// Moves `frame` from a link's joint frame to the body's centre of mass.
 pub(crate) fn move_to_body<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &Body, q: &[T], qd: &[T]) {
-    move_to_station(frame, link, &body.station, q, qd, body.rotates);
+    move_to_station(frame, link, &body.station, q, qd, body.rotation);
     if body.offset_m != [0.0; 3] {
         let zero = [T::zero(); 3];
         frame.translate(body.offset_m.map(T::from), zero, zero, &link.active);
@@ -311,7 +318,7 @@ pub(crate) fn walk_links<T: Scalar>(
     for (index, link) in model.links.iter().enumerate() {
         if index > 0 {
             let previous = &model.links[index - 1];
-            move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, true);
+            move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, StationRotation::Full);
         }
         move_to_joint(&mut frames.chain, link, q, qd);
         visit(link, frames);
@@ -328,7 +335,7 @@ pub(crate) fn visit_bodies<T: Scalar>(
     mut visit: impl FnMut(&Link, &Body, &Frame<T>),
 ) {
     walk_links(model, q, qd, frames, |link, frames| {
-        for body in link.bodies.iter().chain(&link.mass_points) {
+        for body in link.bodies.iter().chain(&link.mass_points).chain(&link.polar_points) {
             frames.body.copy_from(&frames.chain, &link.active);
             move_to_body(&mut frames.body, link, body, q, qd);
             visit(link, body, &frames.body);
@@ -359,12 +366,12 @@ pub(crate) fn walk_to_point<T: Scalar>(
         let link = &model.links[index];
         if index > 0 {
             let previous = &model.links[index - 1];
-            move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, true);
+            move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, StationRotation::Full);
         }
         move_to_joint(&mut frames.chain, link, q, qd);
     }
     let link = &model.links[joint];
-    move_to_station(&mut frames.chain, link, station, q, qd, true);
+    move_to_station(&mut frames.chain, link, station, q, qd, StationRotation::Full);
     if offset_m != [0.0; 3] {
         let zero = [T::zero(); 3];
         frames

@@ -19,6 +19,9 @@ pub struct AssumedModesModel {
     pub(crate) flexible: Range<usize>,
     /// K: ∫EIψ″ψ″ (eq 4.40), GJ/L, and the drive springs kt (eq 4.48).
     pub(crate) stiffness: DMatrix<f64>,
+    /// The non-zero entries (row, column, value) of K and of the damping matrix.
+    pub(crate) stiffness_entries: Vec<(usize, usize, f64)>,
+    pub(crate) damping_entries: Vec<(usize, usize, f64)>,
     /// Joint viscous damping plus γ K on the flexible coordinates (eq 4.11).
     pub(crate) damping: DMatrix<f64>,
     /// B: joint torques to generalised forces.
@@ -51,6 +54,10 @@ pub(crate) struct Link {
     pub(crate) bodies: Vec<Body>,
     /// The distributed mass lumped at the Gauss points: point masses.
     pub(crate) mass_points: Vec<Body>,
+    /// The distributed polar inertia ρJ on a 3-point rule (twist-only frames).
+    pub(crate) polar_points: Vec<Body>,
+    /// Σ I_k, Σ I_k t_k, Σ I_k t_k² over the polar points (t = x/L), kg·m².
+    pub(crate) polar_moments: [f64; 3],
     /// Σ m_k ∂d_k/∂p_i · ∂d_k/∂p_j over the mass points (∫μψ_iψ_j per plane,
     /// eq 4.37) for the link's own bending coordinates, row-major; used when
     /// there is no stiffening (then it does not depend on q).
@@ -82,9 +89,20 @@ pub(crate) struct Body {
     pub(crate) inertia_kg_m2: [[f64; 3]; 3],
     /// The same as rank-one terms Σ d l lᵀ (local l, d in kg·m²), zero terms left out.
     pub(crate) principal_axes: Vec<([f64; 3], f64)>,
-    /// Whether the body needs the deflection rotation of its station (it has
-    /// rotary inertia or an offset).
-    pub(crate) rotates: bool,
+    /// How the body's frame turns with the deflection at its station.
+    pub(crate) rotation: StationRotation,
+}
+
+/// How a frame at a link point turns with the deflection there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum StationRotation {
+    /// Not at all (point masses: only their position matters).
+    None,
+    /// By the twist alone: the distributed polar inertia, whose turning by the
+    /// bending slopes is of second order and neglected, as the thesis does.
+    TwistOnly,
+    /// By rot(z, φz) rot(y, φy) rot(x, φx) (eq 4.22).
+    Full,
 }
 
 impl AssumedModesModel {
