@@ -248,32 +248,31 @@ fn add_distributed<T: Scalar>(
     }
     let w = root.angular_velocity;
     let (mut mass, mut first, mut force, mut moment) = (0.0, zero, zero, zero);
-    let mut inertia = [zero; 3];
+    // Σ m ρ ρᵀ (upper triangle); J = tr(·) I − Σ m ρ ρᵀ after the loop.
+    let mut second = [zero; 3];
     for point in &link.mass_points {
         let m = point.mass_kg;
         let offset = station_offset(link, &point.station, q, qd);
         let rho = root.to_base(offset.d);
         let rho_rate = root.to_base(offset.rate);
-        let acceleration = add(
+        let mut acceleration = add(
             add(root.linear_bias, cross(root.angular_bias, rho)),
-            add(
-                add(cross(w, cross(w, rho)), cross(w, rho_rate).map(|x| x * 2.0)),
-                root.to_base(offset.bias),
-            ),
+            add(cross(w, cross(w, rho)), cross(w, rho_rate).map(|x| x * 2.0)),
         );
+        if link.geometric_stiffening {
+            acceleration = add(acceleration, root.to_base(offset.bias));
+        }
         mass += m;
         first = add(first, rho.map(|x| x * m));
         force = add(force, acceleration.map(|x| x * m));
         moment = add(moment, cross(rho, acceleration).map(|x| x * m));
-        let r2 = dot(rho, rho);
+        let weighted = rho.map(|x| x * m);
         for r in 0..3 {
-            for c in 0..3 {
-                let diagonal = if r == c { r2 } else { T::zero() };
-                inertia[r][c] += (diagonal - rho[r] * rho[c]) * m;
+            for c in r..3 {
+                second[r][c] += weighted[r] * rho[c];
             }
         }
-        mode_columns(link, &point.station, q, |k, local| {
-            let c = root.to_base(local);
+        mode_columns(link, &point.station, &root.rotation, q, |k, c| {
             scratch.columns[k] = c;
             scratch.mode_force[k] = add(scratch.mode_force[k], c.map(|x| x * m));
             scratch.mode_moment[k] = add(scratch.mode_moment[k], cross(rho, c).map(|x| x * m));
@@ -296,6 +295,12 @@ fn add_distributed<T: Scalar>(
             }
         }
     }
+    let trace = second[0][0] + second[1][1] + second[2][2];
+    let inertia = [
+        [trace - second[0][0], -second[0][1], -second[0][2]],
+        [-second[0][1], trace - second[1][1], -second[1][2]],
+        [-second[0][2], -second[1][2], trace - second[2][2]],
+    ];
     let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
     for &a in foreign {
         scratch.moment_columns[a] = cross(jw[a], first);
@@ -391,28 +396,26 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
     let s = a.as_mut_slice();
     let scale = (0..n).map(|i| s[i + i * n].abs()).fold(0.0, f64::max);
-    // Column-major: L(i, k) = s[i + k n]; rows of L are read with stride n.
+    // Column-major, left-looking: column j of L is A's column j less
+    // L(j, k) times column k of L for every k < j, scaled by the pivot.
     for j in 0..n {
-        let mut diagonal = s[j + j * n];
+        let (before, rest) = s.split_at_mut(j * n);
+        let column_j = &mut rest[..n];
         for k in 0..j {
-            diagonal -= s[j + k * n] * s[j + k * n];
+            let column_k = &before[k * n..(k + 1) * n];
+            let ljk = column_k[j];
+            for (x, l) in column_j[j..].iter_mut().zip(&column_k[j..]) {
+                *x -= l * ljk;
+            }
         }
+        let diagonal = column_j[j];
         if diagonal <= 1e-13 * scale || !diagonal.is_finite() {
             return Err(j);
         }
         let pivot = diagonal.sqrt();
-        s[j + j * n] = pivot;
-        for k in 0..j {
-            let ljk = s[j + k * n];
-            let (before, column_j) = s.split_at_mut(j * n);
-            let column_k = &before[k * n..(k + 1) * n];
-            for i in j + 1..n {
-                column_j[i] -= column_k[i] * ljk;
-            }
-        }
-        let column_j = &mut s[j * n..(j + 1) * n];
-        for value in &mut column_j[j + 1..] {
-            *value /= pivot;
+        column_j[j] = pivot;
+        for x in &mut column_j[j + 1..] {
+            *x /= pivot;
         }
     }
     Ok(())
@@ -423,20 +426,18 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
     for k in 0..n {
-        b[k] /= s[k + k * n];
-        let bk = b[k];
         let column = &s[k * n..(k + 1) * n];
-        for i in k + 1..n {
-            b[i] -= column[i] * bk;
+        b[k] /= column[k];
+        let (head, tail) = b.split_at_mut(k + 1);
+        let bk = head[k];
+        for (x, l) in tail.iter_mut().zip(&column[k + 1..]) {
+            *x -= l * bk;
         }
     }
     for i in (0..n).rev() {
         let column = &s[i * n..(i + 1) * n];
-        let mut sum = b[i];
-        for k in i + 1..n {
-            sum -= column[k] * b[k];
-        }
-        b[i] = sum / s[i + i * n];
+        let sum: f64 = column[i + 1..].iter().zip(&b[i + 1..]).map(|(l, x)| l * x).sum();
+        b[i] = (b[i] - sum) / column[i];
     }
 }
 

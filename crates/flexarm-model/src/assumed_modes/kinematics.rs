@@ -165,9 +165,6 @@ impl<T: Scalar> Frame<T> {
         self.position = add(self.position, rho);
     }
 
-    fn add_linear_column(&mut self, k: usize, local: V3<T>) {
-        self.linear_jacobian[k] = add(self.linear_jacobian[k], self.to_base(local));
-    }
 }
 
 /// The offset of a link point from the link's joint frame (local
@@ -211,17 +208,30 @@ pub(crate) fn station_offset<T: Scalar>(link: &Link, station: &Station, q: &[T],
     Offset { d, rate, bias }
 }
 
-/// ∂d/∂p for the link's own bending coordinates (local), in the order of
-/// q (y modes, then z modes), passed to `column` with the coordinate index.
-pub(crate) fn mode_columns<T: Scalar>(link: &Link, station: &Station, q: &[T], mut column: impl FnMut(usize, V3<T>)) {
+/// R ∂d/∂p for the link's own bending coordinates (base-frame coordinates,
+/// R the joint frame's rotation), in the order of q (y modes, then z modes),
+/// passed to `column` with the coordinate index. Written out per plane:
+/// ∂d/∂p_yi = [−(H p)_i, ψ_i, 0] has two non-zero entries at most.
+pub(crate) fn mode_columns<T: Scalar>(
+    link: &Link,
+    station: &Station,
+    rotation: &[V3<T>; 3],
+    q: &[T],
+    mut column: impl FnMut(usize, V3<T>),
+) {
     let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
-    for (i, s) in station.shape_y.iter().enumerate() {
-        let axial = axial_column(link, &station.foreshortening_y, py, i);
-        column(link.modes_y.start + i, [axial, T::from(s[0]), T::zero()]);
-    }
-    for (i, s) in station.shape_z.iter().enumerate() {
-        let axial = axial_column(link, &station.foreshortening_z, pz, i);
-        column(link.modes_z.start + i, [axial, T::zero(), T::from(s[0])]);
+    let planes = [
+        (&station.shape_y, &station.foreshortening_y, py, link.modes_y.start, rotation[1]),
+        (&station.shape_z, &station.foreshortening_z, pz, link.modes_z.start, rotation[2]),
+    ];
+    for (shape, h, p, start, axis) in planes {
+        for (i, s) in shape.iter().enumerate() {
+            let mut c = scale_f(axis, s[0]);
+            if link.geometric_stiffening {
+                c = add(c, scale(rotation[0], axial_column(h, p, i)));
+            }
+            column(start + i, c);
+        }
     }
 }
 
@@ -237,7 +247,10 @@ pub(crate) fn move_to_station<T: Scalar>(
 ) {
     let Offset { d, rate, bias } = station_offset(link, station, q, qd);
     frame.translate(d, rate, bias, &link.active);
-    mode_columns(link, station, q, |k, column| frame.add_linear_column(k, column));
+    let turn = frame.rotation;
+    mode_columns(link, station, &turn, q, |k, column| {
+        frame.linear_jacobian[k] = add(frame.linear_jacobian[k], column);
+    });
     match rotation {
         StationRotation::None => return,
         StationRotation::TwistOnly => {
@@ -282,11 +295,8 @@ pub(crate) fn move_to_station<T: Scalar>(
     }
 }
 
-/// ∂u/∂p_i = −(H p)_i, zero without stiffening.
-fn axial_column<T: Scalar>(link: &Link, h: &[f64], p: &[T], i: usize) -> T {
-    if !link.geometric_stiffening {
-        return T::zero();
-    }
+/// ∂u/∂p_i = −(H p)_i.
+fn axial_column<T: Scalar>(h: &[f64], p: &[T], i: usize) -> T {
     let m = p.len();
     let mut s = T::zero();
     for j in 0..m {
