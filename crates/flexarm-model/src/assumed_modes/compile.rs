@@ -9,14 +9,16 @@
 //! - the distributed mass μ (eq 4.37) and polar inertia ρJ are lumped at the
 //!   n_q Gauss points x_k, m_k = μ L w_k: Σ m_k f(x_k) = ∫μ f dx for every
 //!   kinetic and gravity integrand f (∫μψ, ∫μxψ, ∫μψ_iψ_j, …), exact when f is
-//!   a polynomial of degree ≤ 2n_q − 1; the default n_q = 2m + 4 (m the larger
+//!   a polynomial of degree ≤ 2n_q − 1; the default n_q = 2m + 6 (m the larger
 //!   mode count, at least 6; +4 with geometric stiffening) is checked for
 //!   convergence in the tests;
 //! - the foreshortening integrals H_ij(x) = ∫₀ˣ ψ′_i ψ′_j ds at each Gauss
 //!   point and the tip (24-point rule on [0, x]), for geometric stiffening.
 
 use crate::assumed_modes::analysis::{self, Constraint, ModalError};
-use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, Link, Station, StationRotation};
+use crate::assumed_modes::model::{
+    AssumedModesData, AssumedModesModel, Body, Link, Station, StationRotation,
+};
 use crate::assumed_modes::shapes::{Shape, ShapeError, gauss_legendre_unit};
 use crate::assumed_modes::spec::{ArmSpec, FlexibleLinkSpec, LinkSpec, ShapeChoice, StructuralDamping};
 use crate::assumed_modes::{dynamics, spec};
@@ -346,7 +348,7 @@ fn build_flexible(
     }
     let points = f
         .quadrature_points
-        .unwrap_or_else(|| (2 * max_modes + 4).max(6) + if f.geometric_stiffening { 4 } else { 0 });
+        .unwrap_or_else(|| (2 * max_modes + 6).max(6) + if f.geometric_stiffening { 4 } else { 0 });
     positive(&format!("{key}.quadrature_points"), points as f64)?;
     let inner = quadrature(FORESHORTENING_POINTS, key)?;
     link.tip = station(link, length, &inner);
@@ -363,7 +365,13 @@ fn build_flexible(
     let modes = f.bending_modes_y + f.bending_modes_z;
     link.modal_mass = vec![0.0; modes * modes];
     for point in &link.mass_points {
-        let values: Vec<f64> = point.station.shape_y.iter().chain(&point.station.shape_z).map(|s| s[0]).collect();
+        let values: Vec<f64> = point
+            .station
+            .shape_y
+            .iter()
+            .chain(&point.station.shape_z)
+            .map(|s| s[0])
+            .collect();
         for i in 0..modes {
             for j in 0..modes {
                 let same_plane = (i < f.bending_modes_y) == (j < f.bending_modes_y);
@@ -421,7 +429,10 @@ fn inertia_terms(key: &str, inertia: &[[f64; 3]; 3]) -> Result<Vec<([f64; 3], f6
             };
         }
     }
-    Ok((0..3).filter(|&j| d[j] > 1e-14 * scale).map(|j| (l[j], d[j])).collect())
+    Ok((0..3)
+        .filter(|&j| d[j] > 1e-14 * scale)
+        .map(|j| (l[j], d[j]))
+        .collect())
 }
 
 fn quadrature(points: usize, key: &str) -> Result<Vec<(f64, f64)>, CompileError> {

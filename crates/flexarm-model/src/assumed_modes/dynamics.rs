@@ -304,7 +304,11 @@ fn add_distributed<T: Scalar>(
     let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
     for &a in foreign {
         scratch.moment_columns[a] = cross(jw[a], first);
-        scratch.inertia_columns[a] = [dot(inertia[0], jw[a]), dot(inertia[1], jw[a]), dot(inertia[2], jw[a])];
+        scratch.inertia_columns[a] = [
+            dot(inertia[0], jw[a]),
+            dot(inertia[1], jw[a]),
+            dot(inertia[2], jw[a]),
+        ];
     }
     for (ia, &a) in foreign.iter().enumerate() {
         let (jva, jwa) = (jv[a], jw[a]);

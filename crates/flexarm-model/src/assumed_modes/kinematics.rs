@@ -164,7 +164,6 @@ impl<T: Scalar> Frame<T> {
         }
         self.position = add(self.position, rho);
     }
-
 }
 
 /// The offset of a link point from the link's joint frame (local
@@ -191,7 +190,10 @@ pub(crate) fn station_offset<T: Scalar>(link: &Link, station: &Station, q: &[T],
     }
     let mut bias = [T::zero(); 3];
     if link.geometric_stiffening {
-        for (p, v, h) in [(py, vy, &station.foreshortening_y), (pz, vz, &station.foreshortening_z)] {
+        for (p, v, h) in [
+            (py, vy, &station.foreshortening_y),
+            (pz, vz, &station.foreshortening_z),
+        ] {
             let m = p.len();
             for i in 0..m {
                 let (mut hp, mut hv) = (T::zero(), T::zero());
@@ -221,8 +223,20 @@ pub(crate) fn mode_columns<T: Scalar>(
 ) {
     let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
     let planes = [
-        (&station.shape_y, &station.foreshortening_y, py, link.modes_y.start, rotation[1]),
-        (&station.shape_z, &station.foreshortening_z, pz, link.modes_z.start, rotation[2]),
+        (
+            &station.shape_y,
+            &station.foreshortening_y,
+            py,
+            link.modes_y.start,
+            rotation[1],
+        ),
+        (
+            &station.shape_z,
+            &station.foreshortening_z,
+            pz,
+            link.modes_z.start,
+            rotation[2],
+        ),
     ];
     for (shape, h, p, start, axis) in planes {
         for (i, s) in shape.iter().enumerate() {
@@ -255,7 +269,12 @@ pub(crate) fn move_to_station<T: Scalar>(
         StationRotation::None => return,
         StationRotation::TwistOnly => {
             if let Some(k) = link.torsion {
-                frame.rotate(0, q[k] * station.twist, qd[k] * station.twist, std::iter::once((k, station.twist)));
+                frame.rotate(
+                    0,
+                    q[k] * station.twist,
+                    qd[k] * station.twist,
+                    std::iter::once((k, station.twist)),
+                );
             }
             return;
         }
@@ -328,7 +347,14 @@ pub(crate) fn walk_links<T: Scalar>(
     for (index, link) in model.links.iter().enumerate() {
         if index > 0 {
             let previous = &model.links[index - 1];
-            move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, StationRotation::Full);
+            move_to_station(
+                &mut frames.chain,
+                previous,
+                &previous.tip,
+                q,
+                qd,
+                StationRotation::Full,
+            );
         }
         move_to_joint(&mut frames.chain, link, q, qd);
         visit(link, frames);
@@ -345,7 +371,12 @@ pub(crate) fn visit_bodies<T: Scalar>(
     mut visit: impl FnMut(&Link, &Body, &Frame<T>),
 ) {
     walk_links(model, q, qd, frames, |link, frames| {
-        for body in link.bodies.iter().chain(&link.mass_points).chain(&link.polar_points) {
+        for body in link
+            .bodies
+            .iter()
+            .chain(&link.mass_points)
+            .chain(&link.polar_points)
+        {
             frames.body.copy_from(&frames.chain, &link.active);
             move_to_body(&mut frames.body, link, body, q, qd);
             visit(link, body, &frames.body);
@@ -376,7 +407,14 @@ pub(crate) fn walk_to_point<T: Scalar>(
         let link = &model.links[index];
         if index > 0 {
             let previous = &model.links[index - 1];
-            move_to_station(&mut frames.chain, previous, &previous.tip, q, qd, StationRotation::Full);
+            move_to_station(
+                &mut frames.chain,
+                previous,
+                &previous.tip,
+                q,
+                qd,
+                StationRotation::Full,
+            );
         }
         move_to_joint(&mut frames.chain, link, q, qd);
     }
