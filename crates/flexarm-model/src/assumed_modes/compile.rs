@@ -246,6 +246,7 @@ fn build_link(
                     inertia_kg_m2: rigid.inertia_kg_m2,
                     principal_axes: inertia_terms(&format!("{k}.inertia_kg_m2"), &rigid.inertia_kg_m2)?,
                     rotation: StationRotation::Full,
+                    at_tip: rigid.length_m == 0.0,
                 });
             }
         }
@@ -360,6 +361,7 @@ fn build_flexible(
             inertia_kg_m2: [[0.0; 3]; 3],
             principal_axes: Vec::new(),
             rotation: StationRotation::None,
+            at_tip: false,
         });
     }
     let modes = f.bending_modes_y + f.bending_modes_z;
@@ -397,6 +399,7 @@ fn build_flexible(
                 inertia_kg_m2: inertia,
                 principal_axes: inertia_terms(key, &inertia)?,
                 rotation: StationRotation::TwistOnly,
+                at_tip: false,
             });
         }
     }
@@ -526,6 +529,7 @@ fn attach_bodies(spec: &ArmSpec, links: &mut [Link]) -> Result<(), CompileError>
             } else {
                 StationRotation::None
             },
+            at_tip: x >= link.length_m,
         });
     }
     Ok(())

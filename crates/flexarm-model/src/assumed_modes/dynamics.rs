@@ -16,7 +16,7 @@
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
 use crate::assumed_modes::kinematics::{
-    Frame, Scalar, V3, add, cross, dot, mode_columns, move_to_body, station_offset, visit_bodies, walk_links,
+    Frame, Scalar, V3, add, cross, dot, mode_columns, move_by_offset, move_to_body, station_offset, visit_bodies, walk_links,
 };
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
 use nalgebra::{DMatrix, DVector, DVectorView};
@@ -110,9 +110,18 @@ pub(crate) fn terms_into<T: Scalar>(
     };
     walk_links(model, q, qd, frames, |link, frames| {
         for body in &link.bodies {
-            frames.body.copy_from(&frames.chain, &link.active);
-            move_to_body(&mut frames.body, link, body, q, qd);
-            add_body(n, g, link, body, &frames.body, scratch, &mut out);
+            let frame = if body.at_tip && body.offset_m == [0.0; 3] {
+                &frames.tip
+            } else if body.at_tip {
+                frames.body.copy_from(&frames.tip, &link.active);
+                move_by_offset(&mut frames.body, link, body);
+                &frames.body
+            } else {
+                frames.body.copy_from(&frames.chain, &link.active);
+                move_to_body(&mut frames.body, link, body, q, qd);
+                &frames.body
+            };
+            add_body(n, g, link, body, frame, scratch, &mut out);
         }
         if !link.mass_points.is_empty() {
             add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out);
@@ -137,8 +146,9 @@ pub(crate) fn terms_into<T: Scalar>(
     }
 }
 
-/// One body: m J_vᵀJ_v + Σ d (J_ωᵀ l)(lᵀ J_ω) for its rank-one inertia terms
-/// d l lᵀ, the matching velocity products and m g J_vᵀ e_z.
+/// One body: D += m J_vᵀJ_v + J_ωᵀ I_w J_ω with I_w = Σ d (R l)(R l)ᵀ over
+/// its rank-one inertia terms, C q̇ += J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω),
+/// ∂V/∂q += m g J_vᵀ e_z; one pass over the coordinate pairs.
 fn add_body<T: Scalar>(
     n: usize,
     g: f64,
@@ -151,31 +161,36 @@ fn add_body<T: Scalar>(
     let m = body.mass_kg;
     let (jv, jw) = (&frame.linear_jacobian, &frame.angular_jacobian);
     let active = &link.active;
-    if m != 0.0 {
-        let force = frame.linear_bias.map(|x| x * m);
-        for (ia, &a) in active.iter().enumerate() {
-            let column = jv[a].map(|x| x * m);
-            for &b in &active[ia..] {
-                out.mass_matrix[a + b * n] += dot(column, jv[b]);
-            }
-            out.velocity_product[a] += dot(jv[a], force);
-            out.potential_gradient[a] += jv[a][2] * (m * g);
-        }
-    }
     let w = frame.angular_velocity;
+    let zero = [T::zero(); 3];
+    let mut iw = [zero; 3];
     for &(axis, d) in &body.principal_axes {
         let u = frame.to_base(axis.map(T::from));
-        let (along_bias, along_w, w_cross_u) = (dot(u, frame.angular_bias), dot(u, w), cross(w, u));
-        for &a in active {
-            scratch.projections[a] = dot(u, jw[a]);
-        }
-        for (ia, &a) in active.iter().enumerate() {
-            let sa = scratch.projections[a] * d;
-            for &b in &active[ia..] {
-                out.mass_matrix[a + b * n] += sa * scratch.projections[b];
+        for r in 0..3 {
+            for c in 0..3 {
+                iw[r][c] += u[r] * u[c] * d;
             }
-            out.velocity_product[a] += sa * along_bias + dot(jw[a], w_cross_u) * along_w * d;
         }
+    }
+    let times = |v: V3<T>| [dot(iw[0], v), dot(iw[1], v), dot(iw[2], v)];
+    let rotary = !body.principal_axes.is_empty();
+    let torque = if rotary {
+        add(times(frame.angular_bias), cross(w, times(w)))
+    } else {
+        zero
+    };
+    let force = frame.linear_bias.map(|x| x * m);
+    for &a in active {
+        scratch.mode_force[a] = jv[a].map(|x| x * m);
+        scratch.inertia_columns[a] = if rotary { times(jw[a]) } else { zero };
+    }
+    for (ia, &a) in active.iter().enumerate() {
+        let (column, jwa) = (scratch.mode_force[a], jw[a]);
+        for &b in &active[ia..] {
+            out.mass_matrix[a + b * n] += dot(column, jv[b]) + dot(jwa, scratch.inertia_columns[b]);
+        }
+        out.velocity_product[a] += dot(jv[a], force) + dot(jwa, torque);
+        out.potential_gradient[a] += jv[a][2] * (m * g);
     }
 }
 

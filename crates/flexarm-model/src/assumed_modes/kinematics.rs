@@ -98,6 +98,18 @@ impl<T: Scalar> Frame<T> {
         self.linear_jacobian.fill(zero);
     }
 
+    /// Copies everything, every Jacobian column included.
+    fn copy_all(&mut self, other: &Self) {
+        self.rotation = other.rotation;
+        self.position = other.position;
+        self.angular_velocity = other.angular_velocity;
+        self.velocity = other.velocity;
+        self.angular_bias = other.angular_bias;
+        self.linear_bias = other.linear_bias;
+        self.angular_jacobian.copy_from_slice(&other.angular_jacobian);
+        self.linear_jacobian.copy_from_slice(&other.linear_jacobian);
+    }
+
     pub(crate) fn copy_from(&mut self, other: &Self, active: &[usize]) {
         self.rotation = other.rotation;
         self.position = other.position;
@@ -327,6 +339,11 @@ fn axial_column<T: Scalar>(h: &[f64], p: &[T], i: usize) -> T {
 /// Moves `frame` from a link's joint frame to the body's centre of mass.
 pub(crate) fn move_to_body<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &Body, q: &[T], qd: &[T]) {
     move_to_station(frame, link, &body.station, q, qd, body.rotation);
+    move_by_offset(frame, link, body);
+}
+
+/// Moves a frame at a body's station to the body's centre of mass.
+pub(crate) fn move_by_offset<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &Body) {
     if body.offset_m != [0.0; 3] {
         let zero = [T::zero(); 3];
         frame.translate(body.offset_m.map(T::from), zero, zero, &link.active);
@@ -334,8 +351,8 @@ pub(crate) fn move_to_body<T: Scalar>(frame: &mut Frame<T>, link: &Link, body: &
 }
 
 /// Walks the chain at (q, q̇) and calls `visit` with each link while
-/// `frames.chain` is that link's joint frame (`frames.body` is free scratch);
-/// the chain ends at the last link's joint frame.
+/// `frames.chain` is that link's joint frame and `frames.tip` its deformed
+/// tip frame (`frames.body` is free scratch).
 pub(crate) fn walk_links<T: Scalar>(
     model: &AssumedModesModel,
     q: &[T],
@@ -343,20 +360,12 @@ pub(crate) fn walk_links<T: Scalar>(
     frames: &mut FrameBuffers<T>,
     mut visit: impl FnMut(&Link, &mut FrameBuffers<T>),
 ) {
-    frames.chain.reset();
-    for (index, link) in model.links.iter().enumerate() {
-        if index > 0 {
-            let previous = &model.links[index - 1];
-            move_to_station(
-                &mut frames.chain,
-                previous,
-                &previous.tip,
-                q,
-                qd,
-                StationRotation::Full,
-            );
-        }
+    frames.tip.reset();
+    for link in &model.links {
+        std::mem::swap(&mut frames.chain, &mut frames.tip);
         move_to_joint(&mut frames.chain, link, q, qd);
+        frames.tip.copy_all(&frames.chain);
+        move_to_station(&mut frames.tip, link, &link.tip, q, qd, StationRotation::Full);
         visit(link, frames);
     }
 }

@@ -91,6 +91,8 @@ pub(crate) struct Body {
     pub(crate) principal_axes: Vec<([f64; 3], f64)>,
     /// How the body's frame turns with the deflection at its station.
     pub(crate) rotation: StationRotation,
+    /// Whether the body sits at the link's tip, whose frame is computed anyway.
+    pub(crate) at_tip: bool,
 }
 
 /// How a frame at a link point turns with the deflection there.
@@ -171,8 +173,10 @@ impl AssumedModesModel {
 /// Frames the kinematics pass works in, sized for n coordinates.
 #[derive(Debug, Clone)]
 pub(crate) struct FrameBuffers<T> {
-    /// Walks the chain: each joint frame, then each link's tip frame.
+    /// Walks the chain: each link's joint frame.
     pub(crate) chain: Frame<T>,
+    /// The deformed tip frame of the link being walked (the next joint's parent).
+    pub(crate) tip: Frame<T>,
     /// A body's frame, rebuilt from the chain for each body.
     pub(crate) body: Frame<T>,
 }
@@ -181,6 +185,7 @@ impl<T: Scalar> FrameBuffers<T> {
     pub(crate) fn new(n: usize) -> Self {
         Self {
             chain: Frame::new(n),
+            tip: Frame::new(n),
             body: Frame::new(n),
         }
     }
