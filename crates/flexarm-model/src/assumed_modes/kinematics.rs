@@ -222,41 +222,26 @@ pub(crate) fn station_offset<T: Scalar>(link: &Link, station: &Station, q: &[T],
     Offset { d, rate, bias }
 }
 
-/// R ∂d/∂p for the link's own bending coordinates (base-frame coordinates,
-/// R the joint frame's rotation), in the order of q (y modes, then z modes),
-/// passed to `column` with the coordinate index. Written out per plane:
-/// ∂d/∂p_yi = [−(H p)_i, ψ_i, 0] has two non-zero entries at most.
+/// ∂d/∂p for the link's own bending coordinates, in the order of q (y
+/// modes, then z modes): ∂d/∂p_i = [−(H p)_i, ψ_i, 0] for a y mode and
+/// [−(H p)_i, 0, ψ_i] for a z mode. `column` gets the coordinate index, the
+/// plane's local axis (1 or 2), ψ_i and the axial part −(H p)_i (zero
+/// without stiffening).
 pub(crate) fn mode_columns<T: Scalar>(
     link: &Link,
     station: &Station,
-    rotation: &[V3<T>; 3],
     q: &[T],
-    mut column: impl FnMut(usize, V3<T>),
+    mut column: impl FnMut(usize, usize, f64, T),
 ) {
-    let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
     let planes = [
-        (
-            &station.shape_y,
-            &station.foreshortening_y,
-            py,
-            link.modes_y.start,
-            rotation[1],
-        ),
-        (
-            &station.shape_z,
-            &station.foreshortening_z,
-            pz,
-            link.modes_z.start,
-            rotation[2],
-        ),
+        (&station.shape_y, &station.foreshortening_y, &link.modes_y, 1),
+        (&station.shape_z, &station.foreshortening_z, &link.modes_z, 2),
     ];
-    for (shape, h, p, start, axis) in planes {
+    for (shape, h, range, axis) in planes {
+        let p = &q[range.clone()];
         for (i, s) in shape.iter().enumerate() {
-            let mut c = scale_f(axis, s[0]);
-            if link.geometric_stiffening {
-                c = add(c, scale(rotation[0], axial_column(h, p, i)));
-            }
-            column(start + i, c);
+            let axial = if link.geometric_stiffening { axial_column(h, p, i) } else { T::zero() };
+            column(range.start + i, axis, s[0], axial);
         }
     }
 }
@@ -273,8 +258,9 @@ pub(crate) fn move_to_station<T: Scalar>(
 ) {
     let Offset { d, rate, bias } = station_offset(link, station, q, qd);
     frame.translate(d, rate, bias, &link.active);
-    let turn = frame.rotation;
-    mode_columns(link, station, &turn, q, |k, column| {
+    let r = frame.rotation;
+    mode_columns(link, station, q, |k, axis, psi, axial| {
+        let column = add(scale_f(r[axis], psi), scale(r[0], axial));
         frame.linear_jacobian[k] = add(frame.linear_jacobian[k], column);
     });
     match rotation {

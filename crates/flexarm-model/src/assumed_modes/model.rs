@@ -196,14 +196,14 @@ impl<T: Scalar> FrameBuffers<T> {
 pub(crate) struct Scratch<T> {
     /// u · J_ω columns for a principal axis u.
     pub(crate) projections: Vec<T>,
+    /// Σ m ψ and Σ m u of a link's own modes (see `add_distributed`).
+    pub(crate) mode_sums: Vec<[T; 2]>,
     /// Σ m_k ∂r_k/∂p_i and Σ m_k r_k × ∂r_k/∂p_i of a link's own modes.
     pub(crate) mode_force: Vec<[T; 3]>,
     pub(crate) mode_moment: Vec<[T; 3]>,
     /// J_ω × S and J J_ω columns of the link's joint frame.
     pub(crate) moment_columns: Vec<[T; 3]>,
     pub(crate) inertia_columns: Vec<[T; 3]>,
-    /// ∂r_k/∂p_i of the current mass point.
-    pub(crate) columns: Vec<[T; 3]>,
 }
 
 impl<T: Scalar> Scratch<T> {
@@ -211,11 +211,11 @@ impl<T: Scalar> Scratch<T> {
         let zero = [T::zero(); 3];
         Self {
             projections: vec![T::zero(); n],
+            mode_sums: vec![[T::zero(); 2]; n],
             mode_force: vec![zero; n],
             mode_moment: vec![zero; n],
             moment_columns: vec![zero; n],
             inertia_columns: vec![zero; n],
-            columns: vec![zero; n],
         }
     }
 }
