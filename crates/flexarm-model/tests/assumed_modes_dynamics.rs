@@ -16,6 +16,13 @@ fn thesis_12() -> AssumedModesModel {
     compile(&thesis_layout(&thesis_sized_layout(1, true))).unwrap()
 }
 
+/// The same with geometric stiffening and two modes per plane (18 coordinates).
+fn thesis_stiffened() -> AssumedModesModel {
+    let mut layout = thesis_sized_layout(2, true);
+    layout.geometric_stiffening = true;
+    compile(&thesis_layout(&layout)).unwrap()
+}
+
 /// A random state: joint angles within ±1.5 rad, motor angles within 0.01 rad
 /// of them, deflections within ±2 cm (torsion ±0.02 rad), rates within ±1.
 fn random_state(model: &AssumedModesModel, rng: &mut StdRng) -> (Vec<f64>, Vec<f64>) {
@@ -65,30 +72,32 @@ fn mass_matrix_is_symmetric_positive_definite() {
 
 /// Ḋ − 2C is skew-symmetric (the passivity property the adaptive controllers
 /// need), with Ḋ by a central difference of D along q̇, and C q̇ equals the
-/// velocity product of the equations of motion.
+/// velocity product of the equations of motion; with and without geometric
+/// stiffening.
 #[test]
 fn d_dot_minus_two_c_is_skew_symmetric() {
-    let model = thesis_12();
-    let mut data = AssumedModesData::new(&model);
-    let mut rng = StdRng::seed_from_u64(2);
-    let h = 1e-6;
-    for _ in 0..50 {
-        let (q, qd) = random_state(&model, &mut rng);
-        let shifted = |s: f64| q.iter().zip(&qd).map(|(x, v)| x + s * v).collect::<Vec<f64>>();
-        let d_dot = (mass_matrix(&model, &mut data, &shifted(h))
-            - mass_matrix(&model, &mut data, &shifted(-h)))
-            / (2.0 * h);
-        let c = coriolis_matrix(&model, &q, &qd).unwrap();
-        let n = &d_dot - 2.0 * &c;
-        let scale = d_dot.norm().max(1.0);
-        assert!(
-            (&n + n.transpose()).norm() < 1e-7 * scale,
-            "{}",
-            (&n + n.transpose()).norm()
-        );
-        dynamics_terms(&model, &mut data, &q, &qd).unwrap();
-        let cq = &c * DVector::from_column_slice(&qd);
-        assert!((cq - &data.velocity_product).norm() < 1e-12 * data.velocity_product.norm().max(1.0));
+    for model in [thesis_12(), thesis_stiffened()] {
+        let mut data = AssumedModesData::new(&model);
+        let mut rng = StdRng::seed_from_u64(2);
+        let h = 1e-6;
+        for _ in 0..50 {
+            let (q, qd) = random_state(&model, &mut rng);
+            let shifted = |s: f64| q.iter().zip(&qd).map(|(x, v)| x + s * v).collect::<Vec<f64>>();
+            let d_dot = (mass_matrix(&model, &mut data, &shifted(h))
+                - mass_matrix(&model, &mut data, &shifted(-h)))
+                / (2.0 * h);
+            let c = coriolis_matrix(&model, &q, &qd).unwrap();
+            let n = &d_dot - 2.0 * &c;
+            let scale = d_dot.norm().max(1.0);
+            assert!(
+                (&n + n.transpose()).norm() < 1e-7 * scale,
+                "{}",
+                (&n + n.transpose()).norm()
+            );
+            dynamics_terms(&model, &mut data, &q, &qd).unwrap();
+            let cq = &c * DVector::from_column_slice(&qd);
+            assert!((cq - &data.velocity_product).norm() < 1e-12 * data.velocity_product.norm().max(1.0));
+        }
     }
 }
 

@@ -9,7 +9,7 @@
 //! - the distributed mass μ (eq 4.37) and polar inertia ρJ are lumped at the
 //!   n_q Gauss points x_k, m_k = μ L w_k: Σ m_k f(x_k) = ∫μ f dx for every
 //!   kinetic and gravity integrand f (∫μψ, ∫μxψ, ∫μψ_iψ_j, …), exact when f is
-//!   a polynomial of degree ≤ 2n_q − 1; the default n_q = 2m + 6 (m the larger
+//!   a polynomial of degree ≤ 2n_q − 1; the default n_q = 3m + 3 (m the larger
 //!   mode count, at least 6; +4 with geometric stiffening) is checked for
 //!   convergence in the tests;
 //! - the foreshortening integrals H_ij(x) = ∫₀ˣ ψ′_i ψ′_j ds at each Gauss
@@ -349,7 +349,7 @@ fn build_flexible(
     }
     let points = f
         .quadrature_points
-        .unwrap_or_else(|| (2 * max_modes + 6).max(6) + if f.geometric_stiffening { 4 } else { 0 });
+        .unwrap_or_else(|| (3 * max_modes + 3).max(6) + if f.geometric_stiffening { 4 } else { 0 });
     positive(&format!("{key}.quadrature_points"), points as f64)?;
     let inner = quadrature(FORESHORTENING_POINTS, key)?;
     link.tip = station(link, length, &inner);

@@ -16,7 +16,8 @@
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
 use crate::assumed_modes::kinematics::{
-    Frame, Scalar, V3, add, cross, dot, mode_columns, move_by_offset, move_to_body, station_offset, visit_bodies, walk_links,
+    Frame, Scalar, V3, add, cross, dot, mode_columns, move_by_offset, move_to_body, station_offset,
+    visit_bodies, walk_links,
 };
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
 use nalgebra::{DMatrix, DVector, DVectorView};
@@ -359,7 +360,11 @@ fn add_distributed<T: Scalar>(
     let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
     for &a in foreign {
         scratch.moment_columns[a] = cross(jw[a], first);
-        scratch.inertia_columns[a] = [dot(inertia[0], jw[a]), dot(inertia[1], jw[a]), dot(inertia[2], jw[a])];
+        scratch.inertia_columns[a] = [
+            dot(inertia[0], jw[a]),
+            dot(inertia[1], jw[a]),
+            dot(inertia[2], jw[a]),
+        ];
     }
     for (ia, &a) in foreign.iter().enumerate() {
         let (jva, jwa) = (jv[a], jw[a]);
@@ -459,8 +464,11 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
         for k in 0..j {
             let column_k = &before[k * n..(k + 1) * n];
             let ljk = column_k[j];
-            for (x, l) in column_j[j..].iter_mut().zip(&column_k[j..]) {
-                *x -= l * ljk;
+            // D is sparse where coordinates do not couple (motor angles).
+            if ljk != 0.0 {
+                for (x, l) in column_j[j..].iter_mut().zip(&column_k[j..]) {
+                    *x -= l * ljk;
+                }
             }
         }
         let diagonal = column_j[j];
@@ -469,8 +477,9 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
         }
         let pivot = diagonal.sqrt();
         column_j[j] = pivot;
+        let inverse = 1.0 / pivot;
         for x in &mut column_j[j + 1..] {
-            *x /= pivot;
+            *x *= inverse;
         }
     }
     Ok(())

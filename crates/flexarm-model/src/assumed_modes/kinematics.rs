@@ -240,7 +240,11 @@ pub(crate) fn mode_columns<T: Scalar>(
     for (shape, h, range, axis) in planes {
         let p = &q[range.clone()];
         for (i, s) in shape.iter().enumerate() {
-            let axial = if link.geometric_stiffening { axial_column(h, p, i) } else { T::zero() };
+            let axial = if link.geometric_stiffening {
+                axial_column(h, p, i)
+            } else {
+                T::zero()
+            };
             column(range.start + i, axis, s[0], axial);
         }
     }
