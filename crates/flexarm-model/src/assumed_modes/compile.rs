@@ -55,6 +55,8 @@ pub enum CompileError {
         "singular mass matrix: coordinate {coordinate} has no inertia (e.g. torsion with no rotary inertia beyond it)"
     )]
     SingularMassMatrix { coordinate: String },
+    #[error("structural_damping: the arm has no flexible mode to give a damping ratio")]
+    NoLockedMode,
     #[error("structural_damping: {0}")]
     Modal(#[from] ModalError),
 }
@@ -153,7 +155,8 @@ pub fn compile(spec: &ArmSpec) -> Result<AssumedModesModel, CompileError> {
             let mut data = AssumedModesData::new(&model);
             let q = vec![0.0; model.coordinate_count()];
             let modes = analysis::modal_analysis(&model, &mut data, &q, Constraint::Locked)?;
-            2.0 * zeta / modes.frequencies_rad_s[0]
+            let first = modes.frequencies_rad_s.first().copied().filter(|w| *w > 0.0);
+            2.0 * zeta / first.ok_or(CompileError::NoLockedMode)?
         }
     };
     model.structural_damping_s = gamma;

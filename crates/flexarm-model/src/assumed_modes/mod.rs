@@ -30,9 +30,27 @@
 //! (eq 4.47). Forward dynamics solves D q̈ = B τ − C q̇ − ∂V/∂q − C_d q̇ by a
 //! Cholesky factorisation in the workspace (eq 4.46).
 //!
+//! The Gauss points of a link are not visited one coordinate pair at a time:
+//! their mass moments (M, S = Σ m ρ, J = Σ m (|ρ|²I − ρρᵀ), Σ m ψ ρ, …) are
+//! summed first and enter D as for one rigid body plus the modal terms
+//! (`dynamics` module docs), so a point costs the same however many
+//! coordinates the arm has. The distributed polar inertia ρJ, which gives
+//! the torsion its own inertia, turns with the link's joint frame and its
+//! twist only (its turning by the bending slopes is of second order and
+//! neglected, as the thesis neglects it); lumped bodies turn with the full
+//! deflection rotation of eq 4.22.
+//!
 //! Geometric stiffening (§4.2.2), when on, adds the axial foreshortening
 //! u(x) = −½ ∫₀ˣ (w′_y² + w′_z²) ds to the positions, so that spinning
 //! stiffens the bending modes (the Southwell effect).
+//!
+//! # Checks
+//! `tests/assumed_modes_*.rs`: eq 4.16 and the tip-mass, hub-beam and
+//! two-mass (eqs 3.6-3.8) frequency equations, the Southwell coefficient,
+//! D symmetric positive definite, Ḋ − 2C skew, energy conservation, the
+//! forward dynamics against Lagrange's equations built from the energies by
+//! dual numbers, linearisation against finite differences, quadrature
+//! convergence, typed errors, no allocation in forward dynamics.
 
 mod analysis;
 mod compile;

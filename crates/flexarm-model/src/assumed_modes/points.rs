@@ -6,7 +6,7 @@ use crate::assumed_modes::compile::station;
 use crate::assumed_modes::dynamics::{DynamicsError, check_length};
 use crate::assumed_modes::kinematics::walk_to_point;
 use crate::assumed_modes::model::{AssumedModesModel, FrameBuffers};
-use crate::assumed_modes::shapes::gauss_legendre_unit;
+use crate::assumed_modes::shapes::{ShapeError, gauss_legendre_unit};
 use nalgebra::DMatrix;
 use thiserror::Error;
 
@@ -19,6 +19,8 @@ pub enum PointError {
     OutsideLink { joint: usize, x_m: f64, length_m: f64 },
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
+    #[error(transparent)]
+    Shape(#[from] ShapeError),
 }
 
 /// A point of a link at (q, q̇), base-frame coordinates.
@@ -58,7 +60,7 @@ pub fn point_kinematics(
             length_m: link.length_m,
         });
     }
-    let inner = gauss_legendre_unit(24).expect("the 24-point rule converges");
+    let inner = gauss_legendre_unit(24)?;
     let at = station(link, x_m, &inner);
     let mut frames = FrameBuffers::<f64>::new(n);
     walk_to_point(model, joint, &at, offset_m, q, qd, &mut frames);
