@@ -148,7 +148,8 @@ fn cantilever_with_tip_mass_matches_its_frequency_equation() {
 /// two tip conditions a(ch + co) + b sh − c si = 0, a(sh − si) + b ch − c co = 0
 /// have a solution when sin λ cosh λ − sinh λ cos λ + η λ³ (1 + cos λ cosh λ) = 0
 /// (η → ∞: clamped-free, 1 + cos λ cosh λ = 0; η → 0: pinned-free,
-/// tan λ = tanh λ). The unlocked model's first non-zero frequency is its root.
+/// tan λ = tanh λ). The unlocked model's first non-zero frequency is its root
+/// (to 1e-7 with six clamped-free modes).
 #[test]
 fn hub_beam_unlocked_frequency_matches_the_pinned_hub_equation() {
     for eta in [0.5, 2.0] {
@@ -162,7 +163,7 @@ fn hub_beam_unlocked_frequency_matches_the_pinned_hub_equation() {
         );
         assert!(w[0].abs() < 1e-6 * expected, "rigid mode {}", w[0]);
         assert!(
-            (w[1] / expected - 1.0).abs() < 2e-4,
+            (w[1] / expected - 1.0).abs() < 1e-7,
             "η {eta}: {} vs {expected}",
             w[1]
         );

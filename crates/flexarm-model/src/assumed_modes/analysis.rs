@@ -106,7 +106,7 @@ pub struct Linearization {
 
 /// Exact linearisation about an equilibrium (q̇ = 0, q̈ = 0): there C q̇ and
 /// its q̇-derivative vanish and ∂D⁻¹/∂q multiplies a zero residual, so
-/// A = [[0, I], [−D⁻¹ ∂²V/∂q², −D⁻¹ C_d]], B = [[0], [D⁻¹ B_τ]], with the
+/// A = [[0, I], [−D⁻¹ ∂²V/∂q², −D⁻¹ C_d]], B = [0; D⁻¹ B_τ] (stacked), with the
 /// Hessian of V by dual numbers.
 pub fn linearize(
     model: &AssumedModesModel,
