@@ -1,9 +1,8 @@
 //! Analyses about a rest configuration: static deflection under gravity,
 //! exact linearisation, and modal analysis (eq 4.45 linearised; §4.5).
 
-use crate::assumed_modes::dynamics::{
-    self, DynamicsError, check_length, cholesky_in_place, cholesky_solve, potential_hessian,
-};
+use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
+use crate::assumed_modes::dynamics::{self, DynamicsError, check_length, potential_hessian};
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use serde::{Deserialize, Serialize};

@@ -16,6 +16,7 @@
 //!   point and the tip (24-point rule on [0, x]), for geometric stiffening.
 
 use crate::assumed_modes::analysis::{self, Constraint, ModalError};
+use crate::assumed_modes::cholesky::cholesky_in_place;
 use crate::assumed_modes::model::{
     AssumedModesData, AssumedModesModel, Body, Link, Station, StationRotation,
 };
@@ -191,7 +192,7 @@ fn check_mass_matrix(model: &AssumedModesModel) -> Result<(), CompileError> {
     let zero = vec![0.0; n];
     dynamics::evaluate_terms(model, &mut data, &zero, &zero);
     data.factor.copy_from(&data.mass_matrix);
-    dynamics::cholesky_in_place(&mut data.factor).map_err(|pivot| CompileError::SingularMassMatrix {
+    cholesky_in_place(&mut data.factor).map_err(|pivot| CompileError::SingularMassMatrix {
         coordinate: model.coordinate_names[pivot].clone(),
     })
 }

@@ -53,6 +53,7 @@
 //! convergence, typed errors, no allocation in forward dynamics.
 
 mod analysis;
+mod cholesky;
 mod compile;
 mod dynamics;
 mod kinematics;
