@@ -8,7 +8,8 @@
 //! `docs/conventions.md`; doc comments refer to its sections.
 //!
 //! - [`arm`]: the model interface every arm implements ([`arm::ArmModel`], [`arm::ArmData`]);
-//!   [`reduced_arm`]: the reduced model behind it.
+//!   [`reduced_arm`]: the reduced model behind it; [`assumed_modes`]: the general
+//!   assumed-modes arm of Chapter 4.
 //! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
 //! - [`mod@compile`], [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
 //!   [`accelerometers`]: the specific force at the tip sensors.
@@ -21,6 +22,7 @@
 pub mod accelerometers;
 pub mod angle_grid;
 pub mod arm;
+pub mod assumed_modes;
 pub mod bounds;
 pub mod compile;
 pub mod dynamics;

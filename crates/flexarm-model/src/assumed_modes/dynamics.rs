@@ -1,0 +1,561 @@
+//! Equations of motion (eq 4.45 with eqs 4.47-4.48):
+//!
+//! D(q) q̈ + C(q, q̇) q̇ + ∂V/∂q + C_d q̇ = B τ,
+//!
+//! in the particle (Kane) form of Lagrange's equations over the bodies of the
+//! model (Gauss points of the distributed mass, lumped bodies, rigid links),
+//! each with mass m, inertia I_w = R I Rᵀ and Jacobians J_v, J_ω:
+//!
+//! - D = Σ (m J_vᵀ J_v + J_ωᵀ I_w J_ω) + diag(I_own) (eqs 4.35-4.37; I_own
+//!   the motor and hub inertias that see only their own rate, eq 4.35);
+//! - C q̇ = Σ J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω), and the factor
+//!   C = Σ m J_vᵀ J̇_v + J_ωᵀ I_w J̇_ω + J_ωᵀ [ω]× I_w J_ω, for which Ḋ − 2C is
+//!   skew-symmetric;
+//! - ∂V/∂q = Σ m g J_vᵀ e_z + K q (gravity along −z, eq 4.39; strain energy
+//!   eq 4.40 and the drive springs of eq 4.48);
+//! - C_d: joint viscous damping and γ K (eq 4.11).
+
+use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
+use crate::assumed_modes::kinematics::{
+    Frame, Scalar, V3, add, cross, dot, mode_columns, move_by_offset, move_to_body, station_offset,
+    visit_bodies, walk_links,
+};
+use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
+use nalgebra::{DMatrix, DVector, DVectorView};
+use num_dual::Dual64;
+use thiserror::Error;
+
+/// Why a dynamics call could not be evaluated.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DynamicsError {
+    #[error("{what}: expected {expected} values, got {got}")]
+    WrongLength {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    #[error("singular mass matrix at coordinate {coordinate}")]
+    SingularMassMatrix { coordinate: String },
+}
+
+pub(crate) fn check_length(what: &'static str, values: &[f64], expected: usize) -> Result<(), DynamicsError> {
+    if values.len() == expected {
+        Ok(())
+    } else {
+        Err(DynamicsError::WrongLength {
+            what,
+            expected,
+            got: values.len(),
+        })
+    }
+}
+
+/// I_w = R I Rᵀ for a body's frame.
+fn world_inertia<T: Scalar>(frame: &Frame<T>, body: &Body) -> [V3<T>; 3] {
+    let r = &frame.rotation;
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let mut s = T::zero();
+            for a in 0..3 {
+                for b in 0..3 {
+                    let ib = body.inertia_kg_m2[a][b];
+                    if ib != 0.0 {
+                        s += r[a][i] * r[b][j] * ib;
+                    }
+                }
+            }
+            s
+        })
+    })
+}
+
+fn times<T: Scalar>(m: &[V3<T>; 3], v: V3<T>) -> V3<T> {
+    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
+}
+
+fn has_inertia(body: &Body) -> bool {
+    body.inertia_kg_m2 != [[0.0; 3]; 3]
+}
+
+/// Where [`terms_into`] writes: D (column-major n × n, upper triangle during
+/// the assembly), C q̇ and ∂V/∂q.
+pub(crate) struct TermsOut<'a, T> {
+    pub(crate) mass_matrix: &'a mut [T],
+    pub(crate) velocity_product: &'a mut [T],
+    pub(crate) potential_gradient: &'a mut [T],
+}
+
+/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: lumped bodies one by one,
+/// each link's distributed mass through its mass moments ([`add_distributed`]).
+pub(crate) fn terms_into<T: Scalar>(
+    model: &AssumedModesModel,
+    q: &[T],
+    qd: &[T],
+    frames: &mut FrameBuffers<T>,
+    scratch: &mut Scratch<T>,
+    out: TermsOut<'_, T>,
+) {
+    let n = model.coordinate_count();
+    let g = model.gravity_m_s2;
+    let TermsOut {
+        mass_matrix,
+        velocity_product,
+        potential_gradient,
+    } = out;
+    mass_matrix.fill(T::zero());
+    velocity_product.fill(T::zero());
+    potential_gradient.fill(T::zero());
+    let mut out = TermsOut {
+        mass_matrix,
+        velocity_product,
+        potential_gradient,
+    };
+    walk_links(model, q, qd, frames, |link, frames| {
+        for body in &link.bodies {
+            let frame = if body.at_tip && body.offset_m == [0.0; 3] {
+                &frames.tip
+            } else if body.at_tip {
+                frames.body.copy_from(&frames.tip, &link.active);
+                move_by_offset(&mut frames.body, link, body);
+                &frames.body
+            } else {
+                frames.body.copy_from(&frames.chain, &link.active);
+                move_to_body(&mut frames.body, link, body, q, qd);
+                &frames.body
+            };
+            add_body(n, g, link, body, frame, scratch, &mut out);
+        }
+        if !link.mass_points.is_empty() {
+            add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out);
+        }
+        if let Some(torsion) = link.torsion.filter(|_| !link.polar_points.is_empty()) {
+            add_polar(n, link, torsion, &frames.chain, qd, scratch, &mut out);
+        }
+    });
+    let TermsOut {
+        mass_matrix,
+        potential_gradient,
+        ..
+    } = out;
+    for a in 0..n {
+        mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
+        for b in 0..a {
+            mass_matrix[a + b * n] = mass_matrix[b + a * n];
+        }
+    }
+    for &(a, b, k) in &model.stiffness_entries {
+        potential_gradient[a] += q[b] * k;
+    }
+}
+
+/// One body: D += m J_vᵀJ_v + J_ωᵀ I_w J_ω with I_w = Σ d (R l)(R l)ᵀ over
+/// its rank-one inertia terms, C q̇ += J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω),
+/// ∂V/∂q += m g J_vᵀ e_z; one pass over the coordinate pairs.
+fn add_body<T: Scalar>(
+    n: usize,
+    g: f64,
+    link: &Link,
+    body: &Body,
+    frame: &Frame<T>,
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let m = body.mass_kg;
+    let (jv, jw) = (&frame.linear_jacobian, &frame.angular_jacobian);
+    let active = &link.active;
+    let w = frame.angular_velocity;
+    let zero = [T::zero(); 3];
+    let mut iw = [zero; 3];
+    for &(axis, d) in &body.principal_axes {
+        let u = frame.to_base(axis.map(T::from));
+        for r in 0..3 {
+            for c in 0..3 {
+                iw[r][c] += u[r] * u[c] * d;
+            }
+        }
+    }
+    let times = |v: V3<T>| [dot(iw[0], v), dot(iw[1], v), dot(iw[2], v)];
+    let rotary = !body.principal_axes.is_empty();
+    let torque = if rotary {
+        add(times(frame.angular_bias), cross(w, times(w)))
+    } else {
+        zero
+    };
+    let force = frame.linear_bias.map(|x| x * m);
+    for &a in active {
+        scratch.mode_force[a] = jv[a].map(|x| x * m);
+        scratch.inertia_columns[a] = if rotary { times(jw[a]) } else { zero };
+    }
+    for (ia, &a) in active.iter().enumerate() {
+        let (column, jwa) = (scratch.mode_force[a], jw[a]);
+        for &b in &active[ia..] {
+            out.mass_matrix[a + b * n] += dot(column, jv[b]) + dot(jwa, scratch.inertia_columns[b]);
+        }
+        out.velocity_product[a] += dot(jv[a], force) + dot(jwa, torque);
+        out.potential_gradient[a] += jv[a][2] * (m * g);
+    }
+}
+
+/// A link's distributed polar inertia: points of inertia I_k about the
+/// joint frame's x axis e, turned by their twist t_k p_x, so ω_k = ω + e t_k ṗ_x.
+/// With s_a = e·J_ωa and the moments I0 = Σ I_k, I1 = Σ I_k t_k, I2 = Σ I_k t_k²:
+/// D_ab = I0 s_a s_b, D_a,x = I1 s_a, D_x,x = I2; C q̇_a = I0 s_a (e·J̇_ω q̇) +
+/// J_ωa·(ω × e) (I0 e·ω + I1 ṗ_x), C q̇_x = I1 (e·J̇_ω q̇).
+fn add_polar<T: Scalar>(
+    n: usize,
+    link: &Link,
+    torsion: usize,
+    root: &Frame<T>,
+    qd: &[T],
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let [i0, i1, i2] = link.polar_moments;
+    let own_count = link.modes_y.len() + link.modes_z.len() + 1;
+    let foreign = &link.active[..link.active.len() - own_count];
+    let e = root.rotation[0];
+    let w = root.angular_velocity;
+    let (along_bias, along_w, w_cross_e) = (dot(e, root.angular_bias), dot(e, w), cross(w, e));
+    let jw = &root.angular_jacobian;
+    for &a in foreign {
+        scratch.projections[a] = dot(e, jw[a]);
+    }
+    let spin = along_w * i0 + qd[torsion] * i1;
+    for (ia, &a) in foreign.iter().enumerate() {
+        let sa = scratch.projections[a];
+        for &b in &foreign[ia..] {
+            out.mass_matrix[a + b * n] += sa * scratch.projections[b] * i0;
+        }
+        out.mass_matrix[a + torsion * n] += sa * i1;
+        out.velocity_product[a] += sa * along_bias * i0 + dot(jw[a], w_cross_e) * spin;
+    }
+    out.mass_matrix[torsion + torsion * n] += T::from(i2);
+    out.velocity_product[torsion] += along_bias * i1;
+}
+
+/// A link's distributed mass (eq 4.37) at its Gauss points r_k = r + ρ_k,
+/// ρ_k = R d_k, summed into mass moments first so that the cost per point does
+/// not grow with the number of coordinates. With the joint frame's Jacobians
+/// J_v, J_ω (columns a, b of the coordinates before the link's own) and the
+/// points' own columns c_ki = R ∂d_k/∂p_i = ψ_ki e_i + u_ki e_x (e_i the
+/// plane's axis, u_ki the axial part of the foreshortening):
+/// - M = Σ m_k, S = Σ m_k ρ_k, J = Σ m_k (|ρ_k|² I − ρ_k ρ_kᵀ);
+/// - D_ab = M J_va·J_vb + J_va·(J_ωb × S) + J_vb·(J_ωa × S) + J_ωaᵀ J J_ωb,
+///   D_ai = J_va·Σ m_k c_ki + J_ωa·Σ m_k ρ_k × c_ki,
+///   D_ij = Σ m_k c_ki·c_kj = ∫μψ_iψ_j (same plane) + Σ m_k u_ki u_kj;
+/// - with the points' bias accelerations a_k: C q̇_a = J_va·Σ m_k a_k +
+///   J_ωa·Σ m_k ρ_k × a_k, C q̇_i = Σ m_k c_ki·a_k;
+/// - gravity m_k g e_z through the same moments.
+///
+/// The sums over k that involve c_ki are kept as Σ m ψ, Σ m ψ ρ, Σ m ψ a (and
+/// the same with u) and turned into columns once per link.
+#[allow(clippy::too_many_arguments)]
+fn add_distributed<T: Scalar>(
+    n: usize,
+    g: f64,
+    link: &Link,
+    root: &Frame<T>,
+    q: &[T],
+    qd: &[T],
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let own = link.modes_y.start..link.modes_z.end;
+    let own_count = own.len() + usize::from(link.torsion.is_some());
+    let foreign = &link.active[..link.active.len() - own_count];
+    let stiffening = link.geometric_stiffening;
+    let zero = [T::zero(); 3];
+    for k in own.clone() {
+        scratch.mode_sums[k] = [T::zero(); 2];
+        scratch.mode_force[k] = zero;
+        scratch.mode_moment[k] = zero;
+        scratch.moment_columns[k] = zero;
+        scratch.inertia_columns[k] = zero;
+    }
+    let w = root.angular_velocity;
+    let (mut mass, mut first, mut force, mut moment) = (0.0, zero, zero, zero);
+    // Σ m ρ ρᵀ (upper triangle); J = tr(·) I − Σ m ρ ρᵀ after the loop.
+    let mut second = [zero; 3];
+    for point in &link.mass_points {
+        let m = point.mass_kg;
+        let offset = station_offset(link, &point.station, q, qd);
+        let rho = root.to_base(offset.d);
+        let rho_rate = root.to_base(offset.rate);
+        let mut acceleration = add(
+            add(root.linear_bias, cross(root.angular_bias, rho)),
+            add(cross(w, cross(w, rho)), cross(w, rho_rate).map(|x| x * 2.0)),
+        );
+        if stiffening {
+            acceleration = add(acceleration, root.to_base(offset.bias));
+        }
+        let weighted = rho.map(|x| x * m);
+        mass += m;
+        first = add(first, weighted);
+        force = add(force, acceleration.map(|x| x * m));
+        moment = add(moment, cross(weighted, acceleration));
+        for r in 0..3 {
+            for c in r..3 {
+                second[r][c] += weighted[r] * rho[c];
+            }
+        }
+        mode_columns(link, &point.station, q, |k, _, psi, axial| {
+            let sums = &mut scratch.mode_sums[k];
+            sums[0] += T::from(psi * m);
+            // Σ m ψ ρ and Σ m ψ a (mode_force, mode_moment hold them until the end).
+            scratch.mode_force[k] = add(scratch.mode_force[k], weighted.map(|x| x * psi));
+            scratch.mode_moment[k] = add(scratch.mode_moment[k], acceleration.map(|x| x * (psi * m)));
+            if stiffening {
+                let am = axial * m;
+                sums[1] += am;
+                scratch.moment_columns[k] = add(scratch.moment_columns[k], rho.map(|x| x * am));
+                scratch.inertia_columns[k] = add(scratch.inertia_columns[k], acceleration.map(|x| x * am));
+                scratch.projections[k] = axial;
+            }
+        });
+        if stiffening {
+            for i in own.clone() {
+                for j in i..own.end {
+                    out.mass_matrix[i + j * n] += scratch.projections[i] * scratch.projections[j] * m;
+                }
+            }
+        }
+    }
+    let count = own.len();
+    for (i, ki) in own.clone().enumerate() {
+        for (j, kj) in own.clone().enumerate().skip(i) {
+            out.mass_matrix[ki + kj * n] += T::from(link.modal_mass[i * count + j]);
+        }
+    }
+    // Columns of the own modes: Σ m c = e Σmψ + e_x Σmu, Σ m ρ × c =
+    // (Σmψρ) × e + (Σmuρ) × e_x, Σ m c·a = e·Σmψa + e_x·Σmua.
+    let ex = root.rotation[0];
+    let mut visit = |k: usize, axis: usize| {
+        let e = root.rotation[axis];
+        let [psi, axial] = scratch.mode_sums[k];
+        let (psi_rho, psi_acc) = (scratch.mode_force[k], scratch.mode_moment[k]);
+        let mut force_k = e.map(|x| x * psi);
+        let mut moment_k = cross(psi_rho, e);
+        let mut product = dot(e, psi_acc);
+        if stiffening {
+            force_k = add(force_k, ex.map(|x| x * axial));
+            moment_k = add(moment_k, cross(scratch.moment_columns[k], ex));
+            product += dot(ex, scratch.inertia_columns[k]);
+        }
+        out.velocity_product[k] += product;
+        out.potential_gradient[k] += force_k[2] * g;
+        scratch.mode_force[k] = force_k;
+        scratch.mode_moment[k] = moment_k;
+    };
+    for k in link.modes_y.clone() {
+        visit(k, 1);
+    }
+    for k in link.modes_z.clone() {
+        visit(k, 2);
+    }
+    let trace = second[0][0] + second[1][1] + second[2][2];
+    let inertia = [
+        [trace - second[0][0], -second[0][1], -second[0][2]],
+        [-second[0][1], trace - second[1][1], -second[1][2]],
+        [-second[0][2], -second[1][2], trace - second[2][2]],
+    ];
+    let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
+    for &a in foreign {
+        scratch.moment_columns[a] = cross(jw[a], first);
+        scratch.inertia_columns[a] = [
+            dot(inertia[0], jw[a]),
+            dot(inertia[1], jw[a]),
+            dot(inertia[2], jw[a]),
+        ];
+    }
+    for (ia, &a) in foreign.iter().enumerate() {
+        let (jva, jwa) = (jv[a], jw[a]);
+        let column = jva.map(|x| x * mass);
+        let moment_a = scratch.moment_columns[a];
+        for &b in &foreign[ia..] {
+            out.mass_matrix[a + b * n] += dot(column, jv[b])
+                + dot(jva, scratch.moment_columns[b])
+                + dot(jv[b], moment_a)
+                + dot(jwa, scratch.inertia_columns[b]);
+        }
+        for k in own.clone() {
+            out.mass_matrix[a + k * n] += dot(jva, scratch.mode_force[k]) + dot(jwa, scratch.mode_moment[k]);
+        }
+        out.velocity_product[a] += dot(jva, force) + dot(jwa, moment);
+        out.potential_gradient[a] += (jva[2] * mass + moment_a[2]) * g;
+    }
+}
+
+/// Fills `data.mass_matrix`, `data.velocity_product` and
+/// `data.potential_gradient` at (q, q̇). Lengths are the caller's to check.
+pub(crate) fn evaluate_terms(model: &AssumedModesModel, data: &mut AssumedModesData, q: &[f64], qd: &[f64]) {
+    terms_into(
+        model,
+        q,
+        qd,
+        &mut data.frames,
+        &mut data.scratch,
+        TermsOut {
+            mass_matrix: data.mass_matrix.as_mut_slice(),
+            velocity_product: data.velocity_product.as_mut_slice(),
+            potential_gradient: data.potential_gradient.as_mut_slice(),
+        },
+    );
+}
+
+/// D(q), C(q, q̇) q̇ and ∂V/∂q, left in `data`.
+pub fn dynamics_terms(
+    model: &AssumedModesModel,
+    data: &mut AssumedModesData,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    evaluate_terms(model, data, q, qd);
+    Ok(())
+}
+
+/// Forward dynamics q̈ = D⁻¹ (B τ − C q̇ − ∂V/∂q − C_d q̇) with a Cholesky
+/// solve in the workspace (eq 4.46); the result is also in `data.acceleration`.
+/// Allocates nothing.
+pub fn forward_dynamics<'a>(
+    model: &AssumedModesModel,
+    data: &'a mut AssumedModesData,
+    q: &[f64],
+    qd: &[f64],
+    torque_n_m: &[f64],
+) -> Result<&'a DVector<f64>, DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    check_length("τ", torque_n_m, model.joint_count)?;
+    evaluate_terms(model, data, q, qd);
+    let rhs = &mut data.acceleration;
+    rhs.copy_from(&data.velocity_product);
+    *rhs += &data.potential_gradient;
+    rhs.gemv(
+        1.0,
+        &model.input,
+        &DVectorView::from_slice(torque_n_m, model.joint_count),
+        -1.0,
+    );
+    for &(a, b, c) in &model.damping_entries {
+        rhs[a] -= c * qd[b];
+    }
+    data.factor.copy_from(&data.mass_matrix);
+    cholesky_in_place(&mut data.factor).map_err(|pivot| DynamicsError::SingularMassMatrix {
+        coordinate: model.coordinate_names[pivot].clone(),
+    })?;
+    cholesky_solve(&data.factor, data.acceleration.as_mut_slice());
+    Ok(&data.acceleration)
+}
+
+/// The factor C(q, q̇) with Ḋ − 2C skew-symmetric (the adaptive controllers'
+/// property), from J and J̇ (dual numbers along q̇).
+pub fn coriolis_matrix(
+    model: &AssumedModesModel,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<DMatrix<f64>, DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    let qq: Vec<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
+    let vv: Vec<Dual64> = qd.iter().map(|&v| Dual64::from(v)).collect();
+    let mut frames = FrameBuffers::<Dual64>::new(n);
+    let mut c = DMatrix::zeros(n, n);
+    visit_bodies(model, &qq, &vv, &mut frames, |link, body, frame| {
+        let m = body.mass_kg;
+        let re = |v: V3<Dual64>| v.map(|x| x.re);
+        let eps = |v: V3<Dual64>| v.map(|x| x.eps);
+        let iw = has_inertia(body).then(|| world_inertia(frame, body).map(re));
+        let w = re(frame.angular_velocity);
+        for &a in &link.active {
+            let (jva, jwa) = (re(frame.linear_jacobian[a]), re(frame.angular_jacobian[a]));
+            for &b in &link.active {
+                let mut value = m * dot(jva, eps(frame.linear_jacobian[b]));
+                if let Some(iw) = &iw {
+                    let jwb = re(frame.angular_jacobian[b]);
+                    value += dot(jwa, times(iw, eps(frame.angular_jacobian[b])));
+                    value += dot(jwa, cross(w, times(iw, jwb)));
+                }
+                c[(a, b)] += value;
+            }
+        }
+    });
+    Ok(c)
+}
+
+/// Kinetic energy ½ q̇ᵀ D q̇ summed body by body, ½ Σ (m |v|² + ωᵀ I_w ω)
+/// + ½ Σ I_own q̇² (eqs 4.35-4.38), in any scalar.
+pub fn kinetic_energy<T: Scalar>(model: &AssumedModesModel, q: &[T], qd: &[T]) -> T {
+    let mut frames = FrameBuffers::<T>::new(model.coordinate_count());
+    let mut energy = T::zero();
+    visit_bodies(model, q, qd, &mut frames, |_, body, frame| {
+        let v = frame.velocity;
+        energy += dot(v, v) * (0.5 * body.mass_kg);
+        if has_inertia(body) {
+            let w = frame.angular_velocity;
+            energy += dot(w, times(&world_inertia(frame, body), w)) * 0.5;
+        }
+    });
+    for (k, &inertia) in model.own_inertia_kg_m2.iter().enumerate() {
+        energy += qd[k] * qd[k] * (0.5 * inertia);
+    }
+    energy
+}
+
+/// Potential energy Σ m g z + ½ qᵀ K q (eqs 4.39-4.41), in any scalar.
+pub fn potential_energy<T: Scalar>(model: &AssumedModesModel, q: &[T]) -> T {
+    let n = model.coordinate_count();
+    let zero = vec![T::zero(); n];
+    let mut frames = FrameBuffers::<T>::new(n);
+    let mut energy = T::zero();
+    visit_bodies(model, q, &zero, &mut frames, |_, body, frame| {
+        energy += frame.position[2] * (body.mass_kg * model.gravity_m_s2);
+    });
+    for &(a, b, k) in &model.stiffness_entries {
+        energy += q[a] * q[b] * (0.5 * k);
+    }
+    energy
+}
+
+/// ∂²V/∂q² (gravity and elastic), exact: each column is the derivative of
+/// ∂V/∂q along a unit direction by dual numbers.
+pub fn potential_hessian(model: &AssumedModesModel, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    let mut frames = FrameBuffers::<Dual64>::new(n);
+    let mut scratch = Scratch::<Dual64>::new(n);
+    let (mut d, mut h, mut g) = (
+        vec![Dual64::from(0.0); n * n],
+        vec![Dual64::from(0.0); n],
+        vec![Dual64::from(0.0); n],
+    );
+    let zero = vec![Dual64::from(0.0); n];
+    let mut hessian = DMatrix::zeros(n, n);
+    for k in 0..n {
+        let qq: Vec<Dual64> = (0..n)
+            .map(|i| Dual64::new(q[i], if i == k { 1.0 } else { 0.0 }))
+            .collect();
+        let out = TermsOut {
+            mass_matrix: &mut d,
+            velocity_product: &mut h,
+            potential_gradient: &mut g,
+        };
+        terms_into(model, &qq, &zero, &mut frames, &mut scratch, out);
+        for i in 0..n {
+            hessian[(i, k)] = g[i].eps;
+        }
+    }
+    Ok(0.5 * (&hessian + hessian.transpose()))
+}
+
+/// Kinetic and potential energy at (q, q̇), J.
+pub fn energy(model: &AssumedModesModel, q: &[f64], qd: &[f64]) -> Result<(f64, f64), DynamicsError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    Ok((kinetic_energy(model, q, qd), potential_energy(model, q)))
+}
