@@ -9,7 +9,8 @@
 //!
 //! - [`arm`]: the model interface every arm implements ([`arm::ArmModel`], [`arm::ArmData`]);
 //!   [`reduced_arm`]: the reduced model behind it; [`assumed_modes`]: the general
-//!   assumed-modes arm of Chapter 4.
+//!   assumed-modes arm of Chapter 4; [`flexible_robot`]: its robot file and its place behind
+//!   the interface.
 //! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
 //! - [`mod@compile`], [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
 //!   [`accelerometers`]: the specific force at the tip sensors.
@@ -27,6 +28,7 @@ pub mod bounds;
 pub mod compile;
 pub mod dynamics;
 pub mod eigen;
+pub mod flexible_robot;
 pub mod inverse_kinematics;
 pub mod joint_limits;
 pub mod kinematics;

@@ -10,6 +10,10 @@ use thiserror::Error;
 pub enum ModelError {
     #[error("payload change {delta_kg} kg leaves a tip mass of {tip_mass_kg} kg; it must stay positive")]
     NonPositiveTipMass { delta_kg: f64, tip_mass_kg: f64 },
+    #[error("the arm has no body to carry a payload change")]
+    NoPayloadBody,
+    #[error("the changed arm does not compile: {0}")]
+    Recompile(String),
     #[error("the joint-locked model has no positive first natural frequency; check masses and stiffnesses")]
     NoLockedMode,
     #[error(transparent)]

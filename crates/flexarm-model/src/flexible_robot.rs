@@ -1,0 +1,426 @@
+//! A robot file for the general assumed-modes arm of Chapter 4: the arm's
+//! mechanics ([`ArmSpec`]) plus what a real arm's joints add — amplifier,
+//! torque constant, friction, ranges, encoders (Tables 3.5, 5.6, 5.7) — and
+//! the compiled robot behind the arm interface ([`ArmModel`]), so that the
+//! simulated plant, its sensors and the loop run it like the reduced model.
+//!
+//! Sensors (docs/conventions.md §8): a biaxial accelerometer at the tip of
+//! every flexible link, in joint order, reading its deformed y and z
+//! (eq 8.14); the end point is the tip of the last link.
+
+use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError};
+use crate::assumed_modes::{
+    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, point_kinematics, tip_kinematics,
+};
+use crate::dynamics::Damping;
+use crate::model::{JointParams, ModelError};
+use crate::toml_file::{Bound, FileError};
+use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex};
+use thiserror::Error;
+
+/// Which model a robot file describes; `assumed-modes` for this one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    AssumedModes,
+}
+
+/// A robot file of an assumed-modes arm (docs/robot-file.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlexibleRobotSpec {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Must be `"assumed-modes"`: tells this file from a reduced-model robot file.
+    pub model: ModelKind,
+    /// The arm's mechanics.
+    pub arm: ArmSpec,
+    /// One per joint, in joint order.
+    pub actuators: Vec<ActuatorSpec>,
+}
+
+/// The electrical and friction side of one joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    /// K_T of eq 4.10 (Table 5.6), N·m/V.
+    pub torque_constant_n_m_per_v: f64,
+    /// Sliding (Coulomb) friction (Table 5.7), N·m.
+    pub coulomb_friction_n_m: f64,
+    /// Breakaway torque, N·m (at least the sliding friction).
+    pub stiction_n_m: f64,
+    /// Amplifier saturation, V.
+    pub voltage_limit_v: f64,
+    pub lower_limit_deg: f64,
+    pub upper_limit_deg: f64,
+    /// One encoder count (Table 3.5), degrees; 0 for a perfect encoder.
+    pub encoder_resolution_deg: f64,
+}
+
+/// A flexible robot file that cannot be used.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FlexibleRobotError {
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error("{0}")]
+    Compile(#[from] CompileError),
+    #[error("the arm has {joints} joints but {actuators} [[actuators]] entries; give one per joint")]
+    ActuatorCount { joints: usize, actuators: usize },
+    #[error("the arm has no flexible link to carry the end-point sensors")]
+    NoFlexibleLink,
+}
+
+impl FlexibleRobotSpec {
+    /// Parses and validates a robot file; `source_name` is quoted in errors.
+    pub fn from_toml_str(source_name: &str, text: &str) -> Result<Self, FlexibleRobotError> {
+        crate::bounds::check_settings_file_size(source_name, text)?;
+        let spec: FlexibleRobotSpec = crate::toml_file::parse(source_name, text)?;
+        spec.validate()
+            .map_err(|(key, reason)| FileError::at_key(source_name, text, key, reason))?;
+        Ok(spec)
+    }
+
+    /// Serialises back to TOML (for `flexarm robot --show`).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a FlexibleRobotSpec always serialises")
+    }
+
+    /// The actuators' admissibility; the arm's own is checked when it compiles.
+    fn validate(&self) -> Result<(), (String, String)> {
+        for (i, a) in self.actuators.iter().enumerate() {
+            let key = |k: &str| format!("actuators[{i}].{k}");
+            for (k, v, bound) in [
+                ("torque_constant_n_m_per_v", a.torque_constant_n_m_per_v, Bound::Positive),
+                ("coulomb_friction_n_m", a.coulomb_friction_n_m, Bound::NonNegative),
+                ("stiction_n_m", a.stiction_n_m, Bound::NonNegative),
+                ("voltage_limit_v", a.voltage_limit_v, Bound::Positive),
+                ("encoder_resolution_deg", a.encoder_resolution_deg, Bound::NonNegative),
+                ("lower_limit_deg", a.lower_limit_deg, Bound::Finite),
+                ("upper_limit_deg", a.upper_limit_deg, Bound::Finite),
+            ] {
+                bound.check(v).map_err(|reason| (key(k), reason))?;
+            }
+            if a.stiction_n_m < a.coulomb_friction_n_m {
+                return Err((key("stiction_n_m"), "must be at least coulomb_friction_n_m".into()));
+            }
+            if a.lower_limit_deg >= a.upper_limit_deg {
+                return Err((key("upper_limit_deg"), "must be above lower_limit_deg".into()));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A compiled flexible robot: the assumed-modes model, its joints' constants
+/// and the sensor layout. Immutable apart from a one-entry cache of the static
+/// deflection the end-point vibration is measured from.
+#[derive(Debug)]
+pub struct FlexibleRobot {
+    spec: FlexibleRobotSpec,
+    model: AssumedModesModel,
+    joints: Vec<JointParams>,
+    /// The flexible links (joint indices) carrying tip accelerometers.
+    sensed_links: Vec<usize>,
+    /// Per sensed link, the bending coordinates along y and along z (each
+    /// mode's ψ(L) = 1, so their sum is the tip deflection).
+    bending_coordinates: Vec<[Vec<usize>; 2]>,
+    /// Last joint angles and the static configuration at them.
+    rest: Mutex<Option<(Vec<f64>, Vec<f64>)>>,
+    /// Scratch of the dynamics (the trait's workspace holds only D and f).
+    work: Mutex<AssumedModesData>,
+}
+
+/// Compiles a flexible robot file.
+pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, FlexibleRobotError> {
+    let model = assumed_modes::compile(&spec.arm)?;
+    let joints = model.joint_count();
+    if spec.actuators.len() != joints {
+        return Err(FlexibleRobotError::ActuatorCount {
+            joints,
+            actuators: spec.actuators.len(),
+        });
+    }
+    let sensed_links: Vec<usize> = (0..joints)
+        .filter(|&j| matches!(spec.arm.joints[j].link, LinkSpec::Flexible(_)))
+        .collect();
+    if sensed_links.is_empty() {
+        return Err(FlexibleRobotError::NoFlexibleLink);
+    }
+    let joint_params = spec
+        .actuators
+        .iter()
+        .zip(&spec.arm.joints)
+        .map(|(a, j)| JointParams {
+            inertia_kg_m2: j.motor_inertia_kg_m2 + j.hub_inertia_kg_m2,
+            torque_constant_n_m_per_v: a.torque_constant_n_m_per_v,
+            viscous_damping_n_m_s_per_rad: j.viscous_damping_n_m_s_rad,
+            coulomb_friction_n_m: a.coulomb_friction_n_m,
+            stiction_n_m: a.stiction_n_m,
+            voltage_limit_v: a.voltage_limit_v,
+            lower_limit_rad: a.lower_limit_deg.to_radians(),
+            upper_limit_rad: a.upper_limit_deg.to_radians(),
+            encoder_resolution_rad: a.encoder_resolution_deg.to_radians(),
+        })
+        .collect();
+    let names = model.coordinate_names();
+    let bending_coordinates = sensed_links
+        .iter()
+        .map(|&j| {
+            let joint = &spec.arm.joints[j].name;
+            ["y", "z"].map(|plane| {
+                let prefix = format!("{joint}.link.bending_{plane}");
+                (0..names.len()).filter(|&k| names[k].starts_with(&prefix)).collect()
+            })
+        })
+        .collect();
+    Ok(FlexibleRobot {
+        work: Mutex::new(AssumedModesData::new(&model)),
+        bending_coordinates,
+        spec: spec.clone(),
+        model,
+        joints: joint_params,
+        sensed_links,
+        rest: Mutex::new(None),
+    })
+}
+
+impl FlexibleRobot {
+    /// The compiled assumed-modes model.
+    pub fn model(&self) -> &AssumedModesModel {
+        &self.model
+    }
+
+    /// The robot file it was compiled from.
+    pub fn spec(&self) -> &FlexibleRobotSpec {
+        &self.spec
+    }
+
+    /// The static configuration at `theta_rad` (undeformed if it cannot be solved).
+    fn rest_q(&self, theta_rad: &[f64]) -> Vec<f64> {
+        let mut cache = self.rest.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((angles, q)) = cache.as_ref()
+            && angles == theta_rad
+        {
+            return q.clone();
+        }
+        let q = match assumed_modes::static_deflection(&self.model, theta_rad) {
+            Ok(eq) => eq.q,
+            Err(_) => {
+                let mut q = vec![0.0; self.model.coordinate_count()];
+                for (j, &a) in theta_rad.iter().enumerate() {
+                    q[self.model.joint_coordinate(j)] = a;
+                    if let Some(m) = self.model.motor_coordinate(j) {
+                        q[m] = a;
+                    }
+                }
+                q
+            }
+        };
+        *cache = Some((theta_rad.to_vec(), q.clone()));
+        q
+    }
+
+    fn joint_angles(&self, q: &[f64]) -> Vec<f64> {
+        (0..self.joints.len()).map(|j| q[self.model.joint_coordinate(j)]).collect()
+    }
+
+    fn end_link(&self) -> usize {
+        self.joints.len() - 1
+    }
+}
+
+/// The flexible links' tip frames: columns are the local axes in the base frame.
+fn column(r: &[[f64; 3]; 3], c: usize) -> [f64; 3] {
+    [r[0][c], r[1][c], r[2][c]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl ArmModel for FlexibleRobot {
+    fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    fn dims(&self) -> Dims {
+        Dims {
+            joints: self.joints.len(),
+            coordinates: self.model.coordinate_count(),
+            tip_channels: 2 * self.sensed_links.len(),
+        }
+    }
+
+    fn joints(&self) -> &[JointParams] {
+        &self.joints
+    }
+
+    fn gravity_m_s2(&self) -> f64 {
+        self.model.gravity_m_s2()
+    }
+
+    fn drive_coordinate(&self, joint: usize) -> usize {
+        self.model
+            .motor_coordinate(joint)
+            .unwrap_or_else(|| self.model.joint_coordinate(joint))
+    }
+
+    /// D, C q̇ and ∂V/∂q from the assumed-modes dynamics; B τ and the damping
+    /// matrix (joint viscous damping plus γ K, eq 4.11) applied here.
+    fn mass_and_forces(&self, data: &mut ArmData, q: &[f64], qd: &[f64], joint_torque_n_m: &[f64], damping: Damping) {
+        let n = self.model.coordinate_count();
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        if assumed_modes::dynamics_terms(&self.model, &mut work, q, qd).is_err() {
+            data.mass.fill(f64::NAN);
+            return;
+        }
+        // D is symmetric: its column-major storage is its row-major one.
+        data.mass.copy_from_slice(work.mass_matrix.as_slice());
+        let b = self.model.input_matrix();
+        let c = self.model.damping_matrix();
+        let (k, gamma) = (self.model.stiffness_matrix(), self.model.structural_damping_s());
+        for r in 0..n {
+            let mut f = -work.velocity_product[r] - work.potential_gradient[r];
+            for (j, tau) in joint_torque_n_m.iter().enumerate() {
+                f += b[(r, j)] * tau;
+            }
+            for s in 0..n {
+                // C = viscous + γ K on the flexible coordinates: split by the switches.
+                let structural = if self.model.flexible_coordinates().contains(&r) {
+                    gamma * k[(r, s)]
+                } else {
+                    0.0
+                };
+                let viscous = c[(r, s)] - structural;
+                let used = match (damping.viscous, damping.structural) {
+                    (true, true) => c[(r, s)],
+                    (true, false) => viscous,
+                    (false, true) => structural,
+                    (false, false) => 0.0,
+                };
+                f -= used * qd[s];
+            }
+            data.force[r] = f;
+        }
+    }
+
+    fn accelerations(
+        &self,
+        data: &mut ArmData,
+        q: &[f64],
+        qd: &[f64],
+        drive: &DriveInputs,
+        qdd: &mut [f64],
+        lock_torque: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.mass_and_forces(data, q, qd, drive.torque_n_m, drive.damping);
+        for (j, friction) in drive.friction_n_m.iter().enumerate() {
+            data.force[self.drive_coordinate(j)] -= friction;
+        }
+        data.solve_with_locked_joints(self, drive.locked, qdd, lock_torque)
+    }
+
+    fn as_dyn(&self) -> &dyn ArmModel {
+        self
+    }
+
+    fn rest_configuration(&self, theta_rad: &[f64], q: &mut [f64]) {
+        q.copy_from_slice(&self.rest_q(theta_rad));
+    }
+
+    /// a = Tᵀ (r̈ − g) at each sensed tip, with r̈ = J q̈ + J̇ q̇ (eq 8.14).
+    fn tip_specific_force(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let g = self.model.gravity_m_s2();
+        for (i, &link) in self.sensed_links.iter().enumerate() {
+            let Ok(p) = tip_kinematics(&self.model, q, qd, link) else {
+                out[2 * i..2 * i + 2].fill(f64::NAN);
+                continue;
+            };
+            let mut a = p.bias_acceleration_m_s2;
+            for (r, ar) in a.iter_mut().enumerate() {
+                *ar += (0..qdd.len()).map(|k| p.jacobian[(r, k)] * qdd[k]).sum::<f64>();
+            }
+            a[2] += g;
+            out[2 * i] = dot(column(&p.rotation, 1), a);
+            out[2 * i + 1] = dot(column(&p.rotation, 2), a);
+        }
+    }
+
+    /// The end point's displacement from its static position at the same joint
+    /// angles, along the last link's y and z axes at that static position.
+    fn end_point_vibration_m(&self, q: &[f64]) -> [f64; 2] {
+        let rest = self.rest_q(&self.joint_angles(q));
+        let zero = vec![0.0; q.len()];
+        let link = self.end_link();
+        let (Ok(now), Ok(sag)) = (
+            tip_kinematics(&self.model, q, &zero, link),
+            tip_kinematics(&self.model, &rest, &zero, link),
+        ) else {
+            return [f64::NAN; 2];
+        };
+        let d = [
+            now.position_m[0] - sag.position_m[0],
+            now.position_m[1] - sag.position_m[1],
+            now.position_m[2] - sag.position_m[2],
+        ];
+        [dot(column(&sag.rotation, 1), d), dot(column(&sag.rotation, 2), d)]
+    }
+
+    fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]) {
+        for (i, planes) in self.bending_coordinates.iter().enumerate() {
+            for (p, coordinates) in planes.iter().enumerate() {
+                out[2 * i + p] = coordinates.iter().map(|&k| q[k]).sum();
+            }
+        }
+    }
+
+    fn tip_impulse_response(&self, q: &[f64], impulse_n_s: [f64; 2], dqd: &mut [f64]) -> Result<(), DynamicsError> {
+        let n = q.len();
+        let zero = vec![0.0; n];
+        let link = self.end_link();
+        let tip = tip_kinematics(&self.model, q, &zero, link).map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
+        // The undeformed last link's axes: the link frame at its root.
+        let root = point_kinematics(&self.model, q, &zero, link, 0.0, [0.0; 3])
+            .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
+        let (y, z) = (column(&root.rotation, 1), column(&root.rotation, 2));
+        let p: [f64; 3] = std::array::from_fn(|r| y[r] * impulse_n_s[0] + z[r] * impulse_n_s[1]);
+        let mut data = self.new_data();
+        self.mass_and_forces(&mut data, q, &zero, &vec![0.0; self.joints.len()], Damping {
+            viscous: false,
+            structural: false,
+        });
+        for (k, f) in data.force.iter_mut().enumerate() {
+            *f = (0..3).map(|r| tip.jacobian[(r, k)] * p[r]).sum();
+        }
+        let free = vec![false; self.joints.len()];
+        let mut lock = vec![0.0; self.joints.len()];
+        data.solve_with_locked_joints(self, &free, dqd, &mut lock)
+    }
+
+    fn energies_j(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
+        (
+            assumed_modes::kinetic_energy(&self.model, q, qd),
+            assumed_modes::potential_energy(&self.model, q),
+        )
+    }
+
+    /// The body named `payload`, or else the last body, gains `delta_kg`.
+    fn with_payload_delta(&self, delta_kg: f64) -> Result<Arc<dyn ArmModel>, ModelError> {
+        let mut spec = self.spec.clone();
+        let bodies = &mut spec.arm.bodies;
+        let index = bodies
+            .iter()
+            .position(|b| b.name == "payload")
+            .or(bodies.len().checked_sub(1))
+            .ok_or(ModelError::NoPayloadBody)?;
+        let tip_mass_kg = bodies[index].mass_kg + delta_kg;
+        if !(tip_mass_kg > 0.0 && tip_mass_kg.is_finite()) {
+            return Err(ModelError::NonPositiveTipMass { delta_kg, tip_mass_kg });
+        }
+        bodies[index].mass_kg = tip_mass_kg;
+        let robot = compile_flexible(&spec).map_err(|e| ModelError::Recompile(e.to_string()))?;
+        Ok(Arc::new(robot))
+    }
+}
