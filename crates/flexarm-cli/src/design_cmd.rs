@@ -101,7 +101,7 @@ pub enum PolesController {
     Pd,
     /// The high PD gains of §7.4.
     PdHigh,
-    /// The continuous LQR with the eq 8.8-8.9 weights, designed at `--at`.
+    /// The continuous LQR with the eqs 8.8 and 8.9 weights, designed at `--at`.
     Lqr,
 }
 

@@ -70,7 +70,7 @@ enum Command {
     Linearize(linear_cmd::LinearizeArgs),
     /// Natural frequencies, damping and mode shapes, unlocked or joint-locked.
     Modal(linear_cmd::ModalArgs),
-    /// LQR of §8.3 at a configuration (eq 8.8-8.9 weights), continuous or discrete.
+    /// LQR of §8.3 at a configuration (eqs 8.8 and 8.9 weights), continuous or discrete.
     Lqr(design_cmd::LqrArgs),
     /// Closed-loop poles under PD (with its filters), high-gain PD or LQR.
     Poles(design_cmd::PolesArgs),

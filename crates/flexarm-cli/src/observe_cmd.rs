@@ -76,13 +76,13 @@ pub struct Args {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum ObserverArg {
-    /// Least squares on the integrated accelerometers (eqs 8.11-8.13).
+    /// Least squares on the integrated accelerometers (eqs 8.11, 8.12 and 8.13).
     Ls,
-    /// The linearised estimator (eqs 8.15-8.19).
+    /// The linearised estimator (eqs 8.15, 8.16, 8.17, 8.18 and 8.19).
     Linear,
-    /// The quasi-linear observer (eqs 8.20-8.24).
+    /// The quasi-linear observer (eqs 8.20, 8.21, 8.22, 8.23 and 8.24).
     QuasiLinear,
-    /// The sliding observer, K_s = 25 B (eqs 8.25-8.27).
+    /// The sliding observer, K_s = 25 B (eqs 8.25, 8.26 and 8.27).
     Sliding,
 }
 

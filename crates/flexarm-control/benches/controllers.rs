@@ -111,7 +111,7 @@ fn gain_feedback(bencher: divan::Bencher, key: &str) {
     });
 }
 
-/// The whole gain schedule of §8.7: discrete LQR (1 kHz, eqs 8.8-8.9) at
+/// The whole gain schedule of §8.7: discrete LQR (1 kHz, eqs 8.8 and 8.9) at
 /// 21 × 32 configurations over the joint limits, on all cores.
 #[divan::bench(sample_count = 5)]
 fn gain_schedule_thesis_grid() {

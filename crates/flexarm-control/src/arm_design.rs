@@ -66,7 +66,7 @@ pub fn diagonal(what: &'static str, weights: &[f64], expected: usize) -> Result<
 
 /// The LQR at the static equilibrium at `theta` (rad) with weights `rxx`
 /// (14) and `ruu` (3). With a sample time, the continuous cost is converted to
-/// its exact discrete equivalent (Qd, Rd and the cross term Nd, eqs B.9-B.12)
+/// its exact discrete equivalent (Qd, Rd and the cross term Nd, eqs B.9, B.10, B.11 and B.12)
 /// and the discrete LQR of the zero-order-hold model is returned.
 pub fn lqr_at(
     model: &Model,

@@ -1,5 +1,5 @@
 //! Feed-forward terms the thesis adds to every controller (§7.5): gravity
-//! compensation (eqs 7.5-7.6) and Coulomb-friction compensation with dither
+//! compensation (eqs 7.5 and 7.6) and Coulomb-friction compensation with dither
 //! (eq 7.7, Table 7.3). Both use the controller's nominal model, never the
 //! plant's (a payload change is not known to them).
 
@@ -32,7 +32,7 @@ impl GravityCompensation {
         }
     }
 
-    /// Eqs 7.5-7.6 with physical gravity (docs/conventions.md §7): the shoulder
+    /// Eqs 7.5 and 7.6 with physical gravity (docs/conventions.md §7): the shoulder
     /// carries both masses, the elbow the tip mass over l3 cos(θ2 + θ3).
     #[inline(always)]
     pub fn volts(&self, joint_angles_rad: &[f64; 3]) -> [f64; 3] {

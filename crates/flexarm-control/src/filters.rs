@@ -51,7 +51,7 @@ impl<const N: usize> FilteredDerivative<N> {
     /// [`FilteredDerivative::update`] in the lanes `V` of the running
     /// variant (module [`crate::simd`]), four channels at a time.
     #[inline(always)]
-    pub fn update_in<V: Lanes>(&mut self, inputs: &[f64; N]) -> [f64; N] {
+    pub(crate) fn update_in<V: Lanes>(&mut self, inputs: &[f64; N]) -> [f64; N] {
         const { assert!(N.is_multiple_of(4), "a bank of whole registers") };
         let (pole, input_weight, gain) = (
             V::splat(self.pole),

@@ -26,7 +26,7 @@ pub mod lqr;
 pub mod mrac;
 pub mod observers;
 pub mod pd;
-pub mod simd;
+pub(crate) mod simd;
 
 pub use flexarm_model::trajectory::JointReference;
 

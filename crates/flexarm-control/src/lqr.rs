@@ -7,11 +7,12 @@ use super::compensation::{FrictionCompensation, FrictionCompensationParams, Grav
 use super::{Controller, JointReference, Measurement, saturate};
 use crate::arm_design::{THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::gain_schedule::{PackedGain, ScheduleLookup};
-use crate::observers::Observer;
-use crate::observers::linearized::LinearizedEstimatorConfig;
+use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
+use crate::observers::{Observer, StateEstimate};
 use crate::simd::{Lanes, Sample};
 use flexarm_model::linearize::STATES;
 use flexarm_model::model::Model;
+use std::any::Any;
 use std::sync::Arc;
 
 /// Where the feedback gain comes from.
@@ -29,12 +30,12 @@ pub struct LqrConfig {
     pub name: String,
     /// 1 kHz on the arm (§8.8); the gains are the discrete equivalent at this period.
     pub sample_period_s: f64,
-    /// R_xx over x = [q̇; q] and R_uu on volts (eqs 8.8-8.9).
+    /// R_xx over x = [q̇; q] and R_uu on volts (eqs 8.8 and 8.9).
     pub state_weights: [f64; STATES],
     pub input_weights: [f64; 3],
     /// Where a fixed-gain design linearises (rad); a schedule covers the grid instead.
     pub design_angles_rad: [f64; 3],
-    /// The state estimate the regulator acts on (eqs 8.15-8.19).
+    /// The state estimate the regulator acts on (eqs 8.15, 8.16, 8.17, 8.18 and 8.19).
     pub estimator: LinearizedEstimatorConfig,
     pub gravity_compensation: bool,
     /// `None` runs without friction compensation and dither.
@@ -42,7 +43,7 @@ pub struct LqrConfig {
 }
 
 impl LqrConfig {
-    /// The GS-LQR as run in §8.8: 1 kHz, eqs 8.8-8.9 weights, both compensations.
+    /// The GS-LQR as run in §8.8: 1 kHz, eqs 8.8 and 8.9 weights, both compensations.
     pub fn thesis_scheduled() -> Self {
         LqrConfig {
             name: "gs-lqr".into(),
@@ -111,7 +112,7 @@ impl<O: Observer> LqrController<O> {
     }
 }
 
-impl<O: Observer> Controller for LqrController<O> {
+impl<O: Observer + 'static> Controller for LqrController<O> {
     fn name(&self) -> &str {
         &self.config.name
     }
@@ -130,10 +131,10 @@ impl<O: Observer> Controller for LqrController<O> {
     }
 }
 
-impl<O: Observer> Sample for LqrController<O> {
+impl<O: Observer + 'static> Sample for LqrController<O> {
     #[inline(always)]
     fn sample<V: Lanes>(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
-        let estimate = self.observer.update_in::<V>(measurement, &self.applied_v);
+        let estimate = observe::<O, V>(&mut self.observer, measurement, &self.applied_v);
         let x = estimate.deviation(reference);
         let theta = &estimate.joint_angles_rad;
         let feedback = match &self.gains {
@@ -153,6 +154,23 @@ impl<O: Observer> Sample for LqrController<O> {
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
         self.applied_v = saturate(&command, &self.voltage_limit_v);
         command
+    }
+}
+
+/// The observer's step inside the sample's lanes `V`: the linearised
+/// estimator runs its four-lane kernels there; any other observer its scalar
+/// [`Observer::update`]. The type test is resolved at compile time (one
+/// monomorphised copy per observer type), so the lane choice stays private to
+/// the kernels instead of being a parameter of the public trait.
+#[inline(always)]
+fn observe<O: Observer + 'static, V: Lanes>(
+    observer: &mut O,
+    measurement: &Measurement,
+    applied_volts: &[f64; 3],
+) -> StateEstimate {
+    match (observer as &mut dyn Any).downcast_mut::<LinearizedEstimator>() {
+        Some(linear) => linear.update_in::<V>(measurement),
+        None => observer.update(measurement, applied_volts),
     }
 }
 

@@ -2,9 +2,9 @@
 //!
 //! A digital controller holds its output constant over each sample period T. For
 //! ẋ = A x + B u with u held, the state at the sample instants obeys exactly
-//! x\[k+1\] = Ad x\[k\] + Bd u\[k\] (thesis Appendix B.2.1, eqs B.5–B.6), and the
+//! x\[k+1\] = Ad x\[k\] + Bd u\[k\] (thesis Appendix B.2.1, eqs B.5 and B.6), and the
 //! continuous quadratic cost ∫ (xᵀQx + uᵀRu) dt sampled the same way becomes a
-//! discrete cost with a cross term between state and input (eqs B.9–B.12). Both are
+//! discrete cost with a cross term between state and input (eqs B.9, B.10, B.11 and B.12). Both are
 //! computed by Van Loan's block-exponential method, so no integral is approximated:
 //! one matrix exponential of a larger block matrix gives each result to rounding
 //! error.
@@ -37,7 +37,7 @@ pub fn expm(a: &Mat) -> Mat {
 }
 
 /// Zero-order-hold discretisation: returns (Ad, Bd) with Ad = e^{AT} and
-/// Bd = ∫₀ᵀ e^{As} ds B (thesis eqs B.5–B.6).
+/// Bd = ∫₀ᵀ e^{As} ds B (thesis eqs B.5 and B.6).
 ///
 /// Van Loan's identity gives both from one exponential,
 /// exp([[A, B], [0, 0]] T) = [[Ad, Bd], [0, I]],
@@ -68,7 +68,7 @@ pub fn c2d(a: &Mat, b: &Mat, sample_time_s: f64) -> Result<(Mat, Mat), LinearErr
 
 /// The discrete equivalent of a continuous quadratic cost under a zero-order hold:
 /// J = Σ_k (x\[k\]ᵀ Q x\[k\] + 2 x\[k\]ᵀ N u\[k\] + u\[k\]ᵀ R u\[k\]) (thesis Appendix B.2.1,
-/// eqs B.9–B.12).
+/// eqs B.9, B.10, B.11 and B.12).
 ///
 /// `q` is n×n, `r` is m×m and `n` is the n×m cross term. Feed all three to a discrete
 /// LQR with cross term (`dare` with N) to get the sampled-data optimum of the
@@ -85,7 +85,7 @@ pub struct DiscreteCost {
 }
 
 /// Exact discrete equivalent of the continuous cost ∫ (xᵀQx + uᵀRu) dt for the
-/// system ẋ = Ax + Bu under a zero-order hold of period T (thesis eqs B.9–B.12).
+/// system ẋ = Ax + Bu under a zero-order hold of period T (thesis eqs B.9, B.10, B.11 and B.12).
 ///
 /// Over one sample, [x(t); u] = Φ(t) [x\[k\]; u\[k\]] with
 /// Φ(t) = exp(Abar t), Abar = [[A, B], [0, 0]], so the cost of the sample is

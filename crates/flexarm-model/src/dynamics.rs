@@ -4,7 +4,7 @@
 //!
 //! with q = [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z] (eq 6.26), the kinetic energy of
 //! eq 6.11 and the potential of eq 6.12 after eliminating the flexible
-//! rotations by eqs 6.23-6.24 (docs/conventions.md §3). ∂V/∂q is the thesis'
+//! rotations by eqs 6.23 and 6.24 (docs/conventions.md §3). ∂V/∂q is the thesis'
 //! G(q) + K q; since the elbow rotation φ2 depends on θ3, the elastic energy
 //! contributes to the θ3 row as well.
 //!

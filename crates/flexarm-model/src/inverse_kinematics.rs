@@ -1,4 +1,4 @@
-//! Inverse kinematics of the rigid arm (Appendix C.3, eqs C.1-C.4), in the
+//! Inverse kinematics of the rigid arm (Appendix C.3, eqs C.1, C.2, C.3 and C.4), in the
 //! model's frames (docs/conventions.md §1, §2): the tip position is measured
 //! from the shoulder (the intersection of the base and shoulder axes) in the
 //! base frame, z0 up.

@@ -1,6 +1,6 @@
 //! Kinematics of the reduced-order model (§6.4, docs/conventions.md §1-3).
 //!
-//! Everything is computed in the link-2 frame F2 = R01·R12 (eqs 6.4, 4.19-4.20)
+//! Everything is computed in the link-2 frame F2 = R01·R12 (eqs 6.4, 4.19 and 4.20)
 //! and rotated to the base frame only where a caller needs world coordinates:
 //! the mass matrix and the generalised forces are frame invariant, and in F2
 //! the base angle θ1 drops out of them altogether.
@@ -259,7 +259,7 @@ fn frame_bias<T: Scalar>(omega: V3<T>, omega_dot: [T; 2], p: V3<T>, p_dot: V3<T>
     add(add(p_ddot, coriolis), add(euler, centripetal))
 }
 
-/// Rotation F2 → base frame, Q = R01·R12 (eqs 4.19-4.20, 6.4), row-major.
+/// Rotation F2 → base frame, Q = R01·R12 (eqs 4.19 and 4.20, 6.4), row-major.
 pub fn link2_frame<T: Scalar>(theta1: T, theta2: T) -> [[T; 3]; 3] {
     let (s1, c1) = theta1.sin_cos();
     let (s2, c2) = theta2.sin_cos();

@@ -23,7 +23,7 @@ pub struct RobotSpec {
     pub description: String,
     /// Magnitude of gravity, acting along −z0 (docs/conventions.md §1).
     pub gravity_m_s2: f64,
-    /// Lumped masses of eqs 6.11-6.12.
+    /// Lumped masses of eqs 6.11 and 6.12.
     pub masses: Masses,
     /// The upper arm, link 2 in the thesis' numbering (shoulder to elbow).
     pub link2: LinkSpec,

@@ -117,7 +117,7 @@ fn potential_gradient_matches_automatic_differentiation() {
     }
 }
 
-/// Eqs 7.5-7.6 (with physical gravity, so the sign is the thesis' reversed):
+/// Eqs 7.5 and 7.6 (with physical gravity, so the sign is the thesis' reversed):
 /// with zero deflection the joint rows of ∂V/∂q are the lumped-mass gravity
 /// torques. Eq 7.6 as printed carries an extra L2 cos θ2 term in the elbow
 /// torque, which cannot be: the tip height's derivative in θ3 is l3 cos(θ2 + θ3)
@@ -154,9 +154,9 @@ fn gravity_torques_at_zero_deflection_match_eqs_7_5_and_7_6() {
     }
 }
 
-/// Eqs 3.1-3.5 for the model's structure: link 2 a cantilever of flexible
+/// Eqs 3.1, 3.2, 3.3, 3.4 and 3.5 for the model's structure: link 2 a cantilever of flexible
 /// length L2 loaded at its tip by the elbow weight, the tip weight and the tip
-/// weight's moment over the lever l3 (the joint offset L_j of eqs 3.2-3.4 is 0
+/// weight's moment over the lever l3 (the joint offset L_j of eqs 3.2, 3.3 and 3.4 is 0
 /// because the elbow mass sits at the link-2 tip, and the lever of link 3 is l3);
 /// link 3 a cantilever of length L3 with the tip weight.
 #[test]
@@ -197,7 +197,7 @@ fn static_tip_deflection_of_the_horizontal_arm_matches_the_cantilever_formula() 
     }
 }
 
-/// Eqs 3.6-3.8: the two bending frequencies of two lumped masses on the
+/// Eqs 3.6, 3.7 and 3.8: the two bending frequencies of two lumped masses on the
 /// cantilever chain of the previous test, from its flexibility matrix. With the
 /// joints locked, the straight horizontal arm has them twice: in the vertical
 /// plane and out of it. Without gravity, so that the arm is undeflected as

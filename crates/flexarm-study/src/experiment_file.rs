@@ -132,7 +132,7 @@ struct MracSection {
     friction_compensation: Option<bool>,
 }
 
-/// Eqs 10.36-10.52, §10.8-10.11.
+/// Eqs 10.36, 10.50, 10.51 and 10.52, §10.8-10.11.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct InverseDynamicsSection {

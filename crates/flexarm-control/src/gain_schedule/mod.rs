@@ -50,7 +50,7 @@ pub struct ScheduleDesign {
 
 impl ScheduleDesign {
     /// The thesis' schedule: 0.1 rad steps over the shoulder and elbow limits,
-    /// eqs 8.8-8.9 weights, 1 kHz (the GS-LQR's rate, Table 11.1).
+    /// eqs 8.8 and 8.9 weights, 1 kHz (the GS-LQR's rate, Table 11.1).
     pub fn thesis(model: &Model) -> Self {
         let grid = |j: usize| {
             let joint = &model.joints[j];

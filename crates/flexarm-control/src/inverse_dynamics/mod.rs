@@ -11,7 +11,7 @@
 //! non-increasing: the closed loop gives D ṡ + C s = Y ã − K_D s, so
 //! V̇ = −sᵀ K_D s + ãᵀ (Yᵀ s + Γ â̇) (Ḋ − 2C skew) and the bracket vanishes.
 //!
-//! **Reading of the outer loop (eqs 10.20, 10.35-10.36).** Eq 10.35 as printed,
+//! **Reading of the outer loop (eqs 10.20, 10.35 and 10.36).** Eq 10.35 as printed,
 //! q̈_r = q̈_d + p² K(p) e with K(p) = K_p + K_v p + K_I/p, would need the
 //! third derivative of the error. The thesis' gains (k_p, k_v = 10, 6 for the
 //! base; 12, 8 for shoulder and elbow, §10.8) are those of the PD outer loop of
@@ -37,7 +37,7 @@
 //! compensation, K_δ the deflection columns (states 3..7 and 10..14 of
 //! [`flexarm_model::linearize::STATE_NAMES`]) of the scheduled LQR gain of §8.7 at the
 //! current (θ2, θ3), in volts. Joint velocities and vibration come from the
-//! [`LinearizedEstimator`] (eqs 8.15-8.19).
+//! [`LinearizedEstimator`] (eqs 8.15, 8.16, 8.17, 8.18 and 8.19).
 
 pub mod regressor;
 

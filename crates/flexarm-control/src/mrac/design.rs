@@ -113,7 +113,7 @@ mod tests {
         .unwrap()
     }
 
-    /// Erzberger's conditions (eqs 9.13-9.14) for the model of §9.8, with B† and
+    /// Erzberger's conditions (eqs 9.13 and 9.14) for the model of §9.8, with B† and
     /// A_l from an independent linearisation; P of eq 9.31 is positive definite.
     #[test]
     fn enhanced_reference_model_meets_erzbergers_conditions() {

@@ -5,15 +5,15 @@
 //! V = x_eᵀ P x_e + tr(k̃ᵀ k̃)/α + tr(k̃_rᵀ k̃_r)/α, k̃ = δk − Δ, k̃_r = δk_r
 //! (eq 9.28 with Φ = Ψ = I/α, the "constant terms" of §9.4), has
 //! V̇ = −x_eᵀ Q x_e + 2 tr(k̃ᵀ (y_e xᵀ + δk̇/α)) + 2 tr(k̃_rᵀ (δk̇_r/α − y_e rᵀ)).
-//! So δk̇ = −α y_e xᵀ and δk̇_r = +α y_e rᵀ: the signs of eqs 9.36-9.37. The
+//! So δk̇ = −α y_e xᵀ and δk̇_r = +α y_e rᵀ: the signs of eqs 9.36 and 9.37. The
 //! integral forms 9.39 and 9.41 drop the minus on δk (with u = −(k + δk) x
-//! that would *raise* V); this law keeps the signs of eqs 9.36-9.37 for
+//! that would *raise* V); this law keeps the signs of eqs 9.36 and 9.37 for
 //! both the integral and the proportional (β) parts, so that every term of the
 //! adaptation pushes the plant towards the model.
 
 use super::{InputVector, MracDesign, ReferenceGain, ReferenceVector, StateGain, StateVector};
 
-/// The adaptation law of eqs 9.38-9.42 and the control law 9.20 on fixed-size
+/// The adaptation law of eqs 9.38, 9.39, 9.40, 9.41 and 9.42 and the control law 9.20 on fixed-size
 /// vectors, with the signs derived in the module documentation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MracLaw {
@@ -55,7 +55,7 @@ impl MracLaw {
     }
 
     /// The directions of adaptation per unit gain, (−y_e xᵀ, y_e rᵀ): δk̇ and
-    /// δk̇_r of eqs 9.36-9.37 are α times them.
+    /// δk̇_r of eqs 9.36 and 9.37 are α times them.
     pub fn directions(
         &self,
         x: &StateVector,
@@ -68,7 +68,7 @@ impl MracLaw {
 
     /// u = −(k + δk) x + (k_r + δk_r) r (eq 9.20), volts about the design
     /// point, with δk = δk_I + β(−y_e xᵀ) and δk_r = δk_r,I + β y_e rᵀ
-    /// (eqs 9.41-9.42) for the given integral parts δk_I, δk_r,I.
+    /// (eqs 9.41 and 9.42) for the given integral parts δk_I, δk_r,I.
     pub fn control(
         &self,
         x: &StateVector,
@@ -94,7 +94,7 @@ impl MracLaw {
 
     /// One sample of length `dt_s`: the integrals advance by α dt times the
     /// directions (rectangle rule), then the control of eq 9.20 with
-    /// eqs 9.41-9.42 is returned.
+    /// eqs 9.41 and 9.42 is returned.
     pub fn step(
         &mut self,
         x: &StateVector,
@@ -131,7 +131,7 @@ mod tests {
     /// makes V = x_eᵀ P x_e + tr(k̃ᵀ k̃)/α + tr(k̃_rᵀ k̃_r)/α a Lyapunov function,
     /// with k̃ = δk_I − Δ, k̃_r = δk_r,I the integral parts against the ideal
     /// adjustments δk* = Δ, δk_r* = 0:
-    /// V̇ = −x_eᵀ Q x_e − 2β |y_e|² (|x|² + |r|²) (the β terms of eqs 9.41-9.42
+    /// V̇ = −x_eᵀ Q x_e − 2β |y_e|² (|x|² + |r|²) (the β terms of eqs 9.41 and 9.42
     /// only add dissipation). Integrated with RK4 (plant, model, integrals and
     /// the dissipated energy together), V never rises, V + dissipated stays
     /// V(0), and the model-following error decays.
@@ -226,13 +226,13 @@ mod tests {
         );
     }
 
-    /// The pure-integral law of eqs 9.39-9.40 (β = 0).
+    /// The pure-integral law of eqs 9.39 and 9.40 (β = 0).
     #[test]
     fn integral_adaptation_makes_the_lyapunov_function_decrease() {
         check_lyapunov_decrease(200.0, 0.0);
     }
 
-    /// With the proportional terms of eqs 9.41-9.42 at the thesis' ratio β = α/10.
+    /// With the proportional terms of eqs 9.41 and 9.42 at the thesis' ratio β = α/10.
     #[test]
     fn proportional_terms_only_add_dissipation() {
         check_lyapunov_decrease(200.0, 20.0);

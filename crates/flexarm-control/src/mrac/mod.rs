@@ -9,7 +9,7 @@
 //!
 //! Run time: the plant state x from the [`LinearizedEstimator`], the model
 //! state x_m, the error x_e = x_m − x and y_e = C_e x_e adapt the gains
-//! (eqs 9.41-9.42), and u = −(k + δk) x + (k_r + δk_r) r (eq 9.20), plus the
+//! (eqs 9.41 and 9.42), and u = −(k + δk) x + (k_r + δk_r) r (eq 9.20), plus the
 //! gravity and friction compensation the thesis ran with (§9.10).
 //!
 //! Readings chosen where the thesis is silent:
@@ -98,14 +98,14 @@ pub struct MracConfig {
     /// Joint angles of the design point (rad, model coordinates): the static
     /// equilibrium the LQR and the reference model are linearised about.
     pub design_angles_rad: [f64; 3],
-    /// R_xx and R_uu of the LQR (eqs 8.8-8.9).
+    /// R_xx and R_uu of the LQR (eqs 8.8 and 8.9).
     pub state_weights: [f64; STATES],
     pub input_weights: [f64; INPUTS],
     /// Q of eq 9.31.
     pub lyapunov_weights: [f64; STATES],
-    /// α of eqs 9.41-9.42 (α1 = α2, §9.4).
+    /// α of eqs 9.41 and 9.42 (α1 = α2, §9.4).
     pub integral_adaptation: f64,
-    /// β of eqs 9.41-9.42 (β1 = β2).
+    /// β of eqs 9.41 and 9.42 (β1 = β2).
     pub proportional_adaptation: f64,
     pub estimator: LinearizedEstimatorConfig,
     pub gravity_compensation: bool,

@@ -1,4 +1,4 @@
-//! The least-squares estimator of eqs 8.11-8.13: deflection rates from the
+//! The least-squares estimator of eqs 8.11, 8.12 and 8.13: deflection rates from the
 //! integrated tip accelerometers, joint velocities by filtered differentiation.
 //!
 //! The tip velocities along the sensor axes are v = ψ δ̇ + η (eq 8.12), ψ the
@@ -58,7 +58,7 @@ pub fn least_squares_rates(psi: &Matrix4, velocity_m_s: &[f64; 4]) -> Option<[f6
 }
 
 /// Encoders and tip accelerometers → the 14 states, with the arm's
-/// kinematics but not its dynamics (eqs 8.11-8.13).
+/// kinematics but not its dynamics (eqs 8.11, 8.12 and 8.13).
 #[derive(Debug, Clone)]
 pub struct LeastSquaresEstimator {
     model: Model,

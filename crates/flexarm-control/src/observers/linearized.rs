@@ -1,4 +1,4 @@
-//! The linearised estimator of eqs 8.15-8.19: tip deflections straight from
+//! The linearised estimator of eqs 8.15, 8.16, 8.17, 8.18 and 8.19: tip deflections straight from
 //! the tip accelerometers, joint velocities by filtered differentiation.
 //!
 //! The deflection rows of the equations of motion (eq 6.25) say that the links
@@ -173,6 +173,36 @@ impl LinearizedEstimator {
         }
     }
 
+    /// [`Observer::update`] with its kernels in the lanes `V` of the running
+    /// variant (module [`crate::simd`]): the LQR's sample calls it inside its
+    /// wide variant, so that the whole sample is compiled with AVX2.
+    #[inline(always)]
+    pub(crate) fn update_in<V: Lanes>(&mut self, measurement: &Measurement) -> StateEstimate {
+        let theta = &measurement.joint_angles_rad;
+        let vibration = match &mut self.compensation {
+            Some(c) => self
+                .maps
+                .deflections_in::<V>(theta[2], &c.update(theta, &measurement.tip_accelerations_m_s2)),
+            None => self.vibration::<V>(measurement),
+        };
+        let [
+            theta1_rate,
+            theta2_rate,
+            theta3_rate,
+            _,
+            d2y_rate,
+            d2z_rate,
+            d3y_rate,
+            d3z_rate,
+        ] = self.rates.update_in::<V>(&rate_channels(theta, &vibration));
+        StateEstimate {
+            joint_angles_rad: measurement.joint_angles_rad,
+            joint_velocities_rad_s: [theta1_rate, theta2_rate, theta3_rate],
+            vibration_m: vibration,
+            vibration_rates_m_s: [d2y_rate, d2z_rate, d3y_rate, d3z_rate],
+        }
+    }
+
     /// W(θ3) a of the readings as they come (at rest, with the sensors
     /// settled, also what the compensated readings are).
     #[inline(always)]
@@ -198,35 +228,8 @@ impl Observer for LinearizedEstimator {
         }
     }
 
-    fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate {
-        self.update_in::<Portable>(measurement, applied_volts)
-    }
-
-    #[inline(always)]
-    fn update_in<V: Lanes>(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
-        let theta = &measurement.joint_angles_rad;
-        let vibration = match &mut self.compensation {
-            Some(c) => self
-                .maps
-                .deflections_in::<V>(theta[2], &c.update(theta, &measurement.tip_accelerations_m_s2)),
-            None => self.vibration::<V>(measurement),
-        };
-        let [
-            theta1_rate,
-            theta2_rate,
-            theta3_rate,
-            _,
-            d2y_rate,
-            d2z_rate,
-            d3y_rate,
-            d3z_rate,
-        ] = self.rates.update_in::<V>(&rate_channels(theta, &vibration));
-        StateEstimate {
-            joint_angles_rad: measurement.joint_angles_rad,
-            joint_velocities_rad_s: [theta1_rate, theta2_rate, theta3_rate],
-            vibration_m: vibration,
-            vibration_rates_m_s: [d2y_rate, d2z_rate, d3y_rate, d3z_rate],
-        }
+    fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
+        self.update_in::<Portable>(measurement)
     }
 }
 

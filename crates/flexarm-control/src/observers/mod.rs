@@ -14,7 +14,6 @@ pub mod sliding;
 pub mod tip_velocities;
 pub mod watch;
 
-use crate::simd::Lanes;
 use crate::{JointReference, Measurement};
 use flexarm_model::linearize::STATES;
 
@@ -61,15 +60,4 @@ pub trait Observer {
     /// One sample: the estimate at `measurement.time_s`, given the voltages
     /// that were applied (after saturation) since the previous sample.
     fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate;
-
-    /// [`Observer::update`] with its kernels in the lanes `V` of the running
-    /// variant (module [`crate::simd`]); observers without such kernels keep
-    /// this default.
-    #[inline(always)]
-    fn update_in<V: Lanes>(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate
-    where
-        Self: Sized,
-    {
-        self.update(measurement, applied_volts)
-    }
 }

@@ -1,5 +1,5 @@
 //! Phase compensation of the linearised estimator's deflections (an option;
-//! the thesis used the band-passed estimate as it is, §8.4, eqs 8.15-8.19).
+//! the thesis used the band-passed estimate as it is, §8.4, eqs 8.15, 8.16, 8.17, 8.18 and 8.19).
 //!
 //! The accelerometer readings arrive through the 1-40 Hz band-pass of §8.4,
 //! and δ ≈ W(θ3) a inherits its phase. The 1 Hz second-order Butterworth

@@ -1,4 +1,4 @@
-//! The quasi-linear observer of §8.9.1 (eqs 8.20-8.24): a full-order observer
+//! The quasi-linear observer of §8.9.1 (eqs 8.20, 8.21, 8.22, 8.23 and 8.24): a full-order observer
 //! on the arm linearised at θ2 = 0, θ3 = 90° (static equilibrium, gravity on),
 //! corrected by the joint angles and the tip velocities, with the predicted
 //! tip velocities computed by the nonlinear kinematics at the estimate.
@@ -19,7 +19,7 @@
 //!   states and the model's filter states from the filtered innovation. At
 //!   run time the model side of the chain is driven by the same quantity
 //!   from the nonlinear kinematics at the estimate ([`ChainModel`]). This is
-//!   a deviation from the thesis, whose design (eqs 8.21-8.24) names the
+//!   a deviation from the thesis, whose design (eqs 8.21, 8.22, 8.23 and 8.24) names the
 //!   velocities but not the filters; with [`TipVelocitySensing::Direct`]
 //!   (velocity sensors, or a model's outputs) the design is eq 8.21 as written.
 //! - The gain is the steady-state Kalman gain of the cost of eq 8.22 on the
@@ -153,7 +153,7 @@ pub struct QuasiLinearConfig {
     /// Where the tip velocities come from.
     pub sensing: TipVelocitySensing,
     /// Every observer pole decays faster than this (1/s); `None` for twice
-    /// the slowest closed-loop rate of the §8.3 LQR (eqs 8.8-8.9 weights) at
+    /// the slowest closed-loop rate of the §8.3 LQR (eqs 8.8 and 8.9 weights) at
     /// the operating point, the literal reading of §8.9.1's criterion.
     pub min_decay_rate_per_s: Option<f64>,
 }

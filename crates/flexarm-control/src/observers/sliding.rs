@@ -1,4 +1,4 @@
-//! The sliding observer of §8.9.2 (eqs 8.25-8.27): the quasi-linear observer
+//! The sliding observer of §8.9.2 (eqs 8.25, 8.26 and 8.27): the quasi-linear observer
 //! plus a switching term K_s·sign(θ − θ̂) on the joint-angle errors only.
 //!
 //! The thesis took the error vector of the switching term as the joint-angle

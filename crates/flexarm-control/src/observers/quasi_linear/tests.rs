@@ -281,7 +281,7 @@ fn every_pole_decays_faster_than_the_prescribed_rate() {
 /// §8.9.1: "twice as fast as the linearised system under regulator
 /// control", read literally (`min_decay_rate_per_s: None`): the slowest
 /// observer pole decays more than twice as fast as the slowest pole of the
-/// §8.3 LQR (eqs 8.8-8.9 weights) at θ2 = 0, θ3 = 90°, with either sensing;
+/// §8.3 LQR (eqs 8.8 and 8.9 weights) at θ2 = 0, θ3 = 90°, with either sensing;
 /// and without the prescribed degree of stability even 1000 times the
 /// weight does not get there (the zero of the module docs).
 #[test]
