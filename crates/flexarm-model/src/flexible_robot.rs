@@ -10,7 +10,8 @@
 
 use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError};
 use crate::assumed_modes::{
-    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, point_kinematics, tip_kinematics,
+    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, point_kinematics,
+    tip_kinematics,
 };
 use crate::dynamics::Damping;
 use crate::model::{JointParams, ModelError};
@@ -92,18 +93,29 @@ impl FlexibleRobotSpec {
         for (i, a) in self.actuators.iter().enumerate() {
             let key = |k: &str| format!("actuators[{i}].{k}");
             for (k, v, bound) in [
-                ("torque_constant_n_m_per_v", a.torque_constant_n_m_per_v, Bound::Positive),
+                (
+                    "torque_constant_n_m_per_v",
+                    a.torque_constant_n_m_per_v,
+                    Bound::Positive,
+                ),
                 ("coulomb_friction_n_m", a.coulomb_friction_n_m, Bound::NonNegative),
                 ("stiction_n_m", a.stiction_n_m, Bound::NonNegative),
                 ("voltage_limit_v", a.voltage_limit_v, Bound::Positive),
-                ("encoder_resolution_deg", a.encoder_resolution_deg, Bound::NonNegative),
+                (
+                    "encoder_resolution_deg",
+                    a.encoder_resolution_deg,
+                    Bound::NonNegative,
+                ),
                 ("lower_limit_deg", a.lower_limit_deg, Bound::Finite),
                 ("upper_limit_deg", a.upper_limit_deg, Bound::Finite),
             ] {
                 bound.check(v).map_err(|reason| (key(k), reason))?;
             }
             if a.stiction_n_m < a.coulomb_friction_n_m {
-                return Err((key("stiction_n_m"), "must be at least coulomb_friction_n_m".into()));
+                return Err((
+                    key("stiction_n_m"),
+                    "must be at least coulomb_friction_n_m".into(),
+                ));
             }
             if a.lower_limit_deg >= a.upper_limit_deg {
                 return Err((key("upper_limit_deg"), "must be above lower_limit_deg".into()));
@@ -171,7 +183,9 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
             let joint = &spec.arm.joints[j].name;
             ["y", "z"].map(|plane| {
                 let prefix = format!("{joint}.link.bending_{plane}");
-                (0..names.len()).filter(|&k| names[k].starts_with(&prefix)).collect()
+                (0..names.len())
+                    .filter(|&k| names[k].starts_with(&prefix))
+                    .collect()
             })
         })
         .collect();
@@ -223,7 +237,9 @@ impl FlexibleRobot {
     }
 
     fn joint_angles(&self, q: &[f64]) -> Vec<f64> {
-        (0..self.joints.len()).map(|j| q[self.model.joint_coordinate(j)]).collect()
+        (0..self.joints.len())
+            .map(|j| q[self.model.joint_coordinate(j)])
+            .collect()
     }
 
     fn end_link(&self) -> usize {
@@ -269,7 +285,14 @@ impl ArmModel for FlexibleRobot {
 
     /// D, C q̇ and ∂V/∂q from the assumed-modes dynamics; B τ and the damping
     /// matrix (joint viscous damping plus γ K, eq 4.11) applied here.
-    fn mass_and_forces(&self, data: &mut ArmData, q: &[f64], qd: &[f64], joint_torque_n_m: &[f64], damping: Damping) {
+    fn mass_and_forces(
+        &self,
+        data: &mut ArmData,
+        q: &[f64],
+        qd: &[f64],
+        joint_torque_n_m: &[f64],
+        damping: Damping,
+    ) {
         let n = self.model.coordinate_count();
         let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
         if assumed_modes::dynamics_terms(&self.model, &mut work, q, qd).is_err() {
@@ -376,21 +399,33 @@ impl ArmModel for FlexibleRobot {
         }
     }
 
-    fn tip_impulse_response(&self, q: &[f64], impulse_n_s: [f64; 2], dqd: &mut [f64]) -> Result<(), DynamicsError> {
+    fn tip_impulse_response(
+        &self,
+        q: &[f64],
+        impulse_n_s: [f64; 2],
+        dqd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         let n = q.len();
         let zero = vec![0.0; n];
         let link = self.end_link();
-        let tip = tip_kinematics(&self.model, q, &zero, link).map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
+        let tip = tip_kinematics(&self.model, q, &zero, link)
+            .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
         // The undeformed last link's axes: the link frame at its root.
         let root = point_kinematics(&self.model, q, &zero, link, 0.0, [0.0; 3])
             .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
         let (y, z) = (column(&root.rotation, 1), column(&root.rotation, 2));
         let p: [f64; 3] = std::array::from_fn(|r| y[r] * impulse_n_s[0] + z[r] * impulse_n_s[1]);
         let mut data = self.new_data();
-        self.mass_and_forces(&mut data, q, &zero, &vec![0.0; self.joints.len()], Damping {
-            viscous: false,
-            structural: false,
-        });
+        self.mass_and_forces(
+            &mut data,
+            q,
+            &zero,
+            &vec![0.0; self.joints.len()],
+            Damping {
+                viscous: false,
+                structural: false,
+            },
+        );
         for (k, f) in data.force.iter_mut().enumerate() {
             *f = (0..3).map(|r| tip.jacobian[(r, k)] * p[r]).sum();
         }
@@ -417,7 +452,10 @@ impl ArmModel for FlexibleRobot {
             .ok_or(ModelError::NoPayloadBody)?;
         let tip_mass_kg = bodies[index].mass_kg + delta_kg;
         if !(tip_mass_kg > 0.0 && tip_mass_kg.is_finite()) {
-            return Err(ModelError::NonPositiveTipMass { delta_kg, tip_mass_kg });
+            return Err(ModelError::NonPositiveTipMass {
+                delta_kg,
+                tip_mass_kg,
+            });
         }
         bodies[index].mass_kg = tip_mass_kg;
         let robot = compile_flexible(&spec).map_err(|e| ModelError::Recompile(e.to_string()))?;

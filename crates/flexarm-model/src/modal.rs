@@ -130,7 +130,7 @@ pub enum ModalMapError {
 }
 
 /// Modes over a grid of shoulder × elbow angles (the analogue of Figures
-/// 5.10-5.12), about the static equilibrium at each point, base angle 0 (it
+/// 5.10, 5.11 and 5.12), about the static equilibrium at each point, base angle 0 (it
 /// changes nothing, §5.1.4). Points are spread over the available cores;
 /// the result is in row-major order (shoulder outer, elbow inner). At most
 /// [`crate::bounds::MAX_GRID_POINTS`] points; an error names the configuration

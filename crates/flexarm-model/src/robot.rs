@@ -103,7 +103,7 @@ pub struct JointSpec {
 #[serde(deny_unknown_fields)]
 pub struct StructuralDamping {
     /// Damping ratio of the first joint-locked mode at the straight horizontal
-    /// configuration; the thesis measured 0.2-1.4 % (Tables 5.2-5.5).
+    /// configuration; the thesis measured 0.2-1.4 % (Tables 5.2, 5.3, 5.4 and 5.5).
     pub first_mode_damping_ratio: f64,
 }
 

@@ -37,7 +37,10 @@ pub fn flexible_names() -> impl Iterator<Item = &'static str> {
 
 /// The spec of an embedded assumed-modes robot.
 pub fn embedded_flexible_spec(name: &str) -> Option<FlexibleRobotSpec> {
-    FLEXIBLE.iter().find(|(n, _)| *n == name).map(|(_, build)| build())
+    FLEXIBLE
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, build)| build())
 }
 
 /// A robot file of either kind, or an embedded robot, that cannot be used as an arm.
@@ -126,8 +129,9 @@ fn thesis_high_order_spec() -> FlexibleRobotSpec {
     layout.structural_damping = StructuralDamping::FirstLockedModeRatio(0.01);
     FlexibleRobotSpec {
         name: "thesis-high-order".into(),
-        description: "The thesis arm's high-order model of Chapter 4 (Table 3.4 estimated parameters, 12 coordinates)"
-            .into(),
+        description:
+            "The thesis arm's high-order model of Chapter 4 (Table 3.4 estimated parameters, 12 coordinates)"
+                .into(),
         model: ModelKind::AssumedModes,
         arm: assumed_modes::thesis_layout(&layout),
         actuators: thesis_actuators(),

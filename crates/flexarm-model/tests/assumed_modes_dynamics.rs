@@ -51,7 +51,7 @@ fn mass_matrix(model: &AssumedModesModel, data: &mut AssumedModesData, q: &[f64]
     data.mass_matrix.clone()
 }
 
-/// D(q) is symmetric positive definite (a kinetic energy, eqs 4.35-4.38).
+/// D(q) is symmetric positive definite (a kinetic energy, eqs 4.35, 4.36, 4.37 and 4.38).
 #[test]
 fn mass_matrix_is_symmetric_positive_definite() {
     for model in [
@@ -181,7 +181,7 @@ fn base_angle_changes_no_natural_frequency() {
     }
 }
 
-/// Lagrange's equations (eqs 4.43-4.44) assembled independently from the
+/// Lagrange's equations (eqs 4.43 and 4.44) assembled independently from the
 /// energies by dual numbers, d/dt ∂T/∂q̇ − ∂T/∂q + ∂V/∂q + C_d q̇ = B τ with
 /// d/dt ∂T/∂q̇ = (∂²T/∂q̇²) q̈ + (∂²T/∂q̇∂q) q̇, hold at the q̈ of the forward
 /// dynamics (which uses the Kane form and the recursive Jacobians).

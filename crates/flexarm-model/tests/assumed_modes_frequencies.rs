@@ -224,7 +224,7 @@ fn spinning_beam_stiffens_with_the_southwell_coefficient() {
     }
 }
 
-/// Eqs 3.6-3.8: two point masses on a chain of two nearly massless cantilevers
+/// Eqs 3.6, 3.7 and 3.8: two point masses on a chain of two nearly massless cantilevers
 /// (μ a millionth of the masses per metre), joints locked, arm straight: the
 /// flexibility matrix a11 = 1/k1, a12 = (1 + 3L2/(2L1))/k1, a22 = 1/k2 +
 /// (1 + 3L2/L1 + 3L2²/L1²)/k1 with the tip stiffnesses k = 3EI/L³ gives the

@@ -1,4 +1,4 @@
-//! Equations of motion (eq 4.45 with eqs 4.47-4.48):
+//! Equations of motion (eq 4.45 with eqs 4.47 and 4.48):
 //!
 //! D(q) q̈ + C(q, q̇) q̇ + ∂V/∂q + C_d q̇ = B τ,
 //!
@@ -6,7 +6,7 @@
 //! model (Gauss points of the distributed mass, lumped bodies, rigid links),
 //! each with mass m, inertia I_w = R I Rᵀ and Jacobians J_v, J_ω:
 //!
-//! - D = Σ (m J_vᵀ J_v + J_ωᵀ I_w J_ω) + diag(I_own) (eqs 4.35-4.37; I_own
+//! - D = Σ (m J_vᵀ J_v + J_ωᵀ I_w J_ω) + diag(I_own) (eqs 4.35, 4.36 and 4.37; I_own
 //!   the motor and hub inertias that see only their own rate, eq 4.35);
 //! - C q̇ = Σ J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω), and the factor
 //!   C = Σ m J_vᵀ J̇_v + J_ωᵀ I_w J̇_ω + J_ωᵀ [ω]× I_w J_ω, for which Ḋ − 2C is
@@ -488,7 +488,7 @@ pub fn coriolis_matrix(
 }
 
 /// Kinetic energy ½ q̇ᵀ D q̇ summed body by body, ½ Σ (m |v|² + ωᵀ I_w ω)
-/// + ½ Σ I_own q̇² (eqs 4.35-4.38), in any scalar.
+/// + ½ Σ I_own q̇² (eqs 4.35, 4.36, 4.37 and 4.38), in any scalar.
 pub fn kinetic_energy<T: Scalar>(model: &AssumedModesModel, q: &[T], qd: &[T]) -> T {
     let mut frames = FrameBuffers::<T>::new(model.coordinate_count());
     let mut energy = T::zero();
@@ -506,7 +506,7 @@ pub fn kinetic_energy<T: Scalar>(model: &AssumedModesModel, q: &[T], qd: &[T]) -
     energy
 }
 
-/// Potential energy Σ m g z + ½ qᵀ K q (eqs 4.39-4.41), in any scalar.
+/// Potential energy Σ m g z + ½ qᵀ K q (eqs 4.39, 4.40 and 4.41), in any scalar.
 pub fn potential_energy<T: Scalar>(model: &AssumedModesModel, q: &[T]) -> T {
     let n = model.coordinate_count();
     let zero = vec![T::zero(); n];

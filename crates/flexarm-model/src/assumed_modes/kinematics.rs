@@ -1,4 +1,4 @@
-//! Kinematics of the chain (eqs 4.19-4.34) with velocity Jacobians and the
+//! Kinematics of the chain (eqs 4.19, 4.20, 4.21, 4.22, 4.23, 4.24, 4.25, 4.26, 4.27, 4.28, 4.29, 4.30, 4.31, 4.32, 4.33 and 4.34) with velocity Jacobians and the
 //! velocity-product (bias) accelerations, built recursively frame by frame.
 //!
 //! A frame carries its rotation R (columns: the local axes in the base frame),
@@ -13,7 +13,7 @@
 //!   J̇_v q̇ ← J̇_v q̇ + J̇_ω q̇ × ρ + ω × (ω × ρ) + 2 ω × R ḋ + R (∂²d/∂q² q̇ q̇).
 //!
 //! A point x of a flexible link sits at d = [x + u, Σψ_y p_y, Σψ_z p_z] from
-//! the link's joint frame (eqs 4.30-4.32; u = −½∫(w′y² + w′z²) is the axial
+//! the link's joint frame (eqs 4.30, 4.31 and 4.32; u = −½∫(w′y² + w′z²) is the axial
 //! foreshortening when geometric stiffening is on), and its frame is turned by
 //! rot(z, φz) rot(y, φy) rot(x, φx) (eq 4.22, kept exact rather than to first
 //! order so that rigid bodies see a true rotation) with φz = Σψ′_y p_y,
@@ -179,7 +179,7 @@ impl<T: Scalar> Frame<T> {
 }
 
 /// The offset of a link point from the link's joint frame (local
-/// coordinates): d, ḋ and the bias ∂²d/∂q² q̇ q̇ (eqs 4.30-4.32 with the
+/// coordinates): d, ḋ and the bias ∂²d/∂q² q̇ q̇ (eqs 4.30, 4.31 and 4.32 with the
 /// foreshortening u = −½ Σ_planes pᵀ H p: ∂u/∂p = −H p, u̇ = −pᵀ H ṗ, bias −ṗᵀ H ṗ).
 pub(crate) struct Offset<T> {
     pub(crate) d: V3<T>,
@@ -383,7 +383,7 @@ pub(crate) fn visit_bodies<T: Scalar>(
     });
 }
 
-/// The fixed rotation and the joint rotation rot(z, θ) (eqs 4.19-4.21).
+/// The fixed rotation and the joint rotation rot(z, θ) (eqs 4.19, 4.20 and 4.21).
 fn move_to_joint<T: Scalar>(frame: &mut Frame<T>, link: &Link, q: &[T], qd: &[T]) {
     frame.rotate_fixed(&link.fixed_rotation);
     let j = link.joint_coordinate;

@@ -18,11 +18,11 @@
 //! # Formulation
 //! Each link's deflection is the sum of assumed modes w(x, t) = Σ ψ_i(x) p_i(t)
 //! (eq 4.12) in two bending planes plus a torsion linear in x (eq 4.18);
-//! positions follow eqs 4.30-4.34 with the exact deflection rotation of
+//! positions follow eqs 4.30, 4.31, 4.32, 4.33 and 4.34 with the exact deflection rotation of
 //! eq 4.22 ([`kinematics`](self) module docs). The distributed mass (eq 4.37)
 //! is lumped at Gauss-Legendre points, so kinetic and gravity energies are
 //! sums over bodies (Gauss points, lumped bodies, rigid links), and Lagrange's
-//! equations (eqs 4.43-4.44) take the particle (Kane) form: D = Σ m J_vᵀJ_v +
+//! equations (eqs 4.43 and 4.44) take the particle (Kane) form: D = Σ m J_vᵀJ_v +
 //! J_ωᵀ I_w J_ω, C q̇ = Σ J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω), the
 //! gravity forces Σ m g J_vᵀ e_z and the strain energy ½ pᵀ K p with
 //! K_ij = ∫ EI ψ″_i ψ″_j dx (eq 4.40). A flexible drive adds the motor angle
@@ -46,7 +46,7 @@
 //!
 //! # Checks
 //! `tests/assumed_modes_*.rs`: eq 4.16 and the tip-mass, hub-beam and
-//! two-mass (eqs 3.6-3.8) frequency equations, the Southwell coefficient,
+//! two-mass (eqs 3.6, 3.7 and 3.8) frequency equations, the Southwell coefficient,
 //! D symmetric positive definite, Ḋ − 2C skew, energy conservation, the
 //! forward dynamics against Lagrange's equations built from the energies by
 //! dual numbers, linearisation against finite differences, quadrature

@@ -1,4 +1,4 @@
-//! Kinematics of any point of a link (eqs 4.33-4.34): position, velocity,
+//! Kinematics of any point of a link (eqs 4.33 and 4.34): position, velocity,
 //! Jacobian and the velocity-product acceleration, so that the acceleration of
 //! the point is J q̈ + J̇ q̇ (a tip accelerometer, later).
 

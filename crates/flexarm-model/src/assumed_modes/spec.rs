@@ -22,7 +22,7 @@ pub struct ArmSpec {
 }
 
 /// A revolute joint: a fixed rotation from the parent frame, then a rotation
-/// by the joint angle about the local z axis (eqs 4.19-4.21). The parent frame
+/// by the joint angle about the local z axis (eqs 4.19, 4.20 and 4.21). The parent frame
 /// of joint 0 is the base frame; of joint i > 0 the deformed tip frame of link
 /// i − 1 (eq 4.29).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
