@@ -5,8 +5,8 @@
 //! HTML report with the figures of Chapter 11.
 
 use crate::limits_arg::{self, LimitsArg};
-use crate::output::{write_atomically, write_run_csv};
-use crate::report::{self, CostRow, Figure};
+use crate::output::{write_atomically, write_json, write_run_csv};
+use crate::report::{self, Figure};
 use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, progress, robot_arg, step_cost};
 use anyhow::{Context, bail};
@@ -14,11 +14,11 @@ use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_model::Model;
 use flexarm_sim::sim::RunLog;
 use flexarm_sim::small_deflection;
-use flexarm_study::comparison::{self, Comparison, ComparisonPlan, RepeatSummary};
-use flexarm_study::experiments::{self, Experiment, StandardTest};
-use flexarm_study::metrics::{self, Measure};
+use flexarm_study::comparison::{self, Comparison, ComparisonPlan};
+use flexarm_study::experiments::{self, StandardTest};
+use flexarm_study::measures::{measure_rows, payload_key};
+use flexarm_study::summary::{ComparisonSummary, CostRow};
 use flexarm_study::thesis_claims;
-use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -63,35 +63,6 @@ pub struct Args {
     limits: LimitsArg,
 }
 
-/// A row of Tables 11.2-11.3: the measure's key and label.
-pub struct MeasureRow {
-    pub key: &'static str,
-    pub label: &'static str,
-}
-
-/// The test's measure keys and labels in table order.
-pub fn measure_rows(test: StandardTest) -> Vec<MeasureRow> {
-    let rows: &[(&'static str, &'static str)] = match test {
-        StandardTest::Tracking => &metrics::TRACKING_ROWS,
-        StandardTest::Disturbance => &metrics::DISTURBANCE_ROWS,
-    };
-    rows.iter()
-        .map(|&(key, label)| MeasureRow { key, label })
-        .collect()
-}
-
-pub fn test_key(test: StandardTest) -> &'static str {
-    match test {
-        StandardTest::Tracking => "tracking",
-        StandardTest::Disturbance => "disturbance",
-    }
-}
-
-/// Payload keys as in summary.json: "0.0", "0.5".
-pub fn payload_key(delta_kg: f64) -> String {
-    format!("{delta_kg:.1}")
-}
-
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let robot = robot_arg::load(&args.robot)?;
     let settings = experiment_arg::load(args.experiment.as_ref())?;
@@ -119,7 +90,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     // Refuse a robot whose joint ranges exclude a test before designing anything.
     let mut warnings = robot.warnings.clone();
-    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+    for test in StandardTest::ALL {
         let check = experiments::check_limits(&robot.model, test);
         args.limits.judge("compare", check, &mut warnings)?;
     }
@@ -168,7 +139,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         plan.repeats
     );
     outln!("{title}\n");
-    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+    for test in StandardTest::ALL {
         outln!("{}", console_table(&result, test));
     }
     outln!("{}", report::claims_text(&claims));
@@ -179,12 +150,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     write_runs_csv(&result, &out.join("runs.csv"))?;
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
-    let mut summary = summary_json(&result, &robot.spec.name, wall_s, &claims, &costs);
-    summary["warnings"] = json!(warnings);
-    let summary_path = out.join("summary.json");
-    write_atomically(&summary_path, |w| {
-        Ok(serde_json::to_writer_pretty(&mut *w, &summary)?)
-    })?;
+    let summary = ComparisonSummary::of(&result, &robot.spec.name, &claims, &costs, wall_s, warnings);
+    write_json(&out.join("summary.json"), &summary)?;
     let report_path = out.join("report.html");
     let html = report::html(&report::Report {
         title: &title,
@@ -219,7 +186,7 @@ fn deflection_warnings(c: &Comparison, nominal: &Model, warnings: &mut Vec<Strin
             let case = format!(
                 "{} {} Δm = {} kg",
                 r.case.controller.key(),
-                test_key(r.case.test),
+                r.case.test.key(),
                 r.case.payload_delta_kg
             );
             limits_arg::warn(format!("{case}: {beyond}"), warnings);
@@ -280,124 +247,6 @@ fn console_table(c: &Comparison, test: StandardTest) -> String {
     out
 }
 
-/// A measure over the repeats: the statistics of the runs with a value, the
-/// counts of those without, and why (`null` statistics when none has one).
-fn stats_json(s: RepeatSummary) -> Value {
-    let (mean, std, n) = s
-        .stats
-        .map_or((None, None, 0), |m| (Some(m.mean), Some(m.std), m.n));
-    json!({
-        "mean": mean,
-        "std": std,
-        "n": n,
-        "runs": s.runs,
-        "not_settled": s.not_settled,
-        "too_short": s.too_short,
-        "note": s.first_missing.and_then(|m| m.reason()),
-    })
-}
-
-fn summary_json(
-    c: &Comparison,
-    robot: &str,
-    wall_s: f64,
-    claims: &[thesis_claims::Claim],
-    costs: &[CostRow],
-) -> Value {
-    let by_test = |test: StandardTest| -> Value {
-        let mut controllers = Map::new();
-        for &k in &c.plan.controllers {
-            let mut payloads = Map::new();
-            for &p in &c.plan.payload_deltas_kg {
-                let measures: Map<String, Value> = measure_rows(test)
-                    .iter()
-                    .map(|m| (m.key.to_string(), stats_json(c.statistics(k, p, test, m.key))))
-                    .collect();
-                payloads.insert(payload_key(p), Value::Object(measures));
-            }
-            controllers.insert(k.key().into(), Value::Object(payloads));
-        }
-        Value::Object(controllers)
-    };
-    let mut thesis = Map::new();
-    for &k in &c.plan.controllers {
-        let mut payloads = Map::new();
-        for &p in &c.plan.payload_deltas_kg {
-            if let Some(column) = experiments::thesis_table_11_2(k, p) {
-                let m: Map<String, Value> = measure_rows(StandardTest::Tracking)
-                    .iter()
-                    .zip(column)
-                    .map(|(m, v)| (m.key.to_string(), json!(v)))
-                    .collect();
-                payloads.insert(payload_key(p), Value::Object(m));
-            }
-        }
-        if !payloads.is_empty() {
-            thesis.insert(k.key().into(), Value::Object(payloads));
-        }
-    }
-    let cost: Map<String, Value> = costs
-        .iter()
-        .map(|r| {
-            let v = json!({
-                "sample_rate_hz": r.sample_rate_hz,
-                "update_ns": r.update_ns,
-                "max_rate_hz": 1e9 / r.update_ns,
-                "thesis_max_rate_hz": r.thesis_max_rate_hz,
-            });
-            (r.controller.key().to_string(), v)
-        })
-        .collect();
-    json!({
-        "robot": robot,
-        "settings": settings_json(c),
-        "repeats": c.plan.repeats,
-        "first_seed": c.plan.first_seed,
-        "wall_time_s": wall_s,
-        "tracking": by_test(StandardTest::Tracking),
-        "disturbance": by_test(StandardTest::Disturbance),
-        "thesis_table_11_2": thesis,
-        "claims": claims,
-        "step_cost": cost,
-    })
-}
-
-/// The settings as the runs used them: durations per test, and per controller
-/// its rate, the log interval and the integrator (from each controller's first run).
-fn settings_json(c: &Comparison) -> Value {
-    let duration = |test| {
-        let mut e = Experiment::new(test, ControllerChoice::Pd);
-        e.duration_s = c.plan.duration_s;
-        e.duration()
-    };
-    let controllers: Map<String, Value> = c
-        .plan
-        .controllers
-        .iter()
-        .filter_map(|&k| {
-            let r = c
-                .results
-                .iter()
-                .find(|r| r.case.controller == k && r.log.is_some())?;
-            let log = r.log.as_ref()?;
-            let integrator = Experiment::new(r.case.test, k).integrator.as_used(log.chunk_s);
-            let v = json!({
-                "controller_rate_hz": 1.0 / log.sample_period_s,
-                "log_period_s": log.log_period_s,
-                "integrator": integrator,
-            });
-            Some((k.key().to_string(), v))
-        })
-        .collect();
-    json!({
-        "duration_s": {
-            "tracking": duration(StandardTest::Tracking),
-            "disturbance": duration(StandardTest::Disturbance),
-        },
-        "controllers": controllers,
-    })
-}
-
 /// Every run's every measure, long format (one row per run and measure).
 fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
     write_atomically(path, |w| {
@@ -417,12 +266,12 @@ fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
                 csv.write_record([
                     r.case.controller.key().to_string(),
                     payload_key(r.case.payload_delta_kg),
-                    test_key(r.case.test).into(),
+                    r.case.test.key().into(),
                     r.case.repeat.to_string(),
                     r.seed.to_string(),
                     m.key.into(),
                     m.value.value().map_or(String::new(), |v| format!("{v:.9e}")),
-                    run_status(m.value).into(),
+                    m.value.status().key().into(),
                 ])?;
             }
         }
@@ -430,19 +279,6 @@ fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
         Ok(())
     })
 }
-
-/// The `status` column of runs.csv: a value, or why the value column is empty.
-pub fn run_status(m: Measure) -> &'static str {
-    match m {
-        Measure::Value(_) => STATUS_MEASURED,
-        Measure::NotSettled { .. } => STATUS_NOT_SETTLED,
-        Measure::TooShort { .. } => STATUS_TOO_SHORT,
-    }
-}
-
-pub const STATUS_MEASURED: &str = "measured";
-pub const STATUS_NOT_SETTLED: &str = "not-settled";
-pub const STATUS_TOO_SHORT: &str = "too-short";
 
 /// The two tables' statistics as CSV, with Table 11.2's published values.
 fn write_tables_csv(c: &Comparison, dir: &Path) -> anyhow::Result<()> {
@@ -504,7 +340,7 @@ fn write_figures(c: &Comparison, dir: &Path) -> anyhow::Result<Vec<Figure>> {
             "{}_{}_{}",
             r.case.controller.key(),
             payload_key(r.case.payload_delta_kg),
-            test_key(r.case.test)
+            r.case.test.key()
         );
         let run_dir = dir.join("runs").join(&name);
         std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
@@ -512,7 +348,7 @@ fn write_figures(c: &Comparison, dir: &Path) -> anyhow::Result<Vec<Figure>> {
         let label = format!(
             "{} {} (Δm = {} kg)",
             r.case.controller.key(),
-            test_key(r.case.test),
+            r.case.test.key(),
             r.case.payload_delta_kg
         );
         // Every 10th row is plenty for a figure and keeps the report light.

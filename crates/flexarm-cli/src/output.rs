@@ -102,6 +102,20 @@ pub fn write_atomically(
     })
 }
 
+/// Writes `value` as pretty JSON to `path`, atomically. It goes through a
+/// `serde_json::Value`, whose objects keep their keys sorted: the summary
+/// files list every object's keys in sorted order, whatever the field order
+/// of the library types, as they always have.
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
+    let json = serde_json::to_value(value)?;
+    write_atomically(path, |w| Ok(serde_json::to_writer_pretty(&mut *w, &json)?))
+}
+
+/// `value` as pretty JSON text, keys sorted as in [`write_json`].
+pub fn json_text(value: &impl serde::Serialize) -> anyhow::Result<String> {
+    Ok(serde_json::to_string_pretty(&serde_json::to_value(value)?)?)
+}
+
 /// Column names of the time-series CSV, SI units in the names.
 pub const CSV_HEADER: [&str; 27] = [
     "time_s",
@@ -186,19 +200,6 @@ pub fn measures_table(title: &str, measures: &[NamedMeasure], reference: Option<
     out
 }
 
-/// Each measure as a JSON number or `null`, and the reasons for the `null`s.
-pub fn measures_json(measures: &[NamedMeasure]) -> (serde_json::Value, serde_json::Value) {
-    let values = measures
-        .iter()
-        .map(|m| (m.key.to_string(), serde_json::json!(m.value)))
-        .collect::<serde_json::Map<_, _>>();
-    let reasons = measures
-        .iter()
-        .filter_map(|m| Some((m.key.to_string(), serde_json::json!(m.value.reason()?))))
-        .collect::<serde_json::Map<_, _>>();
-    (values.into(), reasons.into())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -239,10 +240,5 @@ mod tests {
         assert!(lines[4].contains("not settled") && lines[4].ends_with("5.5"));
         assert_eq!(lines[3].chars().count(), lines[4].chars().count());
         assert!(lines[5].contains("T settling (s): not settled within the 9.00 s observed"));
-        let (values, reasons) = measures_json(&measures);
-        assert_eq!(values["b"], serde_json::Value::Null);
-        assert_eq!(values["a"], serde_json::json!(1.234));
-        assert!(reasons["b"].as_str().unwrap().starts_with("not settled"));
-        assert!(reasons.get("a").is_none());
     }
 }

@@ -2,27 +2,15 @@
 //! claims with verdicts, step costs, and the run figures inlined as SVG) that
 //! opens offline, plus the same tables as console text.
 
-use crate::compare_cmd::{measure_rows, payload_key, test_key};
 use anyhow::Context;
-use flexarm_control::controllers::ControllerChoice;
 use flexarm_study::comparison::{Case, Comparison, values};
 use flexarm_study::experiments::{self, StandardTest};
+use flexarm_study::measures::{measure_rows, payload_key};
 use flexarm_study::statistics::welch_t_test;
+use flexarm_study::summary::CostRow;
 use flexarm_study::thesis_claims::{Claim, Verdict};
 use std::fmt::Write;
 use std::path::PathBuf;
-
-/// One controller's measured step cost (Table 11.1).
-#[derive(Debug, Clone, PartialEq)]
-pub struct CostRow {
-    pub controller: ControllerChoice,
-    /// The rate the controller runs at in the tests (Hz).
-    pub sample_rate_hz: f64,
-    /// Median cost of one update on this machine, one core (ns).
-    pub update_ns: f64,
-    /// Table 11.1's maximum rate on the thesis' DSP (Hz).
-    pub thesis_max_rate_hz: Option<f64>,
-}
 
 /// The SVG figures written for one representative run.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,7 +78,7 @@ pub fn cost_text(costs: &[CostRow]) -> String {
             r.controller.key(),
             rate_text(r.sample_rate_hz),
             r.update_ns,
-            rate_text(1e9 / r.update_ns),
+            rate_text(r.max_rate_hz()),
             r.thesis_max_rate_hz.map_or("–".into(), rate_text)
         );
     }
@@ -121,7 +109,7 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
          the standard error of the repeats and 5 % of the larger mean; otherwise it is inconclusive.</p>",
         escape(r.title)
     );
-    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+    for test in StandardTest::ALL {
         h += &table_html(c, test);
     }
     h += "<h2>The thesis' ordering against the simulation (§11.3)</h2><table><tr><th>claim</th><th>source</th>\
@@ -131,7 +119,7 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
         let _ = write!(
             h,
             "<tr><td>{}</td><td>{}</td><td class=\"{class}\">{v}</td><td>{}</td></tr>",
-            escape(claim.statement),
+            escape(&claim.statement),
             claim.source,
             escape(&claim.evidence)
         );
@@ -147,7 +135,7 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
             row.controller.key(),
             rate_text(row.sample_rate_hz),
             row.update_ns,
-            rate_text(1e9 / row.update_ns),
+            rate_text(row.max_rate_hz()),
             row.thesis_max_rate_hz.map_or("–".into(), rate_text)
         );
     }
@@ -157,7 +145,7 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
             h,
             "<details><summary>{} — {} test, Δm = {} kg</summary>",
             f.case.controller.key(),
-            test_key(f.case.test),
+            f.case.test.key(),
             f.case.payload_delta_kg
         );
         for path in &f.svg_paths {
@@ -217,9 +205,9 @@ fn payload_tests_html(c: &Comparison) -> String {
         let _ = write!(h, "<th>{}</th>", k.key());
     }
     h += "</tr>";
-    for test in [StandardTest::Tracking, StandardTest::Disturbance] {
+    for test in StandardTest::ALL {
         for m in measure_rows(test) {
-            let _ = write!(h, "<tr><td>{} ({})</td>", escape(m.label), test_key(test));
+            let _ = write!(h, "<tr><td>{} ({})</td>", escape(m.label), test.key());
             for &k in &c.plan.controllers {
                 let (a, b) = (c.samples(k, light, test, m.key), c.samples(k, heavy, test, m.key));
                 let (va, vb) = (values(&a), values(&b));

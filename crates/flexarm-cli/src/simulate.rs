@@ -1,7 +1,7 @@
 //! `flexarm simulate`: the standard tests of §11.3 on the simulated arm.
 
 use crate::limits_arg::{self, LimitsArg};
-use crate::output::{measures_json, measures_table, write_atomically, write_run_csv};
+use crate::output::{measures_table, write_json, write_run_csv};
 use crate::progress::DelayedProgress;
 use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, robot_arg};
@@ -12,6 +12,7 @@ use flexarm_sim::integrate::Tolerances;
 use flexarm_sim::plant::Integrator;
 use flexarm_sim::sensors::{AccelerometerConfig, Disconnection};
 use flexarm_study::experiments::{self, ControllerChoice, Experiment, StandardTest};
+use flexarm_study::summary::SimulationSummary;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -159,7 +160,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let label = format!(
         "{} {} (Δm = {} kg)",
         controller.key(),
-        test_key(test),
+        test.key(),
         args.payload_delta
     );
     let mut progress = DelayedProgress::new(&label);
@@ -196,28 +197,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let csv_path = folder.dir().join("run.csv");
     write_run_csv(&result.log, &csv_path)?;
     let plot_paths = plots::write_run_plots(&result.log, folder.dir(), &label)?;
-    let (values, reasons) = measures_json(&measures);
-    let log = &result.log;
-    let summary = serde_json::json!({
-        "robot": robot.spec.name,
-        "controller": controller.key(),
-        "test": test_key(test),
-        "payload_delta_kg": args.payload_delta,
-        "integrator": experiment.integrator.as_used(log.chunk_s),
-        "controller_rate_hz": 1.0 / log.sample_period_s,
-        "log_period_s": log.log_period_s,
-        "duration_s": experiment.duration(),
-        "wall_time_s": wall_s,
-        "measures": values,
-        "measure_notes": reasons,
-        "warnings": warnings,
-        "thesis_table_11_2": reference.map(|r| measures.iter().zip(r).map(|(m, v)| (m.key.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>()),
-    });
+    let summary = SimulationSummary::of(&robot.spec.name, &experiment, &result, wall_s, warnings);
     let summary_path = folder.dir().join("summary.json");
-    write_atomically(&summary_path, |w| {
-        serde_json::to_writer_pretty(&mut *w, &summary)?;
-        Ok(())
-    })?;
+    write_json(&summary_path, &summary)?;
     let written: Vec<PathBuf> = [csv_path, summary_path]
         .iter()
         .chain(&plot_paths)
@@ -246,11 +228,4 @@ fn parse_disconnection(text: &str) -> anyhow::Result<Disconnection> {
         .filter(|t: &f64| t.is_finite() && *t >= 0.0)
         .with_context(|| format!("--disconnect: {time:?} is not a time in seconds"))?;
     Ok(Disconnection { channel, at_time_s })
-}
-
-fn test_key(t: StandardTest) -> &'static str {
-    match t {
-        StandardTest::Tracking => "tracking",
-        StandardTest::Disturbance => "disturbance",
-    }
 }

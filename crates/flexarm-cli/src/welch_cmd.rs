@@ -2,8 +2,8 @@
 //! over the repeats that `flexarm compare` stored in `runs.csv` (the
 //! statistical comparison the thesis' operator program offered).
 
-use crate::compare_cmd::{STATUS_MEASURED, STATUS_NOT_SETTLED, STATUS_TOO_SHORT};
 use anyhow::{Context, bail};
+use flexarm_study::measures::MeasureStatus;
 use flexarm_study::statistics::{MeanStd, welch_t_test};
 use std::path::PathBuf;
 
@@ -112,8 +112,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         } else {
             continue;
         };
-        match &record[st] {
-            STATUS_MEASURED => {
+        match MeasureStatus::from_key(&record[st]) {
+            Some(MeasureStatus::Measured) => {
                 let value = record[v]
                     .parse::<f64>()
                     .ok()
@@ -127,12 +127,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     })?;
                 side.values.push(value);
             }
-            STATUS_NOT_SETTLED => side.not_settled += 1,
-            STATUS_TOO_SHORT => side.too_short += 1,
-            other => bail!(
-                "{}:{line}: status {other:?} is not one of {STATUS_MEASURED}, {STATUS_NOT_SETTLED}, {STATUS_TOO_SHORT}",
-                path.display()
-            ),
+            Some(MeasureStatus::NotSettled) => side.not_settled += 1,
+            Some(MeasureStatus::TooShort) => side.too_short += 1,
+            None => {
+                let known: Vec<_> = MeasureStatus::ALL.iter().map(|s| s.key()).collect();
+                bail!(
+                    "{}:{line}: status {:?} is not one of {}",
+                    path.display(),
+                    &record[st],
+                    known.join(", ")
+                )
+            }
         }
     }
     for (who, side) in [(&args.a, &a), (&args.b, &b)] {

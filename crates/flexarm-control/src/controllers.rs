@@ -36,8 +36,9 @@ pub enum BuildFailure {
     InverseDynamics(#[from] InverseDynamicsError),
 }
 
-/// A controller of the thesis, as the CLI and reports name it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// A controller of the thesis, as the CLI and reports name it (serde: its [`ControllerChoice::key`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum ControllerChoice {
     /// Table 7.1 gains (Chapter 7).
     Pd,

@@ -53,7 +53,7 @@ fn axpy<const N: usize>(x: &[f64; N], a: f64, y: &[f64; N]) -> [f64; N] {
 }
 
 /// Tolerances and limits of the adaptive integrator.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tolerances {
     pub relative: f64,
     pub absolute: f64,

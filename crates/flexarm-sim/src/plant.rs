@@ -51,7 +51,8 @@ impl PlantState {
 }
 
 /// Which integrator advances the plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Integrator {
     /// Classical RK4 at a fixed step (s); the default, 0.1 ms.
     Rk4 { step_s: f64 },
@@ -66,7 +67,7 @@ impl Default for Integrator {
 }
 
 /// The integrator as a run used it, for records (summary files).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "method", rename_all = "kebab-case")]
 pub enum IntegratorUsed {
     Rk4 {

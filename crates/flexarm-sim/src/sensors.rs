@@ -10,7 +10,7 @@ use rand_distr::{Distribution, Normal};
 
 pub use flexarm_model::accelerometers::CHANNELS;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AccelerometerConfig {
     /// 4 kHz on the arm (§8.8).
     pub sample_rate_hz: f64,
@@ -28,7 +28,7 @@ pub struct AccelerometerConfig {
 /// From `at_time_s` on, channel `channel` ([a2y, a2z, a3y, a3z] order) reads
 /// zero volts: no signal, no bias, no noise; the band-pass still filters it,
 /// so the controller sees the drop of the gravity reading as a transient.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Disconnection {
     pub channel: usize,
     pub at_time_s: f64,

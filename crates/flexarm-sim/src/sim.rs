@@ -184,7 +184,7 @@ pub struct RunConfig {
 }
 
 /// One logged sample of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct LogRow {
     pub time_s: f64,
     /// True joint angles (rad).
@@ -206,7 +206,7 @@ pub struct LogRow {
 /// What the performance measures (§11.2) are computed from, at the full rate
 /// of the simulation: at every controller sample, and between samples so that
 /// none is more than [`MAX_SIGNAL_PERIOD_S`] apart, whatever the log rate.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct SignalSample {
     pub time_s: f64,
     /// θ_ref(t) − θ(t), per joint (rad).
@@ -216,7 +216,7 @@ pub struct SignalSample {
 }
 
 /// The recorded run.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunLog {
     pub controller: String,
     /// Logged rows, at the log rate (for CSV and plots).

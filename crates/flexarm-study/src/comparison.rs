@@ -11,10 +11,11 @@ use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_model::bounds::MAX_COMPARISON_RUNS;
 use flexarm_sim::sensors::AccelerometerConfig;
 use flexarm_sim::sim::{RunLog, SimError};
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// What to run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComparisonPlan {
     pub controllers: Vec<ControllerChoice>,
     /// Added to the plant's tip mass (kg); Table 11.2 used 0 and 0.5.
@@ -85,7 +86,7 @@ impl ComparisonPlan {
 }
 
 /// One run of the plan.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Case {
     pub controller: ControllerChoice,
     pub payload_delta_kg: f64,
@@ -95,7 +96,11 @@ pub struct Case {
 
 /// A finished run: its measures, and its log for the first repeat only
 /// (the plots show one representative run).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialize only, as every type holding a [`Measure`]: a measure without a
+/// value serialises as `null` with its reason written elsewhere, so it
+/// cannot be read back.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CaseResult {
     pub case: Case,
     pub seed: u64,
@@ -103,8 +108,9 @@ pub struct CaseResult {
     pub log: Option<RunLog>,
 }
 
-/// All runs of a plan.
-#[derive(Debug, Clone, PartialEq)]
+/// All runs of a plan (Serialize only, see [`CaseResult`]); summary.json
+/// holds [`crate::summary::ComparisonSummary`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Comparison {
     pub plan: ComparisonPlan,
     pub results: Vec<CaseResult>,
@@ -230,8 +236,9 @@ pub fn values(measures: &[Measure]) -> Vec<f64> {
     measures.iter().filter_map(|m| m.value()).collect()
 }
 
-/// One measure over the repeats of a case.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One measure over the repeats of a case (Serialize only, see
+/// [`CaseResult`]; summary.json writes it as [`crate::summary::MeasureStats`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RepeatSummary {
     /// Mean and standard deviation of the runs that have a value (`None`: none has).
     pub stats: Option<MeanStd>,

@@ -13,7 +13,7 @@ pub use flexarm_model::trajectory::{
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sim::{self, RunConfig, RunLog, SimError, TipImpulse};
 use flexarm_sim::small_deflection;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// When the disturbance test's impulse hits (s): after the controller has
@@ -25,7 +25,8 @@ pub const DISTURBANCE_WINDOW_S: f64 = 10.0;
 pub const DEFAULT_IMPULSE_N_S: [f64; 2] = [0.5, 0.5];
 
 /// Which standard test to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum StandardTest {
     /// §11.3.1: 40° fifth-order steps in 1 s on every joint, ending elbow up.
     Tracking,
@@ -33,8 +34,27 @@ pub enum StandardTest {
     Disturbance,
 }
 
+impl StandardTest {
+    /// Both tests, in the order of Tables 11.2 and 11.3.
+    pub const ALL: [StandardTest; 2] = [StandardTest::Tracking, StandardTest::Disturbance];
+
+    /// The test whose [`StandardTest::key`] is `key`.
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|t| t.key() == key)
+    }
+
+    /// Report key (`tracking`, `disturbance`), as in summary.json, runs.csv and
+    /// the representative runs' folder names; also its serde name.
+    pub fn key(self) -> &'static str {
+        match self {
+            StandardTest::Tracking => "tracking",
+            StandardTest::Disturbance => "disturbance",
+        }
+    }
+}
+
 /// A complete experiment setup.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Experiment {
     pub test: StandardTest,
     pub controller: ControllerChoice,
@@ -159,7 +179,8 @@ pub fn thesis_table_11_1_max_rate_hz(controller: ControllerChoice) -> Option<f64
     }
 }
 
-#[derive(Debug, Clone, PartialEq)]
+/// What a run gives (Serialize only, see [`crate::comparison::CaseResult`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExperimentResult {
     pub log: RunLog,
     pub measures: Measures,
@@ -217,10 +238,7 @@ pub fn check_limits(model: &Model, test: StandardTest) -> Result<(), ExperimentE
     JointLimits::of(model)
         .check_trajectory(&reference(test))
         .map_err(|outside| ExperimentError::OutsideLimits {
-            test: match test {
-                StandardTest::Tracking => "tracking",
-                StandardTest::Disturbance => "disturbance",
-            },
+            test: test.key(),
             robot: model.name.clone(),
             outside,
         })

@@ -3,13 +3,19 @@
 //! statistics, and the thesis' claims and published numbers. No I/O.
 //!
 //! - [`experiments`], [`experiment_file`]: the standard tests and the settings file.
-//! - [`metrics`]: the measures of Tables 11.2-11.3.
+//! - [`metrics`]: the measures of Tables 11.2-11.3; [`measures`]: their rows,
+//!   keys and statuses as every output names them.
 //! - [`comparison`], [`statistics`]: the repeated comparison and Welch's test.
 //! - [`thesis_claims`]: the thesis' ordering of the controllers, judged.
+//! - [`observer_study`]: the observers of Chapter 8 watching the high-gain PD.
+//! - [`summary`]: what the summary files hold, built from the results.
 
 pub mod comparison;
 pub mod experiment_file;
 pub mod experiments;
+pub mod measures;
 pub mod metrics;
+pub mod observer_study;
 pub mod statistics;
+pub mod summary;
 pub mod thesis_claims;

@@ -2,11 +2,11 @@
 //! program offered for comparing two controllers on a measure (§11.2):
 //! Welch's unequal-variance t-test.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// Mean and sample standard deviation (n − 1) of the finite values.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MeanStd {
     pub mean: f64,
     pub std: f64,
@@ -33,7 +33,7 @@ impl MeanStd {
 }
 
 /// Welch's t-test of equal means.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WelchTest {
     /// (mean_a − mean_b) / sqrt(s_a²/n_a + s_b²/n_b).
     pub t: f64,

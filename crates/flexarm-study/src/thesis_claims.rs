@@ -15,10 +15,11 @@ use crate::comparison::Comparison;
 use crate::experiments::StandardTest;
 use crate::metrics::{Measure, SETTLE_HOLD_S};
 use flexarm_control::controllers::ControllerChoice;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// What the simulation says of a claim.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Verdict {
     Agrees,
@@ -42,11 +43,14 @@ impl Verdict {
 }
 
 /// One statement of Chapter 11 and what the simulation says of it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// The thesis' text is borrowed (`Cow::Borrowed`); a claim read back from a
+/// summary owns it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Claim {
     /// Where the thesis says it.
-    pub source: &'static str,
-    pub statement: &'static str,
+    pub source: Cow<'static, str>,
+    pub statement: Cow<'static, str>,
     pub verdict: Verdict,
     /// The simulated numbers the verdict rests on.
     pub evidence: String,
@@ -310,8 +314,8 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         per_run(c, Pd, NOMINAL, Tracking, &max_errors),
     );
     claims.push(Claim {
-        source: "§11.3.1",
-        statement: "The high-gain PD has the best joint tracking of the two PD sets",
+        source: "§11.3.1".into(),
+        statement: "The high-gain PD has the best joint tracking of the two PD sets".into(),
         verdict: smaller(&hi, &lo),
         evidence: format!(
             "Σ|θ max| pd-high {} vs pd {}",
@@ -324,10 +328,16 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         per_run(c, Pd, NOMINAL, Tracking, &settling),
     );
     claims.push(Claim {
-        source: "§11.3.1",
-        statement: "The low-gain PD has better vibrational performance (shorter settling) than the high-gain PD",
+        source: "§11.3.1".into(),
+        statement:
+            "The low-gain PD has better vibrational performance (shorter settling) than the high-gain PD"
+                .into(),
         verdict: smaller(&lo, &hi),
-        evidence: format!("T_y + T_z pd {} vs pd-high {}", describe(&lo, " s"), describe(&hi, " s")),
+        evidence: format!(
+            "T_y + T_z pd {} vs pd-high {}",
+            describe(&lo, " s"),
+            describe(&hi, " s")
+        ),
     });
     let gs = per_run(c, GsLqr, NOMINAL, Tracking, &["settle_y_s"]);
     let others: Vec<(ControllerChoice, Samples)> = c
@@ -339,8 +349,8 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         .collect();
     let versus: Vec<Verdict> = others.iter().map(|(_, o)| smaller(&gs, o)).collect();
     claims.push(Claim {
-        source: "§11.3.1",
-        statement: "GS-LQR damps the vertical vibration best at the nominal payload",
+        source: "§11.3.1".into(),
+        statement: "GS-LQR damps the vertical vibration best at the nominal payload".into(),
         verdict: if others.is_empty() {
             Verdict::CannotJudge
         } else {
@@ -359,8 +369,8 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
     let z = |p| per_run(c, GsLqr, p, Tracking, &["delta_z_max_mm"]);
     let tz = |p| per_run(c, GsLqr, p, Tracking, &["settle_z_s"]);
     claims.push(Claim {
-        source: "§11.3.1, §11.3.2",
-        statement: "GS-LQR deteriorates in the horizontal direction with +0.5 kg",
+        source: "§11.3.1, §11.3.2".into(),
+        statement: "GS-LQR deteriorates in the horizontal direction with +0.5 kg".into(),
         verdict: all(&[smaller(&z(NOMINAL), &z(HEAVY)), smaller(&tz(NOMINAL), &tz(HEAVY))]),
         evidence: format!(
             "gs-lqr δz max {} → {}, T_z {} → {}",
@@ -378,8 +388,8 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         .collect();
     let as_samples = |s: &Result<Vec<Sample>, (Verdict, String)>| -> Samples { s.clone().map_err(|e| e.1) };
     claims.push(Claim {
-        source: "§11.3.1, §11.3.2",
-        statement: "MRAC and INV-GS keep their performance with +0.5 kg better than GS-LQR",
+        source: "§11.3.1, §11.3.2".into(),
+        statement: "MRAC and INV-GS keep their performance with +0.5 kg better than GS-LQR".into(),
         verdict: if missing.contains(&Verdict::CannotJudge) {
             Verdict::CannotJudge
         } else if !missing.is_empty() {
@@ -409,8 +419,9 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         .collect();
     let versus: Vec<Verdict> = non_collocated.iter().map(|(_, e)| smaller(e, &pd)).collect();
     claims.push(Claim {
-        source: "§11.3.2, Table 11.3",
-        statement: "The non-collocated controllers remove the end-point vibration energy faster than PD",
+        source: "§11.3.2, Table 11.3".into(),
+        statement: "The non-collocated controllers remove the end-point vibration energy faster than PD"
+            .into(),
         verdict: all(&versus),
         evidence: format!(
             "E_y + E_z pd {}; {}",
@@ -457,8 +468,8 @@ pub fn evaluate(comparison: &Comparison) -> Vec<Claim> {
         )
     };
     claims.push(Claim {
-        source: "§11.3.1",
-        statement: "MRAC and INV-GS have the best performance overall",
+        source: "§11.3.1".into(),
+        statement: "MRAC and INV-GS have the best performance overall".into(),
         verdict: all(&[best_two(NOMINAL), best_two(HEAVY)]),
         evidence: format!(
             "mean rank over the measures of Tables 11.2-11.3, ties within the spread shared: {}; {}",
