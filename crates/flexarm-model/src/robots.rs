@@ -23,8 +23,11 @@ pub fn names() -> impl Iterator<Item = &'static str> {
     EMBEDDED.iter().map(|(n, _)| *n)
 }
 
+/// Builds the spec of an embedded assumed-modes robot.
+type SpecBuilder = fn() -> FlexibleRobotSpec;
+
 /// The embedded assumed-modes robots (Chapter 4): name and spec builder.
-const FLEXIBLE: [(&str, fn() -> FlexibleRobotSpec); 3] = [
+const FLEXIBLE: [(&str, SpecBuilder); 3] = [
     ("thesis-high-order", thesis_high_order_spec),
     ("single-link-hub", single_link_hub_spec),
     ("planar-two-link", planar_two_link_spec),

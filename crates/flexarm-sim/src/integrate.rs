@@ -88,7 +88,7 @@ fn axpy(x: &[f64], a: f64, y: &[f64], out: &mut [f64]) {
 }
 
 /// Tolerances and limits of the adaptive integrator.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tolerances {
     pub relative: f64,
     pub absolute: f64,
