@@ -227,6 +227,10 @@ pub trait ArmModel: Debug + Send + Sync {
     /// End-point vibration: the end point's displacement from its static
     /// deflection at the same joint angles, along the last link's y and z (m).
     fn end_point_vibration_m(&self, q: &[f64]) -> [f64; 2];
+    /// The links whose tips carry the accelerometers and whose deflections
+    /// [`ArmModel::link_tip_deflections_m`] reports: each one's robot-file key
+    /// and flexible length (m), the span its deflection is measured against.
+    fn sensed_links(&self) -> Vec<(String, f64)>;
     /// Tip deflections of the flexible links in their own frames, [y, z] per link (m).
     fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]);
     /// The velocity change Δq̇ = D⁻¹ Jᵀ P of an impulse P (N·s) at the end

@@ -391,6 +391,13 @@ impl ArmModel for FlexibleRobot {
         [dot(column(&sag.rotation, 1), d), dot(column(&sag.rotation, 2), d)]
     }
 
+    fn sensed_links(&self) -> Vec<(String, f64)> {
+        self.sensed_links
+            .iter()
+            .map(|&j| (format!("arm.joints[{j}].link"), self.model.link_length_m(j)))
+            .collect()
+    }
+
     fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]) {
         for (i, planes) in self.bending_coordinates.iter().enumerate() {
             for (p, coordinates) in planes.iter().enumerate() {

@@ -6,7 +6,7 @@
 //! convention of every angle the library takes; the error says so, because
 //! the operator's angles (from the vertical home) differ by sign and offset.
 
-use crate::model::Model;
+use crate::arm::ArmModel;
 use crate::trajectory::Trajectory;
 use thiserror::Error;
 
@@ -72,11 +72,13 @@ pub struct JointLimits {
 }
 
 impl JointLimits {
-    /// The limits of `model`'s robot file.
-    pub fn of(model: &Model) -> Self {
+    /// The limits of an arm's first three joints (unbounded where it has fewer).
+    pub fn of(arm: &dyn ArmModel) -> Self {
+        let joints = arm.joints();
+        let limit = |j: usize, bound: fn(&crate::model::JointParams) -> f64, none: f64| joints.get(j).map_or(none, bound);
         JointLimits {
-            lower_rad: model.joints.map(|j| j.lower_limit_rad),
-            upper_rad: model.joints.map(|j| j.upper_limit_rad),
+            lower_rad: std::array::from_fn(|j| limit(j, |p| p.lower_limit_rad, f64::NEG_INFINITY)),
+            upper_rad: std::array::from_fn(|j| limit(j, |p| p.upper_limit_rad, f64::INFINITY)),
         }
     }
 

@@ -111,6 +111,13 @@ impl ArmModel for Model {
         tip_vibration(self, &array(q))
     }
 
+    fn sensed_links(&self) -> Vec<(String, f64)> {
+        vec![
+            ("link2".into(), self.params.l2_flexible),
+            ("link3".into(), self.params.l3_flexible),
+        ]
+    }
+
     fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]) {
         out.copy_from_slice(&q[3..DOF]);
     }

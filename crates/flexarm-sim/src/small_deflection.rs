@@ -17,6 +17,7 @@
 use crate::sim::RunLog;
 use flexarm_model::dynamics;
 use flexarm_model::joint_limits::JOINT_NAMES;
+use flexarm_model::arm::ArmModel;
 use flexarm_model::model::Model;
 use thiserror::Error;
 
@@ -33,8 +34,10 @@ const GRID_POINTS: usize = 25;
 /// The largest deflection of one link and where it was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinkDeflection {
-    /// `link2` (upper arm) or `link3` (forearm), as the robot file's tables.
-    pub link: &'static str,
+    /// The link's key in its robot file: `link2` (upper arm) or `link3`
+    /// (forearm) of a reduced-model file, `arm.joints[i].link` of an
+    /// assumed-modes one.
+    pub link: String,
     /// |δ| over both bending planes (m).
     pub deflection_m: f64,
     /// The link's flexible length (m), the beam span δ is measured against.
@@ -70,17 +73,19 @@ pub struct BeyondSmallDeflection {
     pub largest: LinkDeflection,
 }
 
-/// Largest of `candidates` per link, by ratio, from [δ2y, δ2z, δ3y, δ3z] samples.
-fn largest<I: Iterator<Item = ([f64; 4], String)>>(model: &Model, samples: I) -> [LinkDeflection; 2] {
-    let mut best = [
-        ("link2", model.params.l2_flexible),
-        ("link3", model.params.l3_flexible),
-    ]
-    .map(|(link, flexible_length_m)| LinkDeflection {
-        link,
-        deflection_m: 0.0,
-        flexible_length_m,
-        at: String::new(),
+/// Largest of `candidates` per link, by ratio, from [δ2y, δ2z, δ3y, δ3z]
+/// samples; `links`: each sensed link's key and flexible length
+/// ([`ArmModel::sensed_links`]).
+fn largest<I: Iterator<Item = ([f64; 4], String)>>(links: Vec<(String, f64)>, samples: I) -> [LinkDeflection; 2] {
+    let mut links = links.into_iter();
+    let mut best: [LinkDeflection; 2] = std::array::from_fn(|_| {
+        let (link, flexible_length_m) = links.next().unwrap_or_default();
+        LinkDeflection {
+            link,
+            deflection_m: 0.0,
+            flexible_length_m,
+            at: String::new(),
+        }
     });
     for (delta, at) in samples {
         for (i, b) in best.iter_mut().enumerate() {
@@ -132,7 +137,7 @@ pub fn largest_static(model: &Model) -> [LinkDeflection; 2] {
             Some((delta, at))
         })
     });
-    largest(model, samples)
+    largest(model.sensed_links(), samples)
 }
 
 /// `Err` when a link's static deflection somewhere in the joint ranges is
@@ -146,14 +151,14 @@ pub fn check_static(model: &Model) -> Result<(), BeyondSmallDeflection> {
 
 /// `Err` when a link's deflection in the logged run exceeds [`VALIDITY_RATIO`]
 /// of its flexible length (`model`: the plant that ran).
-pub fn check_run(model: &Model, log: &RunLog) -> Result<(), BeyondSmallDeflection> {
+pub fn check_run(arm: &dyn ArmModel, log: &RunLog) -> Result<(), BeyondSmallDeflection> {
     let samples = log
         .rows
         .iter()
         .map(|r| (r.deflections_m, format!("at t = {:.3} s", r.time_s)));
     check(
-        &format!("robot {:?}, largest deflection in the run", model.name),
-        largest(model, samples),
+        &format!("robot {:?}, largest deflection in the run", arm.name()),
+        largest(arm.sensed_links(), samples),
     )
 }
 
