@@ -17,6 +17,8 @@ pub enum ModalError {
     StaticDidNotConverge { iterations: usize, last_step: f64 },
     #[error("the stiffness at rest is singular for the flexible coordinates (pivot {coordinate})")]
     SingularStiffness { coordinate: String },
+    #[error("coordinate index {index} is out of range (the arm has {count})")]
+    UnknownCoordinate { index: usize, count: usize },
     #[error("symmetric eigenvalue iteration did not converge in {iterations} sweeps")]
     EigenDidNotConverge { iterations: usize },
 }
@@ -174,22 +176,44 @@ pub fn modal_analysis(
     q: &[f64],
     constraint: Constraint,
 ) -> Result<Modes, ModalError> {
-    let n = model.coordinate_count();
-    dynamics::dynamics_terms(model, data, q, &vec![0.0; n])?;
-    let hessian = potential_hessian(model, q)?;
     let free: Vec<usize> = match constraint {
         Constraint::Locked => model.flexible_coordinates().collect(),
-        Constraint::Unlocked => (0..n).collect(),
+        Constraint::Unlocked => (0..model.coordinate_count()).collect(),
     };
+    modal_analysis_of(model, data, q, &free)
+}
+
+/// [`modal_analysis`] with only the coordinates `free` (indices into q,
+/// ascending) moving and every other one clamped: the constrained systems
+/// whose eigenvalues are the zeros of §4.5. Indices out of range are an error.
+pub fn modal_analysis_of(
+    model: &AssumedModesModel,
+    data: &mut AssumedModesData,
+    q: &[f64],
+    free: &[usize],
+) -> Result<Modes, ModalError> {
+    let n = model.coordinate_count();
+    if let Some(&bad) = free.iter().find(|&&i| i >= n) {
+        return Err(ModalError::UnknownCoordinate { index: bad, count: n });
+    }
+    dynamics::dynamics_terms(model, data, q, &vec![0.0; n])?;
     let m = free.len();
-    let mut l = select(&data.mass_matrix, &free);
+    if m == 0 {
+        return Ok(Modes {
+            frequencies_rad_s: Vec::new(),
+            damping_ratios: Vec::new(),
+            mode_shapes: DMatrix::zeros(n, 0),
+        });
+    }
+    let hessian = potential_hessian(model, q)?;
+    let mut l = select(&data.mass_matrix, free);
     cholesky_in_place(&mut l).map_err(|pivot| {
         ModalError::Dynamics(DynamicsError::SingularMassMatrix {
             coordinate: model.coordinate_names()[free[pivot]].clone(),
         })
     })?;
     // S = L⁻¹ K L⁻ᵀ: solve L X = K, then L Sᵀ = Xᵀ.
-    let mut s = select(&hessian, &free);
+    let mut s = select(&hessian, free);
     lower_solve_columns(&l, &mut s);
     s.transpose_mut();
     lower_solve_columns(&l, &mut s);
@@ -200,7 +224,7 @@ pub fn modal_analysis(
         })?;
     let mut order: Vec<usize> = (0..m).collect();
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
-    let damping = select(&model.damping, &free);
+    let damping = select(&model.damping, free);
     let mut frequencies = Vec::with_capacity(m);
     let mut ratios = Vec::with_capacity(m);
     let mut shapes = DMatrix::zeros(n, m);

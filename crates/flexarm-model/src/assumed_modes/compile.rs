@@ -221,6 +221,8 @@ fn build_link(
         joint_coordinate: index,
         motor_coordinate: None,
         length_m: 0.0,
+        root_offset_m: 0.0,
+        flexible_length_m: 0.0,
         modes_y: 0..0,
         modes_z: 0..0,
         torsion: None,
@@ -269,6 +271,7 @@ fn build_flexible(
     elastic: &mut Vec<(usize, usize, f64)>,
 ) -> Result<(), CompileError> {
     positive(&format!("{key}.length_m"), f.length_m)?;
+    non_negative(&format!("{key}.root_offset_m"), f.root_offset_m)?;
     positive(&format!("{key}.mass_per_length_kg_m"), f.mass_per_length_kg_m)?;
     non_negative(
         &format!("{key}.polar_inertia_per_length_kg_m"),
@@ -314,7 +317,10 @@ fn build_flexible(
             source,
         })
     };
-    link.length_m = length;
+    let root = f.root_offset_m;
+    link.length_m = root + length;
+    link.root_offset_m = root;
+    link.flexible_length_m = length;
     link.shapes_y = shapes(f.bending_modes_y)?;
     link.shapes_z = shapes(f.bending_modes_z)?;
     link.geometric_stiffening = f.geometric_stiffening;
@@ -356,10 +362,10 @@ fn build_flexible(
         .unwrap_or_else(|| (3 * max_modes + 3).max(6) + if f.geometric_stiffening { 4 } else { 0 });
     positive(&format!("{key}.quadrature_points"), points as f64)?;
     let inner = quadrature(FORESHORTENING_POINTS, key)?;
-    link.tip = station(link, length, &inner);
+    link.tip = station(link, root + length, &inner);
     for (x, w) in quadrature(points, key)? {
         link.mass_points.push(Body {
-            station: station(link, x * length, &inner),
+            station: station(link, root + x * length, &inner),
             offset_m: [0.0; 3],
             mass_kg: f.mass_per_length_kg_m * length * w,
             inertia_kg_m2: [[0.0; 3]; 3],
@@ -397,7 +403,7 @@ fn build_flexible(
             link.polar_moments[1] += polar * x;
             link.polar_moments[2] += polar * x * x;
             link.polar_points.push(Body {
-                station: station(link, x * length, &inner),
+                station: station(link, root + x * length, &inner),
                 offset_m: [0.0; 3],
                 mass_kg: 0.0,
                 inertia_kg_m2: inertia,
@@ -460,14 +466,17 @@ fn empty_station(x_m: f64) -> Station {
     }
 }
 
-/// Tabulates a link's shapes at x (and the foreshortening integrals on `inner`).
+/// Tabulates a link's shapes at x (from the joint axis; the flexible span
+/// starts at the root offset, before which ψ = ψ′ = 0) and the foreshortening
+/// integrals on `inner`.
 pub(crate) fn station(link: &Link, x_m: f64, inner: &[(f64, f64)]) -> Station {
-    let length = link.length_m;
+    let length = link.flexible_length_m;
+    let along = (x_m - link.root_offset_m).max(0.0);
     let values = |shapes: &[Shape]| -> Vec<[f64; 2]> {
         shapes
             .iter()
             .map(|s| {
-                let v = s.evaluate(x_m, length);
+                let v = s.evaluate(along, length);
                 [v[0], v[1]]
             })
             .collect()
@@ -481,11 +490,11 @@ pub(crate) fn station(link: &Link, x_m: f64, inner: &[(f64, f64)]) -> Station {
         for &(s, w) in inner {
             let slopes: Vec<f64> = shapes
                 .iter()
-                .map(|shape| shape.evaluate(s * x_m, length)[1])
+                .map(|shape| shape.evaluate(s * along, length)[1])
                 .collect();
             for i in 0..m {
                 for j in 0..m {
-                    h[i * m + j] += w * x_m * slopes[i] * slopes[j];
+                    h[i * m + j] += w * along * slopes[i] * slopes[j];
                 }
             }
         }
@@ -495,7 +504,7 @@ pub(crate) fn station(link: &Link, x_m: f64, inner: &[(f64, f64)]) -> Station {
         x_m,
         shape_y: values(&link.shapes_y),
         shape_z: values(&link.shapes_z),
-        twist: if length > 0.0 { x_m / length } else { 0.0 },
+        twist: if length > 0.0 { along / length } else { 0.0 },
         foreshortening_y: foreshortening(&link.shapes_y),
         foreshortening_z: foreshortening(&link.shapes_z),
     }

@@ -62,10 +62,11 @@ mod points;
 mod samples;
 mod shapes;
 mod spec;
+mod transfer;
 
 pub use analysis::{
     Constraint, Linearization, ModalError, Modes, StaticEquilibrium, linearize, modal_analysis,
-    static_deflection,
+    modal_analysis_of, static_deflection,
 };
 pub use compile::{CompileError, compile};
 pub use dynamics::{
@@ -76,11 +77,17 @@ pub use kinematics::Scalar;
 pub use model::{AssumedModesData, AssumedModesModel};
 pub use points::{PointError, PointKinematics, point_kinematics, tip_kinematics};
 pub use samples::{
-    ThesisLayout, ThesisLink, planar_two_link, single_link_on_hub, thesis_layout, thesis_sized_layout,
-    uniform_link,
+    JointInertiaSplit, THESIS_JOINT_INERTIAS_KG_M2, ThesisLayout, ThesisLink, joint_inertia_split,
+    planar_two_link, single_link_on_hub, thesis_elbow_inertia_kg_m2, thesis_high_order,
+    thesis_high_order_layout, thesis_layout, thesis_payload_inertia_kg_m2,
+    thesis_reflected_rotor_inertias_kg_m2, thesis_sized_layout, uniform_link,
 };
 pub use shapes::{Shape, ShapeError, frequency_equation, frequency_roots, gauss_legendre_unit};
 pub use spec::{
     ArmSpec, Axis, AxisRotation, BodySpec, FlexibleLinkSpec, JointSpec, LinkSpec, RigidLinkSpec, ShapeChoice,
     StructuralDamping,
+};
+pub use transfer::{
+    Clamp, JointTransfer, MeasuredAngle, ModeKind, NamedMode, Plane, PolesZeros, modes_at, name_modes,
+    poles_and_zeros,
 };

@@ -39,7 +39,11 @@ pub(crate) struct Link {
     pub(crate) fixed_rotation: [[f64; 3]; 3],
     pub(crate) joint_coordinate: usize,
     pub(crate) motor_coordinate: Option<usize>,
+    /// Joint axis to the tip (the next joint), m: root offset + flexible length.
     pub(crate) length_m: f64,
+    /// Rigid offset before the flexible span, and the span's length, m.
+    pub(crate) root_offset_m: f64,
+    pub(crate) flexible_length_m: f64,
     pub(crate) modes_y: Range<usize>,
     pub(crate) modes_z: Range<usize>,
     pub(crate) torsion: Option<usize>,
@@ -67,6 +71,7 @@ pub(crate) struct Link {
 /// Shape-function values at one point x of a link.
 #[derive(Debug, Clone)]
 pub(crate) struct Station {
+    /// Distance from the joint axis, m (the shapes are taken at x − root offset).
     pub(crate) x_m: f64,
     /// (ψ, ψ′) of each y mode.
     pub(crate) shape_y: Vec<[f64; 2]>,
@@ -139,7 +144,8 @@ impl AssumedModesModel {
         self.flexible.clone()
     }
 
-    /// Length of link `joint` along its undeformed axis, m.
+    /// Length of link `joint` along its undeformed axis, joint axis to tip
+    /// (root offset plus flexible length), m.
     pub fn link_length_m(&self, joint: usize) -> f64 {
         self.links[joint].length_m
     }

@@ -109,6 +109,12 @@ pub struct RigidLinkSpec {
 pub struct FlexibleLinkSpec {
     /// Flexible length along local x, m.
     pub length_m: f64,
+    /// Rigid, massless offset from the joint axis to the root of the flexible
+    /// span (§4.1: the joints' offsets are subtracted from the centre-to-centre
+    /// distance), m: the span is clamped at x = root_offset_m and the next
+    /// joint (and a body at the tip) sits at x = root_offset_m + length_m.
+    #[serde(default)]
+    pub root_offset_m: f64,
     /// Distributed mass μ (eq 4.37), kg/m.
     pub mass_per_length_kg_m: f64,
     /// EI for deflection along local y (the thesis' E I_zz of eq 4.40), N·m².
@@ -163,7 +169,8 @@ pub struct BodySpec {
     pub name: String,
     /// Name of the joint whose link carries the body.
     pub link: String,
-    /// Distance along the undeformed link axis, m (0 ≤ x ≤ length).
+    /// Distance along the undeformed link axis from the joint axis, m
+    /// (0 ≤ x ≤ root offset + length; no deflection on the rigid offset).
     pub position_along_m: f64,
     /// Offset of the centre of mass in the (deformed) link frame at that point, m.
     #[serde(default)]
