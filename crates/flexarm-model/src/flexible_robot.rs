@@ -469,3 +469,84 @@ impl ArmModel for FlexibleRobot {
         Ok(Arc::new(robot))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{kinematics, robots};
+
+    /// Both models share the frames and joint-angle signs of docs/conventions.md
+    /// §1-§2: undeformed, the high-order thesis arm puts its elbow and tip
+    /// where the reduced model puts its two masses (0.85 m and 0.75 m position
+    /// lengths, eqs 4.19, 4.20 and 4.21), at any joint angles.
+    #[test]
+    fn the_high_order_arm_moves_like_the_reduced_one() {
+        let reduced = robots::thesis();
+        let spec = robots::embedded_flexible_spec("thesis-high-order").unwrap();
+        let robot = compile_flexible(&spec).unwrap();
+        let n = robot.model().coordinate_count();
+        for theta in [[0.0, 0.0, 0.0], [0.3, 0.6, -0.9], [-1.2, 1.4, 0.8]] {
+            let q7 = [theta[0], theta[1], theta[2], 0.0, 0.0, 0.0, 0.0];
+            let (elbow, tip) = kinematics::mass_positions(&reduced, &q7);
+            let mut q = vec![0.0; n];
+            for (j, &a) in theta.iter().enumerate() {
+                q[robot.model().joint_coordinate(j)] = a;
+                q[robot.model().motor_coordinate(j).unwrap()] = a;
+            }
+            let zero = vec![0.0; n];
+            let at = |link| tip_kinematics(robot.model(), &q, &zero, link).unwrap().position_m;
+            for (expected, got) in [(elbow, at(1)), (tip, at(2))] {
+                for r in 0..3 {
+                    approx::assert_abs_diff_eq!(expected[r], got[r], epsilon = 1e-12);
+                }
+            }
+        }
+    }
+
+    /// Through the interface: the plant's dimensions (3 joints, 12
+    /// coordinates, 4 accelerometer channels), the encoders on the motor
+    /// angles, and at rest (static deflection, q̇ = 0, the holding torques
+    /// applied) q̈ = 0 and the accelerometers read gravity only.
+    #[test]
+    fn at_rest_with_the_holding_torque_nothing_moves() {
+        let spec = robots::embedded_flexible_spec("thesis-high-order").unwrap();
+        let robot = compile_flexible(&spec).unwrap();
+        let arm: &dyn ArmModel = &robot;
+        assert_eq!(
+            arm.dims(),
+            Dims {
+                joints: 3,
+                coordinates: 12,
+                tip_channels: 4
+            }
+        );
+        assert_eq!(arm.drive_coordinate(2), robot.model().motor_coordinate(2).unwrap());
+        let theta = [0.2, 0.5, -0.7];
+        let eq = assumed_modes::static_deflection(robot.model(), &theta).unwrap();
+        let mut q = vec![0.0; 12];
+        arm.rest_configuration(&theta, &mut q);
+        assert_eq!(q, eq.q);
+        let qd = vec![0.0; 12];
+        let (mut qdd, mut lock) = (vec![0.0; 12], vec![0.0; 3]);
+        let drive = DriveInputs {
+            torque_n_m: &eq.holding_torque_n_m,
+            friction_n_m: &[0.0; 3],
+            locked: &[false; 3],
+            damping: Damping {
+                viscous: true,
+                structural: true,
+            },
+        };
+        let mut data = arm.new_data();
+        arm.accelerations(&mut data, &q, &qd, &drive, &mut qdd, &mut lock).unwrap();
+        assert!(qdd.iter().all(|a| a.abs() < 1e-8), "{qdd:?}");
+        let mut reading = [0.0; 4];
+        arm.tip_specific_force(&q, &qd, &qdd, &mut reading);
+        let g = arm.gravity_m_s2();
+        // Specific force = +g up, seen along each tip's y and z: its magnitude is at most g.
+        for pair in reading.chunks(2) {
+            assert!(pair[0].hypot(pair[1]) <= g + 1e-9, "{reading:?}");
+        }
+        assert!(arm.end_point_vibration_m(&q).iter().all(|v| v.abs() < 1e-12));
+    }
+}

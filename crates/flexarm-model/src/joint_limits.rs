@@ -75,7 +75,9 @@ impl JointLimits {
     /// The limits of an arm's first three joints (unbounded where it has fewer).
     pub fn of(arm: &dyn ArmModel) -> Self {
         let joints = arm.joints();
-        let limit = |j: usize, bound: fn(&crate::model::JointParams) -> f64, none: f64| joints.get(j).map_or(none, bound);
+        let limit = |j: usize, bound: fn(&crate::model::JointParams) -> f64, none: f64| {
+            joints.get(j).map_or(none, bound)
+        };
         JointLimits {
             lower_rad: std::array::from_fn(|j| limit(j, |p| p.lower_limit_rad, f64::NEG_INFINITY)),
             upper_rad: std::array::from_fn(|j| limit(j, |p| p.upper_limit_rad, f64::INFINITY)),

@@ -122,12 +122,15 @@ fn ideal_actuator() -> ActuatorSpec {
     }
 }
 
-/// The thesis' high-order model of Chapter 4: one bending mode per plane and
-/// torsion per link, joint flexibility with the drive stiffnesses of Table 3.4
-/// (12 coordinates), the estimated parameters of Table 3.4, the joint viscous
-/// damping of Table 5.7 and 1 % damping of the first locked mode.
+/// The thesis' high-order model of Chapter 4 ([`assumed_modes::thesis_high_order`]:
+/// one bending mode per plane and torsion per link, joint flexibility with the
+/// drive stiffnesses of Table 3.4, 12 coordinates, the estimated parameters of
+/// Table 3.4), with the joint viscous damping of Table 5.7 (on the motor
+/// angles, where the drives' friction acts) and 1 % damping of the first
+/// locked mode, as `thesis.toml`.
 fn thesis_high_order_spec() -> FlexibleRobotSpec {
-    let mut layout = assumed_modes::thesis_sized_layout(1, true);
+    let mut layout =
+        assumed_modes::thesis_high_order_layout(assumed_modes::JointInertiaSplit::RotorOnMotor, true);
     layout.viscous_damping_n_m_s_rad = [13.05, 9.55, 2.65];
     layout.structural_damping = StructuralDamping::FirstLockedModeRatio(0.01);
     FlexibleRobotSpec {

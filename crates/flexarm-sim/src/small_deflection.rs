@@ -15,9 +15,9 @@
 //! look: flexarm says so.
 
 use crate::sim::RunLog;
+use flexarm_model::arm::ArmModel;
 use flexarm_model::dynamics;
 use flexarm_model::joint_limits::JOINT_NAMES;
-use flexarm_model::arm::ArmModel;
 use flexarm_model::model::Model;
 use thiserror::Error;
 
@@ -76,7 +76,10 @@ pub struct BeyondSmallDeflection {
 /// Largest of `candidates` per link, by ratio, from [δ2y, δ2z, δ3y, δ3z]
 /// samples; `links`: each sensed link's key and flexible length
 /// ([`ArmModel::sensed_links`]).
-fn largest<I: Iterator<Item = ([f64; 4], String)>>(links: Vec<(String, f64)>, samples: I) -> [LinkDeflection; 2] {
+fn largest<I: Iterator<Item = ([f64; 4], String)>>(
+    links: Vec<(String, f64)>,
+    samples: I,
+) -> [LinkDeflection; 2] {
     let mut links = links.into_iter();
     let mut best: [LinkDeflection; 2] = std::array::from_fn(|_| {
         let (link, flexible_length_m) = links.next().unwrap_or_default();

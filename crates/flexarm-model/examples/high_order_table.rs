@@ -1,5 +1,7 @@
-//! Prints the model-versus-measurement table of issue 11 §3 (run with
-//! `cargo test -p flexarm-model --test assumed_modes_high_order_table -- --ignored --nocapture`).
+//! Prints the model-versus-measurement table of issue 11 §3: the high-order
+//! model's modes at the configurations of Tables 5.2, 5.3, 5.4 and 5.5 beside
+//! the measured frequencies and the reduced model's locked modes.
+//! `cargo run --release -p flexarm-model --example high_order_table`
 
 use flexarm_model::assumed_modes::{
     Clamp, JointInertiaSplit, ModeKind, NamedMode, Plane, compile, modes_at, thesis_high_order_layout,
@@ -43,9 +45,7 @@ fn reduced(model: &flexarm_model::model::Model, payload: bool, theta: &[f64; 3])
         .join(", ")
 }
 
-#[test]
-#[ignore = "prints the table for the note"]
-fn print_high_order_table() {
+fn main() {
     let cases = [
         (
             "straight horizontal, θ = (0, 0, 0)",
