@@ -11,7 +11,7 @@ use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, progress, robot_arg, step_cost};
 use anyhow::{Context, bail};
 use flexarm_control::controllers::{ControllerChoice, Designs};
-use flexarm_model::Model;
+use flexarm_model::ArmModel;
 use flexarm_sim::sim::RunLog;
 use flexarm_sim::small_deflection;
 use flexarm_study::comparison::{self, Comparison, ComparisonPlan};
@@ -27,6 +27,11 @@ pub struct Args {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
+    /// The simulated arm when it is not the design model: an embedded robot
+    /// (thesis-high-order, …) or a robot file of either kind (docs/robot-file.md);
+    /// the controllers and observers are still designed on --robot.
+    #[arg(long)]
+    plant: Option<String>,
     /// Output directory (report.html, summary.json, CSV, plots).
     #[arg(long, default_value = "out/compare")]
     out: PathBuf,
@@ -65,6 +70,7 @@ pub struct Args {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let robot = robot_arg::load(&args.robot)?;
+    let plant = robot_arg::load_plant(args.plant.as_deref())?;
     let settings = experiment_arg::load(args.experiment.as_ref())?;
     let controllers = args
         .controllers
@@ -112,10 +118,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let started = Instant::now();
     let result = progress::counting("comparison", "runs", |report| {
-        comparison::run(&designs, &plan, report).map_err(limits_arg::hint)
+        comparison::run_on(&designs, plant.as_deref(), &plan, report).map_err(limits_arg::hint)
     })?;
     let wall_s = started.elapsed().as_secs_f64();
-    deflection_warnings(&result, &robot.model, &mut warnings)?;
+    deflection_warnings(&result, plant.as_deref().unwrap_or(&robot.model), &mut warnings)?;
 
     let costs = plan
         .controllers
@@ -150,7 +156,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     write_runs_csv(&result, &out.join("runs.csv"))?;
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
-    let summary = ComparisonSummary::of(&result, &robot.spec.name, &claims, &costs, wall_s, warnings);
+    let mut summary = ComparisonSummary::of(&result, &robot.spec.name, &claims, &costs, wall_s, warnings);
+    summary.plant = plant.as_ref().map(|p| p.name().to_string());
     write_json(&out.join("summary.json"), &summary)?;
     let report_path = out.join("report.html");
     let html = report::html(&report::Report {
@@ -178,11 +185,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// Warns of every representative run (first repeat of each case) whose
 /// deflections leave the small-deflection model; the other repeats differ
 /// from it by sensor noise only.
-fn deflection_warnings(c: &Comparison, nominal: &Model, warnings: &mut Vec<String>) -> anyhow::Result<()> {
+fn deflection_warnings(
+    c: &Comparison,
+    plant: &dyn ArmModel,
+    warnings: &mut Vec<String>,
+) -> anyhow::Result<()> {
     for r in &c.results {
         let Some(log) = &r.log else { continue };
-        let plant = nominal.with_payload_delta(r.case.payload_delta_kg)?;
-        if let Err(beyond) = small_deflection::check_run(&plant, log) {
+        let plant = plant.with_payload_delta(r.case.payload_delta_kg)?;
+        if let Err(beyond) = small_deflection::check_run(&*plant, log) {
             let case = format!(
                 "{} {} Δm = {} kg",
                 r.case.controller.key(),

@@ -31,6 +31,11 @@ pub struct Args {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
+    /// The simulated arm when it is not the design model: an embedded robot
+    /// (thesis-high-order, …) or a robot file of either kind (docs/robot-file.md);
+    /// the controllers and observers are still designed on --robot.
+    #[arg(long)]
+    plant: Option<String>,
     /// Print the RMS table as JSON.
     #[arg(long)]
     json: bool,
@@ -61,6 +66,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "--payload-delta must be a finite number"
     );
     let robot = robot_arg::load(&args.robot)?;
+    let plant = robot_arg::load_plant(args.plant.as_deref())?;
     let mut warnings = robot.warnings.clone();
     let check = observer_study::check_limits(&robot.model);
     args.limits.judge("the observe trapezoid", check, &mut warnings)?;
@@ -76,8 +82,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let name = plan.observer.key();
     let mut progress = DelayedProgress::new(&format!("observe ({name})"));
-    let study =
-        observer_study::run(&robot.model, &plan, &mut |f| progress.update(f)).map_err(|e| match e {
+    let study = observer_study::run_on(&robot.model, plant.as_deref(), &plan, &mut |f| progress.update(f))
+        .map_err(|e| match e {
             ObserverStudyError::HighPassNotLinear => {
                 anyhow::anyhow!("--deflection-high-pass-hz applies to the linear observer only")
             }

@@ -2,9 +2,10 @@
 
 use crate::limits_arg;
 use anyhow::Context;
-use flexarm_model::{Model, RobotSpec, robots};
+use flexarm_model::{ArmModel, Model, RobotSpec, robots};
 use flexarm_sim::small_deflection;
 use std::path::Path;
+use std::sync::Arc;
 
 /// The robot a user named, parsed and built.
 pub struct LoadedRobot {
@@ -15,22 +16,26 @@ pub struct LoadedRobot {
     pub warnings: Vec<String>,
 }
 
-/// Loads an embedded robot (`thesis`, `thesis-estimated`) or a TOML file,
+/// Loads an embedded reduced-model robot (`thesis`, `thesis-estimated`) or a
+/// reduced-model TOML file (the controllers' design model),
 /// and warns when its static deflection is beyond the small-deflection model.
 pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
+    let flexible = |what: &str| {
+        anyhow::anyhow!(
+            "{what} is an assumed-modes arm: the controllers are designed on a reduced-model robot; \
+             simulate it as the plant instead (--robot thesis --plant {arg})"
+        )
+    };
+    if robots::embedded_flexible_spec(arg).is_some() {
+        return Err(flexible(&format!("robot {arg:?}")));
+    }
     let spec = match robots::embedded_spec(arg) {
         Some(parsed) => parsed?,
         None => {
-            let path = Path::new(arg);
-            if !path.exists() {
-                let names: Vec<_> = robots::names().collect();
-                anyhow::bail!(
-                    "no robot file {arg:?} and no embedded robot of that name (embedded: {})",
-                    names.join(", ")
-                );
+            let text = read_robot_file(arg)?;
+            if robots::is_flexible_robot_file(&text) {
+                return Err(flexible(&format!("robot file {arg:?}")));
             }
-            let limit = flexarm_model::bounds::MAX_SETTINGS_FILE_BYTES as u64;
-            let text = crate::input::read_text_limited(path, limit, "robot file")?;
             RobotSpec::from_toml_str(arg, &text)?
         }
     };
@@ -44,4 +49,40 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
         model,
         warnings,
     })
+}
+
+/// `--plant NAME|FILE.toml`: the simulated arm, a robot of either kind
+/// (reduced model or assumed-modes, docs/robot-file.md); `None` when not
+/// given, so the plant is the design model `--robot` names.
+pub fn load_plant(arg: Option<&str>) -> anyhow::Result<Option<Arc<dyn ArmModel>>> {
+    let Some(arg) = arg else {
+        return Ok(None);
+    };
+    let arm = match robots::embedded_arm(arg) {
+        Some(built) => built.with_context(|| format!("plant {arg}"))?,
+        None => {
+            let text = read_robot_file(arg)?;
+            robots::arm_from_toml_str(arg, &text).with_context(|| format!("plant {arg}"))?
+        }
+    };
+    Ok(Some(arm))
+}
+
+/// The text of a robot file, or an error listing the embedded robots.
+fn read_robot_file(arg: &str) -> anyhow::Result<String> {
+    let path = Path::new(arg);
+    if !path.exists() {
+        let names: Vec<_> = robots::names().chain(robots::flexible_names()).collect();
+        anyhow::bail!(
+            "no robot file {arg:?} and no embedded robot of that name (embedded: {})",
+            names.join(", ")
+        );
+    }
+    let limit = flexarm_model::bounds::MAX_SETTINGS_FILE_BYTES as u64;
+    crate::input::read_text_limited(path, limit, "robot file")
+}
+
+/// ` on plant "NAME"` for titles when the plant is not the design model.
+pub fn plant_text(plant: Option<&dyn ArmModel>) -> String {
+    plant.map_or(String::new(), |p| format!(" on plant {:?}", p.name()))
 }

@@ -3,6 +3,7 @@
 use crate::limits_arg::{self, LimitsArg};
 use crate::output::{measures_table, write_json, write_run_csv};
 use crate::progress::DelayedProgress;
+use crate::robot_arg::plant_text;
 use crate::run_folder::RunFolder;
 use crate::{experiment_arg, plots, robot_arg};
 use anyhow::Context;
@@ -21,6 +22,11 @@ pub struct Args {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
     robot: String,
+    /// The simulated arm when it is not the design model: an embedded robot
+    /// (thesis-high-order, …) or a robot file of either kind (docs/robot-file.md);
+    /// the controllers and observers are still designed on --robot.
+    #[arg(long)]
+    plant: Option<String>,
     /// The controller under test.
     #[arg(long, value_enum, default_value_t = ControllerArg::Pd)]
     controller: ControllerArg,
@@ -96,6 +102,7 @@ enum IntegratorArg {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let robot = robot_arg::load(&args.robot)?;
+    let plant = robot_arg::load_plant(args.plant.as_deref())?;
     let settings = experiment_arg::load(args.experiment.as_ref())?;
     let positive = |name: &str, v: f64| {
         anyhow::ensure!(
@@ -165,8 +172,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let mut progress = DelayedProgress::new(&label);
     let started = Instant::now();
-    let result = experiments::run_with(&designs, &experiment, &mut |f| progress.update(f))
-        .map_err(limits_arg::hint)?;
+    let result = experiments::run_on(&designs, plant.as_deref(), &experiment, &mut |f| {
+        progress.update(f)
+    })
+    .map_err(limits_arg::hint)?;
     let wall_s = started.elapsed().as_secs_f64();
     progress.finish();
     let mut warnings = robot.warnings.clone();
@@ -180,8 +189,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         StandardTest::Disturbance => None,
     };
     let title = format!(
-        "{label} on robot {:?}, {:.1} s simulated in {wall_s:.2} s",
+        "{label} on robot {:?}{}, {:.1} s simulated in {wall_s:.2} s",
         robot.spec.name,
+        plant_text(plant.as_deref()),
         experiment.duration()
     );
     out!(
@@ -197,7 +207,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let csv_path = folder.dir().join("run.csv");
     write_run_csv(&result.log, &csv_path)?;
     let plot_paths = plots::write_run_plots(&result.log, folder.dir(), &label)?;
-    let summary = SimulationSummary::of(&robot.spec.name, &experiment, &result, wall_s, warnings);
+    let mut summary = SimulationSummary::of(&robot.spec.name, &experiment, &result, wall_s, warnings);
+    summary.plant = plant.as_ref().map(|p| p.name().to_string());
     let summary_path = folder.dir().join("summary.json");
     write_json(&summary_path, &summary)?;
     let written: Vec<PathBuf> = [csv_path, summary_path]

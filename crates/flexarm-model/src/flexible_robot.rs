@@ -10,8 +10,8 @@
 
 use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError};
 use crate::assumed_modes::{
-    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, point_kinematics,
-    tip_kinematics,
+    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker,
+    point_kinematics, tip_kinematics,
 };
 use crate::dynamics::Damping;
 use crate::model::{JointParams, ModelError};
@@ -127,7 +127,7 @@ impl FlexibleRobotSpec {
 
 /// A compiled flexible robot: the assumed-modes model, its joints' constants
 /// and the sensor layout. Immutable apart from a one-entry cache of the static
-/// deflection the end-point vibration is measured from.
+/// deflection the end-point vibration is measured from (behind a lock).
 #[derive(Debug)]
 pub struct FlexibleRobot {
     spec: FlexibleRobotSpec,
@@ -138,8 +138,8 @@ pub struct FlexibleRobot {
     /// Per sensed link, the bending coordinates along y and along z (each
     /// mode's ψ(L) = 1, so their sum is the tip deflection).
     bending_coordinates: Vec<[Vec<usize>; 2]>,
-    /// Last joint angles and the static configuration at them.
-    rest: Mutex<Option<(Vec<f64>, Vec<f64>)>>,
+    /// The static deflection followed from signal sample to signal sample.
+    rest: Mutex<StaticTracker>,
     /// Scratch of the dynamics (the trait's workspace holds only D and f).
     work: Mutex<AssumedModesData>,
 }
@@ -190,13 +190,13 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
         })
         .collect();
     Ok(FlexibleRobot {
+        rest: Mutex::new(StaticTracker::new(&model)),
         work: Mutex::new(AssumedModesData::new(&model)),
         bending_coordinates,
         spec: spec.clone(),
         model,
         joints: joint_params,
         sensed_links,
-        rest: Mutex::new(None),
     })
 }
 
@@ -213,26 +213,21 @@ impl FlexibleRobot {
 
     /// The static configuration at `theta_rad` (undeformed if it cannot be solved).
     fn rest_q(&self, theta_rad: &[f64]) -> Vec<f64> {
-        let mut cache = self.rest.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((angles, q)) = cache.as_ref()
-            && angles == theta_rad
-        {
-            return q.clone();
-        }
-        let q = match assumed_modes::static_deflection(&self.model, theta_rad) {
+        match assumed_modes::static_deflection(&self.model, theta_rad) {
             Ok(eq) => eq.q,
-            Err(_) => {
-                let mut q = vec![0.0; self.model.coordinate_count()];
-                for (j, &a) in theta_rad.iter().enumerate() {
-                    q[self.model.joint_coordinate(j)] = a;
-                    if let Some(m) = self.model.motor_coordinate(j) {
-                        q[m] = a;
-                    }
-                }
-                q
+            Err(_) => self.undeformed(theta_rad),
+        }
+    }
+
+    /// The arm straight at `theta_rad`, motors aligned with their joints.
+    fn undeformed(&self, theta_rad: &[f64]) -> Vec<f64> {
+        let mut q = vec![0.0; self.model.coordinate_count()];
+        for (j, &a) in theta_rad.iter().enumerate() {
+            q[self.model.joint_coordinate(j)] = a;
+            if let Some(m) = self.model.motor_coordinate(j) {
+                q[m] = a;
             }
-        };
-        *cache = Some((theta_rad.to_vec(), q.clone()));
+        }
         q
     }
 
@@ -374,7 +369,14 @@ impl ArmModel for FlexibleRobot {
     /// The end point's displacement from its static position at the same joint
     /// angles, along the last link's y and z axes at that static position.
     fn end_point_vibration_m(&self, q: &[f64]) -> [f64; 2] {
-        let rest = self.rest_q(&self.joint_angles(q));
+        let angles = self.joint_angles(q);
+        let rest = {
+            let mut tracker = self.rest.lock().unwrap_or_else(|e| e.into_inner());
+            match tracker.solve(&self.model, &angles) {
+                Ok(q) => q.to_vec(),
+                Err(_) => self.undeformed(&angles),
+            }
+        };
         let zero = vec![0.0; q.len()];
         let link = self.end_link();
         let (Ok(now), Ok(sag)) = (
@@ -520,7 +522,10 @@ mod tests {
                 tip_channels: 4
             }
         );
-        assert_eq!(arm.drive_coordinate(2), robot.model().motor_coordinate(2).unwrap());
+        assert_eq!(
+            arm.drive_coordinate(2),
+            robot.model().motor_coordinate(2).unwrap()
+        );
         let theta = [0.2, 0.5, -0.7];
         let eq = assumed_modes::static_deflection(robot.model(), &theta).unwrap();
         let mut q = vec![0.0; 12];
@@ -538,7 +543,8 @@ mod tests {
             },
         };
         let mut data = arm.new_data();
-        arm.accelerations(&mut data, &q, &qd, &drive, &mut qdd, &mut lock).unwrap();
+        arm.accelerations(&mut data, &q, &qd, &drive, &mut qdd, &mut lock)
+            .unwrap();
         assert!(qdd.iter().all(|a| a.abs() < 1e-8), "{qdd:?}");
         let mut reading = [0.0; 4];
         arm.tip_specific_force(&q, &qd, &qdd, &mut reading);

@@ -8,6 +8,7 @@ use crate::experiments::{self, Experiment, ExperimentError, Measures, StandardTe
 use crate::metrics::Measure;
 use crate::statistics::{MeanStd, WelchTest, welch_t_test};
 use flexarm_control::controllers::{ControllerChoice, Designs};
+use flexarm_model::arm::ArmModel;
 use flexarm_model::bounds::MAX_COMPARISON_RUNS;
 use flexarm_sim::sensors::AccelerometerConfig;
 use flexarm_sim::sim::{RunLog, SimError};
@@ -123,6 +124,17 @@ pub fn run(
     plan: &ComparisonPlan,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Comparison, ExperimentError> {
+    run_on(designs, None, plan, progress)
+}
+
+/// [`run`] on a simulated arm other than the design model
+/// ([`experiments::run_on`]): every run's plant is built from `plant`.
+pub fn run_on(
+    designs: &Designs,
+    plant: Option<&dyn ArmModel>,
+    plan: &ComparisonPlan,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Comparison, ExperimentError> {
     let runs = [
         plan.controllers.len(),
         plan.payload_deltas_kg.len(),
@@ -159,7 +171,7 @@ pub fn run(
                 ..plan.accelerometers
             };
         }
-        let result = experiments::run_with(designs, &experiment, &mut |_| {})?;
+        let result = experiments::run_on(designs, plant, &experiment, &mut |_| {})?;
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, cases.len());
         Ok(CaseResult {
             case: *case,

@@ -4,6 +4,7 @@
 use crate::metrics::{self, DisturbanceMeasures, TrackingMeasures};
 pub use flexarm_control::controllers::ControllerChoice;
 use flexarm_control::controllers::{BuildError, Designs};
+use flexarm_model::arm::ArmModel;
 use flexarm_model::joint_limits::{JointLimits, OutsideLimits, TrajectoryOutsideLimits};
 use flexarm_model::model::{Model, ModelError};
 use flexarm_model::trajectory::Trajectory;
@@ -235,12 +236,12 @@ pub fn reference(test: StandardTest) -> Trajectory {
 /// `Err` when `test`'s reference leaves `model`'s joint ranges: [`run_with`]
 /// checks it before designing or simulating anything, so a robot whose
 /// limits exclude the standard manoeuvre is refused, not run.
-pub fn check_limits(model: &Model, test: StandardTest) -> Result<(), ExperimentError> {
-    JointLimits::of(model)
+pub fn check_limits(arm: &dyn ArmModel, test: StandardTest) -> Result<(), ExperimentError> {
+    JointLimits::of(arm)
         .check_trajectory(&reference(test))
         .map_err(|outside| ExperimentError::OutsideLimits {
             test: test.key(),
-            robot: model.name.clone(),
+            robot: arm.name().to_string(),
             outside,
         })
 }
@@ -278,9 +279,24 @@ pub fn run_with(
     experiment: &Experiment,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ExperimentResult, ExperimentError> {
-    let plant_model = designs
-        .nominal()
-        .with_payload_delta(experiment.payload_delta_kg)?;
+    run_on(designs, None, experiment, progress)
+}
+
+/// [`run_with`] on a simulated arm other than the design model: the plant
+/// is built from `plant` (any arm; the design model when `None`) carrying
+/// the experiment's payload change, with its own sensors; the controllers
+/// are designed on `designs`' model as always (issue 11 §4).
+pub fn run_on(
+    designs: &Designs,
+    plant: Option<&dyn ArmModel>,
+    experiment: &Experiment,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ExperimentResult, ExperimentError> {
+    let delta = experiment.payload_delta_kg;
+    let plant_arm: Arc<dyn ArmModel> = match plant {
+        None => Arc::new(designs.nominal().with_payload_delta(delta)?),
+        Some(arm) => arm.with_payload_delta(delta)?,
+    };
     let trajectory = reference(experiment.test);
     let start = trajectory.initial_angles_rad();
     let impulse = (experiment.test == StandardTest::Disturbance).then_some(TipImpulse {
@@ -289,7 +305,7 @@ pub fn run_with(
     });
     let mut warnings = Vec::new();
     let checks = [
-        check_limits(&plant_model, experiment.test),
+        check_limits(&*plant_arm, experiment.test),
         check_design_point(designs, experiment.controller),
     ];
     for err in checks.into_iter().filter_map(Result::err) {
@@ -302,13 +318,13 @@ pub fn run_with(
     let config = RunConfig {
         duration_s: experiment.duration(),
         log_period_s: experiment.log_period_s,
-        initial_state: PlantState::at_rest(&plant_model, &start),
+        initial_state: PlantState::at_rest(&*plant_arm, &start),
         trajectory,
         impulse,
         accelerometers: experiment.accelerometers,
     };
     let plant = Plant::new(
-        Arc::new(plant_model.clone()),
+        Arc::clone(&plant_arm),
         experiment.integrator,
         PlantOptions::default(),
     );
@@ -323,7 +339,7 @@ pub fn run_with(
             DISTURBANCE_WINDOW_S,
         )),
     };
-    if let Err(beyond) = small_deflection::check_run(&plant_model, &log) {
+    if let Err(beyond) = small_deflection::check_run(&*plant_arm, &log) {
         warnings.push(beyond.to_string());
     }
     Ok(ExperimentResult {

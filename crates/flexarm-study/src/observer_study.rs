@@ -23,7 +23,7 @@ use flexarm_control::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN
 use flexarm_control::observers::watch::{ObservedController, TimedEstimate};
 use flexarm_control::observers::{Observer, StateEstimate};
 use flexarm_control::pd::{PdConfig, PdController};
-use flexarm_model::dynamics;
+use flexarm_model::arm::ArmModel;
 use flexarm_model::joint_limits::{JointLimits, TrajectoryOutsideLimits};
 use flexarm_model::model::{Model, ModelError};
 use flexarm_model::trajectory::Trajectory;
@@ -225,6 +225,18 @@ pub fn run(
     plan: &ObserverStudyPlan,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ObserverStudy, ObserverStudyError> {
+    run_on(nominal, None, plan, progress)
+}
+
+/// [`run`] on a simulated arm other than the design model: the plant is
+/// built from `plant` (any arm; `nominal` when `None`) carrying the payload
+/// change; the controller and observer are designed on `nominal`.
+pub fn run_on(
+    nominal: &Model,
+    plant: Option<&dyn ArmModel>,
+    plan: &ObserverStudyPlan,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ObserverStudy, ObserverStudyError> {
     let sensor_band_hz = AccelerometerConfig::default().band_hz;
     if let Some(corner_hz) = plan.deflection_high_pass_hz {
         if plan.observer != ObserverChoice::Linear {
@@ -237,7 +249,10 @@ pub fn run(
             });
         }
     }
-    let plant_model = nominal.with_payload_delta(plan.payload_delta_kg)?;
+    let plant_model: Arc<dyn ArmModel> = match plant {
+        None => Arc::new(nominal.with_payload_delta(plan.payload_delta_kg)?),
+        Some(arm) => arm.with_payload_delta(plan.payload_delta_kg)?,
+    };
     let pd = PdConfig::thesis_high();
     let period = pd.sample_period_s;
     let (log, estimates) = match plan.observer {
@@ -271,7 +286,7 @@ pub fn run(
             watch(observer, &plant_model, nominal, progress)?
         }
     };
-    let run = compare(&log, &estimates, &plant_model);
+    let run = compare(&log, &estimates, &*plant_model);
     let end = run.time_s.last().copied().unwrap_or(0.0);
     let (rms_error, rms_true) = rms(&run, SETTLE_S);
     if let Some(((quantity, _), error)) = QUANTITIES.iter().zip(&rms_error).find(|(_, v)| !v.is_finite()) {
@@ -296,7 +311,7 @@ pub fn run(
 /// Runs the high-gain PD with `observer` watching, logging every controller sample.
 fn watch<O: Observer>(
     observer: O,
-    plant_model: &Model,
+    plant_model: &Arc<dyn ArmModel>,
     nominal: &Model,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(sim::RunLog, Vec<TimedEstimate>), SimError> {
@@ -308,13 +323,13 @@ fn watch<O: Observer>(
     let config = RunConfig {
         duration_s: duration,
         log_period_s: period,
-        initial_state: PlantState::at_rest(plant_model, &START),
+        initial_state: PlantState::at_rest(&**plant_model, &START),
         trajectory,
         impulse: None,
         accelerometers: Some(AccelerometerConfig::default()),
     };
     let plant = Plant::new(
-        Arc::new(plant_model.clone()),
+        Arc::clone(plant_model),
         Integrator::Rk4 { step_s: 1e-4 },
         PlantOptions::default(),
     );
@@ -325,12 +340,15 @@ fn watch<O: Observer>(
 /// True and estimated quantities (display units) at the logged samples that
 /// have an estimate. The true vibration is δ minus the plant's static
 /// deflection at the true angles; its rate the central difference of that.
-fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &Model) -> ObservedRun {
+fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel) -> ObservedRun {
     let rows: Vec<&LogRow> = log.rows.iter().take(estimates.len()).collect();
+    let mut rest = vec![0.0; plant.dims().coordinates];
     let vibration: Vec<[f64; 4]> = rows
         .iter()
         .map(|r| {
-            let sag = dynamics::static_deflection(plant, &r.joint_angles_rad).unwrap_or([0.0; 4]);
+            plant.rest_configuration(&r.joint_angles_rad, &mut rest);
+            let mut sag = [0.0; 4];
+            plant.link_tip_deflections_m(&rest, &mut sag);
             std::array::from_fn(|i| r.deflections_m[i] - sag[i])
         })
         .collect();

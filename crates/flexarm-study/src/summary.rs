@@ -121,8 +121,11 @@ pub struct ComparisonSettings {
 /// `flexarm compare`'s summary.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComparisonSummary {
-    /// The robot's name.
+    /// The robot's name: the design model of the controllers.
     pub robot: String,
+    /// The simulated arm's robot when it is not the design model (`--plant`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<String>,
     pub settings: ComparisonSettings,
     pub repeats: usize,
     pub first_seed: u64,
@@ -187,6 +190,7 @@ impl ComparisonSummary {
             .collect();
         ComparisonSummary {
             robot: robot.into(),
+            plant: None,
             settings: comparison_settings(c),
             repeats: c.plan.repeats,
             first_seed: c.plan.first_seed,
@@ -253,8 +257,11 @@ fn comparison_settings(c: &Comparison) -> ComparisonSettings {
 /// `flexarm simulate`'s summary.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimulationSummary {
-    /// The robot's name.
+    /// The robot's name: the design model of the controllers.
     pub robot: String,
+    /// The simulated arm's robot when it is not the design model (`--plant`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<String>,
     pub controller: ControllerChoice,
     pub test: StandardTest,
     pub payload_delta_kg: f64,
@@ -294,6 +301,7 @@ impl SimulationSummary {
         };
         SimulationSummary {
             robot: robot.into(),
+            plant: None,
             controller: experiment.controller,
             test: experiment.test,
             payload_delta_kg: experiment.payload_delta_kg,

@@ -62,6 +62,7 @@ mod points;
 mod samples;
 mod shapes;
 mod spec;
+mod static_tracker;
 mod transfer;
 
 pub use analysis::{
@@ -87,6 +88,7 @@ pub use spec::{
     ArmSpec, Axis, AxisRotation, BodySpec, FlexibleLinkSpec, JointSpec, LinkSpec, RigidLinkSpec, ShapeChoice,
     StructuralDamping,
 };
+pub use static_tracker::StaticTracker;
 pub use transfer::{
     Clamp, JointTransfer, MeasuredAngle, ModeKind, NamedMode, Plane, PolesZeros, modes_at, name_modes,
     poles_and_zeros,

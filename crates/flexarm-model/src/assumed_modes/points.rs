@@ -8,6 +8,7 @@ use crate::assumed_modes::kinematics::walk_to_point;
 use crate::assumed_modes::model::{AssumedModesModel, FrameBuffers};
 use crate::assumed_modes::shapes::{ShapeError, gauss_legendre_unit};
 use nalgebra::DMatrix;
+use std::sync::OnceLock;
 use thiserror::Error;
 
 /// Why a point cannot be evaluated.
@@ -21,6 +22,16 @@ pub enum PointError {
     Dynamics(#[from] DynamicsError),
     #[error(transparent)]
     Shape(#[from] ShapeError),
+}
+
+/// The 24-point Gauss rule of the foreshortening integral up to a point,
+/// computed once.
+fn inner_points() -> Result<&'static [(f64, f64)], ShapeError> {
+    static POINTS: OnceLock<Result<Vec<(f64, f64)>, ShapeError>> = OnceLock::new();
+    POINTS
+        .get_or_init(|| gauss_legendre_unit(24))
+        .as_deref()
+        .map_err(Clone::clone)
 }
 
 /// A point of a link at (q, q̇), base-frame coordinates.
@@ -60,8 +71,7 @@ pub fn point_kinematics(
             length_m: link.length_m,
         });
     }
-    let inner = gauss_legendre_unit(24)?;
-    let at = station(link, x_m, &inner);
+    let at = station(link, x_m, inner_points()?);
     let mut frames = FrameBuffers::<f64>::new(n);
     walk_to_point(model, joint, &at, offset_m, q, qd, &mut frames);
     let f = &frames.chain;
