@@ -14,17 +14,23 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.show {
         Some(name) => {
-            let text = robots::embedded_text(name).map(str::to_string);
-            let text = match text {
-                Some(t) => t,
-                None => robot_arg::load(name)?.spec.to_toml_string(),
+            let text = match (robots::embedded_text(name), robots::embedded_flexible_spec(name)) {
+                (Some(t), _) => t.to_string(),
+                (None, Some(spec)) => spec.to_toml_string(),
+                (None, None) => robot_arg::load(name)?.spec.to_toml_string(),
             };
             out!("{text}");
         }
         None => {
+            outln!("reduced models (Chapter 6; --robot or --plant):");
             for name in robots::names() {
                 let spec = robots::embedded_spec(name).expect("listed")?;
-                outln!("{name:<20}{}", spec.description);
+                outln!("  {name:<20}{}", spec.description);
+            }
+            outln!("assumed-modes arms (Chapter 4; --plant):");
+            for name in robots::flexible_names() {
+                let spec = robots::embedded_flexible_spec(name).expect("listed");
+                outln!("  {name:<20}{}", spec.description);
             }
         }
     }

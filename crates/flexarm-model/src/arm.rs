@@ -41,6 +41,17 @@ pub enum DynamicsError {
     MassMatrixNotPositiveDefinite,
 }
 
+/// A link that carries a tip accelerometer.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SensedLink {
+    /// Its key in the robot file (`link3`, `arm.joints[2].link`).
+    pub key: String,
+    /// The robot-file key(s) of its bending rigidity.
+    pub rigidity_key: String,
+    /// The flexible span its deflection is measured against, m.
+    pub flexible_length_m: f64,
+}
+
 /// What drives the joints during one evaluation of the forward dynamics.
 #[derive(Debug, Clone, Copy)]
 pub struct DriveInputs<'a> {
@@ -228,9 +239,8 @@ pub trait ArmModel: Debug + Send + Sync {
     /// deflection at the same joint angles, along the last link's y and z (m).
     fn end_point_vibration_m(&self, q: &[f64]) -> [f64; 2];
     /// The links whose tips carry the accelerometers and whose deflections
-    /// [`ArmModel::link_tip_deflections_m`] reports: each one's robot-file key
-    /// and flexible length (m), the span its deflection is measured against.
-    fn sensed_links(&self) -> Vec<(String, f64)>;
+    /// [`ArmModel::link_tip_deflections_m`] reports, in that order.
+    fn sensed_links(&self) -> Vec<SensedLink>;
     /// Tip deflections of the flexible links in their own frames, [y, z] per link (m).
     fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]);
     /// The velocity change Δq̇ = D⁻¹ Jᵀ P of an impulse P (N·s) at the end

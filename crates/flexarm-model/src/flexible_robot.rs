@@ -8,7 +8,7 @@
 //! every flexible link, in joint order, reading its deformed y and z
 //! (eq 8.14); the end point is the tip of the last link.
 
-use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError};
+use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError, SensedLink};
 use crate::assumed_modes::{
     self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker,
     point_kinematics, tip_kinematics,
@@ -393,10 +393,17 @@ impl ArmModel for FlexibleRobot {
         [dot(column(&sag.rotation, 1), d), dot(column(&sag.rotation, 2), d)]
     }
 
-    fn sensed_links(&self) -> Vec<(String, f64)> {
+    fn sensed_links(&self) -> Vec<SensedLink> {
         self.sensed_links
             .iter()
-            .map(|&j| (format!("arm.joints[{j}].link"), self.model.link_length_m(j)))
+            .map(|&j| {
+                let key = format!("arm.joints[{j}].link");
+                SensedLink {
+                    rigidity_key: format!("{key}.bending_rigidity_y_n_m2 and _z_n_m2"),
+                    key,
+                    flexible_length_m: self.model.flexible_length_m(j),
+                }
+            })
             .collect()
     }
 

@@ -4,7 +4,7 @@
 //! between the interface's slices and the model's arrays.
 
 use crate::accelerometers::{self, CHANNELS};
-use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError};
+use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError, SensedLink};
 use crate::dynamics::{self, Damping, Matrix7, Vector7};
 use crate::kinematics::{self, DOF};
 use crate::model::{JointParams, Model, ModelError};
@@ -111,11 +111,17 @@ impl ArmModel for Model {
         tip_vibration(self, &array(q))
     }
 
-    fn sensed_links(&self) -> Vec<(String, f64)> {
-        vec![
-            ("link2".into(), self.params.l2_flexible),
-            ("link3".into(), self.params.l3_flexible),
+    fn sensed_links(&self) -> Vec<SensedLink> {
+        [
+            ("link2", self.params.l2_flexible),
+            ("link3", self.params.l3_flexible),
         ]
+        .map(|(key, flexible_length_m)| SensedLink {
+            key: key.into(),
+            rigidity_key: format!("{key}.bending_rigidity_n_m2"),
+            flexible_length_m,
+        })
+        .to_vec()
     }
 
     fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]) {

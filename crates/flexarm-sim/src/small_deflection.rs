@@ -15,7 +15,7 @@
 //! look: flexarm says so.
 
 use crate::sim::RunLog;
-use flexarm_model::arm::ArmModel;
+use flexarm_model::arm::{ArmModel, SensedLink};
 use flexarm_model::dynamics;
 use flexarm_model::joint_limits::JOINT_NAMES;
 use flexarm_model::model::Model;
@@ -38,6 +38,8 @@ pub struct LinkDeflection {
     /// (forearm) of a reduced-model file, `arm.joints[i].link` of an
     /// assumed-modes one.
     pub link: String,
+    /// The robot-file key(s) of its bending rigidity, for the hint.
+    pub rigidity_key: String,
     /// |δ| over both bending planes (m).
     pub deflection_m: f64,
     /// The link's flexible length (m), the beam span δ is measured against.
@@ -59,8 +61,9 @@ impl LinkDeflection {
     "{what}: {link} deflects {deflection_m:.4} m, {percent:.0} % of its flexible length \
      {flexible_length_m} m ({at}), beyond the small-deflection model's validity of about \
      {limit_percent:.0} % (docs/robot-file.md): the results do not describe a real arm; \
-     check {link}.bending_rigidity_n_m2, the masses and gravity",
+     check {rigidity_key}, the masses and gravity",
     link = .largest.link,
+    rigidity_key = .largest.rigidity_key,
     deflection_m = .largest.deflection_m,
     flexible_length_m = .largest.flexible_length_m,
     at = .largest.at,
@@ -74,17 +77,22 @@ pub struct BeyondSmallDeflection {
 }
 
 /// Largest of `candidates` per link, by ratio, from [δ2y, δ2z, δ3y, δ3z]
-/// samples; `links`: each sensed link's key and flexible length
+/// samples; `links`: each sensed link's keys and flexible length
 /// ([`ArmModel::sensed_links`]).
 fn largest<I: Iterator<Item = ([f64; 4], String)>>(
-    links: Vec<(String, f64)>,
+    links: Vec<SensedLink>,
     samples: I,
 ) -> [LinkDeflection; 2] {
     let mut links = links.into_iter();
     let mut best: [LinkDeflection; 2] = std::array::from_fn(|_| {
-        let (link, flexible_length_m) = links.next().unwrap_or_default();
+        let SensedLink {
+            key: link,
+            rigidity_key,
+            flexible_length_m,
+        } = links.next().unwrap_or_default();
         LinkDeflection {
             link,
+            rigidity_key,
             deflection_m: 0.0,
             flexible_length_m,
             at: String::new(),

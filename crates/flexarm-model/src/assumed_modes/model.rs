@@ -150,6 +150,12 @@ impl AssumedModesModel {
         self.links[joint].length_m
     }
 
+    /// Length of link `joint`'s flexible span (0 for a rigid link), m: the
+    /// beam span its deflection is measured against.
+    pub fn flexible_length_m(&self, joint: usize) -> f64 {
+        self.links[joint].flexible_length_m
+    }
+
     /// The constant stiffness matrix K (elastic links and drive springs).
     pub fn stiffness_matrix(&self) -> &DMatrix<f64> {
         &self.stiffness

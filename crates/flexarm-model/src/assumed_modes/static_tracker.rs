@@ -113,7 +113,9 @@ mod tests {
         let model = compile(&thesis_high_order()).unwrap();
         let mut tracker = StaticTracker::new(&model);
         let flexible: Vec<usize> = model.flexible_coordinates().collect();
-        let mut angles: Vec<[f64; 3]> = (0..50).map(|k| [0.001 * k as f64, 0.3 + 0.001 * k as f64, -0.5]).collect();
+        let mut angles: Vec<[f64; 3]> = (0..50)
+            .map(|k| [0.001 * k as f64, 0.3 + 0.001 * k as f64, -0.5])
+            .collect();
         angles.push([0.5, 1.2, 0.4]);
         for theta in &angles {
             let cold = static_deflection(&model, theta).unwrap();
