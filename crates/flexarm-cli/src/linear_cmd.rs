@@ -2,8 +2,9 @@
 //! equilibrium at given joint angles (docs/conventions.md §8: x = [q̇; q], volts in).
 
 use crate::limits_arg::LimitsArg;
-use crate::robot_arg;
+use crate::{assumed_modes_modal, robot_arg};
 use anyhow::Context;
+use flexarm_model::assumed_modes::MeasuredAngle;
 use flexarm_model::joint_limits::JointLimits;
 use flexarm_model::linearize::{self, LinearModel, LinearizeOptions, OperatingPoint, STATE_NAMES};
 use flexarm_model::modal;
@@ -13,19 +14,19 @@ use flexarm_model::modal;
 pub struct PointArgs {
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]
-    robot: String,
+    pub(crate) robot: String,
     /// Joint angles θ1,θ2,θ3 in degrees (model convention); the links sit at
     /// their static deflection there. Checked against the robot's joint limits.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
-    at: Vec<f64>,
+    pub(crate) at: Vec<f64>,
     /// Leave gravity out (as the thesis' Chapter 7-8 design models do, §7.4).
     #[arg(long)]
-    no_gravity: bool,
+    pub(crate) no_gravity: bool,
     /// Leave joint viscous and structural damping out.
     #[arg(long)]
     no_damping: bool,
     #[command(flatten)]
-    limits: LimitsArg,
+    pub(crate) limits: LimitsArg,
 }
 
 /// The robot and the joint angles a linear-analysis command works at.
@@ -159,14 +160,41 @@ pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
 pub struct ModalArgs {
     #[command(flatten)]
     linear: LinearArgs,
+    /// Assumed-modes robots: the poles and the zeros of each joint's
+    /// angle-to-torque transfer function (§4.5, Table 4.1), the angle read on
+    /// the motor (the encoder) unless --link-side.
+    #[arg(long)]
+    zeros: bool,
+    /// With --zeros: the zeros of the link-side joint angle instead of the motor's.
+    #[arg(long, requires = "zeros")]
+    link_side: bool,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
-    let (lin, warnings) = args.linear.linear_model()?;
     let point = &args.linear.point;
+    if let Some(spec) = robot_arg::load_flexible(&point.robot)? {
+        let zeros = args.zeros.then_some(if args.link_side {
+            MeasuredAngle::LinkSide
+        } else {
+            MeasuredAngle::Motor
+        });
+        let request = assumed_modes_modal::Request {
+            point,
+            locked: args.linear.locked,
+            zeros,
+            json: args.json,
+        };
+        return assumed_modes_modal::run(spec, &request);
+    }
+    anyhow::ensure!(
+        !args.zeros,
+        "--zeros is for assumed-modes robots (flexarm robot lists them); the reduced \
+         model's joint-locked modes (--locked) are the zeros of §4.5 with every joint held"
+    );
+    let (lin, warnings) = args.linear.linear_model()?;
     let modes = modal::modes(&lin)
         .with_context(|| format!("modes of robot {:?} at θ = {:?} deg", point.robot, point.at))?;
     if args.json {

@@ -11,6 +11,7 @@ macro_rules! outln {
     ($($arg:tt)*) => { out!("{}\n", format_args!($($arg)*)) };
 }
 
+mod assumed_modes_modal;
 mod compare_cmd;
 mod design_cmd;
 mod dynamics_cmd;
@@ -68,7 +69,8 @@ enum Command {
     Ik(ik_cmd::Args),
     /// The arm linearised about its static equilibrium: A, B with x = [q̇; q].
     Linearize(linear_cmd::LinearizeArgs),
-    /// Natural frequencies, damping and mode shapes, unlocked or joint-locked.
+    /// Natural frequencies, damping and mode shapes, unlocked or joint-locked;
+    /// named modes, poles and zeros of an assumed-modes robot.
     Modal(linear_cmd::ModalArgs),
     /// LQR of §8.3 at a configuration (eqs 8.8 and 8.9 weights), continuous or discrete.
     Lqr(design_cmd::LqrArgs),

@@ -2,6 +2,7 @@
 
 use crate::limits_arg;
 use anyhow::Context;
+use flexarm_model::flexible_robot::FlexibleRobotSpec;
 use flexarm_model::{ArmModel, Model, RobotSpec, robots};
 use flexarm_sim::small_deflection;
 use std::path::Path;
@@ -66,6 +67,22 @@ pub fn load_plant(arg: Option<&str>) -> anyhow::Result<Option<Arc<dyn ArmModel>>
         }
     };
     Ok(Some(arm))
+}
+
+/// The spec of an assumed-modes robot (embedded or a file), `None` when `arg`
+/// names a reduced-model robot (which [`load`] loads).
+pub fn load_flexible(arg: &str) -> anyhow::Result<Option<FlexibleRobotSpec>> {
+    if let Some(spec) = robots::embedded_flexible_spec(arg) {
+        return Ok(Some(spec));
+    }
+    if robots::embedded_text(arg).is_some() {
+        return Ok(None);
+    }
+    let text = read_robot_file(arg)?;
+    if !robots::is_flexible_robot_file(&text) {
+        return Ok(None);
+    }
+    Ok(Some(FlexibleRobotSpec::from_toml_str(arg, &text)?))
 }
 
 /// The text of a robot file, or an error listing the embedded robots.

@@ -718,3 +718,52 @@ fn a_failed_design_says_its_reason_once() {
     );
     assert_eq!(err.matches("overflows").count(), 1, "{err}");
 }
+
+/// `modal` on an assumed-modes robot: single-link-hub locked without gravity
+/// has its torsion mode where the one-coordinate model of eq 4.18 puts it,
+/// ω² = (GJ/L) / (ρI_p L/3 + I_tip,x) = 10 / (1e-3/3 + 1e-4) (24.18 Hz); the
+/// zeros of the hub angle (held, rigid drive) are the locked modes (§4.5);
+/// `--at` takes one angle per joint.
+#[test]
+fn modal_on_an_assumed_modes_robot_names_its_modes() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = flexarm(args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let base = ["modal", "--robot", "single-link-hub", "--at", "0", "--no-gravity"];
+    let locked = json(&[&base[..], &["--locked", "--json"]].concat());
+    let modes = locked["modes"].as_array().unwrap();
+    let torsion: Vec<f64> = modes
+        .iter()
+        .filter(|m| m["kind"]["kind"] == "torsion")
+        .map(|m| m["frequency_hz"].as_f64().unwrap())
+        .collect();
+    let expected = (10.0f64 / (1e-3 / 3.0 + 1e-4)).sqrt() / std::f64::consts::TAU;
+    assert_eq!(torsion.len(), 1, "{modes:?}");
+    assert!(
+        (torsion[0] / expected - 1.0).abs() < 1e-9,
+        "{} vs {expected}",
+        torsion[0]
+    );
+    let zeros = json(&[&base[..], &["--zeros", "--json"]].concat());
+    let hub = &zeros["poles_zeros"]["joints"][0];
+    assert_eq!(hub["joint"], "hub");
+    let frequencies = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m["frequency_hz"].as_f64().unwrap())
+            .collect()
+    };
+    let (z, l) = (frequencies(&hub["zeros"]), frequencies(&locked["modes"]));
+    assert_eq!(z.len(), l.len());
+    assert!(
+        z.iter().zip(&l).all(|(a, b)| (a - b).abs() < 1e-9 * b),
+        "{z:?} vs {l:?}"
+    );
+    let out = flexarm(&["modal", "--robot", "single-link-hub", "--at", "0,0,0"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--at needs 1 joint angles"));
+    let out = flexarm(&["modal", "--at", "0,0,0", "--zeros"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--zeros is for assumed-modes robots"));
+}

@@ -174,6 +174,15 @@ fn high_order_modes_are_named_from_their_shapes() {
         assert!(modes.iter().any(|m| m.kind == kind), "{joint}: {modes:?}");
     }
     assert!(modes.iter().all(|m| m.share > 0.3 && m.frequency_hz > 0.5));
+    // Unclamped, the three rigid modes are named by kinetic energy; with the
+    // shares taken of the full φᵀDφ the shoulder's came out at 126 %.
+    let poles = modes_at(&model, &[0.0; 3], Clamp::None).unwrap();
+    let rigid = poles
+        .iter()
+        .filter(|m| matches!(m.kind, ModeKind::Joint { .. }))
+        .count();
+    assert_eq!(rigid, 3, "{poles:?}");
+    assert!(poles.iter().all(|m| (0.0..=1.0).contains(&m.share)), "{poles:?}");
 }
 
 /// The assumed-modes arm built like the reduced model (one mode per plane,

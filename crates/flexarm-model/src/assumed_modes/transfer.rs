@@ -81,7 +81,8 @@ pub struct NamedMode {
     pub frequency_rad_s: f64,
     pub kind: ModeKind,
     pub label: String,
-    /// The named group's share of the mode's elastic energy (kinetic for `Joint`).
+    /// The named group's share of the mode's elastic energy (for `Joint`, of
+    /// its block-diagonal kinetic energy), in [0, 1].
     pub share: f64,
 }
 
@@ -186,12 +187,17 @@ pub fn name_modes(model: &AssumedModesModel, data: &AssumedModesData, modes: &Mo
         let (kind, share) = if !elastic.is_empty() && total > 0.0 && total >= 0.5 * (omega * omega) {
             (elastic[index].0.clone(), top / total)
         } else {
-            let (index, top, _) = best(&joints, &data.mass_matrix);
-            let kinetic: f64 = quadratic(
-                &data.mass_matrix,
-                &phi,
-                &(0..model.coordinate_count()).collect::<Vec<_>>(),
-            );
+            // Shares of the block-diagonal kinetic energy over the partition
+            // joints (with their motors) + link bending and torsion: each
+            // block is ≥ 0 (D is positive definite), so a share is ≤ 1, which
+            // a share of the full φᵀDφ, whose cross terms may be negative, is not.
+            let (index, top, joint_blocks) = best(&joints, &data.mass_matrix);
+            let link_blocks: f64 = elastic
+                .iter()
+                .filter(|(kind, _)| !matches!(kind, ModeKind::Drive { .. }))
+                .map(|(_, g)| quadratic(&data.mass_matrix, &phi, g))
+                .sum();
+            let kinetic = joint_blocks + link_blocks;
             let share = if kinetic > 0.0 { top / kinetic } else { 0.0 };
             (joints[index].0.clone(), share)
         };

@@ -1,0 +1,154 @@
+//! `flexarm modal` on an assumed-modes robot (Chapter 4): the named modes at
+//! the static equilibrium under gravity, and with `--zeros` the poles and the
+//! zeros of each joint's angle-to-torque transfer function (§4.5, Table 4.1).
+//!
+//! The analysis is undamped (every pole and zero a pair ±iω, reported by
+//! ω/2π), so there is no damping column. `--locked` holds the drive
+//! coordinates (the motor angles where a drive is flexible): the fail-safe
+//! brakes of the modal test (§5.1.1), under which the drive modes appear.
+
+use crate::limits_arg::LimitsArg;
+use crate::linear_cmd::PointArgs;
+use anyhow::Context;
+use flexarm_model::assumed_modes::{AssumedModesModel, Clamp, MeasuredAngle, NamedMode};
+use flexarm_model::assumed_modes::{modes_at, poles_and_zeros};
+use flexarm_model::flexible_robot::{FlexibleRobotSpec, compile_flexible};
+
+/// What `flexarm modal` asks of an assumed-modes robot.
+pub struct Request<'a> {
+    pub point: &'a PointArgs,
+    pub locked: bool,
+    /// Poles and zeros per joint instead of one set of modes.
+    pub zeros: Option<MeasuredAngle>,
+    pub json: bool,
+}
+
+pub fn run(mut spec: FlexibleRobotSpec, request: &Request) -> anyhow::Result<()> {
+    let point = request.point;
+    if point.no_gravity {
+        spec.arm.gravity_m_s2 = 0.0;
+    }
+    let robot = compile_flexible(&spec).with_context(|| format!("robot {}", point.robot))?;
+    let model = robot.model();
+    let joints = model.joint_count();
+    anyhow::ensure!(
+        point.at.len() == joints && point.at.iter().all(|v| v.is_finite()),
+        "--at needs {joints} joint angles in degrees for robot {} (one per joint)",
+        point.robot
+    );
+    let theta: Vec<f64> = point.at.iter().map(|d| d.to_radians()).collect();
+    let mut warnings = Vec::new();
+    check_limits(&spec, &theta, point.limits, &mut warnings)?;
+    let context = || format!("modes of robot {:?} at θ = {:?} deg", point.robot, point.at);
+    if let Some(angle) = request.zeros {
+        let pz = poles_and_zeros(model, &theta, angle).with_context(context)?;
+        if request.json {
+            let out = serde_json::json!({ "poles_zeros": pz, "warnings": warnings });
+            outln!("{}", serde_json::to_string_pretty(&out)?);
+            return Ok(());
+        }
+        let read = match angle {
+            MeasuredAngle::Motor => "motor angle (encoder)",
+            MeasuredAngle::LinkSide => "link-side angle",
+        };
+        outln!("poles (undamped, torques free) at θ = {:?} deg", point.at);
+        print_modes(&pz.poles);
+        for joint in &pz.joints {
+            outln!("\nzeros of {} {read} / torque (that angle held)", joint.joint);
+            print_modes(&joint.zeros);
+        }
+        return Ok(());
+    }
+    let clamp = if request.locked {
+        Clamp::Brakes
+    } else {
+        Clamp::None
+    };
+    let modes = modes_at(model, &theta, clamp).with_context(context)?;
+    if request.json {
+        let out = serde_json::json!({
+            "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
+            "modes": modes,
+            "coordinates": model.coordinate_names(),
+            "warnings": warnings,
+        });
+        outln!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    let kind = if request.locked {
+        "locked (drive coordinates held: the brakes)"
+    } else {
+        "unlocked"
+    };
+    outln!(
+        "{kind} modes of {} at θ = {:?} deg, undamped; {} coordinates ({})",
+        spec.name,
+        point.at,
+        model.coordinate_count(),
+        coordinate_summary(model)
+    );
+    print_modes(&modes);
+    Ok(())
+}
+
+fn print_modes(modes: &[NamedMode]) {
+    outln!(
+        "{:>4}{:>14}  {:<36}{:>8}",
+        "mode",
+        "frequency Hz",
+        "kind",
+        "share %"
+    );
+    for (i, m) in modes.iter().enumerate() {
+        outln!(
+            "{:>4}{:>14.4}  {:<36}{:>8.1}",
+            i + 1,
+            m.frequency_hz,
+            m.label,
+            100.0 * m.share
+        );
+    }
+}
+
+/// "3 joint, 3 motor, 6 bending, 2 torsion".
+fn coordinate_summary(model: &AssumedModesModel) -> String {
+    let names = model.coordinate_names();
+    let count = |part: &str| names.iter().filter(|n| n.contains(part)).count();
+    let motors = (0..model.joint_count())
+        .filter(|&j| model.motor_coordinate(j).is_some())
+        .count();
+    format!(
+        "{} joint, {motors} motor, {} bending, {} torsion",
+        model.joint_count(),
+        count(".bending_"),
+        count(".torsion")
+    )
+}
+
+/// `--at` against the actuators' ranges (model convention, degrees).
+fn check_limits(
+    spec: &FlexibleRobotSpec,
+    theta_rad: &[f64],
+    limits: LimitsArg,
+    warnings: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    for (j, (actuator, &angle)) in spec.actuators.iter().zip(theta_rad).enumerate() {
+        let deg = angle.to_degrees();
+        let outside = if deg < actuator.lower_limit_deg - 1e-9 {
+            Some(("below", "lower_limit_deg", actuator.lower_limit_deg))
+        } else if deg > actuator.upper_limit_deg + 1e-9 {
+            Some(("above", "upper_limit_deg", actuator.upper_limit_deg))
+        } else {
+            None
+        };
+        let check = outside.map_or(Ok(()), |(relation, key, limit)| {
+            Err(format!(
+                "{} angle {deg:.3}° is {relation} its limit {limit:.3}° (model convention, \
+                 docs/conventions.md §2; robot file key actuators[{j}].{key})",
+                spec.arm.joints[j].name
+            ))
+        });
+        limits.judge("--at", check, warnings)?;
+    }
+    Ok(())
+}
