@@ -14,10 +14,12 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.show {
         Some(name) => {
-            let text = match (robots::embedded_text(name), robots::embedded_flexible_spec(name)) {
-                (Some(t), _) => t.to_string(),
-                (None, Some(spec)) => spec.to_toml_string(),
-                (None, None) => robot_arg::load(name)?.spec.to_toml_string(),
+            let text = match robots::embedded_text(name) {
+                Some(t) => t.to_string(),
+                None => match robot_arg::load_flexible(name)? {
+                    Some(spec) => spec.to_toml_string(),
+                    None => robot_arg::load(name)?.spec.to_toml_string(),
+                },
             };
             out!("{text}");
         }

@@ -767,3 +767,44 @@ fn modal_on_an_assumed_modes_robot_names_its_modes() {
     let out = flexarm(&["modal", "--at", "0,0,0", "--zeros"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--zeros is for assumed-modes robots"));
 }
+
+/// The worked example of docs/robot-file.md loads, prints back, is analysed
+/// and simulated: 3 joints + 2 × (2 + 2) bending + 2 torsion + 3 motor angles
+/// = 16 coordinates, 13 of them free with the brakes on; `simulate --plant`
+/// runs the thesis' PD on it and its summary names the plant.
+#[test]
+fn the_worked_example_robot_file_loads_and_simulates() {
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/examples/carbon-forearm.toml"
+    );
+    let shown = flexarm(&["robot", "--show", example]);
+    assert!(
+        shown.status.success(),
+        "{}",
+        String::from_utf8_lossy(&shown.stderr)
+    );
+    assert!(String::from_utf8_lossy(&shown.stdout).contains("name = \"carbon-forearm\""));
+    let out = flexarm(&["modal", "--robot", example, "--at", "0,0,0", "--locked", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["coordinates"].as_array().unwrap().len(), 16);
+    assert_eq!(v["modes"].as_array().unwrap().len(), 13);
+    let dir = scratch_dir("example-plant");
+    let folder = dir.join("run");
+    let run = flexarm(&[
+        "simulate",
+        "--plant",
+        example,
+        "--controller",
+        "pd",
+        "--duration",
+        "1",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["plant"], "carbon-forearm", "{summary}");
+}
