@@ -139,8 +139,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let claims = thesis_claims::evaluate(&result);
 
     let title = format!(
-        "Controller comparison on robot {:?}: {} runs ({} repeats) in {wall_s:.1} s",
+        "Controller comparison on robot {:?}{}: {} runs ({} repeats) in {wall_s:.1} s",
         robot.spec.name,
+        robot_arg::plant_text(plant.as_deref()),
         result.results.len(),
         plan.repeats
     );

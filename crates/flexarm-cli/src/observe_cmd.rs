@@ -96,11 +96,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let [_, end] = study.window_s;
 
     if args.json {
-        outln!("{}", json_text(&ObserverSummary::of(&study, warnings))?);
+        let mut summary = ObserverSummary::of(&study, warnings);
+        summary.plant = plant.as_ref().map(|p| p.name().to_string());
+        outln!("{}", json_text(&summary)?);
     } else {
         outln!(
-            "observer {name} watching {} on the trapezoid (Δm = {} kg), RMS over {SETTLE_S}-{end:.1} s",
+            "observer {name} watching {}{} on the trapezoid (Δm = {} kg), RMS over {SETTLE_S}-{end:.1} s",
             study.controller,
+            robot_arg::plant_text(plant.as_deref()),
             args.payload_delta
         );
         outln!("{:<28}{:>12}{:>12}", "quantity", "RMS error", "RMS true");
@@ -119,7 +122,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let folder = RunFolder::begin(&args.out, "observe")?;
     let csv_path = folder.dir().join("observe.csv");
     write_csv(&study.run, &csv_path)?;
-    let title = format!("{name} observer, pd-high, Δm = {} kg", args.payload_delta);
+    let title = format!(
+        "{name} observer, pd-high{}, Δm = {} kg",
+        robot_arg::plant_text(plant.as_deref()),
+        args.payload_delta
+    );
     let plots = write_plots(&study.run, folder.dir(), &title)?;
     let written: Vec<PathBuf> = std::iter::once(&csv_path)
         .chain(&plots)

@@ -808,3 +808,35 @@ fn the_worked_example_robot_file_loads_and_simulates() {
         serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["plant"], "carbon-forearm", "{summary}");
 }
+
+/// `compare --plant`: the title and the summary name the plant the
+/// controllers ran on, not only the design robot.
+#[test]
+fn compare_on_another_plant_names_it() {
+    let dir = scratch_dir("compare-plant");
+    let folder = dir.join("cmp");
+    let out = flexarm(&[
+        "compare",
+        "--plant",
+        "thesis-high-order",
+        "--controllers",
+        "pd",
+        "--payloads",
+        "0",
+        "--repeats",
+        "1",
+        "--duration",
+        "1",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("Controller comparison on robot \"thesis\" on plant \"thesis-high-order\""),
+        "{text}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["plant"], "thesis-high-order");
+}

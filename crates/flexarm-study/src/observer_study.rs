@@ -143,6 +143,9 @@ pub struct ObserverSummary {
     pub observer: ObserverChoice,
     pub controller: String,
     pub payload_delta_kg: f64,
+    /// The simulated arm's robot when it is not the design model (`--plant`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<String>,
     pub window_s: [f64; 2],
     pub rms_error: BTreeMap<String, f64>,
     pub rms_true: BTreeMap<String, f64>,
@@ -164,6 +167,7 @@ impl ObserverSummary {
             observer: study.plan.observer,
             controller: study.controller.clone(),
             payload_delta_kg: study.plan.payload_delta_kg,
+            plant: None,
             window_s: study.window_s,
             rms_error: table(&study.rms_error),
             rms_true: table(&study.rms_true),
