@@ -138,10 +138,49 @@ pub struct FlexibleRobot {
     /// Per sensed link, the bending coordinates along y and along z (each
     /// mode's ψ(L) = 1, so their sum is the tip deflection).
     bending_coordinates: Vec<[Vec<usize>; 2]>,
+    /// The damping matrix by the plant's switches, row-major.
+    damping_rows: DampingRows,
     /// The static deflection followed from signal sample to signal sample.
     rest: Mutex<StaticTracker>,
     /// Scratch of the dynamics (the trait's workspace holds only D and f).
     work: Mutex<AssumedModesData>,
+}
+
+/// The damping matrix C of the model (joint viscous damping plus γ K on the
+/// flexible coordinates, eq 4.11) and its two parts, row-major n × n, so the
+/// plant's switches pick one without splitting C at every evaluation.
+#[derive(Debug)]
+struct DampingRows {
+    full: Vec<f64>,
+    viscous: Vec<f64>,
+    structural: Vec<f64>,
+}
+
+impl DampingRows {
+    fn of(model: &AssumedModesModel) -> Self {
+        let n = model.coordinate_count();
+        let (c, k, gamma) = (
+            model.damping_matrix(),
+            model.stiffness_matrix(),
+            model.structural_damping_s(),
+        );
+        let flexible = model.flexible_coordinates();
+        let structural_at = |r: usize, s: usize| {
+            if flexible.contains(&r) {
+                gamma * k[(r, s)]
+            } else {
+                0.0
+            }
+        };
+        let rows = |entry: &dyn Fn(usize, usize) -> f64| {
+            (0..n * n).map(|i| entry(i / n, i % n)).collect::<Vec<f64>>()
+        };
+        DampingRows {
+            full: rows(&|r, s| c[(r, s)]),
+            viscous: rows(&|r, s| c[(r, s)] - structural_at(r, s)),
+            structural: rows(&structural_at),
+        }
+    }
 }
 
 /// Compiles a flexible robot file.
@@ -190,6 +229,7 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
         })
         .collect();
     Ok(FlexibleRobot {
+        damping_rows: DampingRows::of(&model),
         rest: Mutex::new(StaticTracker::new(&model)),
         work: Mutex::new(AssumedModesData::new(&model)),
         bending_coordinates,
@@ -297,28 +337,21 @@ impl ArmModel for FlexibleRobot {
         // D is symmetric: its column-major storage is its row-major one.
         data.mass.copy_from_slice(work.mass_matrix.as_slice());
         let b = self.model.input_matrix();
-        let c = self.model.damping_matrix();
-        let (k, gamma) = (self.model.stiffness_matrix(), self.model.structural_damping_s());
+        let used = match (damping.viscous, damping.structural) {
+            (true, true) => Some(&self.damping_rows.full),
+            (true, false) => Some(&self.damping_rows.viscous),
+            (false, true) => Some(&self.damping_rows.structural),
+            (false, false) => None,
+        };
         for r in 0..n {
             let mut f = -work.velocity_product[r] - work.potential_gradient[r];
             for (j, tau) in joint_torque_n_m.iter().enumerate() {
                 f += b[(r, j)] * tau;
             }
-            for s in 0..n {
-                // C = viscous + γ K on the flexible coordinates: split by the switches.
-                let structural = if self.model.flexible_coordinates().contains(&r) {
-                    gamma * k[(r, s)]
-                } else {
-                    0.0
-                };
-                let viscous = c[(r, s)] - structural;
-                let used = match (damping.viscous, damping.structural) {
-                    (true, true) => c[(r, s)],
-                    (true, false) => viscous,
-                    (false, true) => structural,
-                    (false, false) => 0.0,
-                };
-                f -= used * qd[s];
+            if let Some(rows) = used {
+                for (c, v) in rows[r * n..(r + 1) * n].iter().zip(qd) {
+                    f -= c * v;
+                }
             }
             data.force[r] = f;
         }
