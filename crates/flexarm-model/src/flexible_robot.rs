@@ -8,7 +8,7 @@
 //! every flexible link, in joint order, reading its deformed y and z
 //! (eq 8.14); the end point is the tip of the last link.
 
-use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError, SensedLink};
+use crate::arm::{ArmData, ArmModel, Dims, DynamicsError, SensedLink};
 use crate::assumed_modes::{
     self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker,
     point_kinematics, tip_kinematics,
@@ -357,22 +357,6 @@ impl ArmModel for FlexibleRobot {
         }
     }
 
-    fn accelerations(
-        &self,
-        data: &mut ArmData,
-        q: &[f64],
-        qd: &[f64],
-        drive: &DriveInputs,
-        qdd: &mut [f64],
-        lock_torque: &mut [f64],
-    ) -> Result<(), DynamicsError> {
-        self.mass_and_forces(data, q, qd, drive.torque_n_m, drive.damping);
-        for (j, friction) in drive.friction_n_m.iter().enumerate() {
-            data.force[self.drive_coordinate(j)] -= friction;
-        }
-        data.solve_with_locked_joints(self, drive.locked, qdd, lock_torque)
-    }
-
     fn as_dyn(&self) -> &dyn ArmModel {
         self
     }
@@ -515,6 +499,7 @@ impl ArmModel for FlexibleRobot {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm::DriveInputs;
     use crate::{kinematics, robots};
 
     /// Both models share the frames and joint-angle signs of docs/conventions.md
