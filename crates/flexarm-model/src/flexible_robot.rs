@@ -478,11 +478,14 @@ impl ArmModel for FlexibleRobot {
     fn with_payload_delta(&self, delta_kg: f64) -> Result<Arc<dyn ArmModel>, ModelError> {
         let mut spec = self.spec.clone();
         let bodies = &mut spec.arm.bodies;
-        let index = bodies
-            .iter()
-            .position(|b| b.name == "payload")
-            .or(bodies.len().checked_sub(1))
-            .ok_or(ModelError::NoPayloadBody)?;
+        let Some(index) = bodies.iter().position(|b| b.name == "payload") else {
+            // No payload to change: the same arm, or an error for a real change.
+            if delta_kg == 0.0 {
+                let robot = compile_flexible(&spec).map_err(|e| ModelError::Recompile(e.to_string()))?;
+                return Ok(Arc::new(robot));
+            }
+            return Err(ModelError::NoPayloadBody);
+        };
         let tip_mass_kg = bodies[index].mass_kg + delta_kg;
         if !(tip_mass_kg > 0.0 && tip_mass_kg.is_finite()) {
             return Err(ModelError::NonPositiveTipMass {
@@ -501,6 +504,21 @@ mod tests {
     use super::*;
     use crate::arm::DriveInputs;
     use crate::{kinematics, robots};
+
+    /// A payload change needs a body named `payload`: single-link-hub's only
+    /// body is its "tip", so +0.5 kg is refused (it used to go to the last
+    /// body silently); no change still builds the same arm.
+    #[test]
+    fn a_payload_change_needs_a_payload_body() {
+        let hub = compile_flexible(&robots::embedded_flexible_spec("single-link-hub").unwrap()).unwrap();
+        assert_eq!(
+            hub.with_payload_delta(0.5).unwrap_err(),
+            ModelError::NoPayloadBody
+        );
+        assert_eq!(hub.with_payload_delta(0.0).unwrap().dims(), hub.dims());
+        let thesis = compile_flexible(&robots::embedded_flexible_spec("thesis-high-order").unwrap()).unwrap();
+        assert!(thesis.with_payload_delta(0.5).is_ok());
+    }
 
     /// Both models share the frames and joint-angle signs of docs/conventions.md
     /// §1-§2: undeformed, the high-order thesis arm puts its elbow and tip

@@ -10,7 +10,7 @@ use thiserror::Error;
 pub enum ModelError {
     #[error("payload change {delta_kg} kg leaves a tip mass of {tip_mass_kg} kg; it must stay positive")]
     NonPositiveTipMass { delta_kg: f64, tip_mass_kg: f64 },
-    #[error("the arm has no body to carry a payload change")]
+    #[error("the arm has no body named \"payload\" ([[arm.bodies]] name) to carry a payload change")]
     NoPayloadBody,
     #[error("the changed arm does not compile: {0}")]
     Recompile(String),
