@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{flexarm, scratch_dir};
+use common::{flexarm, read_json, scratch_dir};
 
 /// The straight horizontal rigid arm: tip at l2 + l3 = 1.6 m along x0, D symmetric,
 /// and the shoulder gravity torque (m2 l2 + m3 (l2 + l3)) g of eq 7.5.
@@ -63,8 +63,7 @@ fn simulate_writes_table_csv_json_and_plots() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("θ1 max tracking error (deg)") && stdout.contains("thesis Table 11.2"));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(dir.join("summary.json"));
     for key in ["theta1_ss_deg", "theta3_max_deg", "delta_y_max_mm", "settle_z_s"] {
         assert!(summary["measures"].get(key).is_some(), "missing {key}");
     }
@@ -252,7 +251,7 @@ fn schedule_writes_a_versioned_gain_file() {
     let file = dir.join("gs.json");
     let out = flexarm(&["schedule", "--step", "0.5", "--out", file.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let v: serde_json::Value = read_json(&file);
     assert_eq!(v["format_version"], 1);
     let (s, e) = (
         v["shoulder"]["points"].as_u64().unwrap(),
@@ -304,8 +303,7 @@ fn compare_writes_report_and_summary_matching_simulate() {
         dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(dir.join("summary.json"));
     let pd = &summary["tracking"]["pd"]["0.0"]["theta1_max_deg"];
     // 1.5 s runs hold the first peak after the impulse, not the 10 s energy window.
     let gs = &summary["disturbance"]["gs-lqr"]["0.0"]["peak_z_mm"];
@@ -349,8 +347,7 @@ fn compare_writes_report_and_summary_matching_simulate() {
     let single = scratch_dir("compare-single");
     let out = flexarm(&["simulate", "--duration", "1.5", "--out", single.to_str().unwrap()]);
     assert!(out.status.success());
-    let simulated: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(single.join("summary.json")).unwrap()).unwrap();
+    let simulated: serde_json::Value = read_json(single.join("summary.json"));
     let direct = simulated["measures"]["theta1_max_deg"].as_f64().unwrap();
     approx_eq(pd["mean"].as_f64().unwrap(), direct);
 
@@ -421,8 +418,7 @@ fn simulate_marks_measures_without_data_and_records_settings_as_used() {
         stdout.contains("the run ends at 0.80 s, this measure needs the record until 1.50 s"),
         "{stdout}"
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(dir.join("summary.json"));
     for key in ["delta_y_max_mm", "settle_z_s", "theta1_ss_deg", "theta1_max_deg"] {
         assert_eq!(summary["measures"][key], serde_json::Value::Null, "{key}");
         assert!(
@@ -561,8 +557,7 @@ fn experiment_file_round_trips_overrides_and_reports_errors() {
         args.extend_from_slice(extra);
         let out = flexarm(&args);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value = read_json(run_dir.join("summary.json"));
         s["measures"]["theta1_max_deg"].as_f64().unwrap()
     };
     let plain = theta1_max("plain", &[]);
@@ -763,7 +758,7 @@ fn modal_on_an_assumed_modes_robot_names_its_modes() {
         "{z:?} vs {l:?}"
     );
     let out = flexarm(&["modal", "--robot", "single-link-hub", "--at", "0,0,0"]);
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--at needs 1 joint angles"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--at needs 1 finite joint angles"));
     let out = flexarm(&["modal", "--at", "0,0,0", "--zeros"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--zeros is for assumed-modes robots"));
 }
@@ -804,8 +799,7 @@ fn the_worked_example_robot_file_loads_and_simulates() {
         folder.to_str().unwrap(),
     ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(folder.join("summary.json"));
     assert_eq!(summary["plant"], "carbon-forearm", "{summary}");
 }
 
@@ -836,7 +830,6 @@ fn compare_on_another_plant_names_it() {
         text.starts_with("Controller comparison on robot \"thesis\" on plant \"thesis-high-order\""),
         "{text}"
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(folder.join("summary.json"));
     assert_eq!(summary["plant"], "thesis-high-order");
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::scratch_dir;
+use common::{read_json, scratch_dir};
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
@@ -63,8 +63,7 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 /// summary's duration is the CSV's last time, and its payload change is
 /// the one in every plot's title. Returns that payload change.
 fn assert_one_run(dir: &Path) -> f64 {
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(dir.join("summary.json"));
     let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
     let last = csv.lines().last().unwrap();
     let last_time: f64 = last.split(',').next().unwrap().parse().unwrap();
@@ -82,9 +81,7 @@ fn assert_one_run(dir: &Path) -> f64 {
         );
     }
     assert!(!dir.join(".flexarm-run-simulate.incomplete.json").exists());
-    let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join(".flexarm-run-simulate.json")).unwrap())
-            .unwrap();
+    let manifest: serde_json::Value = read_json(dir.join(".flexarm-run-simulate.json"));
     let mut listed: Vec<&str> = manifest["files"]
         .as_array()
         .unwrap()

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{flexarm, robot_file, scratch_dir};
+use common::{flexarm, read_json, robot_file, scratch_dir};
 use std::path::Path;
 use std::process::Output;
 
@@ -159,9 +159,7 @@ fn simulate_and_compare_refuse_a_robot_whose_limits_exclude_the_manoeuvre() {
         out_arg,
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let summary = |dir: &Path| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-    };
+    let summary = |dir: &Path| -> serde_json::Value { read_json(dir.join("summary.json")) };
     assert_eq!(summary(&out_dir)["warnings"], serde_json::json!([]));
     let out = flexarm(&[
         "simulate",
@@ -306,8 +304,7 @@ fn a_limp_robot_warns_that_the_model_does_not_apply() {
         out_dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(out_dir.join("summary.json"));
     let warnings: Vec<&str> = summary["warnings"]
         .as_array()
         .unwrap()

@@ -31,3 +31,10 @@ pub fn robot_file(dir: &Path, name: &str, from: &str, to: &str) -> String {
     std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
     path.to_str().unwrap().to_string()
 }
+
+/// A JSON file a command wrote, parsed.
+pub fn read_json(path: impl AsRef<Path>) -> serde_json::Value {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
