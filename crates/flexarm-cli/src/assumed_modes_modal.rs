@@ -33,7 +33,7 @@ pub fn run(mut spec: FlexibleRobotSpec, request: &Request) -> anyhow::Result<()>
     let joints = model.joint_count();
     anyhow::ensure!(
         point.at.len() == joints && point.at.iter().all(|v| v.is_finite()),
-        "--at needs {joints} joint angles in degrees for robot {} (one per joint)",
+        "--at needs {joints} finite joint angles in degrees for robot {} (one per joint)",
         point.robot
     );
     let theta: Vec<f64> = point.at.iter().map(|d| d.to_radians()).collect();

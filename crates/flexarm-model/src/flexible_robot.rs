@@ -65,7 +65,7 @@ pub struct ActuatorSpec {
 pub enum FlexibleRobotError {
     #[error(transparent)]
     File(#[from] FileError),
-    #[error("{0}")]
+    #[error(transparent)]
     Compile(#[from] CompileError),
     #[error("the arm has {joints} joints but {actuators} [[actuators]] entries; give one per joint")]
     ActuatorCount { joints: usize, actuators: usize },

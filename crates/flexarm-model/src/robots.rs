@@ -53,7 +53,7 @@ pub enum ArmLoadError {
     Reduced(#[from] RobotFileError),
     #[error(transparent)]
     Flexible(#[from] FlexibleRobotError),
-    #[error("{0}")]
+    #[error(transparent)]
     Model(#[from] crate::model::ModelError),
 }
 

@@ -81,6 +81,14 @@ fn bad_specs_give_typed_errors_naming_the_key() {
         compile(&spec),
         Err(CompileError::TooManyModes { requested: 2, .. })
     ));
+    // A typo of 100 000 modes stalled the compile; it is refused at once.
+    let mut spec = single_link_on_hub();
+    flexible(&mut spec, 0).bending_modes_z = 100_000;
+    assert!(matches!(
+        compile(&spec),
+        Err(CompileError::TooManyModes { key, max: 16, requested: 100_000, .. })
+            if key == "joints[0].link.bending_modes_z"
+    ));
     let mut spec = single_link_on_hub();
     spec.bodies[0].link = "wrist".into();
     assert!(matches!(compile(&spec), Err(CompileError::UnknownLink { name, .. }) if name == "wrist"));

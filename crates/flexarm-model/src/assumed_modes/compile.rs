@@ -26,6 +26,12 @@ use crate::assumed_modes::{dynamics, spec};
 use nalgebra::DMatrix;
 use thiserror::Error;
 
+/// Bending modes per plane a link may ask for: the work of the modal
+/// integrals and of every dynamics call grows with their square, so a typo
+/// (100 000) would stall the compile; the thesis uses one, §12.2.3 asks for a
+/// few.
+pub const MAX_BENDING_MODES_PER_PLANE: usize = 16;
+
 /// Why a spec does not compile; `key` is the spec path (`joints[1].link.length_m`).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CompileError {
@@ -300,6 +306,16 @@ fn build_flexible(
     }
     if let ShapeChoice::ClampedMass { tip_mass_kg } = f.shape {
         non_negative(&format!("{key}.shape.clamped-mass.tip_mass_kg"), tip_mass_kg)?;
+    }
+    for (plane, requested) in [("y", f.bending_modes_y), ("z", f.bending_modes_z)] {
+        if requested > MAX_BENDING_MODES_PER_PLANE {
+            return Err(CompileError::TooManyModes {
+                key: format!("{key}.bending_modes_{plane}"),
+                shape: "flexarm's",
+                max: MAX_BENDING_MODES_PER_PLANE,
+                requested,
+            });
+        }
     }
     let max_modes = f.bending_modes_y.max(f.bending_modes_z);
     if f.shape == ShapeChoice::Cubic && max_modes > 1 {
