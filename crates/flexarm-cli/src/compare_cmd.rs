@@ -366,7 +366,8 @@ fn write_figures(c: &Comparison, dir: &Path) -> anyhow::Result<Vec<Figure>> {
         // Every 10th row is plenty for a figure and keeps the report light.
         let thinned = RunLog {
             controller: log.controller.clone(),
-            rows: log.rows.iter().step_by(PLOT_EVERY).copied().collect(),
+            rows: log.rows.iter().step_by(PLOT_EVERY).cloned().collect(),
+            sensed_links: log.sensed_links.clone(),
             ..RunLog::default()
         };
         let svgs: Vec<PathBuf> = plots::write_run_plots(&thinned, &run_dir, &label)?;

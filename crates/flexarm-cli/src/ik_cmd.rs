@@ -46,7 +46,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let theta = inverse_kinematics(&model, &[args.tip[0], args.tip[1], args.tip[2]], posture)?;
     let deg = theta.map(f64::to_degrees);
     let limits = JointLimits::of(&model);
-    let outside: Vec<&str> = limits.violations(&theta).map(|v| v.joint).collect();
+    let outside: Vec<String> = limits.violations(&theta).map(|v| v.joint).collect();
     args.limits
         .judge("the joint angles for --tip", limits.check(&theta), &mut warnings)?;
     if args.json {

@@ -116,54 +116,50 @@ pub fn json_text(value: &impl serde::Serialize) -> anyhow::Result<String> {
     Ok(serde_json::to_string_pretty(&serde_json::to_value(value)?)?)
 }
 
-/// Column names of the time-series CSV, SI units in the names.
-pub const CSV_HEADER: [&str; 27] = [
-    "time_s",
-    "theta1_rad",
-    "theta2_rad",
-    "theta3_rad",
-    "theta1_ref_rad",
-    "theta2_ref_rad",
-    "theta3_ref_rad",
-    "theta1_dot_rad_s",
-    "theta2_dot_rad_s",
-    "theta3_dot_rad_s",
-    "delta2y_m",
-    "delta2z_m",
-    "delta3y_m",
-    "delta3z_m",
-    "tip_vibration_y_m",
-    "tip_vibration_z_m",
-    "u1_v",
-    "u2_v",
-    "u3_v",
-    "acc2y_m_s2",
-    "acc2z_m_s2",
-    "acc3y_m_s2",
-    "acc3z_m_s2",
-    "theta1_error_deg",
-    "theta2_error_deg",
-    "theta3_error_deg",
-    "tip_vibration_norm_mm",
-];
+/// Column names of the time-series CSV of `log`, SI units in the names:
+/// per joint j (from 1) and per sensed link l (numbered by the joint that
+/// moves it; the thesis arm: 2 and 3).
+pub fn csv_header(log: &RunLog) -> Vec<String> {
+    let joints = log.rows.first().map_or(0, |r| r.joint_angles_rad.len());
+    let per_joint = |pattern: &'static str| (1..=joints).map(move |j| pattern.replace('#', &j.to_string()));
+    let per_link = |pattern: &'static str| {
+        log.sensed_links
+            .iter()
+            .flat_map(move |l| ["y", "z"].map(|a| pattern.replace('#', &format!("{l}{a}"))))
+    };
+    let mut header = vec!["time_s".to_string()];
+    header.extend(per_joint("theta#_rad"));
+    header.extend(per_joint("theta#_ref_rad"));
+    header.extend(per_joint("theta#_dot_rad_s"));
+    header.extend(per_link("delta#_m"));
+    header.extend(["tip_vibration_y_m".into(), "tip_vibration_z_m".into()]);
+    header.extend(per_joint("u#_v"));
+    header.extend(per_link("acc#_m_s2"));
+    header.extend(per_joint("theta#_error_deg"));
+    header.push("tip_vibration_norm_mm".into());
+    header
+}
 
-/// The logged run as CSV, one row per logged sample.
+/// The logged run as CSV, one row per logged sample ([`csv_header`]).
 pub fn write_run_csv(log: &RunLog, path: &Path) -> anyhow::Result<()> {
     write_atomically(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
-        csv.write_record(CSV_HEADER)?;
+        csv.write_record(csv_header(log))?;
+        let mut record: Vec<f64> = Vec::new();
         for r in &log.rows {
-            let error = |j: usize| (r.reference_rad[j] - r.joint_angles_rad[j]).to_degrees();
             let norm_mm = 1e3 * r.tip_vibration_m[0].hypot(r.tip_vibration_m[1]);
-            let mut record: Vec<f64> = vec![r.time_s];
-            record.extend(r.joint_angles_rad);
-            record.extend(r.reference_rad);
-            record.extend(r.joint_velocities_rad_s);
-            record.extend(r.deflections_m);
+            record.clear();
+            record.push(r.time_s);
+            record.extend(&r.joint_angles_rad);
+            record.extend(&r.reference_rad);
+            record.extend(&r.joint_velocities_rad_s);
+            record.extend(&r.deflections_m);
             record.extend(r.tip_vibration_m);
-            record.extend(r.voltages_v);
-            record.extend(r.tip_accelerations_m_s2);
-            record.extend([error(0), error(1), error(2), norm_mm]);
+            record.extend(&r.voltages_v);
+            record.extend(&r.tip_accelerations_m_s2);
+            let errors = r.reference_rad.iter().zip(&r.joint_angles_rad);
+            record.extend(errors.map(|(reference, angle)| (reference - angle).to_degrees()));
+            record.push(norm_mm);
             csv.write_record(record.iter().map(|v| format!("{v:.9e}")))?;
         }
         csv.flush()?;

@@ -4,6 +4,7 @@
 
 use crate::output::write_via_temporary;
 use anyhow::{Context, bail};
+use flexarm_model::joint_limits::joint_name;
 use flexarm_sim::sim::{LogRow, RunLog};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -12,14 +13,9 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 const FONT: &str = "sans-serif";
-const JOINTS: [&str; 3] = ["base", "shoulder", "elbow"];
 const DEG: f64 = 180.0 / std::f64::consts::PI;
-/// Caption, y axis and series-name prefix of the panels of `deflections.svg`.
-const DEFLECTIONS: [(&str, &str, &str); 3] = [
-    ("(a) upper-arm (link 2) tip deflection", "deflection (mm)", "δ2 "),
-    ("(b) forearm (link 3) tip deflection", "deflection (mm)", "δ3 "),
-    ("(c) end-point vibration", "vibration (mm)", ""),
-];
+/// What the thesis calls its sensed links 2 and 3 (`deflections.svg` captions).
+const THESIS_LINK_NAMES: [(usize, &str); 2] = [(2, "upper-arm"), (3, "forearm")];
 /// Series colours (0xRRGGBB) by index within a panel, repeating after eight.
 const PALETTE: [u32; 8] = [
     0x1f77b4, 0xd62728, 0x2ca02c, 0xff7f0e, 0x9467bd, 0x8c564b, 0xe377c2, 0x6e6e6e,
@@ -55,23 +51,36 @@ pub fn write_run_plots(log: &RunLog, dir: &Path, title: &str) -> anyhow::Result<
         bail!("cannot plot run of {:?}: the log has no rows", log.controller);
     }
     let tracking = [("actual".to_string(), false), ("desired".to_string(), true)];
-    let joints = (0..3).map(|j| {
-        let caption = format!("{} joint θ{}", JOINTS[j], j + 1);
-        let angle = |r: &LogRow, s: usize| DEG * [r.joint_angles_rad, r.reference_rad][s][j];
+    let joint_count = log.rows[0].joint_angles_rad.len();
+    let joint = |j: usize| joint_name(j, joint_count);
+    let joints = (0..joint_count).map(|j| {
+        let caption = format!("{} joint θ{}", joint(j), j + 1);
+        let angle = |r: &LogRow, s: usize| DEG * [&r.joint_angles_rad, &r.reference_rad][s][j];
         time_panel(log, caption, "angle (deg)", &tracking, angle)
     });
-    let deflections = (0..3).map(|k| {
-        let (caption, y_desc, prefix) = DEFLECTIONS[k];
-        let names = ["y (vertical plane)", "z (out of plane)"].map(|a| (format!("{prefix}{a}"), false));
-        let tip = |r: &LogRow, s: usize| {
-            let ([a, b, c, d], [y, z]) = (r.deflections_m, r.tip_vibration_m);
-            1e3 * [a, b, c, d, y, z][2 * k + s]
-        };
-        time_panel(log, caption.into(), y_desc, &names, tip)
+    let axes = ["y (vertical plane)", "z (out of plane)"];
+    let links = log.sensed_links.iter().enumerate().map(|(k, &link)| {
+        let name = THESIS_LINK_NAMES
+            .iter()
+            .find(|(number, _)| *number == link)
+            .map_or(String::new(), |(_, name)| format!("{name} "));
+        let caption = format!("({}) {name}(link {link}) tip deflection", panel_letter(k));
+        let names = axes.map(|a| (format!("δ{link} {a}"), false));
+        let tip = move |r: &LogRow, s: usize| 1e3 * r.deflections_m[2 * k + s];
+        time_panel(log, caption, "deflection (mm)", &names, tip)
     });
-    let voltages = (0..3).map(|j| {
+    let vibration_caption = format!("({}) end-point vibration", panel_letter(log.sensed_links.len()));
+    let vibration = time_panel(
+        log,
+        vibration_caption,
+        "vibration (mm)",
+        &axes.map(|a| (a.to_string(), false)),
+        |r, s| 1e3 * r.tip_vibration_m[s],
+    );
+    let deflections = links.chain(std::iter::once(vibration));
+    let voltages = (0..joint_count).map(|j| {
         let names = [(format!("u{}", j + 1), false)];
-        let caption = format!("{} amplifier", JOINTS[j]);
+        let caption = format!("{} amplifier", joint(j));
         time_panel(log, caption, "voltage (V)", &names, |r, _| r.voltages_v[j])
     });
     let panels: [Vec<_>; 3] = [joints.collect(), deflections.collect(), voltages.collect()];
@@ -85,6 +94,11 @@ pub fn write_run_plots(log: &RunLog, dir: &Path, title: &str) -> anyhow::Result<
         write_xy_figure(&path, &format!("{heading}: {title}"), &panels)
     };
     headings.into_iter().zip(panels).map(write).collect()
+}
+
+/// The letter of panel `k` (from 0): a, b, c, …
+fn panel_letter(k: usize) -> char {
+    char::from(b'a' + (k % 26) as u8)
 }
 
 /// A panel of `log` against time whose series `s` is named `names[s].0`,
@@ -249,18 +263,19 @@ mod tests {
             let s = |a: f64, w: f64| a * (w * t).sin();
             LogRow {
                 time_s: t,
-                joint_angles_rad: [s(0.5, 1.0), s(0.3, 2.0), s(-0.4, 3.0)],
-                reference_rad: [s(0.5, 1.1), s(0.3, 2.1), s(-0.4, 3.1)],
-                joint_velocities_rad_s: [0.0; 3],
-                deflections_m: [s(2e-3, 20.0), s(1e-3, 25.0), s(3e-3, 30.0), s(5e-4, 35.0)],
+                joint_angles_rad: vec![s(0.5, 1.0), s(0.3, 2.0), s(-0.4, 3.0)],
+                reference_rad: vec![s(0.5, 1.1), s(0.3, 2.1), s(-0.4, 3.1)],
+                joint_velocities_rad_s: vec![0.0; 3],
+                deflections_m: vec![s(2e-3, 20.0), s(1e-3, 25.0), s(3e-3, 30.0), s(5e-4, 35.0)],
                 tip_vibration_m: [s(4e-3, 20.0), s(1e-3, 30.0)],
-                voltages_v: [s(5.0, 4.0), s(-3.0, 5.0), s(2.0, 6.0)],
-                tip_accelerations_m_s2: [0.0; 4],
+                voltages_v: vec![s(5.0, 4.0), s(-3.0, 5.0), s(2.0, 6.0)],
+                tip_accelerations_m_s2: vec![0.0; 4],
             }
         };
         RunLog {
             controller: "pd".into(),
             rows: (0..n).map(row).collect(),
+            sensed_links: vec![2, 3],
             ..RunLog::default()
         }
     }

@@ -12,11 +12,12 @@ pub fn median_update_ns(controller: ControllerChoice, designs: &Designs) -> anyh
     let (reference, stream) = cost_probe(c.sample_period_s(), BATCH);
     c.reset(&stream[0], &reference);
     let mut batches = Vec::new();
-    let mut sink = 0.0;
+    let (mut sink, mut volts) = (0.0, [0.0; 3]);
     for _ in 0..7 {
         let started = Instant::now();
         for m in &stream {
-            sink += c.update(m, &reference)[1];
+            c.update(m, &reference, &mut volts);
+            sink += volts[1];
         }
         batches.push(started.elapsed().as_secs_f64() * 1e9 / BATCH as f64);
     }

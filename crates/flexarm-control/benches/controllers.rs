@@ -12,6 +12,7 @@
 //! --exact controllers::controller_update::gs-lqr`.
 
 use flexarm_control::Controller;
+use flexarm_control::ThesisMeasurement;
 use flexarm_control::controllers::{ControllerChoice, Designs, cost_probe};
 use flexarm_model::robots;
 use std::sync::OnceLock;
@@ -35,10 +36,11 @@ fn controller_update(bencher: divan::Bencher, key: &str) {
     let mut controller: Box<dyn Controller + Send> = choice.build(designs()).expect("thesis designs");
     let (reference, stream) = cost_probe(controller.sample_period_s(), STREAM);
     controller.reset(&stream[0], &reference);
-    let mut k = 0;
+    let (mut k, mut volts) = (0, [0.0; 3]);
     bencher.bench_local(|| {
         k = (k + 1) % STREAM;
-        controller.update(divan::black_box(&stream[k]), &reference)
+        controller.update(divan::black_box(&stream[k]), &reference, &mut volts);
+        volts
     });
 }
 
@@ -69,6 +71,7 @@ fn observer_update(bencher: divan::Bencher, key: &str) {
         ),
     };
     let (_, stream) = cost_probe(period, STREAM);
+    let stream: Vec<_> = stream.iter().map(ThesisMeasurement::from_sized).collect();
     observer.reset(&stream[0]);
     let mut k = 0;
     bencher.bench_local(|| {
@@ -86,6 +89,7 @@ fn observer_update(bencher: divan::Bencher, key: &str) {
 #[divan::bench(args = ["fixed", "scheduled"], sample_count = 100, sample_size = 1000)]
 fn gain_feedback(bencher: divan::Bencher, key: &str) {
     let (reference, stream) = cost_probe(1e-3, STREAM);
+    let stream: Vec<_> = stream.iter().map(ThesisMeasurement::from_sized).collect();
     let states: Vec<[f64; 14]> = stream
         .iter()
         .map(|m| {

@@ -9,7 +9,7 @@ use crate::lqr::{GainSource, LqrConfig, LqrController};
 use crate::mrac::{MracConfig, MracController, MracError};
 use crate::observers::linearized::LinearizedEstimator;
 use crate::pd::{PdConfig, PdController};
-use crate::{Controller, JointReference, Measurement};
+use crate::{Controller, JointReference, Measurement, ThesisMeasurement};
 use flexarm_model::linearize::LinearizeOptions;
 use flexarm_model::model::Model;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -126,18 +126,16 @@ impl ControllerChoice {
 /// The workload on which a controller step is timed (Table 11.1's cost), for
 /// benches and reports alike: the standard test's end posture (model
 /// coordinates), held, with the joints and tip sensors wobbling at the first
-/// mode's 2.8 Hz, `count` samples at `period_s`.
+/// mode's 2.8 Hz, `count` samples at `period_s` (the thesis layout's
+/// signals; [`ThesisMeasurement::from_sized`] gives its observers theirs).
 pub fn cost_probe(period_s: f64, count: usize) -> (JointReference, Vec<Measurement>) {
     let posture = [0.70, 0.87, -0.70];
-    let reference = JointReference {
-        angles_rad: posture,
-        ..Default::default()
-    };
+    let reference = JointReference::at_rest(&posture);
     let stream = (0..count)
         .map(|k| {
             let t = k as f64 * period_s;
             let wobble = (std::f64::consts::TAU * 2.8 * t).sin();
-            Measurement {
+            ThesisMeasurement {
                 time_s: t,
                 joint_angles_rad: [
                     posture[0] + 1e-3 * wobble,
@@ -146,6 +144,7 @@ pub fn cost_probe(period_s: f64, count: usize) -> (JointReference, Vec<Measureme
                 ],
                 tip_accelerations_m_s2: [0.3 * wobble, -0.2 * wobble, 0.5 * wobble, 0.4 * wobble],
             }
+            .to_sized()
         })
         .collect();
     (reference, stream)

@@ -9,6 +9,8 @@
 //! - [`arm_design`], [`gain_schedule`]: LQR designs and their schedules (§8.7-8.8).
 //! - [`observers`]: the state estimators of Chapter 10.
 //! - [`simd`]: the vector lanes of the per-sample kernels (private to the kernels).
+//! - [`thesis_layout`]: the fixed-size signals of the thesis arm (3 joints, 4
+//!   accelerometer channels) that its controllers and observers run on inside.
 //!
 //! A controller sees what the arm's sensors give and the desired motion, and
 //! returns amplifier voltages (eq 4.10). It owns whatever state it needs
@@ -28,18 +30,34 @@ pub mod observers;
 pub mod pd;
 pub(crate) mod simd;
 
-pub use flexarm_model::trajectory::JointReference;
+pub mod thesis_layout;
 
-/// What the sensors report at one controller sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub use flexarm_model::trajectory::JointReference;
+pub use thesis_layout::{ThesisLayoutController, ThesisMeasurement};
+
+/// What the sensors report at one controller sample, sized by the arm: one
+/// encoder angle per joint, one accelerometer reading per tip channel.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Measurement {
     /// Sample time (s).
     pub time_s: f64,
-    /// Encoder angles, quantised to one count (rad, model convention).
-    pub joint_angles_rad: [f64; 3],
-    /// Tip accelerometers [link-2 y, z, link-3 y, z] after the band-pass, averaged
-    /// over the controller period (m/s²); zero when the run has none.
-    pub tip_accelerations_m_s2: [f64; 4],
+    /// Encoder angles, quantised to one count (rad, model convention), in joint order.
+    pub joint_angles_rad: Vec<f64>,
+    /// Tip accelerometers, y and z of each sensed link in turn (the thesis arm:
+    /// [link-2 y, z, link-3 y, z]) after the band-pass, averaged over the
+    /// controller period (m/s²); zero when the run has none.
+    pub tip_accelerations_m_s2: Vec<f64>,
+}
+
+impl Measurement {
+    /// All zeros for an arm of `joints` joints and `tip_channels` channels.
+    pub fn zeros(joints: usize, tip_channels: usize) -> Self {
+        Measurement {
+            time_s: 0.0,
+            joint_angles_rad: vec![0.0; joints],
+            tip_accelerations_m_s2: vec![0.0; tip_channels],
+        }
+    }
 }
 
 /// The amplifiers' saturation (±`limits_v`): what the arm receives of a command,
@@ -49,7 +67,10 @@ pub fn saturate(volts: &[f64; 3], limits_v: &[f64; 3]) -> [f64; 3] {
     std::array::from_fn(|j| volts[j].clamp(-limits_v[j], limits_v[j]))
 }
 
-/// A sampled-data control law: measurement and reference in, volts out.
+/// A sampled-data control law: measurement and reference in, volts out, on
+/// signals sized by the arm it was built for ([`Controller::joint_count`],
+/// [`Controller::tip_channel_count`]); whoever runs it checks those against
+/// the arm before the first sample.
 pub trait Controller {
     /// Short name for reports (`pd`, `pd-high`, …).
     fn name(&self) -> &str;
@@ -58,9 +79,16 @@ pub trait Controller {
     /// between samples (zero-order hold).
     fn sample_period_s(&self) -> f64;
 
+    /// Joints it drives: the length of the references it reads and of the
+    /// voltages it writes.
+    fn joint_count(&self) -> usize;
+
+    /// Tip accelerometer channels it reads (0: it uses only the encoders).
+    fn tip_channel_count(&self) -> usize;
+
     /// Initialises internal state at the start of a run, before the first update.
     fn reset(&mut self, measurement: &Measurement, reference: &JointReference);
 
-    /// One sample: the voltages for base, shoulder and elbow amplifiers (V).
-    fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3];
+    /// One sample: the amplifier voltages (V), one per joint, into `volts_v`.
+    fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]);
 }

@@ -4,7 +4,7 @@
 //! ran it on the arm at 1 kHz (Table 11.1).
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
-use super::{Controller, JointReference, Measurement, saturate};
+use super::{JointReference, ThesisLayoutController, ThesisMeasurement, saturate};
 use crate::arm_design::{THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::gain_schedule::{PackedGain, ScheduleLookup};
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
@@ -112,7 +112,7 @@ impl<O: Observer> LqrController<O> {
     }
 }
 
-impl<O: Observer + 'static> Controller for LqrController<O> {
+impl<O: Observer + 'static> ThesisLayoutController for LqrController<O> {
     fn name(&self) -> &str {
         &self.config.name
     }
@@ -121,19 +121,19 @@ impl<O: Observer + 'static> Controller for LqrController<O> {
         self.config.sample_period_s
     }
 
-    fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
+    fn reset(&mut self, measurement: &ThesisMeasurement, _reference: &JointReference) {
         self.observer.reset(measurement);
         self.applied_v = [0.0; 3];
     }
 
-    fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+    fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         crate::simd::widest(self, measurement, reference)
     }
 }
 
 impl<O: Observer + 'static> Sample for LqrController<O> {
     #[inline(always)]
-    fn sample<V: Lanes>(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+    fn sample<V: Lanes>(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let estimate = observe::<O, V>(&mut self.observer, measurement, &self.applied_v);
         let x = estimate.deviation(reference);
         let theta = &estimate.joint_angles_rad;
@@ -165,7 +165,7 @@ impl<O: Observer + 'static> Sample for LqrController<O> {
 #[inline(always)]
 fn observe<O: Observer + 'static, V: Lanes>(
     observer: &mut O,
-    measurement: &Measurement,
+    measurement: &ThesisMeasurement,
     applied_volts: &[f64; 3],
 ) -> StateEstimate {
     match (observer as &mut dyn Any).downcast_mut::<LinearizedEstimator>() {
@@ -212,6 +212,7 @@ mod tests {
             let mut wide = LqrController::new(config, gains, estimator, &model);
             let mut portable = wide.clone();
             let (reference, stream) = cost_probe(1e-3, 200);
+            let stream: Vec<_> = stream.iter().map(ThesisMeasurement::from_sized).collect();
             wide.reset(&stream[0], &reference);
             portable.reset(&stream[0], &reference);
             for measurement in &stream {

@@ -3,7 +3,7 @@
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
 use super::filters::FilteredDerivative;
-use super::{Controller, JointReference, Measurement};
+use super::{JointReference, ThesisLayoutController, ThesisMeasurement};
 use flexarm_model::model::Model;
 
 /// Gains of eq 7.2 per joint: u = (k_p + k_d s/(τs + 1)) (θ_r − θ).
@@ -101,7 +101,7 @@ impl PdController {
     }
 }
 
-impl Controller for PdController {
+impl ThesisLayoutController for PdController {
     fn name(&self) -> &str {
         &self.config.name
     }
@@ -110,14 +110,14 @@ impl Controller for PdController {
         self.config.sample_period_s
     }
 
-    fn reset(&mut self, measurement: &Measurement, reference: &JointReference) {
+    fn reset(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) {
         let error: [f64; 3] =
             std::array::from_fn(|j| reference.angles_rad[j] - measurement.joint_angles_rad[j]);
         self.error_rate.reset(&error);
         self.velocity.reset(&measurement.joint_angles_rad);
     }
 
-    fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+    fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let g = &self.config.gains;
         let error: [f64; 3] =
             std::array::from_fn(|j| reference.angles_rad[j] - measurement.joint_angles_rad[j]);
@@ -154,12 +154,12 @@ mod tests {
         let mut pd = PdController::new(config.clone(), &model);
         let dt = config.sample_period_s;
         let v = 0.1;
-        let meas = |t: f64| Measurement {
+        let meas = |t: f64| ThesisMeasurement {
             time_s: t,
             ..Default::default()
         };
         let reference = |t: f64| JointReference {
-            angles_rad: [v * t; 3],
+            angles_rad: vec![v * t; 3],
             ..Default::default()
         };
         pd.reset(&meas(0.0), &reference(0.0));

@@ -13,7 +13,7 @@
 //! explicit zero): an undefined lane may hold a subnormal, whose microcode
 //! assist costs more than the whole step.
 
-use crate::{JointReference, Measurement};
+use crate::{JointReference, ThesisMeasurement};
 
 /// A controller's sample, for [`widest`]. Implementations mark `sample`
 /// `#[inline(always)]`, so that its whole body is compiled inside the wide
@@ -21,7 +21,7 @@ use crate::{JointReference, Measurement};
 /// function: the inliner sees it only after it has grown large). `V` is the
 /// variant's four-lane type.
 pub(crate) trait Sample {
-    fn sample<V: Lanes>(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3];
+    fn sample<V: Lanes>(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3];
 }
 
 /// `controller.sample(…)`, compiled with AVX2 when the CPU has it (checked
@@ -29,7 +29,7 @@ pub(crate) trait Sample {
 #[inline(always)]
 pub(crate) fn widest<S: Sample>(
     controller: &mut S,
-    measurement: &Measurement,
+    measurement: &ThesisMeasurement,
     reference: &JointReference,
 ) -> [f64; 3] {
     #[cfg(target_arch = "x86_64")]
@@ -44,7 +44,7 @@ pub(crate) fn widest<S: Sample>(
 #[target_feature(enable = "avx2")]
 fn with_avx2<S: Sample>(
     controller: &mut S,
-    measurement: &Measurement,
+    measurement: &ThesisMeasurement,
     reference: &JointReference,
 ) -> [f64; 3] {
     controller.sample::<avx::Avx>(measurement, reference)
@@ -242,7 +242,7 @@ mod tests {
 
     impl Sample for Sums {
         #[inline(always)]
-        fn sample<V: Lanes>(&mut self, m: &Measurement, r: &JointReference) -> [f64; 3] {
+        fn sample<V: Lanes>(&mut self, m: &ThesisMeasurement, r: &JointReference) -> [f64; 3] {
             let [a0, a1, a2, a3] = m.tip_accelerations_m_s2;
             let x = [
                 m.joint_angles_rad[0],
@@ -274,15 +274,12 @@ mod tests {
         let mut sums = Sums {
             weights: std::array::from_fn(|j| std::array::from_fn(|c| ((j * 7 + c) as f64 * 0.37).sin())),
         };
-        let m = Measurement {
+        let m = ThesisMeasurement {
             time_s: 0.0,
             joint_angles_rad: [0.1, -0.7, 1.3],
             tip_accelerations_m_s2: [0.31, -2.2, 9.81, 1.0 / 3.0],
         };
-        let r = JointReference {
-            angles_rad: [0.0, 0.0, 0.2],
-            ..Default::default()
-        };
+        let r = JointReference::at_rest(&[0.0, 0.0, 0.2]);
         let portable = sums.sample::<Portable>(&m, &r);
         assert_eq!(
             widest(&mut sums, &m, &r).map(f64::to_bits),

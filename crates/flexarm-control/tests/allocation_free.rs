@@ -3,7 +3,7 @@
 
 use flexarm_control::mrac::{MracConfig, MracController};
 use flexarm_control::pd::{PdConfig, PdController};
-use flexarm_control::{Controller, JointReference, Measurement};
+use flexarm_control::{Controller, JointReference, Measurement, ThesisMeasurement};
 use flexarm_model::robots;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -31,27 +31,66 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Writes a thesis-layout sample into a measurement sized once outside the
+/// counted loop, as a real-time loop does.
+fn write(m: &mut Measurement, sample: ThesisMeasurement) {
+    m.time_s = sample.time_s;
+    m.joint_angles_rad.copy_from_slice(&sample.joint_angles_rad);
+    m.tip_accelerations_m_s2
+        .copy_from_slice(&sample.tip_accelerations_m_s2);
+}
+
+/// Runs `controller` for `steps` samples of `sample(k)` against `reference(k)`,
+/// the reference written into a buffer sized beforehand; returns the
+/// allocations during the run and the sum of joint `joint`'s voltages.
+fn allocations_while_running(
+    controller: &mut dyn Controller,
+    steps: usize,
+    sample: impl Fn(usize) -> ThesisMeasurement,
+    reference: impl Fn(usize, &mut JointReference),
+    joint: usize,
+) -> (usize, f64) {
+    let mut m = Measurement::zeros(3, 4);
+    let mut r = JointReference::at_rest(&[0.0; 3]);
+    let mut volts = [0.0; 3];
+    write(&mut m, sample(0));
+    reference(0, &mut r);
+    controller.reset(&m, &r);
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..steps {
+        write(&mut m, sample(k));
+        reference(k, &mut r);
+        controller.update(&m, &r, &mut volts);
+        sum += volts[joint];
+    }
+    (allocations() - before, sum)
+}
+
+/// A reference holding `angles` with `velocities` and `accelerations`.
+fn set(r: &mut JointReference, angles: [f64; 3], velocities: [f64; 3], accelerations: [f64; 3]) {
+    r.angles_rad.copy_from_slice(&angles);
+    r.velocities_rad_s.copy_from_slice(&velocities);
+    r.accelerations_rad_s2.copy_from_slice(&accelerations);
+}
+
 #[test]
 fn pd_update_allocates_nothing() {
     let model = robots::thesis();
     for config in [PdConfig::thesis(), PdConfig::thesis_high()] {
         let mut pd = PdController::new(config, &model);
-        let reference = JointReference {
-            angles_rad: [0.7, 0.9, -0.7],
-            ..Default::default()
-        };
-        pd.reset(&Measurement::default(), &reference);
-        let before = allocations();
-        let mut sum = 0.0;
-        for k in 0..10_000 {
-            let m = Measurement {
+        let (allocated, sum) = allocations_while_running(
+            &mut pd,
+            10_000,
+            |k| ThesisMeasurement {
                 time_s: k as f64 * 2e-4,
                 joint_angles_rad: [0.001 * k as f64; 3],
                 ..Default::default()
-            };
-            sum += pd.update(&m, &reference)[0];
-        }
-        assert_eq!(allocations(), before, "PD allocated in update");
+            },
+            |_, r| set(r, [0.7, 0.9, -0.7], [0.0; 3], [0.0; 3]),
+            0,
+        );
+        assert_eq!(allocated, 0, "PD allocated in update");
         assert!(sum.is_finite());
     }
 }
@@ -89,22 +128,18 @@ fn gs_lqr_update_allocates_nothing() {
     use flexarm_control::controllers::{ControllerChoice, Designs};
     let designs = Designs::new(&robots::thesis());
     let mut controller = ControllerChoice::GsLqr.build(&designs).unwrap();
-    let reference = JointReference {
-        angles_rad: [0.7, 0.9, -0.7],
-        ..Default::default()
-    };
-    controller.reset(&Measurement::default(), &reference);
-    let before = allocations();
-    let mut sum = 0.0;
-    for k in 0..10_000 {
-        let m = Measurement {
+    let (allocated, sum) = allocations_while_running(
+        controller.as_mut(),
+        10_000,
+        |k| ThesisMeasurement {
             time_s: k as f64 * 1e-3,
             joint_angles_rad: [0.7, 0.0001 * k as f64, -0.7],
             tip_accelerations_m_s2: [0.1, -0.2, 0.05 * (k as f64).sin(), 0.3],
-        };
-        sum += controller.update(&m, &reference)[1];
-    }
-    assert_eq!(allocations(), before, "GS-LQR allocated in update");
+        },
+        |_, r| set(r, [0.7, 0.9, -0.7], [0.0; 3], [0.0; 3]),
+        1,
+    );
+    assert_eq!(allocated, 0, "GS-LQR allocated in update");
     assert!(sum.is_finite());
 }
 
@@ -122,23 +157,18 @@ fn mrac_update_allocates_nothing() {
 }
 
 fn mrac_runs_without_allocating(mut mrac: MracController) {
-    let reference = |k: usize| JointReference {
-        angles_rad: [0.7, 0.9 - 1e-4 * k as f64, -0.7],
-        velocities_rad_s: [0.0, -0.1, 0.0],
-        ..Default::default()
-    };
-    let measurement = |k: usize| Measurement {
-        time_s: k as f64 * 1e-3,
-        joint_angles_rad: [0.6 + 1e-5 * k as f64, 0.8, -0.6],
-        tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
-    };
-    mrac.reset(&measurement(0), &reference(0));
-    let before = allocations();
-    let mut sum = 0.0;
-    for k in 0..5_000 {
-        sum += mrac.update(&measurement(k), &reference(k))[1];
-    }
-    assert_eq!(allocations(), before, "MRAC allocated in update");
+    let (allocated, sum) = allocations_while_running(
+        &mut mrac,
+        5_000,
+        |k| ThesisMeasurement {
+            time_s: k as f64 * 1e-3,
+            joint_angles_rad: [0.6 + 1e-5 * k as f64, 0.8, -0.6],
+            tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
+        },
+        |k, r| set(r, [0.7, 0.9 - 1e-4 * k as f64, -0.7], [0.0, -0.1, 0.0], [0.0; 3]),
+        1,
+    );
+    assert_eq!(allocated, 0, "MRAC allocated in update");
     assert!(sum.is_finite());
 }
 
@@ -167,23 +197,18 @@ fn inverse_dynamics_update_allocates_nothing() {
     ));
     let mut controller =
         InverseDynamicsController::new(InverseDynamicsConfig::thesis(), &model, Some(schedule)).unwrap();
-    let reference = JointReference {
-        angles_rad: [0.7, 0.9, -0.7],
-        velocities_rad_s: [0.1, -0.2, 0.3],
-        accelerations_rad_s2: [1.0, -1.0, 0.5],
-    };
-    controller.reset(&Measurement::default(), &reference);
-    let before = allocations();
-    let mut sum = 0.0;
-    for k in 0..5_000 {
-        let m = Measurement {
+    let (allocated, sum) = allocations_while_running(
+        &mut controller,
+        5_000,
+        |k| ThesisMeasurement {
             time_s: k as f64 * 2e-3,
             joint_angles_rad: [0.0001 * k as f64, 0.9, -0.7],
             tip_accelerations_m_s2: [0.1, -0.2, 0.3, 0.05],
-        };
-        sum += controller.update(&m, &reference)[1];
-    }
-    assert_eq!(allocations(), before, "inverse dynamics allocated in update");
+        },
+        |_, r| set(r, [0.7, 0.9, -0.7], [0.1, -0.2, 0.3], [1.0, -1.0, 0.5]),
+        1,
+    );
+    assert_eq!(allocated, 0, "inverse dynamics allocated in update");
     assert!(sum.is_finite());
 }
 
@@ -198,7 +223,7 @@ fn quasi_linear_and_sliding_observer_updates_allocate_nothing() {
     let sliding = SlidingObserver::new(&config, THESIS_SWITCHING_GAIN, &model).unwrap();
     let observers: [Box<dyn Observer>; 2] = [Box::new(quasi), Box::new(sliding)];
     for mut observer in observers {
-        let at = |k: usize| Measurement {
+        let at = |k: usize| ThesisMeasurement {
             time_s: k as f64 * 2e-4,
             joint_angles_rad: [1e-4 * k as f64, 0.01, 1.5],
             tip_accelerations_m_s2: [0.1, -0.2, 0.05, 0.3],

@@ -46,6 +46,8 @@ pub enum DynamicsError {
 pub struct SensedLink {
     /// Its key in the robot file (`link3`, `arm.joints[2].link`).
     pub key: String,
+    /// The joint that moves it (0-based; the thesis' forearm, link 3, is joint 2's).
+    pub joint: usize,
     /// The robot-file key(s) of its bending rigidity.
     pub rigidity_key: String,
     /// The flexible span its deflection is measured against, m.

@@ -418,6 +418,7 @@ impl ArmModel for FlexibleRobot {
                 SensedLink {
                     rigidity_key: format!("{key}.bending_rigidity_y_n_m2 and _z_n_m2"),
                     key,
+                    joint: j,
                     flexible_length_m: self.model.flexible_length_m(j),
                 }
             })

@@ -13,6 +13,15 @@ use thiserror::Error;
 /// Joint names in the order of θ1, θ2, θ3, as the robot file's `[joints.*]` tables.
 pub const JOINT_NAMES: [&str; 3] = ["base", "shoulder", "elbow"];
 
+/// The name of joint `j` (0-based) of an arm of `joints` joints: the thesis'
+/// names ([`JOINT_NAMES`]) on a three-joint arm, else `joint N` counted from 1.
+pub fn joint_name(j: usize, joints: usize) -> String {
+    match JOINT_NAMES.get(j) {
+        Some(name) if joints == JOINT_NAMES.len() => (*name).to_string(),
+        _ => format!("joint {}", j + 1),
+    }
+}
+
 /// Slack on the limits (rad), for the rounding of degree-radian conversions
 /// and of grid arithmetic: an angle written as the limit itself is inside.
 const TOLERANCE_RAD: f64 = 1e-9;
@@ -45,12 +54,15 @@ impl Bound {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error(
     "{joint} angle {angle_deg:.3}° is {} its limit {limit_deg:.3}° (model convention, \
-     docs/conventions.md §2; robot file key joints.{joint}.{})",
+     docs/conventions.md §2; robot file key {key_prefix}.{})",
     .bound.relation(),
     .bound.key()
 )]
 pub struct OutsideLimits {
-    pub joint: &'static str,
+    /// The joint's name ([`JOINT_NAMES`] on a three-joint arm, else `joint N`, from 1).
+    pub joint: String,
+    /// Where its range is set in the robot file (`joints.shoulder`, `actuators[1]`).
+    pub key_prefix: String,
     pub angle_deg: f64,
     pub limit_deg: f64,
     pub bound: Bound,
@@ -64,31 +76,30 @@ pub struct TrajectoryOutsideLimits {
     pub outside: OutsideLimits,
 }
 
-/// The three joints' ranges (rad, model coordinates).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Every joint's range (rad, model coordinates), in joint order.
+#[derive(Debug, Clone, PartialEq)]
 pub struct JointLimits {
-    pub lower_rad: [f64; 3],
-    pub upper_rad: [f64; 3],
+    pub lower_rad: Vec<f64>,
+    pub upper_rad: Vec<f64>,
 }
 
 impl JointLimits {
-    /// The limits of an arm's first three joints (unbounded where it has fewer).
+    /// The limits of every joint of `arm`.
     pub fn of(arm: &dyn ArmModel) -> Self {
         let joints = arm.joints();
-        let limit = |j: usize, bound: fn(&crate::model::JointParams) -> f64, none: f64| {
-            joints.get(j).map_or(none, bound)
-        };
         JointLimits {
-            lower_rad: std::array::from_fn(|j| limit(j, |p| p.lower_limit_rad, f64::NEG_INFINITY)),
-            upper_rad: std::array::from_fn(|j| limit(j, |p| p.upper_limit_rad, f64::INFINITY)),
+            lower_rad: joints.iter().map(|p| p.lower_limit_rad).collect(),
+            upper_rad: joints.iter().map(|p| p.upper_limit_rad).collect(),
         }
     }
 
-    /// Every joint whose angle (rad, model coordinates) is outside its range.
-    pub fn violations(&self, theta_rad: &[f64; 3]) -> impl Iterator<Item = OutsideLimits> + '_ {
-        let theta = *theta_rad;
-        (0..3).filter_map(move |j| {
-            let (lo, hi, angle) = (self.lower_rad[j], self.upper_rad[j], theta[j]);
+    /// Every joint whose angle (rad, model coordinates) is outside its range;
+    /// an angle missing from `theta_rad` counts as outside (NaN).
+    pub fn violations<'a>(&'a self, theta_rad: &'a [f64]) -> impl Iterator<Item = OutsideLimits> + 'a {
+        let joints = self.lower_rad.len();
+        (0..joints).filter_map(move |j| {
+            let (lo, hi) = (self.lower_rad[j], self.upper_rad[j]);
+            let angle = theta_rad.get(j).copied().unwrap_or(f64::NAN);
             // NaN counts as outside.
             let (bound, limit) = if angle.is_nan() || angle < lo - TOLERANCE_RAD {
                 (Bound::Lower, lo)
@@ -97,8 +108,15 @@ impl JointLimits {
             } else {
                 return None;
             };
+            let joint = joint_name(j, joints);
+            let key_prefix = if joints == JOINT_NAMES.len() {
+                format!("joints.{joint}")
+            } else {
+                format!("actuators[{j}]")
+            };
             Some(OutsideLimits {
-                joint: JOINT_NAMES[j],
+                joint,
+                key_prefix,
                 angle_deg: angle.to_degrees(),
                 limit_deg: limit.to_degrees(),
                 bound,
@@ -108,7 +126,7 @@ impl JointLimits {
 
     /// `Ok` when every angle (rad, model coordinates) is within its range;
     /// otherwise the first joint outside.
-    pub fn check(&self, theta_rad: &[f64; 3]) -> Result<(), OutsideLimits> {
+    pub fn check(&self, theta_rad: &[f64]) -> Result<(), OutsideLimits> {
         self.violations(theta_rad).next().map_or(Ok(()), Err)
     }
 
@@ -116,7 +134,7 @@ impl JointLimits {
     /// it ([`Trajectory::waypoints`]).
     pub fn check_trajectory(&self, trajectory: &Trajectory) -> Result<(), TrajectoryOutsideLimits> {
         for (time_s, angles) in trajectory.waypoints() {
-            self.check(&angles)
+            self.check(angles)
                 .map_err(|outside| TrajectoryOutsideLimits { time_s, outside })?;
         }
         Ok(())
@@ -126,7 +144,7 @@ impl JointLimits {
     /// the workspace. The base angle changes no mode or deflection
     /// (docs/conventions.md §1) and is not checked.
     pub fn check_grid(&self, shoulder_rad: &[f64], elbow_rad: &[f64]) -> Result<(), OutsideLimits> {
-        let base = self.lower_rad[0];
+        let base = self.lower_rad.first().copied().unwrap_or(0.0);
         for &s in shoulder_rad {
             for &e in elbow_rad {
                 self.check(&[base, s, e])?;
@@ -151,7 +169,7 @@ mod tests {
         assert!(limits.check(&rad([-135.0, -30.0, 90.0])).is_ok());
         assert!(limits.check(&rad([135.0, 90.0, -90.0])).is_ok());
         let err = limits.check(&rad([0.0, 90.01, 0.0])).unwrap_err();
-        assert_eq!((err.joint, err.bound), ("shoulder", Bound::Upper));
+        assert_eq!((err.joint.as_str(), err.bound), ("shoulder", Bound::Upper));
         approx::assert_abs_diff_eq!(err.angle_deg, 90.01, epsilon = 1e-9);
         approx::assert_abs_diff_eq!(err.limit_deg, 90.0, epsilon = 1e-9);
         let text = err.to_string();
@@ -165,7 +183,7 @@ mod tests {
             assert!(text.contains(part), "{text:?} lacks {part:?}");
         }
         let err = limits.check(&rad([0.0, 0.0, -100.0])).unwrap_err();
-        assert_eq!((err.joint, err.bound), ("elbow", Bound::Lower));
+        assert_eq!((err.joint.as_str(), err.bound), ("elbow", Bound::Lower));
         let all: Vec<_> = limits
             .violations(&rad([140.0, 0.0, -100.0]))
             .map(|v| v.joint)

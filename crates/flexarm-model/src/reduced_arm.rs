@@ -113,11 +113,12 @@ impl ArmModel for Model {
 
     fn sensed_links(&self) -> Vec<SensedLink> {
         [
-            ("link2", self.params.l2_flexible),
-            ("link3", self.params.l3_flexible),
+            ("link2", 1, self.params.l2_flexible),
+            ("link3", 2, self.params.l3_flexible),
         ]
-        .map(|(key, flexible_length_m)| SensedLink {
+        .map(|(key, joint, flexible_length_m)| SensedLink {
             key: key.into(),
+            joint,
             rigidity_key: format!("{key}.bending_rigidity_n_m2"),
             flexible_length_m,
         })

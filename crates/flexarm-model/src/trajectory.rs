@@ -1,19 +1,38 @@
-//! Joint trajectories built from fifth-order steps (eq 7.8) and holds.
+//! Joint trajectories built from fifth-order steps (eq 7.8) and holds, for an
+//! arm of any number of joints.
 //!
-//! A trajectory is a sequence of segments; each moves all three joints from
-//! one set of angles to the next with the minimum-jerk polynomial
+//! A trajectory is a sequence of segments; each moves every joint from one
+//! set of angles to the next with the minimum-jerk polynomial
 //! q = q0 + (6τ⁵ − 15τ⁴ + 10τ³) A, τ = (t − t0)/T, which starts and ends with
 //! zero velocity and acceleration. A hold is a segment whose ends coincide.
 //! Before the first segment and after the last one the ends are held.
 
 use thiserror::Error;
 
-/// Desired joint motion at one instant (rad, rad/s, rad/s²).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// Desired joint motion at one instant (rad, rad/s, rad/s²), one entry per
+/// joint of the arm, in joint order.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct JointReference {
-    pub angles_rad: [f64; 3],
-    pub velocities_rad_s: [f64; 3],
-    pub accelerations_rad_s2: [f64; 3],
+    pub angles_rad: Vec<f64>,
+    pub velocities_rad_s: Vec<f64>,
+    pub accelerations_rad_s2: Vec<f64>,
+}
+
+impl JointReference {
+    /// Holding `angles_rad` at rest.
+    pub fn at_rest(angles_rad: &[f64]) -> Self {
+        let n = angles_rad.len();
+        JointReference {
+            angles_rad: angles_rad.to_vec(),
+            velocities_rad_s: vec![0.0; n],
+            accelerations_rad_s2: vec![0.0; n],
+        }
+    }
+
+    /// Number of joints.
+    pub fn joint_count(&self) -> usize {
+        self.angles_rad.len()
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -26,35 +45,56 @@ pub enum TrajectoryError {
         joint: usize,
         angle_deg: f64,
     },
+    #[error("segment {index}: {given} target angles for a trajectory of {joints} joints")]
+    WrongJointCount {
+        index: usize,
+        given: usize,
+        joints: usize,
+    },
+    #[error("a trajectory needs at least one joint")]
+    NoJoints,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Segment {
     start_s: f64,
     duration_s: f64,
-    from_rad: [f64; 3],
-    to_rad: [f64; 3],
 }
 
-/// A piecewise fifth-order joint trajectory starting at t = `start_s`.
+/// A piecewise fifth-order joint trajectory starting at t = 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
-    initial_rad: [f64; 3],
+    joints: usize,
+    /// The initial angles, then each segment's target: `joints` values each (rad).
+    waypoints_rad: Vec<f64>,
     segments: Vec<Segment>,
 }
 
 impl Trajectory {
-    /// Holds `angles_rad` for ever.
-    pub fn hold(angles_rad: [f64; 3]) -> Self {
+    /// Holds `angles_rad` (one per joint) for ever.
+    pub fn hold(angles_rad: impl AsRef<[f64]>) -> Self {
+        let angles = angles_rad.as_ref();
         Trajectory {
-            initial_rad: angles_rad,
+            joints: angles.len(),
+            waypoints_rad: angles.to_vec(),
             segments: Vec::new(),
         }
     }
 
-    /// Appends a fifth-order step to `to_rad` taking `duration_s`.
-    pub fn then_step(mut self, to_rad: [f64; 3], duration_s: f64) -> Result<Self, TrajectoryError> {
+    /// Appends a fifth-order step to `to_rad` (one angle per joint) taking `duration_s`.
+    pub fn then_step(mut self, to_rad: impl AsRef<[f64]>, duration_s: f64) -> Result<Self, TrajectoryError> {
+        let to_rad = to_rad.as_ref();
         let index = self.segments.len();
+        if self.joints == 0 {
+            return Err(TrajectoryError::NoJoints);
+        }
+        if to_rad.len() != self.joints {
+            return Err(TrajectoryError::WrongJointCount {
+                index,
+                given: to_rad.len(),
+                joints: self.joints,
+            });
+        }
         if !(duration_s > 0.0 && duration_s.is_finite()) {
             return Err(TrajectoryError::BadDuration { index, duration_s });
         }
@@ -66,20 +106,20 @@ impl Trajectory {
             });
         }
         let start_s = self.end_time_s();
-        let from_rad = self.final_angles_rad();
-        self.segments.push(Segment {
-            start_s,
-            duration_s,
-            from_rad,
-            to_rad,
-        });
+        self.waypoints_rad.extend_from_slice(to_rad);
+        self.segments.push(Segment { start_s, duration_s });
         Ok(self)
     }
 
     /// Appends a hold of the current end angles.
     pub fn then_hold(self, duration_s: f64) -> Result<Self, TrajectoryError> {
-        let to = self.final_angles_rad();
+        let to = self.final_angles_rad().to_vec();
         self.then_step(to, duration_s)
+    }
+
+    /// Number of joints the trajectory moves.
+    pub fn joint_count(&self) -> usize {
+        self.joints
     }
 
     /// Time at which the last segment ends (s).
@@ -87,51 +127,67 @@ impl Trajectory {
         self.segments.last().map_or(0.0, |s| s.start_s + s.duration_s)
     }
 
-    pub fn initial_angles_rad(&self) -> [f64; 3] {
-        self.initial_rad
+    pub fn initial_angles_rad(&self) -> &[f64] {
+        self.waypoint(0)
     }
 
-    pub fn final_angles_rad(&self) -> [f64; 3] {
-        self.segments.last().map_or(self.initial_rad, |s| s.to_rad)
+    pub fn final_angles_rad(&self) -> &[f64] {
+        self.waypoint(self.segments.len())
+    }
+
+    /// Waypoint `i`: the initial angles (0) or the end of segment `i − 1`.
+    fn waypoint(&self, i: usize) -> &[f64] {
+        &self.waypoints_rad[i * self.joints..(i + 1) * self.joints]
     }
 
     /// The initial angles and the end of every segment, with their times (s).
     /// Each joint moves monotonically between consecutive waypoints (the
     /// blend 6τ⁵ − 15τ⁴ + 10τ³ rises monotonically on [0, 1]), so the
     /// waypoints bound every angle the trajectory ever asks for.
-    pub fn waypoints(&self) -> impl Iterator<Item = (f64, [f64; 3])> + '_ {
-        std::iter::once((0.0, self.initial_rad))
-            .chain(self.segments.iter().map(|s| (s.start_s + s.duration_s, s.to_rad)))
+    pub fn waypoints(&self) -> impl Iterator<Item = (f64, &[f64])> + '_ {
+        std::iter::once(0.0)
+            .chain(self.segments.iter().map(|s| s.start_s + s.duration_s))
+            .enumerate()
+            .map(|(i, time_s)| (time_s, self.waypoint(i)))
     }
 
-    /// The reference at time `t_s`; no allocation, O(log n) in the segments.
+    /// A reference sized for this trajectory, at rest at its initial angles.
+    pub fn new_reference(&self) -> JointReference {
+        JointReference::at_rest(self.initial_angles_rad())
+    }
+
+    /// The reference at time `t_s` (allocates; a loop uses [`Trajectory::sample_into`]).
     pub fn sample(&self, t_s: f64) -> JointReference {
+        let mut r = self.new_reference();
+        self.sample_into(t_s, &mut r);
+        r
+    }
+
+    /// The reference at time `t_s` into `r` (sized by [`Trajectory::new_reference`]):
+    /// no allocation, O(log n) in the segments.
+    pub fn sample_into(&self, t_s: f64, r: &mut JointReference) {
         let index = self.segments.partition_point(|s| s.start_s + s.duration_s < t_s);
-        let Some(seg) = self.segments.get(index) else {
-            return JointReference {
-                angles_rad: self.final_angles_rad(),
-                ..Default::default()
-            };
+        let (from, to, shape, rate, curvature) = match self.segments.get(index) {
+            None => (self.final_angles_rad(), self.final_angles_rad(), 0.0, 0.0, 0.0),
+            Some(seg) if t_s < seg.start_s => (self.waypoint(index), self.waypoint(index), 0.0, 0.0, 0.0),
+            Some(seg) => {
+                let tau = ((t_s - seg.start_s) / seg.duration_s).clamp(0.0, 1.0);
+                let (t2, t3) = (tau * tau, tau * tau * tau);
+                (
+                    self.waypoint(index),
+                    self.waypoint(index + 1),
+                    t3 * (10.0 - 15.0 * tau + 6.0 * t2),
+                    30.0 * t2 * (1.0 - 2.0 * tau + t2) / seg.duration_s,
+                    60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (seg.duration_s * seg.duration_s),
+                )
+            }
         };
-        if t_s < seg.start_s {
-            return JointReference {
-                angles_rad: seg.from_rad,
-                ..Default::default()
-            };
-        }
-        let tau = ((t_s - seg.start_s) / seg.duration_s).clamp(0.0, 1.0);
-        let (t2, t3) = (tau * tau, tau * tau * tau);
-        let shape = t3 * (10.0 - 15.0 * tau + 6.0 * t2);
-        let rate = 30.0 * t2 * (1.0 - 2.0 * tau + t2) / seg.duration_s;
-        let curvature = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (seg.duration_s * seg.duration_s);
-        let mut r = JointReference::default();
-        for j in 0..3 {
-            let amplitude = seg.to_rad[j] - seg.from_rad[j];
-            r.angles_rad[j] = seg.from_rad[j] + shape * amplitude;
+        for j in 0..self.joints {
+            let amplitude = to[j] - from[j];
+            r.angles_rad[j] = from[j] + shape * amplitude;
             r.velocities_rad_s[j] = rate * amplitude;
             r.accelerations_rad_s2[j] = curvature * amplitude;
         }
-        r
     }
 }
 
@@ -209,7 +265,7 @@ mod tests {
         let t = step().then_step([-0.2, 1.4, 0.5], 0.7).unwrap();
         let waypoints: Vec<_> = t.waypoints().collect();
         assert_eq!(waypoints.len(), 4);
-        assert_eq!(waypoints[3], (2.2, [-0.2, 1.4, 0.5]));
+        assert_eq!(waypoints[3], (2.2, &[-0.2, 1.4, 0.5][..]));
         for j in 0..3 {
             let lo = waypoints.iter().map(|w| w.1[j]).fold(f64::INFINITY, f64::min);
             let hi = waypoints.iter().map(|w| w.1[j]).fold(f64::NEG_INFINITY, f64::max);
@@ -218,6 +274,30 @@ mod tests {
                 assert!((lo..=hi).contains(&a), "joint {j} at {k} ms: {a}");
             }
         }
+    }
+
+    /// Any number of joints: a two-joint step reaches eq 7.8's peak velocity
+    /// 15A/(8T) at mid-time, and a target of the wrong size is refused.
+    #[test]
+    fn trajectories_are_sized_by_their_joints() {
+        let t = Trajectory::hold([0.0, 0.5]).then_step([1.0, -0.5], 2.0).unwrap();
+        assert_eq!(t.joint_count(), 2);
+        let mid = t.sample(1.0);
+        approx::assert_abs_diff_eq!(mid.velocities_rad_s[0], 15.0 / 16.0, epsilon = 1e-14);
+        approx::assert_abs_diff_eq!(mid.velocities_rad_s[1], -15.0 / 16.0, epsilon = 1e-14);
+        assert_eq!(mid.angles_rad, [0.5, 0.0]);
+        assert!(matches!(
+            t.then_step([0.0; 3], 1.0),
+            Err(TrajectoryError::WrongJointCount {
+                index: 1,
+                given: 3,
+                joints: 2
+            })
+        ));
+        assert!(matches!(
+            Trajectory::hold([0.0; 0]).then_hold(1.0),
+            Err(TrajectoryError::NoJoints)
+        ));
     }
 
     #[test]

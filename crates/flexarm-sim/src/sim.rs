@@ -4,11 +4,12 @@
 
 use crate::integrate::IntegrationError;
 use crate::plant::{Integrator, Plant, PlantState};
-use crate::sensors::{AccelerometerConfig, CHANNELS};
+use crate::sensors::AccelerometerConfig;
 use crate::simulated_arm::{PeriodCut, SignalSizeMismatch, SimulatedArm};
 use flexarm_control::Controller;
 use flexarm_model::arm::ArmModel;
 use flexarm_model::bounds::{MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS, MAX_SIGNAL_SAMPLES};
+use flexarm_model::trajectory::JointReference;
 use flexarm_model::trajectory::Trajectory;
 use thiserror::Error;
 
@@ -26,6 +27,12 @@ pub enum SimError {
     BadAccelerometers,
     #[error(transparent)]
     SignalSizes(#[from] SignalSizeMismatch),
+    #[error("the reference moves {trajectory_joints} joints; the arm \"{arm}\" has {arm_joints}")]
+    TrajectorySize {
+        trajectory_joints: usize,
+        arm: String,
+        arm_joints: usize,
+    },
     #[error(
         "the controller's sample rate of {rate_hz} Hz gives only {samples} samples in the {duration_s} s run; \
          at least {MIN_CONTROLLER_SAMPLES} are needed: raise the rate or lengthen the run"
@@ -183,34 +190,36 @@ pub struct RunConfig {
     pub accelerometers: Option<AccelerometerConfig>,
 }
 
-/// One logged sample of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+/// One logged sample of a run; the per-joint and per-channel signals are
+/// sized by the arm ([`flexarm_model::arm::Dims`]).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct LogRow {
     pub time_s: f64,
-    /// True joint angles (rad).
-    pub joint_angles_rad: [f64; 3],
+    /// True joint angles (rad), in joint order.
+    pub joint_angles_rad: Vec<f64>,
     /// Desired joint angles (rad).
-    pub reference_rad: [f64; 3],
-    pub joint_velocities_rad_s: [f64; 3],
-    /// Link-tip deflections [δ2y, δ2z, δ3y, δ3z] in their link frames (m).
-    pub deflections_m: [f64; 4],
+    pub reference_rad: Vec<f64>,
+    pub joint_velocities_rad_s: Vec<f64>,
+    /// Tip deflections of the sensed links in their link frames, [y, z] per
+    /// link (the thesis arm: [δ2y, δ2z, δ3y, δ3z]) (m).
+    pub deflections_m: Vec<f64>,
     /// End-point vibration: tip displacement minus its static (gravity)
-    /// value at the same joint angles, in the forearm frame [y, z] (m).
+    /// value at the same joint angles, in the last link's frame [y, z] (m).
     pub tip_vibration_m: [f64; 2],
-    /// Amplifier voltages after saturation (V).
-    pub voltages_v: [f64; 3],
-    /// The accelerometer readings the controller was given (m/s²).
-    pub tip_accelerations_m_s2: [f64; 4],
+    /// Amplifier voltages after saturation (V), one per joint.
+    pub voltages_v: Vec<f64>,
+    /// The accelerometer readings the controller was given (m/s²), one per tip channel.
+    pub tip_accelerations_m_s2: Vec<f64>,
 }
 
 /// What the performance measures (§11.2) are computed from, at the full rate
 /// of the simulation: at every controller sample, and between samples so that
 /// none is more than [`MAX_SIGNAL_PERIOD_S`] apart, whatever the log rate.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct SignalSample {
     pub time_s: f64,
     /// θ_ref(t) − θ(t), per joint (rad).
-    pub tracking_error_rad: [f64; 3],
+    pub tracking_error_rad: Vec<f64>,
     /// End-point vibration [y, z] (m), as [`LogRow::tip_vibration_m`].
     pub tip_vibration_m: [f64; 2],
 }
@@ -223,6 +232,10 @@ pub struct RunLog {
     pub rows: Vec<LogRow>,
     /// The measures' signals, at the full rate.
     pub signals: Vec<SignalSample>,
+    /// The links whose deflections and accelerometer channels the rows
+    /// carry, in that order, numbered as the thesis numbers them: by the
+    /// joint that moves them, from 1 (the thesis arm: links 2 and 3).
+    pub sensed_links: Vec<usize>,
     /// The controller's sample period (s).
     pub sample_period_s: f64,
     /// The interval between logged rows as used: whole controller samples (s).
@@ -283,6 +296,7 @@ pub fn run(
         controller: controller.name().to_string(),
         rows: Vec::with_capacity(samples / log_every + 2),
         signals: Vec::with_capacity(samples * cut.signals_per_period() as usize + 1),
+        sensed_links: plant.arm().sensed_links().iter().map(|l| l.joint + 1).collect(),
         sample_period_s: period,
         log_period_s: log_every as f64 * period,
         chunk_s,
@@ -294,10 +308,27 @@ pub fn run(
         period_cut,
         period,
     )?;
+    SignalSizeMismatch::check(controller, arm.arm())?;
+    let joints = arm.arm().dims().joints;
+    if config.trajectory.joint_count() != joints {
+        return Err(SimError::TrajectorySize {
+            trajectory_joints: config.trajectory.joint_count(),
+            arm: arm.arm().name().to_string(),
+            arm_joints: joints,
+        });
+    }
     let start_s = config.initial_state.time_s;
-    log.signals
-        .push(signal_sample(arm.arm(), &config.trajectory, arm.state(), start_s));
-    controller.reset(&arm.read(), &config.trajectory.sample(start_s));
+    let mut reference = config.trajectory.new_reference();
+    log.signals.push(signal_sample(
+        arm.arm(),
+        &config.trajectory,
+        &mut reference,
+        arm.state(),
+        start_s,
+    ));
+    config.trajectory.sample_into(start_s, &mut reference);
+    controller.reset(arm.read(), &reference);
+    let mut command = vec![0.0; joints];
     let pieces = period_cut.pieces();
     for k in 0..samples {
         let t = start_s + k as f64 * period;
@@ -306,26 +337,21 @@ pub fn run(
             arm.apply_tip_impulse(i.impulse_n_s);
             impulse = None;
         }
-        let reference = config.trajectory.sample(t);
-        let volts = arm.write(&controller.update(&arm.read(), &reference));
+        config.trajectory.sample_into(t, &mut reference);
+        controller.update(arm.read(), &reference, &mut command);
+        arm.write(&command);
         if k % log_every == 0 {
             // The end-point vibration of the signal sample just taken at this
             // state (an impulse changes q̇, not q): evaluated once per sample.
             let vibration = log.signals.last().map_or([0.0; 2], |s| s.tip_vibration_m);
-            log.rows.push(log_row(
-                arm.arm(),
-                arm.state(),
-                vibration,
-                &reference.angles_rad,
-                &volts,
-                arm.readings(),
-            ));
+            log.rows.push(log_row(&arm, vibration, &reference.angles_rad));
         }
         // Whether piece (1-based) of this period ends with a signal sample, and
         // its time as the controller's clock counts it (the plant's clock sums
         // chunks and drifts by round-off across sample boundaries).
         let signals = &mut log.signals;
         let trajectory = &config.trajectory;
+        let scratch = &mut reference;
         let mut after_piece = |piece: usize, state: &PlantState, arm: &dyn ArmModel| {
             if piece.is_multiple_of(stride) || piece == pieces {
                 let time_s = if piece == pieces {
@@ -333,7 +359,7 @@ pub fn run(
                 } else {
                     t + piece as f64 * chunk_s
                 };
-                signals.push(signal_sample(arm, trajectory, state, time_s));
+                signals.push(signal_sample(arm, trajectory, scratch, state, time_s));
             }
         };
         arm.advance_period(&mut after_piece)?;
@@ -341,55 +367,56 @@ pub fn run(
             progress(k as f64 / samples as f64);
         }
     }
-    let state = arm.state();
-    let reference = config.trajectory.sample(state.time_s);
-    let last = log.rows.last().map_or([0.0; 3], |r| r.voltages_v);
-    log.rows.push(log_row(
-        arm.arm(),
-        state,
-        arm.arm().end_point_vibration_m(&state.q),
-        &reference.angles_rad,
-        &last,
-        arm.readings(),
-    ));
+    config.trajectory.sample_into(arm.state().time_s, &mut reference);
+    let vibration = arm.arm().end_point_vibration_m(&arm.state().q);
+    let mut last = log_row(&arm, vibration, &reference.angles_rad);
+    // The final row repeats the last logged voltages (none is commanded at the end).
+    last.voltages_v = log
+        .rows
+        .last()
+        .map_or_else(|| vec![0.0; joints], |r| r.voltages_v.clone());
+    log.rows.push(last);
     progress(1.0);
     Ok(log)
 }
 
-/// The measures' signals at `state`, stamped `time_s`.
+/// The measures' signals at `state`, stamped `time_s`; `reference` is scratch
+/// sized by the trajectory.
 fn signal_sample(
     arm: &dyn ArmModel,
     trajectory: &Trajectory,
+    reference: &mut JointReference,
     state: &PlantState,
     time_s: f64,
 ) -> SignalSample {
-    let reference = trajectory.sample(time_s).angles_rad;
+    trajectory.sample_into(time_s, reference);
     SignalSample {
         time_s,
-        tracking_error_rad: std::array::from_fn(|j| reference[j] - state.q[j]),
+        tracking_error_rad: reference
+            .angles_rad
+            .iter()
+            .enumerate()
+            .map(|(j, r)| r - state.q[j])
+            .collect(),
         tip_vibration_m: arm.end_point_vibration_m(&state.q),
     }
 }
 
-fn log_row(
-    arm: &dyn ArmModel,
-    state: &PlantState,
-    tip_vibration_m: [f64; 2],
-    reference: &[f64; 3],
-    volts: &[f64; 3],
-    tip_accelerations_m_s2: [f64; CHANNELS],
-) -> LogRow {
-    let theta = [state.q[0], state.q[1], state.q[2]];
-    let mut deflections_m = [0.0; 4];
-    arm.link_tip_deflections_m(&state.q, &mut deflections_m);
+/// The logged row of `arm` now: its true state, the voltages it holds, the
+/// readings it gave, the desired angles `reference_rad`.
+fn log_row(arm: &SimulatedArm, tip_vibration_m: [f64; 2], reference_rad: &[f64]) -> LogRow {
+    let (model, state) = (arm.arm(), arm.state());
+    let dims = model.dims();
+    let mut deflections_m = vec![0.0; dims.tip_channels];
+    model.link_tip_deflections_m(&state.q, &mut deflections_m);
     LogRow {
         time_s: state.time_s,
-        joint_angles_rad: theta,
-        reference_rad: *reference,
-        joint_velocities_rad_s: [state.qd[0], state.qd[1], state.qd[2]],
+        joint_angles_rad: state.q[..dims.joints].to_vec(),
+        reference_rad: reference_rad.to_vec(),
+        joint_velocities_rad_s: state.qd[..dims.joints].to_vec(),
         deflections_m,
         tip_vibration_m,
-        voltages_v: *volts,
-        tip_accelerations_m_s2,
+        voltages_v: arm.held_voltages_v().to_vec(),
+        tip_accelerations_m_s2: arm.readings().to_vec(),
     }
 }

@@ -9,24 +9,60 @@ use crate::integrate::IntegrationError;
 use crate::plant::{Plant, PlantState};
 use crate::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
 use crate::sim::SimError;
-use flexarm_control::{Measurement, saturate};
+use flexarm_control::{Controller, Measurement};
 use flexarm_model::arm::{ArmModel, Dims};
 use thiserror::Error;
 
-/// The controllers' signals have a fixed size today (3 joints, 4
-/// accelerometer channels: [`Measurement`]); an arm of other dimensions
-/// cannot be driven by them yet.
-pub const CONTROLLER_DIMS: (usize, usize) = (3, CHANNELS);
-
-/// An arm whose sensors and joints do not fit the controllers' signals.
+/// A controller whose signals do not fit the arm it is asked to drive.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error(
-    "the arm \"{arm}\" has {} joints and {} accelerometer channels; the controllers read {} joints and {} channels",
-    dims.joints, dims.tip_channels, CONTROLLER_DIMS.0, CONTROLLER_DIMS.1
-)]
-pub struct SignalSizeMismatch {
-    pub arm: String,
-    pub dims: Dims,
+pub enum SignalSizeMismatch {
+    #[error("controller {controller} drives {controller_joints} joints; the arm \"{arm}\" has {arm_joints}")]
+    Joints {
+        controller: String,
+        controller_joints: usize,
+        arm: String,
+        arm_joints: usize,
+    },
+    #[error(
+        "controller {controller} reads {controller_channels} tip accelerometer channels; the arm \"{arm}\" has {arm_channels}"
+    )]
+    TipChannels {
+        controller: String,
+        controller_channels: usize,
+        arm: String,
+        arm_channels: usize,
+    },
+    #[error(
+        "the accelerometer model has {CHANNELS} channels (two sensed link tips); the arm \"{arm}\" has {arm_channels}: \
+         run it without accelerometers"
+    )]
+    Accelerometers { arm: String, arm_channels: usize },
+}
+
+impl SignalSizeMismatch {
+    /// `Ok` when `controller` reads and writes signals of `arm`'s sizes
+    /// (a controller that reads no accelerometer fits any number of channels).
+    pub fn check(controller: &dyn Controller, arm: &dyn ArmModel) -> Result<(), Self> {
+        let dims = arm.dims();
+        if controller.joint_count() != dims.joints {
+            return Err(SignalSizeMismatch::Joints {
+                controller: controller.name().to_string(),
+                controller_joints: controller.joint_count(),
+                arm: arm.name().to_string(),
+                arm_joints: dims.joints,
+            });
+        }
+        let channels = controller.tip_channel_count();
+        if channels != 0 && channels != dims.tip_channels {
+            return Err(SignalSizeMismatch::TipChannels {
+                controller: controller.name().to_string(),
+                controller_channels: channels,
+                arm: arm.name().to_string(),
+                arm_channels: dims.tip_channels,
+            });
+        }
+        Ok(())
+    }
 }
 
 /// How one controller period is cut: accelerometer samples per period and
@@ -45,16 +81,18 @@ impl PeriodCut {
     }
 }
 
-/// The plant and its sensors, with the state they share.
+/// The plant and its sensors, with the state they share; every signal sized
+/// by the arm's [`Dims`].
 #[derive(Debug, Clone)]
 pub struct SimulatedArm {
     plant: Plant,
     state: PlantState,
     accelerometers: Option<TipAccelerometers>,
-    /// The latest averaged accelerometer readings (m/s²), zero without sensors.
-    readings: [f64; CHANNELS],
-    /// The voltages held by the zero-order hold (V), saturated.
-    held_v: [f64; 3],
+    /// What [`SimulatedArm::read`] last reported: the encoders and the latest
+    /// averaged accelerometer readings (m/s², zero without sensors).
+    measurement: Measurement,
+    /// The voltages held by the zero-order hold (V), saturated, one per joint.
+    held_v: Vec<f64>,
     cut: PeriodCut,
     /// Scratch: q̈ and the specific force at the sensors.
     qdd: Vec<f64>,
@@ -63,8 +101,8 @@ pub struct SimulatedArm {
 
 impl SimulatedArm {
     /// The plant at `initial` with accelerometers sampled `cut.sub_steps`
-    /// times per period, if any; `Err` when the arm's signals do not fit the
-    /// controllers' or the accelerometer settings are invalid.
+    /// times per period, if any; `Err` when the accelerometer settings are
+    /// invalid or do not fit the arm's sensed links.
     pub fn new(
         plant: Plant,
         initial: PlantState,
@@ -72,14 +110,14 @@ impl SimulatedArm {
         cut: PeriodCut,
         period_s: f64,
     ) -> Result<Self, SimError> {
-        let dims = plant.arm().dims();
-        if (dims.joints, dims.tip_channels) != CONTROLLER_DIMS {
-            return Err(SimError::SignalSizes(SignalSizeMismatch {
-                arm: plant.arm().name().to_string(),
-                dims,
-            }));
-        }
+        let dims: Dims = plant.arm().dims();
         let accelerometers = match accelerometers {
+            Some(_) if dims.tip_channels != CHANNELS => {
+                return Err(SimError::SignalSizes(SignalSizeMismatch::Accelerometers {
+                    arm: plant.arm().name().to_string(),
+                    arm_channels: dims.tip_channels,
+                }));
+            }
             Some(c) => {
                 let effective = AccelerometerConfig {
                     sample_rate_hz: cut.sub_steps as f64 / period_s,
@@ -94,8 +132,8 @@ impl SimulatedArm {
             plant,
             state: initial,
             accelerometers,
-            readings: [0.0; CHANNELS],
-            held_v: [0.0; 3],
+            measurement: Measurement::zeros(dims.joints, dims.tip_channels),
+            held_v: vec![0.0; dims.joints],
             cut,
             specific_force: [0.0; CHANNELS],
         };
@@ -128,34 +166,40 @@ impl SimulatedArm {
 
     /// What the sensors report now: the encoders (true angles quantised to
     /// whole counts) and the latest averaged accelerometer readings.
-    pub fn read(&self) -> Measurement {
+    pub fn read(&mut self) -> &Measurement {
         let arm = self.plant.arm();
-        Measurement {
-            time_s: self.state.time_s,
-            tip_accelerations_m_s2: self.readings,
-            joint_angles_rad: std::array::from_fn(|j| {
-                let angle = self.state.q[arm.drive_coordinate(j)];
-                let count = arm.joints()[j].encoder_resolution_rad;
-                if count > 0.0 {
-                    (angle / count).round() * count
-                } else {
-                    angle
-                }
-            }),
+        let m = &mut self.measurement;
+        m.time_s = self.state.time_s;
+        for (j, reading) in m.joint_angles_rad.iter_mut().enumerate() {
+            let angle = self.state.q[arm.drive_coordinate(j)];
+            let count = arm.joints()[j].encoder_resolution_rad;
+            *reading = if count > 0.0 {
+                (angle / count).round() * count
+            } else {
+                angle
+            };
         }
+        &self.measurement
     }
 
-    /// Holds `command` (V), saturated at the amplifiers' limits, until the
-    /// next write; returns what is applied.
-    pub fn write(&mut self, command: &[f64; 3]) -> [f64; 3] {
+    /// Holds `command` (V, one per joint), saturated at the amplifiers'
+    /// limits, until the next write; returns what is applied.
+    pub fn write(&mut self, command: &[f64]) -> &[f64] {
         let joints = self.plant.arm().joints();
-        self.held_v = saturate(command, &std::array::from_fn(|j| joints[j].voltage_limit_v));
-        self.held_v
+        for ((held, &volts), joint) in self.held_v.iter_mut().zip(command).zip(joints) {
+            *held = volts.clamp(-joint.voltage_limit_v, joint.voltage_limit_v);
+        }
+        &self.held_v
     }
 
-    /// The latest averaged accelerometer readings (m/s²).
-    pub fn readings(&self) -> [f64; CHANNELS] {
-        self.readings
+    /// The voltages the zero-order hold applies (V), one per joint.
+    pub fn held_voltages_v(&self) -> &[f64] {
+        &self.held_v
+    }
+
+    /// The latest averaged accelerometer readings (m/s²), one per tip channel.
+    pub fn readings(&self) -> &[f64] {
+        &self.measurement.tip_accelerations_m_s2
     }
 
     /// Applies an impulse at the end point (N·s, [y, z] of the undeformed last link).
@@ -194,7 +238,9 @@ impl SimulatedArm {
             }
         }
         if self.accelerometers.is_some() {
-            self.readings = sum.map(|s| s / sub_steps as f64);
+            for (reading, s) in self.measurement.tip_accelerations_m_s2.iter_mut().zip(sum) {
+                *reading = s / sub_steps as f64;
+            }
         }
         Ok(())
     }

@@ -76,31 +76,27 @@ pub struct BeyondSmallDeflection {
     pub largest: LinkDeflection,
 }
 
-/// Largest of `candidates` per link, by ratio, from [δ2y, δ2z, δ3y, δ3z]
-/// samples; `links`: each sensed link's keys and flexible length
-/// ([`ArmModel::sensed_links`]).
-fn largest<I: Iterator<Item = ([f64; 4], String)>>(
+/// Largest of `samples` per link, by ratio, from [y, z] per sensed link
+/// (the thesis arm: [δ2y, δ2z, δ3y, δ3z]); `links`: each sensed link's keys
+/// and flexible length ([`ArmModel::sensed_links`]).
+fn largest<D: AsRef<[f64]>, I: Iterator<Item = (D, String)>>(
     links: Vec<SensedLink>,
     samples: I,
-) -> [LinkDeflection; 2] {
-    let mut links = links.into_iter();
-    let mut best: [LinkDeflection; 2] = std::array::from_fn(|_| {
-        let SensedLink {
-            key: link,
-            rigidity_key,
-            flexible_length_m,
-        } = links.next().unwrap_or_default();
-        LinkDeflection {
-            link,
-            rigidity_key,
+) -> Vec<LinkDeflection> {
+    let mut best: Vec<LinkDeflection> = links
+        .into_iter()
+        .map(|l| LinkDeflection {
+            link: l.key,
+            rigidity_key: l.rigidity_key,
             deflection_m: 0.0,
-            flexible_length_m,
+            flexible_length_m: l.flexible_length_m,
             at: String::new(),
-        }
-    });
+        })
+        .collect();
     for (delta, at) in samples {
-        for (i, b) in best.iter_mut().enumerate() {
-            let d = delta[2 * i].hypot(delta[2 * i + 1]);
+        let delta = delta.as_ref();
+        for (b, yz) in best.iter_mut().zip(delta.chunks_exact(2)) {
+            let d = yz[0].hypot(yz[1]);
             // A NaN deflection is the largest of all: it cannot be trusted either.
             if d.is_nan() || d > b.deflection_m {
                 b.deflection_m = d;
@@ -111,7 +107,7 @@ fn largest<I: Iterator<Item = ([f64; 4], String)>>(
     best
 }
 
-fn check(what: &str, largest: [LinkDeflection; 2]) -> Result<(), BeyondSmallDeflection> {
+fn check(what: &str, largest: Vec<LinkDeflection>) -> Result<(), BeyondSmallDeflection> {
     match largest
         .into_iter()
         .find(|l| l.ratio().is_nan() || l.ratio() > VALIDITY_RATIO)
@@ -127,7 +123,7 @@ fn check(what: &str, largest: [LinkDeflection; 2]) -> Result<(), BeyondSmallDefl
 /// The largest static (gravity) deflection of each link over a shoulder ×
 /// elbow grid spanning the robot's joint ranges (the base angle changes no
 /// deflection, docs/conventions.md §1).
-pub fn largest_static(model: &Model) -> [LinkDeflection; 2] {
+pub fn largest_static(model: &Model) -> Vec<LinkDeflection> {
     let grid = |j: usize| -> Vec<f64> {
         let (lo, hi) = (model.joints[j].lower_limit_rad, model.joints[j].upper_limit_rad);
         (0..GRID_POINTS)
@@ -166,7 +162,7 @@ pub fn check_run(arm: &dyn ArmModel, log: &RunLog) -> Result<(), BeyondSmallDefl
     let samples = log
         .rows
         .iter()
-        .map(|r| (r.deflections_m, format!("at t = {:.3} s", r.time_s)));
+        .map(|r| (&r.deflections_m, format!("at t = {:.3} s", r.time_s)));
     check(
         &format!("robot {:?}, largest deflection in the run", arm.name()),
         largest(arm.sensed_links(), samples),
@@ -187,7 +183,7 @@ mod tests {
     #[test]
     fn thesis_arm_is_well_inside_and_its_forearm_sag_is_the_cantilevers() {
         let model = robots::thesis();
-        let [upper, forearm] = largest_static(&model);
+        let [upper, forearm]: [LinkDeflection; 2] = largest_static(&model).try_into().unwrap();
         let expected = 1.9 * 9.81 * 0.635f64.powi(3) / (3.0 * 140.0);
         approx::assert_relative_eq!(forearm.deflection_m, expected, max_relative = 1e-3);
         assert!(forearm.at.contains("elbow"), "{}", forearm.at);

@@ -318,7 +318,7 @@ pub fn run_on(
     let config = RunConfig {
         duration_s: experiment.duration(),
         log_period_s: experiment.log_period_s,
-        initial_state: PlantState::at_rest(&*plant_arm, &start),
+        initial_state: PlantState::at_rest(&*plant_arm, start),
         trajectory,
         impulse,
         accelerometers: experiment.accelerometers,
@@ -377,7 +377,10 @@ mod tests {
         let ExperimentError::OutsideLimits { outside, .. } = &err else {
             panic!("{err}");
         };
-        assert_eq!((outside.time_s, outside.outside.joint), (0.0, "shoulder"));
+        assert_eq!(
+            (outside.time_s, outside.outside.joint.as_str()),
+            (0.0, "shoulder")
+        );
         assert!(
             err.to_string()
                 .contains("shoulder angle 90.000° is above its limit 80.000°"),

@@ -459,7 +459,7 @@ mod tests {
         t.iter()
             .map(|&time_s| SignalSample {
                 time_s,
-                tracking_error_rad: [error_rad; 3],
+                tracking_error_rad: vec![error_rad; 3],
                 tip_vibration_m: [vibration_m(time_s); 2],
             })
             .collect()

@@ -361,7 +361,7 @@ fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel)
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
         (vibration[b][i] - vibration[a][i]) / (rows[b].time_s - rows[a].time_s)
     };
-    let pack = |w: [f64; 3], d: [f64; 4], dd: [f64; 4]| -> [f64; 11] {
+    let pack = |w: &[f64], d: [f64; 4], dd: [f64; 4]| -> [f64; 11] {
         std::array::from_fn(|i| match i {
             0..3 => w[i],
             3..7 => 1e3 * d[i - 3],
@@ -371,7 +371,7 @@ fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel)
     let truth = (0..n)
         .map(|k| {
             pack(
-                rows[k].joint_velocities_rad_s,
+                &rows[k].joint_velocities_rad_s,
                 vibration[k],
                 std::array::from_fn(|i| rate(k, i)),
             )
@@ -386,7 +386,7 @@ fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel)
                 vibration_rates_m_s,
                 ..
             } = e.estimate;
-            pack(joint_velocities_rad_s, vibration_m, vibration_rates_m_s)
+            pack(&joint_velocities_rad_s, vibration_m, vibration_rates_m_s)
         })
         .collect();
     ObservedRun {

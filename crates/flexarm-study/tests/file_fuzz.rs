@@ -214,11 +214,10 @@ fn check_experiment(text: &str, model: &Model) -> Result<(), String> {
         finite(&format!("{} sample period", choice.key()), [period])?;
         let (reference, stream): (_, Vec<Measurement>) = cost_probe(period, 20);
         controller.reset(&stream[0], &reference);
+        let mut volts = [0.0; 3];
         for m in &stream {
-            finite(
-                &format!("{} output", choice.key()),
-                controller.update(m, &reference),
-            )?;
+            controller.update(m, &reference, &mut volts);
+            finite(&format!("{} output", choice.key()), volts)?;
         }
     }
     Ok(())

@@ -42,7 +42,7 @@
 pub mod regressor;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams};
-use super::{Controller, JointReference, Measurement, saturate};
+use super::{JointReference, ThesisLayoutController, ThesisMeasurement, saturate};
 use crate::gain_schedule::ScheduleLookup;
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::phase_compensation::PhaseCompensation;
@@ -246,7 +246,7 @@ impl InverseDynamicsController {
     }
 }
 
-impl Controller for InverseDynamicsController {
+impl ThesisLayoutController for InverseDynamicsController {
     fn name(&self) -> &str {
         &self.config.name
     }
@@ -255,7 +255,7 @@ impl Controller for InverseDynamicsController {
         self.config.sample_period_s
     }
 
-    fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
+    fn reset(&mut self, measurement: &ThesisMeasurement, _reference: &JointReference) {
         self.estimator.reset(measurement);
         self.estimates = self.initial_estimates;
         self.error_integral = [0.0; 3];
@@ -263,7 +263,7 @@ impl Controller for InverseDynamicsController {
         self.last_volts = [0.0; 3];
     }
 
-    fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+    fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let period = self.config.sample_period_s;
         let estimate = self.estimator.update(measurement, &self.last_volts);
         let theta = estimate.joint_angles_rad;

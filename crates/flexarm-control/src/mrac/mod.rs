@@ -36,7 +36,7 @@ pub use design::MracDesign;
 pub use law::MracLaw;
 
 use super::compensation::{FrictionCompensation, FrictionCompensationParams, GravityCompensation};
-use super::{Controller, JointReference, Measurement, saturate};
+use super::{JointReference, ThesisLayoutController, ThesisMeasurement, saturate};
 use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
@@ -271,7 +271,7 @@ impl MracController {
     }
 }
 
-impl Controller for MracController {
+impl ThesisLayoutController for MracController {
     fn name(&self) -> &str {
         &self.config.name
     }
@@ -282,7 +282,7 @@ impl Controller for MracController {
 
     /// x_m starts at the measured state (the arm at rest, the vibration the
     /// accelerometers read); δk and δk_r start at zero.
-    fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
+    fn reset(&mut self, measurement: &ThesisMeasurement, _reference: &JointReference) {
         self.estimator.reset(measurement);
         self.model_state = self.state(&self.estimator.at_rest(measurement));
         self.law.reset();
@@ -291,7 +291,7 @@ impl Controller for MracController {
 
     /// One 1 kHz sample: estimate, adapt and command at t_k, then advance x_m
     /// to t_{k+1} under the held reference.
-    fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+    fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let estimate = self.estimator.update(measurement, &self.applied_v);
         let x = self.state(&estimate);
         let r = self.reference(reference);

@@ -14,7 +14,7 @@
 
 use super::tip_velocities::{LeakyIntegrator, SensorVelocities, TipVelocityFilters, sensor_velocities};
 use super::{Observer, StateEstimate};
-use crate::Measurement;
+use crate::ThesisMeasurement;
 use crate::filters::FilteredDerivative;
 use flexarm_model::dynamics::Matrix4;
 use flexarm_model::kinematics::DOF;
@@ -117,7 +117,7 @@ impl Observer for LeastSquaresEstimator {
         "ls"
     }
 
-    fn reset(&mut self, measurement: &Measurement) {
+    fn reset(&mut self, measurement: &ThesisMeasurement) {
         self.joint_rates.reset(&measurement.joint_angles_rad);
         self.vibration.iter_mut().for_each(LeakyIntegrator::reset);
         self.vibration_rates_m_s = [0.0; 4];
@@ -126,7 +126,7 @@ impl Observer for LeastSquaresEstimator {
         self.last_time_s = measurement.time_s;
     }
 
-    fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
+    fn update(&mut self, measurement: &ThesisMeasurement, _applied_volts: &[f64; 3]) -> StateEstimate {
         let theta = measurement.joint_angles_rad;
         let theta_rates = self.joint_rates.update(&theta);
         // The readings of an update at the reset's instant cover no period.

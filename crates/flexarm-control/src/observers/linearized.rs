@@ -16,7 +16,7 @@
 
 use super::phase_compensation::{PhaseCompensation, PhaseCompensator};
 use super::{Observer, StateEstimate};
-use crate::Measurement;
+use crate::ThesisMeasurement;
 use crate::filters::FilteredDerivative;
 use crate::simd::{Lanes, Portable};
 use flexarm_model::angle_grid::{AngleGrid, CellLocator};
@@ -165,7 +165,7 @@ impl LinearizedEstimator {
 
     /// The estimate of the arm held at rest at this measurement: the angles
     /// and the vibration the accelerometers show, all rates zero.
-    pub fn at_rest(&self, measurement: &Measurement) -> StateEstimate {
+    pub fn at_rest(&self, measurement: &ThesisMeasurement) -> StateEstimate {
         StateEstimate {
             joint_angles_rad: measurement.joint_angles_rad,
             vibration_m: self.vibration::<Portable>(measurement),
@@ -177,7 +177,7 @@ impl LinearizedEstimator {
     /// variant (module [`crate::simd`]): the LQR's sample calls it inside its
     /// wide variant, so that the whole sample is compiled with AVX2.
     #[inline(always)]
-    pub(crate) fn update_in<V: Lanes>(&mut self, measurement: &Measurement) -> StateEstimate {
+    pub(crate) fn update_in<V: Lanes>(&mut self, measurement: &ThesisMeasurement) -> StateEstimate {
         let theta = &measurement.joint_angles_rad;
         let vibration = match &mut self.compensation {
             Some(c) => self
@@ -206,7 +206,7 @@ impl LinearizedEstimator {
     /// W(θ3) a of the readings as they come (at rest, with the sensors
     /// settled, also what the compensated readings are).
     #[inline(always)]
-    fn vibration<V: Lanes>(&self, measurement: &Measurement) -> [f64; 4] {
+    fn vibration<V: Lanes>(&self, measurement: &ThesisMeasurement) -> [f64; 4] {
         self.maps.deflections_in::<V>(
             measurement.joint_angles_rad[2],
             &measurement.tip_accelerations_m_s2,
@@ -219,7 +219,7 @@ impl Observer for LinearizedEstimator {
         "linear"
     }
 
-    fn reset(&mut self, measurement: &Measurement) {
+    fn reset(&mut self, measurement: &ThesisMeasurement) {
         let vibration = self.vibration::<Portable>(measurement);
         self.rates
             .reset(&rate_channels(&measurement.joint_angles_rad, &vibration));
@@ -228,7 +228,7 @@ impl Observer for LinearizedEstimator {
         }
     }
 
-    fn update(&mut self, measurement: &Measurement, _applied_volts: &[f64; 3]) -> StateEstimate {
+    fn update(&mut self, measurement: &ThesisMeasurement, _applied_volts: &[f64; 3]) -> StateEstimate {
         self.update_in::<Portable>(measurement)
     }
 }

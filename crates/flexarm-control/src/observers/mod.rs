@@ -2,7 +2,7 @@
 //! the arm's 14 states, from the encoders and the tip accelerometers.
 //!
 //! Every observer implements [`Observer`]: it takes the sampled
-//! [`Measurement`] and the voltages held over the period that just ended, and
+//! [`ThesisMeasurement`] and the voltages held over the period that just ended, and
 //! returns a [`StateEstimate`]. Like controllers, observers own their state and
 //! allocate nothing per update, so that they can run in a hard real-time loop.
 
@@ -14,7 +14,7 @@ pub mod sliding;
 pub mod tip_velocities;
 pub mod watch;
 
-use crate::{JointReference, Measurement};
+use crate::{JointReference, ThesisMeasurement};
 use flexarm_model::linearize::STATES;
 
 /// The estimated state, split as the thesis' state vector x = [q̇; q] (eq 6.27).
@@ -55,9 +55,9 @@ pub trait Observer {
     fn name(&self) -> &str;
 
     /// Starts from the arm at rest at the measured angles.
-    fn reset(&mut self, measurement: &Measurement);
+    fn reset(&mut self, measurement: &ThesisMeasurement);
 
     /// One sample: the estimate at `measurement.time_s`, given the voltages
     /// that were applied (after saturation) since the previous sample.
-    fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate;
+    fn update(&mut self, measurement: &ThesisMeasurement, applied_volts: &[f64; 3]) -> StateEstimate;
 }

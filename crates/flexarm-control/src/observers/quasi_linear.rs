@@ -88,7 +88,7 @@ use super::tip_velocities::{
     CHAIN_OUTPUT, CHAIN_STATES, ChainModel, ChainVector, LeakyIntegrator, sensor_velocities,
 };
 use super::{Observer, StateEstimate};
-use crate::Measurement;
+use crate::ThesisMeasurement;
 use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS, diagonal, lqr_at};
 use flexarm_linear::design::{Estimator, dlqe};
 use flexarm_linear::discretize::c2d;
@@ -632,11 +632,11 @@ impl Observer for QuasiLinearObserver {
         "quasi-linear"
     }
 
-    fn reset(&mut self, measurement: &Measurement) {
+    fn reset(&mut self, measurement: &ThesisMeasurement) {
         self.reset_at(measurement.time_s, &measurement.joint_angles_rad);
     }
 
-    fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate {
+    fn update(&mut self, measurement: &ThesisMeasurement, applied_volts: &[f64; 3]) -> StateEstimate {
         let source = TipVelocitySource::Readings(&measurement.tip_accelerations_m_s2);
         self.step(
             measurement.time_s,

@@ -11,7 +11,7 @@ use super::quasi_linear::{
     ObserverError, QuasiLinearConfig, QuasiLinearObserver, SwitchingGain, TipVelocitySource,
 };
 use super::{Observer, StateEstimate};
-use crate::Measurement;
+use crate::ThesisMeasurement;
 use flexarm_model::model::Model;
 
 /// K_s / B of eq 8.27 in the thesis' runs (Figures 8.35-8.40).
@@ -64,11 +64,11 @@ impl Observer for SlidingObserver {
         "sliding"
     }
 
-    fn reset(&mut self, measurement: &Measurement) {
+    fn reset(&mut self, measurement: &ThesisMeasurement) {
         self.observer.reset(measurement);
     }
 
-    fn update(&mut self, measurement: &Measurement, applied_volts: &[f64; 3]) -> StateEstimate {
+    fn update(&mut self, measurement: &ThesisMeasurement, applied_volts: &[f64; 3]) -> StateEstimate {
         let source = TipVelocitySource::Readings(&measurement.tip_accelerations_m_s2);
         let angles = &measurement.joint_angles_rad;
         self.observer.step(
@@ -98,7 +98,7 @@ mod tests {
         let mut quasi = QuasiLinearObserver::new(&config, &model).unwrap();
         let at = |k: usize| {
             let t = k as f64 * 1e-3;
-            Measurement {
+            ThesisMeasurement {
                 time_s: t,
                 joint_angles_rad: [0.2 * t, -0.1 * t, 1.5 + 0.3 * (2.0 * t).sin()],
                 tip_accelerations_m_s2: [(20.0 * t).sin(), 0.3, -(15.0 * t).cos(), 0.1 * t],
@@ -128,7 +128,7 @@ mod tests {
         let design = QuasiLinearDesign::new(&config, &model).unwrap();
         let mut sliding = SlidingObserver::new(&config, THESIS_SWITCHING_GAIN, &model).unwrap();
         let q0 = design.linear.q0;
-        sliding.reset(&Measurement {
+        sliding.reset(&ThesisMeasurement {
             joint_angles_rad: [q0[0], q0[1], q0[2]],
             ..Default::default()
         });

@@ -11,7 +11,7 @@
 //! period, row k of the log and estimate k share their time.
 
 use super::{Observer, StateEstimate};
-use crate::{Controller, JointReference, Measurement};
+use crate::{JointReference, ThesisLayoutController, ThesisMeasurement};
 use flexarm_model::model::Model;
 
 /// One recorded estimate.
@@ -23,7 +23,7 @@ pub struct TimedEstimate {
 
 /// A controller with an observer riding along.
 #[derive(Debug, Clone)]
-pub struct ObservedController<C: Controller, O: Observer> {
+pub struct ObservedController<C: ThesisLayoutController, O: Observer> {
     controller: C,
     observer: O,
     voltage_limits_v: [f64; 3],
@@ -31,7 +31,7 @@ pub struct ObservedController<C: Controller, O: Observer> {
     estimates: Vec<TimedEstimate>,
 }
 
-impl<C: Controller, O: Observer> ObservedController<C, O> {
+impl<C: ThesisLayoutController, O: Observer> ObservedController<C, O> {
     /// Room for `duration_s` of estimates at the controller's rate (the
     /// samples beyond are not recorded); `nominal` gives the amplifier limits.
     pub fn new(controller: C, observer: O, nominal: &Model, duration_s: f64) -> Self {
@@ -60,7 +60,7 @@ impl<C: Controller, O: Observer> ObservedController<C, O> {
     }
 }
 
-impl<C: Controller, O: Observer> Controller for ObservedController<C, O> {
+impl<C: ThesisLayoutController, O: Observer> ThesisLayoutController for ObservedController<C, O> {
     fn name(&self) -> &str {
         self.controller.name()
     }
@@ -69,14 +69,14 @@ impl<C: Controller, O: Observer> Controller for ObservedController<C, O> {
         self.controller.sample_period_s()
     }
 
-    fn reset(&mut self, measurement: &Measurement, reference: &JointReference) {
+    fn reset(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) {
         self.controller.reset(measurement, reference);
         self.observer.reset(measurement);
         self.applied_volts = [0.0; 3];
         self.estimates.clear();
     }
 
-    fn update(&mut self, measurement: &Measurement, reference: &JointReference) -> [f64; 3] {
+    fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let estimate = self.observer.update(measurement, &self.applied_volts);
         if self.estimates.len() < self.estimates.capacity() {
             self.estimates.push(TimedEstimate {

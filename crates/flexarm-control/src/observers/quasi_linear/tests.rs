@@ -96,7 +96,7 @@ pub(crate) fn direct(sample_period_s: f64) -> QuasiLinearConfig {
 /// (encoder angles, band-passed accelerometer readings) and the exact
 /// sensor-axis tip velocities.
 pub(crate) struct Sample {
-    pub measurement: Measurement,
+    pub measurement: ThesisMeasurement,
     pub tip_velocities_m_s: [f64; 4],
 }
 
@@ -134,7 +134,7 @@ pub(crate) fn track<'a>(
             band[c].update((now.along_axes_m_s[c] - before[c]) / 1e-3 + now.transport_m_s2[c])
         });
         let sample = Sample {
-            measurement: Measurement {
+            measurement: ThesisMeasurement {
                 time_s: k as f64 * 1e-3,
                 joint_angles_rad: [q[0], q[1], q[2]],
                 tip_accelerations_m_s2: readings,
@@ -217,7 +217,7 @@ fn filtered_error_decays_at_the_augmented_observer_poles() {
     let chain = design.chain.unwrap();
     let mut observer = QuasiLinearObserver::from_design(&design, &model);
     let start = design.linear.q0;
-    observer.reset(&Measurement {
+    observer.reset(&ThesisMeasurement {
         joint_angles_rad: [start[0], start[1], start[2]],
         ..Default::default()
     });
