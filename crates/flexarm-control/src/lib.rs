@@ -4,6 +4,7 @@
 //! loop on hardware) can run any of them.
 //!
 //! - [`pd`], [`lqr`], [`mrac`], [`inverse_dynamics`]: the control laws;
+//!   [`joint_pd`]: the PD with gravity compensation for an arm of any shape;
 //!   [`compensation`], [`filters`]: their gravity/friction feed-forward and filters.
 //! - [`controllers`]: the thesis' controller set and the designs it is built from.
 //! - [`arm_design`], [`gain_schedule`]: LQR designs and their schedules (§8.7-8.8).
@@ -24,6 +25,7 @@ mod cosine_table;
 pub mod filters;
 pub mod gain_schedule;
 pub mod inverse_dynamics;
+pub mod joint_pd;
 pub mod lqr;
 pub mod mrac;
 pub mod observers;

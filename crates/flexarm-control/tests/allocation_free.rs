@@ -238,3 +238,35 @@ fn quasi_linear_and_sliding_observer_updates_allocate_nothing() {
         assert!(sum.is_finite());
     }
 }
+
+/// The joint PD of any arm, with the gravity of the assumed-modes
+/// `thesis-high-order` arm evaluated through the arm interface every sample.
+#[test]
+fn joint_pd_with_model_gravity_allocates_nothing() {
+    use flexarm_control::joint_pd::{JointPd, JointPdConfig, JointPdGains};
+    let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
+    let config = JointPdConfig {
+        name: "pd".into(),
+        gains: JointPdGains {
+            proportional_v_per_rad: vec![5.0, 10.0, 8.0],
+            derivative_v_s_per_rad: vec![4.0, 8.0, 6.0],
+            derivative_filter_s: 0.01,
+        },
+        sample_period_s: 1e-3,
+        gravity_compensation: true,
+    };
+    let mut pd = JointPd::new(config, arm).unwrap();
+    let (allocated, sum) = allocations_while_running(
+        &mut pd,
+        2_000,
+        |k| ThesisMeasurement {
+            time_s: k as f64 * 1e-3,
+            joint_angles_rad: [0.7, 0.87 + 1e-4 * k as f64, -0.7],
+            ..Default::default()
+        },
+        |_, r| set(r, [0.7, 0.9, -0.7], [0.0; 3], [0.0; 3]),
+        1,
+    );
+    assert_eq!(allocated, 0, "joint PD allocated in update");
+    assert!(sum.is_finite());
+}
