@@ -220,13 +220,13 @@ mod tests {
     fn table_aligns_and_marks_unsettled() {
         let measures = [
             NamedMeasure {
-                key: "a",
-                label: "θ1 error (deg)",
+                key: "a".into(),
+                label: "θ1 error (deg)".into(),
                 value: Measure::Value(1.234),
             },
             NamedMeasure {
-                key: "b",
-                label: "T settling (s)",
+                key: "b".into(),
+                label: "T settling (s)".into(),
                 value: Measure::NotSettled { observed_s: 9.0 },
             },
         ];

@@ -52,6 +52,45 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
     })
 }
 
+/// A design model of either kind: the thesis-layout controllers need a
+/// reduced-model robot, the joint PD any arm (`simulate`).
+pub struct DesignRobot {
+    /// The robot's name (its file's `name`).
+    pub name: String,
+    /// The arm, through the model interface.
+    pub arm: Arc<dyn ArmModel>,
+    /// The reduced model when the robot is one (with its doubts, see [`load`]).
+    pub reduced: Option<LoadedRobot>,
+}
+
+impl DesignRobot {
+    /// Doubts about the robot, as [`LoadedRobot::warnings`].
+    pub fn warnings(&self) -> Vec<String> {
+        self.reduced
+            .as_ref()
+            .map_or_else(Vec::new, |r| r.warnings.clone())
+    }
+}
+
+/// `--robot NAME|FILE.toml` of either kind as a design model: [`load`] for
+/// a reduced-model robot, else an assumed-modes arm.
+pub fn load_design(arg: &str) -> anyhow::Result<DesignRobot> {
+    if load_flexible(arg)?.is_none() {
+        let robot = load(arg)?;
+        return Ok(DesignRobot {
+            name: robot.spec.name.clone(),
+            arm: Arc::new(robot.model.clone()),
+            reduced: Some(robot),
+        });
+    }
+    let arm = load_plant(Some(arg))?.context("a robot was named")?;
+    Ok(DesignRobot {
+        name: arm.name().to_string(),
+        arm,
+        reduced: None,
+    })
+}
+
 /// `--plant NAME|FILE.toml`: the simulated arm, a robot of either kind
 /// (reduced model or assumed-modes, docs/robot-file.md); `None` when not
 /// given, so the plant is the design model `--robot` names.

@@ -19,7 +19,9 @@ use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Embedded robot name or robot TOML file.
+    /// Embedded robot name or robot TOML file: the design model. Any robot for
+    /// pd and pd-high (an assumed-modes arm gets the joint PD with gravity from
+    /// its model); a reduced-model robot for the others.
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// The simulated arm when it is not the design model: an embedded robot
@@ -101,7 +103,7 @@ enum IntegratorArg {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let robot = robot_arg::load(&args.robot)?;
+    let robot = robot_arg::load_design(&args.robot)?;
     let plant = robot_arg::load_plant(args.plant.as_deref())?;
     let settings = experiment_arg::load(args.experiment.as_ref())?;
     let positive = |name: &str, v: f64| {
@@ -155,7 +157,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             controller.key()
         );
     }
-    let designs = Designs::with_settings(&robot.model, settings.controllers);
+    let designs = match &robot.reduced {
+        Some(reduced) => Designs::with_settings(&reduced.model, settings.controllers),
+        None => Designs::for_arm(robot.arm.clone(), settings.controllers),
+    };
     experiment.integrator = match args.integrator {
         IntegratorArg::Rk4 => Integrator::Rk4 { step_s: args.step },
         IntegratorArg::Dopri5 => Integrator::DormandPrince(Tolerances {
@@ -178,19 +183,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     .map_err(limits_arg::hint)?;
     let wall_s = started.elapsed().as_secs_f64();
     progress.finish();
-    let mut warnings = robot.warnings.clone();
+    let mut warnings = robot.warnings();
     for w in &result.warnings {
         limits_arg::warn(w.clone(), &mut warnings);
     }
 
     let measures = result.measures.named();
-    let reference = match test {
-        StandardTest::Tracking => experiments::thesis_table_11_2(controller, args.payload_delta),
-        StandardTest::Disturbance => None,
-    };
+    let reference = experiments::thesis_reference(&experiment, &result.measures);
     let title = format!(
         "{label} on robot {:?}{}, {:.1} s simulated in {wall_s:.2} s",
-        robot.spec.name,
+        robot.name,
         plant_text(plant.as_deref()),
         experiment.duration()
     );
@@ -207,7 +209,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let csv_path = folder.dir().join("run.csv");
     write_run_csv(&result.log, &csv_path)?;
     let plot_paths = plots::write_run_plots(&result.log, folder.dir(), &label)?;
-    let mut summary = SimulationSummary::of(&robot.spec.name, &experiment, &result, wall_s, warnings);
+    let mut summary = SimulationSummary::of(&robot.name, &experiment, &result, wall_s, warnings);
     summary.plant = plant.as_ref().map(|p| p.name().to_string());
     let summary_path = folder.dir().join("summary.json");
     write_json(&summary_path, &summary)?;

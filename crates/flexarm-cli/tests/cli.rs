@@ -833,3 +833,64 @@ fn compare_on_another_plant_names_it() {
     let summary: serde_json::Value = read_json(folder.join("summary.json"));
     assert_eq!(summary["plant"], "thesis-high-order");
 }
+
+/// `simulate --robot` on an assumed-modes arm of two joints: the joint PD
+/// with gains from the experiment file, signals and files sized by the arm.
+/// Its links move in a horizontal plane and its actuators have no friction,
+/// so nothing holds the joints off their reference at rest: the type-1 loop's
+/// steady-state errors vanish. Table 11.2 (three joints) is not shown beside
+/// it; without two gains per joint, or with a controller designed on the
+/// reduced model, the run is refused with the reason.
+#[test]
+fn simulate_drives_a_two_joint_arm_with_the_joint_pd() {
+    let dir = scratch_dir("two-joint");
+    let settings = dir.join("gains.toml");
+    std::fs::write(
+        &settings,
+        "[pd]\nproportional_v_per_rad = [20.0, 10.0]\nderivative_v_s_per_rad = [4.0, 1.5]\nfriction_compensation = false\n",
+    )
+    .unwrap();
+    let folder = dir.join("run");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--robot",
+            "planar-two-link",
+            "--out",
+            folder.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        flexarm(&args)
+    };
+    let out = run(&["--experiment", settings.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("θ2 steady-state error") && !text.contains("θ3"),
+        "{text}"
+    );
+    assert!(!text.contains("Table 11.2"), "{text}");
+    let csv = std::fs::read_to_string(folder.join("run.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"theta2_rad") && header.contains(&"u2_v") && header.contains(&"delta2y_m"));
+    assert!(!header.iter().any(|h| h.starts_with("theta3")), "{header:?}");
+    let summary: serde_json::Value = read_json(folder.join("summary.json"));
+    assert!(summary["thesis_table_11_2"].is_null());
+    for key in ["theta1_ss_deg", "theta2_ss_deg"] {
+        let error = summary["measures"][key].as_f64().unwrap();
+        assert!(error.abs() < 1e-3, "{key} = {error} deg");
+    }
+    assert!(summary["measures"].get("theta3_ss_deg").is_none());
+
+    let refused = run(&[]);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("proportional_v_per_rad has 3 entries") && err.contains("2 joints"),
+        "{err}"
+    );
+    let refused = run(&["--controller", "lqr"]);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("reduced 7-DOF model"), "{err}");
+}

@@ -54,7 +54,7 @@ fn observer_update(bencher: divan::Bencher, key: &str) {
     use flexarm_control::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
     use flexarm_control::observers::quasi_linear::{QuasiLinearConfig, QuasiLinearObserver};
     use flexarm_control::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN};
-    let nominal = designs().nominal();
+    let nominal = designs().nominal().expect("the thesis model");
     let period = 1e-3;
     let mut observer: Box<dyn Observer> = match key {
         "linear" => Box::new(LinearizedEstimator::new(

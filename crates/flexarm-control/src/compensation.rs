@@ -87,10 +87,15 @@ pub struct FrictionCompensation {
 
 impl FrictionCompensation {
     pub fn new(params: FrictionCompensationParams, nominal: &Model) -> Self {
+        Self::with_torque_constants(params, nominal.joints.map(|j| j.torque_constant_n_m_per_v))
+    }
+
+    /// The compensation for three drives of torque constants K_T (N·m/V).
+    pub fn with_torque_constants(params: FrictionCompensationParams, torque_constants: [f64; 3]) -> Self {
         let volts = |torques_n_m: [f64; 3]| -> [f64; 4] {
             let mut lanes = [0.0; 4];
             for (j, lane) in lanes.iter_mut().take(3).enumerate() {
-                *lane = torques_n_m[j] / nominal.joints[j].torque_constant_n_m_per_v;
+                *lane = torques_n_m[j] / torque_constants[j];
             }
             lanes
         };

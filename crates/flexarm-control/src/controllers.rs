@@ -5,11 +5,13 @@
 use crate::arm_design::{self, DesignError};
 use crate::gain_schedule::{Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
 use crate::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError};
+use crate::joint_pd::{JointPd, JointPdError};
 use crate::lqr::{GainSource, LqrConfig, LqrController};
 use crate::mrac::{MracConfig, MracController, MracError};
 use crate::observers::linearized::LinearizedEstimator;
 use crate::pd::{PdConfig, PdController};
 use crate::{Controller, JointReference, Measurement, ThesisMeasurement};
+use flexarm_model::arm::ArmModel;
 use flexarm_model::linearize::LinearizeOptions;
 use flexarm_model::model::Model;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -30,6 +32,18 @@ pub struct BuildError {
 pub enum BuildFailure {
     #[error(transparent)]
     Design(#[from] DesignError),
+    #[error(transparent)]
+    JointPd(#[from] JointPdError),
+    /// The LQR, GS-LQR, MRAC and INV-GS designs linearise the thesis'
+    /// reduced 7-DOF model (Chapters 8-10) and run on its signal layout.
+    #[error(
+        "designed on the thesis' reduced 7-DOF model (Chapters 8-10); the design robot \"{arm}\" is not one: \
+         give a reduced robot file as --robot (the plant may still be any arm, --plant), or run pd / pd-high"
+    )]
+    NeedsReducedModel { arm: String },
+    /// The thesis-layout PD on gains of another size.
+    #[error("{what} has {given} entries; the thesis arm has 3 joints")]
+    ThesisGainCount { what: &'static str, given: usize },
     #[error(transparent)]
     Mrac(#[from] MracError),
     #[error(transparent)]
@@ -97,27 +111,50 @@ impl ControllerChoice {
     }
 
     fn build_unnamed(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildFailure> {
-        let (nominal, settings) = (&designs.nominal, &designs.settings);
+        let settings = &designs.settings;
+        let pd = |config: &PdConfig| -> Result<Box<dyn Controller + Send>, BuildFailure> {
+            let Some(nominal) = &designs.nominal else {
+                return Ok(Box::new(JointPd::new(config.clone(), designs.arm.clone())?));
+            };
+            let gains = &config.gains;
+            for (what, given) in [
+                ("proportional_v_per_rad", gains.proportional_v_per_rad.len()),
+                ("derivative_v_s_per_rad", gains.derivative_v_s_per_rad.len()),
+            ] {
+                if given != 3 {
+                    return Err(BuildFailure::ThesisGainCount { what, given });
+                }
+            }
+            Ok(Box::new(PdController::new(config.clone(), nominal)))
+        };
         Ok(match self {
-            ControllerChoice::Pd => Box::new(PdController::new(settings.pd.clone(), nominal)),
-            ControllerChoice::PdHigh => Box::new(PdController::new(settings.pd_high.clone(), nominal)),
+            ControllerChoice::Pd => pd(&settings.pd)?,
+            ControllerChoice::PdHigh => pd(&settings.pd_high)?,
             ControllerChoice::Lqr => {
+                let nominal = designs.reduced()?;
                 let config = settings.lqr.clone();
                 let estimator = LinearizedEstimator::new(config.estimator_at_rate(), nominal);
                 let gain = GainSource::Fixed(Box::new(designs.fixed_lqr()?));
                 Box::new(LqrController::new(config, gain, estimator, nominal))
             }
             ControllerChoice::GsLqr => {
+                let nominal = designs.reduced()?;
                 let config = settings.gs_lqr.clone();
                 let estimator = LinearizedEstimator::new(config.estimator_at_rate(), nominal);
                 let gain = GainSource::Scheduled(designs.schedule(config.sample_period_s)?);
                 Box::new(LqrController::new(config, gain, estimator, nominal))
             }
-            ControllerChoice::Mrac => Box::new(MracController::new(settings.mrac.clone(), nominal)?),
+            ControllerChoice::Mrac => {
+                Box::new(MracController::new(settings.mrac.clone(), designs.reduced()?)?)
+            }
             ControllerChoice::InvGs => {
                 let config = settings.inv_gs.clone();
                 let schedule = designs.schedule(config.sample_period_s)?;
-                Box::new(InverseDynamicsController::new(config, nominal, Some(schedule))?)
+                Box::new(InverseDynamicsController::new(
+                    config,
+                    designs.reduced()?,
+                    Some(schedule),
+                )?)
             }
         })
     }
@@ -175,11 +212,16 @@ impl ControllerSettings {
     }
 }
 
-/// Off-line designs on one nominal model, computed on first use and shared
-/// (thread-safe) by every controller built from them.
+/// Off-line designs on one nominal (design) model, computed on first use and
+/// shared (thread-safe) by every controller built from them. The design model
+/// is any arm; the designs of Chapters 8-10 need it to be the thesis' reduced
+/// model, and say so otherwise ([`BuildFailure::NeedsReducedModel`]).
 #[derive(Debug)]
 pub struct Designs {
-    nominal: Model,
+    /// The design model through the arm interface.
+    arm: Arc<dyn ArmModel>,
+    /// The same model when it is the thesis' reduced model.
+    nominal: Option<Model>,
     settings: ControllerSettings,
     /// Gain schedules by sample time (s): 1 kHz for GS-LQR, 500 Hz for INV-GS.
     schedules: Mutex<Vec<(f64, Arc<ScheduleLookup>)>>,
@@ -192,17 +234,42 @@ impl Designs {
         Self::with_settings(nominal, ControllerSettings::thesis())
     }
 
+    /// On the thesis' reduced model: every controller can be built.
     pub fn with_settings(nominal: &Model, settings: ControllerSettings) -> Self {
         Designs {
-            nominal: nominal.clone(),
+            nominal: Some(nominal.clone()),
+            ..Self::for_arm(Arc::new(nominal.clone()), settings)
+        }
+    }
+
+    /// On any arm: the PDs ([`JointPd`], gains sized by its joints) can be built.
+    pub fn for_arm(arm: Arc<dyn ArmModel>, settings: ControllerSettings) -> Self {
+        Designs {
+            arm,
+            nominal: None,
             settings,
             schedules: Mutex::new(Vec::new()),
             fixed_lqr: OnceLock::new(),
         }
     }
 
-    pub fn nominal(&self) -> &Model {
-        &self.nominal
+    /// The design model.
+    pub fn arm(&self) -> &Arc<dyn ArmModel> {
+        &self.arm
+    }
+
+    /// The design model when it is the thesis' reduced model.
+    pub fn nominal(&self) -> Option<&Model> {
+        self.nominal.as_ref()
+    }
+
+    /// The reduced model the designs of Chapters 8-10 need.
+    fn reduced(&self) -> Result<&Model, BuildFailure> {
+        self.nominal
+            .as_ref()
+            .ok_or_else(|| BuildFailure::NeedsReducedModel {
+                arm: self.arm.name().to_string(),
+            })
     }
 
     pub fn settings(&self) -> &ControllerSettings {
@@ -213,7 +280,8 @@ impl Designs {
     /// with the GS-LQR's weights, discretised at `sample_time_s` (INV-GS
     /// schedules the same design at its own rate), built on both cores the
     /// first time it is asked for.
-    pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<ScheduleLookup>, DesignError> {
+    pub fn schedule(&self, sample_time_s: f64) -> Result<Arc<ScheduleLookup>, BuildFailure> {
+        let nominal = self.reduced()?;
         let mut schedules = self
             .schedules
             .lock()
@@ -225,23 +293,21 @@ impl Designs {
             sample_time_s,
             state_weights: self.settings.gs_lqr.state_weights.to_vec(),
             input_weights: self.settings.gs_lqr.input_weights.to_vec(),
-            ..ScheduleDesign::thesis(&self.nominal)
+            ..ScheduleDesign::thesis(nominal)
         };
-        let schedule = Arc::new(ScheduleLookup::from(&GainSchedule::build(
-            &self.nominal,
-            &design,
-        )?));
+        let schedule = Arc::new(ScheduleLookup::from(&GainSchedule::build(nominal, &design)?));
         schedules.push((sample_time_s, schedule.clone()));
         Ok(schedule)
     }
 
     /// The fixed LQR's discrete gain at its design point.
-    pub fn fixed_lqr(&self) -> Result<PackedGain, DesignError> {
+    pub fn fixed_lqr(&self) -> Result<PackedGain, BuildFailure> {
+        let nominal = self.reduced()?;
         let config = &self.settings.lqr;
         self.fixed_lqr
             .get_or_init(|| {
                 let d = arm_design::lqr_at(
-                    &self.nominal,
+                    nominal,
                     config.design_angles_rad,
                     LinearizeOptions::default(),
                     &config.state_weights,
@@ -252,6 +318,7 @@ impl Designs {
                 Ok(PackedGain::from(&gain))
             })
             .clone()
+            .map_err(BuildFailure::from)
     }
 }
 

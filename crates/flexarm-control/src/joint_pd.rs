@@ -1,47 +1,31 @@
-//! The collocated joint PD of eq 7.2 with the gravity compensation of §7.5.1,
+//! The collocated joint PD of eq 7.2 with the feed-forward terms of §7.5,
 //! for an arm of any shape: gains, references, measurements and voltages sized
 //! by the arm's joints, gravity taken from the design model through the arm
 //! interface ([`ArmModel`]) instead of the thesis arm's closed form (eqs 7.5
-//! and 7.6, [`crate::compensation::GravityCompensation`]).
+//! and 7.6, [`crate::compensation::GravityCompensation`]). The settings are
+//! the thesis PD's ([`PdConfig`]).
 //!
-//! What it leaves out, and why: the Coulomb-friction compensation of eq 7.7
-//! and its dither use the thesis' Table 7.3 torques, which are the thesis
-//! arm's and not a robot-file quantity; the thesis-layout PD
-//! ([`crate::pd::PdController`]) keeps them. It reads the encoders only.
+//! The Coulomb-friction compensation of eq 7.7 with its dither is defined by
+//! three joints' torques (Table 7.3, the experiment file's
+//! `friction_compensation`); it runs on three-joint arms, and an arm of
+//! another shape is refused with it on rather than run without it.
 
+use crate::compensation::FrictionCompensation;
 use crate::filters::FilteredDerivative;
+use crate::pd::PdConfig;
 use crate::{Controller, JointReference, Measurement};
 use flexarm_model::arm::{ArmData, ArmModel};
 use flexarm_model::dynamics::Damping;
 use std::sync::Arc;
 use thiserror::Error;
 
-/// Gains of eq 7.2 per joint: u_j = (k_p,j + k_d,j s/(τs + 1)) (θ_r,j − θ_j).
-#[derive(Debug, Clone, PartialEq)]
-pub struct JointPdGains {
-    /// k_p per joint (V/rad).
-    pub proportional_v_per_rad: Vec<f64>,
-    /// k_d per joint (V·s/rad).
-    pub derivative_v_s_per_rad: Vec<f64>,
-    /// τ of the derivative filter (s); the thesis used 0.01 (§7.3).
-    pub derivative_filter_s: f64,
-}
-
-/// Everything that defines a joint PD instance.
-#[derive(Debug, Clone, PartialEq)]
-pub struct JointPdConfig {
-    pub name: String,
-    pub gains: JointPdGains,
-    /// The controller's sample period (s); 5 kHz on the thesis arm (§7.7).
-    pub sample_period_s: f64,
-    /// Feed forward the design model's gravity torques (§7.5.1).
-    pub gravity_compensation: bool,
-}
-
 /// A joint PD that cannot be built for the arm it was asked for.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum JointPdError {
-    #[error("{what} has {given} entries; the arm \"{arm}\" has {joints} joints")]
+    #[error(
+        "{what} has {given} entries; the arm \"{arm}\" has {joints} joints: give one per joint \
+         (the controller's section of the experiment file, --experiment)"
+    )]
     WrongLength {
         what: &'static str,
         given: usize,
@@ -56,6 +40,11 @@ pub enum JointPdError {
     },
     #[error("{what} must be positive and finite, got {value}")]
     BadTime { what: &'static str, value: f64 },
+    #[error(
+        "friction_compensation (eq 7.7) is defined for three joints; the arm \"{arm}\" has {joints}: \
+         switch it off (friction_compensation = false in the controller's section of the experiment file)"
+    )]
+    FrictionNeedsThreeJoints { arm: String, joints: usize },
 }
 
 /// The torques that hold an arm's undeformed configuration against gravity:
@@ -106,15 +95,18 @@ impl ArmGravity {
     }
 }
 
-/// Joint PD of eq 7.2 plus gravity compensation, on any arm.
+/// Joint PD of eq 7.2 plus the compensations of §7.5, on any arm.
 #[derive(Debug, Clone)]
 pub struct JointPd {
-    config: JointPdConfig,
+    config: PdConfig,
     gravity: Option<ArmGravity>,
+    friction: Option<FrictionCompensation>,
     /// K_T per joint (N·m/V), to turn torques into volts.
     torque_constants: Vec<f64>,
-    /// One filtered differentiator per joint, on its tracking error.
+    /// One filtered differentiator per joint on its tracking error, and one
+    /// on its measured angle (the velocity estimate of eq 7.7).
     error_rate: Vec<FilteredDerivative<1>>,
+    velocity: Vec<FilteredDerivative<1>>,
     /// Scratch: the gravity torques (N·m).
     gravity_n_m: Vec<f64>,
 }
@@ -122,7 +114,7 @@ pub struct JointPd {
 impl JointPd {
     /// Builds the controller for the `nominal` arm (what the controller
     /// believes the arm to be, not the simulated plant).
-    pub fn new(config: JointPdConfig, nominal: Arc<dyn ArmModel>) -> Result<Self, JointPdError> {
+    pub fn new(config: PdConfig, nominal: Arc<dyn ArmModel>) -> Result<Self, JointPdError> {
         let joints = nominal.dims().joints;
         let g = &config.gains;
         for (what, gains) in [
@@ -153,15 +145,31 @@ impl JointPd {
                 return Err(JointPdError::BadTime { what, value });
             }
         }
+        let torque_constants: Vec<f64> = nominal
+            .joints()
+            .iter()
+            .map(|j| j.torque_constant_n_m_per_v)
+            .collect();
+        let friction = match (
+            config.friction_compensation,
+            <[f64; 3]>::try_from(&torque_constants[..]),
+        ) {
+            (None, _) => None,
+            (Some(params), Ok(kt)) => Some(FrictionCompensation::with_torque_constants(params, kt)),
+            (Some(_), Err(_)) => {
+                return Err(JointPdError::FrictionNeedsThreeJoints {
+                    arm: nominal.name().to_string(),
+                    joints,
+                });
+            }
+        };
         let filter = FilteredDerivative::new(g.derivative_filter_s, config.sample_period_s);
         Ok(JointPd {
-            torque_constants: nominal
-                .joints()
-                .iter()
-                .map(|j| j.torque_constant_n_m_per_v)
-                .collect(),
+            torque_constants,
             gravity: config.gravity_compensation.then(|| ArmGravity::new(nominal)),
+            friction,
             error_rate: vec![filter; joints],
+            velocity: vec![filter; joints],
             gravity_n_m: vec![0.0; joints],
             config,
         })
@@ -186,8 +194,10 @@ impl Controller for JointPd {
     }
 
     fn reset(&mut self, measurement: &Measurement, reference: &JointReference) {
-        for (j, rate) in self.error_rate.iter_mut().enumerate() {
-            rate.reset(&[reference.angles_rad[j] - measurement.joint_angles_rad[j]]);
+        let theta = &measurement.joint_angles_rad;
+        for (j, (rate, velocity)) in self.error_rate.iter_mut().zip(&mut self.velocity).enumerate() {
+            rate.reset(&[reference.angles_rad[j] - theta[j]]);
+            velocity.reset(&[theta[j]]);
         }
     }
 
@@ -201,9 +211,19 @@ impl Controller for JointPd {
         for (j, volts) in volts_v.iter_mut().enumerate() {
             let error = reference.angles_rad[j] - theta[j];
             let [error_rate] = self.error_rate[j].update(&[error]);
-            *volts = g.proportional_v_per_rad[j] * error
-                + g.derivative_v_s_per_rad[j] * error_rate
-                + self.gravity_n_m[j] / self.torque_constants[j];
+            *volts = g.proportional_v_per_rad[j] * error + g.derivative_v_s_per_rad[j] * error_rate;
+        }
+        if let Some(friction) = &self.friction {
+            // Eq 7.7 reads the feedback voltages before the feed-forward is added.
+            let velocity: [f64; 3] = std::array::from_fn(|j| self.velocity[j].update(&[theta[j]])[0]);
+            let feedback: [f64; 3] = std::array::from_fn(|j| volts_v[j]);
+            let compensation = friction.volts(measurement.time_s, &velocity, &feedback);
+            for (volts, c) in volts_v.iter_mut().zip(compensation) {
+                *volts += c;
+            }
+        }
+        for (j, volts) in volts_v.iter_mut().enumerate() {
+            *volts += self.gravity_n_m[j] / self.torque_constants[j];
         }
     }
 }
@@ -211,7 +231,9 @@ impl Controller for JointPd {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compensation::GravityCompensation;
+    use crate::compensation::{FrictionCompensationParams, GravityCompensation};
+    use crate::pd::{PdController, PdGains};
+    use crate::thesis_layout::ThesisMeasurement;
     use flexarm_model::robots;
 
     /// On the thesis' reduced arm the model's gravity torques are eqs 7.5 and
@@ -238,15 +260,16 @@ mod tests {
     #[test]
     fn joint_pd_on_a_ramp_error_is_kp_e_plus_kd_v() {
         let arm = robots::embedded_arm("planar-two-link").unwrap().unwrap();
-        let config = JointPdConfig {
+        let config = PdConfig {
             name: "pd".into(),
-            gains: JointPdGains {
+            gains: PdGains {
                 proportional_v_per_rad: vec![3.0, 2.0],
                 derivative_v_s_per_rad: vec![0.5, 0.25],
                 derivative_filter_s: 0.01,
             },
             sample_period_s: 1e-3,
             gravity_compensation: false,
+            friction_compensation: None,
         };
         let mut pd = JointPd::new(config.clone(), arm).unwrap();
         assert_eq!((pd.joint_count(), pd.tip_channel_count()), (2, 0));
@@ -269,26 +292,64 @@ mod tests {
         }
     }
 
+    /// On the thesis' reduced model, with both compensations, it is the
+    /// thesis-layout PD (closed-form gravity, the same eq 7.7) to round-off.
+    #[test]
+    fn on_the_thesis_arm_it_is_the_thesis_pd() {
+        let model = robots::thesis();
+        let mut thesis = PdController::new(PdConfig::thesis(), &model);
+        let mut joint = JointPd::new(PdConfig::thesis(), Arc::new(model)).unwrap();
+        let r = JointReference::at_rest(&[0.7, 0.87, -0.7]);
+        let at = |k: usize| {
+            let t = k as f64 * 2e-4;
+            let wobble = (std::f64::consts::TAU * 2.8 * t).sin();
+            ThesisMeasurement {
+                time_s: t,
+                joint_angles_rad: [0.69 + 1e-3 * wobble, 0.86 - 0.1 * t, -0.7 + 5e-4 * wobble],
+                ..Default::default()
+            }
+            .to_sized()
+        };
+        let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+        thesis.reset(&at(0), &r);
+        joint.reset(&at(0), &r);
+        for k in 0..500 {
+            let m = at(k);
+            thesis.update(&m, &r, &mut a);
+            joint.update(&m, &r, &mut b);
+            for j in 0..3 {
+                approx::assert_abs_diff_eq!(a[j], b[j], epsilon = 1e-10);
+            }
+        }
+    }
+
     /// Gains of the wrong length or sign are refused, naming the key.
     #[test]
     fn joint_pd_refuses_gains_that_do_not_fit_the_arm() {
         let arm = robots::embedded_arm("planar-two-link").unwrap().unwrap();
-        let config = |kp: Vec<f64>| JointPdConfig {
+        let config = |kp: Vec<f64>| PdConfig {
             name: "pd".into(),
-            gains: JointPdGains {
+            gains: PdGains {
                 proportional_v_per_rad: kp,
                 derivative_v_s_per_rad: vec![0.5, 0.25],
                 derivative_filter_s: 0.01,
             },
             sample_period_s: 1e-3,
             gravity_compensation: true,
+            friction_compensation: None,
         };
         let err = JointPd::new(config(vec![1.0; 3]), arm.clone()).unwrap_err();
         assert!(
             err.to_string().contains("proportional_v_per_rad has 3 entries"),
             "{err}"
         );
-        let err = JointPd::new(config(vec![1.0, f64::NAN]), arm).unwrap_err();
+        let err = JointPd::new(config(vec![1.0, f64::NAN]), arm.clone()).unwrap_err();
         assert!(matches!(err, JointPdError::BadGain { joint: 1, .. }), "{err}");
+        let with_friction = PdConfig {
+            friction_compensation: Some(FrictionCompensationParams::thesis()),
+            ..config(vec![1.0, 1.0])
+        };
+        let err = JointPd::new(with_friction, arm).unwrap_err();
+        assert!(err.to_string().contains("friction_compensation = false"), "{err}");
     }
 }

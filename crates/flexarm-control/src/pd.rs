@@ -6,13 +6,14 @@ use super::filters::FilteredDerivative;
 use super::{JointReference, ThesisLayoutController, ThesisMeasurement};
 use flexarm_model::model::Model;
 
-/// Gains of eq 7.2 per joint: u = (k_p + k_d s/(τs + 1)) (θ_r − θ).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Gains of eq 7.2 per joint: u = (k_p + k_d s/(τs + 1)) (θ_r − θ), one
+/// entry per joint of the arm (three for the thesis arm).
+#[derive(Debug, Clone, PartialEq)]
 pub struct PdGains {
     /// k_p (V/rad).
-    pub proportional_v_per_rad: [f64; 3],
+    pub proportional_v_per_rad: Vec<f64>,
     /// k_d (V·s/rad).
-    pub derivative_v_s_per_rad: [f64; 3],
+    pub derivative_v_s_per_rad: Vec<f64>,
     /// τ of the derivative filter (s); the thesis used 0.01 (§7.3).
     pub derivative_filter_s: f64,
 }
@@ -21,8 +22,8 @@ impl PdGains {
     /// Table 7.1, designed by successive loop closure at θ2 = 40°, θ3 = −40°.
     pub fn thesis() -> Self {
         PdGains {
-            proportional_v_per_rad: [2.6, 4.5, 2.8],
-            derivative_v_s_per_rad: [2.08, 3.6, 2.24],
+            proportional_v_per_rad: vec![2.6, 4.5, 2.8],
+            derivative_v_s_per_rad: vec![2.08, 3.6, 2.24],
             derivative_filter_s: 0.01,
         }
     }
@@ -30,8 +31,8 @@ impl PdGains {
     /// The high-gain set of §7.4 (k_p = 5, 10, 8; k_d = 4, 8, 6).
     pub fn thesis_high() -> Self {
         PdGains {
-            proportional_v_per_rad: [5.0, 10.0, 8.0],
-            derivative_v_s_per_rad: [4.0, 8.0, 6.0],
+            proportional_v_per_rad: vec![5.0, 10.0, 8.0],
+            derivative_v_s_per_rad: vec![4.0, 8.0, 6.0],
             derivative_filter_s: 0.01,
         }
     }
@@ -71,7 +72,11 @@ impl PdConfig {
     }
 }
 
-/// Joint PD of eq 7.2 plus the feed-forward terms of §7.5.
+/// Joint PD of eq 7.2 plus the feed-forward terms of §7.5, on the thesis
+/// layout with the closed-form gravity of eqs 7.5 and 7.6 (the reduced
+/// model's lumped masses); [`crate::joint_pd::JointPd`] is the same law for an
+/// arm of any shape. Its gains must have three entries
+/// ([`crate::controllers::ControllerChoice::build`] checks).
 #[derive(Debug, Clone)]
 pub struct PdController {
     config: PdConfig,

@@ -243,17 +243,19 @@ fn quasi_linear_and_sliding_observer_updates_allocate_nothing() {
 /// `thesis-high-order` arm evaluated through the arm interface every sample.
 #[test]
 fn joint_pd_with_model_gravity_allocates_nothing() {
-    use flexarm_control::joint_pd::{JointPd, JointPdConfig, JointPdGains};
+    use flexarm_control::joint_pd::JointPd;
+    use flexarm_control::pd::PdGains;
     let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
-    let config = JointPdConfig {
+    let config = flexarm_control::pd::PdConfig {
         name: "pd".into(),
-        gains: JointPdGains {
+        gains: PdGains {
             proportional_v_per_rad: vec![5.0, 10.0, 8.0],
             derivative_v_s_per_rad: vec![4.0, 8.0, 6.0],
             derivative_filter_s: 0.01,
         },
         sample_period_s: 1e-3,
         gravity_compensation: true,
+        friction_compensation: Some(flexarm_control::compensation::FrictionCompensationParams::thesis()),
     };
     let mut pd = JointPd::new(config, arm).unwrap();
     let (allocated, sum) = allocations_while_running(

@@ -3,7 +3,8 @@
 //! the controller and the simulated arm sized by the arm.
 
 use flexarm_control::Controller;
-use flexarm_control::joint_pd::{ArmGravity, JointPd, JointPdConfig, JointPdGains};
+use flexarm_control::joint_pd::{ArmGravity, JointPd};
+use flexarm_control::pd::{PdConfig, PdGains};
 use flexarm_model::arm::ArmModel;
 use flexarm_model::dynamics::Damping;
 use flexarm_model::robots;
@@ -18,15 +19,16 @@ fn arm(name: &str) -> Arc<dyn ArmModel> {
 }
 
 fn pd(kp: &[f64], kd: &[f64], period_s: f64, gravity_compensation: bool, arm: Arc<dyn ArmModel>) -> JointPd {
-    let config = JointPdConfig {
+    let config = PdConfig {
         name: "pd".into(),
-        gains: JointPdGains {
+        gains: PdGains {
             proportional_v_per_rad: kp.to_vec(),
             derivative_v_s_per_rad: kd.to_vec(),
             derivative_filter_s: 0.01,
         },
         sample_period_s: period_s,
         gravity_compensation,
+        friction_compensation: None,
     };
     JointPd::new(config, arm).unwrap()
 }

@@ -94,8 +94,8 @@ struct FrictionSection {
 #[serde(deny_unknown_fields)]
 struct PdSection {
     sample_rate_hz: Option<f64>,
-    proportional_v_per_rad: Option<[f64; 3]>,
-    derivative_v_s_per_rad: Option<[f64; 3]>,
+    proportional_v_per_rad: Option<Vec<f64>>,
+    derivative_v_s_per_rad: Option<Vec<f64>>,
     derivative_filter_s: Option<f64>,
     gravity_compensation: Option<bool>,
     friction_compensation: Option<bool>,
@@ -161,14 +161,15 @@ fn checked<const N: usize>(key: &str, values: [f64; N], bound: Bound) -> Result<
 }
 
 /// `Some(value)` overrides `slot` after the check; `None` keeps the default.
-fn set<const N: usize>(
-    slot: &mut [f64; N],
-    given: Option<[f64; N]>,
-    key: &str,
-    bound: Bound,
-) -> Result<(), Invalid> {
+/// Arrays have the size the thesis layout gives them; vectors (the per-joint
+/// gains) are sized by the robot and checked against it when the controller
+/// is built.
+fn set<T: AsRef<[f64]>>(slot: &mut T, given: Option<T>, key: &str, bound: Bound) -> Result<(), Invalid> {
     if let Some(v) = given {
-        *slot = checked(key, v, bound)?;
+        for &x in v.as_ref() {
+            bound.check(x).map_err(|reason| (key.to_string(), reason))?;
+        }
+        *slot = v;
     }
     Ok(())
 }
@@ -369,18 +370,24 @@ impl PdSection {
             &format!("{k}.sample_rate_hz"),
         )?;
         let g = &mut c.gains;
-        set(
-            &mut g.proportional_v_per_rad,
-            self.proportional_v_per_rad,
-            &format!("{k}.proportional_v_per_rad"),
-            Bound::NonNegative,
-        )?;
-        set(
-            &mut g.derivative_v_s_per_rad,
-            self.derivative_v_s_per_rad,
-            &format!("{k}.derivative_v_s_per_rad"),
-            Bound::NonNegative,
-        )?;
+        for (slot, given, name) in [
+            (
+                &mut g.proportional_v_per_rad,
+                self.proportional_v_per_rad,
+                "proportional_v_per_rad",
+            ),
+            (
+                &mut g.derivative_v_s_per_rad,
+                self.derivative_v_s_per_rad,
+                "derivative_v_s_per_rad",
+            ),
+        ] {
+            let key = format!("{k}.{name}");
+            if given.as_ref().is_some_and(Vec::is_empty) {
+                return Err((key, "needs one gain per joint of the robot, got none".into()));
+            }
+            set(slot, given, &key, Bound::NonNegative)?;
+        }
         set_scalar(
             &mut g.derivative_filter_s,
             self.derivative_filter_s,
@@ -397,8 +404,8 @@ impl From<&PdConfig> for PdSection {
     fn from(c: &PdConfig) -> Self {
         PdSection {
             sample_rate_hz: Some(1.0 / c.sample_period_s),
-            proportional_v_per_rad: Some(c.gains.proportional_v_per_rad),
-            derivative_v_s_per_rad: Some(c.gains.derivative_v_s_per_rad),
+            proportional_v_per_rad: Some(c.gains.proportional_v_per_rad.clone()),
+            derivative_v_s_per_rad: Some(c.gains.derivative_v_s_per_rad.clone()),
             derivative_filter_s: Some(c.gains.derivative_filter_s),
             gravity_compensation: Some(c.gravity_compensation),
             friction_compensation: Some(c.friction_compensation.is_some()),
@@ -721,9 +728,12 @@ mod tests {
         assert_eq!((err.key.as_str(), err.line), ("mrac.alpah", Some(2)));
 
         let err =
-            ExperimentSettings::from_toml_str("exp.toml", "[pd]\nproportional_v_per_rad = [1.0, 2.0]\n")
-                .unwrap_err();
-        assert_eq!(err.line, Some(2));
+            ExperimentSettings::from_toml_str("exp.toml", "[pd]\nproportional_v_per_rad = []\n").unwrap_err();
+        assert_eq!(
+            (err.key.as_str(), err.line),
+            ("pd.proportional_v_per_rad", Some(2))
+        );
+        assert!(err.reason.contains("one gain per joint"), "{err}");
 
         let text = "[accelerometers]\nsample_rate_hz = 60.0\n";
         let err = ExperimentSettings::from_toml_str("exp.toml", text).unwrap_err();
@@ -737,7 +747,9 @@ mod tests {
 
     /// Every array of the printed file, one entry longer or shorter, is
     /// refused at its line and dotted key with the expected length (a longer
-    /// one used to be cut to the schema's length silently).
+    /// one used to be cut to the schema's length silently); the PD gains,
+    /// one per joint of whatever arm the controller is built on, are checked
+    /// against it when it is built, and parse at any length.
     #[test]
     fn every_array_must_have_the_schema_length() {
         let text = ExperimentSettings::thesis().to_toml_string();
@@ -755,10 +767,16 @@ mod tests {
             let entries: Vec<&str> = value.trim_end_matches(']').split(", ").collect();
             let longer = format!("{key} = [{}, 1.0]", entries.join(", "));
             let shorter = format!("{key} = [{}]", entries[..entries.len() - 1].join(", "));
+            let per_joint = key.ends_with("_v_per_rad") || key.ends_with("_v_s_per_rad");
             for changed in [longer, shorter] {
                 let mut lines: Vec<&str> = text.lines().collect();
                 lines[i] = &changed;
                 let mutated = lines.join("\n");
+                if per_joint {
+                    let parsed = ExperimentSettings::from_toml_str("exp.toml", &mutated);
+                    assert!(parsed.is_ok(), "{changed}: {parsed:?}");
+                    continue;
+                }
                 let err = ExperimentSettings::from_toml_str("exp.toml", &mutated).unwrap_err();
                 assert_eq!(err.key, format!("{section}.{key}"), "{changed}");
                 assert_eq!(err.line, Some(i + 1), "{changed}");

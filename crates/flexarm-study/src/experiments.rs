@@ -102,7 +102,7 @@ impl Experiment {
 }
 
 /// The measures of whichever test ran.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Measures {
     Tracking(TrackingMeasures),
@@ -149,6 +149,17 @@ pub fn thesis_table_11_2(controller: ControllerChoice, payload_delta_kg: f64) ->
     };
     let column = columns[case];
     Some(column)
+}
+
+/// Table 11.2's column for a run: for a tracking run of a three-joint arm
+/// (the thesis' measures, in the order of `named()`), `None` otherwise.
+pub fn thesis_reference(experiment: &Experiment, measures: &Measures) -> Option<[f64; 10]> {
+    match measures {
+        Measures::Tracking(m) if m.steady_state_error_deg.len() == 3 => {
+            thesis_table_11_2(experiment.controller, experiment.payload_delta_kg)
+        }
+        _ => None,
+    }
 }
 
 /// The thesis' experimental value of the `index`-th measure (in the order of
@@ -224,13 +235,29 @@ impl From<BuildError> for ExperimentError {
     }
 }
 
-/// The joint reference of a standard test in model coordinates (rad): the
-/// manoeuvre, or a hold of its end posture for the disturbance test.
-pub fn reference(test: StandardTest) -> Trajectory {
-    match test {
-        StandardTest::Tracking => standard_manoeuvre(),
-        StandardTest::Disturbance => Trajectory::hold(STANDARD_END_DEG.map(f64::to_radians)),
+/// Every joint's move in the standard test of an arm that is not the thesis
+/// layout (deg): the thesis moves each of its three joints 40° (§11.3.1).
+pub const OTHER_ARM_STEP_DEG: f64 = 40.0;
+
+/// The joint reference of a standard test in model coordinates (rad) for an
+/// arm of `joints` joints: on three joints (base, shoulder, elbow) the
+/// manoeuvre of §11.3.1, or a hold of its end posture for the disturbance
+/// test; on another number, every joint from 0 to [`OTHER_ARM_STEP_DEG`] by
+/// the same fifth-order step in [`STANDARD_RISE_TIME_S`] (docs/conventions.md §8),
+/// or a hold there.
+pub fn reference(test: StandardTest, joints: usize) -> Trajectory {
+    if joints == STANDARD_END_DEG.len() {
+        return match test {
+            StandardTest::Tracking => standard_manoeuvre(),
+            StandardTest::Disturbance => Trajectory::hold(STANDARD_END_DEG.map(f64::to_radians)),
+        };
     }
+    let end = vec![OTHER_ARM_STEP_DEG.to_radians(); joints];
+    match test {
+        StandardTest::Tracking => Trajectory::hold(vec![0.0; joints]).then_step(end, STANDARD_RISE_TIME_S),
+        StandardTest::Disturbance => Ok(Trajectory::hold(end)),
+    }
+    .expect("finite angles and a positive rise time")
 }
 
 /// `Err` when `test`'s reference leaves `model`'s joint ranges: [`run_with`]
@@ -238,7 +265,7 @@ pub fn reference(test: StandardTest) -> Trajectory {
 /// limits exclude the standard manoeuvre is refused, not run.
 pub fn check_limits(arm: &dyn ArmModel, test: StandardTest) -> Result<(), ExperimentError> {
     JointLimits::of(arm)
-        .check_trajectory(&reference(test))
+        .check_trajectory(&reference(test, arm.dims().joints))
         .map_err(|outside| ExperimentError::OutsideLimits {
             test: test.key(),
             robot: arm.name().to_string(),
@@ -255,7 +282,7 @@ pub fn check_design_point(designs: &Designs, controller: ControllerChoice) -> Re
         ControllerChoice::Mrac => settings.mrac.design_angles_rad,
         _ => return Ok(()),
     };
-    JointLimits::of(designs.nominal())
+    JointLimits::of(&**designs.arm())
         .check(&theta)
         .map_err(|outside| ExperimentError::DesignPointOutsideLimits {
             controller: controller.key(),
@@ -294,10 +321,10 @@ pub fn run_on(
 ) -> Result<ExperimentResult, ExperimentError> {
     let delta = experiment.payload_delta_kg;
     let plant_arm: Arc<dyn ArmModel> = match plant {
-        None => Arc::new(designs.nominal().with_payload_delta(delta)?),
+        None => designs.arm().with_payload_delta(delta)?,
         Some(arm) => arm.with_payload_delta(delta)?,
     };
-    let trajectory = reference(experiment.test);
+    let trajectory = reference(experiment.test, plant_arm.dims().joints);
     let start = trajectory.initial_angles_rad();
     let impulse = (experiment.test == StandardTest::Disturbance).then_some(TipImpulse {
         time_s: DISTURBANCE_TIME_S,

@@ -93,8 +93,8 @@ mod tests {
     fn rows_follow_the_named_measures() {
         let m = Measure::Value(1.0);
         let tracking = TrackingMeasures {
-            steady_state_error_deg: [m; 3],
-            max_tracking_error_deg: [m; 3],
+            steady_state_error_deg: vec![m; 3],
+            max_tracking_error_deg: vec![m; 3],
             max_deflection_mm: [m; 2],
             settling_time_s: [m; 2],
         };
@@ -108,7 +108,7 @@ mod tests {
             (StandardTest::Disturbance, disturbance.named()),
         ] {
             let rows: Vec<_> = measure_rows(test).iter().map(|r| (r.key, r.label)).collect();
-            let named: Vec<_> = named.iter().map(|n| (n.key, n.label)).collect();
+            let named: Vec<_> = named.iter().map(|n| (n.key.as_ref(), n.label.as_ref())).collect();
             assert_eq!(rows, named, "{test:?}");
         }
     }

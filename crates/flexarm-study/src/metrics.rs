@@ -12,6 +12,7 @@
 
 use flexarm_sim::sim::SignalSample;
 use serde::{Serialize, Serializer};
+use std::borrow::Cow;
 use std::fmt;
 
 /// How long a signal must stay inside its band before the end of the record
@@ -157,15 +158,16 @@ pub fn final_mean(t: &[f64], x: &[f64], window_s: f64) -> Option<f64> {
     Some(tail.iter().sum::<f64>() / tail.len() as f64)
 }
 
-/// Trajectory-tracking measures of §11.2.1 (the rows of Table 11.2).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// Trajectory-tracking measures of §11.2.1 (the rows of Table 11.2), per
+/// joint of the arm that ran (three for the thesis arm).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrackingMeasures {
     /// θ_ref − θ at the end (mean of the last [`STEADY_STATE_WINDOW_S`]), per
     /// joint (deg); needs that window to lie after the manoeuvre.
-    pub steady_state_error_deg: [Measure; 3],
+    pub steady_state_error_deg: Vec<Measure>,
     /// Signed tracking error of largest magnitude, per joint (deg); needs the
     /// whole manoeuvre in the record.
-    pub max_tracking_error_deg: [Measure; 3],
+    pub max_tracking_error_deg: Vec<Measure>,
     /// Largest end-point vibration after the manoeuvre, [y, z] (mm); needs
     /// [`SETTLE_HOLD_S`] of record after it.
     pub max_deflection_mm: [Measure; 2],
@@ -186,12 +188,12 @@ pub struct DisturbanceMeasures {
 }
 
 /// One named measure, for tables and machine-readable summaries.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NamedMeasure {
     /// Stable key for JSON, e.g. `theta1_ss_deg`.
-    pub key: &'static str,
+    pub key: Cow<'static, str>,
     /// Row label as in Tables 11.2-11.3, with its unit.
-    pub label: &'static str,
+    pub label: Cow<'static, str>,
     pub value: Measure,
 }
 
@@ -222,19 +224,45 @@ pub const DISTURBANCE_ROWS: [(&str, &str); 6] = [
 fn named(rows: &[(&'static str, &'static str)], values: &[Measure]) -> Vec<NamedMeasure> {
     rows.iter()
         .zip(values)
-        .map(|(&(key, label), &value)| NamedMeasure { key, label, value })
+        .map(|(&(key, label), &value)| NamedMeasure {
+            key: key.into(),
+            label: label.into(),
+            value,
+        })
         .collect()
 }
 
 impl TrackingMeasures {
-    /// The measures in the row order of Table 11.2.
+    /// The measures in the row order of Table 11.2: its keys and labels for
+    /// three joints ([`TRACKING_ROWS`]), the same pattern per joint for
+    /// another number.
     pub fn named(&self) -> Vec<NamedMeasure> {
-        let mut values = Vec::with_capacity(TRACKING_ROWS.len());
-        values.extend(self.steady_state_error_deg);
-        values.extend(self.max_tracking_error_deg);
+        let joints = self.steady_state_error_deg.len();
+        let mut values = Vec::with_capacity(2 * joints + 4);
+        values.extend(&self.steady_state_error_deg);
+        values.extend(&self.max_tracking_error_deg);
         values.extend(self.max_deflection_mm);
         values.extend(self.settling_time_s);
-        named(&TRACKING_ROWS, &values)
+        if joints == 3 {
+            return named(&TRACKING_ROWS, &values);
+        }
+        let per_joint = |key: &'static str, label: &'static str| {
+            (1..=joints).map(move |j| (format!("theta{j}_{key}"), format!("θ{j} {label}")))
+        };
+        let rows = per_joint("ss_deg", "steady-state error (deg)")
+            .chain(per_joint("max_deg", "max tracking error (deg)"))
+            .chain(
+                TRACKING_ROWS[6..]
+                    .iter()
+                    .map(|&(k, l)| (k.to_string(), l.to_string())),
+            );
+        rows.zip(values)
+            .map(|((key, label), value)| NamedMeasure {
+                key: key.into(),
+                label: label.into(),
+                value,
+            })
+            .collect()
     }
 }
 
@@ -302,6 +330,7 @@ impl Columns {
 /// Table 11.2's measures from a tracking run's signals whose manoeuvre ends at `manoeuvre_end_s`.
 pub fn tracking_measures(signals: &[SignalSample], manoeuvre_end_s: f64) -> TrackingMeasures {
     let r = Columns::of(signals);
+    let joints = signals.first().map_or(0, |s| s.tracking_error_rad.len());
     let error = |j: usize| -> Vec<f64> {
         signals
             .iter()
@@ -327,8 +356,8 @@ pub fn tracking_measures(signals: &[SignalSample], manoeuvre_end_s: f64) -> Trac
     };
     let band_mm = 1e3 * TRACKING_SETTLE_BAND_M;
     TrackingMeasures {
-        steady_state_error_deg: std::array::from_fn(steady),
-        max_tracking_error_deg: std::array::from_fn(peak_error),
+        steady_state_error_deg: (0..joints).map(steady).collect(),
+        max_tracking_error_deg: (0..joints).map(peak_error).collect(),
         max_deflection_mm: [max_after(&vy), max_after(&vz)],
         settling_time_s: [
             r.settling(&vy, manoeuvre_end_s, band_mm),

@@ -293,12 +293,7 @@ impl SimulationSummary {
         warnings: Vec<String>,
     ) -> Self {
         let measures = result.measures.named();
-        let reference = match experiment.test {
-            StandardTest::Tracking => {
-                experiments::thesis_table_11_2(experiment.controller, experiment.payload_delta_kg)
-            }
-            StandardTest::Disturbance => None,
-        };
+        let reference = experiments::thesis_reference(experiment, &result.measures);
         SimulationSummary {
             robot: robot.into(),
             plant: None,
@@ -351,8 +346,8 @@ mod tests {
                 ..RunLog::default()
             },
             measures: Measures::Tracking(TrackingMeasures {
-                steady_state_error_deg: [value; 3],
-                max_tracking_error_deg: [value; 3],
+                steady_state_error_deg: vec![value; 3],
+                max_tracking_error_deg: vec![value; 3],
                 max_deflection_mm: [value; 2],
                 settling_time_s: [value, not_settled],
             }),

@@ -21,8 +21,8 @@ fn tracking(
         },
         seed: 1,
         measures: Measures::Tracking(TrackingMeasures {
-            steady_state_error_deg: [V(0.0); 3],
-            max_tracking_error_deg: [V(1.0); 3],
+            steady_state_error_deg: vec![V(0.0); 3],
+            max_tracking_error_deg: vec![V(1.0); 3],
             max_deflection_mm: [V(1.0), V(delta_z_mm)],
             settling_time_s: [V(1.0), t_z],
         }),
