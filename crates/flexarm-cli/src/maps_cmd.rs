@@ -58,7 +58,7 @@ pub struct ModalMapArgs {
     #[arg(long)]
     no_damping: bool,
     /// Output directory (modal_map.csv, modal_map.svg).
-    #[arg(long, default_value = "out")]
+    #[arg(long, default_value = "out/modal-map")]
     out: PathBuf,
     #[command(flatten)]
     limits: LimitsArg,
@@ -206,7 +206,7 @@ pub struct FrfArgs {
     #[arg(long, default_value_t = 400)]
     points: usize,
     /// Output directory (frf.csv and frf.svg).
-    #[arg(long, default_value = "out")]
+    #[arg(long, default_value = "out/frf")]
     out: PathBuf,
 }
 

@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     payload_delta: f64,
     /// Output directory.
-    #[arg(long, default_value = "out")]
+    #[arg(long, default_value = "out/observe")]
     out: PathBuf,
     /// Embedded robot name or robot TOML file.
     #[arg(long, default_value = "thesis")]

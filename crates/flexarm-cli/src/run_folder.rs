@@ -7,8 +7,11 @@
 //! Each command keeps a manifest of the files of its last run,
 //! `OUT/.flexarm-run-COMMAND.json`: files of that run that the new one does
 //! not produce are removed (compare's `runs/CASE/` differ with the chosen
-//! controllers); files the manifest does not list, such as another
-//! command's or the user's, are never touched. While the files are moved
+//! controllers); files the manifest does not list, such as the user's, are
+//! never touched. A folder keeps one command's run: a folder holding
+//! another command's manifest is refused before any work is done (and
+//! again under the lock), so `compare` into a `simulate` folder cannot leave
+//! simulate's files beside its own or overwrite its `summary.json`. While the files are moved
 //! in, the new manifest stands as `OUT/.flexarm-run-COMMAND.incomplete.json`,
 //! renamed to the manifest last, so a folder cut off in that moment (a
 //! power loss; Ctrl-C waits for the move to end) is marked incomplete, and
@@ -49,6 +52,7 @@ impl RunFolder {
             bail!("{} is a {kind}, not a directory to write into", out.display());
         }
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        refuse_other_commands(out, command)?;
         let run = unique_suffix();
         let staging = out.join(format!(".flexarm-staging-{run}"));
         interrupt::register(&staging)?;
@@ -85,6 +89,7 @@ impl RunFolder {
         collect_files(&self.staging, Path::new(""), &mut files)?;
         files.sort();
         let _lock = lock(&self.out)?;
+        refuse_other_commands(&self.out, self.command)?;
 
         let manifest_path = self.out.join(format!(".flexarm-run-{}.json", self.command));
         let pending_path = self
@@ -143,6 +148,30 @@ impl Drop for RunFolder {
 /// Takes the exclusive lock on `out/.flexarm.lock`, waiting (and saying so)
 /// while another run holds it; it is released when the returned file is
 /// dropped or the process ends.
+/// `Err` when `out` holds the manifest (complete or not) of a command other
+/// than `command`: its files and this run's would mix.
+fn refuse_other_commands(out: &Path, command: &str) -> anyhow::Result<()> {
+    let entries = std::fs::read_dir(out).with_context(|| format!("reading {}", out.display()))?;
+    for entry in entries {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        let Some(other) = name
+            .strip_prefix(".flexarm-run-")
+            .and_then(|n| n.strip_suffix(".json"))
+            .map(|n| n.trim_end_matches(".incomplete"))
+        else {
+            continue;
+        };
+        if other != command {
+            bail!(
+                "{} holds the files of a `{other}` run ({name}); a folder keeps one command's run: \
+                 choose another --out for `{command}`, or remove that run's files",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 fn lock(out: &Path) -> anyhow::Result<std::fs::File> {
     let path = out.join(".flexarm.lock");
     ensure_replaceable(&path)?;
@@ -285,11 +314,35 @@ mod tests {
         names
     }
 
+    /// Another command's run in the folder (its manifest, complete or not)
+    /// refuses the new run before anything is written, naming both.
+    #[test]
+    fn a_folder_holding_another_commands_run_is_refused() {
+        let out = scratch("other");
+        run(&out, "simulate", &[("summary.json", "simulate's")]).unwrap();
+        let err = run(&out, "compare", &[("summary.json", "compare's")]).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("a `simulate` run") && text.contains("for `compare`"),
+            "{text}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(out.join("summary.json")).unwrap(),
+            "simulate's"
+        );
+        assert_eq!(
+            names(&out),
+            [".flexarm-run-simulate.json", ".flexarm.lock", "summary.json"]
+        );
+        let pending = scratch("other-pending");
+        std::fs::write(pending.join(".flexarm-run-observe.incomplete.json"), "{}").unwrap();
+        assert!(run(&pending, "simulate", &[("a.csv", "1")]).is_err());
+    }
+
     #[test]
     fn a_new_run_removes_only_its_commands_previous_files() {
         let out = scratch("stale");
         std::fs::write(out.join("notes.txt"), "the user's").unwrap();
-        run(&out, "other", &[("other.csv", "other's")]).unwrap();
         run(
             &out,
             "compare",
@@ -312,7 +365,6 @@ mod tests {
             std::fs::read_to_string(out.join("notes.txt")).unwrap(),
             "the user's"
         );
-        assert_eq!(std::fs::read_to_string(out.join("other.csv")).unwrap(), "other's");
         let manifest: Manifest =
             serde_json::from_str(&std::fs::read_to_string(out.join(".flexarm-run-compare.json")).unwrap())
                 .unwrap();

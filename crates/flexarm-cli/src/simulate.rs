@@ -39,7 +39,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     payload_delta: f64,
     /// Output directory.
-    #[arg(long, default_value = "out")]
+    #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
     /// Simulated time (s); default 10 s, or the impulse plus 10 s for the disturbance test.
     #[arg(long, allow_negative_numbers = true)]

@@ -235,10 +235,10 @@ fn modal_map_and_frf_write_their_files() {
         "--output",
         "theta1",
         "--out",
-        dir.to_str().unwrap(),
+        dir.join("frf").to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let frf = std::fs::read_to_string(dir.join("frf.csv")).unwrap();
+    let frf = std::fs::read_to_string(dir.join("frf/frf.csv")).unwrap();
     assert_eq!(frf.lines().count(), 401);
     let bad = flexarm(&["modal-map", "--shoulder", "0:10", "--elbow", "0:10:5"]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("expected FROM:TO:STEP"));

@@ -387,3 +387,31 @@ fn long_work_reports_progress_on_a_pipe() {
         "{counts:?}"
     );
 }
+
+/// `compare` into a folder holding a `simulate` run is refused before it
+/// runs, and the simulate run's files stay as they were (they used to be
+/// left beside compare's, with compare's summary.json over simulate's).
+#[test]
+fn compare_refuses_a_folder_holding_a_simulate_run() {
+    let dir = scratch_dir("mixed-runs");
+    let folder = dir.join("out");
+    let folder_arg = folder.to_str().unwrap();
+    let run = |args: &[&str]| flexarm().args(args).output().unwrap();
+    let sim = run(&["simulate", "--duration", "0.1", "--out", folder_arg]);
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let before = std::fs::read(folder.join("summary.json")).unwrap();
+    let cmp = run(&[
+        "compare",
+        "--repeats",
+        "1",
+        "--duration",
+        "0.1",
+        "--out",
+        folder_arg,
+    ]);
+    assert!(!cmp.status.success());
+    let err = String::from_utf8_lossy(&cmp.stderr);
+    assert!(err.contains("holds the files of a `simulate` run"), "{err}");
+    assert_eq!(std::fs::read(folder.join("summary.json")).unwrap(), before);
+    assert!(!folder.join("report.html").exists());
+}
