@@ -20,8 +20,9 @@ use std::time::Instant;
 #[derive(clap::Args)]
 pub struct Args {
     /// Embedded robot name or robot TOML file: the design model. Any robot for
-    /// pd and pd-high (an assumed-modes arm gets the joint PD with gravity from
-    /// its model); a reduced-model robot for the others.
+    /// pd, pd-high and lqr (an assumed-modes arm gets the joint PD, or an LQR
+    /// with a Kalman filter on its encoders, designed on its own model); a
+    /// reduced-model robot for the others.
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// The simulated arm when it is not the design model: an embedded robot

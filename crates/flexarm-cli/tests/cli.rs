@@ -889,8 +889,21 @@ fn simulate_drives_a_two_joint_arm_with_the_joint_pd() {
         err.contains("proportional_v_per_rad has 3 entries") && err.contains("2 joints"),
         "{err}"
     );
-    let refused = run(&["--controller", "lqr"]);
+    let refused = run(&["--controller", "mrac"]);
     assert!(!refused.status.success());
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("reduced 7-DOF model"), "{err}");
+    // The LQR of any arm runs once eq 7.7 (three joints) is off, and
+    // regulates both joints onto the reference as well.
+    let refused = run(&["--controller", "lqr"]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("friction_compensation = false"), "{err}");
+    std::fs::write(&settings, "[lqr]\nfriction_compensation = false\n").unwrap();
+    let out = run(&["--controller", "lqr", "--experiment", settings.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = read_json(folder.join("summary.json"));
+    for key in ["theta1_ss_deg", "theta2_ss_deg"] {
+        let error = summary["measures"][key].as_f64().unwrap();
+        assert!(error.abs() < 1e-2, "lqr {key} = {error} deg");
+    }
 }

@@ -5,6 +5,7 @@
 
 use crate::cosine_table::CosineTable;
 use crate::simd::{Lanes, Portable};
+use flexarm_model::arm::ArmModel;
 use flexarm_model::model::Model;
 
 /// Voltages that balance gravity on the rigid arm with lumped masses.
@@ -73,6 +74,18 @@ impl FrictionCompensationParams {
     }
 }
 
+/// Eq 7.7 on an arm of other than three joints: Table 7.3's torques are the
+/// thesis arm's three.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "friction_compensation (eq 7.7) is defined for three joints; the arm \"{arm}\" has {joints}: \
+     switch it off (friction_compensation = false in the controller's section of the experiment file)"
+)]
+pub struct FrictionNeedsThreeJoints {
+    pub arm: String,
+    pub joints: usize,
+}
+
 /// Coulomb-friction compensation of eq 7.7 plus dither, in volts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionCompensation {
@@ -88,6 +101,35 @@ pub struct FrictionCompensation {
 impl FrictionCompensation {
     pub fn new(params: FrictionCompensationParams, nominal: &Model) -> Self {
         Self::with_torque_constants(params, nominal.joints.map(|j| j.torque_constant_n_m_per_v))
+    }
+
+    /// The compensation for `arm`'s drives when `params` asks for it: `None`
+    /// without, an error on an arm of other than three joints.
+    pub fn for_arm(
+        params: Option<FrictionCompensationParams>,
+        arm: &dyn ArmModel,
+    ) -> Result<Option<Self>, FrictionNeedsThreeJoints> {
+        let Some(params) = params else {
+            return Ok(None);
+        };
+        let kt: Vec<f64> = arm.joints().iter().map(|j| j.torque_constant_n_m_per_v).collect();
+        let kt: [f64; 3] = kt.try_into().map_err(|kt: Vec<f64>| FrictionNeedsThreeJoints {
+            arm: arm.name().to_string(),
+            joints: kt.len(),
+        })?;
+        Ok(Some(Self::with_torque_constants(params, kt)))
+    }
+
+    /// [`FrictionCompensation::volts`] added to the first three entries of
+    /// `volts_v` (a three-joint arm's, [`FrictionCompensation::for_arm`]),
+    /// from joint velocities and feedback voltages on slices.
+    pub fn add_to(&self, time_s: f64, velocity_rad_s: &[f64], feedback_v: &[f64], volts_v: &mut [f64]) {
+        let at = |v: &[f64], j: usize| v.get(j).copied().unwrap_or(0.0);
+        let velocity: [f64; 3] = std::array::from_fn(|j| at(velocity_rad_s, j));
+        let feedback: [f64; 3] = std::array::from_fn(|j| at(feedback_v, j));
+        for (volts, c) in volts_v.iter_mut().zip(self.volts(time_s, &velocity, &feedback)) {
+            *volts += c;
+        }
     }
 
     /// The compensation for three drives of torque constants K_T (N·m/V).

@@ -3,6 +3,7 @@
 //! computed once per nominal model however many runs use them.
 
 use crate::arm_design::{self, DesignError};
+use crate::arm_lqr::{ArmLqr, ArmLqrConfig, ArmLqrError};
 use crate::gain_schedule::{Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
 use crate::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError};
 use crate::joint_pd::{JointPd, JointPdError};
@@ -14,6 +15,7 @@ use crate::{Controller, JointReference, Measurement, ThesisMeasurement};
 use flexarm_model::arm::ArmModel;
 use flexarm_model::linearize::LinearizeOptions;
 use flexarm_model::model::Model;
+use flexarm_model::trajectory::OTHER_ARM_STEP_DEG;
 use std::sync::{Arc, Mutex, OnceLock};
 use thiserror::Error;
 
@@ -34,11 +36,13 @@ pub enum BuildFailure {
     Design(#[from] DesignError),
     #[error(transparent)]
     JointPd(#[from] JointPdError),
+    #[error(transparent)]
+    ArmLqr(#[from] ArmLqrError),
     /// The LQR, GS-LQR, MRAC and INV-GS designs linearise the thesis'
     /// reduced 7-DOF model (Chapters 8-10) and run on its signal layout.
     #[error(
         "designed on the thesis' reduced 7-DOF model (Chapters 8-10); the design robot \"{arm}\" is not one: \
-         give a reduced robot file as --robot (the plant may still be any arm, --plant), or run pd / pd-high"
+         give a reduced robot file as --robot (the plant may still be any arm, --plant), or run pd, pd-high or lqr"
     )]
     NeedsReducedModel { arm: String },
     /// The thesis-layout PD on gains of another size.
@@ -130,6 +134,24 @@ impl ControllerChoice {
         Ok(match self {
             ControllerChoice::Pd => pd(&settings.pd)?,
             ControllerChoice::PdHigh => pd(&settings.pd_high)?,
+            ControllerChoice::Lqr if designs.nominal.is_none() => {
+                let arm = &designs.arm;
+                let joints = arm.dims().joints;
+                // The thesis' design point on a three-joint arm (§8.5), else
+                // the standard test's end posture of other arms.
+                let design_angles_rad = if joints == 3 {
+                    settings.lqr.design_angles_rad.to_vec()
+                } else {
+                    vec![OTHER_ARM_STEP_DEG.to_radians(); joints]
+                };
+                let config = ArmLqrConfig {
+                    sample_period_s: settings.lqr.sample_period_s,
+                    gravity_compensation: settings.lqr.gravity_compensation,
+                    friction_compensation: settings.lqr.friction_compensation,
+                    ..ArmLqrConfig::bryson(&**arm, design_angles_rad)
+                };
+                Box::new(ArmLqr::new(config, arm.clone())?)
+            }
             ControllerChoice::Lqr => {
                 let nominal = designs.reduced()?;
                 let config = settings.lqr.clone();

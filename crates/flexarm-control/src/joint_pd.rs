@@ -10,7 +10,7 @@
 //! `friction_compensation`); it runs on three-joint arms, and an arm of
 //! another shape is refused with it on rather than run without it.
 
-use crate::compensation::FrictionCompensation;
+use crate::compensation::{FrictionCompensation, FrictionNeedsThreeJoints};
 use crate::filters::FilteredDerivative;
 use crate::pd::PdConfig;
 use crate::{Controller, JointReference, Measurement};
@@ -40,11 +40,8 @@ pub enum JointPdError {
     },
     #[error("{what} must be positive and finite, got {value}")]
     BadTime { what: &'static str, value: f64 },
-    #[error(
-        "friction_compensation (eq 7.7) is defined for three joints; the arm \"{arm}\" has {joints}: \
-         switch it off (friction_compensation = false in the controller's section of the experiment file)"
-    )]
-    FrictionNeedsThreeJoints { arm: String, joints: usize },
+    #[error(transparent)]
+    Friction(#[from] FrictionNeedsThreeJoints),
 }
 
 /// The torques that hold an arm's undeformed configuration against gravity:
@@ -107,8 +104,11 @@ pub struct JointPd {
     /// on its measured angle (the velocity estimate of eq 7.7).
     error_rate: Vec<FilteredDerivative<1>>,
     velocity: Vec<FilteredDerivative<1>>,
-    /// Scratch: the gravity torques (N·m).
+    /// Scratch: the gravity torques (N·m), the velocity estimates (rad/s)
+    /// and the feedback voltages (V).
     gravity_n_m: Vec<f64>,
+    velocity_rad_s: Vec<f64>,
+    feedback_v: Vec<f64>,
 }
 
 impl JointPd {
@@ -150,19 +150,7 @@ impl JointPd {
             .iter()
             .map(|j| j.torque_constant_n_m_per_v)
             .collect();
-        let friction = match (
-            config.friction_compensation,
-            <[f64; 3]>::try_from(&torque_constants[..]),
-        ) {
-            (None, _) => None,
-            (Some(params), Ok(kt)) => Some(FrictionCompensation::with_torque_constants(params, kt)),
-            (Some(_), Err(_)) => {
-                return Err(JointPdError::FrictionNeedsThreeJoints {
-                    arm: nominal.name().to_string(),
-                    joints,
-                });
-            }
-        };
+        let friction = FrictionCompensation::for_arm(config.friction_compensation, &*nominal)?;
         let filter = FilteredDerivative::new(g.derivative_filter_s, config.sample_period_s);
         Ok(JointPd {
             torque_constants,
@@ -171,6 +159,8 @@ impl JointPd {
             error_rate: vec![filter; joints],
             velocity: vec![filter; joints],
             gravity_n_m: vec![0.0; joints],
+            velocity_rad_s: vec![0.0; joints],
+            feedback_v: vec![0.0; joints],
             config,
         })
     }
@@ -215,12 +205,17 @@ impl Controller for JointPd {
         }
         if let Some(friction) = &self.friction {
             // Eq 7.7 reads the feedback voltages before the feed-forward is added.
-            let velocity: [f64; 3] = std::array::from_fn(|j| self.velocity[j].update(&[theta[j]])[0]);
-            let feedback: [f64; 3] = std::array::from_fn(|j| volts_v[j]);
-            let compensation = friction.volts(measurement.time_s, &velocity, &feedback);
-            for (volts, c) in volts_v.iter_mut().zip(compensation) {
-                *volts += c;
+            for (j, (velocity, filter)) in self.velocity_rad_s.iter_mut().zip(&mut self.velocity).enumerate()
+            {
+                [*velocity] = filter.update(&[theta[j]]);
             }
+            self.feedback_v.copy_from_slice(volts_v);
+            friction.add_to(
+                measurement.time_s,
+                &self.velocity_rad_s,
+                &self.feedback_v,
+                volts_v,
+            );
         }
         for (j, volts) in volts_v.iter_mut().enumerate() {
             *volts += self.gravity_n_m[j] / self.torque_constants[j];

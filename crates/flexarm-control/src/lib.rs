@@ -19,6 +19,7 @@
 //! can run in a hard real-time loop.
 
 pub mod arm_design;
+pub mod arm_lqr;
 pub mod compensation;
 pub mod controllers;
 mod cosine_table;
@@ -30,6 +31,7 @@ pub mod lqr;
 pub mod mrac;
 pub mod observers;
 pub mod pd;
+pub mod reference_statics;
 pub(crate) mod simd;
 
 pub mod thesis_layout;

@@ -272,3 +272,25 @@ fn joint_pd_with_model_gravity_allocates_nothing() {
     assert_eq!(allocated, 0, "joint PD allocated in update");
     assert!(sum.is_finite());
 }
+
+/// The LQR of any arm with its Kalman filter, on `thesis-high-order` (24 states).
+#[test]
+fn arm_lqr_update_allocates_nothing() {
+    use flexarm_control::arm_lqr::{ArmLqr, ArmLqrConfig};
+    let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
+    let design = vec![0.7, 0.87, -0.7];
+    let mut lqr = ArmLqr::new(ArmLqrConfig::bryson(&*arm, design), arm).unwrap();
+    let (allocated, sum) = allocations_while_running(
+        &mut lqr,
+        2_000,
+        |k| ThesisMeasurement {
+            time_s: k as f64 * 1e-3,
+            joint_angles_rad: [0.7, 0.87 + 1e-5 * k as f64, -0.7],
+            ..Default::default()
+        },
+        |_, r| set(r, [0.7, 0.87, -0.7], [0.0; 3], [0.0; 3]),
+        1,
+    );
+    assert_eq!(allocated, 0, "arm LQR allocated in update");
+    assert!(sum.is_finite());
+}

@@ -16,6 +16,7 @@
 //! motor angle when the joint is flexible, eq 4.48), where friction and the
 //! encoder act too.
 
+use crate::arm_linear::{ArmLinearModel, ArmLinearizeError};
 use crate::dynamics::Damping;
 use crate::model::{JointParams, ModelError};
 use std::fmt::Debug;
@@ -252,4 +253,8 @@ pub trait ArmModel: Debug + Send + Sync {
     /// The same arm carrying `delta_kg` more at the end point (the payload
     /// tests of Tables 11.2-11.3).
     fn with_payload_delta(&self, delta_kg: f64) -> Result<Arc<dyn ArmModel>, ModelError>;
+    /// The arm linearised about its static equilibrium at the joint angles
+    /// `theta_rad`, gravity and damping on (x = [q̇; q − q0], volts in;
+    /// [`crate::arm_linear`]).
+    fn linear_model(&self, theta_rad: &[f64]) -> Result<ArmLinearModel, ArmLinearizeError>;
 }

@@ -9,6 +9,7 @@
 //! (eq 8.14); the end point is the tip of the last link.
 
 use crate::arm::{ArmData, ArmModel, Dims, DynamicsError, SensedLink};
+use crate::arm_linear::{ArmLinearModel, ArmLinearizeError, assumed_modes_linear_model};
 use crate::assumed_modes::{
     self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker,
     point_kinematics, tip_kinematics,
@@ -497,6 +498,10 @@ impl ArmModel for FlexibleRobot {
         bodies[index].mass_kg = tip_mass_kg;
         let robot = compile_flexible(&spec).map_err(|e| ModelError::Recompile(e.to_string()))?;
         Ok(Arc::new(robot))
+    }
+
+    fn linear_model(&self, theta_rad: &[f64]) -> Result<ArmLinearModel, ArmLinearizeError> {
+        assumed_modes_linear_model(&self.model, &self.joints, theta_rad)
     }
 }
 

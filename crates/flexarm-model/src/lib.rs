@@ -23,6 +23,7 @@
 pub mod accelerometers;
 pub mod angle_grid;
 pub mod arm;
+pub mod arm_linear;
 pub mod assumed_modes;
 pub mod bounds;
 pub mod compile;

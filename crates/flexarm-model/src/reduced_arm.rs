@@ -5,8 +5,10 @@
 
 use crate::accelerometers::{self, CHANNELS};
 use crate::arm::{ArmData, ArmModel, Dims, DriveInputs, DynamicsError, SensedLink};
+use crate::arm_linear::{ArmLinearModel, ArmLinearizeError};
 use crate::dynamics::{self, Damping, Matrix7, Vector7};
 use crate::kinematics::{self, DOF};
+use crate::linearize::{self, LinearizeOptions, OperatingPoint};
 use crate::model::{JointParams, Model, ModelError};
 use std::sync::Arc;
 
@@ -160,6 +162,21 @@ impl ArmModel for Model {
 
     fn with_payload_delta(&self, delta_kg: f64) -> Result<Arc<dyn ArmModel>, ModelError> {
         Ok(Arc::new(Model::with_payload_delta(self, delta_kg)?))
+    }
+
+    fn linear_model(&self, theta_rad: &[f64]) -> Result<ArmLinearModel, ArmLinearizeError> {
+        let theta: [f64; 3] = theta_rad.try_into().map_err(|_| ArmLinearizeError::JointCount {
+            given: theta_rad.len(),
+            joints: 3,
+        })?;
+        let at = OperatingPoint::StaticEquilibrium { theta };
+        let lin = linearize::linearize(self, at, LinearizeOptions::default())?;
+        Ok(ArmLinearModel {
+            a: lin.a,
+            b: lin.b,
+            q0: lin.q0.to_vec(),
+            u0_v: lin.u0.to_vec(),
+        })
     }
 }
 

@@ -196,6 +196,9 @@ impl Trajectory {
 pub const STANDARD_START_DEG: [f64; 3] = [0.0, 90.0, 0.0];
 /// End of it: every joint 40° away, elbow up (operator 40°, 40°, 40°), degrees.
 pub const STANDARD_END_DEG: [f64; 3] = [40.0, 50.0, -40.0];
+/// Every joint's move in the standard test of an arm that is not the thesis
+/// layout (deg), from 0: the thesis moves each of its three joints 40° (§11.3.1).
+pub const OTHER_ARM_STEP_DEG: f64 = 40.0;
 /// Duration of the fifth-order step (s).
 pub const STANDARD_RISE_TIME_S: f64 = 1.0;
 

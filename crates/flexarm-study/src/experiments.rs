@@ -9,7 +9,7 @@ use flexarm_model::joint_limits::{JointLimits, OutsideLimits, TrajectoryOutsideL
 use flexarm_model::model::{Model, ModelError};
 use flexarm_model::trajectory::Trajectory;
 pub use flexarm_model::trajectory::{
-    STANDARD_END_DEG, STANDARD_RISE_TIME_S, STANDARD_START_DEG, standard_manoeuvre,
+    OTHER_ARM_STEP_DEG, STANDARD_END_DEG, STANDARD_RISE_TIME_S, STANDARD_START_DEG, standard_manoeuvre,
 };
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sim::{self, RunConfig, RunLog, SimError, TipImpulse};
@@ -234,10 +234,6 @@ impl From<BuildError> for ExperimentError {
         ExperimentError::Controller(e)
     }
 }
-
-/// Every joint's move in the standard test of an arm that is not the thesis
-/// layout (deg): the thesis moves each of its three joints 40° (§11.3.1).
-pub const OTHER_ARM_STEP_DEG: f64 = 40.0;
 
 /// The joint reference of a standard test in model coordinates (rad) for an
 /// arm of `joints` joints: on three joints (base, shoulder, elbow) the

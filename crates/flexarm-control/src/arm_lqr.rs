@@ -1,0 +1,444 @@
+//! LQR for an arm of any shape: the sampled-data regulator of §8.3 (the
+//! continuous cost turned into its exact discrete equivalent, Appendix B.2.1)
+//! on the arm linearised at a design configuration ([`ArmModel::linear_model`]),
+//! with the full state estimated by a steady-state Kalman filter from the
+//! encoders alone (`dlqe`), plus gravity compensation from the design model
+//! (§7.5.1, [`ArmGravity`]).
+//!
+//! The thesis' LQR (crate::lqr) estimates its 14 states from the encoders and
+//! the tip accelerometers through the reduced model's kinematics (§8.4); this
+//! one needs no model of the sensors beyond the encoders, so it runs on any
+//! arm whose flexible modes the joint angles observe. States x = [q̇; q − q0]
+//! over every coordinate of the arm (docs/conventions.md §8); the reference
+//! moves the joint and motor coordinates, the flexible ones are regulated to
+//! their design-point deflection.
+//!
+//! Per sample, with y the encoder angles less their design values:
+//! x̂ ← x̂ + M (y − C x̂) (measurement update), u = g(θ)/K_T + u_f − K (x̂ − x_r)
+//! (u_f: eq 7.7 on three-joint arms, as the thesis' LQR has it), then
+//! x̂ ← A_d x̂ + B_d (u_sat − u0) (prediction with the voltages applied).
+
+use crate::compensation::{FrictionCompensation, FrictionCompensationParams, FrictionNeedsThreeJoints};
+use crate::reference_statics::ReferenceStatics;
+use crate::{Controller, JointReference, Measurement};
+use flexarm_linear::LinearError;
+use flexarm_linear::design::{dlqe, dlqr};
+use flexarm_linear::discretize::{c2d, discrete_cost};
+use flexarm_linear::{Complex, Mat};
+use flexarm_model::arm::ArmModel;
+use flexarm_model::arm_linear::{ArmLinearModel, ArmLinearizeError};
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Everything that defines an arm LQR.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmLqrConfig {
+    pub name: String,
+    /// The controller's sample period (s).
+    pub sample_period_s: f64,
+    /// Joint angles of the design configuration (rad, model convention, one per joint).
+    pub design_angles_rad: Vec<f64>,
+    /// Diagonal of the continuous state weight over x = [q̇; q − q0] (2n entries).
+    pub state_weights: Vec<f64>,
+    /// Diagonal of the input weight, per V² (one per joint).
+    pub input_weights: Vec<f64>,
+    /// Standard deviation of the disturbance the estimator assumes on every
+    /// coordinate's velocity, per sample (rad/s or m/s): forces anywhere on
+    /// the arm (a tip impulse, an input disturbance), not only through the
+    /// amplifiers, so that no mode is taken to move by the model alone.
+    pub velocity_noise_per_sample: f64,
+    /// Standard deviation of the encoder noise (rad); a quantised encoder's
+    /// is one count over √12.
+    pub encoder_noise_rad: f64,
+    /// Aim at the static configuration of the reference posture and feed
+    /// forward the torques that hold it there (§7.5.1 with the links' sag and
+    /// the drives' wind-up, [`ReferenceStatics`]), instead of the design
+    /// point's deflection and holding voltages.
+    pub gravity_compensation: bool,
+    /// Eq 7.7 with its dither, on the estimated drive velocities (three-joint
+    /// arms only, as [`crate::joint_pd`]); `None` without.
+    pub friction_compensation: Option<FrictionCompensationParams>,
+}
+
+/// Bryson's rule of thumb (each weight 1 over the square of the largest
+/// acceptable value) for [`ArmLqrConfig::bryson`]: joint and motor angles,
+/// their rates, flexible coordinates (m of tip deflection, rad of twist) and
+/// their rates.
+pub const BRYSON_MAX_ANGLE_RAD: f64 = 0.01;
+pub const BRYSON_MAX_RATE_RAD_S: f64 = 0.1;
+pub const BRYSON_MAX_FLEXIBLE: f64 = 1e-3;
+pub const BRYSON_MAX_FLEXIBLE_RATE: f64 = 1e-2;
+
+impl ArmLqrConfig {
+    /// Weights by Bryson's rule for `arm` (the constants above; inputs up to
+    /// each amplifier's voltage limit), designed at `design_angles_rad`, at
+    /// 1 kHz like the thesis' LQR (§8.5), encoder noise of one count.
+    pub fn bryson(arm: &dyn ArmModel, design_angles_rad: Vec<f64>) -> Self {
+        let dims = arm.dims();
+        let n = dims.coordinates;
+        let drives: Vec<usize> = (0..dims.joints)
+            .flat_map(|j| [j, arm.drive_coordinate(j)])
+            .collect();
+        let weight = |max: f64| 1.0 / (max * max);
+        let mut state_weights = vec![0.0; 2 * n];
+        for i in 0..n {
+            let (rate, value) = if drives.contains(&i) {
+                (BRYSON_MAX_RATE_RAD_S, BRYSON_MAX_ANGLE_RAD)
+            } else {
+                (BRYSON_MAX_FLEXIBLE_RATE, BRYSON_MAX_FLEXIBLE)
+            };
+            state_weights[i] = weight(rate);
+            state_weights[n + i] = weight(value);
+        }
+        let count = arm
+            .joints()
+            .iter()
+            .map(|j| j.encoder_resolution_rad)
+            .fold(0.0, f64::max);
+        ArmLqrConfig {
+            name: "lqr".into(),
+            sample_period_s: 1e-3,
+            design_angles_rad,
+            state_weights,
+            input_weights: arm.joints().iter().map(|j| weight(j.voltage_limit_v)).collect(),
+            velocity_noise_per_sample: 1e-3,
+            encoder_noise_rad: (count / 12f64.sqrt()).max(1e-6),
+            gravity_compensation: true,
+            friction_compensation: None,
+        }
+    }
+}
+
+/// An arm LQR that cannot be designed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ArmLqrError {
+    #[error("{what} has {given} entries; the arm \"{arm}\" needs {expected}")]
+    WrongLength {
+        what: &'static str,
+        given: usize,
+        expected: usize,
+        arm: String,
+    },
+    #[error("{what} must be positive and finite, got {value}")]
+    NotPositive { what: &'static str, value: f64 },
+    #[error(transparent)]
+    Linearize(#[from] ArmLinearizeError),
+    #[error("the regulator: {0}")]
+    Regulator(LinearError),
+    #[error("the estimator (encoders only): {0}")]
+    Estimator(LinearError),
+    #[error(transparent)]
+    Friction(#[from] FrictionNeedsThreeJoints),
+    #[error("the static equations are singular at the design point (a coordinate without stiffness)")]
+    SingularStatics,
+}
+
+/// The design behind an [`ArmLqr`]: the linear model and the two gains.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmLqrDesign {
+    pub linear: ArmLinearModel,
+    /// K (joints × 2n): u = −K x.
+    pub gain: Mat,
+    /// M (2n × joints): the Kalman filter's measurement-update gain.
+    pub estimator_gain: Mat,
+    /// The discrete closed-loop poles of the regulator and of the estimator (z-plane).
+    pub regulator_poles: Vec<Complex>,
+    pub estimator_poles: Vec<Complex>,
+    /// A_d, B_d of the zero-order-hold model at the sample period.
+    pub ad: Mat,
+    pub bd: Mat,
+}
+
+impl ArmLqrDesign {
+    /// The design for `arm` under `config`.
+    pub fn new(config: &ArmLqrConfig, arm: &dyn ArmModel) -> Result<Self, ArmLqrError> {
+        let dims = arm.dims();
+        let (n, m) = (dims.coordinates, dims.joints);
+        for (what, given, expected) in [
+            ("design_angles_rad", config.design_angles_rad.len(), m),
+            ("state_weights", config.state_weights.len(), 2 * n),
+            ("input_weights", config.input_weights.len(), m),
+        ] {
+            if given != expected {
+                return Err(ArmLqrError::WrongLength {
+                    what,
+                    given,
+                    expected,
+                    arm: arm.name().to_string(),
+                });
+            }
+        }
+        let input_weight = config.input_weights.iter().copied().fold(f64::INFINITY, f64::min);
+        for (what, value) in [
+            ("sample_period_s", config.sample_period_s),
+            ("velocity_noise_per_sample", config.velocity_noise_per_sample),
+            ("encoder_noise_rad", config.encoder_noise_rad),
+            ("input_weights", input_weight),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(ArmLqrError::NotPositive { what, value });
+            }
+        }
+        let linear = arm.linear_model(&config.design_angles_rad)?;
+        let ts = config.sample_period_s;
+        let q = diagonal(&config.state_weights);
+        let r = diagonal(&config.input_weights);
+        let cost = discrete_cost(&linear.a, &linear.b, &q, &r, ts).map_err(ArmLqrError::Regulator)?;
+        let (ad, bd) = c2d(&linear.a, &linear.b, ts).map_err(ArmLqrError::Regulator)?;
+        let regulator = dlqr(&ad, &bd, &cost.q, &cost.r, Some(&cost.n)).map_err(ArmLqrError::Regulator)?;
+        let mut c = Mat::zeros(m, 2 * n);
+        for j in 0..m {
+            c[(j, n + arm.drive_coordinate(j))] = 1.0;
+        }
+        let g = Mat::identity(2 * n, n);
+        let qn = Mat::identity(n, n) * config.velocity_noise_per_sample.powi(2);
+        let rn = Mat::identity(m, m) * config.encoder_noise_rad.powi(2);
+        let estimator = dlqe(&ad, &g, &c, &qn, &rn).map_err(ArmLqrError::Estimator)?;
+        Ok(ArmLqrDesign {
+            linear,
+            gain: regulator.gain,
+            estimator_gain: estimator.gain,
+            regulator_poles: regulator.closed_loop_poles,
+            estimator_poles: estimator.poles,
+            ad,
+            bd,
+        })
+    }
+}
+
+fn diagonal(weights: &[f64]) -> Mat {
+    Mat::from_diagonal(&nalgebra::DVector::from_column_slice(weights))
+}
+
+/// The sampled-data LQR with its Kalman filter and gravity compensation.
+#[derive(Debug, Clone)]
+pub struct ArmLqr {
+    config: ArmLqrConfig,
+    design: ArmLqrDesign,
+    statics: Option<ReferenceStatics>,
+    friction: Option<FrictionCompensation>,
+    /// Per joint: its coordinate, its drive coordinate, K_T (N·m/V), the voltage limit (V).
+    joints: Vec<(usize, usize, f64, f64)>,
+    /// x̂ (2n): the estimate of x = [q̇; q − q0], a priori between samples.
+    estimate: Vec<f64>,
+    /// Scratch: x̂ − x_r, the innovations, the gravity torques, the volts less u0.
+    error: Vec<f64>,
+    innovation: Vec<f64>,
+    gravity_n_m: Vec<f64>,
+    applied: Vec<f64>,
+    predicted: Vec<f64>,
+    velocity_rad_s: Vec<f64>,
+    feedback_v: Vec<f64>,
+}
+
+impl ArmLqr {
+    /// Designs the controller on the `nominal` arm.
+    pub fn new(config: ArmLqrConfig, nominal: Arc<dyn ArmModel>) -> Result<Self, ArmLqrError> {
+        let design = ArmLqrDesign::new(&config, &*nominal)?;
+        let friction = FrictionCompensation::for_arm(config.friction_compensation, &*nominal)?;
+        let statics = match config.gravity_compensation {
+            true => Some(
+                ReferenceStatics::new(nominal.clone(), &design.linear).ok_or(ArmLqrError::SingularStatics)?,
+            ),
+            false => None,
+        };
+        let dims = nominal.dims();
+        let (n, m) = (dims.coordinates, dims.joints);
+        let joints = nominal
+            .joints()
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                (
+                    j,
+                    nominal.drive_coordinate(j),
+                    p.torque_constant_n_m_per_v,
+                    p.voltage_limit_v,
+                )
+            })
+            .collect();
+        Ok(ArmLqr {
+            statics,
+            friction,
+            config,
+            design,
+            joints,
+            estimate: vec![0.0; 2 * n],
+            error: vec![0.0; 2 * n],
+            innovation: vec![0.0; m],
+            gravity_n_m: vec![0.0; m],
+            applied: vec![0.0; m],
+            predicted: vec![0.0; 2 * n],
+            velocity_rad_s: vec![0.0; m],
+            feedback_v: vec![0.0; m],
+        })
+    }
+
+    pub fn design(&self) -> &ArmLqrDesign {
+        &self.design
+    }
+
+    /// The state estimate x̂ of x = [q̇; q − q0] after the last update (a priori).
+    pub fn estimate(&self) -> &[f64] {
+        &self.estimate
+    }
+}
+
+/// `out = m · v` for a dense matrix and slices (column-major storage).
+fn multiply(m: &Mat, v: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for (c, &x) in v.iter().enumerate() {
+        if x != 0.0 {
+            for (o, a) in out.iter_mut().zip(m.column(c).iter()) {
+                *o += a * x;
+            }
+        }
+    }
+}
+
+impl Controller for ArmLqr {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn sample_period_s(&self) -> f64 {
+        self.config.sample_period_s
+    }
+
+    fn joint_count(&self) -> usize {
+        self.joints.len()
+    }
+
+    fn tip_channel_count(&self) -> usize {
+        0
+    }
+
+    /// Starts at rest at the measured angles, the flexible coordinates at
+    /// their design-point deflection.
+    fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
+        let n = self.estimate.len() / 2;
+        let q0 = &self.design.linear.q0;
+        self.estimate.fill(0.0);
+        for &(j, drive, ..) in &self.joints {
+            // The encoder reads the drive coordinate; a flexible drive's link
+            // angle is taken to have moved from the design point as much.
+            let moved = measurement.joint_angles_rad[j] - q0[drive];
+            self.estimate[n + j] = moved;
+            self.estimate[n + drive] = moved;
+        }
+    }
+
+    fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]) {
+        let n = self.estimate.len() / 2;
+        let (design, q0) = (&self.design, &self.design.linear.q0);
+        // Measurement update: x̂ += M (y − C x̂), y the encoders less their design angles.
+        for &(j, drive, ..) in &self.joints {
+            self.innovation[j] = measurement.joint_angles_rad[j] - q0[drive] - self.estimate[n + drive];
+        }
+        multiply(&design.estimator_gain, &self.innovation, &mut self.predicted);
+        for (x, dx) in self.estimate.iter_mut().zip(&self.predicted) {
+            *x += dx;
+        }
+        // x̂ − x_r: with gravity compensation x_r is the reference's static
+        // configuration; without, the design point's deflection moved by the
+        // reference's joint angles (a flexible drive keeping its wind-up).
+        self.error.copy_from_slice(&self.estimate);
+        match self.statics.as_mut() {
+            Some(statics) => {
+                let rest = statics.solve(&reference.angles_rad, &mut self.gravity_n_m);
+                for i in 0..n {
+                    self.error[n + i] = self.estimate[n + i] - (rest[i] - q0[i]);
+                }
+                for &(j, drive, ..) in &self.joints {
+                    for i in [j, drive] {
+                        self.error[i] = self.estimate[i] - reference.velocities_rad_s[j];
+                    }
+                }
+            }
+            None => {
+                for &(j, drive, kt, _) in &self.joints {
+                    let moved = reference.angles_rad[j] - q0[j];
+                    for i in [j, drive] {
+                        self.error[i] = self.estimate[i] - reference.velocities_rad_s[j];
+                        self.error[n + i] = self.estimate[n + i] - moved;
+                    }
+                    self.gravity_n_m[j] = design.linear.u0_v[j] * kt;
+                }
+            }
+        }
+        multiply(&design.gain, &self.error, &mut self.applied);
+        for (j, feedback) in self.feedback_v.iter_mut().enumerate() {
+            *feedback = -self.applied[j];
+        }
+        volts_v.copy_from_slice(&self.feedback_v);
+        if let Some(friction) = &self.friction {
+            for (&(_, drive, ..), velocity) in self.joints.iter().zip(&mut self.velocity_rad_s) {
+                *velocity = self.estimate[drive];
+            }
+            friction.add_to(
+                measurement.time_s,
+                &self.velocity_rad_s,
+                &self.feedback_v,
+                volts_v,
+            );
+        }
+        for (&(j, _, kt, limit), volts) in self.joints.iter().zip(volts_v.iter_mut()) {
+            *volts += self.gravity_n_m[j] / kt;
+            // What the estimator is told was applied: the saturated command, less u0.
+            self.applied[j] = volts.clamp(-limit, limit) - design.linear.u0_v[j];
+        }
+        // Prediction: x̂ ← A_d x̂ + B_d (u − u0).
+        multiply(&design.ad, &self.estimate, &mut self.predicted);
+        for (c, &u) in self.applied.iter().enumerate() {
+            for (p, b) in self.predicted.iter_mut().zip(design.bd.column(c).iter()) {
+                *p += b * u;
+            }
+        }
+        self.estimate.copy_from_slice(&self.predicted);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm_design::{self, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
+    use flexarm_model::linearize::LinearizeOptions;
+    use flexarm_model::robots;
+
+    /// On the thesis' reduced model with the thesis' weights (eqs 8.8 and
+    /// 8.9) the regulator is the thesis LQR's discrete design (arm_design).
+    #[test]
+    fn on_the_thesis_arm_the_gain_is_the_thesis_lqr() {
+        let model = robots::thesis();
+        let theta = [0.0, 0.0, 90f64.to_radians()];
+        let config = ArmLqrConfig {
+            state_weights: THESIS_STATE_WEIGHTS.to_vec(),
+            input_weights: THESIS_INPUT_WEIGHTS.to_vec(),
+            ..ArmLqrConfig::bryson(&model, theta.to_vec())
+        };
+        let design = ArmLqrDesign::new(&config, &model).unwrap();
+        let thesis = arm_design::lqr_at(
+            &model,
+            theta,
+            LinearizeOptions::default(),
+            &THESIS_STATE_WEIGHTS,
+            &THESIS_INPUT_WEIGHTS,
+            Some(1e-3),
+        )
+        .unwrap();
+        let scale = thesis.regulator.gain.amax();
+        assert!((&design.gain - &thesis.regulator.gain).amax() < 1e-9 * scale);
+        assert!(design.regulator_poles.iter().all(|p| p.norm() < 1.0));
+        assert!(design.estimator_poles.iter().all(|p| p.norm() < 1.0));
+    }
+
+    /// Sizes that do not fit the arm are refused, naming the key.
+    #[test]
+    fn weights_of_another_size_are_refused() {
+        let arm = robots::embedded_arm("planar-two-link").unwrap().unwrap();
+        let mut config = ArmLqrConfig::bryson(&*arm, vec![0.0, 0.0]);
+        config.state_weights.pop();
+        let err = ArmLqrDesign::new(&config, &*arm).unwrap_err();
+        assert!(err.to_string().contains("state_weights has 11 entries"), "{err}");
+    }
+}
