@@ -24,7 +24,9 @@ use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Embedded robot name or robot TOML file.
+    /// Embedded robot name or robot TOML file: the design model, of three
+    /// joints. A reduced-model robot for every controller; an assumed-modes arm
+    /// for pd, pd-high and lqr (designed on its own model, docs/conventions.md §7).
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// The simulated arm when it is not the design model: an embedded robot
@@ -69,8 +71,18 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let robot = robot_arg::load(&args.robot)?;
+    let robot = robot_arg::load_design(&args.robot)?;
     let plant = robot_arg::load_plant(args.plant.as_deref())?;
+    // Tables 11.2-11.3 and the claims of §11.3 are per base, shoulder and elbow.
+    for (what, arm) in [("--robot", Some(&robot.arm)), ("--plant", plant.as_ref())] {
+        if let Some(joints) = arm.map(|a| a.dims().joints).filter(|&j| j != 3) {
+            bail!(
+                "{what}: the comparison of Chapter 11 runs on three-joint arms (base, shoulder, elbow); \
+                 {} has {joints}: run `flexarm simulate` on it",
+                arm.map_or("", |a| a.name())
+            );
+        }
+    }
     let settings = experiment_arg::load(args.experiment.as_ref())?;
     let controllers = args
         .controllers
@@ -95,9 +107,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bail!("--duration must be a positive number, got {d}");
     }
     // Refuse a robot whose joint ranges exclude a test before designing anything.
-    let mut warnings = robot.warnings.clone();
+    let mut warnings = robot.warnings();
     for test in StandardTest::ALL {
-        let check = experiments::check_limits(&robot.model, test);
+        let check = experiments::check_limits(&*robot.arm, test);
         args.limits.judge("compare", check, &mut warnings)?;
     }
     let plan = ComparisonPlan {
@@ -110,7 +122,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         allow_outside_limits: args.limits.allow_outside_limits,
         ..ComparisonPlan::thesis()
     };
-    let designs = Designs::with_settings(&robot.model, settings.controllers);
+    let designs = match &robot.reduced {
+        Some(reduced) => Designs::with_settings(&reduced.model, settings.controllers),
+        None => Designs::for_arm(robot.arm.clone(), settings.controllers),
+    };
     for &c in &plan.controllers {
         let check = experiments::check_design_point(&designs, c);
         args.limits.judge("compare", check, &mut warnings)?;
@@ -121,7 +136,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         comparison::run_on(&designs, plant.as_deref(), &plan, report).map_err(limits_arg::hint)
     })?;
     let wall_s = started.elapsed().as_secs_f64();
-    deflection_warnings(&result, plant.as_deref().unwrap_or(&robot.model), &mut warnings)?;
+    deflection_warnings(&result, plant.as_deref().unwrap_or(&*robot.arm), &mut warnings)?;
 
     let costs = plan
         .controllers
@@ -140,7 +155,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let title = format!(
         "Controller comparison on robot {:?}{}: {} runs ({} repeats) in {wall_s:.1} s",
-        robot.spec.name,
+        robot.name,
         robot_arg::plant_text(plant.as_deref()),
         result.results.len(),
         plan.repeats
@@ -157,7 +172,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     write_runs_csv(&result, &out.join("runs.csv"))?;
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
-    let mut summary = ComparisonSummary::of(&result, &robot.spec.name, &claims, &costs, wall_s, warnings);
+    let mut summary = ComparisonSummary::of(&result, &robot.name, &claims, &costs, wall_s, warnings);
     summary.plant = plant.as_ref().map(|p| p.name().to_string());
     write_json(&out.join("summary.json"), &summary)?;
     let report_path = out.join("report.html");

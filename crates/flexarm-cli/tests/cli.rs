@@ -907,3 +907,51 @@ fn simulate_drives_a_two_joint_arm_with_the_joint_pd() {
         assert!(error.abs() < 1e-2, "lqr {key} = {error} deg");
     }
 }
+
+/// `compare --robot` on the assumed-modes thesis arm: the PD and the LQR of
+/// any arm are designed on it and run on it; an arm of two joints is refused
+/// (Tables 11.2-11.3 are per base, shoulder and elbow), and so is a
+/// controller that needs the reduced model.
+#[test]
+fn compare_designs_on_an_assumed_modes_arm() {
+    let dir = scratch_dir("compare-design");
+    let folder = dir.join("cmp");
+    let compare = |robot: &str, controllers: &str| {
+        flexarm(&[
+            "compare",
+            "--robot",
+            robot,
+            "--controllers",
+            controllers,
+            "--payloads",
+            "0",
+            "--repeats",
+            "1",
+            "--duration",
+            "1",
+            "--out",
+            folder.to_str().unwrap(),
+        ])
+    };
+    let out = compare("thesis-high-order", "pd,lqr");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("Controller comparison on robot \"thesis-high-order\""),
+        "{text}"
+    );
+    let summary: serde_json::Value = read_json(folder.join("summary.json"));
+    assert_eq!(summary["robot"], "thesis-high-order");
+    let refused = compare("planar-two-link", "pd");
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("three-joint arms"),
+        "{err}"
+    );
+    let refused = compare("thesis-high-order", "mrac");
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("reduced 7-DOF model"),
+        "{err}"
+    );
+}
