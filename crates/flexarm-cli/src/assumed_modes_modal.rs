@@ -1,6 +1,7 @@
 //! `flexarm modal` on an assumed-modes robot (Chapter 4): the named modes at
 //! the static equilibrium under gravity, and with `--zeros` the poles and the
-//! zeros of each joint's angle-to-torque transfer function (§4.5, Table 4.1).
+//! zeros of each joint's angle-to-torque transfer function (§4.5, Table 4.1);
+//! and `flexarm linearize` on it (x = [q̇; q − q0], volts in, as for every arm).
 //!
 //! The analysis is undamped (every pole and zero a pair ±iω, reported by
 //! ω/2π), so there is no damping column. `--locked` holds the drive
@@ -10,6 +11,7 @@
 use crate::limits_arg::LimitsArg;
 use crate::linear_cmd::PointArgs;
 use anyhow::Context;
+use flexarm_model::ArmModel;
 use flexarm_model::assumed_modes::{AssumedModesModel, Clamp, MeasuredAngle, NamedMode};
 use flexarm_model::assumed_modes::{modes_at, poles_and_zeros};
 use flexarm_model::flexible_robot::{FlexibleRobotSpec, compile_flexible};
@@ -23,6 +25,76 @@ pub struct Request<'a> {
     pub json: bool,
 }
 
+/// `flexarm linearize` on an assumed-modes robot: A and B of
+/// [`flexarm_model::ArmModel::linear_model`], the states named by the
+/// robot's coordinates (`v:` their rates, `q:` their deviations from q0).
+pub fn run_linearize(
+    mut spec: FlexibleRobotSpec,
+    point: &PointArgs,
+    locked: bool,
+    json: bool,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        !locked,
+        "--locked: the joint-locked modes of an assumed-modes robot are `flexarm modal --locked`"
+    );
+    if point.no_gravity {
+        spec.arm.gravity_m_s2 = 0.0;
+    }
+    let robot = compile_flexible(&spec).with_context(|| format!("robot {}", point.robot))?;
+    let theta = joint_angles(point, robot.model().joint_count())?;
+    let mut warnings = Vec::new();
+    check_limits(&spec, &theta, point.limits, &mut warnings)?;
+    let lin = robot
+        .linear_model(&theta)
+        .with_context(|| format!("robot {} at θ = {:?} deg", point.robot, point.at))?;
+    let names = robot.model().coordinate_names();
+    let states: Vec<String> = ["v", "q"]
+        .iter()
+        .flat_map(|part| names.iter().map(move |n| format!("{part}:{n}")))
+        .collect();
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|r| m.row(r).iter().copied().collect())
+            .collect()
+    };
+    if json {
+        let out = serde_json::json!({
+            "a": rows(&lin.a),
+            "b": rows(&lin.b),
+            "state": states,
+            "q0": lin.q0,
+            "u0_v": lin.u0_v,
+            "warnings": warnings,
+        });
+        outln!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    outln!(
+        "ẋ = A x + B u about the static equilibrium at θ = {:?} deg, u0 = {:?} V; x = [q̇; q − q0]\n",
+        point.at,
+        lin.u0_v
+    );
+    for (what, m) in [("A", &lin.a), ("B (per volt, one column per joint)", &lin.b)] {
+        outln!("{what}:");
+        for (r, name) in states.iter().enumerate() {
+            let row: String = m.row(r).iter().map(|v| format!("{:>11.3e}", v + 0.0)).collect();
+            outln!("{name:>34}{row}");
+        }
+    }
+    Ok(())
+}
+
+/// `--at` as one finite angle (rad) per joint of the robot.
+fn joint_angles(point: &PointArgs, joints: usize) -> anyhow::Result<Vec<f64>> {
+    anyhow::ensure!(
+        point.at.len() == joints && point.at.iter().all(|v| v.is_finite()),
+        "--at needs {joints} finite joint angles in degrees for robot {} (one per joint)",
+        point.robot
+    );
+    Ok(point.at.iter().map(|d| d.to_radians()).collect())
+}
+
 pub fn run(mut spec: FlexibleRobotSpec, request: &Request) -> anyhow::Result<()> {
     let point = request.point;
     if point.no_gravity {
@@ -30,13 +102,7 @@ pub fn run(mut spec: FlexibleRobotSpec, request: &Request) -> anyhow::Result<()>
     }
     let robot = compile_flexible(&spec).with_context(|| format!("robot {}", point.robot))?;
     let model = robot.model();
-    let joints = model.joint_count();
-    anyhow::ensure!(
-        point.at.len() == joints && point.at.iter().all(|v| v.is_finite()),
-        "--at needs {joints} finite joint angles in degrees for robot {} (one per joint)",
-        point.robot
-    );
-    let theta: Vec<f64> = point.at.iter().map(|d| d.to_radians()).collect();
+    let theta = joint_angles(point, model.joint_count())?;
     let mut warnings = Vec::new();
     check_limits(&spec, &theta, point.limits, &mut warnings)?;
     let context = || format!("modes of robot {:?} at θ = {:?} deg", point.robot, point.at);

@@ -116,6 +116,9 @@ pub struct LinearizeArgs {
 }
 
 pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
+    if let Some(spec) = robot_arg::load_flexible(&args.linear.point.robot)? {
+        return assumed_modes_modal::run_linearize(spec, &args.linear.point, args.linear.locked, args.json);
+    }
     let (lin, warnings) = args.linear.linear_model()?;
     let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
         (0..m.nrows())

@@ -955,3 +955,38 @@ fn compare_designs_on_an_assumed_modes_arm() {
         "{err}"
     );
 }
+
+/// `linearize` on an assumed-modes arm: A and B sized by its coordinates and
+/// named by them; on the planar arm (vertical axes, gravity does no work) a
+/// rotation of the whole arm about the first axis changes no force, so A's
+/// column of that angle is zero, and the holding voltages are zero.
+#[test]
+fn linearize_an_assumed_modes_arm() {
+    let out = flexarm(&[
+        "linearize",
+        "--robot",
+        "planar-two-link",
+        "--at",
+        "10,20",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let a = v["a"].as_array().unwrap();
+    let states = v["state"].as_array().unwrap();
+    assert_eq!(
+        (a.len(), states.len(), v["b"][0].as_array().unwrap().len()),
+        (12, 12, 2)
+    );
+    let first = states.iter().position(|s| s == "q:shoulder.angle_rad").unwrap();
+    assert!(a.iter().all(|row| row[first].as_f64().unwrap() == 0.0));
+    assert!(
+        v["u0_v"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|u| u.as_f64().unwrap().abs() < 1e-12)
+    );
+    let wrong = flexarm(&["linearize", "--robot", "planar-two-link", "--at", "10,20,30"]);
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("--at needs 2 finite joint angles"));
+}
