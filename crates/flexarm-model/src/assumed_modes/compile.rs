@@ -18,7 +18,7 @@
 use crate::assumed_modes::analysis::{self, Constraint, ModalError};
 use crate::assumed_modes::cholesky::cholesky_in_place;
 use crate::assumed_modes::model::{
-    AssumedModesData, AssumedModesModel, Body, Link, Station, StationRotation,
+    AssumedModesData, AssumedModesModel, Body, Link, MassMoments, Station, StationRotation,
 };
 use crate::assumed_modes::shapes::{Shape, ShapeError, gauss_legendre_unit};
 use crate::assumed_modes::spec::{ArmSpec, FlexibleLinkSpec, LinkSpec, ShapeChoice, StructuralDamping};
@@ -241,7 +241,7 @@ fn build_link(
         mass_points: Vec::new(),
         polar_points: Vec::new(),
         polar_moments: [0.0; 3],
-        modal_mass: Vec::new(),
+        mass_moments: MassMoments::default(),
     };
     match &joint.link {
         LinkSpec::Rigid(rigid) => {
@@ -390,25 +390,7 @@ fn build_flexible(
             at_tip: false,
         });
     }
-    let modes = f.bending_modes_y + f.bending_modes_z;
-    link.modal_mass = vec![0.0; modes * modes];
-    for point in &link.mass_points {
-        let values: Vec<f64> = point
-            .station
-            .shape_y
-            .iter()
-            .chain(&point.station.shape_z)
-            .map(|s| s[0])
-            .collect();
-        for i in 0..modes {
-            for j in 0..modes {
-                let same_plane = (i < f.bending_modes_y) == (j < f.bending_modes_y);
-                if same_plane {
-                    link.modal_mass[i * modes + j] += point.mass_kg * values[i] * values[j];
-                }
-            }
-        }
-    }
+    link.mass_moments = mass_moments(&link.mass_points);
     // The polar inertia ρJ (eq 4.18's torsion needs it) turns with the twist
     // alone; its integrands are at most quadratic in x, exact with 3 points.
     if f.polar_inertia_per_length_kg_m > 0.0 {
@@ -430,6 +412,41 @@ fn build_flexible(
         }
     }
     Ok(())
+}
+
+/// The moments of the mass points of a flexible link (point by point, in
+/// the order of the points, so the modal masses are the quadrature sums).
+fn mass_moments(points: &[Body]) -> MassMoments {
+    let modes = points
+        .first()
+        .map_or(0, |p| p.station.shape_y.len() + p.station.shape_z.len());
+    let mut moments = MassMoments {
+        shape: vec![0.0; modes],
+        shape_x: vec![0.0; modes],
+        shape_products: vec![0.0; modes * modes],
+        ..MassMoments::default()
+    };
+    for point in points {
+        let (m, x) = (point.mass_kg, point.station.x_m);
+        let values: Vec<f64> = point
+            .station
+            .shape_y
+            .iter()
+            .chain(&point.station.shape_z)
+            .map(|s| s[0])
+            .collect();
+        moments.mass_kg += m;
+        moments.first_m += m * x;
+        moments.second_m2 += m * x * x;
+        for i in 0..modes {
+            moments.shape[i] += m * values[i];
+            moments.shape_x[i] += m * x * values[i];
+            for j in 0..modes {
+                moments.shape_products[i * modes + j] += m * values[i] * values[j];
+            }
+        }
+    }
+    moments
 }
 
 /// An inertia tensor as a sum of rank-one terms Σ d_a l_a l_aᵀ (an LDLᵀ

@@ -16,9 +16,9 @@
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
 use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
+use crate::assumed_modes::distributed::add_distributed;
 use crate::assumed_modes::kinematics::{
-    Frame, Scalar, V3, add, cross, dot, mode_columns, move_by_offset, move_to_body, station_offset,
-    visit_bodies, walk_links,
+    Frame, Scalar, V3, add, cross, dot, move_by_offset, move_to_body, visit_bodies, walk_links,
 };
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
 use nalgebra::{DMatrix, DVector, DVectorView};
@@ -86,7 +86,7 @@ pub(crate) struct TermsOut<'a, T> {
 }
 
 /// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: lumped bodies one by one,
-/// each link's distributed mass through its mass moments ([`add_distributed`]).
+/// each link's distributed mass through its mass moments (`distributed` module).
 pub(crate) fn terms_into<T: Scalar>(
     model: &AssumedModesModel,
     q: &[T],
@@ -231,158 +231,6 @@ fn add_polar<T: Scalar>(
     }
     out.mass_matrix[torsion + torsion * n] += T::from(i2);
     out.velocity_product[torsion] += along_bias * i1;
-}
-
-/// A link's distributed mass (eq 4.37) at its Gauss points r_k = r + ρ_k,
-/// ρ_k = R d_k, summed into mass moments first so that the cost per point does
-/// not grow with the number of coordinates. With the joint frame's Jacobians
-/// J_v, J_ω (columns a, b of the coordinates before the link's own) and the
-/// points' own columns c_ki = R ∂d_k/∂p_i = ψ_ki e_i + u_ki e_x (e_i the
-/// plane's axis, u_ki the axial part of the foreshortening):
-/// - M = Σ m_k, S = Σ m_k ρ_k, J = Σ m_k (|ρ_k|² I − ρ_k ρ_kᵀ);
-/// - D_ab = M J_va·J_vb + J_va·(J_ωb × S) + J_vb·(J_ωa × S) + J_ωaᵀ J J_ωb,
-///   D_ai = J_va·Σ m_k c_ki + J_ωa·Σ m_k ρ_k × c_ki,
-///   D_ij = Σ m_k c_ki·c_kj = ∫μψ_iψ_j (same plane) + Σ m_k u_ki u_kj;
-/// - with the points' bias accelerations a_k: C q̇_a = J_va·Σ m_k a_k +
-///   J_ωa·Σ m_k ρ_k × a_k, C q̇_i = Σ m_k c_ki·a_k;
-/// - gravity m_k g e_z through the same moments.
-///
-/// The sums over k that involve c_ki are kept as Σ m ψ, Σ m ψ ρ, Σ m ψ a (and
-/// the same with u) and turned into columns once per link.
-#[allow(clippy::too_many_arguments)]
-fn add_distributed<T: Scalar>(
-    n: usize,
-    g: f64,
-    link: &Link,
-    root: &Frame<T>,
-    q: &[T],
-    qd: &[T],
-    scratch: &mut Scratch<T>,
-    out: &mut TermsOut<'_, T>,
-) {
-    let own = link.modes_y.start..link.modes_z.end;
-    let own_count = own.len() + usize::from(link.torsion.is_some());
-    let foreign = &link.active[..link.active.len() - own_count];
-    let stiffening = link.geometric_stiffening;
-    let zero = [T::zero(); 3];
-    for k in own.clone() {
-        scratch.mode_sums[k] = [T::zero(); 2];
-        scratch.mode_force[k] = zero;
-        scratch.mode_moment[k] = zero;
-        scratch.moment_columns[k] = zero;
-        scratch.inertia_columns[k] = zero;
-    }
-    let w = root.angular_velocity;
-    let (mut mass, mut first, mut force, mut moment) = (0.0, zero, zero, zero);
-    // Σ m ρ ρᵀ (upper triangle); J = tr(·) I − Σ m ρ ρᵀ after the loop.
-    let mut second = [zero; 3];
-    for point in &link.mass_points {
-        let m = point.mass_kg;
-        let offset = station_offset(link, &point.station, q, qd);
-        let rho = root.to_base(offset.d);
-        let rho_rate = root.to_base(offset.rate);
-        let mut acceleration = add(
-            add(root.linear_bias, cross(root.angular_bias, rho)),
-            add(cross(w, cross(w, rho)), cross(w, rho_rate).map(|x| x * 2.0)),
-        );
-        if stiffening {
-            acceleration = add(acceleration, root.to_base(offset.bias));
-        }
-        let weighted = rho.map(|x| x * m);
-        mass += m;
-        first = add(first, weighted);
-        force = add(force, acceleration.map(|x| x * m));
-        moment = add(moment, cross(weighted, acceleration));
-        for r in 0..3 {
-            for c in r..3 {
-                second[r][c] += weighted[r] * rho[c];
-            }
-        }
-        mode_columns(link, &point.station, q, |k, _, psi, axial| {
-            let sums = &mut scratch.mode_sums[k];
-            sums[0] += T::from(psi * m);
-            // Σ m ψ ρ and Σ m ψ a (mode_force, mode_moment hold them until the end).
-            scratch.mode_force[k] = add(scratch.mode_force[k], weighted.map(|x| x * psi));
-            scratch.mode_moment[k] = add(scratch.mode_moment[k], acceleration.map(|x| x * (psi * m)));
-            if stiffening {
-                let am = axial * m;
-                sums[1] += am;
-                scratch.moment_columns[k] = add(scratch.moment_columns[k], rho.map(|x| x * am));
-                scratch.inertia_columns[k] = add(scratch.inertia_columns[k], acceleration.map(|x| x * am));
-                scratch.projections[k] = axial;
-            }
-        });
-        if stiffening {
-            for i in own.clone() {
-                for j in i..own.end {
-                    out.mass_matrix[i + j * n] += scratch.projections[i] * scratch.projections[j] * m;
-                }
-            }
-        }
-    }
-    let count = own.len();
-    for (i, ki) in own.clone().enumerate() {
-        for (j, kj) in own.clone().enumerate().skip(i) {
-            out.mass_matrix[ki + kj * n] += T::from(link.modal_mass[i * count + j]);
-        }
-    }
-    // Columns of the own modes: Σ m c = e Σmψ + e_x Σmu, Σ m ρ × c =
-    // (Σmψρ) × e + (Σmuρ) × e_x, Σ m c·a = e·Σmψa + e_x·Σmua.
-    let ex = root.rotation[0];
-    let mut visit = |k: usize, axis: usize| {
-        let e = root.rotation[axis];
-        let [psi, axial] = scratch.mode_sums[k];
-        let (psi_rho, psi_acc) = (scratch.mode_force[k], scratch.mode_moment[k]);
-        let mut force_k = e.map(|x| x * psi);
-        let mut moment_k = cross(psi_rho, e);
-        let mut product = dot(e, psi_acc);
-        if stiffening {
-            force_k = add(force_k, ex.map(|x| x * axial));
-            moment_k = add(moment_k, cross(scratch.moment_columns[k], ex));
-            product += dot(ex, scratch.inertia_columns[k]);
-        }
-        out.velocity_product[k] += product;
-        out.potential_gradient[k] += force_k[2] * g;
-        scratch.mode_force[k] = force_k;
-        scratch.mode_moment[k] = moment_k;
-    };
-    for k in link.modes_y.clone() {
-        visit(k, 1);
-    }
-    for k in link.modes_z.clone() {
-        visit(k, 2);
-    }
-    let trace = second[0][0] + second[1][1] + second[2][2];
-    let inertia = [
-        [trace - second[0][0], -second[0][1], -second[0][2]],
-        [-second[0][1], trace - second[1][1], -second[1][2]],
-        [-second[0][2], -second[1][2], trace - second[2][2]],
-    ];
-    let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
-    for &a in foreign {
-        scratch.moment_columns[a] = cross(jw[a], first);
-        scratch.inertia_columns[a] = [
-            dot(inertia[0], jw[a]),
-            dot(inertia[1], jw[a]),
-            dot(inertia[2], jw[a]),
-        ];
-    }
-    for (ia, &a) in foreign.iter().enumerate() {
-        let (jva, jwa) = (jv[a], jw[a]);
-        let column = jva.map(|x| x * mass);
-        let moment_a = scratch.moment_columns[a];
-        for &b in &foreign[ia..] {
-            out.mass_matrix[a + b * n] += dot(column, jv[b])
-                + dot(jva, scratch.moment_columns[b])
-                + dot(jv[b], moment_a)
-                + dot(jwa, scratch.inertia_columns[b]);
-        }
-        for k in own.clone() {
-            out.mass_matrix[a + k * n] += dot(jva, scratch.mode_force[k]) + dot(jwa, scratch.mode_moment[k]);
-        }
-        out.velocity_product[a] += dot(jva, force) + dot(jwa, moment);
-        out.potential_gradient[a] += (jva[2] * mass + moment_a[2]) * g;
-    }
 }
 
 /// Fills `data.mass_matrix`, `data.velocity_product` and

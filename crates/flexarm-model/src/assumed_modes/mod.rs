@@ -33,8 +33,10 @@
 //! The Gauss points of a link are not visited one coordinate pair at a time:
 //! their mass moments (M, S = Σ m ρ, J = Σ m (|ρ|²I − ρρᵀ), Σ m ψ ρ, …) are
 //! summed first and enter D as for one rigid body plus the modal terms
-//! (`dynamics` module docs), so a point costs the same however many
-//! coordinates the arm has. The distributed polar inertia ρJ, which gives
+//! (`distributed` module docs), so a point costs the same however many
+//! coordinates the arm has; without geometric stiffening the sums are
+//! contractions of moments tabulated at compile time, with no loop over
+//! the points. The distributed polar inertia ρJ, which gives
 //! the torsion its own inertia, turns with the link's joint frame and its
 //! twist only (its turning by the bending slopes is of second order and
 //! neglected, as the thesis neglects it); lumped bodies turn with the full
@@ -55,6 +57,7 @@
 mod analysis;
 mod cholesky;
 mod compile;
+mod distributed;
 mod dynamics;
 mod kinematics;
 mod model;

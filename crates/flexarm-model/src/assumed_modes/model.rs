@@ -62,10 +62,29 @@ pub(crate) struct Link {
     pub(crate) polar_points: Vec<Body>,
     /// Σ I_k, Σ I_k t_k, Σ I_k t_k² over the polar points (t = x/L), kg·m².
     pub(crate) polar_moments: [f64; 3],
-    /// Σ m_k ∂d_k/∂p_i · ∂d_k/∂p_j over the mass points (∫μψ_iψ_j per plane,
-    /// eq 4.37) for the link's own bending coordinates, row-major; used when
-    /// there is no stiffening (then it does not depend on q).
-    pub(crate) modal_mass: Vec<f64>,
+    /// Moments of the mass points, which give the distributed mass's terms
+    /// without a loop over the points when there is no stiffening.
+    pub(crate) mass_moments: MassMoments,
+}
+
+/// Moments of a link's distributed mass over its Gauss points (eq 4.37):
+/// x_k from the joint axis, ψ_i(x_k) of the link's own bending modes in the
+/// order of q (y modes, then z modes).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct MassMoments {
+    /// Σ m_k, kg.
+    pub(crate) mass_kg: f64,
+    /// Σ m_k x_k, kg·m.
+    pub(crate) first_m: f64,
+    /// Σ m_k x_k², kg·m².
+    pub(crate) second_m2: f64,
+    /// Σ m_k ψ_i(x_k) (∫μψ_i).
+    pub(crate) shape: Vec<f64>,
+    /// Σ m_k x_k ψ_i(x_k) (∫μxψ_i).
+    pub(crate) shape_x: Vec<f64>,
+    /// Σ m_k ψ_i(x_k) ψ_j(x_k) (∫μψ_iψ_j), row-major over both planes; the
+    /// same-plane entries are the modal masses.
+    pub(crate) shape_products: Vec<f64>,
 }
 
 /// Shape-function values at one point x of a link.
