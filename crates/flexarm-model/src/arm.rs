@@ -118,15 +118,16 @@ impl ArmData {
         }
         let n = self.dims.coordinates;
         let (a, l, locked, lock_force) = (&self.mass, &mut self.factor, &self.locked, &mut self.lock_force);
-        for r in 0..n {
-            for c in 0..n {
-                l[r * n + c] = if locked[r] || locked[c] {
-                    if r == c { 1.0 } else { 0.0 }
-                } else {
-                    a[r * n + c]
-                };
+        // A held coordinate's row and column become the identity's, q̈_i = 0.
+        l.copy_from_slice(a);
+        qdd.copy_from_slice(&self.force);
+        for i in (0..n).filter(|&i| locked[i]) {
+            l[i * n..(i + 1) * n].fill(0.0);
+            for row in l.chunks_exact_mut(n) {
+                row[i] = 0.0;
             }
-            qdd[r] = if locked[r] { 0.0 } else { self.force[r] };
+            l[i * n + i] = 1.0;
+            qdd[i] = 0.0;
         }
         cholesky_solve_in_place(l, n, qdd)?;
         for i in 0..n {
@@ -144,33 +145,53 @@ impl ArmData {
 }
 
 /// Solves A x = b in place for symmetric positive definite A (row-major n × n,
-/// overwritten by its Cholesky factor L in the lower triangle). Rows are
-/// slices so the inner products run without index checks.
+/// overwritten by its Cholesky factor U = Lᵀ, A = UᵀU, in the upper
+/// triangle). Right-looking, so every inner loop is an update of one
+/// contiguous row by another (no chain of dependent additions), and a zero
+/// multiplier skips its row: the held coordinates and the motor angles,
+/// which couple to nothing but their drive springs, cost nothing.
 fn cholesky_solve_in_place(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), DynamicsError> {
-    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
     for j in 0..n {
         let (head, tail) = a.split_at_mut((j + 1) * n);
-        let row_j = &mut head[j * n..];
-        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
+        let row_j = &mut head[j * n + j..];
+        let d = row_j[0];
         if !(d > 0.0 && d.is_finite()) {
             return Err(DynamicsError::MassMatrixNotPositiveDefinite);
         }
         let d = d.sqrt();
-        row_j[j] = d;
-        let row_j = &row_j[..j];
-        for row_i in tail.chunks_exact_mut(n) {
-            row_i[j] = (row_i[j] - dot(&row_i[..j], row_j)) / d;
+        row_j[0] = d;
+        let inverse = 1.0 / d;
+        for x in &mut row_j[1..] {
+            *x *= inverse;
+        }
+        let row_j = &row_j[1..];
+        for (i, row_i) in tail.chunks_exact_mut(n).enumerate() {
+            let u = row_j[i];
+            if u != 0.0 {
+                for (x, y) in row_i[j + 1 + i..].iter_mut().zip(&row_j[i..]) {
+                    *x -= u * y;
+                }
+            }
         }
     }
-    for (i, row) in a.chunks_exact(n).enumerate() {
-        b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
+    // Uᵀ y = b, then U x = y, each by columns of U (independent updates);
+    // the pivots' reciprocals do not wait for b, so no division sits on the
+    // chain from one unknown to the next.
+    for (j, row) in a.chunks_exact(n).enumerate() {
+        let x = b[j] * (1.0 / row[j]);
+        b[j] = x;
+        if x != 0.0 {
+            for (bk, u) in b[j + 1..].iter_mut().zip(&row[j + 1..]) {
+                *bk -= u * x;
+            }
+        }
     }
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= a[k * n + i] * b[k];
+        let x = b[i] * (1.0 / a[i * n + i]);
+        b[i] = x;
+        for k in 0..i {
+            b[k] -= a[k * n + i] * x;
         }
-        b[i] = s / a[i * n + i];
     }
     Ok(())
 }

@@ -138,8 +138,8 @@ pub struct FlexibleRobot {
     /// Per sensed link, the bending coordinates along y and along z (each
     /// mode's ψ(L) = 1, so their sum is the tip deflection).
     bending_coordinates: Vec<[Vec<usize>; 2]>,
-    /// The damping matrix by the plant's switches, row-major.
-    damping_rows: DampingRows,
+    /// The damping matrix by the plant's switches, and B, as entries.
+    force_entries: ForceEntries,
     /// The static deflection followed from signal sample to signal sample.
     rest: Mutex<StaticTracker>,
     /// Scratch of the dynamics (the trait's workspace holds only D and f).
@@ -147,22 +147,25 @@ pub struct FlexibleRobot {
 }
 
 /// The damping matrix C of the model (joint viscous damping plus γ K on the
-/// flexible coordinates, eq 4.11) and its two parts, row-major n × n, so the
-/// plant's switches pick one without splitting C at every evaluation.
+/// flexible coordinates, eq 4.11) and its two parts as their non-zero
+/// entries (row, column, value) in row-major order, so the plant's switches
+/// pick one without splitting C at every evaluation; and B likewise.
 #[derive(Debug)]
-struct DampingRows {
-    full: Vec<f64>,
-    viscous: Vec<f64>,
-    structural: Vec<f64>,
+struct ForceEntries {
+    full: Vec<(usize, usize, f64)>,
+    viscous: Vec<(usize, usize, f64)>,
+    structural: Vec<(usize, usize, f64)>,
+    input: Vec<(usize, usize, f64)>,
 }
 
-impl DampingRows {
+impl ForceEntries {
     fn of(model: &AssumedModesModel) -> Self {
         let n = model.coordinate_count();
-        let (c, k, gamma) = (
+        let (c, k, gamma, b) = (
             model.damping_matrix(),
             model.stiffness_matrix(),
             model.structural_damping_s(),
+            model.input_matrix(),
         );
         let flexible = model.flexible_coordinates();
         let structural_at = |r: usize, s: usize| {
@@ -172,13 +175,17 @@ impl DampingRows {
                 0.0
             }
         };
-        let rows = |entry: &dyn Fn(usize, usize) -> f64| {
-            (0..n * n).map(|i| entry(i / n, i % n)).collect::<Vec<f64>>()
+        let entries = |columns: usize, entry: &dyn Fn(usize, usize) -> f64| {
+            (0..n * columns)
+                .map(|i| (i / columns, i % columns, entry(i / columns, i % columns)))
+                .filter(|&(_, _, value)| value != 0.0)
+                .collect::<Vec<_>>()
         };
-        DampingRows {
-            full: rows(&|r, s| c[(r, s)]),
-            viscous: rows(&|r, s| c[(r, s)] - structural_at(r, s)),
-            structural: rows(&structural_at),
+        ForceEntries {
+            full: entries(n, &|r, s| c[(r, s)]),
+            viscous: entries(n, &|r, s| c[(r, s)] - structural_at(r, s)),
+            structural: entries(n, &structural_at),
+            input: entries(model.joint_count(), &|r, j| b[(r, j)]),
         }
     }
 }
@@ -229,7 +236,7 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
         })
         .collect();
     Ok(FlexibleRobot {
-        damping_rows: DampingRows::of(&model),
+        force_entries: ForceEntries::of(&model),
         rest: Mutex::new(StaticTracker::new(&model)),
         work: Mutex::new(AssumedModesData::new(&model)),
         bending_coordinates,
@@ -328,7 +335,6 @@ impl ArmModel for FlexibleRobot {
         joint_torque_n_m: &[f64],
         damping: Damping,
     ) {
-        let n = self.model.coordinate_count();
         let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
         if assumed_modes::dynamics_terms(&self.model, &mut work, q, qd).is_err() {
             data.mass.fill(f64::NAN);
@@ -336,24 +342,25 @@ impl ArmModel for FlexibleRobot {
         }
         // D is symmetric: its column-major storage is its row-major one.
         data.mass.copy_from_slice(work.mass_matrix.as_slice());
-        let b = self.model.input_matrix();
-        let used = match (damping.viscous, damping.structural) {
-            (true, true) => Some(&self.damping_rows.full),
-            (true, false) => Some(&self.damping_rows.viscous),
-            (false, true) => Some(&self.damping_rows.structural),
-            (false, false) => None,
+        let entries = &self.force_entries;
+        let damping_entries: &[(usize, usize, f64)] = match (damping.viscous, damping.structural) {
+            (true, true) => &entries.full,
+            (true, false) => &entries.viscous,
+            (false, true) => &entries.structural,
+            (false, false) => &[],
         };
-        for r in 0..n {
-            let mut f = -work.velocity_product[r] - work.potential_gradient[r];
-            for (j, tau) in joint_torque_n_m.iter().enumerate() {
-                f += b[(r, j)] * tau;
-            }
-            if let Some(rows) = used {
-                for (c, v) in rows[r * n..(r + 1) * n].iter().zip(qd) {
-                    f -= c * v;
-                }
-            }
-            data.force[r] = f;
+        for (f, (h, g)) in data
+            .force
+            .iter_mut()
+            .zip(work.velocity_product.iter().zip(&work.potential_gradient))
+        {
+            *f = -h - g;
+        }
+        for &(r, j, b) in &entries.input {
+            data.force[r] += b * joint_torque_n_m[j];
+        }
+        for &(r, s, c) in damping_entries {
+            data.force[r] -= c * qd[s];
         }
     }
 

@@ -38,22 +38,31 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     Ok(())
 }
 
-/// Solves L Lᵀ x = b in place (L from [`cholesky_in_place`]).
+/// Solves L Lᵀ x = b in place (L from [`cholesky_in_place`]): L y = b by
+/// columns of L, then Lᵀ x = y by its rows, so both passes are independent
+/// updates rather than chains of dependent additions, and the pivots'
+/// reciprocals, which do not wait for b, keep divisions off the chain from
+/// one unknown to the next.
 pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
     for k in 0..n {
         let column = &s[k * n..(k + 1) * n];
-        b[k] /= column[k];
         let (head, tail) = b.split_at_mut(k + 1);
-        let bk = head[k];
-        for (x, l) in tail.iter_mut().zip(&column[k + 1..]) {
-            *x -= l * bk;
+        let bk = head[k] * (1.0 / column[k]);
+        head[k] = bk;
+        if bk != 0.0 {
+            for (x, l) in tail.iter_mut().zip(&column[k + 1..]) {
+                *x -= l * bk;
+            }
         }
     }
     for i in (0..n).rev() {
-        let column = &s[i * n..(i + 1) * n];
-        let sum: f64 = column[i + 1..].iter().zip(&b[i + 1..]).map(|(l, x)| l * x).sum();
-        b[i] = (b[i] - sum) / column[i];
+        let x = b[i] * (1.0 / s[i + i * n]);
+        b[i] = x;
+        // Row i of L, left of the diagonal: L(i, k) = s[i + k n].
+        for (k, bk) in b[..i].iter_mut().enumerate() {
+            *bk -= s[i + k * n] * x;
+        }
     }
 }

@@ -113,18 +113,13 @@ pub(crate) fn gather_moments<T: Scalar>(
     let (w, alpha, a0) = (root.angular_velocity, root.angular_bias, root.linear_bias);
     let first = root.to_base(s_local);
     let rate = root.to_base(rate_local);
-    // R Q Rᵀ by its upper triangle: (R Q Rᵀ)_ab = Σ_cd R_ac Q_cd R_bd.
+    // R Q Rᵀ by its upper triangle, through the columns of R Q.
     let full = |c: usize, d: usize| if c <= d { q_local[c][d] } else { q_local[d][c] };
+    let rq: [V3<T>; 3] = std::array::from_fn(|d| root.to_base([full(0, d), full(1, d), full(2, d)]));
     let mut second = [zero; 3];
     for a in 0..3 {
         for b in a..3 {
-            let mut sum = T::zero();
-            for c in 0..3 {
-                for d in 0..3 {
-                    sum += r[c][a] * full(c, d) * r[d][b];
-                }
-            }
-            second[a][b] = sum;
+            second[a][b] = rq[0][a] * r[0][b] + rq[1][a] * r[1][b] + rq[2][a] * r[2][b];
         }
     }
     let inertia = inertia_of(&second);

@@ -260,8 +260,11 @@ pub(crate) fn move_to_station<T: Scalar>(
     qd: &[T],
     rotation: StationRotation,
 ) {
-    let Offset { d, rate, bias } = station_offset(link, station, q, qd);
-    frame.translate(d, rate, bias, &link.active);
+    // The root of a rigid link (x = 0, no shapes) is its joint frame.
+    if station.x_m != 0.0 || !station.shape_y.is_empty() || !station.shape_z.is_empty() {
+        let Offset { d, rate, bias } = station_offset(link, station, q, qd);
+        frame.translate(d, rate, bias, &link.active);
+    }
     let r = frame.rotation;
     mode_columns(link, station, q, |k, axis, psi, axial| {
         let column = add(scale_f(r[axis], psi), scale(r[0], axial));
@@ -284,28 +287,33 @@ pub(crate) fn move_to_station<T: Scalar>(
     }
     let (py, pz) = (&q[link.modes_y.clone()], &q[link.modes_z.clone()]);
     let (vy, vz) = (&qd[link.modes_y.clone()], &qd[link.modes_z.clone()]);
-    let (mut angle, mut rate) = (T::zero(), T::zero());
-    for (i, s) in station.shape_y.iter().enumerate() {
-        angle += py[i] * s[1];
-        rate += vy[i] * s[1];
+    // A plane without modes (a rigid link) does not turn the frame.
+    if !station.shape_y.is_empty() {
+        let (mut angle, mut rate) = (T::zero(), T::zero());
+        for (i, s) in station.shape_y.iter().enumerate() {
+            angle += py[i] * s[1];
+            rate += vy[i] * s[1];
+        }
+        let columns = station
+            .shape_y
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (link.modes_y.start + i, s[1]));
+        frame.rotate(2, angle, rate, columns);
     }
-    let columns = station
-        .shape_y
-        .iter()
-        .enumerate()
-        .map(|(i, s)| (link.modes_y.start + i, s[1]));
-    frame.rotate(2, angle, rate, columns);
-    let (mut angle, mut rate) = (T::zero(), T::zero());
-    for (i, s) in station.shape_z.iter().enumerate() {
-        angle -= pz[i] * s[1];
-        rate -= vz[i] * s[1];
+    if !station.shape_z.is_empty() {
+        let (mut angle, mut rate) = (T::zero(), T::zero());
+        for (i, s) in station.shape_z.iter().enumerate() {
+            angle -= pz[i] * s[1];
+            rate -= vz[i] * s[1];
+        }
+        let columns = station
+            .shape_z
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (link.modes_z.start + i, -s[1]));
+        frame.rotate(1, angle, rate, columns);
     }
-    let columns = station
-        .shape_z
-        .iter()
-        .enumerate()
-        .map(|(i, s)| (link.modes_z.start + i, -s[1]));
-    frame.rotate(1, angle, rate, columns);
     if let Some(k) = link.torsion {
         frame.rotate(
             0,
