@@ -372,21 +372,29 @@ impl ArmModel for FlexibleRobot {
         q.copy_from_slice(&self.rest_q(theta_rad));
     }
 
-    /// a = Tᵀ (r̈ − g) at each sensed tip, with r̈ = J q̈ + J̇ q̇ (eq 8.14).
+    /// a = Tᵀ (r̈ − g) at each sensed tip, with r̈ = J q̈ + J̇ q̇ (eq 8.14);
+    /// one walk of the chain gives every tip.
     fn tip_specific_force(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
         let g = self.model.gravity_m_s2();
-        for (i, &link) in self.sensed_links.iter().enumerate() {
-            let Ok(p) = tip_kinematics(&self.model, q, qd, link) else {
-                out[2 * i..2 * i + 2].fill(f64::NAN);
-                continue;
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        let walked = assumed_modes::visit_tips(&self.model, &mut work, q, qd, |joint, tip| {
+            let Some(i) = self.sensed_links.iter().position(|&link| link == joint) else {
+                return;
             };
-            let mut a = p.bias_acceleration_m_s2;
+            let mut a = tip.bias_acceleration_m_s2;
             for (r, ar) in a.iter_mut().enumerate() {
-                *ar += (0..qdd.len()).map(|k| p.jacobian[(r, k)] * qdd[k]).sum::<f64>();
+                *ar += tip
+                    .active
+                    .iter()
+                    .map(|&k| tip.jacobian[k][r] * qdd[k])
+                    .sum::<f64>();
             }
             a[2] += g;
-            out[2 * i] = dot(column(&p.rotation, 1), a);
-            out[2 * i + 1] = dot(column(&p.rotation, 2), a);
+            out[2 * i] = dot(column(&tip.rotation, 1), a);
+            out[2 * i + 1] = dot(column(&tip.rotation, 2), a);
+        });
+        if walked.is_err() {
+            out.fill(f64::NAN);
         }
     }
 

@@ -79,6 +79,7 @@ pub use dynamics::{
 };
 pub use kinematics::Scalar;
 pub use model::{AssumedModesData, AssumedModesModel};
+pub(crate) use points::visit_tips;
 pub use points::{PointError, PointKinematics, point_kinematics, tip_kinematics};
 pub use samples::{
     JointInertiaSplit, THESIS_JOINT_INERTIAS_KG_M2, ThesisLayout, ThesisLink, joint_inertia_split,

@@ -4,8 +4,8 @@
 
 use crate::assumed_modes::compile::station;
 use crate::assumed_modes::dynamics::{DynamicsError, check_length};
-use crate::assumed_modes::kinematics::walk_to_point;
-use crate::assumed_modes::model::{AssumedModesModel, FrameBuffers};
+use crate::assumed_modes::kinematics::{walk_links, walk_to_point};
+use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, FrameBuffers};
 use crate::assumed_modes::shapes::{ShapeError, gauss_legendre_unit};
 use nalgebra::DMatrix;
 use std::sync::OnceLock;
@@ -106,4 +106,85 @@ pub fn tip_kinematics(
         })?
         .length_m;
     point_kinematics(model, q, qd, joint, length, [0.0; 3])
+}
+
+/// A link's deformed tip as [`visit_tips`] sees it: the fields of
+/// [`PointKinematics`] the accelerometers need, the Jacobian as the frame's
+/// columns (non-zero only for `active`).
+pub(crate) struct TipView<'a> {
+    pub(crate) rotation: [[f64; 3]; 3],
+    pub(crate) bias_acceleration_m_s2: [f64; 3],
+    /// The coordinates that move the tip, ascending.
+    pub(crate) active: &'a [usize],
+    /// ∂v/∂q̇_k by coordinate k.
+    pub(crate) jacobian: &'a [[f64; 3]],
+}
+
+/// Every link's deformed tip at (q, q̇) from one walk of the chain in the
+/// workspace's frames, calling `visit(joint, tip)` link by link: the same
+/// frames [`tip_kinematics`] computes, without a walk per tip and without
+/// allocating.
+pub(crate) fn visit_tips(
+    model: &AssumedModesModel,
+    data: &mut AssumedModesData,
+    q: &[f64],
+    qd: &[f64],
+    mut visit: impl FnMut(usize, TipView<'_>),
+) -> Result<(), PointError> {
+    let n = model.coordinate_count();
+    check_length("q", q, n)?;
+    check_length("q̇", qd, n)?;
+    walk_links(model, q, qd, &mut data.frames, |link, frames| {
+        let tip = &frames.tip;
+        visit(
+            link.joint_coordinate,
+            TipView {
+                rotation: tip.rotation,
+                bias_acceleration_m_s2: tip.linear_bias,
+                active: &link.active,
+                jacobian: &tip.linear_jacobian,
+            },
+        );
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assumed_modes::{compile, thesis_high_order, thesis_layout, thesis_sized_layout};
+
+    /// One walk gives each link's tip exactly as [`tip_kinematics`] does
+    /// link by link, with and without geometric stiffening.
+    #[test]
+    fn one_walk_gives_every_tip() {
+        let mut stiffened = thesis_sized_layout(2, true);
+        stiffened.geometric_stiffening = true;
+        for spec in [thesis_high_order(), thesis_layout(&stiffened)] {
+            let model = compile(&spec).unwrap();
+            let mut data = AssumedModesData::new(&model);
+            let n = model.coordinate_count();
+            let q: Vec<f64> = (0..n).map(|i| 0.3 - 0.011 * i as f64).collect();
+            let qd: Vec<f64> = (0..n).map(|i| 0.7 - 0.13 * i as f64).collect();
+            let mut visited = Vec::new();
+            visit_tips(&model, &mut data, &q, &qd, |joint, tip| {
+                let expected = tip_kinematics(&model, &q, &qd, joint).unwrap();
+                assert_eq!(tip.rotation, expected.rotation);
+                assert_eq!(tip.bias_acceleration_m_s2, expected.bias_acceleration_m_s2);
+                for k in 0..n {
+                    let column = if tip.active.contains(&k) {
+                        tip.jacobian[k]
+                    } else {
+                        [0.0; 3]
+                    };
+                    for r in 0..3 {
+                        assert_eq!(column[r], expected.jacobian[(r, k)], "joint {joint}, column {k}");
+                    }
+                }
+                visited.push(joint);
+            })
+            .unwrap();
+            assert_eq!(visited, (0..model.joint_count()).collect::<Vec<_>>());
+        }
+    }
 }
