@@ -7,7 +7,9 @@
 //! points' bias accelerations, and per own mode Σ m ψ, Σ m ψ ρ, Σ m ψ a) are
 //! gathered first and enter D as for one rigid body plus the modal terms
 //! ([`add_distributed`]), so a point costs the same however many coordinates
-//! the arm has.
+//! the arm has. The link's lumped bodies and polar inertia add to the same
+//! sums, which enter the coordinates before the link's own once
+//! ([`add_link_sums`]).
 //!
 //! Two gathers give the same sums:
 //! - without geometric stiffening d_k = [x_k, Σψ_yi p_yi, Σψ_zi p_zi] is
@@ -238,15 +240,16 @@ pub(crate) fn gather_points<T: Scalar>(
     }
 }
 
-/// A link's distributed mass from its [`PointSums`]. With the joint frame's
-/// Jacobians J_v, J_ω (columns a, b of the coordinates before the link's
-/// own) and the points' own columns c_ki = R ∂d_k/∂p_i = ψ_ki e_i + u_ki e_x
-/// (e_i the plane's axis, u_ki the axial part of the foreshortening):
-/// - D_ab = M J_va·J_vb + J_va·(J_ωb × S) + J_vb·(J_ωa × S) + J_ωaᵀ J J_ωb,
-///   D_ai = J_va·Σ m_k c_ki + J_ωa·Σ m_k ρ_k × c_ki,
-///   D_ij = Σ m_k c_ki·c_kj = ∫μψ_iψ_j (same plane) + Σ m_k u_ki u_kj;
-/// - C q̇_a = J_va·Σ m_k a_k + J_ωa·Σ m_k ρ_k × a_k, C q̇_i = Σ m_k c_ki·a_k;
-/// - gravity m_k g e_z through the same moments.
+/// A link's distributed mass: its [`PointSums`] for the coordinates before
+/// the link's own (entered by [`add_link_sums`] together with the link's
+/// other masses), and what involves the own bending coordinates. With the
+/// points' own columns c_ki = R ∂d_k/∂p_i = ψ_ki e_i + u_ki e_x (e_i the
+/// plane's axis, u_ki the axial part of the foreshortening):
+/// - D_ij = Σ m_k c_ki·c_kj = ∫μψ_iψ_j (same plane) + Σ m_k u_ki u_kj;
+/// - C q̇_i = Σ m_k c_ki·a_k, ∂V/∂q_i = g Σ m_k c_ki·e_z;
+/// - the own columns Σ m_k c_ki and Σ m_k ρ_k × c_ki left in the scratch for
+///   D_ai (`mode_force`, `mode_moment`; zero for the torsion, which moves no
+///   point mass).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn add_distributed<T: Scalar>(
     n: usize,
@@ -257,7 +260,7 @@ pub(crate) fn add_distributed<T: Scalar>(
     qd: &[T],
     scratch: &mut Scratch<T>,
     out: &mut TermsOut<'_, T>,
-) {
+) -> PointSums<T> {
     let stiffening = link.geometric_stiffening;
     let sums = if stiffening {
         gather_points(n, link, root, q, qd, scratch, out)
@@ -265,8 +268,6 @@ pub(crate) fn add_distributed<T: Scalar>(
         gather_moments(link, root, q, qd, scratch)
     };
     let own = own_modes(link);
-    let own_count = own.len() + usize::from(link.torsion.is_some());
-    let foreign = &link.active[..link.active.len() - own_count];
     let (count, y_count) = (own.len(), link.modes_y.len());
     let products = &link.mass_moments.shape_products;
     for (i, ki) in own.clone().enumerate() {
@@ -279,7 +280,7 @@ pub(crate) fn add_distributed<T: Scalar>(
     // Columns of the own modes: Σ m c = e Σmψ + e_x Σmu, Σ m ρ × c =
     // (Σmψρ) × e + (Σmuρ) × e_x, Σ m c·a = e·Σmψa + e_x·Σmua.
     let ex = root.rotation[0];
-    for (i, k) in own.clone().enumerate() {
+    for (i, k) in own.enumerate() {
         let e = root.rotation[if i < y_count { 1 } else { 2 }];
         let [psi, axial] = scratch.mode_sums[k];
         let (psi_rho, psi_acc) = (scratch.mode_force[k], scratch.mode_moment[k]);
@@ -296,13 +297,54 @@ pub(crate) fn add_distributed<T: Scalar>(
         scratch.mode_force[k] = force_k;
         scratch.mode_moment[k] = moment_k;
     }
+    if let Some(torsion) = link.torsion {
+        scratch.mode_force[torsion] = [T::zero(); 3];
+        scratch.mode_moment[torsion] = [T::zero(); 3];
+    }
+    sums
+}
+
+impl<T: Scalar> PointSums<T> {
+    /// No mass.
+    pub(crate) fn zero() -> Self {
+        let zero = [T::zero(); 3];
+        PointSums {
+            mass: 0.0,
+            first: zero,
+            inertia: [zero; 3],
+            force: zero,
+            moment: zero,
+        }
+    }
+}
+
+/// Everything a link carries (distributed mass, lumped bodies, polar
+/// inertia), summed about its joint frame into `sums` and the own columns
+/// F_i, N_i (`mode_force`, `mode_moment`), enters the coordinates a, b
+/// before the link's own as one body would. With the joint frame's
+/// Jacobians J_v, J_ω (a point at ρ moves with J_v + J_ω × ρ there):
+/// - D_ab = M J_va·J_vb + J_va·(J_ωb × S) + J_vb·(J_ωa × S) + J_ωaᵀ J J_ωb,
+///   D_ai = J_va·F_i + J_ωa·N_i;
+/// - C q̇_a = J_va·Σ m a + J_ωa·(Σ m ρ × a + Σ torques);
+/// - ∂V/∂q_a = g (M J_va + J_ωa × S)·e_z.
+pub(crate) fn add_link_sums<T: Scalar>(
+    n: usize,
+    g: f64,
+    link: &Link,
+    root: &Frame<T>,
+    sums: &PointSums<T>,
+    scratch: &mut Scratch<T>,
+    out: &mut TermsOut<'_, T>,
+) {
+    let own_count = own_modes(link).len() + usize::from(link.torsion.is_some());
+    let (foreign, own) = link.active.split_at(link.active.len() - own_count);
     let PointSums {
         mass,
         first,
         inertia,
         force,
         moment,
-    } = sums;
+    } = *sums;
     let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
     for &a in foreign {
         scratch.moment_columns[a] = cross(jw[a], first);
@@ -322,7 +364,7 @@ pub(crate) fn add_distributed<T: Scalar>(
                 + dot(jv[b], moment_a)
                 + dot(jwa, scratch.inertia_columns[b]);
         }
-        for k in own.clone() {
+        for &k in own {
             out.mass_matrix[a + k * n] += dot(jva, scratch.mode_force[k]) + dot(jwa, scratch.mode_moment[k]);
         }
         out.velocity_product[a] += dot(jva, force) + dot(jwa, moment);

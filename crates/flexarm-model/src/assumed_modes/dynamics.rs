@@ -16,7 +16,7 @@
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
 use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
-use crate::assumed_modes::distributed::add_distributed;
+use crate::assumed_modes::distributed::{PointSums, add_distributed, add_link_sums};
 use crate::assumed_modes::kinematics::{
     Frame, Scalar, V3, add, cross, dot, move_by_offset, move_to_body, visit_bodies, walk_links,
 };
@@ -85,8 +85,10 @@ pub(crate) struct TermsOut<'a, T> {
     pub(crate) potential_gradient: &'a mut [T],
 }
 
-/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: lumped bodies one by one,
-/// each link's distributed mass through its mass moments (`distributed` module).
+/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: per link, its distributed
+/// mass through its mass moments, its lumped bodies and its polar inertia
+/// each for the link's own coordinates and into the link's sums, which then
+/// enter the coordinates before the link's own once (`distributed` module).
 pub(crate) fn terms_into<T: Scalar>(
     model: &AssumedModesModel,
     q: &[T],
@@ -111,6 +113,11 @@ pub(crate) fn terms_into<T: Scalar>(
         potential_gradient,
     };
     walk_links(model, q, qd, frames, |link, frames| {
+        let mut sums = if link.mass_points.is_empty() {
+            PointSums::zero()
+        } else {
+            add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out)
+        };
         for body in &link.bodies {
             let frame = if body.at_tip && body.offset_m == [0.0; 3] {
                 &frames.tip
@@ -123,14 +130,22 @@ pub(crate) fn terms_into<T: Scalar>(
                 move_to_body(&mut frames.body, link, body, q, qd);
                 &frames.body
             };
-            add_body(n, g, link, body, frame, scratch, &mut out);
-        }
-        if !link.mass_points.is_empty() {
-            add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out);
+            add_body(
+                n,
+                g,
+                link,
+                body,
+                &frames.chain,
+                frame,
+                &mut sums,
+                scratch,
+                &mut out,
+            );
         }
         if let Some(torsion) = link.torsion.filter(|_| !link.polar_points.is_empty()) {
-            add_polar(n, link, torsion, &frames.chain, qd, scratch, &mut out);
+            add_polar(n, link, torsion, &frames.chain, qd, &mut sums, scratch, &mut out);
         }
+        add_link_sums(n, g, link, &frames.chain, &sums, scratch, &mut out);
     });
     let TermsOut {
         mass_matrix,
@@ -148,21 +163,36 @@ pub(crate) fn terms_into<T: Scalar>(
     }
 }
 
-/// One body: D += m J_vᵀJ_v + J_ωᵀ I_w J_ω with I_w = Σ d (R l)(R l)ᵀ over
-/// its rank-one inertia terms, C q̇ += J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω),
-/// ∂V/∂q += m g J_vᵀ e_z; one pass over the coordinate pairs.
+/// The link's own coordinates (bending y, bending z, torsion): the last of
+/// its active ones.
+fn own_coordinates(link: &Link) -> &[usize] {
+    let count = link.modes_y.len() + link.modes_z.len() + usize::from(link.torsion.is_some());
+    &link.active[link.active.len() - count..]
+}
+
+/// One lumped body at ρ from its link's joint frame `root`, with mass m,
+/// I_w = Σ d (R l)(R l)ᵀ over its rank-one inertia terms, and its frame's
+/// Jacobians J_v, J_ω, angular velocity ω and bias accelerations a, α:
+/// - into the link's sums, for the coordinates before the link's own:
+///   M += m, S += m ρ, J += I_w + m (|ρ|² I − ρ ρᵀ), Σ m a += m a,
+///   Σ m ρ × a + torques += ρ × m a + I_w α + ω × I_w ω;
+/// - the own columns F_i += m J_vi, N_i += ρ × m J_vi + I_w J_ωi;
+/// - for own coordinates i, j: D_ij += m J_vi·J_vj + J_ωiᵀ I_w J_ωj,
+///   C q̇_i += J_vi·m a + J_ωi·(I_w α + ω × I_w ω), ∂V/∂q_i += m g J_vi·e_z.
+#[allow(clippy::too_many_arguments)]
 fn add_body<T: Scalar>(
     n: usize,
     g: f64,
     link: &Link,
     body: &Body,
+    root: &Frame<T>,
     frame: &Frame<T>,
+    sums: &mut PointSums<T>,
     scratch: &mut Scratch<T>,
     out: &mut TermsOut<'_, T>,
 ) {
     let m = body.mass_kg;
     let (jv, jw) = (&frame.linear_jacobian, &frame.angular_jacobian);
-    let active = &link.active;
     let w = frame.angular_velocity;
     let zero = [T::zero(); 3];
     let mut iw = [zero; 3];
@@ -182,53 +212,70 @@ fn add_body<T: Scalar>(
         zero
     };
     let force = frame.linear_bias.map(|x| x * m);
-    for &a in active {
-        scratch.mode_force[a] = jv[a].map(|x| x * m);
-        scratch.inertia_columns[a] = if rotary { times(jw[a]) } else { zero };
-    }
-    for (ia, &a) in active.iter().enumerate() {
-        let (column, jwa) = (scratch.mode_force[a], jw[a]);
-        for &b in &active[ia..] {
-            out.mass_matrix[a + b * n] += dot(column, jv[b]) + dot(jwa, scratch.inertia_columns[b]);
+    let rho: V3<T> = std::array::from_fn(|r| frame.position[r] - root.position[r]);
+    let weighted = rho.map(|x| x * m);
+    let squared = dot(weighted, rho);
+    sums.mass += m;
+    sums.first = add(sums.first, weighted);
+    for r in 0..3 {
+        for c in 0..3 {
+            sums.inertia[r][c] += iw[r][c] - weighted[r] * rho[c];
         }
-        out.velocity_product[a] += dot(jv[a], force) + dot(jwa, torque);
-        out.potential_gradient[a] += jv[a][2] * (m * g);
+        sums.inertia[r][r] += squared;
+    }
+    sums.force = add(sums.force, force);
+    sums.moment = add(sums.moment, add(cross(rho, force), torque));
+    let own = own_coordinates(link);
+    for &k in own {
+        scratch.moment_columns[k] = jv[k].map(|x| x * m);
+        scratch.inertia_columns[k] = if rotary { times(jw[k]) } else { zero };
+    }
+    for (ik, &k) in own.iter().enumerate() {
+        let (column, jwk) = (scratch.moment_columns[k], jw[k]);
+        for &l in &own[ik..] {
+            out.mass_matrix[k + l * n] += dot(column, jv[l]) + dot(jwk, scratch.inertia_columns[l]);
+        }
+        out.velocity_product[k] += dot(jv[k], force) + dot(jwk, torque);
+        out.potential_gradient[k] += jv[k][2] * (m * g);
+        scratch.mode_force[k] = add(scratch.mode_force[k], column);
+        scratch.mode_moment[k] = add(
+            scratch.mode_moment[k],
+            add(cross(rho, column), scratch.inertia_columns[k]),
+        );
     }
 }
 
 /// A link's distributed polar inertia: points of inertia I_k about the
 /// joint frame's x axis e, turned by their twist t_k p_x, so ω_k = ω + e t_k ṗ_x.
-/// With s_a = e·J_ωa and the moments I0 = Σ I_k, I1 = Σ I_k t_k, I2 = Σ I_k t_k²:
-/// D_ab = I0 s_a s_b, D_a,x = I1 s_a, D_x,x = I2; C q̇_a = I0 s_a (e·J̇_ω q̇) +
-/// J_ωa·(ω × e) (I0 e·ω + I1 ṗ_x), C q̇_x = I1 (e·J̇_ω q̇).
+/// With the moments I0 = Σ I_k, I1 = Σ I_k t_k, I2 = Σ I_k t_k²: J += I0 e eᵀ,
+/// Σ torques += I0 e (e·J̇_ω q̇) + (ω × e) (I0 e·ω + I1 ṗ_x) and N_x += I1 e
+/// in the link's sums (D_ax = I1 e·J_ωa), D_xx += I2, C q̇_x += I1 (e·J̇_ω q̇).
+#[allow(clippy::too_many_arguments)]
 fn add_polar<T: Scalar>(
     n: usize,
     link: &Link,
     torsion: usize,
     root: &Frame<T>,
     qd: &[T],
+    sums: &mut PointSums<T>,
     scratch: &mut Scratch<T>,
     out: &mut TermsOut<'_, T>,
 ) {
     let [i0, i1, i2] = link.polar_moments;
-    let own_count = link.modes_y.len() + link.modes_z.len() + 1;
-    let foreign = &link.active[..link.active.len() - own_count];
     let e = root.rotation[0];
     let w = root.angular_velocity;
     let (along_bias, along_w, w_cross_e) = (dot(e, root.angular_bias), dot(e, w), cross(w, e));
-    let jw = &root.angular_jacobian;
-    for &a in foreign {
-        scratch.projections[a] = dot(e, jw[a]);
-    }
     let spin = along_w * i0 + qd[torsion] * i1;
-    for (ia, &a) in foreign.iter().enumerate() {
-        let sa = scratch.projections[a];
-        for &b in &foreign[ia..] {
-            out.mass_matrix[a + b * n] += sa * scratch.projections[b] * i0;
+    for r in 0..3 {
+        for c in 0..3 {
+            sums.inertia[r][c] += e[r] * e[c] * i0;
         }
-        out.mass_matrix[a + torsion * n] += sa * i1;
-        out.velocity_product[a] += sa * along_bias * i0 + dot(jw[a], w_cross_e) * spin;
     }
+    sums.moment = add(
+        sums.moment,
+        add(e.map(|x| x * (along_bias * i0)), w_cross_e.map(|x| x * spin)),
+    );
+    scratch.mode_moment[torsion] = add(scratch.mode_moment[torsion], e.map(|x| x * i1));
     out.mass_matrix[torsion + torsion * n] += T::from(i2);
     out.velocity_product[torsion] += along_bias * i1;
 }

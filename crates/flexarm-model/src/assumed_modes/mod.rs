@@ -36,7 +36,9 @@
 //! (`distributed` module docs), so a point costs the same however many
 //! coordinates the arm has; without geometric stiffening the sums are
 //! contractions of moments tabulated at compile time, with no loop over
-//! the points. The distributed polar inertia ρJ, which gives
+//! the points. The link's lumped bodies and polar inertia join the same
+//! sums, so the coordinates before a link's own see everything it carries
+//! as one body. The distributed polar inertia ρJ, which gives
 //! the torsion its own inertia, turns with the link's joint frame and its
 //! twist only (its turning by the bending slopes is of second order and
 //! neglected, as the thesis neglects it); lumped bodies turn with the full
