@@ -18,6 +18,7 @@
 
 use crate::dynamics::Damping;
 use crate::model::{JointParams, ModelError};
+use crate::spd_solve::ldl_solve_in_place;
 use std::fmt::Debug;
 use std::sync::Arc;
 use thiserror::Error;
@@ -75,7 +76,7 @@ pub struct ArmData {
     pub mass: Vec<f64>,
     /// The generalised forces other than inertia and friction: B τ − C q̇ − ∂V/∂q − damping.
     pub force: Vec<f64>,
-    /// The factor of the (locked) mass matrix, row-major n × n.
+    /// The LDLᵀ factors of the (locked) mass matrix, row-major n × n.
     factor: Vec<f64>,
     /// Which coordinates are held, and the generalised force each lock supplies.
     locked: Vec<bool>,
@@ -103,8 +104,8 @@ impl ArmData {
 
     /// Solves D q̈ = f (from [`ArmData::mass`] and [`ArmData::force`]) with the
     /// drive coordinates of the joints marked in `locked_joints` held
-    /// (q̈_i = 0); `lock_torque[j]` gets the torque joint j's lock supplies. A
-    /// Cholesky factorisation in the workspace: no allocation.
+    /// (q̈_i = 0); `lock_torque[j]` gets the torque joint j's lock supplies. An
+    /// LDLᵀ factorisation in the workspace: no allocation.
     pub fn solve_with_locked_joints(
         &mut self,
         arm: &dyn ArmModel,
@@ -129,7 +130,7 @@ impl ArmData {
             l[i * n + i] = 1.0;
             qdd[i] = 0.0;
         }
-        cholesky_solve_in_place(l, n, qdd)?;
+        ldl_solve_in_place(l, n, qdd, 0.0).map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
         for i in 0..n {
             lock_force[i] = if locked[i] {
                 (0..n).map(|j| a[i * n + j] * qdd[j]).sum::<f64>() - self.force[i]
@@ -142,58 +143,6 @@ impl ArmData {
         }
         Ok(())
     }
-}
-
-/// Solves A x = b in place for symmetric positive definite A (row-major n × n,
-/// overwritten by its Cholesky factor U = Lᵀ, A = UᵀU, in the upper
-/// triangle). Right-looking, so every inner loop is an update of one
-/// contiguous row by another (no chain of dependent additions), and a zero
-/// multiplier skips its row: the held coordinates and the motor angles,
-/// which couple to nothing but their drive springs, cost nothing.
-fn cholesky_solve_in_place(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), DynamicsError> {
-    for j in 0..n {
-        let (head, tail) = a.split_at_mut((j + 1) * n);
-        let row_j = &mut head[j * n + j..];
-        let d = row_j[0];
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(DynamicsError::MassMatrixNotPositiveDefinite);
-        }
-        let d = d.sqrt();
-        row_j[0] = d;
-        let inverse = 1.0 / d;
-        for x in &mut row_j[1..] {
-            *x *= inverse;
-        }
-        let row_j = &row_j[1..];
-        for (i, row_i) in tail.chunks_exact_mut(n).enumerate() {
-            let u = row_j[i];
-            if u != 0.0 {
-                for (x, y) in row_i[j + 1 + i..].iter_mut().zip(&row_j[i..]) {
-                    *x -= u * y;
-                }
-            }
-        }
-    }
-    // Uᵀ y = b, then U x = y, each by columns of U (independent updates);
-    // the pivots' reciprocals do not wait for b, so no division sits on the
-    // chain from one unknown to the next.
-    for (j, row) in a.chunks_exact(n).enumerate() {
-        let x = b[j] * (1.0 / row[j]);
-        b[j] = x;
-        if x != 0.0 {
-            for (bk, u) in b[j + 1..].iter_mut().zip(&row[j + 1..]) {
-                *bk -= u * x;
-            }
-        }
-    }
-    for i in (0..n).rev() {
-        let x = b[i] * (1.0 / a[i * n + i]);
-        b[i] = x;
-        for k in 0..i {
-            b[k] -= a[k * n + i] * x;
-        }
-    }
-    Ok(())
 }
 
 /// A compiled arm: what the simulated plant, its sensors and the loop need.

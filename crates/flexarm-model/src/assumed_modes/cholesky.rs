@@ -1,5 +1,5 @@
-//! The Cholesky factorisation D = L Lᵀ of the mass matrix, in place in the
-//! workspace (forward dynamics, eq 4.46) and for the modal analysis.
+//! The Cholesky factorisation D = L Lᵀ of the mass matrix (or of K), in place,
+//! for the modal analysis, the compile-time check and the static tracker.
 
 use nalgebra::DMatrix;
 

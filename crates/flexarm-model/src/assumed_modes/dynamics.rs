@@ -15,12 +15,12 @@
 //!   eq 4.40 and the drive springs of eq 4.48);
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
-use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
 use crate::assumed_modes::distributed::{PointSums, add_distributed, add_link_sums};
 use crate::assumed_modes::kinematics::{
     Frame, Scalar, V3, add, cross, dot, move_by_offset, move_to_body, visit_bodies, walk_links,
 };
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
+use crate::spd_solve::ldl_solve_in_place;
 use nalgebra::{DMatrix, DVector, DVectorView};
 use num_dual::Dual64;
 use thiserror::Error;
@@ -311,7 +311,7 @@ pub fn dynamics_terms(
     Ok(())
 }
 
-/// Forward dynamics q̈ = D⁻¹ (B τ − C q̇ − ∂V/∂q − C_d q̇) with a Cholesky
+/// Forward dynamics q̈ = D⁻¹ (B τ − C q̇ − ∂V/∂q − C_d q̇) with an LDLᵀ
 /// solve in the workspace (eq 4.46); the result is also in `data.acceleration`.
 /// Allocates nothing.
 pub fn forward_dynamics<'a>(
@@ -339,10 +339,17 @@ pub fn forward_dynamics<'a>(
         rhs[a] -= c * qd[b];
     }
     data.factor.copy_from(&data.mass_matrix);
-    cholesky_in_place(&mut data.factor).map_err(|pivot| DynamicsError::SingularMassMatrix {
+    let scale = (0..n).map(|i| data.mass_matrix[(i, i)].abs()).fold(0.0, f64::max);
+    // D is symmetric: its storage by columns is its storage by rows.
+    ldl_solve_in_place(
+        data.factor.as_mut_slice(),
+        n,
+        data.acceleration.as_mut_slice(),
+        1e-13 * scale,
+    )
+    .map_err(|pivot| DynamicsError::SingularMassMatrix {
         coordinate: model.coordinate_names[pivot].clone(),
     })?;
-    cholesky_solve(&data.factor, data.acceleration.as_mut_slice());
     Ok(&data.acceleration)
 }
 

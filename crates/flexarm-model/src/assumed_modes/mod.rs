@@ -27,8 +27,8 @@
 //! gravity forces Σ m g J_vᵀ e_z and the strain energy ½ pᵀ K p with
 //! K_ij = ∫ EI ψ″_i ψ″_j dx (eq 4.40). A flexible drive adds the motor angle
 //! with I_m θ̈m + kt (θm − θ) = τ (eq 4.48) and −kt (θ − θm) on the link side
-//! (eq 4.47). Forward dynamics solves D q̈ = B τ − C q̇ − ∂V/∂q − C_d q̇ by a
-//! Cholesky factorisation in the workspace (eq 4.46).
+//! (eq 4.47). Forward dynamics solves D q̈ = B τ − C q̇ − ∂V/∂q − C_d q̇ by an
+//! LDLᵀ factorisation in the workspace (eq 4.46).
 //!
 //! The Gauss points of a link are not visited one coordinate pair at a time:
 //! their mass moments (M, S = Σ m ρ, J = Σ m (|ρ|²I − ρρᵀ), Σ m ψ ρ, …) are
