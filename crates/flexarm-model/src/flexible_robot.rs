@@ -10,7 +10,7 @@
 
 use crate::arm::{ArmData, ArmModel, Dims, DynamicsError, SensedLink};
 use crate::assumed_modes::{
-    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker,
+    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker, TermsOut,
     point_kinematics, tip_kinematics,
 };
 use crate::dynamics::Damping;
@@ -335,13 +335,27 @@ impl ArmModel for FlexibleRobot {
         joint_torque_n_m: &[f64],
         damping: Damping,
     ) {
-        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
-        if assumed_modes::dynamics_terms(&self.model, &mut work, q, qd).is_err() {
+        let n = self.model.coordinate_count();
+        if q.len() != n || qd.len() != n {
             data.mass.fill(f64::NAN);
             return;
         }
-        // D is symmetric: its column-major storage is its row-major one.
-        data.mass.copy_from_slice(work.mass_matrix.as_slice());
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        let work = &mut *work;
+        // D straight into the interface's buffer: it is symmetric, so its
+        // storage by columns is its storage by rows.
+        assumed_modes::terms_into(
+            &self.model,
+            q,
+            qd,
+            &mut work.frames,
+            &mut work.scratch,
+            TermsOut {
+                mass_matrix: &mut data.mass,
+                velocity_product: work.velocity_product.as_mut_slice(),
+                potential_gradient: work.potential_gradient.as_mut_slice(),
+            },
+        );
         let entries = &self.force_entries;
         let damping_entries: &[(usize, usize, f64)] = match (damping.viscous, damping.structural) {
             (true, true) => &entries.full,
