@@ -287,6 +287,24 @@ impl FlexibleRobot {
     fn end_link(&self) -> usize {
         self.joints.len() - 1
     }
+
+    /// The end link's tip position and frame at (q, q̇), from one walk in the
+    /// workspace (`None` for wrong lengths).
+    fn end_tip(
+        &self,
+        work: &mut AssumedModesData,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        let (end, mut found) = (self.end_link(), None);
+        assumed_modes::visit_tips(&self.model, work, q, qd, |joint, tip| {
+            if joint == end {
+                found = Some((tip.position_m, tip.rotation));
+            }
+        })
+        .ok()?;
+        found
+    }
 }
 
 /// The flexible links' tip frames: columns are the local axes in the base frame.
@@ -424,19 +442,15 @@ impl ArmModel for FlexibleRobot {
             }
         };
         let zero = vec![0.0; q.len()];
-        let link = self.end_link();
-        let (Ok(now), Ok(sag)) = (
-            tip_kinematics(&self.model, q, &zero, link),
-            tip_kinematics(&self.model, &rest, &zero, link),
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        let (Some((now, _)), Some((sag, rotation))) = (
+            self.end_tip(&mut work, q, &zero),
+            self.end_tip(&mut work, &rest, &zero),
         ) else {
             return [f64::NAN; 2];
         };
-        let d = [
-            now.position_m[0] - sag.position_m[0],
-            now.position_m[1] - sag.position_m[1],
-            now.position_m[2] - sag.position_m[2],
-        ];
-        [dot(column(&sag.rotation, 1), d), dot(column(&sag.rotation, 2), d)]
+        let d = [now[0] - sag[0], now[1] - sag[1], now[2] - sag[2]];
+        [dot(column(&rotation, 1), d), dot(column(&rotation, 2), d)]
     }
 
     fn sensed_links(&self) -> Vec<SensedLink> {

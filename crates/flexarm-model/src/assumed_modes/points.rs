@@ -112,6 +112,7 @@ pub fn tip_kinematics(
 /// [`PointKinematics`] the accelerometers need, the Jacobian as the frame's
 /// columns (non-zero only for `active`).
 pub(crate) struct TipView<'a> {
+    pub(crate) position_m: [f64; 3],
     pub(crate) rotation: [[f64; 3]; 3],
     pub(crate) bias_acceleration_m_s2: [f64; 3],
     /// The coordinates that move the tip, ascending.
@@ -139,6 +140,7 @@ pub(crate) fn visit_tips(
         visit(
             link.joint_coordinate,
             TipView {
+                position_m: tip.position,
                 rotation: tip.rotation,
                 bias_acceleration_m_s2: tip.linear_bias,
                 active: &link.active,
@@ -169,6 +171,7 @@ mod tests {
             let mut visited = Vec::new();
             visit_tips(&model, &mut data, &q, &qd, |joint, tip| {
                 let expected = tip_kinematics(&model, &q, &qd, joint).unwrap();
+                assert_eq!(tip.position_m, expected.position_m);
                 assert_eq!(tip.rotation, expected.rotation);
                 assert_eq!(tip.bias_acceleration_m_s2, expected.bias_acceleration_m_s2);
                 for k in 0..n {
