@@ -372,6 +372,7 @@ impl ArmModel for FlexibleRobot {
                 mass_matrix: &mut data.mass,
                 velocity_product: work.velocity_product.as_mut_slice(),
                 potential_gradient: work.potential_gradient.as_mut_slice(),
+                inertial: true,
             },
         );
         let entries = &self.force_entries;

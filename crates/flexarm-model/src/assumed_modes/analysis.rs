@@ -60,7 +60,7 @@ pub fn static_deflection(
         if converged {
             break;
         }
-        dynamics::evaluate_terms(model, &mut data, &q, &zero);
+        dynamics::evaluate_potential_gradient(model, &mut data, &q, &zero);
         let hessian = potential_hessian(model, &q)?;
         let mut k = select(&hessian, &flexible);
         let mut step: Vec<f64> = flexible.iter().map(|&i| -data.potential_gradient[i]).collect();
@@ -81,7 +81,7 @@ pub fn static_deflection(
             last_step,
         });
     }
-    dynamics::evaluate_terms(model, &mut data, &q, &zero);
+    dynamics::evaluate_potential_gradient(model, &mut data, &q, &zero);
     let mut holding = vec![0.0; model.joint_count];
     for (j, torque) in holding.iter_mut().enumerate() {
         let link_side = model.joint_coordinate(j);

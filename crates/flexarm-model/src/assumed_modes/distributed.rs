@@ -223,7 +223,7 @@ pub(crate) fn gather_points<T: Scalar>(
                 scratch.projections[k] = axial;
             }
         });
-        if stiffening {
+        if stiffening && out.inertial {
             for i in own.clone() {
                 for j in i..own.end {
                     out.mass_matrix[i + j * n] += scratch.projections[i] * scratch.projections[j] * m;
@@ -270,7 +270,7 @@ pub(crate) fn add_distributed<T: Scalar>(
     let own = own_modes(link);
     let (count, y_count) = (own.len(), link.modes_y.len());
     let products = &link.mass_moments.shape_products;
-    for (i, ki) in own.clone().enumerate() {
+    for (i, ki) in own.clone().enumerate().filter(|_| out.inertial) {
         for (j, kj) in own.clone().enumerate().skip(i) {
             if (i < y_count) == (j < y_count) {
                 out.mass_matrix[ki + kj * n] += T::from(products[i * count + j]);
@@ -292,7 +292,9 @@ pub(crate) fn add_distributed<T: Scalar>(
             moment_k = add(moment_k, cross(scratch.moment_columns[k], ex));
             product += dot(ex, scratch.inertia_columns[k]);
         }
-        out.velocity_product[k] += product;
+        if out.inertial {
+            out.velocity_product[k] += product;
+        }
         out.potential_gradient[k] += force_k[2] * g;
         scratch.mode_force[k] = force_k;
         scratch.mode_moment[k] = moment_k;
@@ -346,6 +348,13 @@ pub(crate) fn add_link_sums<T: Scalar>(
         moment,
     } = *sums;
     let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
+    if !out.inertial {
+        for &a in foreign {
+            let moment_a = cross(jw[a], first);
+            out.potential_gradient[a] += (jv[a][2] * mass + moment_a[2]) * g;
+        }
+        return;
+    }
     for &a in foreign {
         scratch.moment_columns[a] = cross(jw[a], first);
         scratch.inertia_columns[a] = [
@@ -437,6 +446,7 @@ mod tests {
                         mass_matrix: &mut d,
                         velocity_product: &mut h,
                         potential_gradient: &mut g,
+                        inertial: true,
                     };
                     let b = gather_points(n, link, root, &q, &qd, &mut by_points, &mut out);
                     assert!((a.mass - b.mass).abs() <= 1e-14 * b.mass);

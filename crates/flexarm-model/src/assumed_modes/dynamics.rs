@@ -78,11 +78,14 @@ fn has_inertia(body: &Body) -> bool {
 }
 
 /// Where [`terms_into`] writes: D (column-major n × n, upper triangle during
-/// the assembly), C q̇ and ∂V/∂q.
+/// the assembly), C q̇ and ∂V/∂q; with `inertial` false only ∂V/∂q (the
+/// static solvers' need: the walk without the mass matrix's assembly), D
+/// and C q̇ left as they were.
 pub(crate) struct TermsOut<'a, T> {
     pub(crate) mass_matrix: &'a mut [T],
     pub(crate) velocity_product: &'a mut [T],
     pub(crate) potential_gradient: &'a mut [T],
+    pub(crate) inertial: bool,
 }
 
 /// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: per link, its distributed
@@ -99,19 +102,13 @@ pub(crate) fn terms_into<T: Scalar>(
 ) {
     let n = model.coordinate_count();
     let g = model.gravity_m_s2;
-    let TermsOut {
-        mass_matrix,
-        velocity_product,
-        potential_gradient,
-    } = out;
-    mass_matrix.fill(T::zero());
-    velocity_product.fill(T::zero());
-    potential_gradient.fill(T::zero());
-    let mut out = TermsOut {
-        mass_matrix,
-        velocity_product,
-        potential_gradient,
-    };
+    let inertial = out.inertial;
+    if inertial {
+        out.mass_matrix.fill(T::zero());
+        out.velocity_product.fill(T::zero());
+    }
+    out.potential_gradient.fill(T::zero());
+    let mut out = out;
     walk_links(model, q, qd, frames, |link, frames| {
         let mut sums = if link.mass_points.is_empty() {
             PointSums::zero()
@@ -142,7 +139,7 @@ pub(crate) fn terms_into<T: Scalar>(
                 &mut out,
             );
         }
-        if let Some(torsion) = link.torsion.filter(|_| !link.polar_points.is_empty()) {
+        if let Some(torsion) = link.torsion.filter(|_| inertial && !link.polar_points.is_empty()) {
             add_polar(n, link, torsion, &frames.chain, qd, &mut sums, scratch, &mut out);
         }
         add_link_sums(n, g, link, &frames.chain, &sums, scratch, &mut out);
@@ -152,10 +149,12 @@ pub(crate) fn terms_into<T: Scalar>(
         potential_gradient,
         ..
     } = out;
-    for a in 0..n {
-        mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
-        for b in 0..a {
-            mass_matrix[a + b * n] = mass_matrix[b + a * n];
+    if inertial {
+        for a in 0..n {
+            mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
+            for b in 0..a {
+                mass_matrix[a + b * n] = mass_matrix[b + a * n];
+            }
         }
     }
     for &(a, b, k) in &model.stiffness_entries {
@@ -193,6 +192,17 @@ fn add_body<T: Scalar>(
 ) {
     let m = body.mass_kg;
     let (jv, jw) = (&frame.linear_jacobian, &frame.angular_jacobian);
+    let rho: V3<T> = std::array::from_fn(|r| frame.position[r] - root.position[r]);
+    let weighted = rho.map(|x| x * m);
+    sums.mass += m;
+    sums.first = add(sums.first, weighted);
+    let own = own_coordinates(link);
+    if !out.inertial {
+        for &k in own {
+            out.potential_gradient[k] += jv[k][2] * (m * g);
+        }
+        return;
+    }
     let w = frame.angular_velocity;
     let zero = [T::zero(); 3];
     let mut iw = [zero; 3];
@@ -212,11 +222,7 @@ fn add_body<T: Scalar>(
         zero
     };
     let force = frame.linear_bias.map(|x| x * m);
-    let rho: V3<T> = std::array::from_fn(|r| frame.position[r] - root.position[r]);
-    let weighted = rho.map(|x| x * m);
     let squared = dot(weighted, rho);
-    sums.mass += m;
-    sums.first = add(sums.first, weighted);
     for r in 0..3 {
         for c in 0..3 {
             sums.inertia[r][c] += iw[r][c] - weighted[r] * rho[c];
@@ -225,7 +231,6 @@ fn add_body<T: Scalar>(
     }
     sums.force = add(sums.force, force);
     sums.moment = add(sums.moment, add(cross(rho, force), torque));
-    let own = own_coordinates(link);
     for &k in own {
         scratch.moment_columns[k] = jv[k].map(|x| x * m);
         scratch.inertia_columns[k] = if rotary { times(jw[k]) } else { zero };
@@ -293,6 +298,30 @@ pub(crate) fn evaluate_terms(model: &AssumedModesModel, data: &mut AssumedModesD
             mass_matrix: data.mass_matrix.as_mut_slice(),
             velocity_product: data.velocity_product.as_mut_slice(),
             potential_gradient: data.potential_gradient.as_mut_slice(),
+            inertial: true,
+        },
+    );
+}
+
+/// Fills `data.potential_gradient` alone at q (`zero`: n zero rates).
+/// Lengths are the caller's to check.
+pub(crate) fn evaluate_potential_gradient(
+    model: &AssumedModesModel,
+    data: &mut AssumedModesData,
+    q: &[f64],
+    zero: &[f64],
+) {
+    terms_into(
+        model,
+        q,
+        zero,
+        &mut data.frames,
+        &mut data.scratch,
+        TermsOut {
+            mass_matrix: data.mass_matrix.as_mut_slice(),
+            velocity_product: data.velocity_product.as_mut_slice(),
+            potential_gradient: data.potential_gradient.as_mut_slice(),
+            inertial: false,
         },
     );
 }
@@ -445,6 +474,7 @@ pub fn potential_hessian(model: &AssumedModesModel, q: &[f64]) -> Result<DMatrix
             mass_matrix: &mut d,
             velocity_product: &mut h,
             potential_gradient: &mut g,
+            inertial: false,
         };
         terms_into(model, &qq, &zero, &mut frames, &mut scratch, out);
         for i in 0..n {
@@ -460,4 +490,30 @@ pub fn energy(model: &AssumedModesModel, q: &[f64], qd: &[f64]) -> Result<(f64, 
     check_length("q", q, n)?;
     check_length("q̇", qd, n)?;
     Ok((kinetic_energy(model, q, qd), potential_energy(model, q)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assumed_modes::{compile, thesis_high_order, thesis_layout, thesis_sized_layout};
+
+    /// The walk without the mass matrix's assembly gives the full
+    /// evaluation's ∂V/∂q exactly, with and without geometric stiffening.
+    #[test]
+    fn the_potential_gradient_alone_is_the_full_one() {
+        let mut stiffened = thesis_sized_layout(2, true);
+        stiffened.geometric_stiffening = true;
+        for spec in [thesis_high_order(), thesis_layout(&stiffened)] {
+            let model = compile(&spec).unwrap();
+            let n = model.coordinate_count();
+            let (mut full, mut alone) = (AssumedModesData::new(&model), AssumedModesData::new(&model));
+            let zero = vec![0.0; n];
+            for shift in [0.0, 0.4, -0.9] {
+                let q: Vec<f64> = (0..n).map(|i| shift + 0.3 - 0.011 * i as f64).collect();
+                evaluate_terms(&model, &mut full, &q, &zero);
+                evaluate_potential_gradient(&model, &mut alone, &q, &zero);
+                assert_eq!(full.potential_gradient, alone.potential_gradient);
+            }
+        }
+    }
 }

@@ -8,7 +8,7 @@
 
 use crate::assumed_modes::analysis::{ModalError, StaticEquilibrium, select, static_deflection};
 use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
-use crate::assumed_modes::dynamics::{evaluate_terms, potential_hessian};
+use crate::assumed_modes::dynamics::{evaluate_potential_gradient, potential_hessian};
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel};
 use nalgebra::DMatrix;
 
@@ -77,7 +77,7 @@ impl StaticTracker {
             q[link_side] = a;
         }
         for _ in 0..CHORD_ITERATIONS {
-            evaluate_terms(model, &mut self.data, q, &self.zero);
+            evaluate_potential_gradient(model, &mut self.data, q, &self.zero);
             for (s, &i) in self.step.iter_mut().zip(&self.flexible) {
                 *s = -self.data.potential_gradient[i];
             }
