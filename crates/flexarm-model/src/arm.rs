@@ -19,6 +19,7 @@
 use crate::arm_linear::{ArmLinearModel, ArmLinearizeError};
 use crate::dynamics::Damping;
 use crate::model::{JointParams, ModelError};
+use crate::spd_solve::ldl_solve_in_place;
 use std::fmt::Debug;
 use std::sync::Arc;
 use thiserror::Error;
@@ -78,7 +79,7 @@ pub struct ArmData {
     pub mass: Vec<f64>,
     /// The generalised forces other than inertia and friction: B τ − C q̇ − ∂V/∂q − damping.
     pub force: Vec<f64>,
-    /// The factor of the (locked) mass matrix, row-major n × n.
+    /// The LDLᵀ factors of the (locked) mass matrix, row-major n × n.
     factor: Vec<f64>,
     /// Which coordinates are held, and the generalised force each lock supplies.
     locked: Vec<bool>,
@@ -106,8 +107,8 @@ impl ArmData {
 
     /// Solves D q̈ = f (from [`ArmData::mass`] and [`ArmData::force`]) with the
     /// drive coordinates of the joints marked in `locked_joints` held
-    /// (q̈_i = 0); `lock_torque[j]` gets the torque joint j's lock supplies. A
-    /// Cholesky factorisation in the workspace: no allocation.
+    /// (q̈_i = 0); `lock_torque[j]` gets the torque joint j's lock supplies. An
+    /// LDLᵀ factorisation in the workspace: no allocation.
     pub fn solve_with_locked_joints(
         &mut self,
         arm: &dyn ArmModel,
@@ -121,17 +122,18 @@ impl ArmData {
         }
         let n = self.dims.coordinates;
         let (a, l, locked, lock_force) = (&self.mass, &mut self.factor, &self.locked, &mut self.lock_force);
-        for r in 0..n {
-            for c in 0..n {
-                l[r * n + c] = if locked[r] || locked[c] {
-                    if r == c { 1.0 } else { 0.0 }
-                } else {
-                    a[r * n + c]
-                };
+        // A held coordinate's row and column become the identity's, q̈_i = 0.
+        l.copy_from_slice(a);
+        qdd.copy_from_slice(&self.force);
+        for i in (0..n).filter(|&i| locked[i]) {
+            l[i * n..(i + 1) * n].fill(0.0);
+            for row in l.chunks_exact_mut(n) {
+                row[i] = 0.0;
             }
-            qdd[r] = if locked[r] { 0.0 } else { self.force[r] };
+            l[i * n + i] = 1.0;
+            qdd[i] = 0.0;
         }
-        cholesky_solve_in_place(l, n, qdd)?;
+        ldl_solve_in_place(l, n, qdd, 0.0).map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
         for i in 0..n {
             lock_force[i] = if locked[i] {
                 (0..n).map(|j| a[i * n + j] * qdd[j]).sum::<f64>() - self.force[i]
@@ -144,38 +146,6 @@ impl ArmData {
         }
         Ok(())
     }
-}
-
-/// Solves A x = b in place for symmetric positive definite A (row-major n × n,
-/// overwritten by its Cholesky factor L in the lower triangle). Rows are
-/// slices so the inner products run without index checks.
-fn cholesky_solve_in_place(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), DynamicsError> {
-    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
-    for j in 0..n {
-        let (head, tail) = a.split_at_mut((j + 1) * n);
-        let row_j = &mut head[j * n..];
-        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(DynamicsError::MassMatrixNotPositiveDefinite);
-        }
-        let d = d.sqrt();
-        row_j[j] = d;
-        let row_j = &row_j[..j];
-        for row_i in tail.chunks_exact_mut(n) {
-            row_i[j] = (row_i[j] - dot(&row_i[..j], row_j)) / d;
-        }
-    }
-    for (i, row) in a.chunks_exact(n).enumerate() {
-        b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= a[k * n + i] * b[k];
-        }
-        b[i] = s / a[i * n + i];
-    }
-    Ok(())
 }
 
 /// A compiled arm: what the simulated plant, its sensors and the loop need.

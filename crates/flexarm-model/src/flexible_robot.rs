@@ -11,7 +11,7 @@
 use crate::arm::{ArmData, ArmModel, Dims, DynamicsError, SensedLink};
 use crate::arm_linear::{ArmLinearModel, ArmLinearizeError, assumed_modes_linear_model};
 use crate::assumed_modes::{
-    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker,
+    self, ArmSpec, AssumedModesData, AssumedModesModel, CompileError, LinkSpec, StaticTracker, TermsOut,
     point_kinematics, tip_kinematics,
 };
 use crate::dynamics::Damping;
@@ -139,8 +139,8 @@ pub struct FlexibleRobot {
     /// Per sensed link, the bending coordinates along y and along z (each
     /// mode's ψ(L) = 1, so their sum is the tip deflection).
     bending_coordinates: Vec<[Vec<usize>; 2]>,
-    /// The damping matrix by the plant's switches, row-major.
-    damping_rows: DampingRows,
+    /// The damping matrix by the plant's switches, and B, as entries.
+    force_entries: ForceEntries,
     /// The static deflection followed from signal sample to signal sample.
     rest: Mutex<StaticTracker>,
     /// Scratch of the dynamics (the trait's workspace holds only D and f).
@@ -148,22 +148,25 @@ pub struct FlexibleRobot {
 }
 
 /// The damping matrix C of the model (joint viscous damping plus γ K on the
-/// flexible coordinates, eq 4.11) and its two parts, row-major n × n, so the
-/// plant's switches pick one without splitting C at every evaluation.
+/// flexible coordinates, eq 4.11) and its two parts as their non-zero
+/// entries (row, column, value) in row-major order, so the plant's switches
+/// pick one without splitting C at every evaluation; and B likewise.
 #[derive(Debug)]
-struct DampingRows {
-    full: Vec<f64>,
-    viscous: Vec<f64>,
-    structural: Vec<f64>,
+struct ForceEntries {
+    full: Vec<(usize, usize, f64)>,
+    viscous: Vec<(usize, usize, f64)>,
+    structural: Vec<(usize, usize, f64)>,
+    input: Vec<(usize, usize, f64)>,
 }
 
-impl DampingRows {
+impl ForceEntries {
     fn of(model: &AssumedModesModel) -> Self {
         let n = model.coordinate_count();
-        let (c, k, gamma) = (
+        let (c, k, gamma, b) = (
             model.damping_matrix(),
             model.stiffness_matrix(),
             model.structural_damping_s(),
+            model.input_matrix(),
         );
         let flexible = model.flexible_coordinates();
         let structural_at = |r: usize, s: usize| {
@@ -173,13 +176,17 @@ impl DampingRows {
                 0.0
             }
         };
-        let rows = |entry: &dyn Fn(usize, usize) -> f64| {
-            (0..n * n).map(|i| entry(i / n, i % n)).collect::<Vec<f64>>()
+        let entries = |columns: usize, entry: &dyn Fn(usize, usize) -> f64| {
+            (0..n * columns)
+                .map(|i| (i / columns, i % columns, entry(i / columns, i % columns)))
+                .filter(|&(_, _, value)| value != 0.0)
+                .collect::<Vec<_>>()
         };
-        DampingRows {
-            full: rows(&|r, s| c[(r, s)]),
-            viscous: rows(&|r, s| c[(r, s)] - structural_at(r, s)),
-            structural: rows(&structural_at),
+        ForceEntries {
+            full: entries(n, &|r, s| c[(r, s)]),
+            viscous: entries(n, &|r, s| c[(r, s)] - structural_at(r, s)),
+            structural: entries(n, &structural_at),
+            input: entries(model.joint_count(), &|r, j| b[(r, j)]),
         }
     }
 }
@@ -230,7 +237,7 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
         })
         .collect();
     Ok(FlexibleRobot {
-        damping_rows: DampingRows::of(&model),
+        force_entries: ForceEntries::of(&model),
         rest: Mutex::new(StaticTracker::new(&model)),
         work: Mutex::new(AssumedModesData::new(&model)),
         bending_coordinates,
@@ -281,6 +288,24 @@ impl FlexibleRobot {
     fn end_link(&self) -> usize {
         self.joints.len() - 1
     }
+
+    /// The end link's tip position and frame at (q, q̇), from one walk in the
+    /// workspace (`None` for wrong lengths).
+    fn end_tip(
+        &self,
+        work: &mut AssumedModesData,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        let (end, mut found) = (self.end_link(), None);
+        assumed_modes::visit_tips(&self.model, work, q, qd, |joint, tip| {
+            if joint == end {
+                found = Some((tip.position_m, tip.rotation));
+            }
+        })
+        .ok()?;
+        found
+    }
 }
 
 /// The flexible links' tip frames: columns are the local axes in the base frame.
@@ -330,31 +355,46 @@ impl ArmModel for FlexibleRobot {
         damping: Damping,
     ) {
         let n = self.model.coordinate_count();
-        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
-        if assumed_modes::dynamics_terms(&self.model, &mut work, q, qd).is_err() {
+        if q.len() != n || qd.len() != n {
             data.mass.fill(f64::NAN);
             return;
         }
-        // D is symmetric: its column-major storage is its row-major one.
-        data.mass.copy_from_slice(work.mass_matrix.as_slice());
-        let b = self.model.input_matrix();
-        let used = match (damping.viscous, damping.structural) {
-            (true, true) => Some(&self.damping_rows.full),
-            (true, false) => Some(&self.damping_rows.viscous),
-            (false, true) => Some(&self.damping_rows.structural),
-            (false, false) => None,
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        let work = &mut *work;
+        // D straight into the interface's buffer: it is symmetric, so its
+        // storage by columns is its storage by rows.
+        assumed_modes::terms_into(
+            &self.model,
+            q,
+            qd,
+            &mut work.frames,
+            &mut work.scratch,
+            TermsOut {
+                mass_matrix: &mut data.mass,
+                velocity_product: work.velocity_product.as_mut_slice(),
+                potential_gradient: work.potential_gradient.as_mut_slice(),
+                inertial: true,
+            },
+        );
+        let entries = &self.force_entries;
+        let damping_entries: &[(usize, usize, f64)] = match (damping.viscous, damping.structural) {
+            (true, true) => &entries.full,
+            (true, false) => &entries.viscous,
+            (false, true) => &entries.structural,
+            (false, false) => &[],
         };
-        for r in 0..n {
-            let mut f = -work.velocity_product[r] - work.potential_gradient[r];
-            for (j, tau) in joint_torque_n_m.iter().enumerate() {
-                f += b[(r, j)] * tau;
-            }
-            if let Some(rows) = used {
-                for (c, v) in rows[r * n..(r + 1) * n].iter().zip(qd) {
-                    f -= c * v;
-                }
-            }
-            data.force[r] = f;
+        for (f, (h, g)) in data
+            .force
+            .iter_mut()
+            .zip(work.velocity_product.iter().zip(&work.potential_gradient))
+        {
+            *f = -h - g;
+        }
+        for &(r, j, b) in &entries.input {
+            data.force[r] += b * joint_torque_n_m[j];
+        }
+        for &(r, s, c) in damping_entries {
+            data.force[r] -= c * qd[s];
         }
     }
 
@@ -366,21 +406,29 @@ impl ArmModel for FlexibleRobot {
         q.copy_from_slice(&self.rest_q(theta_rad));
     }
 
-    /// a = Tᵀ (r̈ − g) at each sensed tip, with r̈ = J q̈ + J̇ q̇ (eq 8.14).
+    /// a = Tᵀ (r̈ − g) at each sensed tip, with r̈ = J q̈ + J̇ q̇ (eq 8.14);
+    /// one walk of the chain gives every tip.
     fn tip_specific_force(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
         let g = self.model.gravity_m_s2();
-        for (i, &link) in self.sensed_links.iter().enumerate() {
-            let Ok(p) = tip_kinematics(&self.model, q, qd, link) else {
-                out[2 * i..2 * i + 2].fill(f64::NAN);
-                continue;
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        let walked = assumed_modes::visit_tips(&self.model, &mut work, q, qd, |joint, tip| {
+            let Some(i) = self.sensed_links.iter().position(|&link| link == joint) else {
+                return;
             };
-            let mut a = p.bias_acceleration_m_s2;
+            let mut a = tip.bias_acceleration_m_s2;
             for (r, ar) in a.iter_mut().enumerate() {
-                *ar += (0..qdd.len()).map(|k| p.jacobian[(r, k)] * qdd[k]).sum::<f64>();
+                *ar += tip
+                    .active
+                    .iter()
+                    .map(|&k| tip.jacobian[k][r] * qdd[k])
+                    .sum::<f64>();
             }
             a[2] += g;
-            out[2 * i] = dot(column(&p.rotation, 1), a);
-            out[2 * i + 1] = dot(column(&p.rotation, 2), a);
+            out[2 * i] = dot(column(&tip.rotation, 1), a);
+            out[2 * i + 1] = dot(column(&tip.rotation, 2), a);
+        });
+        if walked.is_err() {
+            out.fill(f64::NAN);
         }
     }
 
@@ -396,19 +444,15 @@ impl ArmModel for FlexibleRobot {
             }
         };
         let zero = vec![0.0; q.len()];
-        let link = self.end_link();
-        let (Ok(now), Ok(sag)) = (
-            tip_kinematics(&self.model, q, &zero, link),
-            tip_kinematics(&self.model, &rest, &zero, link),
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        let (Some((now, _)), Some((sag, rotation))) = (
+            self.end_tip(&mut work, q, &zero),
+            self.end_tip(&mut work, &rest, &zero),
         ) else {
             return [f64::NAN; 2];
         };
-        let d = [
-            now.position_m[0] - sag.position_m[0],
-            now.position_m[1] - sag.position_m[1],
-            now.position_m[2] - sag.position_m[2],
-        ];
-        [dot(column(&sag.rotation, 1), d), dot(column(&sag.rotation, 2), d)]
+        let d = [now[0] - sag[0], now[1] - sag[1], now[2] - sag[2]];
+        [dot(column(&rotation, 1), d), dot(column(&rotation, 2), d)]
     }
 
     fn sensed_links(&self) -> Vec<SensedLink> {

@@ -15,12 +15,12 @@
 //!   eq 4.40 and the drive springs of eq 4.48);
 //! - C_d: joint viscous damping and γ K (eq 4.11).
 
-use crate::assumed_modes::cholesky::{cholesky_in_place, cholesky_solve};
+use crate::assumed_modes::distributed::{PointSums, add_distributed, add_link_sums};
 use crate::assumed_modes::kinematics::{
-    Frame, Scalar, V3, add, cross, dot, mode_columns, move_by_offset, move_to_body, station_offset,
-    visit_bodies, walk_links,
+    Frame, Scalar, V3, add, cross, dot, move_by_offset, move_to_body, visit_bodies, walk_links,
 };
 use crate::assumed_modes::model::{AssumedModesData, AssumedModesModel, Body, FrameBuffers, Link, Scratch};
+use crate::spd_solve::ldl_solve_in_place;
 use nalgebra::{DMatrix, DVector, DVectorView};
 use num_dual::Dual64;
 use thiserror::Error;
@@ -78,15 +78,20 @@ fn has_inertia(body: &Body) -> bool {
 }
 
 /// Where [`terms_into`] writes: D (column-major n × n, upper triangle during
-/// the assembly), C q̇ and ∂V/∂q.
+/// the assembly), C q̇ and ∂V/∂q; with `inertial` false only ∂V/∂q (the
+/// static solvers' need: the walk without the mass matrix's assembly), D
+/// and C q̇ left as they were.
 pub(crate) struct TermsOut<'a, T> {
     pub(crate) mass_matrix: &'a mut [T],
     pub(crate) velocity_product: &'a mut [T],
     pub(crate) potential_gradient: &'a mut [T],
+    pub(crate) inertial: bool,
 }
 
-/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: lumped bodies one by one,
-/// each link's distributed mass through its mass moments ([`add_distributed`]).
+/// D, C q̇ and ∂V/∂q at (q, q̇), in any scalar: per link, its distributed
+/// mass through its mass moments, its lumped bodies and its polar inertia
+/// each for the link's own coordinates and into the link's sums, which then
+/// enter the coordinates before the link's own once (`distributed` module).
 pub(crate) fn terms_into<T: Scalar>(
     model: &AssumedModesModel,
     q: &[T],
@@ -97,20 +102,19 @@ pub(crate) fn terms_into<T: Scalar>(
 ) {
     let n = model.coordinate_count();
     let g = model.gravity_m_s2;
-    let TermsOut {
-        mass_matrix,
-        velocity_product,
-        potential_gradient,
-    } = out;
-    mass_matrix.fill(T::zero());
-    velocity_product.fill(T::zero());
-    potential_gradient.fill(T::zero());
-    let mut out = TermsOut {
-        mass_matrix,
-        velocity_product,
-        potential_gradient,
-    };
+    let inertial = out.inertial;
+    if inertial {
+        out.mass_matrix.fill(T::zero());
+        out.velocity_product.fill(T::zero());
+    }
+    out.potential_gradient.fill(T::zero());
+    let mut out = out;
     walk_links(model, q, qd, frames, |link, frames| {
+        let mut sums = if link.mass_points.is_empty() {
+            PointSums::zero()
+        } else {
+            add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out)
+        };
         for body in &link.bodies {
             let frame = if body.at_tip && body.offset_m == [0.0; 3] {
                 &frames.tip
@@ -123,24 +127,34 @@ pub(crate) fn terms_into<T: Scalar>(
                 move_to_body(&mut frames.body, link, body, q, qd);
                 &frames.body
             };
-            add_body(n, g, link, body, frame, scratch, &mut out);
+            add_body(
+                n,
+                g,
+                link,
+                body,
+                &frames.chain,
+                frame,
+                &mut sums,
+                scratch,
+                &mut out,
+            );
         }
-        if !link.mass_points.is_empty() {
-            add_distributed(n, g, link, &frames.chain, q, qd, scratch, &mut out);
+        if let Some(torsion) = link.torsion.filter(|_| inertial && !link.polar_points.is_empty()) {
+            add_polar(n, link, torsion, &frames.chain, qd, &mut sums, scratch, &mut out);
         }
-        if let Some(torsion) = link.torsion.filter(|_| !link.polar_points.is_empty()) {
-            add_polar(n, link, torsion, &frames.chain, qd, scratch, &mut out);
-        }
+        add_link_sums(n, g, link, &frames.chain, &sums, scratch, &mut out);
     });
     let TermsOut {
         mass_matrix,
         potential_gradient,
         ..
     } = out;
-    for a in 0..n {
-        mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
-        for b in 0..a {
-            mass_matrix[a + b * n] = mass_matrix[b + a * n];
+    if inertial {
+        for a in 0..n {
+            mass_matrix[a + a * n] += model.own_inertia_kg_m2[a];
+            for b in 0..a {
+                mass_matrix[a + b * n] = mass_matrix[b + a * n];
+            }
         }
     }
     for &(a, b, k) in &model.stiffness_entries {
@@ -148,21 +162,47 @@ pub(crate) fn terms_into<T: Scalar>(
     }
 }
 
-/// One body: D += m J_vᵀJ_v + J_ωᵀ I_w J_ω with I_w = Σ d (R l)(R l)ᵀ over
-/// its rank-one inertia terms, C q̇ += J_vᵀ m J̇_v q̇ + J_ωᵀ (I_w J̇_ω q̇ + ω × I_w ω),
-/// ∂V/∂q += m g J_vᵀ e_z; one pass over the coordinate pairs.
+/// The link's own coordinates (bending y, bending z, torsion): the last of
+/// its active ones.
+fn own_coordinates(link: &Link) -> &[usize] {
+    let count = link.modes_y.len() + link.modes_z.len() + usize::from(link.torsion.is_some());
+    &link.active[link.active.len() - count..]
+}
+
+/// One lumped body at ρ from its link's joint frame `root`, with mass m,
+/// I_w = Σ d (R l)(R l)ᵀ over its rank-one inertia terms, and its frame's
+/// Jacobians J_v, J_ω, angular velocity ω and bias accelerations a, α:
+/// - into the link's sums, for the coordinates before the link's own:
+///   M += m, S += m ρ, J += I_w + m (|ρ|² I − ρ ρᵀ), Σ m a += m a,
+///   Σ m ρ × a + torques += ρ × m a + I_w α + ω × I_w ω;
+/// - the own columns F_i += m J_vi, N_i += ρ × m J_vi + I_w J_ωi;
+/// - for own coordinates i, j: D_ij += m J_vi·J_vj + J_ωiᵀ I_w J_ωj,
+///   C q̇_i += J_vi·m a + J_ωi·(I_w α + ω × I_w ω), ∂V/∂q_i += m g J_vi·e_z.
+#[allow(clippy::too_many_arguments)]
 fn add_body<T: Scalar>(
     n: usize,
     g: f64,
     link: &Link,
     body: &Body,
+    root: &Frame<T>,
     frame: &Frame<T>,
+    sums: &mut PointSums<T>,
     scratch: &mut Scratch<T>,
     out: &mut TermsOut<'_, T>,
 ) {
     let m = body.mass_kg;
     let (jv, jw) = (&frame.linear_jacobian, &frame.angular_jacobian);
-    let active = &link.active;
+    let rho: V3<T> = std::array::from_fn(|r| frame.position[r] - root.position[r]);
+    let weighted = rho.map(|x| x * m);
+    sums.mass += m;
+    sums.first = add(sums.first, weighted);
+    let own = own_coordinates(link);
+    if !out.inertial {
+        for &k in own {
+            out.potential_gradient[k] += jv[k][2] * (m * g);
+        }
+        return;
+    }
     let w = frame.angular_velocity;
     let zero = [T::zero(); 3];
     let mut iw = [zero; 3];
@@ -182,207 +222,67 @@ fn add_body<T: Scalar>(
         zero
     };
     let force = frame.linear_bias.map(|x| x * m);
-    for &a in active {
-        scratch.mode_force[a] = jv[a].map(|x| x * m);
-        scratch.inertia_columns[a] = if rotary { times(jw[a]) } else { zero };
-    }
-    for (ia, &a) in active.iter().enumerate() {
-        let (column, jwa) = (scratch.mode_force[a], jw[a]);
-        for &b in &active[ia..] {
-            out.mass_matrix[a + b * n] += dot(column, jv[b]) + dot(jwa, scratch.inertia_columns[b]);
+    let squared = dot(weighted, rho);
+    for r in 0..3 {
+        for c in 0..3 {
+            sums.inertia[r][c] += iw[r][c] - weighted[r] * rho[c];
         }
-        out.velocity_product[a] += dot(jv[a], force) + dot(jwa, torque);
-        out.potential_gradient[a] += jv[a][2] * (m * g);
+        sums.inertia[r][r] += squared;
+    }
+    sums.force = add(sums.force, force);
+    sums.moment = add(sums.moment, add(cross(rho, force), torque));
+    for &k in own {
+        scratch.moment_columns[k] = jv[k].map(|x| x * m);
+        scratch.inertia_columns[k] = if rotary { times(jw[k]) } else { zero };
+    }
+    for (ik, &k) in own.iter().enumerate() {
+        let (column, jwk) = (scratch.moment_columns[k], jw[k]);
+        for &l in &own[ik..] {
+            out.mass_matrix[k + l * n] += dot(column, jv[l]) + dot(jwk, scratch.inertia_columns[l]);
+        }
+        out.velocity_product[k] += dot(jv[k], force) + dot(jwk, torque);
+        out.potential_gradient[k] += jv[k][2] * (m * g);
+        scratch.mode_force[k] = add(scratch.mode_force[k], column);
+        scratch.mode_moment[k] = add(
+            scratch.mode_moment[k],
+            add(cross(rho, column), scratch.inertia_columns[k]),
+        );
     }
 }
 
 /// A link's distributed polar inertia: points of inertia I_k about the
 /// joint frame's x axis e, turned by their twist t_k p_x, so ω_k = ω + e t_k ṗ_x.
-/// With s_a = e·J_ωa and the moments I0 = Σ I_k, I1 = Σ I_k t_k, I2 = Σ I_k t_k²:
-/// D_ab = I0 s_a s_b, D_a,x = I1 s_a, D_x,x = I2; C q̇_a = I0 s_a (e·J̇_ω q̇) +
-/// J_ωa·(ω × e) (I0 e·ω + I1 ṗ_x), C q̇_x = I1 (e·J̇_ω q̇).
+/// With the moments I0 = Σ I_k, I1 = Σ I_k t_k, I2 = Σ I_k t_k²: J += I0 e eᵀ,
+/// Σ torques += I0 e (e·J̇_ω q̇) + (ω × e) (I0 e·ω + I1 ṗ_x) and N_x += I1 e
+/// in the link's sums (D_ax = I1 e·J_ωa), D_xx += I2, C q̇_x += I1 (e·J̇_ω q̇).
+#[allow(clippy::too_many_arguments)]
 fn add_polar<T: Scalar>(
     n: usize,
     link: &Link,
     torsion: usize,
     root: &Frame<T>,
     qd: &[T],
+    sums: &mut PointSums<T>,
     scratch: &mut Scratch<T>,
     out: &mut TermsOut<'_, T>,
 ) {
     let [i0, i1, i2] = link.polar_moments;
-    let own_count = link.modes_y.len() + link.modes_z.len() + 1;
-    let foreign = &link.active[..link.active.len() - own_count];
     let e = root.rotation[0];
     let w = root.angular_velocity;
     let (along_bias, along_w, w_cross_e) = (dot(e, root.angular_bias), dot(e, w), cross(w, e));
-    let jw = &root.angular_jacobian;
-    for &a in foreign {
-        scratch.projections[a] = dot(e, jw[a]);
-    }
     let spin = along_w * i0 + qd[torsion] * i1;
-    for (ia, &a) in foreign.iter().enumerate() {
-        let sa = scratch.projections[a];
-        for &b in &foreign[ia..] {
-            out.mass_matrix[a + b * n] += sa * scratch.projections[b] * i0;
+    for r in 0..3 {
+        for c in 0..3 {
+            sums.inertia[r][c] += e[r] * e[c] * i0;
         }
-        out.mass_matrix[a + torsion * n] += sa * i1;
-        out.velocity_product[a] += sa * along_bias * i0 + dot(jw[a], w_cross_e) * spin;
     }
+    sums.moment = add(
+        sums.moment,
+        add(e.map(|x| x * (along_bias * i0)), w_cross_e.map(|x| x * spin)),
+    );
+    scratch.mode_moment[torsion] = add(scratch.mode_moment[torsion], e.map(|x| x * i1));
     out.mass_matrix[torsion + torsion * n] += T::from(i2);
     out.velocity_product[torsion] += along_bias * i1;
-}
-
-/// A link's distributed mass (eq 4.37) at its Gauss points r_k = r + ρ_k,
-/// ρ_k = R d_k, summed into mass moments first so that the cost per point does
-/// not grow with the number of coordinates. With the joint frame's Jacobians
-/// J_v, J_ω (columns a, b of the coordinates before the link's own) and the
-/// points' own columns c_ki = R ∂d_k/∂p_i = ψ_ki e_i + u_ki e_x (e_i the
-/// plane's axis, u_ki the axial part of the foreshortening):
-/// - M = Σ m_k, S = Σ m_k ρ_k, J = Σ m_k (|ρ_k|² I − ρ_k ρ_kᵀ);
-/// - D_ab = M J_va·J_vb + J_va·(J_ωb × S) + J_vb·(J_ωa × S) + J_ωaᵀ J J_ωb,
-///   D_ai = J_va·Σ m_k c_ki + J_ωa·Σ m_k ρ_k × c_ki,
-///   D_ij = Σ m_k c_ki·c_kj = ∫μψ_iψ_j (same plane) + Σ m_k u_ki u_kj;
-/// - with the points' bias accelerations a_k: C q̇_a = J_va·Σ m_k a_k +
-///   J_ωa·Σ m_k ρ_k × a_k, C q̇_i = Σ m_k c_ki·a_k;
-/// - gravity m_k g e_z through the same moments.
-///
-/// The sums over k that involve c_ki are kept as Σ m ψ, Σ m ψ ρ, Σ m ψ a (and
-/// the same with u) and turned into columns once per link.
-#[allow(clippy::too_many_arguments)]
-fn add_distributed<T: Scalar>(
-    n: usize,
-    g: f64,
-    link: &Link,
-    root: &Frame<T>,
-    q: &[T],
-    qd: &[T],
-    scratch: &mut Scratch<T>,
-    out: &mut TermsOut<'_, T>,
-) {
-    let own = link.modes_y.start..link.modes_z.end;
-    let own_count = own.len() + usize::from(link.torsion.is_some());
-    let foreign = &link.active[..link.active.len() - own_count];
-    let stiffening = link.geometric_stiffening;
-    let zero = [T::zero(); 3];
-    for k in own.clone() {
-        scratch.mode_sums[k] = [T::zero(); 2];
-        scratch.mode_force[k] = zero;
-        scratch.mode_moment[k] = zero;
-        scratch.moment_columns[k] = zero;
-        scratch.inertia_columns[k] = zero;
-    }
-    let w = root.angular_velocity;
-    let (mut mass, mut first, mut force, mut moment) = (0.0, zero, zero, zero);
-    // Σ m ρ ρᵀ (upper triangle); J = tr(·) I − Σ m ρ ρᵀ after the loop.
-    let mut second = [zero; 3];
-    for point in &link.mass_points {
-        let m = point.mass_kg;
-        let offset = station_offset(link, &point.station, q, qd);
-        let rho = root.to_base(offset.d);
-        let rho_rate = root.to_base(offset.rate);
-        let mut acceleration = add(
-            add(root.linear_bias, cross(root.angular_bias, rho)),
-            add(cross(w, cross(w, rho)), cross(w, rho_rate).map(|x| x * 2.0)),
-        );
-        if stiffening {
-            acceleration = add(acceleration, root.to_base(offset.bias));
-        }
-        let weighted = rho.map(|x| x * m);
-        mass += m;
-        first = add(first, weighted);
-        force = add(force, acceleration.map(|x| x * m));
-        moment = add(moment, cross(weighted, acceleration));
-        for r in 0..3 {
-            for c in r..3 {
-                second[r][c] += weighted[r] * rho[c];
-            }
-        }
-        mode_columns(link, &point.station, q, |k, _, psi, axial| {
-            let sums = &mut scratch.mode_sums[k];
-            sums[0] += T::from(psi * m);
-            // Σ m ψ ρ and Σ m ψ a (mode_force, mode_moment hold them until the end).
-            scratch.mode_force[k] = add(scratch.mode_force[k], weighted.map(|x| x * psi));
-            scratch.mode_moment[k] = add(scratch.mode_moment[k], acceleration.map(|x| x * (psi * m)));
-            if stiffening {
-                let am = axial * m;
-                sums[1] += am;
-                scratch.moment_columns[k] = add(scratch.moment_columns[k], rho.map(|x| x * am));
-                scratch.inertia_columns[k] = add(scratch.inertia_columns[k], acceleration.map(|x| x * am));
-                scratch.projections[k] = axial;
-            }
-        });
-        if stiffening {
-            for i in own.clone() {
-                for j in i..own.end {
-                    out.mass_matrix[i + j * n] += scratch.projections[i] * scratch.projections[j] * m;
-                }
-            }
-        }
-    }
-    let count = own.len();
-    for (i, ki) in own.clone().enumerate() {
-        for (j, kj) in own.clone().enumerate().skip(i) {
-            out.mass_matrix[ki + kj * n] += T::from(link.modal_mass[i * count + j]);
-        }
-    }
-    // Columns of the own modes: Σ m c = e Σmψ + e_x Σmu, Σ m ρ × c =
-    // (Σmψρ) × e + (Σmuρ) × e_x, Σ m c·a = e·Σmψa + e_x·Σmua.
-    let ex = root.rotation[0];
-    let mut visit = |k: usize, axis: usize| {
-        let e = root.rotation[axis];
-        let [psi, axial] = scratch.mode_sums[k];
-        let (psi_rho, psi_acc) = (scratch.mode_force[k], scratch.mode_moment[k]);
-        let mut force_k = e.map(|x| x * psi);
-        let mut moment_k = cross(psi_rho, e);
-        let mut product = dot(e, psi_acc);
-        if stiffening {
-            force_k = add(force_k, ex.map(|x| x * axial));
-            moment_k = add(moment_k, cross(scratch.moment_columns[k], ex));
-            product += dot(ex, scratch.inertia_columns[k]);
-        }
-        out.velocity_product[k] += product;
-        out.potential_gradient[k] += force_k[2] * g;
-        scratch.mode_force[k] = force_k;
-        scratch.mode_moment[k] = moment_k;
-    };
-    for k in link.modes_y.clone() {
-        visit(k, 1);
-    }
-    for k in link.modes_z.clone() {
-        visit(k, 2);
-    }
-    let trace = second[0][0] + second[1][1] + second[2][2];
-    let inertia = [
-        [trace - second[0][0], -second[0][1], -second[0][2]],
-        [-second[0][1], trace - second[1][1], -second[1][2]],
-        [-second[0][2], -second[1][2], trace - second[2][2]],
-    ];
-    let (jv, jw) = (&root.linear_jacobian, &root.angular_jacobian);
-    for &a in foreign {
-        scratch.moment_columns[a] = cross(jw[a], first);
-        scratch.inertia_columns[a] = [
-            dot(inertia[0], jw[a]),
-            dot(inertia[1], jw[a]),
-            dot(inertia[2], jw[a]),
-        ];
-    }
-    for (ia, &a) in foreign.iter().enumerate() {
-        let (jva, jwa) = (jv[a], jw[a]);
-        let column = jva.map(|x| x * mass);
-        let moment_a = scratch.moment_columns[a];
-        for &b in &foreign[ia..] {
-            out.mass_matrix[a + b * n] += dot(column, jv[b])
-                + dot(jva, scratch.moment_columns[b])
-                + dot(jv[b], moment_a)
-                + dot(jwa, scratch.inertia_columns[b]);
-        }
-        for k in own.clone() {
-            out.mass_matrix[a + k * n] += dot(jva, scratch.mode_force[k]) + dot(jwa, scratch.mode_moment[k]);
-        }
-        out.velocity_product[a] += dot(jva, force) + dot(jwa, moment);
-        out.potential_gradient[a] += (jva[2] * mass + moment_a[2]) * g;
-    }
 }
 
 /// Fills `data.mass_matrix`, `data.velocity_product` and
@@ -398,6 +298,30 @@ pub(crate) fn evaluate_terms(model: &AssumedModesModel, data: &mut AssumedModesD
             mass_matrix: data.mass_matrix.as_mut_slice(),
             velocity_product: data.velocity_product.as_mut_slice(),
             potential_gradient: data.potential_gradient.as_mut_slice(),
+            inertial: true,
+        },
+    );
+}
+
+/// Fills `data.potential_gradient` alone at q (`zero`: n zero rates).
+/// Lengths are the caller's to check.
+pub(crate) fn evaluate_potential_gradient(
+    model: &AssumedModesModel,
+    data: &mut AssumedModesData,
+    q: &[f64],
+    zero: &[f64],
+) {
+    terms_into(
+        model,
+        q,
+        zero,
+        &mut data.frames,
+        &mut data.scratch,
+        TermsOut {
+            mass_matrix: data.mass_matrix.as_mut_slice(),
+            velocity_product: data.velocity_product.as_mut_slice(),
+            potential_gradient: data.potential_gradient.as_mut_slice(),
+            inertial: false,
         },
     );
 }
@@ -416,7 +340,7 @@ pub fn dynamics_terms(
     Ok(())
 }
 
-/// Forward dynamics q̈ = D⁻¹ (B τ − C q̇ − ∂V/∂q − C_d q̇) with a Cholesky
+/// Forward dynamics q̈ = D⁻¹ (B τ − C q̇ − ∂V/∂q − C_d q̇) with an LDLᵀ
 /// solve in the workspace (eq 4.46); the result is also in `data.acceleration`.
 /// Allocates nothing.
 pub fn forward_dynamics<'a>(
@@ -444,10 +368,17 @@ pub fn forward_dynamics<'a>(
         rhs[a] -= c * qd[b];
     }
     data.factor.copy_from(&data.mass_matrix);
-    cholesky_in_place(&mut data.factor).map_err(|pivot| DynamicsError::SingularMassMatrix {
+    let scale = (0..n).map(|i| data.mass_matrix[(i, i)].abs()).fold(0.0, f64::max);
+    // D is symmetric: its storage by columns is its storage by rows.
+    ldl_solve_in_place(
+        data.factor.as_mut_slice(),
+        n,
+        data.acceleration.as_mut_slice(),
+        1e-13 * scale,
+    )
+    .map_err(|pivot| DynamicsError::SingularMassMatrix {
         coordinate: model.coordinate_names[pivot].clone(),
     })?;
-    cholesky_solve(&data.factor, data.acceleration.as_mut_slice());
     Ok(&data.acceleration)
 }
 
@@ -543,6 +474,7 @@ pub fn potential_hessian(model: &AssumedModesModel, q: &[f64]) -> Result<DMatrix
             mass_matrix: &mut d,
             velocity_product: &mut h,
             potential_gradient: &mut g,
+            inertial: false,
         };
         terms_into(model, &qq, &zero, &mut frames, &mut scratch, out);
         for i in 0..n {
@@ -558,4 +490,30 @@ pub fn energy(model: &AssumedModesModel, q: &[f64], qd: &[f64]) -> Result<(f64, 
     check_length("q", q, n)?;
     check_length("q̇", qd, n)?;
     Ok((kinetic_energy(model, q, qd), potential_energy(model, q)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assumed_modes::{compile, thesis_high_order, thesis_layout, thesis_sized_layout};
+
+    /// The walk without the mass matrix's assembly gives the full
+    /// evaluation's ∂V/∂q exactly, with and without geometric stiffening.
+    #[test]
+    fn the_potential_gradient_alone_is_the_full_one() {
+        let mut stiffened = thesis_sized_layout(2, true);
+        stiffened.geometric_stiffening = true;
+        for spec in [thesis_high_order(), thesis_layout(&stiffened)] {
+            let model = compile(&spec).unwrap();
+            let n = model.coordinate_count();
+            let (mut full, mut alone) = (AssumedModesData::new(&model), AssumedModesData::new(&model));
+            let zero = vec![0.0; n];
+            for shift in [0.0, 0.4, -0.9] {
+                let q: Vec<f64> = (0..n).map(|i| shift + 0.3 - 0.011 * i as f64).collect();
+                evaluate_terms(&model, &mut full, &q, &zero);
+                evaluate_potential_gradient(&model, &mut alone, &q, &zero);
+                assert_eq!(full.potential_gradient, alone.potential_gradient);
+            }
+        }
+    }
 }

@@ -27,14 +27,18 @@
 //! gravity forces Σ m g J_vᵀ e_z and the strain energy ½ pᵀ K p with
 //! K_ij = ∫ EI ψ″_i ψ″_j dx (eq 4.40). A flexible drive adds the motor angle
 //! with I_m θ̈m + kt (θm − θ) = τ (eq 4.48) and −kt (θ − θm) on the link side
-//! (eq 4.47). Forward dynamics solves D q̈ = B τ − C q̇ − ∂V/∂q − C_d q̇ by a
-//! Cholesky factorisation in the workspace (eq 4.46).
+//! (eq 4.47). Forward dynamics solves D q̈ = B τ − C q̇ − ∂V/∂q − C_d q̇ by an
+//! LDLᵀ factorisation in the workspace (eq 4.46).
 //!
 //! The Gauss points of a link are not visited one coordinate pair at a time:
 //! their mass moments (M, S = Σ m ρ, J = Σ m (|ρ|²I − ρρᵀ), Σ m ψ ρ, …) are
 //! summed first and enter D as for one rigid body plus the modal terms
-//! (`dynamics` module docs), so a point costs the same however many
-//! coordinates the arm has. The distributed polar inertia ρJ, which gives
+//! (`distributed` module docs), so a point costs the same however many
+//! coordinates the arm has; without geometric stiffening the sums are
+//! contractions of moments tabulated at compile time, with no loop over
+//! the points. The link's lumped bodies and polar inertia join the same
+//! sums, so the coordinates before a link's own see everything it carries
+//! as one body. The distributed polar inertia ρJ, which gives
 //! the torsion its own inertia, turns with the link's joint frame and its
 //! twist only (its turning by the bending slopes is of second order and
 //! neglected, as the thesis neglects it); lumped bodies turn with the full
@@ -55,6 +59,7 @@
 mod analysis;
 mod cholesky;
 mod compile;
+mod distributed;
 mod dynamics;
 mod kinematics;
 mod model;
@@ -74,8 +79,10 @@ pub use dynamics::{
     DynamicsError, coriolis_matrix, dynamics_terms, energy, forward_dynamics, kinetic_energy,
     potential_energy, potential_hessian,
 };
+pub(crate) use dynamics::{TermsOut, terms_into};
 pub use kinematics::Scalar;
 pub use model::{AssumedModesData, AssumedModesModel};
+pub(crate) use points::visit_tips;
 pub use points::{PointError, PointKinematics, point_kinematics, tip_kinematics};
 pub use samples::{
     JointInertiaSplit, THESIS_JOINT_INERTIAS_KG_M2, ThesisLayout, ThesisLink, joint_inertia_split,
