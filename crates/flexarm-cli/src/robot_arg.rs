@@ -23,8 +23,9 @@ pub struct LoadedRobot {
 pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
     let flexible = |what: &str| {
         anyhow::anyhow!(
-            "{what} is an assumed-modes arm: the controllers are designed on a reduced-model robot; \
-             simulate it as the plant instead (--robot thesis --plant {arg})"
+            "{what} is an assumed-modes arm: this command works on a reduced-model robot; \
+             use it as the plant (--robot thesis --plant {arg}), or design pd, pd-high or lqr on it \
+             with `simulate` or `compare` (--robot {arg})"
         )
     };
     if robots::embedded_flexible_spec(arg).is_some() {
