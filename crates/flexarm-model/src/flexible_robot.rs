@@ -309,10 +309,6 @@ impl FlexibleRobot {
 }
 
 /// The flexible links' tip frames: columns are the local axes in the base frame.
-fn column(r: &[[f64; 3]; 3], c: usize) -> [f64; 3] {
-    [r[0][c], r[1][c], r[2][c]]
-}
-
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
@@ -424,8 +420,8 @@ impl ArmModel for FlexibleRobot {
                     .sum::<f64>();
             }
             a[2] += g;
-            out[2 * i] = dot(column(&tip.rotation, 1), a);
-            out[2 * i + 1] = dot(column(&tip.rotation, 2), a);
+            out[2 * i] = dot(tip.rotation[1], a);
+            out[2 * i + 1] = dot(tip.rotation[2], a);
         });
         if walked.is_err() {
             out.fill(f64::NAN);
@@ -452,7 +448,7 @@ impl ArmModel for FlexibleRobot {
             return [f64::NAN; 2];
         };
         let d = [now[0] - sag[0], now[1] - sag[1], now[2] - sag[2]];
-        [dot(column(&rotation, 1), d), dot(column(&rotation, 2), d)]
+        [dot(rotation[1], d), dot(rotation[2], d)]
     }
 
     fn sensed_links(&self) -> Vec<SensedLink> {
@@ -492,7 +488,7 @@ impl ArmModel for FlexibleRobot {
         // The undeformed last link's axes: the link frame at its root.
         let root = point_kinematics(&self.model, q, &zero, link, 0.0, [0.0; 3])
             .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
-        let (y, z) = (column(&root.rotation, 1), column(&root.rotation, 2));
+        let (y, z) = (root.rotation[1], root.rotation[2]);
         let p: [f64; 3] = std::array::from_fn(|r| y[r] * impulse_n_s[0] + z[r] * impulse_n_s[1]);
         let mut data = self.new_data();
         self.mass_and_forces(
@@ -647,5 +643,63 @@ mod tests {
             assert!(pair[0].hypot(pair[1]) <= g + 1e-9, "{reading:?}");
         }
         assert!(arm.end_point_vibration_m(&q).iter().all(|v| v.abs() < 1e-12));
+    }
+}
+
+#[cfg(test)]
+mod frame_tests {
+    use crate::arm::ArmModel;
+    use crate::robots;
+
+    /// At rest the tip accelerometers read gravity's specific force in their
+    /// own axes, which a turn of the base about the vertical does not change;
+    /// nor does it change the end-point vibration of a state.
+    #[test]
+    fn the_base_angle_changes_no_reading_in_the_tips_axes() {
+        let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
+        let n = arm.dims().coordinates;
+        let reading = |base: f64| {
+            let mut q = vec![0.0; n];
+            arm.rest_configuration(&[base, 0.9, -0.7], &mut q);
+            let mut out = vec![0.0; arm.dims().tip_channels];
+            arm.tip_specific_force(&q, &vec![0.0; n], &vec![0.0; n], &mut out);
+            // A deflection on top of the rest: the vibration it gives.
+            q[3] += 1e-3;
+            q[7] += 2e-3;
+            (out, arm.end_point_vibration_m(&q))
+        };
+        let (a0, v0) = reading(0.0);
+        let (a1, v1) = reading(0.7);
+        for c in 0..a0.len() {
+            approx::assert_abs_diff_eq!(a0[c], a1[c], epsilon = 1e-9);
+        }
+        for c in 0..2 {
+            approx::assert_abs_diff_eq!(v0[c], v1[c], epsilon = 1e-9);
+        }
+    }
+
+    /// The same arm by the reduced model (its own kinematics, Chapter 6) reads
+    /// the same gravity at rest in the links' tip axes, to within what the
+    /// two models' different static sag tilts the tips (up to 15 mrad: 0.15
+    /// m/s² of g; the tip axes taken as rows instead of columns of the frame,
+    /// a bug this found, gave 2.3 m/s²).
+    #[test]
+    fn at_rest_the_readings_are_the_reduced_models() {
+        let reduced = robots::thesis();
+        let high = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
+        for theta in [[0.0, 0.9, -0.7], [0.5, 0.2, 1.1], [-0.4, 1.4, -1.5]] {
+            let read = |arm: &dyn ArmModel| {
+                let n = arm.dims().coordinates;
+                let mut q = vec![0.0; n];
+                arm.rest_configuration(&theta, &mut q);
+                let mut out = vec![0.0; 4];
+                arm.tip_specific_force(&q, &vec![0.0; n], &vec![0.0; n], &mut out);
+                out
+            };
+            let (a, b) = (read(&reduced), read(&*high));
+            for c in 0..4 {
+                approx::assert_abs_diff_eq!(a[c], b[c], epsilon = 0.2);
+            }
+        }
     }
 }
