@@ -12,9 +12,10 @@ use crate::limits_arg::LimitsArg;
 use crate::linear_cmd::PointArgs;
 use anyhow::Context;
 use flexarm_model::ArmModel;
+use flexarm_model::arm_linear::ArmLinearModel;
 use flexarm_model::assumed_modes::{AssumedModesModel, Clamp, MeasuredAngle, NamedMode};
 use flexarm_model::assumed_modes::{modes_at, poles_and_zeros};
-use flexarm_model::flexible_robot::{FlexibleRobotSpec, compile_flexible};
+use flexarm_model::flexible_robot::{FlexibleRobot, FlexibleRobotSpec, compile_flexible};
 
 /// What `flexarm modal` asks of an assumed-modes robot.
 pub struct Request<'a> {
@@ -38,16 +39,7 @@ pub fn run_linearize(
         !locked,
         "--locked: the joint-locked modes of an assumed-modes robot are `flexarm modal --locked`"
     );
-    if point.no_gravity {
-        spec.arm.gravity_m_s2 = 0.0;
-    }
-    let robot = compile_flexible(&spec).with_context(|| format!("robot {}", point.robot))?;
-    let theta = joint_angles(point, robot.model().joint_count())?;
-    let mut warnings = Vec::new();
-    check_limits(&spec, &theta, point.limits, &mut warnings)?;
-    let lin = robot
-        .linear_model(&theta)
-        .with_context(|| format!("robot {} at θ = {:?} deg", point.robot, point.at))?;
+    let (robot, lin, warnings) = linear_model(&mut spec, point)?;
     let names = robot.model().coordinate_names();
     let states: Vec<String> = ["v", "q"]
         .iter()
@@ -83,6 +75,25 @@ pub fn run_linearize(
         }
     }
     Ok(())
+}
+
+/// The robot of `spec` (without gravity if `--no-gravity`) linearised at
+/// `--at` (checked against its joint limits, whose warnings come back too).
+pub fn linear_model(
+    spec: &mut FlexibleRobotSpec,
+    point: &PointArgs,
+) -> anyhow::Result<(FlexibleRobot, ArmLinearModel, Vec<String>)> {
+    if point.no_gravity {
+        spec.arm.gravity_m_s2 = 0.0;
+    }
+    let robot = compile_flexible(spec).with_context(|| format!("robot {}", point.robot))?;
+    let theta = joint_angles(point, robot.model().joint_count())?;
+    let mut warnings = Vec::new();
+    check_limits(spec, &theta, point.limits, &mut warnings)?;
+    let lin = robot
+        .linear_model(&theta)
+        .with_context(|| format!("robot {} at θ = {:?} deg", point.robot, point.at))?;
+    Ok((robot, lin, warnings))
 }
 
 /// `--at` as one finite angle (rad) per joint of the robot.

@@ -172,11 +172,8 @@ pub struct CtrbArgs {
 }
 
 pub fn run_ctrb(args: &CtrbArgs) -> anyhow::Result<()> {
-    let point = args.point.point()?;
-    let lin = args.point.linear_model(&point, false)?;
-    let modes = args
-        .point
-        .named(analysis::uncontrollable_modes(&lin.a, &lin.b, None))?;
+    let (a, b, warnings) = args.point.any_linear_model()?;
+    let modes = args.point.named(analysis::uncontrollable_modes(&a, &b, None))?;
     let mut hz: Vec<f64> = modes
         .iter()
         .filter(|m| m.im >= 0.0)
@@ -184,7 +181,7 @@ pub fn run_ctrb(args: &CtrbArgs) -> anyhow::Result<()> {
         .collect();
     hz.sort_by(f64::total_cmp);
     if args.json {
-        let out = serde_json::json!({ "controllable": modes.is_empty(), "uncontrollable_modes_hz": hz, "warnings": point.warnings });
+        let out = serde_json::json!({ "controllable": modes.is_empty(), "uncontrollable_modes_hz": hz, "warnings": warnings });
         outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }

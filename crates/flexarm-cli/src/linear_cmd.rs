@@ -78,6 +78,22 @@ impl PointArgs {
         ))
     }
 
+    /// A and B (x = [q̇; q − q0], volts in) of the robot of either kind at
+    /// `--at` ([`LinearizeOptions`] on a reduced robot; the model's own
+    /// damping and, unless `--no-gravity`, gravity on an assumed-modes one),
+    /// with the warnings to report.
+    pub fn any_linear_model(
+        &self,
+    ) -> anyhow::Result<(nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>, Vec<String>)> {
+        if let Some(mut spec) = robot_arg::load_flexible(&self.robot)? {
+            let (_, lin, warnings) = assumed_modes_modal::linear_model(&mut spec, self)?;
+            return Ok((lin.a, lin.b, warnings));
+        }
+        let point = self.point()?;
+        let lin = self.linear_model(&point, false)?;
+        Ok((lin.a, lin.b, point.warnings))
+    }
+
     /// A model-level result with the robot (file or embedded name) named:
     /// the library's error says where and why, not for which robot.
     pub fn named<T, E>(&self, result: Result<T, E>) -> anyhow::Result<T>
