@@ -9,7 +9,7 @@
 //! brakes of the modal test (§5.1.1), under which the drive modes appear.
 
 use crate::limits_arg::LimitsArg;
-use crate::linear_cmd::PointArgs;
+use crate::linear_cmd::{LinearPrintout, PointArgs};
 use anyhow::Context;
 use flexarm_model::ArmModel;
 use flexarm_model::arm_linear::ArmLinearModel;
@@ -45,36 +45,19 @@ pub fn run_linearize(
         .iter()
         .flat_map(|part| names.iter().map(move |n| format!("{part}:{n}")))
         .collect();
-    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|r| m.row(r).iter().copied().collect())
-            .collect()
-    };
-    if json {
-        let out = serde_json::json!({
-            "a": rows(&lin.a),
-            "b": rows(&lin.b),
-            "state": states,
-            "q0": lin.q0,
-            "u0_v": lin.u0_v,
-            "warnings": warnings,
-        });
-        outln!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
-    }
-    outln!(
-        "ẋ = A x + B u about the static equilibrium at θ = {:?} deg, u0 = {:?} V; x = [q̇; q − q0]\n",
-        point.at,
-        lin.u0_v
+    let about = format!(
+        "the static equilibrium at θ = {:?} deg, u0 = {:?} V; x = [q̇; q − q0]",
+        point.at, lin.u0_v
     );
-    for (what, m) in [("A", &lin.a), ("B (per volt, one column per joint)", &lin.b)] {
-        outln!("{what}:");
-        for (r, name) in states.iter().enumerate() {
-            let row: String = m.row(r).iter().map(|v| format!("{:>11.3e}", v + 0.0)).collect();
-            outln!("{name:>34}{row}");
-        }
-    }
-    Ok(())
+    let printed = LinearPrintout {
+        a: &lin.a,
+        b: &lin.b,
+        states: &states,
+        q0: &lin.q0,
+        u0_v: &lin.u0_v,
+        warnings: &warnings,
+    };
+    printed.print(&about, json)
 }
 
 /// The robot of `spec` (without gravity if `--no-gravity`) linearised at

@@ -136,43 +136,83 @@ pub fn run_linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
         return assumed_modes_modal::run_linearize(spec, &args.linear.point, args.linear.locked, args.json);
     }
     let (lin, warnings) = args.linear.linear_model()?;
-    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|r| m.row(r).iter().copied().collect())
-            .collect()
+    let states: Vec<String> = STATE_NAMES.iter().map(|s| s.to_string()).collect();
+    let about = format!("q0 = {:?}, u0 = {:?} V; x = [q̇; q]", lin.q0, lin.u0);
+    let printed = LinearPrintout {
+        a: &lin.a,
+        b: &lin.b,
+        states: &states,
+        q0: &lin.q0,
+        u0_v: &lin.u0,
+        warnings: &warnings,
     };
-    if args.json {
-        let out = serde_json::json!({
-            "a": rows(&lin.a),
-            "b": rows(&lin.b),
-            "state": STATE_NAMES,
-            "q0": lin.q0,
-            "u0_v": lin.u0,
-            "warnings": warnings,
-        });
-        outln!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
+    printed.print(&about, args.json)
+}
+
+/// A linear model as `flexarm linearize` prints it, for either kind of robot.
+pub struct LinearPrintout<'a> {
+    pub a: &'a nalgebra::DMatrix<f64>,
+    pub b: &'a nalgebra::DMatrix<f64>,
+    /// One name per state (row and column of A).
+    pub states: &'a [String],
+    pub q0: &'a [f64],
+    pub u0_v: &'a [f64],
+    pub warnings: &'a [String],
+}
+
+impl LinearPrintout<'_> {
+    /// JSON (`a`, `b`, `state`, `q0`, `u0_v`, `warnings`) or a table of A and
+    /// B under the line "ẋ = A x + B u about {about}".
+    pub fn print(&self, about: &str, json: bool) -> anyhow::Result<()> {
+        let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+            (0..m.nrows())
+                .map(|r| m.row(r).iter().copied().collect())
+                .collect()
+        };
+        if json {
+            let out = serde_json::json!({
+                "a": rows(self.a),
+                "b": rows(self.b),
+                "state": self.states,
+                "q0": self.q0,
+                "u0_v": self.u0_v,
+                "warnings": self.warnings,
+            });
+            outln!("{}", serde_json::to_string_pretty(&out)?);
+            return Ok(());
+        }
+        outln!("ẋ = A x + B u about {about}\n");
+        let width = self
+            .states
+            .iter()
+            .map(|s| s.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(6);
+        if width <= 10 {
+            let header: String = self.states.iter().map(|s| format!("{s:>11}")).collect();
+            outln!("{:>width$}{header}", "");
+        } else {
+            outln!("(columns: the states in the order of the rows)");
+        }
+        let inputs = (1..=self.b.ncols())
+            .map(|j| format!("u{j}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        for (m, heading) in [
+            (self.a, None),
+            (self.b, Some(format!("\nB (per volt: {inputs}):"))),
+        ] {
+            if let Some(heading) = heading {
+                outln!("{heading}");
+            }
+            for (r, name) in self.states.iter().enumerate() {
+                let row: String = m.row(r).iter().map(|v| format!("{:>11.3e}", v + 0.0)).collect();
+                outln!("{name:>width$}{row}");
+            }
+        }
+        Ok(())
     }
-    outln!(
-        "ẋ = A x + B u about q0 = {:?}, u0 = {:?} V; x = [q̇; q]\n",
-        lin.q0,
-        lin.u0
-    );
-    outln!(
-        "{:>6}{}",
-        "",
-        STATE_NAMES.iter().map(|s| format!("{s:>11}")).collect::<String>()
-    );
-    for (r, name) in STATE_NAMES.iter().enumerate() {
-        let a: String = lin.a.row(r).iter().map(|v| format!("{v:>11.3e}")).collect();
-        outln!("{name:>6}{a}");
-    }
-    outln!("\nB (per volt: u1, u2, u3):");
-    for (r, name) in STATE_NAMES.iter().enumerate() {
-        let b: String = lin.b.row(r).iter().map(|v| format!("{v:>11.3e}")).collect();
-        outln!("{name:>6}{b}");
-    }
-    Ok(())
 }
 
 #[derive(clap::Args)]

@@ -3,14 +3,14 @@
 //! brings the arm back and comes to rest, and its Kalman filter, fed the
 //! encoders only, ends up knowing every coordinate, flexible ones included.
 
-use flexarm_control::Controller;
+mod common;
+
 use flexarm_control::arm_lqr::{ArmLqr, ArmLqrConfig};
 use flexarm_model::arm::ArmModel;
 use flexarm_model::flexible_robot::compile_flexible;
 use flexarm_model::robots;
 use flexarm_model::trajectory::JointReference;
-use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
-use flexarm_sim::simulated_arm::{PeriodCut, SimulatedArm};
+use flexarm_sim::plant::PlantState;
 use std::sync::Arc;
 
 /// Regulates `name` at `design_deg` from rest `offset_deg` away (friction
@@ -26,30 +26,10 @@ fn regulate(
     let design: Vec<f64> = design_deg.iter().map(|d| d.to_radians()).collect();
     let mut lqr = ArmLqr::new(ArmLqrConfig::bryson(&*arm, design.clone()), arm.clone()).unwrap();
     let start: Vec<f64> = design.iter().map(|d| d + offset_deg.to_radians()).collect();
-    let period_s = lqr.sample_period_s();
-    let options = PlantOptions {
-        joint_friction: false,
-        ..PlantOptions::default()
-    };
-    let plant = Plant::new(arm.clone(), Integrator::default(), options);
-    let cut = PeriodCut {
-        sub_steps: 1,
-        chunks: 1,
-        chunk_s: period_s,
-    };
-    let initial = PlantState::at_rest(&*arm, &start);
-    let mut simulated = SimulatedArm::new(plant, initial, None, cut, period_s).unwrap();
     let reference = JointReference::at_rest(&design);
-    let mut volts = vec![0.0; arm.dims().joints];
-    lqr.reset(simulated.read(), &reference);
-    for k in 0..(duration_s / period_s).round() as usize {
-        simulated.set_time(k as f64 * period_s);
-        lqr.update(simulated.read(), &reference, &mut volts);
-        simulated.write(&volts);
-        simulated.advance_period(&mut |_, _, _| {}).unwrap();
-    }
+    let state = common::state_after_holding(&arm, &mut lqr, &start, &reference, duration_s);
     let q0 = lqr.design().linear.q0.clone();
-    (simulated.state().clone(), lqr.estimate().to_vec(), q0)
+    (state, lqr.estimate().to_vec(), q0)
 }
 
 /// The embedded arm `name` with encoders that do not quantise: a quantised

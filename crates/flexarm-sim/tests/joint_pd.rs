@@ -2,6 +2,8 @@
 //! simulated arms that are not the thesis layout: the signals of the loop,
 //! the controller and the simulated arm sized by the arm.
 
+mod common;
+
 use flexarm_control::Controller;
 use flexarm_control::joint_pd::{ArmGravity, JointPd};
 use flexarm_control::pd::{PdConfig, PdGains};
@@ -11,7 +13,6 @@ use flexarm_model::robots;
 use flexarm_model::trajectory::{STANDARD_END_DEG, Trajectory};
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sim::{self, RunConfig, RunLog, SimError};
-use flexarm_sim::simulated_arm::{PeriodCut, SimulatedArm};
 use std::sync::Arc;
 
 fn arm(name: &str) -> Arc<dyn ArmModel> {
@@ -110,7 +111,13 @@ fn at_rest_the_pd_torque_balances_the_arms_statics() {
     let mut errors = Vec::new();
     for compensated in [false, true] {
         let mut controller = pd(&kp, &kd, 1e-3, compensated, arm.clone());
-        let state = state_after_hold(&arm, &mut controller, &hold, 10.0);
+        let state = common::state_after_holding(
+            &arm,
+            &mut controller,
+            hold.initial_angles_rad(),
+            &hold.sample(0.0),
+            10.0,
+        );
         // At rest to within the dither that one encoder count (6.3 µrad) of
         // feedback keeps up: ~1e-5 rad at the 10 Hz forearm mode.
         assert!(
@@ -148,37 +155,4 @@ fn at_rest_the_pd_torque_balances_the_arms_statics() {
     // The shoulder carries most of the load; compensation removes nearly all of it.
     assert!(errors[0][1].abs() > 1e-2, "{errors:?}");
     assert!(errors[1][1].abs() < 0.1 * errors[0][1].abs(), "{errors:?}");
-}
-
-/// The plant's state after `duration_s` of `hold` under `controller`,
-/// driven sample by sample through the simulated arm's read/write surface.
-fn state_after_hold(
-    arm: &Arc<dyn ArmModel>,
-    controller: &mut dyn Controller,
-    hold: &Trajectory,
-    duration_s: f64,
-) -> PlantState {
-    let period_s = controller.sample_period_s();
-    let options = PlantOptions {
-        joint_friction: false,
-        ..PlantOptions::default()
-    };
-    let plant = Plant::new(arm.clone(), Integrator::default(), options);
-    let cut = PeriodCut {
-        sub_steps: 1,
-        chunks: 1,
-        chunk_s: period_s,
-    };
-    let initial = PlantState::at_rest(&**arm, hold.initial_angles_rad());
-    let mut simulated = SimulatedArm::new(plant, initial, None, cut, period_s).unwrap();
-    let reference = hold.sample(0.0);
-    let mut volts = vec![0.0; arm.dims().joints];
-    controller.reset(simulated.read(), &reference);
-    for k in 0..(duration_s / period_s).round() as usize {
-        simulated.set_time(k as f64 * period_s);
-        controller.update(simulated.read(), &reference, &mut volts);
-        simulated.write(&volts);
-        simulated.advance_period(&mut |_, _, _| {}).unwrap();
-    }
-    simulated.state().clone()
 }
