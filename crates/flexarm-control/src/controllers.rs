@@ -2,7 +2,7 @@
 //! designs they share (the gain schedule of §8.7, the fixed LQR of §8.3),
 //! computed once per nominal model however many runs use them.
 
-use crate::arm_design::{self, DesignError};
+use crate::arm_design::{self, DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
 use crate::arm_lqr::{ArmLqr, ArmLqrConfig, ArmLqrError};
 use crate::gain_schedule::{Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
 use crate::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError};
@@ -144,12 +144,19 @@ impl ControllerChoice {
                 } else {
                     vec![OTHER_ARM_STEP_DEG.to_radians(); joints]
                 };
-                let config = ArmLqrConfig {
+                let mut config = ArmLqrConfig {
                     sample_period_s: settings.lqr.sample_period_s,
                     gravity_compensation: settings.lqr.gravity_compensation,
                     friction_compensation: settings.lqr.friction_compensation,
                     ..ArmLqrConfig::bryson(&**arm, design_angles_rad)
                 };
+                // The thesis' weights (eqs 8.8 and 8.9, the default) are the
+                // reduced model's; other weights are the user's, sized by the arm.
+                let lqr = &settings.lqr;
+                if lqr.state_weights != THESIS_STATE_WEIGHTS || lqr.input_weights != THESIS_INPUT_WEIGHTS {
+                    config.state_weights.clone_from(&lqr.state_weights);
+                    config.input_weights.clone_from(&lqr.input_weights);
+                }
                 Box::new(ArmLqr::new(config, arm.clone())?)
             }
             ControllerChoice::Lqr => {
@@ -347,6 +354,41 @@ impl Designs {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// On an assumed-modes arm the LQR takes Bryson's weights in place of the
+    /// thesis' (the reduced model's 14 states), and weights a user gives must
+    /// have one entry per state of that arm.
+    #[test]
+    fn the_lqr_of_another_arm_takes_weights_of_its_size() {
+        let arm = flexarm_model::robots::embedded_arm("planar-two-link")
+            .unwrap()
+            .unwrap();
+        let mut settings = ControllerSettings::thesis();
+        settings.lqr.friction_compensation = None;
+        let states = 2 * arm.dims().coordinates;
+        assert!(
+            ControllerChoice::Lqr
+                .build(&Designs::for_arm(arm.clone(), settings.clone()))
+                .is_ok()
+        );
+        settings.lqr.state_weights = vec![1.0; states];
+        settings.lqr.input_weights = vec![0.1; 2];
+        assert!(
+            ControllerChoice::Lqr
+                .build(&Designs::for_arm(arm.clone(), settings.clone()))
+                .is_ok()
+        );
+        settings.lqr.state_weights.pop();
+        let err = ControllerChoice::Lqr
+            .build(&Designs::for_arm(arm, settings))
+            .err()
+            .expect("weights of the wrong size");
+        assert!(
+            err.to_string()
+                .contains(&format!("state_weights has {} entries", states - 1)),
+            "{err}"
+        );
+    }
 
     /// A design that fails names the controller and the design point: the
     /// fixed LQR's, or the schedule's grid point (a sample time of 1e300 s

@@ -10,7 +10,6 @@ use crate::gain_schedule::{PackedGain, ScheduleLookup};
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
 use crate::simd::{Lanes, Sample};
-use flexarm_model::linearize::STATES;
 use flexarm_model::model::Model;
 use std::any::Any;
 use std::sync::Arc;
@@ -31,8 +30,8 @@ pub struct LqrConfig {
     /// 1 kHz on the arm (§8.8); the gains are the discrete equivalent at this period.
     pub sample_period_s: f64,
     /// R_xx over x = [q̇; q] and R_uu on volts (eqs 8.8 and 8.9).
-    pub state_weights: [f64; STATES],
-    pub input_weights: [f64; 3],
+    pub state_weights: Vec<f64>,
+    pub input_weights: Vec<f64>,
     /// Where a fixed-gain design linearises (rad); a schedule covers the grid instead.
     pub design_angles_rad: [f64; 3],
     /// The state estimate the regulator acts on (eqs 8.15, 8.16, 8.17, 8.18 and 8.19).
@@ -48,8 +47,8 @@ impl LqrConfig {
         LqrConfig {
             name: "gs-lqr".into(),
             sample_period_s: 1e-3,
-            state_weights: THESIS_STATE_WEIGHTS,
-            input_weights: THESIS_INPUT_WEIGHTS,
+            state_weights: THESIS_STATE_WEIGHTS.to_vec(),
+            input_weights: THESIS_INPUT_WEIGHTS.to_vec(),
             design_angles_rad: [0.0, 0.0, std::f64::consts::FRAC_PI_2],
             estimator: LinearizedEstimatorConfig::thesis(),
             gravity_compensation: true,

@@ -106,8 +106,8 @@ struct PdSection {
 #[serde(deny_unknown_fields)]
 struct LqrSection {
     sample_rate_hz: Option<f64>,
-    state_weights: Option<[f64; 14]>,
-    input_weights: Option<[f64; 3]>,
+    state_weights: Option<Vec<f64>>,
+    input_weights: Option<Vec<f64>>,
     design_point_deg: Option<[f64; 3]>,
     rate_filter_s: Option<f64>,
     deflection_high_pass_hz: Option<f64>,
@@ -426,18 +426,29 @@ impl LqrSection {
             self.sample_rate_hz,
             &format!("{k}.sample_rate_hz"),
         )?;
-        set(
-            &mut c.state_weights,
-            self.state_weights,
-            &format!("{k}.state_weights"),
-            Bound::NonNegative,
-        )?;
-        set(
-            &mut c.input_weights,
-            self.input_weights,
-            &format!("{k}.input_weights"),
-            Bound::Positive,
-        )?;
+        for (slot, given, name, bound) in [
+            (
+                &mut c.state_weights,
+                self.state_weights,
+                "state_weights",
+                Bound::NonNegative,
+            ),
+            (
+                &mut c.input_weights,
+                self.input_weights,
+                "input_weights",
+                Bound::Positive,
+            ),
+        ] {
+            let key = format!("{k}.{name}");
+            if given.as_ref().is_some_and(Vec::is_empty) {
+                return Err((
+                    key,
+                    "needs one weight per state (inputs: per joint), got none".into(),
+                ));
+            }
+            set(slot, given, &key, bound)?;
+        }
         set_angles(
             &mut c.design_angles_rad,
             self.design_point_deg,
@@ -463,8 +474,8 @@ impl LqrSection {
     fn from_config(c: &LqrConfig, fixed: bool, band_hz: [f64; 2]) -> Self {
         LqrSection {
             sample_rate_hz: Some(1.0 / c.sample_period_s),
-            state_weights: Some(c.state_weights),
-            input_weights: Some(c.input_weights),
+            state_weights: Some(c.state_weights.clone()),
+            input_weights: Some(c.input_weights.clone()),
             design_point_deg: fixed.then(|| c.design_angles_rad.map(f64::to_degrees)),
             rate_filter_s: Some(c.estimator.rate_filter_s),
             deflection_high_pass_hz: Some(compensation_corner(&c.estimator.phase_compensation, band_hz)),
@@ -748,8 +759,9 @@ mod tests {
     /// Every array of the printed file, one entry longer or shorter, is
     /// refused at its line and dotted key with the expected length (a longer
     /// one used to be cut to the schema's length silently); the PD gains,
-    /// one per joint of whatever arm the controller is built on, are checked
-    /// against it when it is built, and parse at any length.
+    /// one per joint of whatever arm the controller is built on, and the
+    /// LQR weights, one per state of it, are checked against it when it is
+    /// built, and parse at any length.
     #[test]
     fn every_array_must_have_the_schema_length() {
         let text = ExperimentSettings::thesis().to_toml_string();
@@ -767,7 +779,9 @@ mod tests {
             let entries: Vec<&str> = value.trim_end_matches(']').split(", ").collect();
             let longer = format!("{key} = [{}, 1.0]", entries.join(", "));
             let shorter = format!("{key} = [{}]", entries[..entries.len() - 1].join(", "));
-            let per_joint = key.ends_with("_v_per_rad") || key.ends_with("_v_s_per_rad");
+            let per_joint = key.ends_with("_v_per_rad")
+                || key.ends_with("_v_s_per_rad")
+                || (matches!(section.as_str(), "lqr" | "gs_lqr") && key.ends_with("_weights"));
             for changed in [longer, shorter] {
                 let mut lines: Vec<&str> = text.lines().collect();
                 lines[i] = &changed;
