@@ -16,7 +16,8 @@ pub struct AccelerometerConfig {
     pub sample_rate_hz: f64,
     /// Standard deviation of the white noise per sample (m/s²).
     pub noise_std_m_s2: f64,
-    /// Constant offsets (m/s²).
+    /// Constant offsets (m/s²) of the thesis' four channels [a2y, a2z, a3y,
+    /// a3z]; on an arm with more sensed links the further channels have none.
     pub bias_m_s2: [f64; CHANNELS],
     /// Pass band (Hz); the thesis used 1-40 Hz.
     pub band_hz: [f64; 2],
@@ -47,21 +48,23 @@ impl Default for AccelerometerConfig {
     }
 }
 
-/// The four accelerometers with their noise source and filters (mutable state).
+/// The tip accelerometers, one channel per sensed direction (y and z of each
+/// sensed link tip), with their noise source and filters (mutable state).
 #[derive(Debug, Clone)]
 pub struct TipAccelerometers {
     config: AccelerometerConfig,
     rng: StdRng,
     noise: Normal<f64>,
-    filters: [BandPass; CHANNELS],
+    filters: Vec<BandPass>,
 }
 
 impl TipAccelerometers {
-    /// `None` if the noise level is negative or not finite, or the band does
-    /// not fit below the Nyquist frequency.
-    pub fn new(config: AccelerometerConfig) -> Option<Self> {
+    /// `channels` accelerometers (the arm's [`flexarm_model::arm::Dims::tip_channels`]);
+    /// `None` if the noise level is negative or not finite, the band does
+    /// not fit below the Nyquist frequency, or the disconnected channel does not exist.
+    pub fn new(config: AccelerometerConfig, channels: usize) -> Option<Self> {
         let [low, high] = config.band_hz;
-        let valid = config.disconnection.is_none_or(|d| d.channel < CHANNELS)
+        let valid = config.disconnection.is_none_or(|d| d.channel < channels)
             && config.noise_std_m_s2 >= 0.0
             && config.noise_std_m_s2.is_finite()
             && low > 0.0
@@ -74,7 +77,7 @@ impl TipAccelerometers {
         Some(TipAccelerometers {
             rng: StdRng::seed_from_u64(config.seed),
             noise,
-            filters: [BandPass::new(low, high, config.sample_rate_hz); CHANNELS],
+            filters: vec![BandPass::new(low, high, config.sample_rate_hz); channels],
             config,
         })
     }
@@ -86,34 +89,48 @@ impl TipAccelerometers {
     /// Puts the filters in the steady state of the sensors at rest under
     /// `specific_force_m_s2` (bias included, no noise): the sensors have been on
     /// long before the controller starts, so there is no start-up transient.
-    pub fn settle(&mut self, specific_force_m_s2: &[f64; CHANNELS]) {
-        for c in 0..CHANNELS {
-            self.filters[c].settle(specific_force_m_s2[c] + self.config.bias_m_s2[c]);
+    pub fn settle(&mut self, specific_force_m_s2: &[f64]) {
+        for c in 0..self.filters.len() {
+            let bias = self.bias_m_s2(c);
+            self.filters[c].settle(specific_force_m_s2[c] + bias);
         }
     }
 
-    /// One sample at `time_s`: the true specific force in, the filtered reading out (m/s²).
-    pub fn sample(&mut self, time_s: f64, specific_force_m_s2: &[f64; CHANNELS]) -> [f64; CHANNELS] {
+    /// One sample at `time_s`: the true specific force in, the filtered
+    /// reading out into `reading_m_s2` (m/s², one per channel); no allocation.
+    pub fn sample_into(&mut self, time_s: f64, specific_force_m_s2: &[f64], reading_m_s2: &mut [f64]) {
         let dead = self
             .config
             .disconnection
             .filter(|d| time_s >= d.at_time_s)
             .map(|d| d.channel);
-        std::array::from_fn(|c| {
+        for c in 0..self.filters.len() {
             let noise = self.noise.sample(&mut self.rng);
             let raw = if dead == Some(c) {
                 0.0
             } else {
-                specific_force_m_s2[c] + self.config.bias_m_s2[c] + noise
+                specific_force_m_s2[c] + self.bias_m_s2(c) + noise
             };
-            self.filters[c].update(raw)
-        })
+            reading_m_s2[c] = self.filters[c].update(raw);
+        }
+    }
+
+    /// Channel `c`'s bias: the configured one on the first four channels.
+    fn bias_m_s2(&self, c: usize) -> f64 {
+        self.config.bias_m_s2.get(c).copied().unwrap_or(0.0)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The thesis' four channels at once.
+    fn sample(sensors: &mut TipAccelerometers, time_s: f64, force: &[f64; CHANNELS]) -> [f64; CHANNELS] {
+        let mut out = [0.0; CHANNELS];
+        sensors.sample_into(time_s, force, &mut out);
+        out
+    }
 
     /// Same seed, same readings; another seed, other readings; and a constant
     /// input (gravity plus bias) is filtered away, leaving noise of about the
@@ -122,10 +139,10 @@ mod tests {
     fn readings_are_reproducible_and_lose_their_dc() {
         let config = AccelerometerConfig::default();
         let (mut a, mut b) = (
-            TipAccelerometers::new(config).unwrap(),
-            TipAccelerometers::new(config).unwrap(),
+            TipAccelerometers::new(config, CHANNELS).unwrap(),
+            TipAccelerometers::new(config, CHANNELS).unwrap(),
         );
-        let mut c = TipAccelerometers::new(AccelerometerConfig { seed: 2, ..config }).unwrap();
+        let mut c = TipAccelerometers::new(AccelerometerConfig { seed: 2, ..config }, CHANNELS).unwrap();
         let gravity = [9.81, 0.0, 9.7, 0.1];
         let mut sum_sq = 0.0;
         let mut differs = false;
@@ -133,9 +150,9 @@ mod tests {
         let mut last = [0.0; CHANNELS];
         for k in 0..n {
             let (ra, rb, rc) = (
-                a.sample(0.0, &gravity),
-                b.sample(0.0, &gravity),
-                c.sample(0.0, &gravity),
+                sample(&mut a, 0.0, &gravity),
+                sample(&mut b, 0.0, &gravity),
+                sample(&mut c, 0.0, &gravity),
             );
             assert_eq!(ra, rb);
             differs |= ra != rc;
@@ -162,10 +179,13 @@ mod tests {
             "DC left: {last:?}"
         );
         assert!(
-            TipAccelerometers::new(AccelerometerConfig {
-                noise_std_m_s2: -1.0,
-                ..config
-            })
+            TipAccelerometers::new(
+                AccelerometerConfig {
+                    noise_std_m_s2: -1.0,
+                    ..config
+                },
+                CHANNELS
+            )
             .is_none()
         );
     }
@@ -188,8 +208,8 @@ mod tests {
             ..quiet
         };
         let (mut intact, mut broken) = (
-            TipAccelerometers::new(quiet).unwrap(),
-            TipAccelerometers::new(cut).unwrap(),
+            TipAccelerometers::new(quiet, CHANNELS).unwrap(),
+            TipAccelerometers::new(cut, CHANNELS).unwrap(),
         );
         let dt = 1.0 / quiet.sample_rate_hz;
         let force = |t: f64| [9.81, 0.2 * (9.0 * t).sin(), 9.7, 0.3 * (17.0 * t).sin()];
@@ -197,7 +217,10 @@ mod tests {
         let mut filter = BandPass::new(1.0, 40.0, quiet.sample_rate_hz);
         for k in 0..20_000 {
             let t = k as f64 * dt;
-            let (a, b) = (intact.sample(t, &force(t)), broken.sample(t, &force(t)));
+            let (a, b) = (
+                sample(&mut intact, t, &force(t)),
+                sample(&mut broken, t, &force(t)),
+            );
             assert_eq!(&a[..3], &b[..3]);
             // The broken channel is the band-pass of the signal switched to zero at 1 s.
             let expected = filter.update(if t >= 1.0 { 0.0 } else { force(t)[3] });
@@ -210,13 +233,16 @@ mod tests {
         }
         assert!(peak_after_cut > 0.0);
         assert!(
-            TipAccelerometers::new(AccelerometerConfig {
-                disconnection: Some(Disconnection {
-                    channel: 4,
-                    at_time_s: 0.0
-                }),
-                ..quiet
-            })
+            TipAccelerometers::new(
+                AccelerometerConfig {
+                    disconnection: Some(Disconnection {
+                        channel: 4,
+                        at_time_s: 0.0
+                    }),
+                    ..quiet
+                },
+                CHANNELS
+            )
             .is_none()
         );
     }

@@ -7,7 +7,7 @@
 
 use crate::integrate::IntegrationError;
 use crate::plant::{Plant, PlantState};
-use crate::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
+use crate::sensors::{AccelerometerConfig, TipAccelerometers};
 use crate::sim::SimError;
 use flexarm_control::{Controller, Measurement};
 use flexarm_model::arm::{ArmModel, Dims};
@@ -32,11 +32,6 @@ pub enum SignalSizeMismatch {
         arm: String,
         arm_channels: usize,
     },
-    #[error(
-        "the accelerometer model has {CHANNELS} channels (two sensed link tips); the arm \"{arm}\" has {arm_channels}: \
-         run it without accelerometers"
-    )]
-    Accelerometers { arm: String, arm_channels: usize },
 }
 
 impl SignalSizeMismatch {
@@ -94,15 +89,18 @@ pub struct SimulatedArm {
     /// The voltages held by the zero-order hold (V), saturated, one per joint.
     held_v: Vec<f64>,
     cut: PeriodCut,
-    /// Scratch: q̈ and the specific force at the sensors.
+    /// Scratch: q̈, the specific force at the sensors, one sample's readings
+    /// and their sum over the period.
     qdd: Vec<f64>,
-    specific_force: [f64; CHANNELS],
+    specific_force: Vec<f64>,
+    reading: Vec<f64>,
+    reading_sum: Vec<f64>,
 }
 
 impl SimulatedArm {
     /// The plant at `initial` with accelerometers sampled `cut.sub_steps`
-    /// times per period, if any; `Err` when the accelerometer settings are
-    /// invalid or do not fit the arm's sensed links.
+    /// times per period, if any, one per tip channel of the arm; `Err` when
+    /// the accelerometer settings are invalid.
     pub fn new(
         plant: Plant,
         initial: PlantState,
@@ -112,18 +110,13 @@ impl SimulatedArm {
     ) -> Result<Self, SimError> {
         let dims: Dims = plant.arm().dims();
         let accelerometers = match accelerometers {
-            Some(_) if dims.tip_channels != CHANNELS => {
-                return Err(SimError::SignalSizes(SignalSizeMismatch::Accelerometers {
-                    arm: plant.arm().name().to_string(),
-                    arm_channels: dims.tip_channels,
-                }));
-            }
             Some(c) => {
                 let effective = AccelerometerConfig {
                     sample_rate_hz: cut.sub_steps as f64 / period_s,
                     ..c
                 };
-                Some(TipAccelerometers::new(effective).ok_or(SimError::BadAccelerometers)?)
+                let sensors = TipAccelerometers::new(effective, dims.tip_channels);
+                Some(sensors.ok_or(SimError::BadAccelerometers)?)
             }
             None => None,
         };
@@ -135,7 +128,9 @@ impl SimulatedArm {
             measurement: Measurement::zeros(dims.joints, dims.tip_channels),
             held_v: vec![0.0; dims.joints],
             cut,
-            specific_force: [0.0; CHANNELS],
+            specific_force: vec![0.0; dims.tip_channels],
+            reading: vec![0.0; dims.tip_channels],
+            reading_sum: vec![0.0; dims.tip_channels],
         };
         if let Some(sensors) = arm.accelerometers.as_mut() {
             // Held at rest before the run (q̈ = 0): the reading the filters settled on.
@@ -219,7 +214,7 @@ impl SimulatedArm {
             chunks,
             chunk_s,
         } = self.cut;
-        let mut sum = [0.0; CHANNELS];
+        self.reading_sum.fill(0.0);
         for s in 0..sub_steps {
             for c in 1..=chunks {
                 self.plant.advance(&mut self.state, &self.held_v, chunk_s)?;
@@ -231,15 +226,16 @@ impl SimulatedArm {
                 self.plant
                     .arm()
                     .tip_specific_force(&st.q, &st.qd, &self.qdd, &mut self.specific_force);
-                let reading = sensors.sample(st.time_s, &self.specific_force);
-                for c in 0..CHANNELS {
-                    sum[c] += reading[c];
+                sensors.sample_into(st.time_s, &self.specific_force, &mut self.reading);
+                for (sum, reading) in self.reading_sum.iter_mut().zip(&self.reading) {
+                    *sum += reading;
                 }
             }
         }
         if self.accelerometers.is_some() {
-            for (reading, s) in self.measurement.tip_accelerations_m_s2.iter_mut().zip(sum) {
-                *reading = s / sub_steps as f64;
+            let readings = self.measurement.tip_accelerations_m_s2.iter_mut();
+            for (reading, sum) in readings.zip(&self.reading_sum) {
+                *reading = sum / sub_steps as f64;
             }
         }
         Ok(())

@@ -67,7 +67,7 @@ fn compensated_reading_has_the_slow_high_pass_phase() {
     let theta = [0.0, 0.4, 0.3];
     let gravity = [9.81 * 0.4f64.cos(), 0.0, 9.81 * 0.7f64.cos(), 0.0];
     let run = |compensated: bool, offset: f64| {
-        let mut accelerometers = TipAccelerometers::new(sensors).unwrap();
+        let mut accelerometers = TipAccelerometers::new(sensors, CHANNELS).unwrap();
         accelerometers.settle(&gravity);
         let mut c = PhaseCompensator::new(PhaseCompensation::thesis_sensors(), 9.81, 1e-3);
         c.reset(&theta);
@@ -83,7 +83,8 @@ fn compensated_reading_has_the_slow_high_pass_phase() {
                     offset
                 };
                 let force = [gravity[0] + wave, wave, gravity[2] + wave, wave];
-                let r = accelerometers.sample(t, &force);
+                let mut r = [0.0; CHANNELS];
+                accelerometers.sample_into(t, &force, &mut r);
                 (0..CHANNELS).for_each(|ch| sum[ch] += 0.25 * r[ch]);
             }
             last = if compensated { c.update(&theta, &sum) } else { sum };

@@ -156,3 +156,42 @@ fn at_rest_the_pd_torque_balances_the_arms_statics() {
     assert!(errors[0][1].abs() > 1e-2, "{errors:?}");
     assert!(errors[1][1].abs() < 0.1 * errors[0][1].abs(), "{errors:?}");
 }
+
+/// An arm with one sensed link has two accelerometer channels: at rest they
+/// read nothing (the band-pass has settled on gravity and bias), and a tip
+/// impulse shows in them; the readings are logged per channel.
+#[test]
+fn a_one_link_arm_has_two_accelerometer_channels() {
+    use flexarm_sim::sensors::AccelerometerConfig;
+    use flexarm_sim::sim::TipImpulse;
+    let arm = arm("single-link-hub");
+    assert_eq!(arm.dims().tip_channels, 2);
+    let mut controller = pd(&[5.0], &[1.0], 1e-3, true, arm.clone());
+    let hold = Trajectory::hold([0.3]);
+    let quiet = AccelerometerConfig {
+        noise_std_m_s2: 0.0,
+        ..AccelerometerConfig::default()
+    };
+    let config = RunConfig {
+        duration_s: 2.0,
+        log_period_s: 1e-2,
+        initial_state: PlantState::at_rest(&*arm, hold.initial_angles_rad()),
+        trajectory: hold,
+        impulse: Some(TipImpulse {
+            time_s: 1.0,
+            impulse_n_s: [0.05, 0.05],
+        }),
+        accelerometers: Some(quiet),
+    };
+    let plant = Plant::new(arm.clone(), Integrator::default(), PlantOptions::default());
+    let log = sim::run(plant, &mut controller, &config, &mut |_| {}).unwrap();
+    let (before, after): (Vec<_>, Vec<_>) = log.rows.iter().partition(|r| r.time_s < 1.0);
+    assert!(before.iter().all(|r| r.tip_accelerations_m_s2.len() == 2));
+    let largest = |rows: &[&flexarm_sim::sim::LogRow]| {
+        rows.iter()
+            .flat_map(|r| r.tip_accelerations_m_s2.iter())
+            .fold(0.0f64, |m, a| m.max(a.abs()))
+    };
+    assert!(largest(&before) < 1e-9, "{}", largest(&before));
+    assert!(largest(&after) > 1e-2, "{}", largest(&after));
+}
