@@ -956,8 +956,8 @@ fn compare_designs_on_an_assumed_modes_arm() {
     );
 }
 
-/// `linearize` on an assumed-modes arm: A and B sized by its coordinates and
-/// named by them; on the planar arm (vertical axes, gravity does no work) a
+/// `linearize` and `ctrb` on an assumed-modes arm: A and B sized by its
+/// coordinates and named by them; on the planar arm (vertical axes, gravity does no work) a
 /// rotation of the whole arm about the first axis changes no force, so A's
 /// column of that angle is zero, and the holding voltages are zero.
 #[test]
@@ -989,4 +989,10 @@ fn linearize_an_assumed_modes_arm() {
     );
     let wrong = flexarm(&["linearize", "--robot", "planar-two-link", "--at", "10,20,30"]);
     assert!(String::from_utf8_lossy(&wrong.stderr).contains("--at needs 2 finite joint angles"));
+    // The planar arm has no out-of-plane modes to lose, and its two torques
+    // move every in-plane mode: controllable (PBH).
+    let ctrb = flexarm(&["ctrb", "--robot", "planar-two-link", "--at", "10,20", "--json"]);
+    assert!(ctrb.status.success(), "{}", String::from_utf8_lossy(&ctrb.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&ctrb.stdout).unwrap();
+    assert_eq!(v["controllable"], true);
 }
