@@ -809,21 +809,7 @@ fn the_worked_example_robot_file_loads_and_simulates() {
 fn compare_on_another_plant_names_it() {
     let dir = scratch_dir("compare-plant");
     let folder = dir.join("cmp");
-    let out = flexarm(&[
-        "compare",
-        "--plant",
-        "thesis-high-order",
-        "--controllers",
-        "pd",
-        "--payloads",
-        "0",
-        "--repeats",
-        "1",
-        "--duration",
-        "1",
-        "--out",
-        folder.to_str().unwrap(),
-    ]);
+    let out = short_compare(&folder, &["--plant", "thesis-high-order", "--controllers", "pd"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -917,21 +903,7 @@ fn compare_designs_on_an_assumed_modes_arm() {
     let dir = scratch_dir("compare-design");
     let folder = dir.join("cmp");
     let compare = |robot: &str, controllers: &str| {
-        flexarm(&[
-            "compare",
-            "--robot",
-            robot,
-            "--controllers",
-            controllers,
-            "--payloads",
-            "0",
-            "--repeats",
-            "1",
-            "--duration",
-            "1",
-            "--out",
-            folder.to_str().unwrap(),
-        ])
+        short_compare(&folder, &["--robot", robot, "--controllers", controllers])
     };
     let out = compare("thesis-high-order", "pd,lqr");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -995,4 +967,12 @@ fn linearize_an_assumed_modes_arm() {
     assert!(ctrb.status.success(), "{}", String::from_utf8_lossy(&ctrb.stderr));
     let v: serde_json::Value = serde_json::from_slice(&ctrb.stdout).unwrap();
     assert_eq!(v["controllable"], true);
+}
+
+/// `compare` with one payload, one repeat and 1 s runs into `folder`, plus `extra`.
+fn short_compare(folder: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["compare", "--payloads", "0", "--repeats", "1", "--duration", "1"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--out", folder.to_str().unwrap()]);
+    flexarm(&args)
 }

@@ -239,58 +239,30 @@ fn quasi_linear_and_sliding_observer_updates_allocate_nothing() {
     }
 }
 
-/// The joint PD of any arm, with the gravity of the assumed-modes
-/// `thesis-high-order` arm evaluated through the arm interface every sample.
+/// The controllers of any arm on the assumed-modes `thesis-high-order`: the
+/// joint PD with its gravity evaluated through the arm interface every
+/// sample, and the LQR with its Kalman filter over 24 states.
 #[test]
-fn joint_pd_with_model_gravity_allocates_nothing() {
-    use flexarm_control::joint_pd::JointPd;
-    use flexarm_control::pd::PdGains;
-    let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
-    let config = flexarm_control::pd::PdConfig {
-        name: "pd".into(),
-        gains: PdGains {
-            proportional_v_per_rad: vec![5.0, 10.0, 8.0],
-            derivative_v_s_per_rad: vec![4.0, 8.0, 6.0],
-            derivative_filter_s: 0.01,
-        },
-        sample_period_s: 1e-3,
-        gravity_compensation: true,
-        friction_compensation: Some(flexarm_control::compensation::FrictionCompensationParams::thesis()),
-    };
-    let mut pd = JointPd::new(config, arm).unwrap();
-    let (allocated, sum) = allocations_while_running(
-        &mut pd,
-        2_000,
-        |k| ThesisMeasurement {
-            time_s: k as f64 * 1e-3,
-            joint_angles_rad: [0.7, 0.87 + 1e-4 * k as f64, -0.7],
-            ..Default::default()
-        },
-        |_, r| set(r, [0.7, 0.9, -0.7], [0.0; 3], [0.0; 3]),
-        1,
-    );
-    assert_eq!(allocated, 0, "joint PD allocated in update");
-    assert!(sum.is_finite());
-}
-
-/// The LQR of any arm with its Kalman filter, on `thesis-high-order` (24 states).
-#[test]
-fn arm_lqr_update_allocates_nothing() {
+fn controllers_of_any_arm_allocate_nothing() {
     use flexarm_control::arm_lqr::{ArmLqr, ArmLqrConfig};
+    use flexarm_control::joint_pd::JointPd;
     let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
-    let design = vec![0.7, 0.87, -0.7];
-    let mut lqr = ArmLqr::new(ArmLqrConfig::bryson(&*arm, design), arm).unwrap();
-    let (allocated, sum) = allocations_while_running(
-        &mut lqr,
-        2_000,
-        |k| ThesisMeasurement {
-            time_s: k as f64 * 1e-3,
-            joint_angles_rad: [0.7, 0.87 + 1e-5 * k as f64, -0.7],
-            ..Default::default()
-        },
-        |_, r| set(r, [0.7, 0.87, -0.7], [0.0; 3], [0.0; 3]),
-        1,
-    );
-    assert_eq!(allocated, 0, "arm LQR allocated in update");
-    assert!(sum.is_finite());
+    let pd = JointPd::new(PdConfig::thesis_high(), arm.clone()).unwrap();
+    let lqr = ArmLqr::new(ArmLqrConfig::bryson(&*arm, vec![0.7, 0.87, -0.7]), arm).unwrap();
+    let controllers: [Box<dyn Controller>; 2] = [Box::new(pd), Box::new(lqr)];
+    for mut controller in controllers {
+        let (allocated, sum) = allocations_while_running(
+            controller.as_mut(),
+            2_000,
+            |k| ThesisMeasurement {
+                time_s: k as f64 * 1e-3,
+                joint_angles_rad: [0.7, 0.87 + 1e-5 * k as f64, -0.7],
+                ..Default::default()
+            },
+            |_, r| set(r, [0.7, 0.87, -0.7], [0.0; 3], [0.0; 3]),
+            1,
+        );
+        assert_eq!(allocated, 0, "{} allocated in update", controller.name());
+        assert!(sum.is_finite());
+    }
 }
