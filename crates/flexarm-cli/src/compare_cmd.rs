@@ -26,7 +26,7 @@ use std::time::Instant;
 pub struct Args {
     /// Embedded robot name or robot TOML file: the design model, of three
     /// joints. A reduced-model robot for every controller; an assumed-modes arm
-    /// for pd, pd-high and lqr (designed on its own model, docs/conventions.md §7).
+    /// for pd, pd-high, lqr and gs-lqr (designed on its own model, docs/conventions.md §7).
     #[arg(long, default_value = "thesis")]
     robot: String,
     /// The simulated arm when it is not the design model: an embedded robot

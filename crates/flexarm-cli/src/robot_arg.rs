@@ -24,7 +24,7 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
     let flexible = |what: &str| {
         anyhow::anyhow!(
             "{what} is an assumed-modes arm: this command works on a reduced-model robot; \
-             use it as the plant (--robot thesis --plant {arg}), or design pd, pd-high or lqr on it \
+             use it as the plant (--robot thesis --plant {arg}), or design pd, pd-high, lqr or gs-lqr on it \
              with `simulate` or `compare` (--robot {arg})"
         )
     };

@@ -20,7 +20,7 @@ use std::time::Instant;
 #[derive(clap::Args)]
 pub struct Args {
     /// Embedded robot name or robot TOML file: the design model. Any robot for
-    /// pd, pd-high and lqr (an assumed-modes arm gets the joint PD, or an LQR
+    /// pd, pd-high, lqr and gs-lqr (an assumed-modes arm gets the joint PD, or an LQR
     /// with a Kalman filter on its encoders, designed on its own model); a
     /// reduced-model robot for the others.
     #[arg(long, default_value = "thesis")]

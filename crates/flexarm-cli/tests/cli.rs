@@ -895,7 +895,7 @@ fn simulate_drives_a_two_joint_arm_with_the_joint_pd() {
 }
 
 /// `compare --robot` on the assumed-modes thesis arm: the PD and the LQR of
-/// any arm are designed on it and run on it; an arm of two joints is refused
+/// any arm, fixed and gain-scheduled, are designed on it and run on it; an arm of two joints is refused
 /// (Tables 11.2-11.3 are per base, shoulder and elbow), and so is a
 /// controller that needs the reduced model.
 #[test]
@@ -905,7 +905,7 @@ fn compare_designs_on_an_assumed_modes_arm() {
     let compare = |robot: &str, controllers: &str| {
         short_compare(&folder, &["--robot", robot, "--controllers", controllers])
     };
-    let out = compare("thesis-high-order", "pd,lqr");
+    let out = compare("thesis-high-order", "pd,lqr,gs-lqr");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(

@@ -19,6 +19,7 @@
 //! x̂ ← A_d x̂ + B_d (u_sat − u0) (prediction with the voltages applied).
 
 use crate::compensation::{FrictionCompensation, FrictionCompensationParams, FrictionNeedsThreeJoints};
+use crate::gain_schedule::AngleGrid;
 use crate::reference_statics::ReferenceStatics;
 use crate::{Controller, JointReference, Measurement};
 use flexarm_linear::LinearError;
@@ -131,6 +132,14 @@ pub enum ArmLqrError {
     Friction(#[from] FrictionNeedsThreeJoints),
     #[error("the static equations are singular at the design point (a coordinate without stiffness)")]
     SingularStatics,
+    #[error(
+        "a gain schedule covers the shoulder and elbow of a three-joint arm; this one has {joints} joints"
+    )]
+    ScheduleNeedsThreeJoints { joints: usize },
+    #[error(
+        "a gain schedule of {points} designs exceeds the limit of {MAX_SCHEDULE_POINTS} (a coarser grid)"
+    )]
+    TooManyPoints { points: usize },
 }
 
 /// The design behind an [`ArmLqr`]: the linear model and the two gains.
@@ -210,18 +219,91 @@ fn diagonal(weights: &[f64]) -> Mat {
     Mat::from_diagonal(&nalgebra::DVector::from_column_slice(weights))
 }
 
-/// The sampled-data LQR with its Kalman filter and gravity compensation.
+/// The designs an [`ArmLqr`] switches between: one (the fixed LQR) or one
+/// per point of a shoulder × elbow grid (joints 2 and 3 of a three-joint arm
+/// whose first axis is vertical, as the thesis' GS-LQR, §8.7), each at the
+/// first joint's design angle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmLqrDesigns {
+    /// Row-major over (shoulder, elbow) when scheduled.
+    pub points: Vec<ArmLqrDesign>,
+    pub grid: Option<[AngleGrid; 2]>,
+}
+
+impl ArmLqrDesigns {
+    /// The fixed design of `config`.
+    pub fn fixed(config: &ArmLqrConfig, arm: &dyn ArmModel) -> Result<Self, ArmLqrError> {
+        Ok(ArmLqrDesigns {
+            points: vec![ArmLqrDesign::new(config, arm)?],
+            grid: None,
+        })
+    }
+
+    /// A design at every point of the `shoulder` × `elbow` grid (rad).
+    pub fn scheduled(
+        config: &ArmLqrConfig,
+        arm: &dyn ArmModel,
+        shoulder: AngleGrid,
+        elbow: AngleGrid,
+    ) -> Result<Self, ArmLqrError> {
+        if arm.dims().joints != 3 {
+            return Err(ArmLqrError::ScheduleNeedsThreeJoints {
+                joints: arm.dims().joints,
+            });
+        }
+        let points = shoulder.points.saturating_mul(elbow.points);
+        if points > MAX_SCHEDULE_POINTS {
+            return Err(ArmLqrError::TooManyPoints { points });
+        }
+        let mut designs = Vec::with_capacity(points);
+        for i in 0..shoulder.points {
+            for k in 0..elbow.points {
+                let at = ArmLqrConfig {
+                    design_angles_rad: vec![config.design_angles_rad[0], shoulder.angle(i), elbow.angle(k)],
+                    ..config.clone()
+                };
+                designs.push(ArmLqrDesign::new(&at, arm)?);
+            }
+        }
+        Ok(ArmLqrDesigns {
+            points: designs,
+            grid: Some([shoulder, elbow]),
+        })
+    }
+
+    /// The design nearest to the measured joint angles.
+    fn nearest(&self, theta_rad: &[f64]) -> &ArmLqrDesign {
+        let Some([shoulder, elbow]) = &self.grid else {
+            return &self.points[0];
+        };
+        let pick = |grid: &AngleGrid, angle: f64| {
+            let (low, high, fraction) = grid.locator().locate(angle);
+            if fraction < 0.5 { low } else { high }
+        };
+        &self.points[pick(shoulder, theta_rad[1]) * elbow.points + pick(elbow, theta_rad[2])]
+    }
+}
+
+/// Most designs a schedule may hold (each 2n × 2n matrices of a
+/// discretised arm): the thesis' 0.1 rad grid over its joint ranges is 704.
+pub const MAX_SCHEDULE_POINTS: usize = 5_000;
+
+/// The sampled-data LQR with its Kalman filter and gravity compensation,
+/// fixed or gain-scheduled ([`ArmLqrDesigns`]). The estimate is kept in
+/// absolute coordinates z = [q̇; q], so that switching the design (its
+/// A_d, B_d, M and equilibrium) between grid points moves no state.
 #[derive(Debug, Clone)]
 pub struct ArmLqr {
     config: ArmLqrConfig,
-    design: ArmLqrDesign,
+    designs: Arc<ArmLqrDesigns>,
     statics: Option<ReferenceStatics>,
     friction: Option<FrictionCompensation>,
     /// Per joint: its coordinate, its drive coordinate, K_T (N·m/V), the voltage limit (V).
     joints: Vec<(usize, usize, f64, f64)>,
-    /// x̂ (2n): the estimate of x = [q̇; q − q0], a priori between samples.
+    /// ẑ (2n): the estimate of z = [q̇; q], a priori between samples.
     estimate: Vec<f64>,
-    /// Scratch: x̂ − x_r, the innovations, the gravity torques, the volts less u0.
+    /// Scratch: ẑ − z_r, the innovations, the gravity torques, the volts less
+    /// u0, the prediction, the drive velocities and the feedback voltages.
     error: Vec<f64>,
     innovation: Vec<f64>,
     gravity_n_m: Vec<f64>,
@@ -232,13 +314,25 @@ pub struct ArmLqr {
 }
 
 impl ArmLqr {
-    /// Designs the controller on the `nominal` arm.
+    /// Designs the fixed controller on the `nominal` arm.
     pub fn new(config: ArmLqrConfig, nominal: Arc<dyn ArmModel>) -> Result<Self, ArmLqrError> {
-        let design = ArmLqrDesign::new(&config, &*nominal)?;
+        let designs = Arc::new(ArmLqrDesigns::fixed(&config, &*nominal)?);
+        Self::with_designs(config, nominal, designs)
+    }
+
+    /// The controller on designs made (and shared) beforehand; `config`'s
+    /// design angles are those of the first, whose linear model the
+    /// reference statics start from.
+    pub fn with_designs(
+        config: ArmLqrConfig,
+        nominal: Arc<dyn ArmModel>,
+        designs: Arc<ArmLqrDesigns>,
+    ) -> Result<Self, ArmLqrError> {
         let friction = FrictionCompensation::for_arm(config.friction_compensation, &*nominal)?;
         let statics = match config.gravity_compensation {
             true => Some(
-                ReferenceStatics::new(nominal.clone(), &design.linear).ok_or(ArmLqrError::SingularStatics)?,
+                ReferenceStatics::new(nominal.clone(), &designs.points[0].linear)
+                    .ok_or(ArmLqrError::SingularStatics)?,
             ),
             false => None,
         };
@@ -261,7 +355,7 @@ impl ArmLqr {
             statics,
             friction,
             config,
-            design,
+            designs,
             joints,
             estimate: vec![0.0; 2 * n],
             error: vec![0.0; 2 * n],
@@ -274,11 +368,12 @@ impl ArmLqr {
         })
     }
 
+    /// The (first) design.
     pub fn design(&self) -> &ArmLqrDesign {
-        &self.design
+        &self.designs.points[0]
     }
 
-    /// The state estimate x̂ of x = [q̇; q − q0] after the last update (a priori).
+    /// The state estimate ẑ of z = [q̇; q] after the last update (a priori).
     pub fn estimate(&self) -> &[f64] {
         &self.estimate
     }
@@ -314,56 +409,60 @@ impl Controller for ArmLqr {
     }
 
     /// Starts at rest at the measured angles, the flexible coordinates at
-    /// their design-point deflection.
+    /// the nearest design's deflection.
     fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
         let n = self.estimate.len() / 2;
-        let q0 = &self.design.linear.q0;
+        let q0 = &self.designs.nearest(&measurement.joint_angles_rad).linear.q0;
         self.estimate.fill(0.0);
+        self.estimate[n..].copy_from_slice(q0);
         for &(j, drive, ..) in &self.joints {
             // The encoder reads the drive coordinate; a flexible drive's link
             // angle is taken to have moved from the design point as much.
             let moved = measurement.joint_angles_rad[j] - q0[drive];
-            self.estimate[n + j] = moved;
-            self.estimate[n + drive] = moved;
+            self.estimate[n + j] = q0[j] + moved;
+            self.estimate[n + drive] = q0[drive] + moved;
         }
     }
 
     fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]) {
         let n = self.estimate.len() / 2;
-        let (design, q0) = (&self.design, &self.design.linear.q0);
-        // Measurement update: x̂ += M (y − C x̂), y the encoders less their design angles.
+        let design = self.designs.nearest(&measurement.joint_angles_rad);
+        let q0 = &design.linear.q0;
+        // Measurement update: ẑ += M (y − C ẑ), y the encoder angles.
         for &(j, drive, ..) in &self.joints {
-            self.innovation[j] = measurement.joint_angles_rad[j] - q0[drive] - self.estimate[n + drive];
+            self.innovation[j] = measurement.joint_angles_rad[j] - self.estimate[n + drive];
         }
         multiply(&design.estimator_gain, &self.innovation, &mut self.predicted);
-        for (x, dx) in self.estimate.iter_mut().zip(&self.predicted) {
-            *x += dx;
+        for (z, dz) in self.estimate.iter_mut().zip(&self.predicted) {
+            *z += dz;
         }
-        // x̂ − x_r: with gravity compensation x_r is the reference's static
-        // configuration; without, the design point's deflection moved by the
+        // ẑ − z_r: with gravity compensation z_r is the reference's static
+        // configuration; without, the design's equilibrium moved by the
         // reference's joint angles (a flexible drive keeping its wind-up).
         self.error.copy_from_slice(&self.estimate);
         match self.statics.as_mut() {
             Some(statics) => {
                 let rest = statics.solve(&reference.angles_rad, &mut self.gravity_n_m);
                 for i in 0..n {
-                    self.error[n + i] = self.estimate[n + i] - (rest[i] - q0[i]);
-                }
-                for &(j, drive, ..) in &self.joints {
-                    for i in [j, drive] {
-                        self.error[i] = self.estimate[i] - reference.velocities_rad_s[j];
-                    }
+                    self.error[n + i] = self.estimate[n + i] - rest[i];
                 }
             }
             None => {
+                for i in 0..n {
+                    self.error[n + i] = self.estimate[n + i] - q0[i];
+                }
                 for &(j, drive, kt, _) in &self.joints {
                     let moved = reference.angles_rad[j] - q0[j];
                     for i in [j, drive] {
-                        self.error[i] = self.estimate[i] - reference.velocities_rad_s[j];
-                        self.error[n + i] = self.estimate[n + i] - moved;
+                        self.error[n + i] = self.estimate[n + i] - (q0[i] + moved);
                     }
                     self.gravity_n_m[j] = design.linear.u0_v[j] * kt;
                 }
+            }
+        }
+        for &(j, drive, ..) in &self.joints {
+            for i in [j, drive] {
+                self.error[i] = self.estimate[i] - reference.velocities_rad_s[j];
             }
         }
         multiply(&design.gain, &self.error, &mut self.applied);
@@ -384,15 +483,32 @@ impl Controller for ArmLqr {
         }
         for (&(j, _, kt, limit), volts) in self.joints.iter().zip(volts_v.iter_mut()) {
             *volts += self.gravity_n_m[j] / kt;
-            // What the estimator is told was applied: the saturated command, less u0.
-            self.applied[j] = volts.clamp(-limit, limit) - design.linear.u0_v[j];
+            // What the estimator is told was applied: the saturated command
+            // less what holds the equilibrium it predicts about (below).
+            let held = match self.statics {
+                Some(_) => self.gravity_n_m[j] / kt,
+                None => design.linear.u0_v[j],
+            };
+            self.applied[j] = volts.clamp(-limit, limit) - held;
         }
-        // Prediction: x̂ ← A_d x̂ + B_d (u − u0).
-        multiply(&design.ad, &self.estimate, &mut self.predicted);
+        // Prediction with the design's A_d, B_d about an equilibrium: the
+        // reference's static configuration when it is tracked (so a model
+        // linearised at a nearby grid point predicts no drift where the arm
+        // rests), else the design's: z ← z_e + A_d (ẑ − z_e) + B_d (u − u_e).
+        let rest = self.statics.as_ref().map(|s| s.configuration());
+        let equilibrium = rest.unwrap_or(q0);
+        for i in 0..n {
+            self.error[i] = self.estimate[i];
+            self.error[n + i] = self.estimate[n + i] - equilibrium[i];
+        }
+        multiply(&design.ad, &self.error, &mut self.predicted);
         for (c, &u) in self.applied.iter().enumerate() {
             for (p, b) in self.predicted.iter_mut().zip(design.bd.column(c).iter()) {
                 *p += b * u;
             }
+        }
+        for i in 0..n {
+            self.predicted[n + i] += equilibrium[i];
         }
         self.estimate.copy_from_slice(&self.predicted);
     }

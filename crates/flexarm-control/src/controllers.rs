@@ -3,8 +3,8 @@
 //! computed once per nominal model however many runs use them.
 
 use crate::arm_design::{self, DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS};
-use crate::arm_lqr::{ArmLqr, ArmLqrConfig, ArmLqrError};
-use crate::gain_schedule::{Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
+use crate::arm_lqr::{ArmLqr, ArmLqrConfig, ArmLqrDesigns, ArmLqrError};
+use crate::gain_schedule::{AngleGrid, Gain, GainSchedule, PackedGain, ScheduleDesign, ScheduleLookup};
 use crate::inverse_dynamics::{InverseDynamicsConfig, InverseDynamicsController, InverseDynamicsError};
 use crate::joint_pd::{JointPd, JointPdError};
 use crate::lqr::{GainSource, LqrConfig, LqrController};
@@ -42,7 +42,7 @@ pub enum BuildFailure {
     /// reduced 7-DOF model (Chapters 8-10) and run on its signal layout.
     #[error(
         "designed on the thesis' reduced 7-DOF model (Chapters 8-10); the design robot \"{arm}\" is not one: \
-         give a reduced robot file as --robot (the plant may still be any arm, --plant), or run pd, pd-high or lqr"
+         give a reduced robot file as --robot (the plant may still be any arm, --plant), or run pd, pd-high, lqr or gs-lqr"
     )]
     NeedsReducedModel { arm: String },
     /// The thesis-layout PD on gains of another size.
@@ -134,30 +134,14 @@ impl ControllerChoice {
         Ok(match self {
             ControllerChoice::Pd => pd(&settings.pd)?,
             ControllerChoice::PdHigh => pd(&settings.pd_high)?,
+            ControllerChoice::GsLqr if designs.nominal.is_none() => {
+                let config = designs.arm_lqr_config(&settings.gs_lqr);
+                let schedule = designs.arm_schedule(&config)?;
+                Box::new(ArmLqr::with_designs(config, designs.arm.clone(), schedule)?)
+            }
             ControllerChoice::Lqr if designs.nominal.is_none() => {
-                let arm = &designs.arm;
-                let joints = arm.dims().joints;
-                // The thesis' design point on a three-joint arm (§8.5), else
-                // the standard test's end posture of other arms.
-                let design_angles_rad = if joints == 3 {
-                    settings.lqr.design_angles_rad.to_vec()
-                } else {
-                    vec![OTHER_ARM_STEP_DEG.to_radians(); joints]
-                };
-                let mut config = ArmLqrConfig {
-                    sample_period_s: settings.lqr.sample_period_s,
-                    gravity_compensation: settings.lqr.gravity_compensation,
-                    friction_compensation: settings.lqr.friction_compensation,
-                    ..ArmLqrConfig::bryson(&**arm, design_angles_rad)
-                };
-                // The thesis' weights (eqs 8.8 and 8.9, the default) are the
-                // reduced model's; other weights are the user's, sized by the arm.
-                let lqr = &settings.lqr;
-                if lqr.state_weights != THESIS_STATE_WEIGHTS || lqr.input_weights != THESIS_INPUT_WEIGHTS {
-                    config.state_weights.clone_from(&lqr.state_weights);
-                    config.input_weights.clone_from(&lqr.input_weights);
-                }
-                Box::new(ArmLqr::new(config, arm.clone())?)
+                let config = designs.arm_lqr_config(&settings.lqr);
+                Box::new(ArmLqr::new(config, designs.arm.clone())?)
             }
             ControllerChoice::Lqr => {
                 let nominal = designs.reduced()?;
@@ -241,6 +225,11 @@ impl ControllerSettings {
     }
 }
 
+/// Grid step of the GS-LQR of any arm (rad): twice the thesis' 0.1 rad
+/// (§8.7), since each point is a design of the whole arm (24 states on
+/// `thesis-high-order`, 176 points over its ranges).
+pub const ARM_SCHEDULE_STEP_RAD: f64 = 0.2;
+
 /// Off-line designs on one nominal (design) model, computed on first use and
 /// shared (thread-safe) by every controller built from them. The design model
 /// is any arm; the designs of Chapters 8-10 need it to be the thesis' reduced
@@ -255,6 +244,8 @@ pub struct Designs {
     /// Gain schedules by sample time (s): 1 kHz for GS-LQR, 500 Hz for INV-GS.
     schedules: Mutex<Vec<(f64, Arc<ScheduleLookup>)>>,
     fixed_lqr: OnceLock<Result<PackedGain, DesignError>>,
+    /// The GS-LQR of any arm: its designs over the shoulder × elbow grid.
+    arm_schedule: OnceLock<Result<Arc<ArmLqrDesigns>, ArmLqrError>>,
 }
 
 impl Designs {
@@ -279,6 +270,7 @@ impl Designs {
             settings,
             schedules: Mutex::new(Vec::new()),
             fixed_lqr: OnceLock::new(),
+            arm_schedule: OnceLock::new(),
         }
     }
 
@@ -290,6 +282,48 @@ impl Designs {
     /// The design model when it is the thesis' reduced model.
     pub fn nominal(&self) -> Option<&Model> {
         self.nominal.as_ref()
+    }
+
+    /// The LQR of any arm with the settings of `lqr` (the LQR's or the
+    /// GS-LQR's): the thesis' design point on a three-joint arm (§8.5), else
+    /// the standard test's end posture; Bryson's weights unless the settings
+    /// give their own (the thesis' default weights, eqs 8.8 and 8.9, are the
+    /// reduced model's).
+    fn arm_lqr_config(&self, lqr: &LqrConfig) -> ArmLqrConfig {
+        let joints = self.arm.dims().joints;
+        let design_angles_rad = if joints == 3 {
+            lqr.design_angles_rad.to_vec()
+        } else {
+            vec![OTHER_ARM_STEP_DEG.to_radians(); joints]
+        };
+        let mut config = ArmLqrConfig {
+            sample_period_s: lqr.sample_period_s,
+            gravity_compensation: lqr.gravity_compensation,
+            friction_compensation: lqr.friction_compensation,
+            ..ArmLqrConfig::bryson(&*self.arm, design_angles_rad)
+        };
+        if lqr.state_weights != THESIS_STATE_WEIGHTS || lqr.input_weights != THESIS_INPUT_WEIGHTS {
+            config.state_weights.clone_from(&lqr.state_weights);
+            config.input_weights.clone_from(&lqr.input_weights);
+        }
+        config
+    }
+
+    /// The GS-LQR designs of any arm over its shoulder × elbow ranges at
+    /// [`ARM_SCHEDULE_STEP_RAD`], designed on the first use and shared.
+    fn arm_schedule(&self, config: &ArmLqrConfig) -> Result<Arc<ArmLqrDesigns>, ArmLqrError> {
+        self.arm_schedule
+            .get_or_init(|| {
+                let joints = self.arm.joints();
+                let range = |j: usize| {
+                    joints.get(j).map_or(AngleGrid::covering(0.0, 0.0, 1.0), |p| {
+                        AngleGrid::covering(p.lower_limit_rad, p.upper_limit_rad, ARM_SCHEDULE_STEP_RAD)
+                    })
+                };
+                let designs = ArmLqrDesigns::scheduled(config, &*self.arm, range(1), range(2))?;
+                Ok(Arc::new(designs))
+            })
+            .clone()
     }
 
     /// The reduced model the designs of Chapters 8-10 need.

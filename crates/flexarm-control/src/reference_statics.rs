@@ -103,6 +103,11 @@ impl ReferenceStatics {
         &self.q
     }
 
+    /// The configuration of the last [`ReferenceStatics::solve`].
+    pub fn configuration(&self) -> &[f64] {
+        &self.q
+    }
+
     /// Largest |∂V/∂q| over the static equations at the last solution (N·m or N).
     pub fn residual(&self) -> f64 {
         self.equations
