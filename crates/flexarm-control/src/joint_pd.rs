@@ -14,8 +14,7 @@ use crate::compensation::{FrictionCompensation, FrictionNeedsThreeJoints};
 use crate::filters::FilteredDerivative;
 use crate::pd::PdConfig;
 use crate::{Controller, JointReference, Measurement};
-use flexarm_model::arm::{ArmData, ArmModel};
-use flexarm_model::dynamics::Damping;
+use flexarm_model::arm::ArmModel;
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -47,24 +46,20 @@ pub enum JointPdError {
 /// The torques that hold an arm's undeformed configuration against gravity:
 /// ∂V/∂θ at the joint angles θ with every flexible coordinate at zero (and
 /// each flexible drive's motor at its link angle), what eqs 7.5 and 7.6 give
-/// in closed form for the thesis arm. One workspace, sized once.
+/// in closed form for the thesis arm. Buffers sized once.
 #[derive(Debug, Clone)]
 pub struct ArmGravity {
     arm: Arc<dyn ArmModel>,
-    data: ArmData,
     q: Vec<f64>,
-    qd: Vec<f64>,
-    no_torque: Vec<f64>,
+    gradient: Vec<f64>,
 }
 
 impl ArmGravity {
     pub fn new(arm: Arc<dyn ArmModel>) -> Self {
-        let dims = arm.dims();
+        let n = arm.dims().coordinates;
         ArmGravity {
-            data: arm.new_data(),
-            q: vec![0.0; dims.coordinates],
-            qd: vec![0.0; dims.coordinates],
-            no_torque: vec![0.0; dims.joints],
+            q: vec![0.0; n],
+            gradient: vec![0.0; n],
             arm,
         }
     }
@@ -77,18 +72,10 @@ impl ArmGravity {
             self.q[j] = angle;
             self.q[self.arm.drive_coordinate(j)] = angle;
         }
-        let no_damping = Damping {
-            viscous: false,
-            structural: false,
-        };
-        self.arm
-            .mass_and_forces(&mut self.data, &self.q, &self.qd, &self.no_torque, no_damping);
-        // At rest and without input the generalised force is −∂V/∂q; the
-        // joint's own angle carries its gravity load (the drive spring of a
-        // flexible joint passes it to the motor unchanged in statics).
-        for (j, torque) in torque_n_m.iter_mut().enumerate() {
-            *torque = -self.data.force[j];
-        }
+        self.arm.potential_gradient(&self.q, &mut self.gradient);
+        // The joint's own angle carries its gravity load (the drive spring of
+        // a flexible joint passes it to the motor unchanged in statics).
+        torque_n_m.copy_from_slice(&self.gradient[..torque_n_m.len()]);
     }
 }
 

@@ -11,7 +11,7 @@
 //! a few steps a sample ([`CHORD_STEPS`], a fixed cap). No allocation.
 
 use flexarm_linear::Mat;
-use flexarm_model::arm::{ArmData, ArmModel};
+use flexarm_model::arm::ArmModel;
 use flexarm_model::arm_linear::ArmLinearModel;
 use flexarm_model::dynamics::Damping;
 use std::sync::Arc;
@@ -28,17 +28,15 @@ const NO_DAMPING: Damping = Damping {
 #[derive(Debug, Clone)]
 pub struct ReferenceStatics {
     arm: Arc<dyn ArmModel>,
-    data: ArmData,
     /// The solved coordinates (all but the joints' link angles) and the
     /// coordinates whose static equation holds (all but the drive coordinates).
     unknowns: Vec<usize>,
     equations: Vec<usize>,
     /// The chord step's matrix: the inverse of ∂²V/∂q_E∂q_U at the design point.
     step: Mat,
-    /// The configuration (warm start), zero velocities and torques, scratch.
+    /// The configuration (warm start), ∂V/∂q there, scratch.
     q: Vec<f64>,
-    zeros: Vec<f64>,
-    no_torque: Vec<f64>,
+    gradient: Vec<f64>,
     residual: Vec<f64>,
 }
 
@@ -62,14 +60,12 @@ impl ReferenceStatics {
         });
         let step = block.try_inverse()?;
         Some(ReferenceStatics {
-            data,
             residual: vec![0.0; equations.len()],
             unknowns,
             equations,
             step,
             q: linear.q0.clone(),
-            zeros: vec![0.0; n],
-            no_torque: vec![0.0; m],
+            gradient: vec![0.0; n],
             arm,
         })
     }
@@ -80,10 +76,9 @@ impl ReferenceStatics {
     pub fn solve(&mut self, theta_rad: &[f64], torque_n_m: &mut [f64]) -> &[f64] {
         self.q[..theta_rad.len()].copy_from_slice(theta_rad);
         for _ in 0..CHORD_STEPS {
-            self.forces();
-            // force = −∂V/∂q at rest without input: the residual is −force.
+            self.arm.potential_gradient(&self.q, &mut self.gradient);
             for (r, &e) in self.residual.iter_mut().zip(&self.equations) {
-                *r = -self.data.force[e];
+                *r = self.gradient[e];
             }
             for (c, &u) in self.unknowns.iter().enumerate() {
                 let change: f64 = self
@@ -96,9 +91,9 @@ impl ReferenceStatics {
                 self.q[u] -= change;
             }
         }
-        self.forces();
+        self.arm.potential_gradient(&self.q, &mut self.gradient);
         for (j, torque) in torque_n_m.iter_mut().enumerate() {
-            *torque = -self.data.force[self.arm.drive_coordinate(j)];
+            *torque = self.gradient[self.arm.drive_coordinate(j)];
         }
         &self.q
     }
@@ -112,13 +107,8 @@ impl ReferenceStatics {
     pub fn residual(&self) -> f64 {
         self.equations
             .iter()
-            .map(|&e| self.data.force[e].abs())
+            .map(|&e| self.gradient[e].abs())
             .fold(0.0, f64::max)
-    }
-
-    fn forces(&mut self) {
-        self.arm
-            .mass_and_forces(&mut self.data, &self.q, &self.zeros, &self.no_torque, NO_DAMPING);
     }
 }
 

@@ -175,6 +175,9 @@ pub trait ArmModel: Debug + Send + Sync {
         joint_torque_n_m: &[f64],
         damping: Damping,
     );
+    /// ∂V/∂q at `q` (gravity and elastic potential), into `out`: what holds
+    /// the arm at rest there, without assembling D(q) and C(q, q̇) q̇.
+    fn potential_gradient(&self, q: &[f64], out: &mut [f64]);
     /// q̈ under `drive` (torques less friction on the drive coordinates,
     /// the stuck joints held); `lock_torque[j]` is the torque joint j's lock
     /// supplies (N·m, 0 for a free joint).

@@ -76,6 +76,35 @@ mod tests {
     use crate::dynamics::Damping;
     use crate::robots;
 
+    /// The potential gradient alone is the generalised force at rest without
+    /// input or damping, negated, for both kinds of arm.
+    #[test]
+    fn the_potential_gradient_is_the_force_at_rest() {
+        for name in ["thesis", "thesis-high-order", "planar-two-link"] {
+            let arm = robots::embedded_arm(name).unwrap().unwrap();
+            let (n, m) = (arm.dims().coordinates, arm.dims().joints);
+            let q: Vec<f64> = (0..n)
+                .map(|i| 0.3 - 0.07 * i as f64 + if i >= m { -0.29 } else { 0.0 })
+                .collect();
+            let mut data = arm.new_data();
+            let none = Damping {
+                viscous: false,
+                structural: false,
+            };
+            arm.mass_and_forces(&mut data, &q, &vec![0.0; n], &vec![0.0; m], none);
+            let mut gradient = vec![0.0; n];
+            arm.potential_gradient(&q, &mut gradient);
+            for i in 0..n {
+                approx::assert_relative_eq!(
+                    gradient[i],
+                    -data.force[i],
+                    max_relative = 1e-12,
+                    epsilon = 1e-9
+                );
+            }
+        }
+    }
+
     /// A and B against central differences of the nonlinear forward
     /// dynamics (the arm interface's accelerations, an independent path) at
     /// the equilibrium, for both kinds of arm: the reorder to [q̇; q] and the

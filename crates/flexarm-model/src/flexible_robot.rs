@@ -145,6 +145,8 @@ pub struct FlexibleRobot {
     rest: Mutex<StaticTracker>,
     /// Scratch of the dynamics (the trait's workspace holds only D and f).
     work: Mutex<AssumedModesData>,
+    /// n zero rates, for the evaluations at rest.
+    zero_rates: Vec<f64>,
 }
 
 /// The damping matrix C of the model (joint viscous damping plus γ K on the
@@ -240,6 +242,7 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
         force_entries: ForceEntries::of(&model),
         rest: Mutex::new(StaticTracker::new(&model)),
         work: Mutex::new(AssumedModesData::new(&model)),
+        zero_rates: vec![0.0; model.coordinate_count()],
         bending_coordinates,
         spec: spec.clone(),
         model,
@@ -342,6 +345,16 @@ impl ArmModel for FlexibleRobot {
 
     /// D, C q̇ and ∂V/∂q from the assumed-modes dynamics; B τ and the damping
     /// matrix (joint viscous damping plus γ K, eq 4.11) applied here.
+    fn potential_gradient(&self, q: &[f64], out: &mut [f64]) {
+        if q.len() != self.zero_rates.len() {
+            out.fill(f64::NAN);
+            return;
+        }
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        assumed_modes::evaluate_potential_gradient(&self.model, &mut work, q, &self.zero_rates);
+        out.copy_from_slice(work.potential_gradient.as_slice());
+    }
+
     fn mass_and_forces(
         &self,
         data: &mut ArmData,

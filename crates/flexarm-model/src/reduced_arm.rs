@@ -49,6 +49,10 @@ impl ArmModel for Model {
         joint
     }
 
+    fn potential_gradient(&self, q: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&dynamics::potential_gradient(self, &array::<DOF>(q)));
+    }
+
     fn mass_and_forces(
         &self,
         data: &mut ArmData,

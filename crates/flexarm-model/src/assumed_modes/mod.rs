@@ -79,7 +79,7 @@ pub use dynamics::{
     DynamicsError, coriolis_matrix, dynamics_terms, energy, forward_dynamics, kinetic_energy,
     potential_energy, potential_hessian,
 };
-pub(crate) use dynamics::{TermsOut, terms_into};
+pub(crate) use dynamics::{TermsOut, evaluate_potential_gradient, terms_into};
 pub use kinematics::Scalar;
 pub use model::{AssumedModesData, AssumedModesModel};
 pub(crate) use points::visit_tips;
