@@ -20,10 +20,13 @@
 
 use crate::compensation::{FrictionCompensation, FrictionCompensationParams, FrictionNeedsThreeJoints};
 use crate::gain_schedule::AngleGrid;
+use crate::observers::arm_kalman::{
+    self, ArmKalmanConfig, ArmKalmanDesign, ArmKalmanFilter, DEFAULT_VELOCITY_NOISE_PER_SAMPLE, multiply,
+};
 use crate::reference_statics::ReferenceStatics;
 use crate::{Controller, JointReference, Measurement};
 use flexarm_linear::LinearError;
-use flexarm_linear::design::{dlqe, dlqr};
+use flexarm_linear::design::dlqr;
 use flexarm_linear::discretize::{c2d, discrete_cost};
 use flexarm_linear::{Complex, Mat};
 use flexarm_model::arm::ArmModel;
@@ -43,13 +46,11 @@ pub struct ArmLqrConfig {
     pub state_weights: Vec<f64>,
     /// Diagonal of the input weight, per V² (one per joint).
     pub input_weights: Vec<f64>,
-    /// Standard deviation of the disturbance the estimator assumes on every
-    /// coordinate's velocity, per sample (rad/s or m/s): forces anywhere on
-    /// the arm (a tip impulse, an input disturbance), not only through the
-    /// amplifiers, so that no mode is taken to move by the model alone.
+    /// The estimator's noise model ([`ArmKalmanConfig`]): the disturbance on
+    /// every coordinate's velocity per sample (rad/s or m/s), forces anywhere
+    /// on the arm (a tip impulse, an input disturbance), not only through the
+    /// amplifiers; and the encoder noise (rad).
     pub velocity_noise_per_sample: f64,
-    /// Standard deviation of the encoder noise (rad); a quantised encoder's
-    /// is one count over √12.
     pub encoder_noise_rad: f64,
     /// Aim at the static configuration of the reference posture and feed
     /// forward the torques that hold it there (§7.5.1 with the links' sag and
@@ -91,19 +92,14 @@ impl ArmLqrConfig {
             state_weights[i] = weight(rate);
             state_weights[n + i] = weight(value);
         }
-        let count = arm
-            .joints()
-            .iter()
-            .map(|j| j.encoder_resolution_rad)
-            .fold(0.0, f64::max);
         ArmLqrConfig {
             name: "lqr".into(),
             sample_period_s: 1e-3,
             design_angles_rad,
             state_weights,
             input_weights: arm.joints().iter().map(|j| weight(j.voltage_limit_v)).collect(),
-            velocity_noise_per_sample: 1e-3,
-            encoder_noise_rad: (count / 12f64.sqrt()).max(1e-6),
+            velocity_noise_per_sample: DEFAULT_VELOCITY_NOISE_PER_SAMPLE,
+            encoder_noise_rad: arm_kalman::one_count_noise_rad(arm),
             gravity_compensation: true,
             friction_compensation: None,
         }
@@ -142,20 +138,16 @@ pub enum ArmLqrError {
     TooManyPoints { points: usize },
 }
 
-/// The design behind an [`ArmLqr`]: the linear model and the two gains.
+/// The design behind an [`ArmLqr`]: the regulator's gain and the Kalman
+/// filter on the same discretised arm.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmLqrDesign {
-    pub linear: ArmLinearModel,
     /// K (joints × 2n): u = −K x.
     pub gain: Mat,
-    /// M (2n × joints): the Kalman filter's measurement-update gain.
-    pub estimator_gain: Mat,
-    /// The discrete closed-loop poles of the regulator and of the estimator (z-plane).
+    /// The discrete closed-loop poles of the regulator (z-plane).
     pub regulator_poles: Vec<Complex>,
-    pub estimator_poles: Vec<Complex>,
-    /// A_d, B_d of the zero-order-hold model at the sample period.
-    pub ad: Mat,
-    pub bd: Mat,
+    /// The linear model, A_d and B_d, and the estimator (encoders only).
+    pub estimator: ArmKalmanDesign,
 }
 
 impl ArmLqrDesign {
@@ -195,23 +187,24 @@ impl ArmLqrDesign {
         let cost = discrete_cost(&linear.a, &linear.b, &q, &r, ts).map_err(ArmLqrError::Regulator)?;
         let (ad, bd) = c2d(&linear.a, &linear.b, ts).map_err(ArmLqrError::Regulator)?;
         let regulator = dlqr(&ad, &bd, &cost.q, &cost.r, Some(&cost.n)).map_err(ArmLqrError::Regulator)?;
-        let mut c = Mat::zeros(m, 2 * n);
-        for j in 0..m {
-            c[(j, n + arm.drive_coordinate(j))] = 1.0;
-        }
-        let g = Mat::identity(2 * n, n);
-        let qn = Mat::identity(n, n) * config.velocity_noise_per_sample.powi(2);
-        let rn = Mat::identity(m, m) * config.encoder_noise_rad.powi(2);
-        let estimator = dlqe(&ad, &g, &c, &qn, &rn).map_err(ArmLqrError::Estimator)?;
+        let noise = ArmKalmanConfig {
+            sample_period_s: ts,
+            design_angles_rad: config.design_angles_rad.clone(),
+            velocity_noise_per_sample: config.velocity_noise_per_sample,
+            encoder_noise_rad: config.encoder_noise_rad,
+        };
+        let estimator =
+            ArmKalmanDesign::from_discrete(arm, linear, ad, bd, &noise).map_err(ArmLqrError::Estimator)?;
         Ok(ArmLqrDesign {
-            linear,
             gain: regulator.gain,
-            estimator_gain: estimator.gain,
             regulator_poles: regulator.closed_loop_poles,
-            estimator_poles: estimator.poles,
-            ad,
-            bd,
+            estimator,
         })
+    }
+
+    /// The linear model the design was made on.
+    pub fn linear(&self) -> &ArmLinearModel {
+        &self.estimator.linear
     }
 }
 
@@ -290,8 +283,9 @@ pub const MAX_SCHEDULE_POINTS: usize = 5_000;
 
 /// The sampled-data LQR with its Kalman filter and gravity compensation,
 /// fixed or gain-scheduled ([`ArmLqrDesigns`]). The estimate is kept in
-/// absolute coordinates z = [q̇; q], so that switching the design (its
-/// A_d, B_d, M and equilibrium) between grid points moves no state.
+/// absolute coordinates z = [q̇; q] ([`ArmKalmanFilter`]), so that switching
+/// the design (its A_d, B_d, M and equilibrium) between grid points moves no
+/// state.
 #[derive(Debug, Clone)]
 pub struct ArmLqr {
     config: ArmLqrConfig,
@@ -300,15 +294,13 @@ pub struct ArmLqr {
     friction: Option<FrictionCompensation>,
     /// Per joint: its coordinate, its drive coordinate, K_T (N·m/V), the voltage limit (V).
     joints: Vec<(usize, usize, f64, f64)>,
-    /// ẑ (2n): the estimate of z = [q̇; q], a priori between samples.
-    estimate: Vec<f64>,
-    /// Scratch: ẑ − z_r, the innovations, the gravity torques, the volts less
-    /// u0, the prediction, the drive velocities and the feedback voltages.
+    /// ẑ, a priori between samples.
+    filter: ArmKalmanFilter,
+    /// Scratch: ẑ − z_r, the gravity torques, the volts less u0, the drive
+    /// velocities and the feedback voltages.
     error: Vec<f64>,
-    innovation: Vec<f64>,
     gravity_n_m: Vec<f64>,
     applied: Vec<f64>,
-    predicted: Vec<f64>,
     velocity_rad_s: Vec<f64>,
     feedback_v: Vec<f64>,
 }
@@ -331,7 +323,7 @@ impl ArmLqr {
         let friction = FrictionCompensation::for_arm(config.friction_compensation, &*nominal)?;
         let statics = match config.gravity_compensation {
             true => Some(
-                ReferenceStatics::new(nominal.clone(), &designs.points[0].linear)
+                ReferenceStatics::new(nominal.clone(), designs.points[0].linear())
                     .ok_or(ArmLqrError::SingularStatics)?,
             ),
             false => None,
@@ -357,12 +349,10 @@ impl ArmLqr {
             config,
             designs,
             joints,
-            estimate: vec![0.0; 2 * n],
+            filter: ArmKalmanFilter::new(&*nominal),
             error: vec![0.0; 2 * n],
-            innovation: vec![0.0; m],
             gravity_n_m: vec![0.0; m],
             applied: vec![0.0; m],
-            predicted: vec![0.0; 2 * n],
             velocity_rad_s: vec![0.0; m],
             feedback_v: vec![0.0; m],
         })
@@ -375,19 +365,7 @@ impl ArmLqr {
 
     /// The state estimate ẑ of z = [q̇; q] after the last update (a priori).
     pub fn estimate(&self) -> &[f64] {
-        &self.estimate
-    }
-}
-
-/// `out = m · v` for a dense matrix and slices (column-major storage).
-fn multiply(m: &Mat, v: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    for (c, &x) in v.iter().enumerate() {
-        if x != 0.0 {
-            for (o, a) in out.iter_mut().zip(m.column(c).iter()) {
-                *o += a * x;
-            }
-        }
+        self.filter.estimate()
     }
 }
 
@@ -411,58 +389,46 @@ impl Controller for ArmLqr {
     /// Starts at rest at the measured angles, the flexible coordinates at
     /// the nearest design's deflection.
     fn reset(&mut self, measurement: &Measurement, _reference: &JointReference) {
-        let n = self.estimate.len() / 2;
-        let q0 = &self.designs.nearest(&measurement.joint_angles_rad).linear.q0;
-        self.estimate.fill(0.0);
-        self.estimate[n..].copy_from_slice(q0);
-        for &(j, drive, ..) in &self.joints {
-            // The encoder reads the drive coordinate; a flexible drive's link
-            // angle is taken to have moved from the design point as much.
-            let moved = measurement.joint_angles_rad[j] - q0[drive];
-            self.estimate[n + j] = q0[j] + moved;
-            self.estimate[n + drive] = q0[drive] + moved;
-        }
+        let design = self.designs.nearest(&measurement.joint_angles_rad);
+        self.filter
+            .reset(&design.estimator, &measurement.joint_angles_rad);
     }
 
     fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]) {
-        let n = self.estimate.len() / 2;
         let design = self.designs.nearest(&measurement.joint_angles_rad);
-        let q0 = &design.linear.q0;
-        // Measurement update: ẑ += M (y − C ẑ), y the encoder angles.
-        for &(j, drive, ..) in &self.joints {
-            self.innovation[j] = measurement.joint_angles_rad[j] - self.estimate[n + drive];
-        }
-        multiply(&design.estimator_gain, &self.innovation, &mut self.predicted);
-        for (z, dz) in self.estimate.iter_mut().zip(&self.predicted) {
-            *z += dz;
-        }
+        let linear = design.linear();
+        let q0 = &linear.q0;
+        self.filter
+            .correct(&design.estimator, &measurement.joint_angles_rad);
+        let estimate = self.filter.estimate();
+        let n = estimate.len() / 2;
         // ẑ − z_r: with gravity compensation z_r is the reference's static
         // configuration; without, the design's equilibrium moved by the
         // reference's joint angles (a flexible drive keeping its wind-up).
-        self.error.copy_from_slice(&self.estimate);
+        self.error.copy_from_slice(estimate);
         match self.statics.as_mut() {
             Some(statics) => {
                 let rest = statics.solve(&reference.angles_rad, &mut self.gravity_n_m);
                 for i in 0..n {
-                    self.error[n + i] = self.estimate[n + i] - rest[i];
+                    self.error[n + i] = estimate[n + i] - rest[i];
                 }
             }
             None => {
                 for i in 0..n {
-                    self.error[n + i] = self.estimate[n + i] - q0[i];
+                    self.error[n + i] = estimate[n + i] - q0[i];
                 }
                 for &(j, drive, kt, _) in &self.joints {
                     let moved = reference.angles_rad[j] - q0[j];
                     for i in [j, drive] {
-                        self.error[n + i] = self.estimate[n + i] - (q0[i] + moved);
+                        self.error[n + i] = estimate[n + i] - (q0[i] + moved);
                     }
-                    self.gravity_n_m[j] = design.linear.u0_v[j] * kt;
+                    self.gravity_n_m[j] = linear.u0_v[j] * kt;
                 }
             }
         }
         for &(j, drive, ..) in &self.joints {
             for i in [j, drive] {
-                self.error[i] = self.estimate[i] - reference.velocities_rad_s[j];
+                self.error[i] = estimate[i] - reference.velocities_rad_s[j];
             }
         }
         multiply(&design.gain, &self.error, &mut self.applied);
@@ -472,7 +438,7 @@ impl Controller for ArmLqr {
         volts_v.copy_from_slice(&self.feedback_v);
         if let Some(friction) = &self.friction {
             for (&(_, drive, ..), velocity) in self.joints.iter().zip(&mut self.velocity_rad_s) {
-                *velocity = self.estimate[drive];
+                *velocity = estimate[drive];
             }
             friction.add_to(
                 measurement.time_s,
@@ -487,30 +453,16 @@ impl Controller for ArmLqr {
             // less what holds the equilibrium it predicts about (below).
             let held = match self.statics {
                 Some(_) => self.gravity_n_m[j] / kt,
-                None => design.linear.u0_v[j],
+                None => linear.u0_v[j],
             };
             self.applied[j] = volts.clamp(-limit, limit) - held;
         }
-        // Prediction with the design's A_d, B_d about an equilibrium: the
-        // reference's static configuration when it is tracked (so a model
-        // linearised at a nearby grid point predicts no drift where the arm
-        // rests), else the design's: z ← z_e + A_d (ẑ − z_e) + B_d (u − u_e).
+        // Prediction about an equilibrium: the reference's static
+        // configuration when it is tracked (so a model linearised at a nearby
+        // grid point predicts no drift where the arm rests), else the design's.
         let rest = self.statics.as_ref().map(|s| s.configuration());
         let equilibrium = rest.unwrap_or(q0);
-        for i in 0..n {
-            self.error[i] = self.estimate[i];
-            self.error[n + i] = self.estimate[n + i] - equilibrium[i];
-        }
-        multiply(&design.ad, &self.error, &mut self.predicted);
-        for (c, &u) in self.applied.iter().enumerate() {
-            for (p, b) in self.predicted.iter_mut().zip(design.bd.column(c).iter()) {
-                *p += b * u;
-            }
-        }
-        for i in 0..n {
-            self.predicted[n + i] += equilibrium[i];
-        }
-        self.estimate.copy_from_slice(&self.predicted);
+        self.filter.predict(&design.estimator, equilibrium, &self.applied);
     }
 }
 
@@ -545,7 +497,7 @@ mod tests {
         let scale = thesis.regulator.gain.amax();
         assert!((&design.gain - &thesis.regulator.gain).amax() < 1e-9 * scale);
         assert!(design.regulator_poles.iter().all(|p| p.norm() < 1.0));
-        assert!(design.estimator_poles.iter().all(|p| p.norm() < 1.0));
+        assert!(design.estimator.poles.iter().all(|p| p.norm() < 1.0));
     }
 
     /// Sizes that do not fit the arm are refused, naming the key.

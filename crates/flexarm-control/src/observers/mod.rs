@@ -6,6 +6,7 @@
 //! returns a [`StateEstimate`]. Like controllers, observers own their state and
 //! allocate nothing per update, so that they can run in a hard real-time loop.
 
+pub mod arm_kalman;
 pub mod least_squares;
 pub mod linearized;
 pub mod phase_compensation;
