@@ -8,12 +8,13 @@ use crate::limits_arg::LimitsArg;
 use crate::output::{json_text, write_atomically};
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::progress::DelayedProgress;
-use crate::robot_arg;
 use crate::run_folder::RunFolder;
+use crate::{experiment_arg, robot_arg};
 use clap::ValueEnum;
+use flexarm_control::controllers::Designs;
 use flexarm_study::observer_study::{
-    self, ObservedRun, ObserverChoice, ObserverStudyError, ObserverStudyPlan, ObserverSummary, QUANTITIES,
-    SETTLE_S,
+    self, ObservedRun, ObserverChoice, ObserverStudy, ObserverStudyError, ObserverStudyPlan, ObserverSummary,
+    QuantityKind, SETTLE_S,
 };
 use std::path::PathBuf;
 
@@ -28,9 +29,14 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/observe")]
     out: PathBuf,
-    /// Embedded robot name or robot TOML file.
+    /// The design model: an embedded robot or a robot file of either kind
+    /// (docs/robot-file.md); the observers of §8.4 and §8.9 need a reduced-model robot.
     #[arg(long, default_value = "thesis")]
     robot: String,
+    /// Controller and sensor settings over the thesis' (see `flexarm experiment`):
+    /// the watched pd-high's gains (one per joint on another arm) and the accelerometers.
+    #[arg(long)]
+    experiment: Option<PathBuf>,
     /// The simulated arm when it is not the design model: an embedded robot
     /// (thesis-high-order, …) or a robot file of either kind (docs/robot-file.md);
     /// the controllers and observers are still designed on --robot.
@@ -65,11 +71,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.payload_delta.is_finite(),
         "--payload-delta must be a finite number"
     );
-    let robot = robot_arg::load(&args.robot)?;
+    let robot = robot_arg::load_design(&args.robot)?;
     let plant = robot_arg::load_plant(args.plant.as_deref())?;
-    let mut warnings = robot.warnings.clone();
-    let check = observer_study::check_limits(&robot.model);
+    let settings = experiment_arg::load(args.experiment.as_ref())?;
+    let mut warnings = robot.warnings();
+    let check = observer_study::check_limits(&*robot.arm);
     args.limits.judge("the observe trapezoid", check, &mut warnings)?;
+    let designs = match &robot.reduced {
+        Some(reduced) => Designs::with_settings(&reduced.model, settings.controllers),
+        None => Designs::for_arm(robot.arm.clone(), settings.controllers),
+    };
     let plan = ObserverStudyPlan {
         observer: match args.observer {
             ObserverArg::Ls => ObserverChoice::Ls,
@@ -79,10 +90,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         },
         payload_delta_kg: args.payload_delta,
         deflection_high_pass_hz: args.deflection_high_pass_hz,
+        accelerometers: settings.accelerometers,
     };
     let name = plan.observer.key();
     let mut progress = DelayedProgress::new(&format!("observe ({name})"));
-    let study = observer_study::run_on(&robot.model, plant.as_deref(), &plan, &mut |f| progress.update(f))
+    let study = observer_study::run_on(&designs, plant.as_deref(), &plan, &mut |f| progress.update(f))
         .map_err(|e| match e {
             ObserverStudyError::HighPassNotLinear => {
                 anyhow::anyhow!("--deflection-high-pass-hz applies to the linear observer only")
@@ -108,7 +120,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
         outln!("{:<28}{:>12}{:>12}", "quantity", "RMS error", "RMS true");
         outln!("{}", "-".repeat(52));
-        for (i, (_, label)) in QUANTITIES.iter().enumerate() {
+        for (i, quantity) in study.quantities.iter().enumerate() {
+            let label = &quantity.label;
             let pad = 28usize.saturating_sub(label.chars().count());
             outln!(
                 "{label}{}{:>12.4}{:>12.4}",
@@ -121,13 +134,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let folder = RunFolder::begin(&args.out, "observe")?;
     let csv_path = folder.dir().join("observe.csv");
-    write_csv(&study.run, &csv_path)?;
+    write_csv(&study, &csv_path)?;
     let title = format!(
         "{name} observer, pd-high{}, Δm = {} kg",
         robot_arg::plant_text(plant.as_deref()),
         args.payload_delta
     );
-    let plots = write_plots(&study.run, folder.dir(), &title)?;
+    let plots = write_plots(&study, folder.dir(), &title)?;
     let written: Vec<PathBuf> = std::iter::once(&csv_path)
         .chain(&plots)
         .map(|p| folder.final_path(p))
@@ -142,19 +155,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_csv(c: &ObservedRun, path: &std::path::Path) -> anyhow::Result<()> {
+fn write_csv(study: &ObserverStudy, path: &std::path::Path) -> anyhow::Result<()> {
+    let c = &study.run;
     write_atomically(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         let mut header = vec!["time_s".to_string()];
-        for (key, _) in QUANTITIES {
-            header.push(format!("{key}_true"));
-            header.push(format!("{key}_estimated"));
+        for quantity in &study.quantities {
+            header.push(format!("{}_true", quantity.key));
+            header.push(format!("{}_estimated", quantity.key));
         }
         csv.write_record(&header)?;
         for k in 0..c.time_s.len() {
             let mut record = vec![c.time_s[k]];
-            for i in 0..QUANTITIES.len() {
-                record.extend([c.truth[k][i], c.estimate[k][i]]);
+            for (truth, estimate) in c.truth[k].iter().zip(&c.estimate[k]) {
+                record.extend([*truth, *estimate]);
             }
             csv.write_record(record.iter().map(|v| format!("{v:.9e}")))?;
         }
@@ -165,15 +179,16 @@ fn write_csv(c: &ObservedRun, path: &std::path::Path) -> anyhow::Result<()> {
 
 /// `observe_velocities.svg` (joint velocities) and `observe_deflections.svg`
 /// (vibration), true solid and estimated dashed.
-fn write_plots(c: &ObservedRun, dir: &std::path::Path, title: &str) -> anyhow::Result<Vec<PathBuf>> {
+fn write_plots(study: &ObserverStudy, dir: &std::path::Path, title: &str) -> anyhow::Result<Vec<PathBuf>> {
+    let c: &ObservedRun = &study.run;
     let panel = |i: usize, y_desc: &str| {
-        let series = |name: &str, dashed: bool, values: &Vec<[f64; 11]>| XySeries {
+        let series = |name: &str, dashed: bool, values: &Vec<Vec<f64>>| XySeries {
             name: name.into(),
             points: c.time_s.iter().zip(values).map(|(t, v)| (*t, v[i])).collect(),
             dashed,
         };
         XyPanel {
-            caption: QUANTITIES[i].1.to_string(),
+            caption: study.quantities[i].label.clone(),
             x_desc: "time (s)".into(),
             y_desc: y_desc.into(),
             log_x: false,
@@ -183,8 +198,14 @@ fn write_plots(c: &ObservedRun, dir: &std::path::Path, title: &str) -> anyhow::R
             ],
         }
     };
-    let velocities: Vec<XyPanel> = (0..3).map(|i| panel(i, "rad/s")).collect();
-    let deflections: Vec<XyPanel> = (3..7).map(|i| panel(i, "mm")).collect();
+    let panels = |kind: QuantityKind, y_desc: &str| -> Vec<XyPanel> {
+        (0..study.quantities.len())
+            .filter(|&i| study.quantities[i].kind == kind)
+            .map(|i| panel(i, y_desc))
+            .collect()
+    };
+    let velocities = panels(QuantityKind::JointVelocity, "rad/s");
+    let deflections = panels(QuantityKind::Vibration, "mm");
     Ok(vec![
         write_xy_figure(
             &dir.join("observe_velocities.svg"),

@@ -1,9 +1,12 @@
 //! The observer study of §8.4 and §8.9: a state observer watches the
 //! high-gain PD on the trapezoidal trajectory of Figure 8.29, and its
-//! estimates are compared with the true states (`flexarm observe`).
+//! estimates are compared with the true states (`flexarm observe`), on an arm
+//! of any shape: the compared quantities ([`quantities`]) are every joint's
+//! velocity and each sensed link's tip vibration (y and z) and its rate.
 //!
 //! The trajectory (Figure 8.29 gives its shape, not its numbers): from the
-//! observers' linearisation point θ = (0°, 0°, 90°), a 1.5 s hold while the
+//! observers' linearisation point θ = (0°, 0°, 90°) on a three-joint arm (all
+//! joints at 0 on another), a 1.5 s hold while the
 //! accelerometers' 1 Hz band-pass settles after switch-on, every joint +0.5 rad
 //! in 1 s (fifth order), a 2 s hold, back in 1 s, a 1.5 s hold: 7 s. The RMS
 //! errors are taken from the start of the motion (1.5 s) to the end.
@@ -15,14 +18,14 @@
 //! (to 61.4°) is not a drop-in fix: there the sliding observer diverges (NaN
 //! from t ≈ 2.6 s) and the least-squares δ3y error grows to 30 mm.
 
+use flexarm_control::controllers::{BuildError, ControllerChoice, Designs};
+use flexarm_control::observers::ArmObserver;
 use flexarm_control::observers::least_squares::{LeastSquaresConfig, LeastSquaresEstimator};
 use flexarm_control::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use flexarm_control::observers::phase_compensation::PhaseCompensation;
 use flexarm_control::observers::quasi_linear::{ObserverError, QuasiLinearConfig, QuasiLinearObserver};
 use flexarm_control::observers::sliding::{SlidingObserver, THESIS_SWITCHING_GAIN};
 use flexarm_control::observers::watch::{ObservedController, TimedEstimate};
-use flexarm_control::observers::{Observer, StateEstimate};
-use flexarm_control::pd::{PdConfig, PdController};
 use flexarm_model::arm::ArmModel;
 use flexarm_model::joint_limits::{JointLimits, TrajectoryOutsideLimits};
 use flexarm_model::model::{Model, ModelError};
@@ -35,8 +38,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use thiserror::Error;
 
-/// Start and end of the trapezoid: the observers' linearisation point (rad).
-const START: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
+/// Start and end of the trapezoid on a three-joint arm: the thesis
+/// observers' linearisation point (rad).
+const THREE_JOINT_START: [f64; 3] = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
 /// Hold before the motion (s): the sensors' band-pass settles; the RMS window starts here.
 pub const SETTLE_S: f64 = 1.5;
 /// Joint excursion of the trapezoid (rad) and its ramp time (s).
@@ -45,21 +49,58 @@ const RAMP_S: f64 = 1.0;
 const TOP_HOLD_S: f64 = 2.0;
 const END_HOLD_S: f64 = 1.5;
 
-/// The compared quantities, key and label (display units), in the order of
-/// every `[f64; 11]` of this module: joint velocities, vibration, vibration rates.
-pub const QUANTITIES: [(&str, &str); 11] = [
-    ("thd1_rad_s", "θ̇1 (rad/s)"),
-    ("thd2_rad_s", "θ̇2 (rad/s)"),
-    ("thd3_rad_s", "θ̇3 (rad/s)"),
-    ("d2y_mm", "δ2y vibration (mm)"),
-    ("d2z_mm", "δ2z vibration (mm)"),
-    ("d3y_mm", "δ3y vibration (mm)"),
-    ("d3z_mm", "δ3z vibration (mm)"),
-    ("d2yd_mm_s", "δ̇2y vibration rate (mm/s)"),
-    ("d2zd_mm_s", "δ̇2z vibration rate (mm/s)"),
-    ("d3yd_mm_s", "δ̇3y vibration rate (mm/s)"),
-    ("d3zd_mm_s", "δ̇3z vibration rate (mm/s)"),
-];
+/// A compared quantity: its key (CSV, JSON), its label (display units) and kind.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Quantity {
+    pub key: String,
+    pub label: String,
+    pub kind: QuantityKind,
+}
+
+/// What a [`Quantity`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum QuantityKind {
+    /// A joint's (link-side) velocity, rad/s.
+    JointVelocity,
+    /// A sensed link's tip vibration in one plane, mm.
+    Vibration,
+    /// Its rate, mm/s.
+    VibrationRate,
+}
+
+/// The compared quantities of `arm`, in the order of every per-quantity
+/// vector of this module: the joint velocities (`thd1_rad_s`, …), the sensed
+/// links' tip vibration (`d2y_mm`, `d2z_mm`, …, links numbered by the joint
+/// that moves them, from 1, as the run CSV numbers them), their rates
+/// (`d2yd_mm_s`, …). On the thesis arm: θ̇1-θ̇3, δ2y, δ2z, δ3y, δ3z and their rates.
+pub fn quantities(arm: &dyn ArmModel) -> Vec<Quantity> {
+    let quantity = |key: String, label: String, kind| Quantity { key, label, kind };
+    let links: Vec<usize> = arm.sensed_links().iter().map(|l| l.joint + 1).collect();
+    let planes = || links.iter().flat_map(|&l| ["y", "z"].map(move |p| (l, p)));
+    let velocities = (1..=arm.dims().joints).map(|j| {
+        quantity(
+            format!("thd{j}_rad_s"),
+            format!("θ̇{j} (rad/s)"),
+            QuantityKind::JointVelocity,
+        )
+    });
+    let vibration = planes().map(|(l, p)| {
+        quantity(
+            format!("d{l}{p}_mm"),
+            format!("δ{l}{p} vibration (mm)"),
+            QuantityKind::Vibration,
+        )
+    });
+    let rates = planes().map(|(l, p)| {
+        quantity(
+            format!("d{l}{p}d_mm_s"),
+            format!("δ̇{l}{p} vibration rate (mm/s)"),
+            QuantityKind::VibrationRate,
+        )
+    });
+    velocities.chain(vibration).chain(rates).collect()
+}
 
 /// The state observers of the study (serde: its [`ObserverChoice::key`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -110,15 +151,17 @@ pub struct ObserverStudyPlan {
     /// see (Hz), below the accelerometers' band ([`PhaseCompensation`]);
     /// `None`: the thesis' band-passed estimate.
     pub deflection_high_pass_hz: Option<f64>,
+    /// The plant's tip accelerometers (the thesis': `AccelerometerConfig::default`).
+    pub accelerometers: AccelerometerConfig,
 }
 
-/// True and estimated quantities ([`QUANTITIES`], display units), one array
+/// True and estimated quantities ([`quantities`], display units), one row
 /// per controller sample that has an estimate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObservedRun {
     pub time_s: Vec<f64>,
-    pub truth: Vec<[f64; 11]>,
-    pub estimate: Vec<[f64; 11]>,
+    pub truth: Vec<Vec<f64>>,
+    pub estimate: Vec<Vec<f64>>,
 }
 
 /// A finished study: the run and its RMS values over [`ObserverStudy::window_s`].
@@ -127,17 +170,19 @@ pub struct ObserverStudy {
     pub plan: ObserverStudyPlan,
     /// The watched controller's name (the high-gain PD).
     pub controller: String,
+    /// What the rows of the run and the RMS values hold, in order.
+    pub quantities: Vec<Quantity>,
     /// The RMS window: [`SETTLE_S`] to the end of the record (s).
     pub window_s: [f64; 2],
     /// RMS of estimate − truth per quantity.
-    pub rms_error: [f64; 11],
+    pub rms_error: Vec<f64>,
     /// RMS of the truth per quantity, for scale.
-    pub rms_true: [f64; 11],
+    pub rms_true: Vec<f64>,
     pub run: ObservedRun,
 }
 
 /// What `flexarm observe --json` prints: the study without its time series,
-/// the RMS values keyed by [`QUANTITIES`].
+/// the RMS values keyed by [`Quantity::key`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObserverSummary {
     pub observer: ObserverChoice,
@@ -156,11 +201,12 @@ pub struct ObserverSummary {
 impl ObserverSummary {
     /// The summary of `study`, with the warnings the caller collected.
     pub fn of(study: &ObserverStudy, warnings: Vec<String>) -> Self {
-        let table = |values: &[f64; 11]| {
-            QUANTITIES
+        let table = |values: &[f64]| {
+            study
+                .quantities
                 .iter()
                 .zip(values)
-                .map(|((key, _), v)| (key.to_string(), *v))
+                .map(|(q, v)| (q.key.clone(), *v))
                 .collect()
         };
         ObserverSummary {
@@ -183,6 +229,8 @@ pub enum ObserverStudyError {
     #[error(transparent)]
     Observer(#[from] ObserverError),
     #[error(transparent)]
+    Controller(#[from] BuildError),
+    #[error(transparent)]
     Simulation(#[from] SimError),
     #[error("the deflection high-pass applies to the linear observer only")]
     HighPassNotLinear,
@@ -190,58 +238,79 @@ pub enum ObserverStudyError {
         "the deflection high-pass corner must lie between 0 and the accelerometers' {band_low_hz} Hz, got {corner_hz}"
     )]
     HighPassOutsideBand { corner_hz: f64, band_low_hz: f64 },
+    #[error(
+        "the {observer} observer (§8.4, §8.9) reads the thesis' accelerometers through the reduced model; \
+         the design model \"{arm}\" is not one"
+    )]
+    NeedsReducedModel { observer: &'static str, arm: String },
+    #[error(
+        "the plant \"{plant}\" does not carry the design model's sensors: {plant_joints} joints and tip \
+         accelerometers on the links of joints {plant_links:?}, against {design_joints} and {design_links:?}"
+    )]
+    PlantLayout {
+        plant: String,
+        plant_joints: usize,
+        plant_links: Vec<usize>,
+        design_joints: usize,
+        design_links: Vec<usize>,
+    },
     /// A diverged estimate is an error, not a table of NaN.
     #[error(
         "observer {observer} diverged: the RMS error of its {quantity} estimate over {from_s}-{to_s:.1} s is {rms_error}"
     )]
     Diverged {
         observer: &'static str,
-        quantity: &'static str,
+        quantity: String,
         from_s: f64,
         to_s: f64,
         rms_error: f64,
     },
 }
 
-/// The trapezoid of Figure 8.29 (module docs).
-pub fn trapezoid() -> Trajectory {
-    let top = START.map(|a| a + EXCURSION_RAD);
-    Trajectory::hold(START)
+/// The trapezoid of Figure 8.29 for an arm of `joints` joints (module docs).
+pub fn trapezoid(joints: usize) -> Trajectory {
+    let start = match joints {
+        3 => THREE_JOINT_START.to_vec(),
+        _ => vec![0.0; joints],
+    };
+    let top: Vec<f64> = start.iter().map(|a| a + EXCURSION_RAD).collect();
+    Trajectory::hold(&start)
         .then_hold(SETTLE_S)
-        .and_then(|t| t.then_step(top, RAMP_S))
+        .and_then(|t| t.then_step(&top, RAMP_S))
         .and_then(|t| t.then_hold(TOP_HOLD_S))
-        .and_then(|t| t.then_step(START, RAMP_S))
+        .and_then(|t| t.then_step(&start, RAMP_S))
         .and_then(|t| t.then_hold(END_HOLD_S))
         .expect("the trapezoid's durations and angles are positive, finite constants")
 }
 
-/// `Err` when the trapezoid leaves `model`'s joint ranges (it does on the
+/// `Err` when the trapezoid leaves `arm`'s joint ranges (it does on the
 /// thesis arm, module docs); [`run`] does not check it, the caller decides.
-pub fn check_limits(model: &Model) -> Result<(), TrajectoryOutsideLimits> {
-    JointLimits::of(model).check_trajectory(&trapezoid())
+pub fn check_limits(arm: &dyn ArmModel) -> Result<(), TrajectoryOutsideLimits> {
+    JointLimits::of(arm).check_trajectory(&trapezoid(arm.dims().joints))
 }
 
 /// Runs the study of `plan` on a plant built from `nominal` (plus the
-/// payload change), the controller and observer designed on `nominal`.
-/// `progress` is called with the fraction simulated.
+/// payload change), the controller and observer designed on `nominal` with
+/// the thesis' settings. `progress` is called with the fraction simulated.
 pub fn run(
     nominal: &Model,
     plan: &ObserverStudyPlan,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ObserverStudy, ObserverStudyError> {
-    run_on(nominal, None, plan, progress)
+    run_on(&Designs::new(nominal), None, plan, progress)
 }
 
-/// [`run`] on a simulated arm other than the design model: the plant is
-/// built from `plant` (any arm; `nominal` when `None`) carrying the payload
-/// change; the controller and observer are designed on `nominal`.
+/// The study on the design model of `designs` (any arm; the thesis'
+/// observers need its reduced model) and its controller settings: the
+/// plant is built from `plant` (any arm; the design model when `None`)
+/// carrying the payload change.
 pub fn run_on(
-    nominal: &Model,
+    designs: &Designs,
     plant: Option<&dyn ArmModel>,
     plan: &ObserverStudyPlan,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ObserverStudy, ObserverStudyError> {
-    let sensor_band_hz = AccelerometerConfig::default().band_hz;
+    let sensor_band_hz = plan.accelerometers.band_hz;
     if let Some(corner_hz) = plan.deflection_high_pass_hz {
         if plan.observer != ObserverChoice::Linear {
             return Err(ObserverStudyError::HighPassNotLinear);
@@ -253,50 +322,23 @@ pub fn run_on(
             });
         }
     }
-    let plant_model: Arc<dyn ArmModel> = match plant {
-        None => Arc::new(nominal.with_payload_delta(plan.payload_delta_kg)?),
-        Some(arm) => arm.with_payload_delta(plan.payload_delta_kg)?,
-    };
-    let pd = PdConfig::thesis_high();
-    let period = pd.sample_period_s;
-    let (log, estimates) = match plan.observer {
-        ObserverChoice::Ls => {
-            let config = LeastSquaresConfig {
-                sample_period_s: period,
-                ..LeastSquaresConfig::thesis()
-            };
-            let observer = LeastSquaresEstimator::new(config, nominal);
-            watch(observer, &plant_model, nominal, progress)?
-        }
-        ObserverChoice::Linear => {
-            let config = LinearizedEstimatorConfig {
-                sample_period_s: period,
-                phase_compensation: plan.deflection_high_pass_hz.map(|corner_hz| PhaseCompensation {
-                    sensor_band_hz,
-                    corner_hz,
-                }),
-                ..LinearizedEstimatorConfig::thesis()
-            };
-            let observer = LinearizedEstimator::new(config, nominal);
-            watch(observer, &plant_model, nominal, progress)?
-        }
-        ObserverChoice::QuasiLinear => {
-            let observer = QuasiLinearObserver::new(&QuasiLinearConfig::thesis(period), nominal)?;
-            watch(observer, &plant_model, nominal, progress)?
-        }
-        ObserverChoice::Sliding => {
-            let config = QuasiLinearConfig::thesis(period);
-            let observer = SlidingObserver::new(&config, THESIS_SWITCHING_GAIN, nominal)?;
-            watch(observer, &plant_model, nominal, progress)?
-        }
-    };
+    let design = designs.arm();
+    let plant_model = plant
+        .unwrap_or(&**design)
+        .with_payload_delta(plan.payload_delta_kg)?;
+    check_layout(&**design, &*plant_model)?;
+    let controller = ControllerChoice::PdHigh.build(designs)?;
+    let period = controller.sample_period_s();
+    let observer = build_observer(designs, plan, period)?;
+    let (log, estimates) = watch(controller, observer, designs, &plant_model, plan, progress)?;
+    let quantities = quantities(&**design);
     let run = compare(&log, &estimates, &*plant_model);
     let end = run.time_s.last().copied().unwrap_or(0.0);
     let (rms_error, rms_true) = rms(&run, SETTLE_S);
-    if let Some(((quantity, _), error)) = QUANTITIES.iter().zip(&rms_error).find(|(_, v)| !v.is_finite()) {
+    if let Some((quantity, error)) = quantities.iter().zip(&rms_error).find(|(_, v)| !v.is_finite()) {
         return Err(ObserverStudyError::Diverged {
             observer: plan.observer.key(),
-            quantity,
+            quantity: quantity.key.clone(),
             from_s: SETTLE_S,
             to_s: end,
             rms_error: *error,
@@ -304,7 +346,8 @@ pub fn run_on(
     }
     Ok(ObserverStudy {
         plan: *plan,
-        controller: pd.name,
+        controller: log.controller,
+        quantities,
         window_s: [SETTLE_S, end],
         rms_error,
         rms_true,
@@ -312,25 +355,91 @@ pub fn run_on(
     })
 }
 
-/// Runs the high-gain PD with `observer` watching, logging every controller sample.
-fn watch<O: Observer>(
-    observer: O,
+/// The plant must have the design model's joints and sensed links, so that
+/// the estimates and the truth are of the same quantities.
+fn check_layout(design: &dyn ArmModel, plant: &dyn ArmModel) -> Result<(), ObserverStudyError> {
+    let links =
+        |arm: &dyn ArmModel| -> Vec<usize> { arm.sensed_links().iter().map(|l| l.joint + 1).collect() };
+    let (design_links, plant_links) = (links(design), links(plant));
+    let (design_joints, plant_joints) = (design.dims().joints, plant.dims().joints);
+    if design_links == plant_links && design_joints == plant_joints {
+        return Ok(());
+    }
+    Err(ObserverStudyError::PlantLayout {
+        plant: plant.name().to_string(),
+        plant_joints,
+        plant_links,
+        design_joints,
+        design_links,
+    })
+}
+
+/// The observer of `plan` on the design model, sampled at `period_s`.
+fn build_observer(
+    designs: &Designs,
+    plan: &ObserverStudyPlan,
+    period_s: f64,
+) -> Result<Box<dyn ArmObserver + Send>, ObserverStudyError> {
+    let reduced = || {
+        designs
+            .nominal()
+            .ok_or_else(|| ObserverStudyError::NeedsReducedModel {
+                observer: plan.observer.key(),
+                arm: designs.arm().name().to_string(),
+            })
+    };
+    Ok(match plan.observer {
+        ObserverChoice::Ls => {
+            let config = LeastSquaresConfig {
+                sample_period_s: period_s,
+                ..LeastSquaresConfig::thesis()
+            };
+            Box::new(LeastSquaresEstimator::new(config, reduced()?))
+        }
+        ObserverChoice::Linear => {
+            let config = LinearizedEstimatorConfig {
+                sample_period_s: period_s,
+                phase_compensation: plan.deflection_high_pass_hz.map(|corner_hz| PhaseCompensation {
+                    sensor_band_hz: plan.accelerometers.band_hz,
+                    corner_hz,
+                }),
+                ..LinearizedEstimatorConfig::thesis()
+            };
+            Box::new(LinearizedEstimator::new(config, reduced()?))
+        }
+        ObserverChoice::QuasiLinear => Box::new(QuasiLinearObserver::new(
+            &QuasiLinearConfig::thesis(period_s),
+            reduced()?,
+        )?),
+        ObserverChoice::Sliding => Box::new(SlidingObserver::new(
+            &QuasiLinearConfig::thesis(period_s),
+            THESIS_SWITCHING_GAIN,
+            reduced()?,
+        )?),
+    })
+}
+
+/// Runs the controller with `observer` watching, logging every controller sample.
+fn watch(
+    controller: Box<dyn flexarm_control::Controller + Send>,
+    observer: Box<dyn ArmObserver + Send>,
+    designs: &Designs,
     plant_model: &Arc<dyn ArmModel>,
-    nominal: &Model,
+    plan: &ObserverStudyPlan,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(sim::RunLog, Vec<TimedEstimate>), SimError> {
-    let trajectory = trapezoid();
+    let trajectory = trapezoid(plant_model.dims().joints);
     let duration = trajectory.end_time_s();
-    let pd = PdController::new(PdConfig::thesis_high(), nominal);
-    let period = PdConfig::thesis_high().sample_period_s;
-    let mut watched = ObservedController::new(pd, observer, nominal, duration);
+    let period = controller.sample_period_s();
+    let limits = designs.arm().joints().iter().map(|j| j.voltage_limit_v).collect();
+    let mut watched = ObservedController::new(controller, observer, limits, duration);
     let config = RunConfig {
         duration_s: duration,
         log_period_s: period,
-        initial_state: PlantState::at_rest(&**plant_model, &START),
+        initial_state: PlantState::at_rest(&**plant_model, trajectory.initial_angles_rad()),
         trajectory,
         impulse: None,
-        accelerometers: Some(AccelerometerConfig::default()),
+        accelerometers: Some(plan.accelerometers),
     };
     let plant = Plant::new(
         Arc::clone(plant_model),
@@ -338,7 +447,7 @@ fn watch<O: Observer>(
         PlantOptions::default(),
     );
     let log = sim::run(plant, &mut watched, &config, progress)?;
-    Ok((log, watched.estimates().to_vec()))
+    Ok((log, watched.estimates()))
 }
 
 /// True and estimated quantities (display units) at the logged samples that
@@ -347,13 +456,13 @@ fn watch<O: Observer>(
 fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel) -> ObservedRun {
     let rows: Vec<&LogRow> = log.rows.iter().take(estimates.len()).collect();
     let mut rest = vec![0.0; plant.dims().coordinates];
-    let vibration: Vec<[f64; 4]> = rows
+    let mut sag = vec![0.0; plant.dims().tip_channels];
+    let vibration: Vec<Vec<f64>> = rows
         .iter()
         .map(|r| {
             plant.rest_configuration(&r.joint_angles_rad, &mut rest);
-            let mut sag = [0.0; 4];
             plant.link_tip_deflections_m(&rest, &mut sag);
-            std::array::from_fn(|i| r.deflections_m[i] - sag[i])
+            r.deflections_m.iter().zip(&sag).map(|(d, s)| d - s).collect()
         })
         .collect();
     let n = rows.len();
@@ -361,32 +470,25 @@ fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel)
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
         (vibration[b][i] - vibration[a][i]) / (rows[b].time_s - rows[a].time_s)
     };
-    let pack = |w: &[f64], d: [f64; 4], dd: [f64; 4]| -> [f64; 11] {
-        std::array::from_fn(|i| match i {
-            0..3 => w[i],
-            3..7 => 1e3 * d[i - 3],
-            _ => 1e3 * dd[i - 7],
-        })
+    let pack = |w: &[f64], d: &[f64], dd: &[f64]| -> Vec<f64> {
+        let millimetres = |v: &[f64]| v.iter().map(|x| 1e3 * x).collect::<Vec<_>>();
+        w.iter()
+            .copied()
+            .chain(millimetres(d))
+            .chain(millimetres(dd))
+            .collect()
     };
     let truth = (0..n)
         .map(|k| {
-            pack(
-                &rows[k].joint_velocities_rad_s,
-                vibration[k],
-                std::array::from_fn(|i| rate(k, i)),
-            )
+            let rates: Vec<f64> = (0..vibration[k].len()).map(|i| rate(k, i)).collect();
+            pack(&rows[k].joint_velocities_rad_s, &vibration[k], &rates)
         })
         .collect();
     let estimate = estimates[..n]
         .iter()
         .map(|e| {
-            let StateEstimate {
-                joint_velocities_rad_s,
-                vibration_m,
-                vibration_rates_m_s,
-                ..
-            } = e.estimate;
-            pack(&joint_velocities_rad_s, vibration_m, vibration_rates_m_s)
+            let e = &e.estimate;
+            pack(&e.joint_velocities_rad_s, &e.vibration_m, &e.vibration_rates_m_s)
         })
         .collect();
     ObservedRun {
@@ -396,18 +498,19 @@ fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel)
     }
 }
 
-/// RMS of the estimation error and of the true values from `from_s` on.
-fn rms(c: &ObservedRun, from_s: f64) -> ([f64; 11], [f64; 11]) {
+/// RMS of the estimation error and of the true values from `from_s` on, per quantity.
+fn rms(c: &ObservedRun, from_s: f64) -> (Vec<f64>, Vec<f64>) {
     let window: Vec<usize> = (0..c.time_s.len()).filter(|&k| c.time_s[k] >= from_s).collect();
     let count = window.len().max(1) as f64;
+    let quantities = c.truth.first().map_or(0, Vec::len);
     let mean_square = |f: &dyn Fn(usize, usize) -> f64, i: usize| {
         (window.iter().map(|&k| f(k, i).powi(2)).sum::<f64>() / count).sqrt()
     };
     let error = |k: usize, i: usize| c.estimate[k][i] - c.truth[k][i];
     let truth = |k: usize, i: usize| c.truth[k][i];
     (
-        std::array::from_fn(|i| mean_square(&error, i)),
-        std::array::from_fn(|i| mean_square(&truth, i)),
+        (0..quantities).map(|i| mean_square(&error, i)).collect(),
+        (0..quantities).map(|i| mean_square(&truth, i)).collect(),
     )
 }
 
@@ -422,18 +525,18 @@ mod tests {
     fn rms_is_over_the_window_only() {
         let run = ObservedRun {
             time_s: vec![0.0, 1.0, 2.0, 3.0],
-            truth: vec![[100.0; 11], [3.0; 11], [-4.0; 11], [3.0; 11]],
-            estimate: vec![[0.0; 11], [5.0; 11], [-2.0; 11], [5.0; 11]],
+            truth: [100.0, 3.0, -4.0, 3.0].map(|v| vec![v; 11]).to_vec(),
+            estimate: [0.0, 5.0, -2.0, 5.0].map(|v| vec![v; 11]).to_vec(),
         };
         let (error, truth) = rms(&run, 1.0);
-        assert_eq!(error, [2.0; 11]);
+        assert_eq!(error, vec![2.0; 11]);
         approx::assert_abs_diff_eq!(truth[0], (34.0f64 / 3.0).sqrt(), epsilon = 1e-12);
     }
 
     /// The trapezoid lasts 7 s and, on the thesis arm, leaves the elbow's range.
     #[test]
     fn the_trapezoid_lasts_seven_seconds_and_leaves_the_thesis_elbow_range() {
-        approx::assert_abs_diff_eq!(trapezoid().end_time_s(), 7.0, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(trapezoid(3).end_time_s(), 7.0, epsilon = 1e-12);
         assert!(check_limits(&robots::thesis()).is_err());
     }
 
@@ -446,6 +549,7 @@ mod tests {
             observer,
             payload_delta_kg: 0.0,
             deflection_high_pass_hz: Some(hz),
+            accelerometers: AccelerometerConfig::default(),
         };
         let refuse = |p: ObserverStudyPlan| run(&model, &p, &mut |_| {}).unwrap_err();
         assert_eq!(

@@ -6,61 +6,98 @@
 //! unchanged and feeds the observer the same measurements and the voltages
 //! actually applied over the period that just ended (the controller's output
 //! saturated at the amplifier limits, as the simulator applies them). The
-//! estimates go into a buffer allocated at construction, so the loop still
+//! estimates go into a record allocated at construction, so the loop still
 //! allocates nothing; with the run's log period equal to the controller
 //! period, row k of the log and estimate k share their time.
 
-use super::{Observer, StateEstimate};
-use crate::{JointReference, ThesisLayoutController, ThesisMeasurement};
-use flexarm_model::model::Model;
+use super::{ArmEstimate, ArmObserver};
+use crate::{Controller, JointReference, Measurement};
 
 /// One recorded estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct TimedEstimate {
     pub time_s: f64,
-    pub estimate: StateEstimate,
+    pub estimate: ArmEstimate,
 }
 
 /// A controller with an observer riding along.
-#[derive(Debug, Clone)]
-pub struct ObservedController<C: ThesisLayoutController, O: Observer> {
-    controller: C,
-    observer: O,
-    voltage_limits_v: [f64; 3],
-    applied_volts: [f64; 3],
-    estimates: Vec<TimedEstimate>,
+pub struct ObservedController {
+    controller: Box<dyn Controller + Send>,
+    observer: Box<dyn ArmObserver + Send>,
+    voltage_limits_v: Vec<f64>,
+    applied_volts: Vec<f64>,
+    estimate: ArmEstimate,
+    /// One row per sample: its time, then the estimate's entries in the
+    /// order of [`ArmEstimate`]'s fields; `capacity` rows at most.
+    record: Vec<f64>,
+    capacity: usize,
 }
 
-impl<C: ThesisLayoutController, O: Observer> ObservedController<C, O> {
+impl ObservedController {
     /// Room for `duration_s` of estimates at the controller's rate (the
-    /// samples beyond are not recorded); `nominal` gives the amplifier limits.
-    pub fn new(controller: C, observer: O, nominal: &Model, duration_s: f64) -> Self {
+    /// samples beyond are not recorded); `voltage_limits_v` are the
+    /// amplifier limits of the design model (one per joint).
+    pub fn new(
+        controller: Box<dyn Controller + Send>,
+        observer: Box<dyn ArmObserver + Send>,
+        voltage_limits_v: Vec<f64>,
+        duration_s: f64,
+    ) -> Self {
         let samples = (duration_s.max(0.0) / controller.sample_period_s()).ceil();
         let capacity = if samples.is_finite() {
             samples as usize + 2
         } else {
             0
         };
+        let estimate = observer.new_estimate();
+        let stride = 1 + estimate_len(&estimate);
         ObservedController {
-            voltage_limits_v: std::array::from_fn(|j| nominal.joints[j].voltage_limit_v),
+            applied_volts: vec![0.0; voltage_limits_v.len()],
+            voltage_limits_v,
             controller,
             observer,
-            applied_volts: [0.0; 3],
-            estimates: Vec::with_capacity(capacity),
+            estimate,
+            record: Vec::with_capacity(capacity.saturating_mul(stride)),
+            capacity,
         }
     }
 
     /// The estimates, one per controller sample, in time order.
-    pub fn estimates(&self) -> &[TimedEstimate] {
-        &self.estimates
-    }
-
-    pub fn observer(&self) -> &O {
-        &self.observer
+    pub fn estimates(&self) -> Vec<TimedEstimate> {
+        let stride = 1 + estimate_len(&self.estimate);
+        self.record
+            .chunks_exact(stride)
+            .map(|row| {
+                let mut estimate = self.estimate.clone();
+                let mut rest = row[1..].iter().copied();
+                for field in fields_mut(&mut estimate) {
+                    for (v, r) in field.iter_mut().zip(&mut rest) {
+                        *v = r;
+                    }
+                }
+                TimedEstimate {
+                    time_s: row[0],
+                    estimate,
+                }
+            })
+            .collect()
     }
 }
 
-impl<C: ThesisLayoutController, O: Observer> ThesisLayoutController for ObservedController<C, O> {
+fn estimate_len(e: &ArmEstimate) -> usize {
+    2 * e.joint_angles_rad.len() + 2 * e.vibration_m.len()
+}
+
+fn fields_mut(e: &mut ArmEstimate) -> [&mut Vec<f64>; 4] {
+    [
+        &mut e.joint_angles_rad,
+        &mut e.joint_velocities_rad_s,
+        &mut e.vibration_m,
+        &mut e.vibration_rates_m_s,
+    ]
+}
+
+impl Controller for ObservedController {
     fn name(&self) -> &str {
         self.controller.name()
     }
@@ -69,24 +106,42 @@ impl<C: ThesisLayoutController, O: Observer> ThesisLayoutController for Observed
         self.controller.sample_period_s()
     }
 
-    fn reset(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) {
-        self.controller.reset(measurement, reference);
-        self.observer.reset(measurement);
-        self.applied_volts = [0.0; 3];
-        self.estimates.clear();
+    fn joint_count(&self) -> usize {
+        self.controller.joint_count()
     }
 
-    fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
-        let estimate = self.observer.update(measurement, &self.applied_volts);
-        if self.estimates.len() < self.estimates.capacity() {
-            self.estimates.push(TimedEstimate {
-                time_s: measurement.time_s,
-                estimate,
-            });
+    /// What the controller or the observer reads, whichever is more.
+    fn tip_channel_count(&self) -> usize {
+        self.controller
+            .tip_channel_count()
+            .max(self.observer.tip_channel_count())
+    }
+
+    fn reset(&mut self, measurement: &Measurement, reference: &JointReference) {
+        self.controller.reset(measurement, reference);
+        self.observer.reset(measurement);
+        self.applied_volts.fill(0.0);
+        self.record.clear();
+    }
+
+    fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]) {
+        self.observer
+            .update(measurement, &self.applied_volts, &mut self.estimate);
+        let stride = 1 + estimate_len(&self.estimate);
+        if self.record.len() / stride < self.capacity {
+            self.record.push(measurement.time_s);
+            for field in fields_mut(&mut self.estimate) {
+                self.record.extend_from_slice(field);
+            }
         }
-        let command = self.controller.update(measurement, reference);
-        self.applied_volts =
-            std::array::from_fn(|j| command[j].clamp(-self.voltage_limits_v[j], self.voltage_limits_v[j]));
-        command
+        self.controller.update(measurement, reference, volts_v);
+        for ((applied, volts), &limit) in self
+            .applied_volts
+            .iter_mut()
+            .zip(&*volts_v)
+            .zip(&self.voltage_limits_v)
+        {
+            *applied = volts.clamp(-limit, limit);
+        }
     }
 }
