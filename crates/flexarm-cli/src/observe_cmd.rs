@@ -1,6 +1,6 @@
-//! `flexarm observe`: a state observer of §8.4 or §8.9 watching the high-gain
-//! PD on the trapezoidal trajectory of Figure 8.29; estimated against true
-//! states. The study is [`flexarm_study::observer_study`]; this command
+//! `flexarm observe`: a state observer of §8.4 or §8.9 (the thesis arm's), or
+//! the encoder-only Kalman filter of any arm, watching the high-gain PD on the
+//! trapezoidal trajectory of Figure 8.29; estimated against true states. The study is [`flexarm_study::observer_study`]; this command
 //! parses its arguments, judges the joint limits, prints the RMS table (or
 //! JSON) and writes the CSV and plots.
 
@@ -64,6 +64,8 @@ enum ObserverArg {
     QuasiLinear,
     /// The sliding observer, K_s = 25 B (eqs 8.25, 8.26 and 8.27).
     Sliding,
+    /// The encoder-only steady-state Kalman filter of any arm (the arm LQR's estimator).
+    Kalman,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -87,6 +89,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ObserverArg::Linear => ObserverChoice::Linear,
             ObserverArg::QuasiLinear => ObserverChoice::QuasiLinear,
             ObserverArg::Sliding => ObserverChoice::Sliding,
+            ObserverArg::Kalman => ObserverChoice::Kalman,
         },
         payload_delta_kg: args.payload_delta,
         deflection_high_pass_hz: args.deflection_high_pass_hz,

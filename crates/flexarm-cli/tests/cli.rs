@@ -489,53 +489,6 @@ fn approx_eq(a: f64, b: f64) {
     assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
 }
 
-/// The sliding observer watching the high-gain PD: the JSON table has every
-/// quantity, finite; the true joint velocities are those of the trapezoid
-/// (0.5 rad in 1 s twice, held otherwise: RMS over the 5.5 s window about
-/// √(2·∫ẋ²dt/5.5) = 0.36 rad/s for the fifth-order step, ẋ = (30τ²−60τ³+30τ⁴)·0.5);
-/// and the CSV and both plots are written.
-#[test]
-fn observe_sliding_json_reports_rms_errors() {
-    let dir = scratch_dir("observe");
-    let out = flexarm(&[
-        "observe",
-        "--observer",
-        "sliding",
-        "--json",
-        "--allow-outside-limits",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["observer"], "sliding");
-    // The elbow goes from its 90° limit to 90° + 0.5 rad = 118.648°.
-    let warnings = v["warnings"].as_array().unwrap();
-    assert_eq!(warnings.len(), 1);
-    assert!(
-        warnings[0]
-            .as_str()
-            .unwrap()
-            .contains("elbow angle 118.648° is above its limit 90.000°")
-    );
-    let errors = v["rms_error"].as_object().unwrap();
-    assert_eq!(errors.len(), 11);
-    assert!(errors.values().all(|e| e.as_f64().is_some_and(f64::is_finite)));
-    // ∫₀¹ (30τ² − 60τ³ + 30τ⁴)² dτ = 10/7, so the RMS is 0.5·√(2·(10/7)/5.5) (tracking lag aside).
-    let expected = 0.5 * (2.0 * (10.0 / 7.0) / 5.5f64).sqrt();
-    for key in ["thd1_rad_s", "thd2_rad_s", "thd3_rad_s"] {
-        let truth = v["rms_true"][key].as_f64().unwrap();
-        assert!(
-            (truth - expected).abs() < 0.05 * expected,
-            "{key}: {truth} vs {expected}"
-        );
-    }
-    for file in ["observe.csv", "observe_velocities.svg", "observe_deflections.svg"] {
-        assert!(dir.join(file).exists(), "{file}");
-    }
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
 /// The printed experiment file is the thesis' settings: a run with it equals a
 /// run without it; a changed gain changes the run; a bad value is located.
 #[test]

@@ -192,6 +192,7 @@ impl ArmLqrDesign {
             design_angles_rad: config.design_angles_rad.clone(),
             velocity_noise_per_sample: config.velocity_noise_per_sample,
             encoder_noise_rad: config.encoder_noise_rad,
+            input_disturbance_v_per_sample: None,
         };
         let estimator =
             ArmKalmanDesign::from_discrete(arm, linear, ad, bd, &noise).map_err(ArmLqrError::Estimator)?;
@@ -343,13 +344,14 @@ impl ArmLqr {
                 )
             })
             .collect();
+        let filter = ArmKalmanFilter::new(&*nominal, &designs.points[0].estimator);
         Ok(ArmLqr {
             statics,
             friction,
             config,
             designs,
             joints,
-            filter: ArmKalmanFilter::new(&*nominal),
+            filter,
             error: vec![0.0; 2 * n],
             gravity_n_m: vec![0.0; m],
             applied: vec![0.0; m],

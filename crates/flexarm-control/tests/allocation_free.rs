@@ -266,3 +266,47 @@ fn controllers_of_any_arm_allocate_nothing() {
         assert!(sum.is_finite());
     }
 }
+
+/// The encoder-only Kalman observer of any arm (its statics tracked every
+/// sample, the input disturbances estimated), alone and riding along a
+/// controller in the watcher that records its estimates.
+#[test]
+fn the_kalman_observer_and_its_watcher_allocate_nothing() {
+    use flexarm_control::joint_pd::JointPd;
+    use flexarm_control::observers::ArmObserver;
+    use flexarm_control::observers::arm_kalman::{ArmKalmanConfig, ArmKalmanObserver};
+    use flexarm_control::observers::watch::ObservedController;
+    let arm = robots::embedded_arm("thesis-high-order").unwrap().unwrap();
+    let config = ArmKalmanConfig::for_arm(&*arm, vec![0.0, 0.0, 1.5], 2e-4);
+    let mut observer = ArmKalmanObserver::new(&config, arm.clone()).unwrap();
+    let mut m = Measurement::zeros(3, 4);
+    let mut estimate = observer.new_estimate();
+    observer.reset(&m);
+    let before = allocations();
+    for k in 0..5_000 {
+        m.time_s = k as f64 * 2e-4;
+        m.joint_angles_rad[0] = 1e-4 * k as f64;
+        observer.update(&m, &[0.5, 1.0, -0.2], &mut estimate);
+    }
+    assert_eq!(allocations(), before, "the kalman observer allocated in update");
+    assert!(estimate.vibration_m.iter().all(|v| v.is_finite()));
+
+    let pd = JointPd::new(PdConfig::thesis_high(), arm.clone()).unwrap();
+    let limits = arm.joints().iter().map(|j| j.voltage_limit_v).collect();
+    let mut watched = ObservedController::new(Box::new(pd), Box::new(observer), limits, 1.0);
+    let (allocated, sum) = allocations_while_running(
+        &mut watched,
+        4_000,
+        |k| ThesisMeasurement {
+            time_s: k as f64 * 2e-4,
+            joint_angles_rad: [1e-4 * k as f64, 0.0, 1.5],
+            ..Default::default()
+        },
+        |_, r| set(r, [0.0, 0.0, 1.5], [0.0; 3], [0.0; 3]),
+        1,
+    );
+    assert_eq!(allocated, 0, "the watcher allocated in update");
+    assert!(sum.is_finite());
+    // 1 s at 5 kHz: every sample recorded (and room for the two the loop may add).
+    assert_eq!(watched.estimates().len(), 4_000);
+}

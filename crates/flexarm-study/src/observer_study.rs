@@ -20,6 +20,7 @@
 
 use flexarm_control::controllers::{BuildError, ControllerChoice, Designs};
 use flexarm_control::observers::ArmObserver;
+use flexarm_control::observers::arm_kalman::{ArmKalmanConfig, ArmKalmanError, ArmKalmanObserver};
 use flexarm_control::observers::least_squares::{LeastSquaresConfig, LeastSquaresEstimator};
 use flexarm_control::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use flexarm_control::observers::phase_compensation::PhaseCompensation;
@@ -114,15 +115,19 @@ pub enum ObserverChoice {
     QuasiLinear,
     /// The sliding observer, K_s = 25 B (eqs 8.25, 8.26 and 8.27).
     Sliding,
+    /// The encoder-only steady-state Kalman filter of any arm (the arm
+    /// LQR's, [`flexarm_control::observers::arm_kalman`]), designed at the trapezoid's start.
+    Kalman,
 }
 
 impl ObserverChoice {
-    /// Every observer, in the order of Chapter 8.
-    pub const ALL: [ObserverChoice; 4] = [
+    /// Every observer, in the order of Chapter 8, then the Kalman filter of any arm.
+    pub const ALL: [ObserverChoice; 5] = [
         ObserverChoice::Ls,
         ObserverChoice::Linear,
         ObserverChoice::QuasiLinear,
         ObserverChoice::Sliding,
+        ObserverChoice::Kalman,
     ];
 
     /// The observer whose [`ObserverChoice::key`] is `key`.
@@ -130,13 +135,14 @@ impl ObserverChoice {
         Self::ALL.into_iter().find(|o| o.key() == key)
     }
 
-    /// Report key (`ls`, `linear`, `quasi-linear`, `sliding`).
+    /// Report key (`ls`, `linear`, `quasi-linear`, `sliding`, `kalman`).
     pub fn key(self) -> &'static str {
         match self {
             ObserverChoice::Ls => "ls",
             ObserverChoice::Linear => "linear",
             ObserverChoice::QuasiLinear => "quasi-linear",
             ObserverChoice::Sliding => "sliding",
+            ObserverChoice::Kalman => "kalman",
         }
     }
 }
@@ -230,6 +236,8 @@ pub enum ObserverStudyError {
     Observer(#[from] ObserverError),
     #[error(transparent)]
     Controller(#[from] BuildError),
+    #[error("the kalman observer")]
+    Kalman(#[from] ArmKalmanError),
     #[error(transparent)]
     Simulation(#[from] SimError),
     #[error("the deflection high-pass applies to the linear observer only")]
@@ -267,12 +275,17 @@ pub enum ObserverStudyError {
     },
 }
 
-/// The trapezoid of Figure 8.29 for an arm of `joints` joints (module docs).
-pub fn trapezoid(joints: usize) -> Trajectory {
-    let start = match joints {
+/// Where the trapezoid starts and ends on an arm of `joints` joints (rad).
+pub fn start_angles_rad(joints: usize) -> Vec<f64> {
+    match joints {
         3 => THREE_JOINT_START.to_vec(),
         _ => vec![0.0; joints],
-    };
+    }
+}
+
+/// The trapezoid of Figure 8.29 for an arm of `joints` joints (module docs).
+pub fn trapezoid(joints: usize) -> Trajectory {
+    let start = start_angles_rad(joints);
     let top: Vec<f64> = start.iter().map(|a| a + EXCURSION_RAD).collect();
     Trajectory::hold(&start)
         .then_hold(SETTLE_S)
@@ -416,6 +429,12 @@ fn build_observer(
             THESIS_SWITCHING_GAIN,
             reduced()?,
         )?),
+        ObserverChoice::Kalman => {
+            let arm = designs.arm();
+            let start = start_angles_rad(arm.dims().joints);
+            let config = ArmKalmanConfig::for_arm(&**arm, start, period_s);
+            Box::new(ArmKalmanObserver::new(&config, arm.clone())?)
+        }
     })
 }
 
@@ -564,5 +583,59 @@ mod tests {
             assert_eq!(ObserverChoice::from_key(o.key()), Some(o));
             assert_eq!(serde_json::to_value(o).unwrap(), o.key());
         }
+    }
+
+    /// On the thesis arm the quantities are the thesis observers' eleven, in
+    /// the order and under the keys the JSON and CSV have always had; on the
+    /// two-joint planar arm, two velocities and its two sensed links' (1, 2).
+    #[test]
+    fn the_quantities_are_sized_by_the_arm() {
+        let keys =
+            |arm: &dyn ArmModel| -> Vec<String> { quantities(arm).into_iter().map(|q| q.key).collect() };
+        let thesis = [
+            "thd1_rad_s",
+            "thd2_rad_s",
+            "thd3_rad_s",
+            "d2y_mm",
+            "d2z_mm",
+            "d3y_mm",
+            "d3z_mm",
+            "d2yd_mm_s",
+            "d2zd_mm_s",
+            "d3yd_mm_s",
+            "d3zd_mm_s",
+        ];
+        assert_eq!(keys(&robots::thesis()), thesis);
+        let planar = robots::embedded_arm("planar-two-link").unwrap().unwrap();
+        let planar_keys = keys(&*planar);
+        assert_eq!(planar_keys.len(), 2 + 2 * 2 * 2);
+        assert_eq!(planar_keys[..3], ["thd1_rad_s", "thd2_rad_s", "d1y_mm"]);
+        assert_eq!(quantities(&*planar)[2].label, "δ1y vibration (mm)");
+    }
+
+    /// A plant whose joints or sensed links are not the design model's is
+    /// refused before anything runs: its truth would not be the estimates' quantities.
+    #[test]
+    fn a_plant_of_another_layout_is_refused() {
+        let planar = robots::embedded_arm("planar-two-link").unwrap().unwrap();
+        let plan = ObserverStudyPlan {
+            observer: ObserverChoice::Kalman,
+            payload_delta_kg: 0.0,
+            deflection_high_pass_hz: None,
+            accelerometers: AccelerometerConfig::default(),
+        };
+        let designs = Designs::new(&robots::thesis());
+        let err = run_on(&designs, Some(&*planar), &plan, &mut |_| {}).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ObserverStudyError::PlantLayout {
+                    plant_joints: 2,
+                    design_joints: 3,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 }
