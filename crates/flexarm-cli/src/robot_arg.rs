@@ -24,8 +24,8 @@ pub fn load(arg: &str) -> anyhow::Result<LoadedRobot> {
     let flexible = |what: &str| {
         anyhow::anyhow!(
             "{what} is an assumed-modes arm: this command works on a reduced-model robot; \
-             use it as the plant (--robot thesis --plant {arg}), or design pd, pd-high, lqr or gs-lqr on it \
-             with `simulate` or `compare` (--robot {arg})"
+             use it as the plant (--robot thesis --plant {arg}), design pd, pd-high, lqr or gs-lqr on it \
+             with `simulate` or `compare` (--robot {arg}), or watch it with `observe --observer kalman --robot {arg}`"
         )
     };
     if robots::embedded_flexible_spec(arg).is_some() {

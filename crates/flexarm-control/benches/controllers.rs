@@ -82,6 +82,31 @@ fn observer_update(bencher: divan::Bencher, key: &str) {
     });
 }
 
+/// `update` of the encoder-only Kalman observer of any arm
+/// (`observers::arm_kalman`, with its input-disturbance states) at 5 kHz,
+/// the rate of the PD it watches in `flexarm observe`, on the same stream:
+/// on the reduced model (14 + 3 states) and on `thesis-high-order` (24 + 3).
+#[divan::bench(args = ["thesis", "thesis-high-order"], sample_count = 100, sample_size = 1000)]
+fn arm_kalman_update(bencher: divan::Bencher, robot: &str) {
+    use flexarm_control::observers::ArmObserver;
+    use flexarm_control::observers::arm_kalman::{ArmKalmanConfig, ArmKalmanObserver};
+    let arm = robots::embedded_arm(robot)
+        .expect("an embedded robot")
+        .expect("it builds");
+    let period = 2e-4;
+    let config = ArmKalmanConfig::for_arm(&*arm, vec![0.0, 0.0, std::f64::consts::FRAC_PI_2], period);
+    let mut observer = ArmKalmanObserver::new(&config, arm).expect("a detectable design");
+    let (_, stream) = cost_probe(period, STREAM);
+    let mut estimate = observer.new_estimate();
+    observer.reset(&stream[0]);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % STREAM;
+        observer.update(divan::black_box(&stream[k]), &[0.0; 3], &mut estimate);
+        estimate.vibration_m[0]
+    });
+}
+
 /// The gain kernel alone, u = −K x with K fixed or looked up in the schedule
 /// at the probe's posture: the part the C peers time (24 and 40 ns). Called
 /// from outside a controller sample, so this is the portable (baseline SSE2)
