@@ -66,8 +66,8 @@ fn observe_json(name: &str, args: &[&str]) -> Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-/// The Kalman filter on the thesis arm reports the thesis observers'
-/// eleven quantities under the same keys, and its joint-velocity and link-2
+/// The Kalman filter on the thesis arm reports the eleven quantities of the
+/// thesis observers (the linearised estimator's) under the same keys, and its joint-velocity and link-2
 /// vibration estimates beat the trivial estimate (zero): RMS error below the
 /// RMS of the truth.
 #[test]
@@ -77,23 +77,13 @@ fn kalman_on_the_thesis_arm_reports_the_thesis_quantities() {
         &["--observer", "kalman", "--allow-outside-limits"],
     );
     assert_eq!(v["observer"], "kalman");
-    let errors = v["rms_error"].as_object().unwrap();
-    let keys: Vec<&str> = errors.keys().map(String::as_str).collect();
-    let mut thesis = vec![
-        "thd1_rad_s",
-        "thd2_rad_s",
-        "thd3_rad_s",
-        "d2y_mm",
-        "d2z_mm",
-        "d3y_mm",
-        "d3z_mm",
-        "d2yd_mm_s",
-        "d2zd_mm_s",
-        "d3yd_mm_s",
-        "d3zd_mm_s",
-    ];
-    thesis.sort_unstable();
-    assert_eq!(keys, thesis);
+    let linear = observe_json(
+        "observe-linear-thesis",
+        &["--observer", "linear", "--allow-outside-limits"],
+    );
+    let keys = |v: &Value| -> Vec<String> { v["rms_error"].as_object().unwrap().keys().cloned().collect() };
+    assert_eq!(keys(&v).len(), 11);
+    assert_eq!(keys(&v), keys(&linear));
     for key in ["thd1_rad_s", "thd2_rad_s", "thd3_rad_s", "d2y_mm", "d2z_mm"] {
         let (error, truth) = (
             v["rms_error"][key].as_f64().unwrap(),

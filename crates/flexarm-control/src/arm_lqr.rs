@@ -21,7 +21,8 @@
 use crate::compensation::{FrictionCompensation, FrictionCompensationParams, FrictionNeedsThreeJoints};
 use crate::gain_schedule::AngleGrid;
 use crate::observers::arm_kalman::{
-    self, ArmKalmanConfig, ArmKalmanDesign, ArmKalmanFilter, DEFAULT_VELOCITY_NOISE_PER_SAMPLE, multiply,
+    self, ArmDesignInputError, ArmKalmanConfig, ArmKalmanDesign, ArmKalmanError, ArmKalmanFilter,
+    DEFAULT_VELOCITY_NOISE_PER_SAMPLE, multiply,
 };
 use crate::reference_statics::ReferenceStatics;
 use crate::{Controller, JointReference, Measurement};
@@ -30,7 +31,7 @@ use flexarm_linear::design::dlqr;
 use flexarm_linear::discretize::{c2d, discrete_cost};
 use flexarm_linear::{Complex, Mat};
 use flexarm_model::arm::ArmModel;
-use flexarm_model::arm_linear::{ArmLinearModel, ArmLinearizeError};
+use flexarm_model::arm_linear::ArmLinearModel;
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -109,21 +110,12 @@ impl ArmLqrConfig {
 /// An arm LQR that cannot be designed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ArmLqrError {
-    #[error("{what} has {given} entries; the arm \"{arm}\" needs {expected}")]
-    WrongLength {
-        what: &'static str,
-        given: usize,
-        expected: usize,
-        arm: String,
-    },
-    #[error("{what} must be positive and finite, got {value}")]
-    NotPositive { what: &'static str, value: f64 },
     #[error(transparent)]
-    Linearize(#[from] ArmLinearizeError),
+    Input(#[from] ArmDesignInputError),
     #[error("the regulator: {0}")]
     Regulator(LinearError),
-    #[error("the estimator (encoders only): {0}")]
-    Estimator(LinearError),
+    #[error(transparent)]
+    Estimator(#[from] ArmKalmanError),
     #[error(transparent)]
     Friction(#[from] FrictionNeedsThreeJoints),
     #[error("the static equations are singular at the design point (a coordinate without stiffness)")]
@@ -155,47 +147,34 @@ impl ArmLqrDesign {
     pub fn new(config: &ArmLqrConfig, arm: &dyn ArmModel) -> Result<Self, ArmLqrError> {
         let dims = arm.dims();
         let (n, m) = (dims.coordinates, dims.joints);
-        for (what, given, expected) in [
-            ("design_angles_rad", config.design_angles_rad.len(), m),
-            ("state_weights", config.state_weights.len(), 2 * n),
-            ("input_weights", config.input_weights.len(), m),
-        ] {
-            if given != expected {
-                return Err(ArmLqrError::WrongLength {
-                    what,
-                    given,
-                    expected,
-                    arm: arm.name().to_string(),
-                });
-            }
-        }
+        let noise = ArmKalmanConfig {
+            sample_period_s: config.sample_period_s,
+            design_angles_rad: config.design_angles_rad.clone(),
+            velocity_noise_per_sample: config.velocity_noise_per_sample,
+            encoder_noise_rad: config.encoder_noise_rad,
+            input_disturbance_v_per_sample: None,
+        };
+        noise.check(arm)?;
+        ArmDesignInputError::check_lengths(
+            arm,
+            &[
+                ("state_weights", config.state_weights.len(), 2 * n),
+                ("input_weights", config.input_weights.len(), m),
+            ],
+        )?;
         let input_weight = config.input_weights.iter().copied().fold(f64::INFINITY, f64::min);
-        for (what, value) in [
-            ("sample_period_s", config.sample_period_s),
-            ("velocity_noise_per_sample", config.velocity_noise_per_sample),
-            ("encoder_noise_rad", config.encoder_noise_rad),
-            ("input_weights", input_weight),
-        ] {
-            if !(value > 0.0 && value.is_finite()) {
-                return Err(ArmLqrError::NotPositive { what, value });
-            }
-        }
-        let linear = arm.linear_model(&config.design_angles_rad)?;
+        ArmDesignInputError::check_positive(&[("input_weights", input_weight)])?;
+        let linear = arm
+            .linear_model(&config.design_angles_rad)
+            .map_err(ArmDesignInputError::from)?;
         let ts = config.sample_period_s;
         let q = diagonal(&config.state_weights);
         let r = diagonal(&config.input_weights);
         let cost = discrete_cost(&linear.a, &linear.b, &q, &r, ts).map_err(ArmLqrError::Regulator)?;
         let (ad, bd) = c2d(&linear.a, &linear.b, ts).map_err(ArmLqrError::Regulator)?;
         let regulator = dlqr(&ad, &bd, &cost.q, &cost.r, Some(&cost.n)).map_err(ArmLqrError::Regulator)?;
-        let noise = ArmKalmanConfig {
-            sample_period_s: ts,
-            design_angles_rad: config.design_angles_rad.clone(),
-            velocity_noise_per_sample: config.velocity_noise_per_sample,
-            encoder_noise_rad: config.encoder_noise_rad,
-            input_disturbance_v_per_sample: None,
-        };
         let estimator =
-            ArmKalmanDesign::from_discrete(arm, linear, ad, bd, &noise).map_err(ArmLqrError::Estimator)?;
+            ArmKalmanDesign::from_discrete(arm, linear, ad, bd, &noise).map_err(ArmKalmanError::Estimator)?;
         Ok(ArmLqrDesign {
             gain: regulator.gain,
             regulator_poles: regulator.closed_loop_poles,

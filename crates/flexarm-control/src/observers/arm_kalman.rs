@@ -93,11 +93,13 @@ pub fn one_count_noise_rad(arm: &dyn ArmModel) -> f64 {
     (count / 12f64.sqrt()).max(1e-6)
 }
 
-/// A filter that cannot be designed.
+/// Settings that do not fit the arm they are designed on (the Kalman
+/// filter's here, the arm LQR's too).
 #[derive(Debug, Clone, PartialEq, Error)]
-pub enum ArmKalmanError {
-    #[error("design_angles_rad has {given} entries; the arm \"{arm}\" has {expected} joints")]
+pub enum ArmDesignInputError {
+    #[error("{what} has {given} entries; the arm \"{arm}\" needs {expected}")]
     WrongLength {
+        what: &'static str,
         given: usize,
         expected: usize,
         arm: String,
@@ -106,10 +108,63 @@ pub enum ArmKalmanError {
     NotPositive { what: &'static str, value: f64 },
     #[error(transparent)]
     Linearize(#[from] ArmLinearizeError),
+}
+
+impl ArmDesignInputError {
+    /// `Err` for the first `(key, given, expected)` whose lengths differ.
+    pub fn check_lengths(arm: &dyn ArmModel, lengths: &[(&'static str, usize, usize)]) -> Result<(), Self> {
+        match lengths.iter().find(|(_, given, expected)| given != expected) {
+            Some(&(what, given, expected)) => Err(ArmDesignInputError::WrongLength {
+                what,
+                given,
+                expected,
+                arm: arm.name().to_string(),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// `Err` for the first `(key, value)` that is not positive and finite.
+    pub fn check_positive(values: &[(&'static str, f64)]) -> Result<(), Self> {
+        match values
+            .iter()
+            .find(|(_, value)| !(*value > 0.0 && value.is_finite()))
+        {
+            Some(&(what, value)) => Err(ArmDesignInputError::NotPositive { what, value }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A filter that cannot be designed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ArmKalmanError {
+    #[error(transparent)]
+    Input(#[from] ArmDesignInputError),
     #[error("the estimator (encoders only): {0}")]
     Estimator(LinearError),
     #[error("the static equations are singular at the design point (a coordinate without stiffness)")]
     SingularStatics,
+}
+
+impl ArmKalmanConfig {
+    /// `Err` unless the design angles fit `arm` and every noise and the period are positive.
+    pub fn check(&self, arm: &dyn ArmModel) -> Result<(), ArmDesignInputError> {
+        let joints = arm.dims().joints;
+        ArmDesignInputError::check_lengths(
+            arm,
+            &[("design_angles_rad", self.design_angles_rad.len(), joints)],
+        )?;
+        ArmDesignInputError::check_positive(&[
+            ("sample_period_s", self.sample_period_s),
+            ("velocity_noise_per_sample", self.velocity_noise_per_sample),
+            ("encoder_noise_rad", self.encoder_noise_rad),
+            (
+                "input_disturbance_v_per_sample",
+                self.input_disturbance_v_per_sample.unwrap_or(1.0),
+            ),
+        ])
+    }
 }
 
 /// The design: the linear model, its zero-order-hold discretisation and the gain.
@@ -132,28 +187,10 @@ pub struct ArmKalmanDesign {
 impl ArmKalmanDesign {
     /// The filter for `arm` under `config`.
     pub fn new(config: &ArmKalmanConfig, arm: &dyn ArmModel) -> Result<Self, ArmKalmanError> {
-        let joints = arm.dims().joints;
-        if config.design_angles_rad.len() != joints {
-            return Err(ArmKalmanError::WrongLength {
-                given: config.design_angles_rad.len(),
-                expected: joints,
-                arm: arm.name().to_string(),
-            });
-        }
-        for (what, value) in [
-            ("sample_period_s", config.sample_period_s),
-            ("velocity_noise_per_sample", config.velocity_noise_per_sample),
-            ("encoder_noise_rad", config.encoder_noise_rad),
-            (
-                "input_disturbance_v_per_sample",
-                config.input_disturbance_v_per_sample.unwrap_or(1.0),
-            ),
-        ] {
-            if !(value > 0.0 && value.is_finite()) {
-                return Err(ArmKalmanError::NotPositive { what, value });
-            }
-        }
-        let linear = arm.linear_model(&config.design_angles_rad)?;
+        config.check(arm)?;
+        let linear = arm
+            .linear_model(&config.design_angles_rad)
+            .map_err(ArmDesignInputError::from)?;
         let (ad, bd) =
             c2d(&linear.a, &linear.b, config.sample_period_s).map_err(ArmKalmanError::Estimator)?;
         Self::from_discrete(arm, linear, ad, bd, config).map_err(ArmKalmanError::Estimator)
