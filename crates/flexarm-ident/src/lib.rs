@@ -1,0 +1,16 @@
+//! flexarm-ident: from measurements to a model (Chapter 5). Signal
+//! processing for modal testing — windows ([`window`]), Welch-averaged auto
+//! and cross spectra ([`spectra`]) and the frequency response function with
+//! its coherence ([`frf`]), with the analyser settings of §5.1.2 as a preset.
+//!
+//! Conventions (SciPy's `welch`/`csd`/`coherence`, against which the
+//! estimates are tested): one-sided spectral densities in unit²/Hz, the
+//! cross spectrum G_xy = E[X* Y] of input x and response y, so that the FRF
+//! H = Y/X is G_xy/G_xx (H1). Frequencies in Hz from 0 to the Nyquist
+//! frequency in steps of fs/N for segments of N samples.
+
+pub mod frf;
+pub mod spectra;
+pub mod window;
+
+pub use realfft::num_complex::Complex64;
