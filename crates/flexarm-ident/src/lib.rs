@@ -1,7 +1,9 @@
 //! flexarm-ident: from measurements to a model (Chapter 5). Signal
 //! processing for modal testing — windows ([`window`]), Welch-averaged auto
 //! and cross spectra ([`spectra`]) and the frequency response function with
-//! its coherence ([`frf`]), with the analyser settings of §5.1.2 as a preset.
+//! its coherence ([`frf`]), with the analyser settings of §5.1.2 as a preset
+//! — and the modal parameters from FRFs ([`modal`]: the thesis' peak
+//! amplitude and circle fit, the MAC, a virtual modal test of a known model).
 //!
 //! Conventions (SciPy's `welch`/`csd`/`coherence`, against which the
 //! estimates are tested): one-sided spectral densities in unit²/Hz, the
@@ -10,6 +12,7 @@
 //! frequency in steps of fs/N for segments of N samples.
 
 pub mod frf;
+pub mod modal;
 pub mod spectra;
 pub mod window;
 
