@@ -16,6 +16,7 @@ mod compare_cmd;
 mod design_cmd;
 mod dynamics_cmd;
 mod experiment_arg;
+mod identify_cmd;
 mod ik_cmd;
 mod input;
 mod interrupt;
@@ -87,6 +88,8 @@ enum Command {
     /// A state observer of §8.4/§8.9 watching the high-gain PD on a trapezoid:
     /// RMS estimation errors, CSV and SVG plots of estimated vs true states.
     Observe(observe_cmd::Args),
+    /// Identification from measurements (§5.1.2): FRFs from time series, modes from FRFs.
+    Identify(identify_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -108,6 +111,7 @@ fn main() -> std::process::ExitCode {
         Command::Frf(args) => maps_cmd::run_frf(&args),
         Command::Schedule(args) => schedule_cmd::run(&args),
         Command::Observe(args) => observe_cmd::run(&args),
+        Command::Identify(args) => identify_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

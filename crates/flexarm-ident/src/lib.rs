@@ -11,6 +11,7 @@
 //! H = Y/X is G_xy/G_xx (H1). Frequencies in Hz from 0 to the Nyquist
 //! frequency in steps of fs/N for segments of N samples.
 
+pub mod data;
 pub mod frf;
 pub mod modal;
 pub mod spectra;

@@ -10,30 +10,15 @@
 
 use flexarm_ident::Complex64;
 use flexarm_ident::frf::{Frf, FrfEstimator};
+use flexarm_ident::modal::FrfKind;
 use flexarm_ident::modal::mac::{complex_shape, mac};
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
-use flexarm_ident::modal::synthetic::{RandomTest, random_test};
-use flexarm_ident::modal::{FrfKind, ModalModel, Mode};
+use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::spectra::{WelchSettings, cross_spectra};
-
-fn model() -> ModalModel {
-    let mode = |frequency_hz, damping_ratio, shape: [f64; 3]| Mode {
-        frequency_hz,
-        damping_ratio,
-        shape: shape.to_vec(),
-    };
-    ModalModel {
-        modes: vec![
-            mode(5.0, 0.02, [0.5, 0.9, 1.3]),
-            mode(12.0, 0.015, [0.8, 0.4, -0.9]),
-            mode(31.0, 0.01, [0.6, -0.7, 0.3]),
-        ],
-    }
-}
 
 #[test]
 fn sdof_methods_meet_their_goals_on_a_noisy_random_test() {
-    let model = model();
+    let model = three_mode_example();
     let test = RandomTest {
         input_station: 0,
         sample_rate_hz: 1000.0,

@@ -8,11 +8,30 @@
 //! [0, φ_r,in f], discretised in closed form (e^{AT} of an underdamped
 //! oscillator); the acceleration at station i is Σ_r φ_ir q̈_r.
 
-use super::ModalModel;
+use super::{ModalModel, Mode};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::TAU;
+
+/// The sample modal model of the tests, benches and `flexarm identify
+/// synthetic`: three well-separated modes at three stations (5, 12 and
+/// 31 Hz; 2, 1.5 and 1 % damping, the range of Tables 5.2-5.5), the
+/// force at station 0 exciting all three.
+pub fn three_mode_example() -> ModalModel {
+    let mode = |frequency_hz, damping_ratio, shape: [f64; 3]| Mode {
+        frequency_hz,
+        damping_ratio,
+        shape: shape.to_vec(),
+    };
+    ModalModel {
+        modes: vec![
+            mode(5.0, 0.02, [0.5, 0.9, 1.3]),
+            mode(12.0, 0.015, [0.8, 0.4, -0.9]),
+            mode(31.0, 0.01, [0.6, -0.7, 0.3]),
+        ],
+    }
+}
 
 /// The test's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,480 @@
+//! `flexarm identify`: measured data to FRFs and FRFs to modes (§5.1.2),
+//! over `flexarm_ident`; the file layouts are docs/data-formats.md.
+//!
+//! - `identify frf --data FILE.csv`: Welch spectra of the force and every
+//!   response, the FRFs (H1, H2 or Hv) with coherence, as `frf.csv` and
+//!   `frf.svg` (magnitude, phase, coherence); the analyser of §5.1.2 by default.
+//! - `identify modal --frf FILE.csv --band LO:HI …`: each band's mode by the
+//!   circle fit or the peak amplitude, with its shape over the responses.
+//! - `identify synthetic`: a virtual random modal test of a known 3-mode
+//!   model, written in the time-series layout, to try the two above on.
+
+use crate::input::read_text_limited;
+use crate::output::{json_text, write_atomically};
+use crate::plots::{XyPanel, XySeries, write_xy_figure};
+use crate::run_folder::RunFolder;
+use anyhow::{Context, bail, ensure};
+use clap::ValueEnum;
+use flexarm_ident::data::{FrfSet, MAX_DATA_FILE_BYTES, TimeSeries, kind_of_response};
+use flexarm_ident::frf::{Frf, FrfEstimator};
+use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
+use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
+use flexarm_ident::spectra::{AnalyserPreset, cross_spectra};
+use flexarm_ident::window::Window;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: IdentifyCommand,
+}
+
+#[derive(clap::Subcommand)]
+enum IdentifyCommand {
+    /// FRFs and coherence of every response to the force, from a time-series CSV.
+    Frf(FrfArgs),
+    /// Modes (frequency, damping, shape) from an FRF CSV, one per band.
+    Modal(ModalArgs),
+    /// Write a virtual random modal test of a known 3-mode model as a time-series CSV.
+    Synthetic(SyntheticArgs),
+}
+
+#[derive(clap::Args)]
+struct FrfArgs {
+    /// The time series (docs/data-formats.md): time_s, then channels named with their units.
+    #[arg(long)]
+    data: PathBuf,
+    /// The input (force) column; default: the first channel.
+    #[arg(long)]
+    input: Option<String>,
+    #[arg(long, value_enum, default_value_t = EstimatorArg::H1)]
+    estimator: EstimatorArg,
+    /// Segment length (s); default: the §5.1.2 analyser's 4 s records (0.25 Hz).
+    #[arg(long)]
+    segment_s: Option<f64>,
+    /// Overlap of the segments, a fraction in [0, 0.95]; the analyser's 0 by default.
+    #[arg(long, default_value_t = 0.0)]
+    overlap: f64,
+    #[arg(long, value_enum, default_value_t = WindowArg::Hann)]
+    window: WindowArg,
+    /// `exponential` only: the window's value at the record's end, in (0, 1].
+    #[arg(long, default_value_t = 0.01)]
+    exponential_end: f64,
+    /// `force` only: the fraction of the record the force window keeps, in (0, 1].
+    #[arg(long, default_value_t = 0.05)]
+    force_width: f64,
+    /// Highest frequency kept (Hz); default: the analyser's 100 Hz, or Nyquist if lower.
+    #[arg(long)]
+    span_hz: Option<f64>,
+    /// Output directory.
+    #[arg(long, default_value = "out/identify-frf")]
+    out: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum EstimatorArg {
+    /// G_xy / G_xx: unbiased by noise on the responses (the analyser's).
+    H1,
+    /// G_yy / G_yx: unbiased by noise on the force.
+    H2,
+    /// Total least squares, between H1 and H2.
+    Hv,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum WindowArg {
+    /// For random excitation.
+    Hann,
+    /// For amplitudes of tones.
+    FlatTop,
+    /// No window: transients that fit the record, periodic signals.
+    Rectangular,
+    /// On every channel: impact responses that outlast the record (adds damping).
+    Exponential,
+    /// On every channel: keeps the start of the record (the hammer's pulse).
+    Force,
+}
+
+#[derive(clap::Args)]
+struct ModalArgs {
+    /// The FRF file (docs/data-formats.md), as `identify frf` writes it.
+    #[arg(long)]
+    frf: PathBuf,
+    /// A band holding one resonance, LO:HI in Hz; repeat for each mode.
+    #[arg(long = "band", value_parser = parse_band, required = true)]
+    bands: Vec<[f64; 2]>,
+    #[arg(long, value_enum, default_value_t = MethodArg::CircleFit)]
+    method: MethodArg,
+    /// Print the modes as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    /// Kennedy-Pancu circle fit (§5.1.2), which allows for the other modes nearby.
+    CircleFit,
+    /// Peak amplitude with half-power damping.
+    PeakAmplitude,
+}
+
+#[derive(clap::Args)]
+struct SyntheticArgs {
+    /// The CSV to write.
+    #[arg(long, default_value = "out/synthetic-test.csv")]
+    out: PathBuf,
+    /// Length of the record (s), at 1 kHz.
+    #[arg(long, default_value_t = 240.0)]
+    duration_s: f64,
+    /// Signal-to-noise ratio of every response (dB).
+    #[arg(long, default_value_t = 40.0)]
+    snr_db: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Longest synthetic record (s): an hour at 1 kHz.
+const MAX_SYNTHETIC_S: f64 = 3600.0;
+
+fn parse_band(text: &str) -> Result<[f64; 2], String> {
+    let (low, high) = text.split_once(':').ok_or("a band is LO:HI in Hz")?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{v:?} is not a number"))
+    };
+    let (low, high) = (parse(low)?, parse(high)?);
+    if !(low >= 0.0 && high > low && high.is_finite()) {
+        return Err(format!("the band {low}:{high} Hz must have 0 <= LO < HI"));
+    }
+    Ok([low, high])
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    match &args.command {
+        IdentifyCommand::Frf(a) => run_frf(a),
+        IdentifyCommand::Modal(a) => run_modal(a),
+        IdentifyCommand::Synthetic(a) => run_synthetic(a),
+    }
+}
+
+/// What `identify frf --json` prints.
+#[derive(Serialize)]
+struct FrfSummary {
+    data: String,
+    input: String,
+    responses: Vec<String>,
+    sample_rate_hz: f64,
+    segment_samples: usize,
+    overlap_samples: usize,
+    window: Window,
+    estimator: &'static str,
+    averages: usize,
+    resolution_hz: f64,
+    lines: usize,
+    /// Mean coherence of each response over the lines kept (the 0 Hz line excluded).
+    mean_coherence: Vec<f64>,
+}
+
+fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
+    let name = args.data.display().to_string();
+    let text = read_text_limited(&args.data, MAX_DATA_FILE_BYTES, "time-series file")?;
+    let series = TimeSeries::from_csv_str(&name, &text)?;
+    let fs = series.sample_rate_hz;
+    let input = args.input.clone().unwrap_or_else(|| series.channels[0].0.clone());
+    let force = series
+        .channel(&input)
+        .with_context(|| format!("{name}: no column {input:?} for --input"))?;
+    let responses: Vec<(&String, &[f64])> = series
+        .channels
+        .iter()
+        .filter(|(n, _)| *n != input)
+        .map(|(n, v)| (n, v.as_slice()))
+        .collect();
+    let preset = AnalyserPreset::thesis();
+    ensure!(
+        (0.0..=0.95).contains(&args.overlap),
+        "--overlap must lie in [0, 0.95], got {}",
+        args.overlap
+    );
+    let segment_samples = match args.segment_s {
+        Some(s) => {
+            ensure!(s > 0.0 && s.is_finite(), "--segment-s must be positive, got {s}");
+            (s * fs).round() as usize
+        }
+        None => (preset.record_s() * fs).round() as usize,
+    };
+    let window = match args.window {
+        WindowArg::Hann => Window::Hann,
+        WindowArg::FlatTop => Window::FlatTop,
+        WindowArg::Rectangular => Window::Rectangular,
+        WindowArg::Exponential => Window::Exponential {
+            end_fraction: args.exponential_end,
+        },
+        WindowArg::Force => Window::Force {
+            width_fraction: args.force_width,
+        },
+    };
+    let settings = flexarm_ident::spectra::WelchSettings {
+        segment_samples,
+        overlap_samples: (args.overlap * segment_samples as f64).round() as usize,
+        window,
+        detrend: flexarm_ident::spectra::Detrend::Mean,
+    };
+    let span = args.span_hz.unwrap_or(preset.span_hz).min(fs / 2.0);
+    ensure!(span > 0.0, "--span-hz must be positive, got {span}");
+    let signals: Vec<&[f64]> = responses.iter().map(|(_, v)| *v).collect();
+    let spectra = cross_spectra(fs, force, &signals, &settings).with_context(|| name.clone())?;
+    let estimator = match args.estimator {
+        EstimatorArg::H1 => FrfEstimator::H1,
+        EstimatorArg::H2 => FrfEstimator::H2,
+        EstimatorArg::Hv => FrfEstimator::Hv,
+    };
+    let frfs: Vec<Frf> = (0..signals.len())
+        .map(|c| Frf::from_spectra(&spectra, c, estimator).up_to(span))
+        .collect();
+    let names: Vec<String> = responses.iter().map(|(n, _)| (*n).clone()).collect();
+    let mean_coherence = frfs
+        .iter()
+        .map(|f| {
+            let defined: Vec<f64> = f.coherence.iter().copied().filter(|c| c.is_finite()).collect();
+            defined.iter().sum::<f64>() / defined.len().max(1) as f64
+        })
+        .collect();
+    let summary = FrfSummary {
+        data: name.clone(),
+        input: input.clone(),
+        responses: names.clone(),
+        sample_rate_hz: fs,
+        segment_samples,
+        overlap_samples: settings.overlap_samples,
+        window,
+        estimator: estimator.key(),
+        averages: spectra.averages,
+        resolution_hz: fs / segment_samples as f64,
+        lines: frfs.first().map_or(0, |f| f.frequencies_hz.len()),
+        mean_coherence,
+    };
+    let folder = RunFolder::begin(&args.out, "identify-frf")?;
+    let csv_path = folder.dir().join("frf.csv");
+    let set = FrfSet::new(&input, &names, &frfs);
+    write_atomically(&csv_path, |w| {
+        Ok(std::io::Write::write_all(w, set.to_csv_string().as_bytes())?)
+    })?;
+    let svg = write_frf_plot(
+        &set,
+        &folder.dir().join("frf.svg"),
+        &format!("{} of {name}", estimator.key()),
+    )?;
+    let written = [folder.final_path(&csv_path), folder.final_path(&svg)];
+    folder.commit()?;
+    if args.json {
+        outln!("{}", json_text(&summary)?);
+        return Ok(());
+    }
+    outln!(
+        "{} FRFs of {} to {input} from {name}: {} Hz, {} segments of {} samples ({} window, {} overlap), {:.4} Hz lines to {span} Hz",
+        estimator.key(),
+        names.len(),
+        fs,
+        spectra.averages,
+        segment_samples,
+        window.name(),
+        settings.overlap_samples,
+        summary.resolution_hz
+    );
+    for (n, c) in names.iter().zip(&summary.mean_coherence) {
+        outln!("  {n:<24} mean coherence {c:.3}");
+    }
+    for p in written {
+        outln!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// Magnitude (dB re 1 unit), phase (°) and coherence of every FRF.
+fn write_frf_plot(set: &FrfSet, path: &Path, title: &str) -> anyhow::Result<PathBuf> {
+    let panel = |caption: &str, y_desc: &str, value: &dyn Fn(usize, usize) -> f64| XyPanel {
+        caption: caption.into(),
+        x_desc: "frequency (Hz)".into(),
+        y_desc: y_desc.into(),
+        log_x: false,
+        series: set
+            .responses
+            .iter()
+            .enumerate()
+            .map(|(r, (name, ..))| XySeries {
+                name: name.clone(),
+                points: (0..set.frequencies_hz.len())
+                    .map(|k| (set.frequencies_hz[k], value(r, k)))
+                    .collect(),
+                dashed: false,
+            })
+            .collect(),
+    };
+    let magnitude = |r: usize, k: usize| 20.0 * set.responses[r].1[k].norm().log10();
+    let phase = |r: usize, k: usize| set.responses[r].1[k].arg().to_degrees();
+    let coherence = |r: usize, k: usize| set.responses[r].2[k];
+    write_xy_figure(
+        path,
+        &format!("Frequency response to {}: {title}", set.input),
+        &[
+            panel("magnitude", "dB re 1 (response unit / input unit)", &magnitude),
+            panel("phase", "degrees", &phase),
+            panel("coherence", "γ²", &coherence),
+        ],
+    )
+}
+
+/// One mode as `identify modal --json` prints it.
+#[derive(Serialize)]
+struct ModeSummary {
+    band_hz: [f64; 2],
+    frequency_hz: f64,
+    damping_ratio: f64,
+    strongest_response: String,
+    /// The modal constants over the responses, scaled so the largest is +1 (re, im).
+    shape: Vec<(String, [f64; 2])>,
+}
+
+fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
+    let name = args.frf.display().to_string();
+    let text = read_text_limited(&args.frf, MAX_DATA_FILE_BYTES, "FRF file")?;
+    let set = FrfSet::from_csv_str(&name, &text)?;
+    let kind = kind_of_response(&set.responses[0].0).with_context(|| {
+        format!(
+            "{name}: the response {:?} has no unit suffix _m, _m_s or _m_s2 (docs/data-formats.md)",
+            set.responses[0].0
+        )
+    })?;
+    if let Some((other, ..)) = set
+        .responses
+        .iter()
+        .find(|(n, ..)| kind_of_response(n) != Some(kind))
+    {
+        bail!(
+            "{name}: the responses must all be of one kind; {other:?} is not like {:?}",
+            set.responses[0].0
+        );
+    }
+    let method = match args.method {
+        MethodArg::CircleFit => SdofMethod::CircleFit,
+        MethodArg::PeakAmplitude => SdofMethod::PeakAmplitude,
+    };
+    let stations: Vec<(&[f64], &[flexarm_ident::Complex64])> = set
+        .responses
+        .iter()
+        .map(|(_, h, _)| (set.frequencies_hz.as_slice(), h.as_slice()))
+        .collect();
+    let mut modes = Vec::new();
+    for band in &args.bands {
+        let mode = mode_from_stations(&stations, kind, *band, method)
+            .map_err(|(i, e)| anyhow::anyhow!("{name}, response {:?}: {e}", set.responses[i].0))?;
+        let largest = mode.shape[mode.strongest_station];
+        let scale = largest.norm() * if largest.re < 0.0 { -1.0 } else { 1.0 };
+        modes.push(ModeSummary {
+            band_hz: *band,
+            frequency_hz: mode.frequency_hz,
+            damping_ratio: mode.damping_ratio,
+            strongest_response: set.responses[mode.strongest_station].0.clone(),
+            shape: set
+                .responses
+                .iter()
+                .zip(&mode.shape)
+                .map(|((n, ..), a)| (n.clone(), [a.re / scale, a.im / scale]))
+                .collect(),
+        });
+    }
+    if args.json {
+        outln!("{}", json_text(&modes)?);
+        return Ok(());
+    }
+    outln!("modes of {name} by the {}:", method_name(method));
+    outln!(
+        "{:<6}{:>14}{:>12}  {:<20}shape (real part, largest +1)",
+        "mode",
+        "frequency Hz",
+        "damping %",
+        "strongest"
+    );
+    for (i, m) in modes.iter().enumerate() {
+        let shape: Vec<String> = m.shape.iter().map(|(_, v)| format!("{:+.3}", v[0])).collect();
+        outln!(
+            "{:<6}{:>14.4}{:>12.3}  {:<20}{}",
+            i + 1,
+            m.frequency_hz,
+            100.0 * m.damping_ratio,
+            m.strongest_response,
+            shape.join(" ")
+        );
+    }
+    Ok(())
+}
+
+fn method_name(method: SdofMethod) -> &'static str {
+    match method {
+        SdofMethod::CircleFit => "circle fit",
+        SdofMethod::PeakAmplitude => "peak amplitude",
+    }
+}
+
+fn run_synthetic(args: &SyntheticArgs) -> anyhow::Result<()> {
+    ensure!(
+        args.duration_s >= 1.0 && args.duration_s <= MAX_SYNTHETIC_S,
+        "--duration-s must lie in [1, {MAX_SYNTHETIC_S}] s, got {}",
+        args.duration_s
+    );
+    ensure!(args.snr_db.is_finite(), "--snr-db must be a finite number of dB");
+    let model = three_mode_example();
+    let test = RandomTest {
+        input_station: 0,
+        sample_rate_hz: 1000.0,
+        duration_s: args.duration_s,
+        force_rms_n: 1.0,
+        snr_db: Some(args.snr_db),
+        seed: args.seed,
+    };
+    let measured = random_test(&model, &test);
+    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    }
+    write_atomically(&args.out, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(["time_s", "force_N", "a1_m_s2", "a2_m_s2", "a3_m_s2"])?;
+        for k in 0..measured.force_n.len() {
+            let mut row = vec![
+                format!("{:.6}", k as f64 / test.sample_rate_hz),
+                format!("{:.9e}", measured.force_n[k]),
+            ];
+            row.extend(
+                measured
+                    .accelerations_m_s2
+                    .iter()
+                    .map(|a| format!("{:.9e}", a[k])),
+            );
+            csv.write_record(&row)?;
+        }
+        csv.flush()?;
+        Ok(())
+    })?;
+    outln!(
+        "a random modal test of {} s at 1 kHz ({} dB, seed {}): the force at station 1, accelerations at stations 1-3",
+        args.duration_s,
+        args.snr_db,
+        args.seed
+    );
+    for m in &model.modes {
+        outln!(
+            "  true mode {:6.2} Hz, damping {:.2} %, shape {:?}",
+            m.frequency_hz,
+            100.0 * m.damping_ratio,
+            m.shape
+        );
+    }
+    outln!("wrote {}", args.out.display());
+    Ok(())
+}
