@@ -57,3 +57,40 @@ fn frf_60s_8_channels_1khz(bencher: divan::Bencher) {
             .collect::<Vec<_>>()
     });
 }
+
+/// LSCF with its stabilisation diagram up to order 60 on 8 FRFs × 400
+/// lines (issue 12's goal: ≤ 0.2 s): the sample model's FRFs, exact, at
+/// 8 stations (the three modes' shapes repeated with signs).
+#[divan::bench(sample_count = 10)]
+fn lscf_order_60_8_frfs_400_lines(bencher: divan::Bencher) {
+    use flexarm_ident::modal::FrfKind;
+    use flexarm_ident::modal::lscf::{StabilityTolerances, stabilisation_diagram};
+    use flexarm_ident::modal::synthetic::three_mode_example;
+    let mut model = three_mode_example();
+    for mode in &mut model.modes {
+        let base = mode.shape.clone();
+        mode.shape = (0..8)
+            .map(|i| base[i % 3] * if i < 3 { 1.0 } else { -0.7 })
+            .collect();
+    }
+    let frequencies: Vec<f64> = (1..=400).map(|k| k as f64 * 0.1).collect();
+    let frfs: Vec<Vec<flexarm_ident::Complex64>> = (0..8)
+        .map(|o| {
+            frequencies
+                .iter()
+                .map(|&f| model.frf(o, 0, FrfKind::Accelerance, f))
+                .collect()
+        })
+        .collect();
+    let refs: Vec<&[flexarm_ident::Complex64]> = frfs.iter().map(Vec::as_slice).collect();
+    bencher.bench(|| {
+        stabilisation_diagram(
+            &frequencies,
+            divan::black_box(&refs),
+            [0.1, 40.0],
+            [2, 60],
+            StabilityTolerances::default(),
+        )
+        .expect("a well-posed fit")
+    });
+}

@@ -11,6 +11,8 @@
 use flexarm_ident::Complex64;
 use flexarm_ident::frf::{Frf, FrfEstimator};
 use flexarm_ident::modal::FrfKind;
+use flexarm_ident::modal::lscf::{StabilityTolerances, stabilisation_diagram};
+use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::mac::{complex_shape, mac};
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
@@ -68,5 +70,71 @@ fn sdof_methods_meet_their_goals_on_a_noisy_random_test() {
             assert!(damping_error.abs() < 0.1, "{method:?} {mode:?}: {e:?}");
             assert!(agreement >= mac_goal, "{method:?} {mode:?}: MAC {agreement}");
         }
+    }
+}
+
+/// LSCF with its stabilisation diagram (orders 2-40 over 2-40 Hz, the
+/// poles stable at the last 8 orders) and LSFD shapes on the same virtual
+/// test: every mode within 0.1 % on frequency and 3 % on damping, its
+/// shape over the three stations with a MAC of at least 0.99 (seeds 1-8:
+/// 8.5e-5, 1.5 %, 0.99997; exactly the three modes stable).
+#[test]
+fn lscf_meets_its_goals_on_a_noisy_random_test() {
+    let model = three_mode_example();
+    let test = RandomTest {
+        input_station: 0,
+        sample_rate_hz: 1000.0,
+        duration_s: 240.0,
+        force_rms_n: 1.0,
+        snr_db: Some(40.0),
+        seed: 3,
+    };
+    let measured = random_test(&model, &test);
+    let responses: Vec<&[f64]> = measured.accelerations_m_s2.iter().map(Vec::as_slice).collect();
+    let spectra = cross_spectra(
+        test.sample_rate_hz,
+        &measured.force_n,
+        &responses,
+        &WelchSettings::hann(40_000),
+    )
+    .unwrap();
+    let frfs: Vec<Frf> = (0..3)
+        .map(|c| Frf::from_spectra(&spectra, c, FrfEstimator::H1))
+        .collect();
+    let values: Vec<&[Complex64]> = frfs.iter().map(|f| f.values.as_slice()).collect();
+    let band = [2.0, 40.0];
+    let tolerances = StabilityTolerances::default();
+    let diagram = stabilisation_diagram(&frfs[0].frequencies_hz, &values, band, [2, 40], tolerances).unwrap();
+    let poles = diagram.stable_poles(8, tolerances);
+    assert_eq!(poles.len(), 3, "{poles:?}");
+    let fitted = residues(
+        &frfs[0].frequencies_hz,
+        &values,
+        FrfKind::Accelerance,
+        band,
+        &poles,
+    )
+    .unwrap();
+    println!("LSFD relative errors {:?}", fitted.relative_error);
+    for mode in &model.modes {
+        let (r, pole) = poles
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                (a.1.frequency_hz - mode.frequency_hz)
+                    .abs()
+                    .total_cmp(&(b.1.frequency_hz - mode.frequency_hz).abs())
+            })
+            .expect("stable poles");
+        let frequency_error = pole.frequency_hz / mode.frequency_hz - 1.0;
+        let damping_error = pole.damping_ratio / mode.damping_ratio - 1.0;
+        let agreement = mac(&fitted.residues[r], &complex_shape(&mode.shape));
+        println!(
+            "{:5.1} Hz LSCF: f {frequency_error:+.2e}  zeta {damping_error:+.4}  MAC {agreement:.5}",
+            mode.frequency_hz
+        );
+        assert!(frequency_error.abs() < 1e-3, "{mode:?}: {pole:?}");
+        assert!(damping_error.abs() < 0.03, "{mode:?}: {pole:?}");
+        assert!(agreement >= 0.99, "{mode:?}: MAC {agreement}");
     }
 }

@@ -1,8 +1,10 @@
 //! Modal parameters from frequency response functions (§5.1.2): the modal
 //! model they are fitted to ([`ModalModel`]), the thesis' single-degree-of-
 //! freedom methods — peak amplitude with half-power damping and the circle
-//! fit ([`sdof`]) — and the modal assurance criterion between sets of shapes
-//! ([`mac`]).
+//! fit ([`sdof`]) — the multi-degree-of-freedom LSCF with its stabilisation
+//! diagram ([`lscf`]) and the LSFD shapes ([`lsfd`]), the modal assurance
+//! criterion between sets of shapes ([`mac`]), and a virtual random test of
+//! a known model ([`synthetic`]).
 //!
 //! The model: N modes of natural frequency ω_r (rad/s), viscous damping
 //! ratio ζ_r and mass-normalised shape φ_r, so that the receptance from the
@@ -10,6 +12,8 @@
 //! α_ij(ω) = Σ_r φ_ir φ_jr / (ω_r² − ω² + 2jζ_r ω_r ω) (Ewins, Modal Testing,
 //! eq 2.52; the thesis' reference [23]). Mobility is jω α, accelerance −ω² α.
 
+pub mod lscf;
+pub mod lsfd;
 pub mod mac;
 pub mod sdof;
 pub mod synthetic;
