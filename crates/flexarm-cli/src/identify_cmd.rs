@@ -17,6 +17,10 @@ use anyhow::{Context, bail, ensure};
 use clap::ValueEnum;
 use flexarm_ident::data::{FrfSet, MAX_DATA_FILE_BYTES, TimeSeries, kind_of_response};
 use flexarm_ident::frf::{Frf, FrfEstimator};
+use flexarm_ident::modal::lscf::{
+    MAX_ORDER, StabilisationDiagram, StabilityTolerances, stabilisation_diagram,
+};
+use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::spectra::{AnalyserPreset, cross_spectra};
@@ -109,6 +113,15 @@ struct ModalArgs {
     bands: Vec<[f64; 2]>,
     #[arg(long, value_enum, default_value_t = MethodArg::CircleFit)]
     method: MethodArg,
+    /// `lscf` only: the model orders of the stabilisation diagram, LO:HI.
+    #[arg(long, value_parser = parse_orders, default_value = "2:40")]
+    orders: [usize; 2],
+    /// `lscf` only: the orders below the highest at which a pole must be stable.
+    #[arg(long, default_value_t = 8)]
+    consecutive: usize,
+    /// Output directory (`lscf`: the stabilisation diagram).
+    #[arg(long, default_value = "out/identify-modal")]
+    out: PathBuf,
     /// Print the modes as JSON.
     #[arg(long)]
     json: bool,
@@ -120,6 +133,8 @@ enum MethodArg {
     CircleFit,
     /// Peak amplitude with half-power damping.
     PeakAmplitude,
+    /// LSCF (PolyMAX's base) over one band, the poles stable over the orders, LSFD shapes.
+    Lscf,
 }
 
 #[derive(clap::Args)]
@@ -139,6 +154,22 @@ struct SyntheticArgs {
 
 /// Longest synthetic record (s): an hour at 1 kHz.
 const MAX_SYNTHETIC_S: f64 = 3600.0;
+
+fn parse_orders(text: &str) -> Result<[usize; 2], String> {
+    let (low, high) = text.split_once(':').ok_or("orders are LO:HI")?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("{v:?} is not a whole number"))
+    };
+    let (low, high) = (parse(low)?, parse(high)?);
+    if !(1 <= low && low <= high && high <= MAX_ORDER) {
+        return Err(format!(
+            "the orders {low}:{high} must satisfy 1 <= LO <= HI <= {MAX_ORDER}"
+        ));
+    }
+    Ok([low, high])
+}
 
 fn parse_band(text: &str) -> Result<[f64; 2], String> {
     let (low, high) = text.split_once(':').ok_or("a band is LO:HI in Hz")?;
@@ -313,6 +344,7 @@ fn write_frf_plot(set: &FrfSet, path: &Path, title: &str) -> anyhow::Result<Path
                     .map(|k| (set.frequencies_hz[k], value(r, k)))
                     .collect(),
                 dashed: false,
+                markers: false,
             })
             .collect(),
     };
@@ -337,7 +369,8 @@ struct ModeSummary {
     frequency_hz: f64,
     damping_ratio: f64,
     strongest_response: String,
-    /// The modal constants over the responses, scaled so the largest is +1 (re, im).
+    /// The modal constants (or residues) over the responses, divided by the
+    /// strongest response's, which becomes +1 (re, im).
     shape: Vec<(String, [f64; 2])>,
 }
 
@@ -361,41 +394,82 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             set.responses[0].0
         );
     }
-    let method = match args.method {
-        MethodArg::CircleFit => SdofMethod::CircleFit,
-        MethodArg::PeakAmplitude => SdofMethod::PeakAmplitude,
-    };
     let stations: Vec<(&[f64], &[flexarm_ident::Complex64])> = set
         .responses
         .iter()
         .map(|(_, h, _)| (set.frequencies_hz.as_slice(), h.as_slice()))
         .collect();
-    let mut modes = Vec::new();
-    for band in &args.bands {
-        let mode = mode_from_stations(&stations, kind, *band, method)
-            .map_err(|(i, e)| anyhow::anyhow!("{name}, response {:?}: {e}", set.responses[i].0))?;
-        let largest = mode.shape[mode.strongest_station];
-        let scale = largest.norm() * if largest.re < 0.0 { -1.0 } else { 1.0 };
-        modes.push(ModeSummary {
-            band_hz: *band,
-            frequency_hz: mode.frequency_hz,
-            damping_ratio: mode.damping_ratio,
-            strongest_response: set.responses[mode.strongest_station].0.clone(),
+    let mode = |band: [f64; 2], frequency_hz: f64, damping_ratio: f64, shape: &[flexarm_ident::Complex64]| {
+        let strongest = (0..shape.len())
+            .max_by(|&a, &b| shape[a].norm().total_cmp(&shape[b].norm()))
+            .unwrap_or(0);
+        ModeSummary {
+            band_hz: band,
+            frequency_hz,
+            damping_ratio,
+            strongest_response: set.responses[strongest].0.clone(),
             shape: set
                 .responses
                 .iter()
-                .zip(&mode.shape)
-                .map(|((n, ..), a)| (n.clone(), [a.re / scale, a.im / scale]))
+                .zip(shape)
+                .map(|((n, ..), a)| {
+                    let v = a / shape[strongest];
+                    (n.clone(), [v.re, v.im])
+                })
                 .collect(),
-        });
+        }
+    };
+    let method = match args.method {
+        MethodArg::CircleFit => Some(SdofMethod::CircleFit),
+        MethodArg::PeakAmplitude => Some(SdofMethod::PeakAmplitude),
+        MethodArg::Lscf => None,
+    };
+    let mut modes = Vec::new();
+    let mut written = None;
+    match method {
+        Some(method) => {
+            for band in &args.bands {
+                let m = mode_from_stations(&stations, kind, *band, method)
+                    .map_err(|(i, e)| anyhow::anyhow!("{name}, response {:?}: {e}", set.responses[i].0))?;
+                modes.push(mode(*band, m.frequency_hz, m.damping_ratio, &m.shape));
+            }
+        }
+        None => {
+            let [band] = args.bands[..] else {
+                bail!(
+                    "--method lscf fits one band, the analysis band; got {}",
+                    args.bands.len()
+                );
+            };
+            let values: Vec<&[flexarm_ident::Complex64]> =
+                set.responses.iter().map(|(_, h, _)| h.as_slice()).collect();
+            let tolerances = StabilityTolerances::default();
+            let diagram = stabilisation_diagram(&set.frequencies_hz, &values, band, args.orders, tolerances)
+                .with_context(|| name.clone())?;
+            let poles = diagram.stable_poles(args.consecutive, tolerances);
+            let fitted =
+                residues(&set.frequencies_hz, &values, kind, band, &poles).with_context(|| name.clone())?;
+            for (pole, shape) in poles.iter().zip(&fitted.residues) {
+                modes.push(mode(band, pole.frequency_hz, pole.damping_ratio, shape));
+            }
+            let folder = RunFolder::begin(&args.out, "identify-modal")?;
+            let svg = write_stabilisation_plot(&diagram, &folder.dir().join("stabilisation.svg"), &name)?;
+            written = Some(folder.final_path(&svg));
+            folder.commit()?;
+        }
     }
     if args.json {
         outln!("{}", json_text(&modes)?);
         return Ok(());
     }
-    outln!("modes of {name} by the {}:", method_name(method));
+    let method_name = match args.method {
+        MethodArg::CircleFit => "circle fit",
+        MethodArg::PeakAmplitude => "peak amplitude",
+        MethodArg::Lscf => "LSCF (LSFD shapes)",
+    };
+    outln!("modes of {name} by the {method_name}:");
     outln!(
-        "{:<6}{:>14}{:>12}  {:<20}shape (real part, largest +1)",
+        "{:<6}{:>14}{:>12}  {:<20}shape (real part, over the strongest)",
         "mode",
         "frequency Hz",
         "damping %",
@@ -412,14 +486,56 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             shape.join(" ")
         );
     }
+    if let Some(path) = written {
+        outln!("wrote {}", path.display());
+    }
     Ok(())
 }
 
-fn method_name(method: SdofMethod) -> &'static str {
-    match method {
-        SdofMethod::CircleFit => "circle fit",
-        SdofMethod::PeakAmplitude => "peak amplitude",
-    }
+/// Frequency against model order for every pole of the diagram: stable in
+/// frequency and damping, in frequency only, and not stable.
+fn write_stabilisation_plot(
+    diagram: &StabilisationDiagram,
+    path: &Path,
+    name: &str,
+) -> anyhow::Result<PathBuf> {
+    let class = |stable: fn(&flexarm_ident::modal::lscf::DiagramPole) -> bool, label: &str| XySeries {
+        name: label.into(),
+        points: diagram
+            .orders
+            .iter()
+            .flat_map(|(order, poles)| {
+                poles
+                    .iter()
+                    .filter(move |p| stable(p))
+                    .map(move |p| (p.pole.frequency_hz, *order as f64))
+            })
+            .collect(),
+        dashed: false,
+        markers: true,
+    };
+    let series = vec![
+        class(
+            |p| p.stable_frequency && p.stable_damping,
+            "stable: frequency and damping",
+        ),
+        class(|p| p.stable_frequency && !p.stable_damping, "stable: frequency"),
+        class(|p| !p.stable_frequency, "new"),
+    ]
+    .into_iter()
+    .filter(|s| !s.points.is_empty())
+    .collect();
+    write_xy_figure(
+        path,
+        &format!("Stabilisation diagram of {name}"),
+        &[XyPanel {
+            caption: format!("LSCF poles, {}-{} Hz", diagram.band_hz[0], diagram.band_hz[1]),
+            x_desc: "frequency (Hz)".into(),
+            y_desc: "model order".into(),
+            log_x: false,
+            series,
+        }],
+    )
 }
 
 fn run_synthetic(args: &SyntheticArgs) -> anyhow::Result<()> {

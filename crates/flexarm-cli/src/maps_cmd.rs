@@ -144,6 +144,7 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
                         .map(|e| (elbow[e], dominant(&map[s * elbow.len() + e])[k].0))
                         .collect(),
                     dashed: false,
+                    markers: false,
                 })
                 .collect(),
         })
@@ -273,6 +274,7 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
             name: caption.into(),
             points: hz.iter().copied().zip(response.iter().map(pick)).collect(),
             dashed: false,
+            markers: false,
         }],
     };
     let panels = [

@@ -189,6 +189,7 @@ fn write_plots(study: &ObserverStudy, dir: &std::path::Path, title: &str) -> any
             name: name.into(),
             points: c.time_s.iter().zip(values).map(|(t, v)| (*t, v[i])).collect(),
             dashed,
+            markers: false,
         };
         XyPanel {
             caption: study.quantities[i].label.clone(),

@@ -21,12 +21,14 @@ const PALETTE: [u32; 8] = [
     0x1f77b4, 0xd62728, 0x2ca02c, 0xff7f0e, 0x9467bd, 0x8c564b, 0xe377c2, 0x6e6e6e,
 ];
 
-/// One named curve of a panel, drawn solid or dashed.
+/// One named curve of a panel, drawn solid or dashed, or as unjoined markers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct XySeries {
     pub name: String,
     pub points: Vec<(f64, f64)>,
     pub dashed: bool,
+    /// A dot at each point instead of a line through them (a scatter).
+    pub markers: bool,
 }
 
 /// One panel of a figure: caption, axis descriptions (with units), whether
@@ -112,7 +114,12 @@ fn time_panel(
 ) -> XyPanel {
     let series = names.iter().cloned().enumerate().map(|(s, (name, dashed))| {
         let points = log.rows.iter().map(|r| (r.time_s, y(r, s))).collect();
-        XySeries { name, points, dashed }
+        XySeries {
+            name,
+            points,
+            dashed,
+            markers: false,
+        }
     });
     let (x_desc, y_desc, series) = ("time (s)".into(), y_desc.into(), series.collect());
     XyPanel {
@@ -207,7 +214,12 @@ where
     for (i, s) in panel.series.iter().enumerate() {
         let [_, r, g, b] = PALETTE[i % PALETTE.len()].to_be_bytes();
         let style = RGBColor(r, g, b).stroke_width(2);
-        let anno = if s.dashed {
+        let anno = if s.markers {
+            let dot = style.filled();
+            chart
+                .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, dot)))?
+                .legend(move |(x, y)| Circle::new((x + 11, y), 3, dot))
+        } else if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 7, 4, style))?
                 .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 22, y)], 7, 4, style))
@@ -339,7 +351,12 @@ mod tests {
     fn panel(caption: &str, log_x: bool, curves: Vec<Vec<(f64, f64)>>) -> XyPanel {
         let series = curves.into_iter().zip(["a", "b", "c"]).enumerate();
         let series = series.map(|(i, (points, name))| (name.into(), points, i == 1));
-        let series = series.map(|(name, points, dashed)| XySeries { name, points, dashed });
+        let series = series.map(|(name, points, dashed)| XySeries {
+            name,
+            points,
+            dashed,
+            markers: false,
+        });
         let (caption, x_desc, y_desc) = (caption.into(), "x (unit)".into(), "y (unit)".into());
         XyPanel {
             caption,

@@ -14,6 +14,8 @@ use serde_json::Value;
 /// (the circle fit, one band per mode): every mode's frequency within 0.1 %,
 /// damping within 10 %, and its shape over the three responses with a MAC
 /// of at least 0.99 against the truth; the FRF file and plot are written.
+/// By LSCF over 2-40 Hz: the three modes, and no other, to 0.1 % and 3 %,
+/// and its stabilisation diagram.
 #[test]
 fn a_random_test_file_gives_back_its_modes() {
     let dir = scratch_dir("identify");
@@ -79,6 +81,31 @@ fn a_random_test_file_gives_back_its_modes() {
             "{mode}"
         );
     }
+    // LSCF over the whole band: the three modes and no other, damping within 3 %.
+    let modal_dir = dir.join("modal");
+    let out = flexarm(&[
+        "identify",
+        "modal",
+        "--frf",
+        frf.to_str().unwrap(),
+        "--band",
+        "2:40",
+        "--method",
+        "lscf",
+        "--out",
+        modal_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let modes: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(modes.as_array().unwrap().len(), 3, "{modes}");
+    for (mode, true_mode) in modes.as_array().unwrap().iter().zip(&truth.modes) {
+        let f = mode["frequency_hz"].as_f64().unwrap();
+        let zeta = mode["damping_ratio"].as_f64().unwrap();
+        assert!((f / true_mode.frequency_hz - 1.0).abs() < 1e-3, "{mode}");
+        assert!((zeta / true_mode.damping_ratio - 1.0).abs() < 0.03, "{mode}");
+    }
+    assert!(modal_dir.join("stabilisation.svg").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

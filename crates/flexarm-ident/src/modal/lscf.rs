@@ -12,8 +12,8 @@
 //! the numerators eliminated leaves the reduced normal equations
 //! M a = 0, M = 2 Σ_o (T_o − S_oᵀ R_o⁻¹ S_o), R_o = Re(X_oᴴX_o),
 //! S_o = Re(X_oᴴY_o), T_o = Re(Y_oᴴY_o), all Toeplitz in the basis; with
-//! the highest coefficient fixed at 1 (the constraint of the paper's
-//! eq. 14), the roots Ω_r of d give the poles λ_r = −ln(Ω_r) / T. Each FRF is
+//! the highest coefficient fixed at 1 (the paper's
+//! constraint), the roots Ω_r of d give the poles λ_r = −ln(Ω_r) / T. Each FRF is
 //! weighted by the inverse of its RMS over the band, so that every response
 //! counts.
 

@@ -10,7 +10,7 @@
 //! ratio ζ_r and mass-normalised shape φ_r, so that the receptance from the
 //! input at station j to the response at station i is
 //! α_ij(ω) = Σ_r φ_ir φ_jr / (ω_r² − ω² + 2jζ_r ω_r ω) (Ewins, Modal Testing,
-//! eq 2.52; the thesis' reference [23]). Mobility is jω α, accelerance −ω² α.
+//! the thesis' reference [23]). Mobility is jω α, accelerance −ω² α.
 
 pub mod lscf;
 pub mod lsfd;

@@ -1,5 +1,5 @@
-//! The single-degree-of-freedom methods of §5.1.2 (Ewins, Modal Testing,
-//! §4.3, the thesis' reference [23]): around one resonance the FRF is taken
+//! The single-degree-of-freedom methods of §5.1.2 (Ewins, Modal Testing, the
+//! thesis' reference [23]): around one resonance the FRF is taken
 //! to be one mode's, the others' contributions nearly constant.
 //!
 //! Both work on the mobility Y = jω α (an FRF of another [`FrfKind`] is
@@ -19,7 +19,7 @@
 //!   point's angle θ_r from the lines' angles about the centre,
 //!   θ_k = θ_r + 2 atan((ω_r² − ω_k²) / (2ζω_rω_k)), by least squares. That is
 //!   Ewins' relation ζ = (ω_a² − ω_b²) / (2ω_r (ω_a tan(θ_a/2) + ω_b tan(θ_b/2)))
-//!   (his eq 4.9, exact on the circle) over every line at once; his ω_r at the
+//!   (exact on the circle) over every line at once; his ω_r at the
 //!   fastest sweep of the angle sits a relative O(ζ²) low and picks noise.
 //!
 //! Each returns the modal constant A_r (a complex number; real for a real
