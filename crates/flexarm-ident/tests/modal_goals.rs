@@ -10,16 +10,16 @@
 
 use flexarm_ident::Complex64;
 use flexarm_ident::frf::{Frf, FrfEstimator};
-use flexarm_ident::modal::FrfKind;
 use flexarm_ident::modal::lscf::{StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::mac::{complex_shape, mac};
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
+use flexarm_ident::modal::{FrfKind, ModalModel};
 use flexarm_ident::spectra::{WelchSettings, cross_spectra};
 
-#[test]
-fn sdof_methods_meet_their_goals_on_a_noisy_random_test() {
+/// The sample model and the H1 FRFs of its virtual test (module docs).
+fn measured_frfs() -> (ModalModel, Vec<Frf>) {
     let model = three_mode_example();
     let test = RandomTest {
         input_station: 0,
@@ -31,16 +31,17 @@ fn sdof_methods_meet_their_goals_on_a_noisy_random_test() {
     };
     let measured = random_test(&model, &test);
     let responses: Vec<&[f64]> = measured.accelerations_m_s2.iter().map(Vec::as_slice).collect();
-    let spectra = cross_spectra(
-        test.sample_rate_hz,
-        &measured.force_n,
-        &responses,
-        &WelchSettings::hann(40_000),
-    )
-    .unwrap();
-    let frfs: Vec<Frf> = (0..3)
+    let settings = WelchSettings::hann(40_000);
+    let spectra = cross_spectra(test.sample_rate_hz, &measured.force_n, &responses, &settings).unwrap();
+    let frfs = (0..3)
         .map(|c| Frf::from_spectra(&spectra, c, FrfEstimator::H1))
         .collect();
+    (model, frfs)
+}
+
+#[test]
+fn sdof_methods_meet_their_goals_on_a_noisy_random_test() {
+    let (model, frfs) = measured_frfs();
     let bands = [[3.5, 7.0], [10.0, 15.0], [26.0, 36.0]];
     let stations: Vec<(&[f64], &[Complex64])> = frfs
         .iter()
@@ -80,27 +81,7 @@ fn sdof_methods_meet_their_goals_on_a_noisy_random_test() {
 /// 8.5e-5, 1.5 %, 0.99997; exactly the three modes stable).
 #[test]
 fn lscf_meets_its_goals_on_a_noisy_random_test() {
-    let model = three_mode_example();
-    let test = RandomTest {
-        input_station: 0,
-        sample_rate_hz: 1000.0,
-        duration_s: 240.0,
-        force_rms_n: 1.0,
-        snr_db: Some(40.0),
-        seed: 3,
-    };
-    let measured = random_test(&model, &test);
-    let responses: Vec<&[f64]> = measured.accelerations_m_s2.iter().map(Vec::as_slice).collect();
-    let spectra = cross_spectra(
-        test.sample_rate_hz,
-        &measured.force_n,
-        &responses,
-        &WelchSettings::hann(40_000),
-    )
-    .unwrap();
-    let frfs: Vec<Frf> = (0..3)
-        .map(|c| Frf::from_spectra(&spectra, c, FrfEstimator::H1))
-        .collect();
+    let (model, frfs) = measured_frfs();
     let values: Vec<&[Complex64]> = frfs.iter().map(|f| f.values.as_slice()).collect();
     let band = [2.0, 40.0];
     let tolerances = StabilityTolerances::default();
