@@ -10,7 +10,7 @@
 //!   model, written in the time-series layout, to try the two above on.
 
 use crate::input::read_text_limited;
-use crate::output::{json_text, write_atomically};
+use crate::output::{json_text, write_atomically, write_json};
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::run_folder::RunFolder;
 use anyhow::{Context, bail, ensure};
@@ -119,7 +119,7 @@ struct ModalArgs {
     /// `lscf` only: the orders below the highest at which a pole must be stable.
     #[arg(long, default_value_t = 8)]
     consecutive: usize,
-    /// Output directory (`lscf`: the stabilisation diagram).
+    /// Output directory: modes.json, modes.csv (and with `lscf` stabilisation.svg).
     #[arg(long, default_value = "out/identify-modal")]
     out: PathBuf,
     /// Print the modes as JSON.
@@ -425,7 +425,7 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
         MethodArg::Lscf => None,
     };
     let mut modes = Vec::new();
-    let mut written = None;
+    let mut diagram = None;
     match method {
         Some(method) => {
             for band in &args.bands {
@@ -444,20 +444,56 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             let values: Vec<&[flexarm_ident::Complex64]> =
                 set.responses.iter().map(|(_, h, _)| h.as_slice()).collect();
             let tolerances = StabilityTolerances::default();
-            let diagram = stabilisation_diagram(&set.frequencies_hz, &values, band, args.orders, tolerances)
-                .with_context(|| name.clone())?;
-            let poles = diagram.stable_poles(args.consecutive, tolerances);
+            let fitted_diagram =
+                stabilisation_diagram(&set.frequencies_hz, &values, band, args.orders, tolerances)
+                    .with_context(|| name.clone())?;
+            let poles = fitted_diagram.stable_poles(args.consecutive, tolerances);
             let fitted =
                 residues(&set.frequencies_hz, &values, kind, band, &poles).with_context(|| name.clone())?;
             for (pole, shape) in poles.iter().zip(&fitted.residues) {
                 modes.push(mode(band, pole.frequency_hz, pole.damping_ratio, shape));
             }
-            let folder = RunFolder::begin(&args.out, "identify-modal")?;
-            let svg = write_stabilisation_plot(&diagram, &folder.dir().join("stabilisation.svg"), &name)?;
-            written = Some(folder.final_path(&svg));
-            folder.commit()?;
+            diagram = Some(fitted_diagram);
         }
     }
+    // Written only once every mode is found: a refused run leaves no folder behind.
+    let folder = RunFolder::begin(&args.out, "identify-modal")?;
+    let mut files = Vec::new();
+    if let Some(diagram) = &diagram {
+        files.push(write_stabilisation_plot(
+            diagram,
+            &folder.dir().join("stabilisation.svg"),
+            &name,
+        )?);
+    }
+    let json_path = folder.dir().join("modes.json");
+    write_json(&json_path, &modes)?;
+    let csv_path = folder.dir().join("modes.csv");
+    write_atomically(&csv_path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        let mut header: Vec<String> = ["mode", "frequency_hz", "damping_ratio", "strongest_response"]
+            .map(String::from)
+            .to_vec();
+        for (name, ..) in &set.responses {
+            header.extend([format!("{name}_shape_re"), format!("{name}_shape_im")]);
+        }
+        csv.write_record(&header)?;
+        for (i, m) in modes.iter().enumerate() {
+            let mut row = vec![
+                (i + 1).to_string(),
+                format!("{:.9e}", m.frequency_hz),
+                format!("{:.9e}", m.damping_ratio),
+                m.strongest_response.clone(),
+            ];
+            row.extend(m.shape.iter().flat_map(|(_, v)| v.map(|x| format!("{x:.9e}"))));
+            csv.write_record(&row)?;
+        }
+        csv.flush()?;
+        Ok(())
+    })?;
+    files.extend([json_path, csv_path]);
+    let written: Vec<PathBuf> = files.iter().map(|f| folder.final_path(f)).collect();
+    folder.commit()?;
     if args.json {
         outln!("{}", json_text(&modes)?);
         return Ok(());
@@ -486,7 +522,7 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             shape.join(" ")
         );
     }
-    if let Some(path) = written {
+    for path in written {
         outln!("wrote {}", path.display());
     }
     Ok(())

@@ -71,8 +71,24 @@ fn a_random_test_file_gives_back_its_modes() {
     let frf = frf_dir.join("frf.csv");
     let frf = frf.to_str().unwrap();
     let bands = ["--band", "3.5:7", "--band", "10:15", "--band", "26:36"];
-    let circle = identify(&[&["modal", "--frf", frf, "--json"][..], &bands].concat());
+    let circle_dir = dir.join("circle");
+    let circle_out = circle_dir.to_str().unwrap();
+    let circle = identify(
+        &[
+            &["modal", "--frf", frf, "--json", "--out", circle_out][..],
+            &bands,
+        ]
+        .concat(),
+    );
     assert_modes(&serde_json::from_slice(&circle).unwrap(), 0.1);
+    // The files hold the same modes.
+    assert_modes(&common::read_json(circle_dir.join("modes.json")), 0.1);
+    let table = std::fs::read_to_string(circle_dir.join("modes.csv")).unwrap();
+    assert!(
+        table.starts_with("mode,frequency_hz,damping_ratio,strongest_response,a1_m_s2_shape_re,"),
+        "{table}"
+    );
+    assert_eq!(table.lines().count(), 4);
     // LSCF over the whole band: the three modes and no other, damping within 3 %.
     let modal_dir = dir.join("modal");
     let modal_out = modal_dir.to_str().unwrap();
