@@ -234,7 +234,11 @@ fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
     );
     let segment_samples = match args.segment_s {
         Some(s) => {
-            ensure!(s > 0.0 && s.is_finite(), "--segment-s must be positive, got {s}");
+            let record_s = force.len() as f64 / fs;
+            ensure!(
+                s > 0.0 && s <= record_s,
+                "--segment-s must lie in (0, {record_s}] s, the record's length, got {s}"
+            );
             (s * fs).round() as usize
         }
         None => (preset.record_s() * fs).round() as usize,
