@@ -13,6 +13,7 @@
 pub mod comparison;
 pub mod experiment_file;
 pub mod experiments;
+pub mod joint_tests;
 pub mod measures;
 pub mod metrics;
 pub mod observer_study;

@@ -1,0 +1,241 @@
+//! The joint friction test of §5.3.2 run on a simulated arm, as the thesis
+//! ran it on the real one: one joint driven at several constant voltages,
+//! its steady speed measured at each, and the least squares of
+//! K_T u = b θ̇ + τ_c (eq 5.9 at constant speed, the torque K_T u of eq 5.1)
+//! for the effective viscous damping b and the Coulomb friction τ_c.
+//!
+//! The other joints are held where they are by the high-gain joint PD (its
+//! gravity compensation on), the driven joint's own voltage replaced by the
+//! test's. The speed is the mean over the last `window_s` of each run, when
+//! the start's transient (a time constant of the joint's inertia over b) has
+//! died away. On a simulated arm the answer is known — the plant's own
+//! `viscous_damping_n_m_s_per_rad` and `coulomb_friction_n_m` — which is the
+//! test of the procedure.
+
+use flexarm_control::joint_pd::{JointPd, JointPdError};
+use flexarm_control::pd::PdConfig;
+use flexarm_control::{Controller, JointReference, Measurement};
+use flexarm_model::arm::ArmModel;
+use flexarm_model::trajectory::Trajectory;
+use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
+use flexarm_sim::sim::{self, RunConfig, SimError};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use thiserror::Error;
+
+/// The test's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrictionTest {
+    /// The driven joint (0-based).
+    pub joint: usize,
+    /// Where every joint starts (rad).
+    pub posture_rad: Vec<f64>,
+    /// The constant voltages, one run each (V, same sign: one direction).
+    pub voltages_v: Vec<f64>,
+    /// Length of each run (s).
+    pub duration_s: f64,
+    /// The end of each run over which the speed is averaged (s).
+    pub window_s: f64,
+}
+
+/// What the test found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrictionEstimate {
+    /// (voltage, steady speed in rad/s) of each run.
+    pub points: Vec<(f64, f64)>,
+    /// b (N·m·s/rad, the joint side).
+    pub viscous_n_m_s_per_rad: f64,
+    /// τ_c (N·m).
+    pub coulomb_n_m: f64,
+    /// RMS of K_T u − (b θ̇ + τ_c) over the runs (N·m).
+    pub residual_n_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum JointTestError {
+    #[error("joint {joint} of an arm of {joints}")]
+    NoSuchJoint { joint: usize, joints: usize },
+    #[error("{given} voltages: the fit of b and τ_c needs two at least")]
+    TooFewRuns { given: usize },
+    #[error(
+        "the voltage {volts} V did not move joint {joint} (speed {speed_rad_s} rad/s): below the breakaway"
+    )]
+    DidNotMove {
+        joint: usize,
+        volts: f64,
+        speed_rad_s: f64,
+    },
+    #[error("the steady speeds are all the same: b cannot be fitted")]
+    Degenerate,
+    #[error("the window of {window_s} s must lie within the run's {duration_s} s")]
+    Window { window_s: f64, duration_s: f64 },
+    #[error(transparent)]
+    Hold(#[from] JointPdError),
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+}
+
+/// The hold controller with one joint's voltage replaced by a constant.
+struct ConstantVoltage {
+    hold: JointPd,
+    joint: usize,
+    volts: f64,
+}
+
+impl Controller for ConstantVoltage {
+    fn name(&self) -> &str {
+        "constant voltage"
+    }
+
+    fn sample_period_s(&self) -> f64 {
+        self.hold.sample_period_s()
+    }
+
+    fn joint_count(&self) -> usize {
+        self.hold.joint_count()
+    }
+
+    fn tip_channel_count(&self) -> usize {
+        0
+    }
+
+    fn reset(&mut self, measurement: &Measurement, reference: &JointReference) {
+        self.hold.reset(measurement, reference);
+    }
+
+    fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]) {
+        self.hold.update(measurement, reference, volts_v);
+        volts_v[self.joint] = self.volts;
+    }
+}
+
+/// Runs `test` on `plant` (designed on as the hold's model too).
+pub fn friction_test(
+    plant: Arc<dyn ArmModel>,
+    test: &FrictionTest,
+) -> Result<FrictionEstimate, JointTestError> {
+    let joints = plant.dims().joints;
+    if test.joint >= joints {
+        return Err(JointTestError::NoSuchJoint {
+            joint: test.joint,
+            joints,
+        });
+    }
+    if test.voltages_v.len() < 2 {
+        return Err(JointTestError::TooFewRuns {
+            given: test.voltages_v.len(),
+        });
+    }
+    if !(test.window_s > 0.0 && test.window_s < test.duration_s) {
+        return Err(JointTestError::Window {
+            window_s: test.window_s,
+            duration_s: test.duration_s,
+        });
+    }
+    let kt = plant.joints()[test.joint].torque_constant_n_m_per_v;
+    let mut points = Vec::with_capacity(test.voltages_v.len());
+    for &volts in &test.voltages_v {
+        let mut controller = ConstantVoltage {
+            hold: JointPd::new(PdConfig::thesis_high(), plant.clone())?,
+            joint: test.joint,
+            volts,
+        };
+        let trajectory = Trajectory::hold(&test.posture_rad)
+            .then_hold(test.duration_s)
+            .expect("a positive, finite duration");
+        let config = RunConfig {
+            duration_s: test.duration_s,
+            log_period_s: 0.01,
+            initial_state: PlantState::at_rest(&*plant, &test.posture_rad),
+            trajectory,
+            impulse: None,
+            accelerometers: None,
+        };
+        let simulated = Plant::new(
+            plant.clone(),
+            Integrator::Rk4 { step_s: 1e-4 },
+            PlantOptions::default(),
+        );
+        let log = sim::run(simulated, &mut controller, &config, &mut |_| {})?;
+        let from = test.duration_s - test.window_s;
+        let window: Vec<f64> = log
+            .rows
+            .iter()
+            .filter(|r| r.time_s >= from)
+            .map(|r| r.joint_velocities_rad_s[test.joint])
+            .collect();
+        let speed = window.iter().sum::<f64>() / window.len().max(1) as f64;
+        if speed.abs() < 1e-3 {
+            return Err(JointTestError::DidNotMove {
+                joint: test.joint,
+                volts,
+                speed_rad_s: speed,
+            });
+        }
+        points.push((volts, speed));
+    }
+    // Least squares of K_T u = b ω + τ_c sign(ω).
+    let n = points.len() as f64;
+    let (sum_w, sum_t) = points
+        .iter()
+        .fold((0.0, 0.0), |(w, t), &(u, s)| (w + s.abs(), t + kt * u.abs()));
+    let (mean_w, mean_t) = (sum_w / n, sum_t / n);
+    let (mut sww, mut swt) = (0.0, 0.0);
+    for &(u, s) in &points {
+        let (dw, dt) = (s.abs() - mean_w, kt * u.abs() - mean_t);
+        sww += dw * dw;
+        swt += dw * dt;
+    }
+    if sww <= 0.0 {
+        return Err(JointTestError::Degenerate);
+    }
+    let b = swt / sww;
+    let coulomb = mean_t - b * mean_w;
+    let residual = (points
+        .iter()
+        .map(|&(u, s)| (kt * u.abs() - b * s.abs() - coulomb).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    Ok(FrictionEstimate {
+        points,
+        viscous_n_m_s_per_rad: b,
+        coulomb_n_m: coulomb,
+        residual_n_m: residual,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flexarm_model::robots;
+
+    /// On the thesis arm's base (Table 5.7's b = 13.05 N·m·s/rad and
+    /// τ_c = 9.35 N·m in the plant), four constant voltages: the fit gives
+    /// the plant's own b and τ_c to 1 % (measured: 13.08 and 9.349, the
+    /// fit's residual 5e-4 N·m). The speeds are averaged over the last 2 s
+    /// of 6 s runs, by when the start's transient has decayed below 1e-3.
+    #[test]
+    fn the_friction_test_recovers_the_plants_friction() {
+        let plant: Arc<dyn ArmModel> = Arc::new(robots::thesis());
+        let test = FrictionTest {
+            joint: 0,
+            posture_rad: vec![0.0, 0.0, std::f64::consts::FRAC_PI_2],
+            voltages_v: vec![0.3, 0.45, 0.6, 0.75],
+            duration_s: 6.0,
+            window_s: 2.0,
+        };
+        let estimate = friction_test(plant.clone(), &test).unwrap();
+        let truth = &plant.joints()[0];
+        approx::assert_relative_eq!(
+            estimate.viscous_n_m_s_per_rad,
+            truth.viscous_damping_n_m_s_per_rad,
+            max_relative = 0.01
+        );
+        approx::assert_relative_eq!(
+            estimate.coulomb_n_m,
+            truth.coulomb_friction_n_m,
+            max_relative = 0.01
+        );
+    }
+}
