@@ -25,6 +25,10 @@ use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::spectra::{AnalyserPreset, cross_spectra};
 use flexarm_ident::window::Window;
+use flexarm_model::joint_limits::joint_name;
+use flexarm_study::joint_tests::{
+    TABLE_5_6_TORQUE_CONSTANTS, TABLE_5_7_COULOMB, TABLE_5_7_VISCOUS, TABLE_5_8_INERTIA, joint_report,
+};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -42,6 +46,18 @@ enum IdentifyCommand {
     Modal(ModalArgs),
     /// Write a virtual random modal test of a known 3-mode model as a time-series CSV.
     Synthetic(SyntheticArgs),
+    /// The joint tests of §5.2-5.4 on a simulated arm, beside Tables 5.6-5.8.
+    Joint(JointArgs),
+}
+
+#[derive(clap::Args)]
+struct JointArgs {
+    /// The simulated arm: an embedded robot or a robot file of either kind (three joints).
+    #[arg(long, default_value = "thesis")]
+    plant: String,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -190,6 +206,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         IdentifyCommand::Frf(a) => run_frf(a),
         IdentifyCommand::Modal(a) => run_modal(a),
         IdentifyCommand::Synthetic(a) => run_synthetic(a),
+        IdentifyCommand::Joint(a) => run_joint(a),
     }
 }
 
@@ -632,5 +649,69 @@ fn run_synthetic(args: &SyntheticArgs) -> anyhow::Result<()> {
         );
     }
     outln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+fn run_joint(args: &JointArgs) -> anyhow::Result<()> {
+    let plant = crate::robot_arg::load_plant(Some(&args.plant))?.context("a plant was named")?;
+    let truth: Vec<_> = plant.joints().to_vec();
+    let report = joint_report(plant)?;
+    if args.json {
+        outln!("{}", json_text(&report)?);
+        return Ok(());
+    }
+    outln!(
+        "joint tests of Chapter 5 on the simulated arm \"{}\"",
+        report.plant
+    );
+    outln!("\ntorque constant (§5.2: 0-1.5 kg at the tip of the straight, horizontal arm), N·m/V:");
+    outln!(
+        "{:<10}{:>10}{:>10}{:>12}{:>16}",
+        "joint",
+        "test",
+        "plant",
+        "Table 5.6",
+        "bias test (N·m)"
+    );
+    for (joint, e) in &report.torque_constants {
+        outln!(
+            "{:<10}{:>10.3}{:>10.3}{:>12.2}{:>16.2}",
+            joint_name(*joint, 3),
+            e.torque_constant_n_m_per_v,
+            truth[*joint].torque_constant_n_m_per_v,
+            TABLE_5_6_TORQUE_CONSTANTS[*joint],
+            e.bias_n_m
+        );
+    }
+    let f = &report.base_friction;
+    outln!(
+        "\nbase friction (§5.3.2: {} constant voltages, elbow at 90°):",
+        f.points.len()
+    );
+    outln!("{:<28}{:>10}{:>10}{:>12}", "", "test", "plant", "Table 5.7");
+    outln!(
+        "{:<28}{:>10.3}{:>10.3}{:>12.2}",
+        "viscous damping (N·m·s/rad)",
+        f.viscous_n_m_s_per_rad,
+        truth[0].viscous_damping_n_m_s_per_rad,
+        TABLE_5_7_VISCOUS[0]
+    );
+    outln!(
+        "{:<28}{:>10.3}{:>10.3}{:>12.2}",
+        "Coulomb friction (N·m)",
+        f.coulomb_n_m,
+        truth[0].coulomb_friction_n_m,
+        TABLE_5_7_COULOMB[0]
+    );
+    let i = &report.base_inertia;
+    outln!(
+        "\nbase inertia (§5.4: a step, τ′ = {:.3} s, I = b τ′): {:.3} kg·m², the arm's about the base axis {:.3}; \
+         Table 5.8's {:.2} is the drive's alone (the plant's drive: {:.3})",
+        i.time_constant_s,
+        i.inertia_kg_m2,
+        report.base_inertia_of_the_plant_kg_m2,
+        TABLE_5_8_INERTIA[0],
+        truth[0].inertia_kg_m2
+    );
     Ok(())
 }

@@ -173,3 +173,28 @@ fn bad_files_and_bands_are_refused_with_their_place() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `identify joint` on the thesis arm, whose robot file carries Tables 5.6
+/// and 5.7: the simulated tests give back the shoulder's and elbow's torque
+/// constants and the base's viscous damping and Coulomb friction to 1 %,
+/// and the base's inertia to 3 % of the plant's about the axis.
+#[test]
+fn joint_tests_give_back_tables_5_6_and_5_7() {
+    let report: Value = serde_json::from_slice(&identify(&["joint", "--json"])).unwrap();
+    let close = |value: &Value, expected: f64, goal: f64| {
+        let v = value.as_f64().unwrap();
+        assert!((v / expected - 1.0).abs() < goal, "{v} against {expected}");
+    };
+    for (entry, table) in report["torque_constants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([46.75, 45.75])
+    {
+        close(&entry[1]["torque_constant_n_m_per_v"], table, 0.01);
+    }
+    close(&report["base_friction"]["viscous_n_m_s_per_rad"], 13.05, 0.01);
+    close(&report["base_friction"]["coulomb_n_m"], 9.35, 0.01);
+    let plant = report["base_inertia_of_the_plant_kg_m2"].as_f64().unwrap();
+    close(&report["base_inertia"]["inertia_kg_m2"], plant, 0.03);
+}

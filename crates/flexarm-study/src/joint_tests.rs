@@ -58,6 +58,8 @@ pub struct FrictionEstimate {
 pub enum JointTestError {
     #[error("joint {joint} of an arm of {joints}")]
     NoSuchJoint { joint: usize, joints: usize },
+    #[error("the report of Tables 5.6-5.8 is of a base, shoulder and elbow; this arm has {joints} joints")]
+    NeedsThreeJoints { joints: usize },
     #[error("{given} voltages: the fit of b and τ_c needs two at least")]
     TooFewRuns { given: usize },
     #[error(
@@ -398,6 +400,97 @@ pub fn friction_test(
         viscous_n_m_s_per_rad: b,
         coulomb_n_m: coulomb,
         residual_n_m: residual,
+    })
+}
+
+/// Table 5.6: the torque constants identified on the arm (N·m/V), base, shoulder, elbow.
+pub const TABLE_5_6_TORQUE_CONSTANTS: [f64; 3] = [46.75, 46.75, 45.75];
+/// Table 5.7: effective viscous damping (N·m·s/rad) and Coulomb friction (N·m), robot side.
+pub const TABLE_5_7_VISCOUS: [f64; 3] = [13.05, 9.55, 2.65];
+pub const TABLE_5_7_COULOMB: [f64; 3] = [9.35, 7.05, 7.78];
+/// Table 5.8: the joints' inertia identified experimentally (kg·m²): the
+/// motor and gearbox alone.
+pub const TABLE_5_8_INERTIA: [f64; 3] = [1.79, 1.69, 1.1];
+
+/// The joint tests of Chapter 5 on a simulated three-joint arm, as `flexarm
+/// identify joint` reports them beside Tables 5.6-5.8: the torque constants
+/// of the shoulder and elbow (the arm straight and horizontal, 0-1.5 kg at
+/// the tip; the base carries no gravity load to hang weights on), and the
+/// base's friction and inertia (elbow at 90°; the other joints' speed would
+/// not be steady under gravity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointReport {
+    pub plant: String,
+    /// Shoulder and elbow (joints 1 and 2).
+    pub torque_constants: Vec<(usize, TorqueConstantEstimate)>,
+    pub base_friction: FrictionEstimate,
+    pub base_inertia: InertiaEstimate,
+    /// The plant's inertia about the base axis at the test posture (D_00,
+    /// plus the motor side's with a flexible drive), kg·m².
+    pub base_inertia_of_the_plant_kg_m2: f64,
+}
+
+/// Runs [`JointReport`]'s tests on `plant` (three joints).
+pub fn joint_report(plant: Arc<dyn ArmModel>) -> Result<JointReport, JointTestError> {
+    let joints = plant.dims().joints;
+    if joints != 3 {
+        return Err(JointTestError::NeedsThreeJoints { joints });
+    }
+    let straight = vec![0.0, 0.0, 0.0];
+    let bent = vec![0.0, 0.0, std::f64::consts::FRAC_PI_2];
+    let torque_constants = [1, 2]
+        .into_iter()
+        .map(|joint| {
+            let test = TorqueConstantTest {
+                joint,
+                posture_rad: straight.clone(),
+                payloads_kg: vec![0.0, 0.5, 1.0, 1.5],
+                ramp_v_per_s: 0.05,
+                duration_s: 10.0,
+            };
+            torque_constant_test(plant.clone(), &test).map(|e| (joint, e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let friction = FrictionTest {
+        joint: 0,
+        posture_rad: bent.clone(),
+        voltages_v: vec![0.3, 0.45, 0.6, 0.75],
+        duration_s: 6.0,
+        window_s: 2.0,
+    };
+    let base_friction = friction_test(plant.clone(), &friction)?;
+    let step = StepTest {
+        joint: 0,
+        posture_rad: bent.clone(),
+        volts: 0.6,
+        duration_s: 6.0,
+        window_s: 2.0,
+    };
+    let base_inertia = inertia_test(plant.clone(), &step, base_friction.viscous_n_m_s_per_rad)?;
+    let mut q = vec![0.0; plant.dims().coordinates];
+    plant.rest_configuration(&bent, &mut q);
+    let mut data = plant.new_data();
+    let rest = vec![0.0; q.len()];
+    let no_damping = flexarm_model::dynamics::Damping {
+        viscous: false,
+        structural: false,
+    };
+    plant.mass_and_forces(&mut data, &q, &rest, &[0.0; 3], no_damping);
+    // About the axis, rigid: the link side's D_00 and, with a flexible
+    // drive (eq 4.48), the motor side's, which the drive spring couples
+    // rigidly at the step's low frequencies.
+    let (n, drive) = (q.len(), plant.drive_coordinate(0));
+    let motor = if drive == 0 {
+        0.0
+    } else {
+        data.mass[drive * n + drive]
+    };
+    Ok(JointReport {
+        plant: plant.name().to_string(),
+        torque_constants,
+        base_friction,
+        base_inertia,
+        base_inertia_of_the_plant_kg_m2: data.mass[0] + motor,
     })
 }
 
