@@ -74,7 +74,9 @@ pub enum JointTestError {
     Degenerate,
     #[error("the payload: {0}")]
     Payload(String),
-    #[error("the window of {window_s} s must lie within the run's {duration_s} s")]
+    #[error("the voltage ramp must be positive and finite, got {0} V/s")]
+    Ramp(f64),
+    #[error("the window of {window_s} s must lie within the run's {duration_s} s, at most {MAX_RUN_S} s")]
     Window { window_s: f64, duration_s: f64 },
     #[error(transparent)]
     Hold(#[from] JointPdError),
@@ -176,6 +178,42 @@ fn steady_speed(speeds: &[(f64, f64)], from_s: f64, joint: usize, volts: f64) ->
     Ok(speed)
 }
 
+/// The least-squares line y = a x + c through `points`: (a, c); `None`
+/// when the x are all equal.
+fn line_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = points.len() as f64;
+    let mean_x = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let mean_y = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mean_x).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mean_x) * (p.1 - mean_y)).sum();
+    (sxx > 0.0).then(|| {
+        let a = sxy / sxx;
+        (a, mean_y - a * mean_x)
+    })
+}
+
+/// `Err` unless `joint` is one of `plant`'s.
+fn check_joint(plant: &dyn ArmModel, joint: usize) -> Result<(), JointTestError> {
+    let joints = plant.dims().joints;
+    if joint < joints {
+        Ok(())
+    } else {
+        Err(JointTestError::NoSuchJoint { joint, joints })
+    }
+}
+
+/// `Err` unless the run lasts (0, [`MAX_RUN_S`]] and its window lies within it.
+fn check_window(window_s: f64, duration_s: f64) -> Result<(), JointTestError> {
+    if window_s > 0.0 && window_s < duration_s && duration_s <= MAX_RUN_S {
+        Ok(())
+    } else {
+        Err(JointTestError::Window { window_s, duration_s })
+    }
+}
+
+/// Longest run of a test (s).
+pub const MAX_RUN_S: f64 = 600.0;
+
 /// The interval of the speed records (s).
 const LOG_PERIOD_S: f64 = 1e-3;
 
@@ -210,19 +248,8 @@ pub fn inertia_test(
     viscous_n_m_s_per_rad: f64,
 ) -> Result<InertiaEstimate, JointTestError> {
     let volts = test.volts;
-    let joints = plant.dims().joints;
-    if test.joint >= joints {
-        return Err(JointTestError::NoSuchJoint {
-            joint: test.joint,
-            joints,
-        });
-    }
-    if !(test.window_s > 0.0 && test.window_s < test.duration_s) {
-        return Err(JointTestError::Window {
-            window_s: test.window_s,
-            duration_s: test.duration_s,
-        });
-    }
+    check_joint(&*plant, test.joint)?;
+    check_window(test.window_s, test.duration_s)?;
     let speeds = constant_voltage_run(
         &plant,
         test.joint,
@@ -279,18 +306,16 @@ pub fn torque_constant_test(
     plant: Arc<dyn ArmModel>,
     test: &TorqueConstantTest,
 ) -> Result<TorqueConstantEstimate, JointTestError> {
-    let joints = plant.dims().joints;
-    if test.joint >= joints {
-        return Err(JointTestError::NoSuchJoint {
-            joint: test.joint,
-            joints,
-        });
-    }
+    check_joint(&*plant, test.joint)?;
     if test.payloads_kg.len() < 2 {
         return Err(JointTestError::TooFewRuns {
             given: test.payloads_kg.len(),
         });
     }
+    if !(test.ramp_v_per_s > 0.0 && test.ramp_v_per_s.is_finite()) {
+        return Err(JointTestError::Ramp(test.ramp_v_per_s));
+    }
+    check_window(test.duration_s / 2.0, test.duration_s)?;
     let kt = plant.joints()[test.joint].torque_constant_n_m_per_v;
     let mut points = Vec::with_capacity(test.payloads_kg.len());
     for &payload in &test.payloads_kg {
@@ -317,19 +342,12 @@ pub fn torque_constant_test(
         points.push((load.abs(), volts[0].abs() + test.ramp_v_per_s * moved.0));
     }
     // Least squares of K_T u = τ_load + τ_bias: τ_load against u.
-    let n = points.len() as f64;
-    let mean_load = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let mean_u = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let suu: f64 = points.iter().map(|p| (p.1 - mean_u).powi(2)).sum();
-    let sul: f64 = points.iter().map(|p| (p.1 - mean_u) * (p.0 - mean_load)).sum();
-    if suu <= 0.0 {
-        return Err(JointTestError::Degenerate);
-    }
-    let slope = sul / suu;
+    let line: Vec<(f64, f64)> = points.iter().map(|&(load, u)| (u, load)).collect();
+    let (slope, intercept) = line_fit(&line).ok_or(JointTestError::Degenerate)?;
     Ok(TorqueConstantEstimate {
         points,
         torque_constant_n_m_per_v: slope,
-        bias_n_m: slope * mean_u - mean_load,
+        bias_n_m: -intercept,
     })
 }
 
@@ -341,24 +359,13 @@ pub fn friction_test(
     plant: Arc<dyn ArmModel>,
     test: &FrictionTest,
 ) -> Result<FrictionEstimate, JointTestError> {
-    let joints = plant.dims().joints;
-    if test.joint >= joints {
-        return Err(JointTestError::NoSuchJoint {
-            joint: test.joint,
-            joints,
-        });
-    }
+    check_joint(&*plant, test.joint)?;
     if test.voltages_v.len() < 2 {
         return Err(JointTestError::TooFewRuns {
             given: test.voltages_v.len(),
         });
     }
-    if !(test.window_s > 0.0 && test.window_s < test.duration_s) {
-        return Err(JointTestError::Window {
-            window_s: test.window_s,
-            duration_s: test.duration_s,
-        });
-    }
+    check_window(test.window_s, test.duration_s)?;
     let kt = plant.joints()[test.joint].torque_constant_n_m_per_v;
     let mut points = Vec::with_capacity(test.voltages_v.len());
     for &volts in &test.voltages_v {
@@ -372,28 +379,14 @@ pub fn friction_test(
         let speed = steady_speed(&speeds, test.duration_s - test.window_s, test.joint, volts)?;
         points.push((volts, speed));
     }
-    // Least squares of K_T u = b ω + τ_c sign(ω).
-    let n = points.len() as f64;
-    let (sum_w, sum_t) = points
+    // Least squares of K_T u = b ω + τ_c (one direction: magnitudes).
+    let line: Vec<(f64, f64)> = points.iter().map(|&(u, w)| (w.abs(), kt * u.abs())).collect();
+    let (b, coulomb) = line_fit(&line).ok_or(JointTestError::Degenerate)?;
+    let residual = (line
         .iter()
-        .fold((0.0, 0.0), |(w, t), &(u, s)| (w + s.abs(), t + kt * u.abs()));
-    let (mean_w, mean_t) = (sum_w / n, sum_t / n);
-    let (mut sww, mut swt) = (0.0, 0.0);
-    for &(u, s) in &points {
-        let (dw, dt) = (s.abs() - mean_w, kt * u.abs() - mean_t);
-        sww += dw * dw;
-        swt += dw * dt;
-    }
-    if sww <= 0.0 {
-        return Err(JointTestError::Degenerate);
-    }
-    let b = swt / sww;
-    let coulomb = mean_t - b * mean_w;
-    let residual = (points
-        .iter()
-        .map(|&(u, s)| (kt * u.abs() - b * s.abs() - coulomb).powi(2))
+        .map(|&(w, t)| (t - b * w - coulomb).powi(2))
         .sum::<f64>()
-        / n)
+        / line.len() as f64)
         .sqrt();
     Ok(FrictionEstimate {
         points,
