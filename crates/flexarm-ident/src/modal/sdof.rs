@@ -27,6 +27,7 @@
 
 use super::FrfKind;
 use crate::Complex64;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 use thiserror::Error;
@@ -90,25 +91,27 @@ pub const CIRCLE_FIT_MIN_LINES: usize = 5;
 /// Most Gauss-Newton steps of the circle fit's angle fit.
 pub const CIRCLE_FIT_ITERATIONS: usize = 50;
 
-/// The solution of a 3 × 3 system by Cramer's rule; `None` when singular.
-fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&m);
-    let scale = m[0][0].abs() * m[1][1].abs() * m[2][2].abs();
-    // Singular (or NaN) to working precision.
-    if d.abs().partial_cmp(&(1e-14 * scale)) != Some(std::cmp::Ordering::Greater) {
+/// The least-squares x of Σ (rowᵀ x − y)² over `rows`, three unknowns (the
+/// normal equations by nalgebra's SVD); `None` when they are singular to
+/// working precision (or not finite).
+fn least_squares3(rows: impl IntoIterator<Item = ([f64; 3], f64)>) -> Option<[f64; 3]> {
+    let mut normal = Matrix3::zeros();
+    let mut rhs = Vector3::zeros();
+    for (row, y) in rows {
+        let r = Vector3::from(row);
+        normal += r * r.transpose();
+        rhs += r * y;
+    }
+    if !normal.iter().chain(rhs.iter()).all(|v| v.is_finite()) {
         return None;
     }
-    Some(std::array::from_fn(|c| {
-        let mut mc = m;
-        for i in 0..3 {
-            mc[i][c] = r[i];
-        }
-        det(&mc) / d
-    }))
+    let svd = normal.svd(true, true);
+    let tolerance = 1e-14 * svd.singular_values.max();
+    if svd.rank(tolerance) < 3 {
+        return None;
+    }
+    let x = svd.solve(&rhs, tolerance).ok()?;
+    Some([x[0], x[1], x[2]])
 }
 
 /// The band's defined lines as (ω, Y): the mobility, NaN lines skipped.
@@ -162,19 +165,11 @@ fn peak_index(lines: &[(f64, Complex64)], band_hz: [f64; 2]) -> Result<usize, Sd
 /// point itself if they are not curved downwards.
 fn parabola_vertex(points: &[(f64, f64)]) -> (f64, f64) {
     let centre = points[points.len() / 2];
-    let mut m = [[0.0; 3]; 3];
-    let mut r = [0.0; 3];
-    for &(x, y) in points {
+    let rows = points.iter().map(|&(x, y)| {
         let dx = x - centre.0;
-        let row = [dx * dx, dx, 1.0];
-        for i in 0..3 {
-            r[i] += row[i] * y;
-            for j in 0..3 {
-                m[i][j] += row[i] * row[j];
-            }
-        }
-    }
-    match solve3(m, r) {
+        ([dx * dx, dx, 1.0], y)
+    });
+    match least_squares3(rows) {
         Some([a, b, c]) if a < 0.0 => {
             let dx = -b / (2.0 * a);
             (centre.0 + dx, c - b * b / (4.0 * a))
@@ -192,6 +187,15 @@ pub fn peak_amplitude(
 ) -> Result<SdofEstimate, SdofError> {
     let lines = mobility_in_band(frequencies_hz, values, kind, band_hz);
     let peak = peak_index(&lines, band_hz)?;
+    peak_amplitude_of(&lines, peak, band_hz)
+}
+
+/// [`peak_amplitude`] on the band's mobility `lines`, `peak` its highest.
+fn peak_amplitude_of(
+    lines: &[(f64, Complex64)],
+    peak: usize,
+    band_hz: [f64; 2],
+) -> Result<SdofEstimate, SdofError> {
     // The top: the contiguous lines within 10 % of the highest (at least
     // its neighbours), a least-squares parabola through them.
     let top = |k: usize| lines[k].1.norm() >= 0.9 * lines[peak].1.norm();
@@ -238,20 +242,10 @@ pub fn peak_amplitude(
 
 /// The least-squares circle x² + y² + D x + E y + F = 0 through `points`.
 fn fit_circle(points: &[Complex64]) -> Option<Circle> {
-    // Normal equations of the linear least squares in (D, E, F).
-    let mut m = [[0.0; 3]; 3];
-    let mut r = [0.0; 3];
-    for p in points {
-        let row = [p.re, p.im, 1.0];
-        let rhs = -(p.re * p.re + p.im * p.im);
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += row[i] * row[j];
-            }
-            r[i] += row[i] * rhs;
-        }
-    }
-    let [dd, ee, ff] = solve3(m, r)?;
+    let rows = points
+        .iter()
+        .map(|p| ([p.re, p.im, 1.0], -(p.re * p.re + p.im * p.im)));
+    let [dd, ee, ff] = least_squares3(rows)?;
     let (cx, cy) = (-dd / 2.0, -ee / 2.0);
     let radius = (cx * cx + cy * cy - ff).sqrt();
     radius.is_finite().then_some(Circle {
@@ -307,7 +301,7 @@ pub fn circle_fit(
     }
     // θ_k = θ_r + 2 atan((ω_r² − ω_k²) / (2ζω_rω_k)) by Gauss-Newton from
     // the peak-amplitude estimate, in (θ_r, ln ω_r², ln ζ).
-    let start = peak_amplitude(frequencies_hz, values, kind, band_hz)?;
+    let start = peak_amplitude_of(&lines, peak, band_hz)?;
     let omega0 = TAU * start.frequency_hz;
     let mut p = [
         angles[peak - first],
@@ -331,17 +325,9 @@ pub fn circle_fit(
     let mut converged = false;
     for _ in 0..CIRCLE_FIT_ITERATIONS {
         let (residual, jacobian) = fit(&p);
-        let mut normal = [[0.0; 3]; 3];
-        let mut rhs = [0.0; 3];
-        for (r, row) in residual.iter().zip(&jacobian) {
-            for i in 0..3 {
-                rhs[i] += row[i] * r;
-                for j in 0..3 {
-                    normal[i][j] += row[i] * row[j];
-                }
-            }
-        }
-        let Some(step) = solve3(normal, rhs) else { break };
+        let Some(step) = least_squares3(jacobian.into_iter().zip(residual)) else {
+            break;
+        };
         for i in 0..3 {
             p[i] += step[i];
         }
