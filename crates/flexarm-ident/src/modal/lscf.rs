@@ -159,11 +159,17 @@ pub fn stabilisation_diagram(
         .collect();
     // Toeplitz sums over lags −n..n: Σ Ω^l, and per FRF Σ Ω^l H and Σ Ω^l |H|², weighted.
     let n = max_order;
+    // Ω^l for l = 0..=n, once (Ω on the unit circle: Ω^−l is the conjugate).
+    let mut powers = vec![vec![Complex64::new(1.0, 0.0); basis.len()]];
+    for l in 1..=n {
+        let next = powers[l - 1].iter().zip(&basis).map(|(p, w)| p * w).collect();
+        powers.push(next);
+    }
     let lag = |l: isize, value: &dyn Fn(usize) -> Complex64| -> Complex64 {
-        basis
-            .iter()
+        let row = &powers[l.unsigned_abs()];
+        row.iter()
             .enumerate()
-            .map(|(i, w)| w.powi(l as i32) * value(i))
+            .map(|(i, w)| if l < 0 { w.conj() } else { *w } * value(i))
             .sum()
     };
     let weights: Vec<f64> = frfs
