@@ -396,6 +396,30 @@ pub fn friction_test(
     })
 }
 
+/// The plant's inertia about joint `joint`'s axis at rest at `posture_rad`,
+/// as a rigid body (kg·m²): the link side's diagonal entry of D(q) and, with
+/// a flexible drive (eq 4.48), the motor side's, which the drive spring
+/// couples rigidly at a step's low frequencies. What [`inertia_test`] measures.
+pub fn inertia_about_joint(plant: &dyn ArmModel, joint: usize, posture_rad: &[f64]) -> f64 {
+    let dims = plant.dims();
+    let n = dims.coordinates;
+    let mut q = vec![0.0; n];
+    plant.rest_configuration(posture_rad, &mut q);
+    let mut data = plant.new_data();
+    let no_damping = flexarm_model::dynamics::Damping {
+        viscous: false,
+        structural: false,
+    };
+    plant.mass_and_forces(&mut data, &q, &vec![0.0; n], &vec![0.0; dims.joints], no_damping);
+    let drive = plant.drive_coordinate(joint);
+    let motor = if drive == joint {
+        0.0
+    } else {
+        data.mass[drive * n + drive]
+    };
+    data.mass[joint * n + joint] + motor
+}
+
 /// Table 5.6: the torque constants identified on the arm (N·m/V), base, shoulder, elbow.
 pub const TABLE_5_6_TORQUE_CONSTANTS: [f64; 3] = [46.75, 46.75, 45.75];
 /// Table 5.7: effective viscous damping (N·m·s/rad) and Coulomb friction (N·m), robot side.
@@ -460,30 +484,12 @@ pub fn joint_report(plant: Arc<dyn ArmModel>) -> Result<JointReport, JointTestEr
         window_s: 2.0,
     };
     let base_inertia = inertia_test(plant.clone(), &step, base_friction.viscous_n_m_s_per_rad)?;
-    let mut q = vec![0.0; plant.dims().coordinates];
-    plant.rest_configuration(&bent, &mut q);
-    let mut data = plant.new_data();
-    let rest = vec![0.0; q.len()];
-    let no_damping = flexarm_model::dynamics::Damping {
-        viscous: false,
-        structural: false,
-    };
-    plant.mass_and_forces(&mut data, &q, &rest, &[0.0; 3], no_damping);
-    // About the axis, rigid: the link side's D_00 and, with a flexible
-    // drive (eq 4.48), the motor side's, which the drive spring couples
-    // rigidly at the step's low frequencies.
-    let (n, drive) = (q.len(), plant.drive_coordinate(0));
-    let motor = if drive == 0 {
-        0.0
-    } else {
-        data.mass[drive * n + drive]
-    };
     Ok(JointReport {
         plant: plant.name().to_string(),
         torque_constants,
         base_friction,
         base_inertia,
-        base_inertia_of_the_plant_kg_m2: data.mass[0] + motor,
+        base_inertia_of_the_plant_kg_m2: inertia_about_joint(&*plant, 0, &bent),
     })
 }
 
@@ -538,16 +544,7 @@ mod tests {
         };
         let b = plant.joints()[0].viscous_damping_n_m_s_per_rad;
         let estimate = inertia_test(plant.clone(), &test, b).unwrap();
-        let mut q = vec![0.0; plant.dims().coordinates];
-        plant.rest_configuration(&test.posture_rad, &mut q);
-        let mut data = plant.new_data();
-        let zero = vec![0.0; q.len()];
-        let damping = flexarm_model::dynamics::Damping {
-            viscous: false,
-            structural: false,
-        };
-        plant.mass_and_forces(&mut data, &q, &zero, &[0.0; 3], damping);
-        let d00 = data.mass[0];
+        let d00 = inertia_about_joint(&*plant, 0, &test.posture_rad);
         approx::assert_relative_eq!(estimate.inertia_kg_m2, d00, max_relative = 0.03);
     }
 
