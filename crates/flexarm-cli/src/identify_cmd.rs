@@ -224,8 +224,9 @@ struct FrfSummary {
     averages: usize,
     resolution_hz: f64,
     lines: usize,
-    /// Mean coherence of each response over the lines kept (the 0 Hz line excluded).
-    mean_coherence: Vec<f64>,
+    /// Mean coherence of each response over its defined lines (the 0 Hz
+    /// line excluded); `null` where no line is defined.
+    mean_coherence: Vec<Option<f64>>,
 }
 
 fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
@@ -290,11 +291,16 @@ fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         .map(|c| Frf::from_spectra(&spectra, c, estimator).up_to(span))
         .collect();
     let names: Vec<String> = responses.iter().map(|(n, _)| (*n).clone()).collect();
+    let defined = |f: &Frf| f.values.iter().any(|h| h.re.is_finite() && h.im.is_finite());
+    ensure!(
+        frfs.iter().any(defined),
+        "{name}: no FRF line is defined: the input {input:?} (or every response) has no power up to {span} Hz"
+    );
     let mean_coherence = frfs
         .iter()
         .map(|f| {
             let defined: Vec<f64> = f.coherence.iter().copied().filter(|c| c.is_finite()).collect();
-            defined.iter().sum::<f64>() / defined.len().max(1) as f64
+            (!defined.is_empty()).then(|| defined.iter().sum::<f64>() / defined.len() as f64)
         })
         .collect();
     let summary = FrfSummary {
@@ -340,7 +346,12 @@ fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         summary.resolution_hz
     );
     for (n, c) in names.iter().zip(&summary.mean_coherence) {
-        outln!("  {n:<24} mean coherence {c:.3}");
+        match c {
+            Some(c) => outln!("  {n:<24} mean coherence {c:.3}"),
+            None => {
+                outln!("  {n:<24} mean coherence n/a (no line with power in both the force and the response)")
+            }
+        }
     }
     for p in written {
         outln!("wrote {}", p.display());

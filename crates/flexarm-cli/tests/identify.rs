@@ -122,8 +122,8 @@ fn assert_refused(args: &[&str], needle: &str) {
 }
 
 /// A time series with a sample off the time grid, one without the named
-/// input column, and a band without a resonance are refused, each naming
-/// the file and where.
+/// input column, one whose force is silent, and a band without a resonance
+/// are refused, each naming the file and where.
 #[test]
 fn bad_files_and_bands_are_refused_with_their_place() {
     let dir = scratch_dir("identify-bad");
@@ -165,6 +165,19 @@ fn bad_files_and_bands_are_refused_with_their_place() {
         &["modal", "--frf", frf, "--band", "7:9"],
         "no resonance inside the band",
     );
+    // A force channel that is all zeros: nothing to estimate, and no folder made.
+    let silent = dir.join("silent.csv");
+    let rows: String = (0..5000)
+        .map(|k| format!("{},0,{}\n", k as f64 * 1e-3, (k as f64 / 10.0).sin()))
+        .collect();
+    std::fs::write(&silent, format!("time_s,force_N,a_m_s2\n{rows}")).unwrap();
+    let silent_out = dir.join("silent");
+    let silent_out = silent_out.to_str().unwrap();
+    assert_refused(
+        &["frf", "--data", silent.to_str().unwrap(), "--out", silent_out],
+        "no FRF line is defined",
+    );
+    assert!(!dir.join("silent").exists());
     assert_refused(
         &[
             "modal", "--frf", frf, "--band", "2:9", "--band", "9:20", "--method", "lscf",

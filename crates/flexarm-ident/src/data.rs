@@ -90,6 +90,9 @@ impl TimeSeries {
                 "the header must be time_s, then two channels at least (the force and a response), got {header:?}"
             )));
         }
+        if let Some(c) = (1..header.len()).find(|&c| header[..c].contains(&header[c])) {
+            return Err(layout(format!("the column {:?} appears twice", header[c])));
+        }
         let time = columns.remove(0);
         if time.len() < 2 {
             return Err(layout(format!("{} samples: two at least", time.len())));
@@ -249,8 +252,8 @@ mod tests {
     use super::*;
 
     /// A time series is read with its sample rate from the time column; a
-    /// gap in the time column, a word for a number and a missing force are
-    /// refused, naming the file, the row and the column.
+    /// gap in the time column, a word for a number, a missing force and a
+    /// column named twice are refused, naming the file, the row and the column.
     #[test]
     fn time_series_are_read_and_bad_ones_located() {
         let text = "time_s,force_N,a3y_m_s2\n0.000,1.0,0.5\n0.001,-1.0,0.25\n0.002,0.5,-0.5\n";
@@ -269,6 +272,12 @@ mod tests {
             "word.csv, row 3, column \"force_N\": \"one\" is not a number"
         );
         assert!(TimeSeries::from_csv_str("one.csv", "time_s,force_N\n0,1\n0.1,2\n").is_err());
+        let twice =
+            TimeSeries::from_csv_str("twice.csv", "time_s,force_N,force_N\n0,1,1\n0.1,2,2\n").unwrap_err();
+        assert_eq!(
+            twice.to_string(),
+            "twice.csv: the column \"force_N\" appears twice"
+        );
     }
 
     /// An FRF set written and read back is the same, NaN lines included; the
