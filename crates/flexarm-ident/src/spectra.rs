@@ -74,6 +74,8 @@ pub enum SpectralError {
         index: usize,
         value: f64,
     },
+    #[error("{channel}: its spectral density overflows (samples too large to square in f64)")]
+    Overflow { channel: String },
     #[error("the span of {span_hz} Hz is above the Nyquist frequency of {nyquist_hz} Hz")]
     SpanAboveNyquist { span_hz: f64, nyquist_hz: f64 },
     #[error(transparent)]
@@ -163,6 +165,14 @@ pub fn cross_spectra(
         for c in 0..responses.len() {
             gyy[c][k] *= s;
             gxy[c][k] *= s;
+        }
+    }
+    // Finite samples can still square beyond f64 (|x| above about 1e154).
+    let channels = std::iter::once(("the input".to_string(), &gxx))
+        .chain(gyy.iter().enumerate().map(|(c, g)| (format!("response {c}"), g)));
+    for (channel, g) in channels {
+        if g.iter().any(|v| !v.is_finite()) {
+            return Err(SpectralError::Overflow { channel });
         }
     }
     Ok(CrossSpectra {
@@ -395,5 +405,12 @@ mod tests {
             cross_spectra(0.0, &x, &[], &settings),
             Err(SpectralError::SampleRate(_))
         ));
+        let mut huge = [1.0; 16];
+        huge[3] = 1e300;
+        let err = cross_spectra(10.0, &x, &[&huge], &settings).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "response 0: its spectral density overflows (samples too large to square in f64)"
+        );
     }
 }
