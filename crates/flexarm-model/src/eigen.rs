@@ -9,7 +9,7 @@
 //! wrappers use the `try_new` forms with a cap and return [`EigenError`].
 
 use nalgebra::linalg::{Schur, SymmetricEigen};
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 use thiserror::Error;
 
 /// Why no eigenvalues were computed; `what` names the matrix.
@@ -54,6 +54,25 @@ pub fn symmetric_eigenvalues(a: &DMatrix<f64>, what: &'static str) -> Result<Vec
     let eigen = SymmetricEigen::try_new(a.clone(), f64::EPSILON, iterations)
         .ok_or(EigenError::NoConvergence { what, iterations })?;
     Ok(eigen.eigenvalues.iter().copied().collect())
+}
+
+/// Right eigenvector for a known eigenvalue by two steps of inverse iteration
+/// on (A − λ̃I), λ̃ a hair away from λ so the shifted matrix is invertible.
+pub fn eigenvector(a: &DMatrix<f64>, lambda: Complex<f64>) -> DVector<Complex<f64>> {
+    let n = a.nrows();
+    let shift = lambda * Complex::new(1.0 + 1e-10, 1e-10);
+    let shifted = DMatrix::from_fn(n, n, |r, c| {
+        Complex::new(a[(r, c)], 0.0) - if r == c { shift } else { Complex::new(0.0, 0.0) }
+    });
+    let lu = shifted.lu();
+    let mut v = DVector::from_fn(n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.3));
+    for _ in 0..2 {
+        if let Some(next) = lu.solve(&v) {
+            let norm = next.norm();
+            v = next / Complex::new(norm, 0.0);
+        }
+    }
+    v
 }
 
 #[cfg(test)]

@@ -6,9 +6,9 @@
 
 use crate::eigen::{self, EigenError};
 use crate::kinematics::DOF;
-use crate::linearize::{LinearModel, LinearizeError, LinearizeOptions, OperatingPoint, STATES, linearize};
+use crate::linearize::{LinearModel, LinearizeError, LinearizeOptions, OperatingPoint, linearize};
 use crate::model::Model;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::Complex;
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use thiserror::Error;
@@ -55,7 +55,7 @@ pub fn modes(lin: &LinearModel) -> Result<Vec<Mode>, EigenError> {
         // Locked joints leave exact zero eigenvalues that rounding may split.
         .filter(|l| l.norm() > 1e-6 && l.im > 1e-6 * l.norm())
         .map(|&lambda| {
-            let v = eigenvector(a, lambda);
+            let v = eigen::eigenvector(a, lambda);
             // Position part of the state [q̇; q].
             let shape: [Complex<f64>; DOF] = std::array::from_fn(|i| v[DOF + i]);
             let energy = |i: usize| shape[i].norm_sqr();
@@ -180,31 +180,11 @@ pub fn modal_map(
     crate::parallel::try_map(&grid, point)
 }
 
-/// Right eigenvector for a known eigenvalue by two steps of inverse iteration
-/// on (A − λ̃I), λ̃ a hair away from λ so the shifted matrix is invertible.
-fn eigenvector(a: &DMatrix<f64>, lambda: Complex<f64>) -> DVector<Complex<f64>> {
-    let n = a.nrows();
-    debug_assert_eq!(n, STATES);
-    let shift = lambda * Complex::new(1.0 + 1e-10, 1e-10);
-    let shifted = DMatrix::from_fn(n, n, |r, c| {
-        Complex::new(a[(r, c)], 0.0) - if r == c { shift } else { Complex::new(0.0, 0.0) }
-    });
-    let lu = shifted.lu();
-    let mut v = DVector::from_fn(n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.3));
-    for _ in 0..2 {
-        if let Some(next) = lu.solve(&v) {
-            let norm = next.norm();
-            v = next / Complex::new(norm, 0.0);
-        }
-    }
-    v
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dynamics;
-    use crate::linearize::{LinearizeOptions, OperatingPoint, linearize};
+    use crate::linearize::{LinearizeOptions, OperatingPoint, STATES, linearize};
     use crate::robots;
 
     fn locked(theta: [f64; 3], damping: bool) -> Vec<Mode> {
@@ -237,7 +217,7 @@ mod tests {
         .unwrap();
         let eigenvalues = eigen::complex_eigenvalues(&lin.a, "A").unwrap();
         for lambda in eigenvalues.iter().filter(|l| l.im > 1.0) {
-            let v = eigenvector(&lin.a, *lambda);
+            let v = eigen::eigenvector(&lin.a, *lambda);
             let av = lin.a.map(|x| Complex::new(x, 0.0)) * &v;
             let residual = (av - v.map(|x| x * lambda)).norm() / lambda.norm();
             assert!(residual < 1e-8, "residual {residual} at {lambda}");
