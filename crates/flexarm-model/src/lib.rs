@@ -14,7 +14,8 @@
 //! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
 //! - [`mod@compile`], [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
 //!   [`accelerometers`]: the specific force at the tip sensors.
-//! - [`linearize`], [`modal`], [`static_sag`]: linear models, modes, static deflection.
+//! - [`linearize`], [`modal`], [`static_sag`]: linear models, modes, static deflection;
+//!   [`arm_modal`]: the locked or PD-held modes of any arm (the modal tests of §5.1, the tuning of §6.5).
 //! - [`inverse_kinematics`]: Appendix C.3; [`joint_limits`]: the ranges every angle is checked against.
 //! - [`trajectory`]: eq 7.8 references and the standard manoeuvre of §11.3.
 //! - [`bounds`], [`eigen`], [`parallel`], [`angle_grid`]: the limits that keep every run
@@ -24,6 +25,7 @@ pub mod accelerometers;
 pub mod angle_grid;
 pub mod arm;
 pub mod arm_linear;
+pub mod arm_modal;
 pub mod assumed_modes;
 pub mod bounds;
 pub mod compile;
