@@ -15,6 +15,7 @@ pub mod data;
 pub mod frf;
 pub mod modal;
 pub mod spectra;
+pub mod tune;
 pub mod window;
 
 pub use realfft::num_complex::Complex64;

@@ -9,12 +9,12 @@ use crate::kinematics::DOF;
 use crate::linearize::{LinearModel, LinearizeError, LinearizeOptions, OperatingPoint, linearize};
 use crate::model::Model;
 use nalgebra::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use thiserror::Error;
 
 /// In the arm's vertical plane (the y deflections) or out of it (z); docs/conventions.md §1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Plane {
     InPlane,
