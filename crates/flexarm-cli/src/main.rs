@@ -35,6 +35,7 @@ mod schedule_cmd;
 mod simulate;
 mod stdout;
 mod step_cost;
+mod tune_cmd;
 mod welch_cmd;
 
 use clap::{Parser, Subcommand};
@@ -90,6 +91,8 @@ enum Command {
     Observe(observe_cmd::Args),
     /// Identification from measurements (§5.1.2): FRFs from time series, modes from FRFs.
     Identify(identify_cmd::Args),
+    /// Model tuning (§6.5): a robot file's parameters fitted to measured natural frequencies; Table 6.1-like report, tuned robot file.
+    Tune(tune_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -112,6 +115,7 @@ fn main() -> std::process::ExitCode {
         Command::Schedule(args) => schedule_cmd::run(&args),
         Command::Observe(args) => observe_cmd::run(&args),
         Command::Identify(args) => identify_cmd::run(&args),
+        Command::Tune(args) => tune_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -126,6 +126,18 @@ pub fn load_flexible(arg: &str) -> anyhow::Result<Option<FlexibleRobotSpec>> {
 }
 
 /// The text of a robot file, or an error listing the embedded robots.
+/// The text of `--robot NAME|FILE.toml` of either kind: an embedded robot
+/// as its robot file, or the file as written.
+pub fn robot_text(arg: &str) -> anyhow::Result<String> {
+    if let Some(text) = robots::embedded_text(arg) {
+        return Ok(text.to_string());
+    }
+    match robots::embedded_flexible_spec(arg) {
+        Some(spec) => Ok(spec.to_toml_string()),
+        None => read_robot_file(arg),
+    }
+}
+
 fn read_robot_file(arg: &str) -> anyhow::Result<String> {
     let path = Path::new(arg);
     if !path.exists() {

@@ -2,6 +2,7 @@
 //! may move, within which bounds, and the measured frequencies the model's
 //! held modes must match; the checks are reported, not fitted.
 
+use flexarm_model::arm_modal::Hold;
 use flexarm_model::modal::Plane;
 use flexarm_model::toml_file::{self, FileError};
 use serde::{Deserialize, Serialize};
@@ -73,6 +74,17 @@ pub struct TuneFile {
 }
 
 impl TuneFile {
+    /// The hold the file describes.
+    pub fn hold(&self) -> Hold {
+        match self.hold {
+            HoldKind::Locked => Hold::Locked,
+            HoldKind::Pd => Hold::Pd {
+                kp_v_per_rad: self.pd_kp_v_per_rad.clone().unwrap_or_default(),
+                kd_v_s_per_rad: self.pd_kd_v_s_per_rad.clone().unwrap_or_default(),
+            },
+        }
+    }
+
     /// Parses and checks a tuning file; errors name the file, the key and the reason.
     pub fn from_toml_str(source_name: &str, text: &str) -> Result<Self, FileError> {
         let file: TuneFile = toml_file::parse(source_name, text)?;

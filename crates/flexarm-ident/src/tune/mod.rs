@@ -17,7 +17,7 @@ pub mod file;
 pub mod lm;
 pub mod robot_keys;
 
-use file::{HoldKind, TargetSpec, TuneFile};
+use file::{TargetSpec, TuneFile};
 use flexarm_model::arm_modal::{ArmModalError, Hold, held_modes};
 use flexarm_model::modal::Plane;
 use flexarm_model::robots::{self, ArmLoadError};
@@ -138,17 +138,6 @@ const RANK_TOLERANCE: f64 = 1e-7;
 /// A resolution within this of 1 counts as determined by the data alone.
 pub const RESOLVED: f64 = 1e-6;
 
-/// The hold the file describes.
-fn hold_of(file: &TuneFile) -> Hold {
-    match file.hold {
-        HoldKind::Locked => Hold::Locked,
-        HoldKind::Pd => Hold::Pd {
-            kp_v_per_rad: file.pd_kp_v_per_rad.clone().unwrap_or_default(),
-            kd_v_s_per_rad: file.pd_kd_v_s_per_rad.clone().unwrap_or_default(),
-        },
-    }
-}
-
 /// The model's frequencies for `targets`, the robot file `robot` held by `hold`
 /// (each configuration's modes computed once).
 pub fn model_frequencies(
@@ -224,7 +213,7 @@ pub fn tune(
     let robot: Table = robot_text
         .parse()
         .map_err(|e: toml::de::Error| TuneError::RobotSyntax(e.message().to_string()))?;
-    let hold = hold_of(file);
+    let hold = file.hold();
     let n = file.parameter.len();
     let mut start = Vec::with_capacity(n);
     for p in &file.parameter {
