@@ -5,10 +5,12 @@
 
 use crate::dynamics;
 use crate::model::{JointParams, Model, ModelError, ModelParams};
-use crate::robot::{LinkSpec, RobotSpec};
+use crate::robot::{DampingLaw, LinkSpec, RobotSpec};
+use nalgebra::{Matrix4, Vector4};
 
 /// Builds the reduced model of a robot file; γ is set so the first joint-locked mode of the straight
-/// horizontal arm has the spec's damping ratio (docs/conventions.md §6).
+/// horizontal arm has the spec's damping ratio (docs/conventions.md §6), or the modal damping
+/// matrix of eq 5.8 gives each locked mode of the straight arm its measured ratio.
 pub fn compile(spec: &RobotSpec) -> Result<Model, ModelError> {
     let link = |l: &LinkSpec| {
         let (ei, len) = (l.bending_rigidity_n_m2, l.flexible_length_m);
@@ -44,18 +46,68 @@ pub fn compile(spec: &RobotSpec) -> Result<Model, ModelError> {
         upper_limit_rad: j.upper_limit_deg.to_radians(),
         encoder_resolution_rad: j.encoder_resolution_deg.to_radians(),
     });
+    let law = spec
+        .structural_damping
+        .law()
+        .map_err(|(key, reason)| ModelError::Damping { key, reason })?;
     let mut model = Model {
         name: spec.name.clone(),
         params,
         joints,
         structural_damping_s: 0.0,
-        first_mode_damping_ratio: spec.structural_damping.first_mode_damping_ratio,
+        first_mode_damping_ratio: 0.0,
+        modal_damping_n_s_per_m: None,
     };
-    let omega1 = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3])?
-        .into_iter()
+    let modes = dynamics::locked_modes(&model, &[0.0; 3])?.ok_or(ModelError::NoLockedMode)?;
+    let omega = modes.frequencies_rad_s;
+    let omega1 = omega
+        .iter()
+        .copied()
         .find(|w| *w > 0.0)
         .ok_or(ModelError::NoLockedMode)?;
-    // Stiffness-proportional damping gives ζ_i = γ ω_i / 2.
-    model.structural_damping_s = 2.0 * model.first_mode_damping_ratio / omega1;
+    match law {
+        DampingLaw::StiffnessProportional {
+            first_mode_damping_ratio,
+        } => {
+            // Stiffness-proportional damping gives ζ_i = γ ω_i / 2.
+            model.first_mode_damping_ratio = first_mode_damping_ratio;
+            model.structural_damping_s = 2.0 * first_mode_damping_ratio / omega1;
+        }
+        DampingLaw::Modal {
+            in_plane,
+            out_of_plane,
+        } => {
+            let zeta = modal_ratios(&modes.shapes, in_plane, out_of_plane);
+            // eq 5.8 with ψ⁻¹ = ψᵀ M (mass-normalised ψ): C = M ψ diag(2ζω) ψᵀ M.
+            let modal = Matrix4::from_diagonal(&Vector4::from_fn(|i, _| 2.0 * zeta[i] * omega[i]));
+            let mpsi = modes.mass * modes.shapes;
+            let c = mpsi * modal * mpsi.transpose();
+            model.first_mode_damping_ratio = zeta[0];
+            model.modal_damping_n_s_per_m = Some(std::array::from_fn(|r| std::array::from_fn(|j| c[(r, j)])));
+        }
+    }
     Ok(model)
+}
+
+/// Each locked mode's measured ratio: its plane from where its shape's energy
+/// lies (y rows 0 and 2 against z rows 1 and 3, as `modal::modes` labels
+/// them), its rank from the ascending order within the plane. The straight
+/// arm's vertical plane is a plane of mirror symmetry, so each mode lies in
+/// one plane.
+fn modal_ratios(shapes: &Matrix4<f64>, in_plane: [f64; 2], out_of_plane: [f64; 2]) -> [f64; 4] {
+    let (mut next_in, mut next_out) = (0, 0);
+    std::array::from_fn(|i| {
+        let column = shapes.column(i);
+        let energy_y = column[0].powi(2) + column[2].powi(2);
+        let energy_z = column[1].powi(2) + column[3].powi(2);
+        let (ratios, next) = if energy_y >= energy_z {
+            (&in_plane, &mut next_in)
+        } else {
+            (&out_of_plane, &mut next_out)
+        };
+        // A plane with a third mode (not possible with two per plane) keeps the last ratio.
+        let z = ratios[(*next).min(1)];
+        *next += 1;
+        z
+    })
 }

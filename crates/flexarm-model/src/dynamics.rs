@@ -56,13 +56,17 @@ pub fn terms<T: Scalar>(model: &Model, q: &[T; DOF], qd: &[T; DOF]) -> DynamicsT
     }
 }
 
-/// γ K_el(θ3) δ̇: the elastic force law of [`deflection_rows`] applied to the
+/// γ K_el(θ3) δ̇ (or the modal damping's C δ̇): the elastic force law of [`deflection_rows`] applied to the
 /// deflection rates, with the rates' φ2 and moment from ∂φ2/∂δ (which does
 /// not depend on δ) and the moment identity M = K22 φ2 + K23ᵀ δ2.
 #[inline]
 fn structural_damping_from<T: Scalar>(model: &Model, qd: &[T; DOF], k: &ArmKinematics<T>) -> [T; 4] {
     let p = &model.params;
     let rates = [qd[3], qd[4], qd[5], qd[6]];
+    if let Some(c) = &model.modal_damping_n_s_per_m {
+        // Modal damping (eq 5.8): a constant C δ̇.
+        return std::array::from_fn(|r| (0..4).fold(T::zero(), |sum, j| sum + rates[j] * c[r][j]));
+    }
     let d_phi = [
         k.phi2_jacobian[3],
         k.phi2_jacobian[4],
@@ -283,8 +287,26 @@ pub fn static_deflection(model: &Model, theta: &[f64; 3]) -> Option<[f64; 4]> {
 /// Empty when there is no equilibrium or the deflection mass matrix is not
 /// positive definite; an error when the eigenvalue iteration does not converge.
 pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Result<Vec<f64>, EigenError> {
+    Ok(locked_modes(model, theta)?.map_or_else(Vec::new, |modes| modes.frequencies_rad_s.to_vec()))
+}
+
+/// The undamped joint-locked modes about the static equilibrium at `theta`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LockedModes {
+    /// ω_i (rad/s), ascending.
+    pub frequencies_rad_s: [f64; 4],
+    /// Mass-normalised shapes over [δ2y, δ2z, δ3y, δ3z] (columns, ψᵀ M ψ = I).
+    pub shapes: Matrix4,
+    /// The deflection block M of the mass matrix there.
+    pub mass: Matrix4,
+}
+
+/// [`locked_natural_frequencies_rad_s`] with the shapes: H ψ = ω² M ψ solved
+/// as the symmetric L⁻¹ H L⁻ᵀ y = ω² y (M = L Lᵀ), ψ = L⁻ᵀ y. `None` when
+/// there is no equilibrium or M is not positive definite.
+pub fn locked_modes(model: &Model, theta: &[f64; 3]) -> Result<Option<LockedModes>, EigenError> {
     let Some(delta) = static_deflection(model, theta) else {
-        return Ok(Vec::new());
+        return Ok(None);
     };
     let (h, _) = deflection_quadratic(model, theta);
     let q = [
@@ -293,21 +315,24 @@ pub fn locked_natural_frequencies_rad_s(model: &Model, theta: &[f64; 3]) -> Resu
     let d = Matrix7::from(mass_matrix(model, &q));
     let m = d.fixed_view::<4, 4>(3, 3).into_owned();
     let Some(chol) = m.cholesky() else {
-        return Ok(Vec::new());
+        return Ok(None);
     };
     // Symmetric form L⁻¹ H L⁻ᵀ of the generalised problem H φ = ω² M φ.
     // A triangular solve, not `try_inverse` (its determinant underflows on tiny masses).
     let Some(l_inv) = chol.l().solve_lower_triangular(&SMatrix::<f64, 4, 4>::identity()) else {
-        return Ok(Vec::new());
+        return Ok(None);
     };
     let a = l_inv * h * l_inv.transpose();
     let a = nalgebra::DMatrix::from_fn(4, 4, |r, c| a[(r, c)]);
-    let mut w: Vec<f64> = eigen::symmetric_eigenvalues(&a, "the joint-locked arm's stiffness over mass")?
-        .iter()
-        .map(|&lambda| lambda.max(0.0).sqrt())
-        .collect();
-    w.sort_by(f64::total_cmp);
-    Ok(w)
+    let eigen = eigen::symmetric_eigen(&a, "the joint-locked arm's stiffness over mass")?;
+    let mut order = [0, 1, 2, 3];
+    order.sort_by(|&i, &j| eigen.eigenvalues[i].total_cmp(&eigen.eigenvalues[j]));
+    let y = Matrix4::from_fn(|r, c| eigen.eigenvectors[(r, order[c])]);
+    Ok(Some(LockedModes {
+        frequencies_rad_s: order.map(|i| eigen.eigenvalues[i].max(0.0).sqrt()),
+        shapes: l_inv.transpose() * y,
+        mass: m,
+    }))
 }
 
 /// Solves D q̈ = f with the joints marked `locked` held (q̈_i = 0); returns q̈

@@ -49,11 +49,19 @@ pub fn complex_eigenvalues(a: &DMatrix<f64>, what: &'static str) -> Result<Vec<C
 
 /// The eigenvalues of the symmetric matrix `a` (its lower triangle is read), any order.
 pub fn symmetric_eigenvalues(a: &DMatrix<f64>, what: &'static str) -> Result<Vec<f64>, EigenError> {
+    Ok(symmetric_eigen(a, what)?.eigenvalues.iter().copied().collect())
+}
+
+/// The eigenvalues and orthonormal eigenvectors (columns) of the symmetric
+/// matrix `a` (its lower triangle is read), any order.
+pub fn symmetric_eigen(
+    a: &DMatrix<f64>,
+    what: &'static str,
+) -> Result<SymmetricEigen<f64, nalgebra::Dyn>, EigenError> {
     check_finite(a, what)?;
     let iterations = iteration_cap(a.nrows());
-    let eigen = SymmetricEigen::try_new(a.clone(), f64::EPSILON, iterations)
-        .ok_or(EigenError::NoConvergence { what, iterations })?;
-    Ok(eigen.eigenvalues.iter().copied().collect())
+    SymmetricEigen::try_new(a.clone(), f64::EPSILON, iterations)
+        .ok_or(EigenError::NoConvergence { what, iterations })
 }
 
 /// Right eigenvector for a known eigenvalue by two steps of inverse iteration

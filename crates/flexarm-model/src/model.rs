@@ -18,6 +18,8 @@ pub enum ModelError {
     NoLockedMode,
     #[error(transparent)]
     Eigen(#[from] crate::eigen::EigenError),
+    #[error("{key}: {reason}")]
+    Damping { key: String, reason: String },
 }
 
 /// Per-joint constants, robot side (Tables 5.6, 5.7, 3.5).
@@ -72,10 +74,16 @@ pub struct Model {
     pub params: ModelParams,
     /// Base, shoulder, elbow.
     pub joints: [JointParams; 3],
-    /// γ of eq 4.11 (s): structural damping matrix C_s = γ · K_el(θ3).
+    /// γ of eq 4.11 (s): structural damping matrix C_s = γ · K_el(θ3); 0
+    /// with modal damping.
     pub structural_damping_s: f64,
-    /// Damping ratio that γ was chosen to give the first locked mode.
+    /// Damping ratio of the first locked mode of the straight arm (that γ
+    /// was chosen to give, or the lowest mode's measured one).
     pub first_mode_damping_ratio: f64,
+    /// Modal damping (eq 5.8) instead of γ K_el: the constant matrix C over
+    /// the deflection rates [δ̇2y, δ̇2z, δ̇3y, δ̇3z] (N·s/m), from the locked
+    /// modes of the straight horizontal arm.
+    pub modal_damping_n_s_per_m: Option<[[f64; 4]; 4]>,
 }
 
 impl Model {

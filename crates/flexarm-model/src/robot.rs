@@ -98,13 +98,81 @@ pub struct JointSpec {
     pub encoder_resolution_deg: f64,
 }
 
-/// Structural damping, stiffness proportional (eq 4.11) with γ set from a modal ratio.
+/// Structural damping of the links, in one of two forms (exactly one given):
+/// stiffness proportional (eq 4.11) with γ set from the first locked mode's
+/// ratio, or modal damping (eq 5.8) from measured ratios per mode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StructuralDamping {
     /// Damping ratio of the first joint-locked mode at the straight horizontal
     /// configuration; the thesis measured 0.2-1.4 % (Tables 5.2, 5.3, 5.4 and 5.5).
-    pub first_mode_damping_ratio: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_mode_damping_ratio: Option<f64>,
+    /// Modal damping (eq 5.8): the ratios of the first and second joint-locked
+    /// modes of the straight horizontal arm in its vertical plane (in-plane,
+    /// Table 5.3: 0.0068, 0.0140) …
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub in_plane_damping_ratios: Option<[f64; 2]>,
+    /// … and out of it (Table 5.2: 0.0018, 0.0127).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub out_of_plane_damping_ratios: Option<[f64; 2]>,
+}
+
+/// The structural damping a robot file asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DampingLaw {
+    /// γ K_el with γ giving the first locked mode this ratio (eq 4.11).
+    StiffnessProportional { first_mode_damping_ratio: f64 },
+    /// C = M ψ diag(2ζω) ψᵀ M from the locked modes of the straight arm (eq 5.8).
+    Modal {
+        in_plane: [f64; 2],
+        out_of_plane: [f64; 2],
+    },
+}
+
+impl StructuralDamping {
+    /// The law given, or why the section is not one: exactly one form.
+    pub fn law(&self) -> Result<DampingLaw, (String, String)> {
+        let key = "structural_damping".to_string();
+        match (self.first_mode_damping_ratio, self.in_plane_damping_ratios, self.out_of_plane_damping_ratios) {
+            (Some(first_mode_damping_ratio), None, None) => Ok(DampingLaw::StiffnessProportional {
+                first_mode_damping_ratio,
+            }),
+            (None, Some(in_plane), Some(out_of_plane)) => Ok(DampingLaw::Modal { in_plane, out_of_plane }),
+            (None, None, None) => Err((
+                key,
+                "give first_mode_damping_ratio (stiffness proportional) or both in_plane_damping_ratios \
+                 and out_of_plane_damping_ratios (modal damping, eq 5.8)"
+                    .into(),
+            )),
+            (Some(_), _, _) => Err((
+                key,
+                "first_mode_damping_ratio (stiffness proportional) and modal damping ratios exclude each other".into(),
+            )),
+            _ => Err((
+                key,
+                "modal damping needs both in_plane_damping_ratios and out_of_plane_damping_ratios".into(),
+            )),
+        }
+    }
+
+    /// Every ratio given, with its key.
+    fn ratios(&self) -> Vec<(String, f64)> {
+        let mut out: Vec<(String, f64)> = self
+            .first_mode_damping_ratio
+            .map(|z| ("structural_damping.first_mode_damping_ratio".to_string(), z))
+            .into_iter()
+            .collect();
+        for (name, ratios) in [
+            ("in_plane_damping_ratios", self.in_plane_damping_ratios),
+            ("out_of_plane_damping_ratios", self.out_of_plane_damping_ratios),
+        ] {
+            for (i, z) in ratios.iter().flatten().enumerate() {
+                out.push((format!("structural_damping.{name}[{i}]"), *z));
+            }
+        }
+        out
+    }
 }
 
 impl RobotSpec {
@@ -136,12 +204,13 @@ impl RobotSpec {
                 self.masses.tip_mass_kg,
                 Bound::Positive,
             ),
-            (
-                "structural_damping.first_mode_damping_ratio".into(),
-                self.structural_damping.first_mode_damping_ratio,
-                Bound::NonNegative,
-            ),
         ];
+        checks.extend(
+            self.structural_damping
+                .ratios()
+                .into_iter()
+                .map(|(key, z)| (key, z, Bound::NonNegative)),
+        );
         for (name, link) in [("link2", &self.link2), ("link3", &self.link3)] {
             checks.extend([
                 (
@@ -232,11 +301,14 @@ impl RobotSpec {
                 ));
             }
         }
-        if self.structural_damping.first_mode_damping_ratio >= 1.0 {
-            return Err((
-                "structural_damping.first_mode_damping_ratio".into(),
-                "must be below 1 (a ratio, not a percentage)".into(),
-            ));
+        self.structural_damping.law()?;
+        if let Some((key, _)) = self
+            .structural_damping
+            .ratios()
+            .into_iter()
+            .find(|(_, z)| *z >= 1.0)
+        {
+            return Err((key, "must be below 1 (a ratio, not a percentage)".into()));
         }
         Ok(())
     }

@@ -331,3 +331,93 @@ fn rigid_kinematics_agree_with_the_model_at_zero_deflection() {
         }
     }
 }
+
+/// Modal damping (eq 5.8) from Tables 5.2-5.3's ratios of the straight arm
+/// gives each joint-locked mode there exactly its measured ratio, read off
+/// the complex eigenvalues of the locked linearisation (another path: the
+/// damped first-order system, not the undamped modes C was built from); in
+/// the bent arm of Tables 5.4-5.5 the same C gives other ratios of the same
+/// order. The stiffness-proportional arm is unchanged by the option's existence.
+#[test]
+fn modal_damping_gives_each_locked_mode_its_measured_ratio() {
+    use flexarm_model::linearize::{LinearizeOptions, OperatingPoint, linearize};
+    use flexarm_model::modal::{self, Plane};
+    let text = robots::embedded_text("thesis").unwrap().replace(
+        "first_mode_damping_ratio = 0.01",
+        "in_plane_damping_ratios = [0.0068, 0.014]\nout_of_plane_damping_ratios = [0.0018, 0.0127]",
+    );
+    let spec = flexarm_model::RobotSpec::from_toml_str("measured-damping", &text).unwrap();
+    let model = flexarm_model::compile(&spec).unwrap();
+    assert_eq!(model.structural_damping_s, 0.0);
+    let locked = |theta: [f64; 3]| {
+        let options = LinearizeOptions {
+            joints_locked: true,
+            ..Default::default()
+        };
+        modal::modes(&linearize(&model, OperatingPoint::StaticEquilibrium { theta }, options).unwrap())
+            .unwrap()
+    };
+    let straight = locked([0.0; 3]);
+    let ratios = |modes: &[modal::Mode], plane: Plane| -> Vec<f64> {
+        modes
+            .iter()
+            .filter(|m| m.plane == plane)
+            .map(|m| m.damping_ratio)
+            .collect()
+    };
+    let (inp, out) = (
+        ratios(&straight, Plane::InPlane),
+        ratios(&straight, Plane::OutOfPlane),
+    );
+    for (got, want) in inp.iter().chain(&out).zip([0.0068, 0.014, 0.0018, 0.0127]) {
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-9);
+    }
+    let bent = locked([0.0, 45f64.to_radians(), 90f64.to_radians()]);
+    assert!(
+        bent.iter()
+            .all(|m| m.damping_ratio > 0.0005 && m.damping_ratio < 0.03),
+        "{bent:?}"
+    );
+    // The ratios are the damping's only effect: the frequencies are those of
+    // the stiffness-proportional arm within the damping's second order.
+    let reference = locked_modes_of(&robots::thesis());
+    for (m, r) in straight.iter().zip(&reference) {
+        assert_abs_diff_eq!(m.frequency_hz, *r, epsilon = 1e-3 * r);
+    }
+}
+
+fn locked_modes_of(model: &flexarm_model::Model) -> Vec<f64> {
+    dynamics::locked_natural_frequencies_rad_s(model, &[0.0; 3])
+        .unwrap()
+        .iter()
+        .map(|w| w / std::f64::consts::TAU)
+        .collect()
+}
+
+/// A robot file gives exactly one form of structural damping.
+#[test]
+fn structural_damping_takes_one_form() {
+    let text = robots::embedded_text("thesis").unwrap();
+    let both = text.replace(
+        "first_mode_damping_ratio = 0.01",
+        "first_mode_damping_ratio = 0.01\nin_plane_damping_ratios = [0.0068, 0.014]\nout_of_plane_damping_ratios = [0.0018, 0.0127]",
+    );
+    let half = text.replace(
+        "first_mode_damping_ratio = 0.01",
+        "in_plane_damping_ratios = [0.0068, 0.014]",
+    );
+    let percent = text.replace(
+        "first_mode_damping_ratio = 0.01",
+        "in_plane_damping_ratios = [0.68, 1.4]\nout_of_plane_damping_ratios = [0.0018, 0.0127]",
+    );
+    for (case, reason) in [
+        (both, "exclude each other"),
+        (half, "needs both"),
+        (percent, "below 1"),
+    ] {
+        let e = flexarm_model::RobotSpec::from_toml_str("x.toml", &case)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("structural_damping") && e.contains(reason), "{e}");
+    }
+}
