@@ -226,6 +226,11 @@ fn print_tables(summary: &Summary) {
         t.termination,
         t.evaluations
     );
+    if t.termination == flexarm_ident::tune::lm::Termination::EvaluationCap {
+        outln!(
+            "NOT CONVERGED: the cap of model evaluations was reached; the values below are the last accepted point (raise --max-evaluations)"
+        );
+    }
     outln!();
     let ref_head = reference.map_or(String::new(), |r| format!("{:>14}", r.robot));
     outln!(

@@ -183,4 +183,24 @@ fn bad_tuning_files_are_refused_naming_the_key() {
     assert!(e.contains("only 2") && e.contains("rank 9"), "{e}");
     let e = case("empty.toml", "parameter = []\ntarget = []\n");
     assert!(e.contains("empty.toml") && e.contains("parameter"), "{e}");
+    // The key's error is said once, not repeated by its cause.
+    let unknown = case(
+        "unknown-again.toml",
+        &format!("[[parameter]]\nkey = \"link4.x\"\nlower = 1\nupper = 2\n{target}"),
+    );
+    assert_eq!(unknown.matches("no \"link4\"").count(), 1, "{unknown}");
+    // A cap below the start and its Jacobian (1 + 2 × 9 for §6.5) is refused.
+    let out_dir = dir.join("cap.out");
+    let out = flexarm(&[
+        "tune",
+        "--max-evaluations",
+        "5",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        !out.status.success() && e.contains("19") && !out_dir.exists(),
+        "{e}"
+    );
 }

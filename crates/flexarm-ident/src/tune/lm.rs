@@ -26,6 +26,8 @@ pub enum LmError<E> {
     Residuals(E),
     #[error("the residuals at the start are not finite")]
     NonFiniteStart,
+    #[error("a cap of {given} evaluations is below the {needed} that the start and its Jacobian take")]
+    CapTooSmall { given: usize, needed: usize },
 }
 
 /// How a minimisation ended (all with a usable result).
@@ -87,6 +89,12 @@ pub fn minimise<E>(
     options: LmOptions,
 ) -> Result<LmSolution, LmError<E>> {
     let n = start.len();
+    if options.max_evaluations < 1 + 2 * n {
+        return Err(LmError::CapTooSmall {
+            given: options.max_evaluations,
+            needed: 1 + 2 * n,
+        });
+    }
     let clamp = |x: &DVector<f64>| DVector::from_fn(n, |i, _| x[i].clamp(lower[i], upper[i]));
     let mut evaluations = 0;
     let mut evaluate = |x: &DVector<f64>, evaluations: &mut usize| {
@@ -302,6 +310,15 @@ mod tests {
         let s = minimise(f, &DVector::from_vec(vec![-1.2, 1.0]), &lo, &hi, options).unwrap();
         assert_eq!(s.termination, Termination::EvaluationCap);
         assert!(s.evaluations <= 12 && calls == s.evaluations);
+        let options = LmOptions {
+            max_evaluations: 4,
+            ..Default::default()
+        };
+        let f = |_: &DVector<f64>| Ok::<_, Infallible>(DVector::from_element(1, 1.0));
+        assert_eq!(
+            minimise(f, &DVector::from_element(2, 0.0), &lo, &hi, options),
+            Err(LmError::CapTooSmall { given: 4, needed: 5 })
+        );
     }
 
     #[test]

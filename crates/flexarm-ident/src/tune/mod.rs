@@ -35,8 +35,10 @@ pub enum TuneError {
     RobotSyntax(String),
     #[error("the starting model's frequencies are not finite")]
     NonFiniteStart,
-    #[error("robot file: {0}")]
+    #[error("in the robot file")]
     Key(#[from] KeyError),
+    #[error("--max-evaluations {given} is below the {needed} that the start and its first Jacobian take")]
+    CapTooSmall { given: usize, needed: usize },
     #[error(
         "parameter {key} starts at 0: the fit works in units of its starting value, so give it a nonzero start"
     )]
@@ -272,6 +274,7 @@ pub fn tune(
     let solution = lm::minimise(residuals, &ones, &lower, &upper, options).map_err(|e| match e {
         LmError::Residuals(e) => e,
         LmError::NonFiniteStart => TuneError::NonFiniteStart,
+        LmError::CapTooSmall { given, needed } => TuneError::CapTooSmall { given, needed },
     })?;
     let tuned_robot = with_values(&solution.x)?;
     // Sensitivities to ln p: ∂r/∂x · x.
