@@ -79,7 +79,10 @@ fn slot<'a>(table: &'a mut Table, key: &str) -> Result<&'a mut Value, KeyError> 
 /// The number at `key` (a TOML float or integer).
 pub fn get(table: &Table, key: &str) -> Result<f64, KeyError> {
     let mut copy = table.clone();
-    let value = slot(&mut copy, key)?;
+    number(slot(&mut copy, key)?, key)
+}
+
+fn number(value: &Value, key: &str) -> Result<f64, KeyError> {
     match value {
         Value::Float(v) => Ok(*v),
         Value::Integer(v) => Ok(*v as f64),
@@ -92,8 +95,9 @@ pub fn get(table: &Table, key: &str) -> Result<f64, KeyError> {
 
 /// Sets the number at `key` (which must already hold a number).
 pub fn set(table: &mut Table, key: &str, value: f64) -> Result<(), KeyError> {
-    get(table, key)?;
-    *slot(table, key)? = Value::Float(value);
+    let slot = slot(table, key)?;
+    number(slot, key)?;
+    *slot = Value::Float(value);
     Ok(())
 }
 
