@@ -711,7 +711,7 @@ fn run_joint(args: &JointArgs) -> anyhow::Result<()> {
         "{:<28}{:>10.3}{:>10.3}{:>12.2}",
         "Coulomb friction (N·m)",
         f.coulomb_n_m,
-        truth[0].coulomb_friction_n_m,
+        truth[0].friction.coulomb_n_m,
         TABLE_5_7_COULOMB[0]
     );
     let i = &report.base_inertia;

@@ -4,6 +4,7 @@
 //! compiled [`Model`] is immutable; the dynamics are functions of it.
 
 use crate::dynamics;
+use crate::friction::JointFriction;
 use crate::model::{JointParams, Model, ModelError, ModelParams};
 use crate::robot::{DampingLaw, LinkSpec, RobotSpec};
 use nalgebra::{Matrix4, Vector4};
@@ -39,8 +40,11 @@ pub fn compile(spec: &RobotSpec) -> Result<Model, ModelError> {
         inertia_kg_m2: j.inertia_kg_m2,
         torque_constant_n_m_per_v: j.torque_constant_n_m_per_v,
         viscous_damping_n_m_s_per_rad: j.viscous_damping_n_m_s_per_rad,
-        coulomb_friction_n_m: j.coulomb_friction_n_m,
-        stiction_n_m: j.stiction_n_m,
+        friction: JointFriction::new(
+            j.coulomb_friction_n_m,
+            j.stiction_n_m,
+            &j.friction_curve.unwrap_or_default(),
+        ),
         voltage_limit_v: j.voltage_limit_v,
         lower_limit_rad: j.lower_limit_deg.to_radians(),
         upper_limit_rad: j.upper_limit_deg.to_radians(),

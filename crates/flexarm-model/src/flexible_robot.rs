@@ -15,6 +15,7 @@ use crate::assumed_modes::{
     point_kinematics, tip_kinematics,
 };
 use crate::dynamics::Damping;
+use crate::friction::{FrictionCurveSpec, JointFriction};
 use crate::model::{JointParams, ModelError};
 use crate::toml_file::{Bound, FileError};
 use serde::{Deserialize, Serialize};
@@ -53,6 +54,9 @@ pub struct ActuatorSpec {
     pub coulomb_friction_n_m: f64,
     /// Breakaway torque, N·m (at least the sliding friction).
     pub stiction_n_m: f64,
+    /// Stribeck curve and angle ripple (`friction_curve = {…}`; none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_curve: Option<FrictionCurveSpec>,
     /// Amplifier saturation, V.
     pub voltage_limit_v: f64,
     pub lower_limit_deg: f64,
@@ -111,6 +115,11 @@ impl FlexibleRobotSpec {
                 ("upper_limit_deg", a.upper_limit_deg, Bound::Finite),
             ] {
                 bound.check(v).map_err(|reason| (key(k), reason))?;
+            }
+            if let Some(curve) = &a.friction_curve {
+                curve
+                    .validate()
+                    .map_err(|(k, reason)| (key(&format!("friction_curve.{k}")), reason))?;
             }
             if a.stiction_n_m < a.coulomb_friction_n_m {
                 return Err((
@@ -217,8 +226,11 @@ pub fn compile_flexible(spec: &FlexibleRobotSpec) -> Result<FlexibleRobot, Flexi
             inertia_kg_m2: j.motor_inertia_kg_m2 + j.hub_inertia_kg_m2,
             torque_constant_n_m_per_v: a.torque_constant_n_m_per_v,
             viscous_damping_n_m_s_per_rad: j.viscous_damping_n_m_s_rad,
-            coulomb_friction_n_m: a.coulomb_friction_n_m,
-            stiction_n_m: a.stiction_n_m,
+            friction: JointFriction::new(
+                a.coulomb_friction_n_m,
+                a.stiction_n_m,
+                &a.friction_curve.unwrap_or_default(),
+            ),
             voltage_limit_v: a.voltage_limit_v,
             lower_limit_rad: a.lower_limit_deg.to_radians(),
             upper_limit_rad: a.upper_limit_deg.to_radians(),

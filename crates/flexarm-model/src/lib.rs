@@ -32,6 +32,7 @@ pub mod compile;
 pub mod dynamics;
 pub mod eigen;
 pub mod flexible_robot;
+pub mod friction;
 pub mod inverse_kinematics;
 pub mod joint_limits;
 pub mod kinematics;

@@ -28,8 +28,8 @@ pub struct JointParams {
     pub inertia_kg_m2: f64,
     pub torque_constant_n_m_per_v: f64,
     pub viscous_damping_n_m_s_per_rad: f64,
-    pub coulomb_friction_n_m: f64,
-    pub stiction_n_m: f64,
+    /// Sliding and breakaway friction with its curve (docs/conventions.md §5).
+    pub friction: crate::friction::JointFriction,
     pub voltage_limit_v: f64,
     pub lower_limit_rad: f64,
     pub upper_limit_rad: f64,

@@ -6,6 +6,7 @@
 //! Parsing a text is not I/O: reading the file is the caller's business, the
 //! caller passes the text and a name to quote in errors.
 
+use crate::friction::FrictionCurveSpec;
 use crate::toml_file::{Bound, FileError};
 use serde::{Deserialize, Serialize};
 
@@ -89,6 +90,9 @@ pub struct JointSpec {
     pub coulomb_friction_n_m: f64,
     /// Breakaway torque: a stuck joint stays stuck below it (docs/conventions.md §5).
     pub stiction_n_m: f64,
+    /// Stribeck curve and angle ripple (`[joints.NAME.friction_curve]`; none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_curve: Option<FrictionCurveSpec>,
     /// Amplifier saturation, symmetric (±).
     pub voltage_limit_v: f64,
     /// Joint range in model coordinates (Table 3.5).
@@ -278,6 +282,11 @@ impl RobotSpec {
                     ),
                 ));
             }
+            if let Some(curve) = &j.friction_curve {
+                curve
+                    .validate()
+                    .map_err(|(k, reason)| (format!("joints.{name}.friction_curve.{k}"), reason))?;
+            }
             if j.stiction_n_m < j.coulomb_friction_n_m {
                 return Err((
                     format!("joints.{name}.stiction_n_m"),
@@ -355,6 +364,28 @@ mod tests {
         let expected_line = text.lines().position(|l| l.contains("= -1.0")).unwrap() + 1;
         assert_eq!(err.line, Some(expected_line));
         assert!(err.reason.contains("positive"));
+    }
+
+    /// A `[joints.NAME.friction_curve]` table reaches the compiled joint; an
+    /// impossible ripple is refused with its full key and line.
+    #[test]
+    fn a_friction_curve_is_read_and_checked() {
+        let curve = "[joints.elbow.friction_curve]\nstribeck_velocity_rad_s = 0.0075\nripple_fraction = 0.1\n\
+                     ripple_cycles_per_revolution = 200.0\n";
+        let text = format!("{}\n{curve}", thesis_text());
+        let spec = RobotSpec::from_toml_str("my.toml", &text).unwrap();
+        let model = crate::compile(&spec).unwrap();
+        let f = model.joints[2].friction;
+        assert_eq!((f.stribeck_velocity_rad_s, f.ripple_fraction), (0.0075, 0.1));
+        assert_eq!(f.ripple_cycles_per_revolution, 200.0);
+        assert_eq!(model.joints[1].friction.ripple_fraction, 0.0);
+        let bad = text.replace("ripple_fraction = 0.1", "ripple_fraction = 1.5");
+        let err = RobotSpec::from_toml_str("my.toml", &bad).unwrap_err();
+        assert_eq!(err.key, "joints.elbow.friction_curve.ripple_fraction");
+        let expected_line = bad.lines().position(|l| l.contains("= 1.5")).unwrap() + 1;
+        assert_eq!(err.line, Some(expected_line));
+        let unknown = text.replace("ripple_fraction", "ripple_fractoin");
+        assert!(RobotSpec::from_toml_str("my.toml", &unknown).is_err());
     }
 
     /// A forearm whose flexible tube (0.8 m) is longer than the link (0.75 m)

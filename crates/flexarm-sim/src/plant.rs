@@ -334,7 +334,10 @@ fn start_step(dynamics: Dynamics, w: &mut Work, state: &mut PlantState) -> Resul
             .map(|i| {
                 (
                     i,
-                    w.joints.lock_torque[i].abs() - dynamics.arm.joints()[i].stiction_n_m,
+                    w.joints.lock_torque[i].abs()
+                        - dynamics.arm.joints()[i]
+                            .friction
+                            .breakaway_at(w.x[dynamics.arm.drive_coordinate(i)]),
                 )
             })
             .filter(|(_, excess)| *excess > 0.0)
@@ -393,7 +396,9 @@ impl Dynamics<'_> {
             (friction[i], locked[i]) = match (self.options.joint_friction, motion[i]) {
                 (true, JointMotion::Stuck) => (0.0, true),
                 (true, JointMotion::Sliding { direction }) => {
-                    (self.arm.joints()[i].coulomb_friction_n_m * direction, false)
+                    let c = self.arm.drive_coordinate(i);
+                    let level = self.arm.joints()[i].friction.sliding_at(qd[c], q[c]);
+                    (level * direction, false)
                 }
                 (false, _) => (0.0, false),
             };
@@ -426,6 +431,7 @@ impl Dynamics<'_> {
 mod tests {
     use super::*;
     use flexarm_model::dynamics;
+    use flexarm_model::friction::{FrictionCurveSpec, JointFriction};
     use flexarm_model::kinematics::DOF;
     use flexarm_model::robots;
 
@@ -508,14 +514,14 @@ mod tests {
         let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
         let t = dynamics::terms(&model, &q, &[0.0; DOF]);
         let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
-        let below = 0.9 * model.joints[0].stiction_n_m / model.joints[0].torque_constant_n_m_per_v;
+        let below = 0.9 * model.joints[0].friction.breakaway_n_m / model.joints[0].torque_constant_n_m_per_v;
         plant
             .advance(&mut state, &[below, hold(1), hold(2)], 0.5)
             .unwrap();
         assert_eq!(state.q[0], 0.0);
         assert_eq!(state.joints[0], JointMotion::Stuck);
 
-        let above = 1.5 * model.joints[0].stiction_n_m / model.joints[0].torque_constant_n_m_per_v;
+        let above = 1.5 * model.joints[0].friction.breakaway_n_m / model.joints[0].torque_constant_n_m_per_v;
         plant
             .advance(&mut state, &[above, hold(1), hold(2)], 0.5)
             .unwrap();
@@ -549,8 +555,83 @@ mod tests {
         let inertia = t.mass_matrix[0][0];
         let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
         plant.advance(&mut state, &[0.0, hold(1), hold(2)], 1.0).unwrap();
-        let expected = v0 * v0 * inertia / (2.0 * model.joints[0].coulomb_friction_n_m);
+        let expected = v0 * v0 * inertia / (2.0 * model.joints[0].friction.coulomb_n_m);
         assert_eq!(state.joints[0], JointMotion::Stuck);
         approx::assert_abs_diff_eq!(state.q[0], expected, epsilon = 1e-6);
+    }
+
+    /// With a Stribeck curve the coasting joint decelerates at F(v)/I, so it
+    /// stops after ∫₀^v0 I v / F(v) dv, here by Simpson's rule on 10⁴ panels of
+    /// the curve's own formula; the curve's rise near rest shortens the slide
+    /// against plain Coulomb friction.
+    #[test]
+    fn a_stribeck_curve_stops_a_coasting_joint_at_the_integral_distance() {
+        let mut model = robots::thesis();
+        let curve = FrictionCurveSpec {
+            stribeck_velocity_rad_s: 0.05,
+            ..Default::default()
+        };
+        let (coulomb, breakaway) = (9.35, 14.0);
+        model.joints[0].friction = JointFriction::new(coulomb, breakaway, &curve);
+        let options = PlantOptions {
+            viscous_damping: false,
+            structural_damping: false,
+            ..Default::default()
+        };
+        let mut plant = Plant::new(Arc::new(model.clone()), Integrator::default(), options);
+        let mut state = PlantState::at_rest(&model, &[0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+        let v0 = 0.1;
+        state.qd[0] = v0;
+        state.joints[0] = JointMotion::Sliding { direction: 1.0 };
+        let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
+        let t = dynamics::terms(&model, &q, &[0.0; DOF]);
+        let inertia = t.mass_matrix[0][0];
+        let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
+        plant.advance(&mut state, &[0.0, hold(1), hold(2)], 1.0).unwrap();
+        let friction = |v: f64| coulomb + (breakaway - coulomb) * (-(v / 0.05f64).powi(2)).exp();
+        let panels = 10_000;
+        let h = v0 / panels as f64;
+        let f = |k: usize| {
+            let v = k as f64 * h;
+            inertia * v / friction(v)
+        };
+        let interior: f64 = (1..panels)
+            .map(|k| if k % 2 == 1 { 4.0 * f(k) } else { 2.0 * f(k) })
+            .sum();
+        let expected = h / 3.0 * (f(0) + interior + f(panels));
+        assert_eq!(state.joints[0], JointMotion::Stuck);
+        approx::assert_relative_eq!(state.q[0], expected, max_relative = 1e-4);
+        assert!(expected < v0 * v0 * inertia / (2.0 * coulomb));
+    }
+
+    /// The ripple moves the breakaway with the joint angle: the same torque,
+    /// 1.05 F_s, is held where the ripple is at its crest (1.1 F_s) and breaks
+    /// the joint free where it is at its trough (0.9 F_s).
+    #[test]
+    fn the_ripple_sets_the_breakaway_at_each_angle() {
+        let moved_from_crest_and_trough = [90.0, -90.0].map(|phase_deg| {
+            let mut model = robots::thesis();
+            let curve = FrictionCurveSpec {
+                ripple_fraction: 0.1,
+                ripple_cycles_per_revolution: 200.0,
+                ripple_phase_deg: phase_deg,
+                ..Default::default()
+            };
+            let breakaway = model.joints[0].friction.breakaway_n_m;
+            model.joints[0].friction = JointFriction::new(breakaway, breakaway, &curve);
+            let mut plant = Plant::new(
+                Arc::new(model.clone()),
+                Integrator::default(),
+                PlantOptions::default(),
+            );
+            let mut state = PlantState::at_rest(&model, &[0.0, 0.0, 0.0]);
+            let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
+            let t = dynamics::terms(&model, &q, &[0.0; DOF]);
+            let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
+            let push = 1.05 * breakaway / model.joints[0].torque_constant_n_m_per_v;
+            plant.advance(&mut state, &[push, hold(1), hold(2)], 0.2).unwrap();
+            state.q[0] != 0.0
+        });
+        assert_eq!(moved_from_crest_and_trough, [false, true]);
     }
 }

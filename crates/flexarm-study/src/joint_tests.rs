@@ -522,7 +522,7 @@ mod tests {
         );
         approx::assert_relative_eq!(
             estimate.coulomb_n_m,
-            truth.coulomb_friction_n_m,
+            truth.friction.coulomb_n_m,
             max_relative = 0.01
         );
     }
@@ -572,6 +572,10 @@ mod tests {
             truth.torque_constant_n_m_per_v,
             max_relative = 0.01
         );
-        approx::assert_relative_eq!(estimate.bias_n_m, truth.stiction_n_m, max_relative = 0.05);
+        approx::assert_relative_eq!(
+            estimate.bias_n_m,
+            truth.friction.breakaway_n_m,
+            max_relative = 0.05
+        );
     }
 }
