@@ -81,10 +81,10 @@ pub fn compile(spec: &RobotSpec) -> Result<Model, ModelError> {
             in_plane,
             out_of_plane,
         } => {
-            let zeta = modal_ratios(&modes.shapes, in_plane, out_of_plane);
+            let (zeta, shapes) = modal_ratios(&modes.shapes, in_plane, out_of_plane);
             // eq 5.8 with ψ⁻¹ = ψᵀ M (mass-normalised ψ): C = M ψ diag(2ζω) ψᵀ M.
             let modal = Matrix4::from_diagonal(&Vector4::from_fn(|i, _| 2.0 * zeta[i] * omega[i]));
-            let mpsi = modes.mass * modes.shapes;
+            let mpsi = modes.mass * shapes;
             let c = mpsi * modal * mpsi.transpose();
             model.first_mode_damping_ratio = zeta[0];
             model.modal_damping_n_s_per_m = Some(std::array::from_fn(|r| std::array::from_fn(|j| c[(r, j)])));
@@ -97,21 +97,32 @@ pub fn compile(spec: &RobotSpec) -> Result<Model, ModelError> {
 /// lies (y rows 0 and 2 against z rows 1 and 3, as `modal::modes` labels
 /// them), its rank from the ascending order within the plane. The straight
 /// arm's vertical plane is a plane of mirror symmetry, so each mode lies in
-/// one plane.
-fn modal_ratios(shapes: &Matrix4<f64>, in_plane: [f64; 2], out_of_plane: [f64; 2]) -> [f64; 4] {
+/// one plane: the shapes are returned with the other plane's rows set to
+/// zero, removing the eigen-solver's round-off there, so that C couples no
+/// plane to the other (as M and K do not).
+fn modal_ratios(
+    shapes: &Matrix4<f64>,
+    in_plane: [f64; 2],
+    out_of_plane: [f64; 2],
+) -> ([f64; 4], Matrix4<f64>) {
     let (mut next_in, mut next_out) = (0, 0);
-    std::array::from_fn(|i| {
+    let mut planar = *shapes;
+    let zeta = std::array::from_fn(|i| {
         let column = shapes.column(i);
         let energy_y = column[0].powi(2) + column[2].powi(2);
         let energy_z = column[1].powi(2) + column[3].powi(2);
-        let (ratios, next) = if energy_y >= energy_z {
-            (&in_plane, &mut next_in)
+        let (ratios, next, other_rows) = if energy_y >= energy_z {
+            (&in_plane, &mut next_in, [1, 3])
         } else {
-            (&out_of_plane, &mut next_out)
+            (&out_of_plane, &mut next_out, [0, 2])
         };
+        for r in other_rows {
+            planar[(r, i)] = 0.0;
+        }
         // A plane with a third mode (not possible with two per plane) keeps the last ratio.
         let z = ratios[(*next).min(1)];
         *next += 1;
         z
-    })
+    });
+    (zeta, planar)
 }

@@ -275,12 +275,16 @@ mod tests {
         }
     }
 
-    /// With structural damping the first locked mode has the robot file's ratio
-    /// (γ was chosen for it at this configuration, docs/conventions.md §6).
+    /// With structural damping the first locked mode of each plane has the
+    /// robot file's ratio there (the thesis file's modal damping, Tables
+    /// 5.2-5.3: 0.68 % vertical, 0.18 % horizontal; docs/conventions.md §6).
     #[test]
     fn first_locked_mode_has_the_specified_damping() {
         let m = locked([0.0; 3], true);
-        approx::assert_relative_eq!(m[0].damping_ratio, 0.01, max_relative = 1e-3);
+        for (plane, measured) in [(Plane::InPlane, 0.0068), (Plane::OutOfPlane, 0.0018)] {
+            let first = m.iter().find(|mode| mode.plane == plane).unwrap();
+            approx::assert_relative_eq!(first.damping_ratio, measured, max_relative = 1e-6);
+        }
     }
 
     /// A robot whose base inertia is 1e-20 kg·m² (it passed the robot file's

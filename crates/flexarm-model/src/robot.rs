@@ -220,12 +220,12 @@ impl RobotSpec {
                 (
                     format!("{name}.position_length_m"),
                     link.position_length_m,
-                    Bound::Positive,
+                    Bound::Length,
                 ),
                 (
                     format!("{name}.flexible_length_m"),
                     link.flexible_length_m,
-                    Bound::Positive,
+                    Bound::Length,
                 ),
                 (
                     format!("{name}.bending_rigidity_n_m2"),

@@ -146,7 +146,13 @@ pub enum Bound {
     Finite,
     NonNegative,
     Positive,
+    /// A link length (m): positive and at most [`MAX_LINK_LENGTH_M`].
+    Length,
 }
+
+/// Longest link accepted (m); a longer one is a typing slip (and its mass
+/// matrix, length² × mass, overflows near 1e150 m).
+pub const MAX_LINK_LENGTH_M: f64 = 100.0;
 
 impl Bound {
     /// `Err(reason)` when `v` is outside the range (or not finite).
@@ -157,6 +163,9 @@ impl Bound {
         match self {
             Bound::Positive if v <= 0.0 => Err(format!("must be positive, got {v}")),
             Bound::NonNegative if v < 0.0 => Err(format!("must not be negative, got {v}")),
+            Bound::Length if v <= 0.0 || v > MAX_LINK_LENGTH_M => Err(format!(
+                "must be a length above 0 and at most {MAX_LINK_LENGTH_M} m, got {v}"
+            )),
             _ => Ok(()),
         }
     }

@@ -271,7 +271,7 @@ fn base_angle_changes_no_natural_frequency() {
 /// ratio, and the other modes γω/2 (stiffness-proportional damping).
 #[test]
 fn structural_damping_gives_the_requested_first_mode_ratio() {
-    let model = robots::thesis();
+    let model = stiffness_proportional_thesis();
     let w = dynamics::locked_natural_frequencies_rad_s(&model, &[0.0; 3]).unwrap();
     assert_abs_diff_eq!(model.structural_damping_s * w[0] / 2.0, 0.01, epsilon = 1e-12);
     // Damping below 2 % on the dominant four modes keeps the residual vibration
@@ -283,7 +283,7 @@ fn structural_damping_gives_the_requested_first_mode_ratio() {
 /// Hessian of the elastic energy (checked here by dual numbers).
 #[test]
 fn structural_damping_is_gamma_times_the_elastic_hessian() {
-    let model = robots::thesis();
+    let model = stiffness_proportional_thesis();
     let mut rng = StdRng::seed_from_u64(8);
     for _ in 0..50 {
         let (q, qd) = random_state(&mut rng);
@@ -342,12 +342,13 @@ fn rigid_kinematics_agree_with_the_model_at_zero_deflection() {
 fn modal_damping_gives_each_locked_mode_its_measured_ratio() {
     use flexarm_model::linearize::{LinearizeOptions, OperatingPoint, linearize};
     use flexarm_model::modal::{self, Plane};
-    let text = robots::embedded_text("thesis").unwrap().replace(
-        "first_mode_damping_ratio = 0.01",
-        "in_plane_damping_ratios = [0.0068, 0.014]\nout_of_plane_damping_ratios = [0.0018, 0.0127]",
+    // The embedded thesis arm carries Tables 5.2-5.3's ratios.
+    let model = robots::thesis();
+    assert!(
+        robots::embedded_text("thesis")
+            .unwrap()
+            .contains(MEASURED_DAMPING)
     );
-    let spec = flexarm_model::RobotSpec::from_toml_str("measured-damping", &text).unwrap();
-    let model = flexarm_model::compile(&spec).unwrap();
     assert_eq!(model.structural_damping_s, 0.0);
     let locked = |theta: [f64; 3]| {
         let options = LinearizeOptions {
@@ -380,7 +381,7 @@ fn modal_damping_gives_each_locked_mode_its_measured_ratio() {
     );
     // The ratios are the damping's only effect: the frequencies are those of
     // the stiffness-proportional arm within the damping's second order.
-    let reference = locked_modes_of(&robots::thesis());
+    let reference = locked_modes_of(&stiffness_proportional_thesis());
     for (m, r) in straight.iter().zip(&reference) {
         assert_abs_diff_eq!(m.frequency_hz, *r, epsilon = 1e-3 * r);
     }
@@ -394,20 +395,29 @@ fn locked_modes_of(model: &flexarm_model::Model) -> Vec<f64> {
         .collect()
 }
 
+/// The thesis robot file's modal damping lines (Tables 5.2-5.3).
+const MEASURED_DAMPING: &str =
+    "in_plane_damping_ratios = [0.0068, 0.014]\nout_of_plane_damping_ratios = [0.0018, 0.0127]";
+
+/// The thesis arm with stiffness-proportional damping (1 % on the first locked mode) instead.
+fn stiffness_proportional_thesis() -> flexarm_model::Model {
+    let text = robots::embedded_text("thesis").unwrap();
+    assert!(text.contains(MEASURED_DAMPING));
+    let text = text.replace(MEASURED_DAMPING, "first_mode_damping_ratio = 0.01");
+    flexarm_model::compile(&flexarm_model::RobotSpec::from_toml_str("proportional", &text).unwrap()).unwrap()
+}
+
 /// A robot file gives exactly one form of structural damping.
 #[test]
 fn structural_damping_takes_one_form() {
     let text = robots::embedded_text("thesis").unwrap();
     let both = text.replace(
-        "first_mode_damping_ratio = 0.01",
-        "first_mode_damping_ratio = 0.01\nin_plane_damping_ratios = [0.0068, 0.014]\nout_of_plane_damping_ratios = [0.0018, 0.0127]",
+        MEASURED_DAMPING,
+        &format!("first_mode_damping_ratio = 0.01\n{MEASURED_DAMPING}"),
     );
-    let half = text.replace(
-        "first_mode_damping_ratio = 0.01",
-        "in_plane_damping_ratios = [0.0068, 0.014]",
-    );
+    let half = text.replace(MEASURED_DAMPING, "in_plane_damping_ratios = [0.0068, 0.014]");
     let percent = text.replace(
-        "first_mode_damping_ratio = 0.01",
+        MEASURED_DAMPING,
         "in_plane_damping_ratios = [0.68, 1.4]\nout_of_plane_damping_ratios = [0.0018, 0.0127]",
     );
     for (case, reason) in [

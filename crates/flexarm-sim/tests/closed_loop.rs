@@ -13,15 +13,17 @@ use std::sync::Arc;
 
 /// The standard manoeuvre (0°, 90°, 0°) → (40°, 50°, −40°) in 1 s on the
 /// simulated arm (payload as designed, accelerometers on, friction in the
-/// plant): after 3 s every joint is within 0.2° of the target, the
-/// end-point vibration of the last second is below 3 mm, and the motion
-/// stays bounded (vibration under 10 cm, finite commands).
+/// plant): every joint ends within 0.2° of the target; the end point is
+/// inside the settle band of eq 11.4 (±2.5 mm) from the thesis' MRAC
+/// settling time on (Table 11.2: T_r = 1 s plus the larger of T_y 3.8 s and
+/// T_z 4.5 s); and the motion stays bounded (vibration under 10 cm, finite
+/// commands).
 #[test]
 fn standard_manoeuvre_reaches_the_target() {
     let model = robots::thesis();
     let mut controller = MracController::new(MracConfig::thesis(), &model).unwrap();
     let config = RunConfig {
-        duration_s: 3.0,
+        duration_s: 6.0,
         log_period_s: 1e-2,
         initial_state: PlantState::at_rest(&model, &STANDARD_START_DEG.map(f64::to_radians)),
         trajectory: standard_manoeuvre(),
@@ -41,7 +43,7 @@ fn standard_manoeuvre_reaches_the_target() {
             .fold(0.0f64, |m, v| m.max(v.abs()))
     };
     assert!(errors_deg.iter().all(|e| e.abs() < 0.2), "{errors_deg:?}");
-    assert!(peak_vibration(2.0) < 3e-3, "{}", peak_vibration(2.0));
+    assert!(peak_vibration(1.0 + 4.5) < 2.5e-3, "{}", peak_vibration(5.5));
     assert!(peak_vibration(0.0) < 0.1, "{}", peak_vibration(0.0));
     assert!(
         log.rows
