@@ -628,7 +628,11 @@ fn errors_name_the_robot_and_the_cause_once() {
     let out = flexarm(&["modal", "--robot", file.to_str().unwrap(), "--at", "0,0,90"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.matches("heavy.toml").count(), 1, "{err}");
-    assert!(err.contains(":12: masses.tip_mass_kg: invalid type"), "{err}");
+    let line = text.lines().position(|l| l.starts_with("tip_mass_kg")).unwrap() + 1;
+    assert!(
+        err.contains(&format!(":{line}: masses.tip_mass_kg: invalid type")),
+        "{err}"
+    );
 }
 
 /// A failed design says the controller, the design point and the reason

@@ -187,10 +187,11 @@ fn bad_files_and_bands_are_refused_with_their_place() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// `identify joint` on the thesis arm, whose robot file carries Tables 5.6
-/// and 5.7: the simulated tests give back the shoulder's and elbow's torque
-/// constants and the base's viscous damping and Coulomb friction to 1 %,
-/// and the base's inertia to 3 % of the plant's about the axis.
+/// `identify joint` on the thesis arm, whose robot file carries Table 5.6,
+/// Table 5.7's viscous damping and the sliding friction derived from Table
+/// 7.3 (docs/conventions.md §5): the simulated tests give back the shoulder's
+/// and elbow's torque constants and the base's viscous damping and sliding
+/// friction to 1 %, and the base's inertia to 3 % of the plant's about the axis.
 #[test]
 fn joint_tests_give_back_tables_5_6_and_5_7() {
     let report: Value = serde_json::from_slice(&identify(&["joint", "--json"])).unwrap();
@@ -207,7 +208,9 @@ fn joint_tests_give_back_tables_5_6_and_5_7() {
         close(&entry[1]["torque_constant_n_m_per_v"], table, 0.01);
     }
     close(&report["base_friction"]["viscous_n_m_s_per_rad"], 13.05, 0.01);
-    close(&report["base_friction"]["coulomb_n_m"], 9.35, 0.01);
+    let sliding = flexarm_model::robots::thesis().joints[0].friction.coulomb_n_m;
+    assert_eq!(sliding, 11.81);
+    close(&report["base_friction"]["coulomb_n_m"], sliding, 0.01);
     let plant = report["base_inertia_of_the_plant_kg_m2"].as_f64().unwrap();
     close(&report["base_inertia"]["inertia_kg_m2"], plant, 0.03);
 }

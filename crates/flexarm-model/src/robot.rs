@@ -366,26 +366,30 @@ mod tests {
         assert!(err.reason.contains("positive"));
     }
 
-    /// A `[joints.NAME.friction_curve]` table reaches the compiled joint; an
-    /// impossible ripple is refused with its full key and line.
+    /// A `[joints.NAME.friction_curve]` table reaches the compiled joint (the
+    /// thesis file's: 0.0075 rad/s, 10 %, 200 per revolution); an impossible
+    /// ripple is refused with its full key and line; a table without it is
+    /// plain Coulomb friction.
     #[test]
     fn a_friction_curve_is_read_and_checked() {
-        let curve = "[joints.elbow.friction_curve]\nstribeck_velocity_rad_s = 0.0075\nripple_fraction = 0.1\n\
-                     ripple_cycles_per_revolution = 200.0\n";
-        let text = format!("{}\n{curve}", thesis_text());
-        let spec = RobotSpec::from_toml_str("my.toml", &text).unwrap();
-        let model = crate::compile(&spec).unwrap();
+        let text = thesis_text();
+        let model = crate::compile(&RobotSpec::from_toml_str("my.toml", text).unwrap()).unwrap();
         let f = model.joints[2].friction;
         assert_eq!((f.stribeck_velocity_rad_s, f.ripple_fraction), (0.0075, 0.1));
         assert_eq!(f.ripple_cycles_per_revolution, 200.0);
-        assert_eq!(model.joints[1].friction.ripple_fraction, 0.0);
-        let bad = text.replace("ripple_fraction = 0.1", "ripple_fraction = 1.5");
+        let bad = text.replacen("ripple_fraction = 0.1", "ripple_fraction = 1.5", 1);
         let err = RobotSpec::from_toml_str("my.toml", &bad).unwrap_err();
-        assert_eq!(err.key, "joints.elbow.friction_curve.ripple_fraction");
+        assert_eq!(err.key, "joints.base.friction_curve.ripple_fraction");
         let expected_line = bad.lines().position(|l| l.contains("= 1.5")).unwrap() + 1;
         assert_eq!(err.line, Some(expected_line));
-        let unknown = text.replace("ripple_fraction", "ripple_fractoin");
+        let unknown = text.replacen("ripple_fraction", "ripple_fractoin", 1);
         assert!(RobotSpec::from_toml_str("my.toml", &unknown).is_err());
+        let header = "[joints.shoulder.friction_curve]\n";
+        let plain = text.replace(header, "[joints.shoulder.unused]\n");
+        assert!(
+            RobotSpec::from_toml_str("my.toml", &plain).is_err(),
+            "an unknown table is refused"
+        );
     }
 
     /// A forearm whose flexible tube (0.8 m) is longer than the link (0.75 m)

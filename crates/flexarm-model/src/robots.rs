@@ -4,6 +4,7 @@
 use crate::arm::ArmModel;
 use crate::assumed_modes::{self, StructuralDamping};
 use crate::flexible_robot::{self, ActuatorSpec, FlexibleRobotError, FlexibleRobotSpec, ModelKind};
+use crate::friction::FrictionCurveSpec;
 use crate::model::Model;
 use crate::robot::{RobotFileError, RobotSpec};
 use std::sync::Arc;
@@ -91,22 +92,30 @@ pub fn arm_from_toml_str(source_name: &str, text: &str) -> Result<Arc<dyn ArmMod
     }
 }
 
-/// The thesis' actuators (Tables 3.5, 5.6, 5.7) as in `thesis.toml`: base, shoulder, elbow.
+/// The thesis' actuators (Tables 3.5, 5.6) with the friction of `thesis.toml`
+/// (sliding T_v/0.95 and breakaway T_T + T_h of Table 7.3, its Stribeck curve
+/// and ripple): base, shoulder, elbow.
 fn thesis_actuators() -> Vec<ActuatorSpec> {
-    let actuator = |kt: f64, friction: f64, volts: f64, range: [f64; 2]| ActuatorSpec {
+    let curve = FrictionCurveSpec {
+        stribeck_velocity_rad_s: 0.0075,
+        ripple_fraction: 0.1,
+        ripple_cycles_per_revolution: 200.0,
+        ripple_phase_deg: 0.0,
+    };
+    let actuator = |kt: f64, [sliding, breakaway]: [f64; 2], volts: f64, range: [f64; 2]| ActuatorSpec {
         torque_constant_n_m_per_v: kt,
-        coulomb_friction_n_m: friction,
-        stiction_n_m: friction,
-        friction_curve: None,
+        coulomb_friction_n_m: sliding,
+        stiction_n_m: breakaway,
+        friction_curve: Some(curve),
         voltage_limit_v: volts,
         lower_limit_deg: range[0],
         upper_limit_deg: range[1],
         encoder_resolution_deg: 3.6e-4,
     };
     vec![
-        actuator(46.75, 9.35, 10.0, [-135.0, 135.0]),
-        actuator(46.75, 7.05, 10.0, [-30.0, 90.0]),
-        actuator(45.75, 7.78, 4.59, [-90.0, 90.0]),
+        actuator(46.75, [11.81, 15.90], 10.0, [-135.0, 135.0]),
+        actuator(46.75, [9.35, 14.02], 10.0, [-30.0, 90.0]),
+        actuator(45.75, [9.55, 14.97], 4.59, [-90.0, 90.0]),
     ]
 }
 

@@ -535,7 +535,8 @@ mod tests {
     /// and stops at v²I/(2F_c), the closed-form single-joint result.
     #[test]
     fn coulomb_friction_stops_a_coasting_joint_at_the_closed_form_distance() {
-        let model = robots::thesis();
+        let mut model = robots::thesis();
+        model.joints[0].friction = JointFriction::coulomb(9.35);
         let options = PlantOptions {
             joint_friction: true,
             viscous_damping: false,

@@ -471,7 +471,7 @@ pub fn joint_report(plant: Arc<dyn ArmModel>) -> Result<JointReport, JointTestEr
     let friction = FrictionTest {
         joint: 0,
         posture_rad: bent.clone(),
-        voltages_v: vec![0.3, 0.45, 0.6, 0.75],
+        voltages_v: vec![0.45, 0.6, 0.75, 0.9],
         duration_s: 6.0,
         window_s: 2.0,
     };
@@ -498,18 +498,20 @@ mod tests {
     use super::*;
     use flexarm_model::robots;
 
-    /// On the thesis arm's base (Table 5.7's b = 13.05 N·m·s/rad and
-    /// τ_c = 9.35 N·m in the plant), four constant voltages: the fit gives
-    /// the plant's own b and τ_c to 1 % (measured: 13.08 and 9.349, the
-    /// fit's residual 5e-4 N·m). The speeds are averaged over the last 2 s
-    /// of 6 s runs, by when the start's transient has decayed below 1e-3.
+    /// On the thesis arm's base (Table 5.7's b = 13.05 N·m·s/rad and a
+    /// sliding friction of 11.81 N·m in the plant, with its Stribeck curve and
+    /// ripple), four constant voltages above the breakaway: the fit gives the
+    /// plant's own b and sliding level to 1 % (measured: 13.08 and 11.806; the
+    /// ripple averages out over its 200 cycles a turn). The speeds are
+    /// averaged over the last 2 s of 6 s runs, by when the start's transient
+    /// has decayed below 1e-3.
     #[test]
     fn the_friction_test_recovers_the_plants_friction() {
         let plant: Arc<dyn ArmModel> = Arc::new(robots::thesis());
         let test = FrictionTest {
             joint: 0,
             posture_rad: vec![0.0, 0.0, std::f64::consts::FRAC_PI_2],
-            voltages_v: vec![0.3, 0.45, 0.6, 0.75],
+            voltages_v: vec![0.45, 0.6, 0.75, 0.9],
             duration_s: 6.0,
             window_s: 2.0,
         };
@@ -550,11 +552,10 @@ mod tests {
 
     /// The torque-constant test on the thesis shoulder, the straight arm
     /// horizontal, with 0 to 1.5 kg hung at the tip: the fit gives the
-    /// plant's K_T (Table 5.6's 46.75 N·m/V) to 1 % (measured: exact to
-    /// round-off, the plant being linear in u), and a bias that is the
-    /// shoulder's breakaway friction, the plant's stiction of 7.05 N·m, to
-    /// 5 %: the ramp has risen a little further by the time the joint's speed
-    /// reaches the detection threshold (measured 7.24 N·m).
+    /// plant's K_T (Table 5.6's 46.75 N·m/V) to 1 % (measured 46.744), and a
+    /// bias that is the shoulder's breakaway friction at that angle (the
+    /// plant's 14.02 N·m) to 5 %: the ramp has risen a little further by the
+    /// time the joint's speed reaches the detection threshold (measured 14.14 N·m).
     #[test]
     fn the_torque_constant_test_recovers_the_plants_constant() {
         let plant: Arc<dyn ArmModel> = Arc::new(robots::thesis());
@@ -574,7 +575,7 @@ mod tests {
         );
         approx::assert_relative_eq!(
             estimate.bias_n_m,
-            truth.friction.breakaway_n_m,
+            truth.friction.breakaway_at(test.posture_rad[1]),
             max_relative = 0.05
         );
     }
