@@ -1,5 +1,6 @@
 //! Measured data in and out (docs/data-formats.md): time series of a modal
-//! test as CSV, and FRFs as CSV.
+//! test as CSV, and FRFs as CSV (here) or as Universal File Format dataset 58
+//! ([`crate::uff`]).
 //!
 //! A time series: a header row, then one row per sample. The first column is
 //! `time_s` (uniformly spaced); each other column is one channel, its name
@@ -22,8 +23,8 @@ pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 /// How far a time stamp may sit from the uniform grid, in sample periods.
 pub const TIME_GRID_TOLERANCE: f64 = 1e-3;
 
-/// A data file that cannot be read as documented; every message names the
-/// file, and the row and column where there is one.
+/// A data file that cannot be read (or written) as documented; every message
+/// names the file, and the row and column (CSV) or the line (UFF) where there is one.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum DataError {
     #[error("{file}: {reason}")]
@@ -33,6 +34,13 @@ pub enum DataError {
         file: String,
         row: usize,
         column: String,
+        reason: String,
+    },
+    /// A line of a line-oriented file (UFF, [`crate::uff`]), counted from 1.
+    #[error("{file}, line {line}: {reason}")]
+    Line {
+        file: String,
+        line: usize,
         reason: String,
     },
 }

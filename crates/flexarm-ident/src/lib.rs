@@ -18,6 +18,7 @@ pub mod frf;
 pub mod modal;
 pub mod spectra;
 pub mod tune;
+pub mod uff;
 pub mod window;
 
 pub use realfft::num_complex::Complex64;
