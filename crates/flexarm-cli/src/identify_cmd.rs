@@ -2,14 +2,15 @@
 //! over `flexarm_ident`; the file layouts are docs/data-formats.md.
 //!
 //! - `identify frf --data FILE.csv`: Welch spectra of the force and every
-//!   response, the FRFs (H1, H2 or Hv) with coherence, as `frf.csv` and
-//!   `frf.svg` (magnitude, phase, coherence); the analyser of §5.1.2 by default.
-//! - `identify modal --frf FILE.csv --band LO:HI …`: each band's mode by the
+//!   response, the FRFs (H1, H2 or Hv) with coherence, as `frf.csv`, `frf.uff`
+//!   (UFF dataset 58, for other modal software) and `frf.svg` (magnitude,
+//!   phase, coherence); the analyser of §5.1.2 by default.
+//! - `identify modal --frf FILE.csv|FILE.uff --band LO:HI …`: each band's mode by the
 //!   circle fit or the peak amplitude, with its shape over the responses.
 //! - `identify synthetic`: a virtual random modal test of a known 3-mode
 //!   model, written in the time-series layout, to try the two above on.
 
-use crate::input::read_text_limited;
+use crate::input::{read_limited, read_text_limited};
 use crate::output::{json_text, write_atomically, write_json};
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::run_folder::RunFolder;
@@ -24,6 +25,7 @@ use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::spectra::{AnalyserPreset, cross_spectra};
+use flexarm_ident::uff::{UffPrecision, looks_like_uff};
 use flexarm_ident::window::Window;
 use flexarm_model::joint_limits::joint_name;
 use flexarm_study::joint_tests::{
@@ -40,9 +42,9 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 enum IdentifyCommand {
-    /// FRFs and coherence of every response to the force, from a time-series CSV.
+    /// FRFs and coherence of every response to the force, from a time-series CSV, as CSV and UFF 58.
     Frf(FrfArgs),
-    /// Modes (frequency, damping, shape) from an FRF CSV, one per band.
+    /// Modes (frequency, damping, shape) from an FRF file (CSV or UFF 58), one per band.
     Modal(ModalArgs),
     /// Write a virtual random modal test of a known 3-mode model as a time-series CSV.
     Synthetic(SyntheticArgs),
@@ -121,7 +123,8 @@ enum WindowArg {
 
 #[derive(clap::Args)]
 struct ModalArgs {
-    /// The FRF file (docs/data-formats.md), as `identify frf` writes it.
+    /// The FRF file (docs/data-formats.md): CSV as `identify frf` writes it, or UFF
+    /// dataset 58 (`.uff`/`.unv`, or any file whose first non-blank line is -1).
     #[arg(long)]
     frf: PathBuf,
     /// A band holding one resonance, LO:HI in Hz; repeat for each mode.
@@ -323,12 +326,22 @@ fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
     write_atomically(&csv_path, |w| {
         Ok(std::io::Write::write_all(w, set.to_csv_string().as_bytes())?)
     })?;
+    let uff_path = folder.dir().join("frf.uff");
+    let uff = set.to_uff_string(
+        &folder.final_path(&uff_path).display().to_string(),
+        UffPrecision::Double,
+    )?;
+    write_atomically(&uff_path, |w| Ok(std::io::Write::write_all(w, uff.as_bytes())?))?;
     let svg = write_frf_plot(
         &set,
         &folder.dir().join("frf.svg"),
         &format!("{} of {name}", estimator.key()),
     )?;
-    let written = [folder.final_path(&csv_path), folder.final_path(&svg)];
+    let written = [
+        folder.final_path(&csv_path),
+        folder.final_path(&uff_path),
+        folder.final_path(&svg),
+    ];
     folder.commit()?;
     if args.json {
         outln!("{}", json_text(&summary)?);
@@ -394,6 +407,23 @@ fn write_frf_plot(set: &FrfSet, path: &Path, title: &str) -> anyhow::Result<Path
     )
 }
 
+/// The FRFs of `path`: UFF dataset 58 where its extension is `.uff` or `.unv`
+/// or its first non-blank line is `-1` (as a UFF file's is), else CSV.
+fn read_frf_file(path: &Path) -> anyhow::Result<FrfSet> {
+    let name = path.display().to_string();
+    let bytes = read_limited(path, MAX_DATA_FILE_BYTES, "FRF file")?;
+    let uff_extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("uff") || e.eq_ignore_ascii_case("unv"));
+    if uff_extension || looks_like_uff(&bytes) {
+        return Ok(FrfSet::from_uff_bytes(&name, &bytes)?);
+    }
+    let text =
+        String::from_utf8(bytes).with_context(|| format!("reading FRF file {name}: not UTF-8 text"))?;
+    Ok(FrfSet::from_csv_str(&name, &text)?)
+}
+
 /// One mode as `identify modal --json` prints it.
 #[derive(Serialize)]
 struct ModeSummary {
@@ -408,8 +438,7 @@ struct ModeSummary {
 
 fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
     let name = args.frf.display().to_string();
-    let text = read_text_limited(&args.frf, MAX_DATA_FILE_BYTES, "FRF file")?;
-    let set = FrfSet::from_csv_str(&name, &text)?;
+    let set = read_frf_file(&args.frf)?;
     let kind = kind_of_response(&set.responses[0].0).with_context(|| {
         format!(
             "{name}: the response {:?} has no unit suffix _m, _m_s or _m_s2 (docs/data-formats.md)",

@@ -100,6 +100,102 @@ fn a_random_test_file_gives_back_its_modes() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `identify frf` writes frf.uff beside frf.csv, and `identify modal` finds
+/// the same modes in either: frequency, damping and shape within 1e-6 (the
+/// CSV holds 10 significant digits, the UFF file 12), by the circle fit and
+/// by LSCF; a UFF file is known by its first line whatever its extension,
+/// and a broken one is refused naming the file and the line.
+#[test]
+fn modes_from_frf_uff_are_those_from_frf_csv() {
+    let dir = scratch_dir("identify-uff");
+    let data = dir.join("test.csv");
+    let data = data.to_str().unwrap();
+    identify(&["synthetic", "--out", data, "--duration-s", "120", "--seed", "3"]);
+    let frf_dir = dir.join("frf");
+    identify(&[
+        "frf",
+        "--data",
+        data,
+        "--segment-s",
+        "20",
+        "--overlap",
+        "0.5",
+        "--out",
+        frf_dir.to_str().unwrap(),
+    ]);
+    let uff = std::fs::read_to_string(frf_dir.join("frf.uff")).unwrap();
+    assert!(
+        uff.starts_with("    -1\n    58\na1_m_s2\nforce_N\n"),
+        "{}",
+        &uff[..80]
+    );
+    // Three FRFs and their three coherences.
+    assert_eq!(uff.lines().filter(|l| *l == "    58").count(), 6);
+    let sniffed = dir.join("frf-uff.txt");
+    std::fs::write(&sniffed, &uff).unwrap();
+    let modes = |frf: &std::path::Path, args: &[&str]| -> Value {
+        let out = dir.join("modal");
+        let all = [
+            &[
+                "modal",
+                "--frf",
+                frf.to_str().unwrap(),
+                "--json",
+                "--out",
+                out.to_str().unwrap(),
+            ][..],
+            args,
+        ]
+        .concat();
+        serde_json::from_slice(&identify(&all)).unwrap()
+    };
+    let close = |a: &Value, b: &Value| {
+        let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-6 * a.abs().max(1e-3), "{a} against {b}");
+    };
+    let circle = ["--band", "3.5:7", "--band", "10:15", "--band", "26:36"];
+    let lscf = ["--band", "2:40", "--method", "lscf"];
+    for args in [&circle[..], &lscf[..]] {
+        let from_csv = modes(&frf_dir.join("frf.csv"), args);
+        assert_eq!(from_csv.as_array().unwrap().len(), 3, "{from_csv}");
+        for from_uff in [modes(&frf_dir.join("frf.uff"), args), modes(&sniffed, args)] {
+            for (a, b) in from_csv
+                .as_array()
+                .unwrap()
+                .iter()
+                .zip(from_uff.as_array().unwrap())
+            {
+                close(&a["frequency_hz"], &b["frequency_hz"]);
+                close(&a["damping_ratio"], &b["damping_ratio"]);
+                assert_eq!(a["strongest_response"], b["strongest_response"]);
+                for (p, q) in a["shape"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .zip(b["shape"].as_array().unwrap())
+                {
+                    assert_eq!(p[0], q[0]);
+                    close(&p[1][0], &q[1][0]);
+                    close(&p[1][1], &q[1][1]);
+                }
+            }
+            assert_eq!(
+                from_csv.as_array().unwrap().len(),
+                from_uff.as_array().unwrap().len()
+            );
+        }
+    }
+    // The first record cut after its 15th line.
+    let cut = dir.join("cut.uff");
+    let head: String = uff.lines().take(15).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&cut, head).unwrap();
+    assert_refused(
+        &["modal", "--frf", cut.to_str().unwrap(), "--band", "3.5:7"],
+        "cut.uff, line 15: the file ends inside the dataset opened at line 1",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `flexarm identify args`, which must succeed; its standard output.
 fn identify(args: &[&str]) -> Vec<u8> {
     let out = flexarm(&[&["identify"][..], args].concat());
