@@ -7,7 +7,8 @@
 //! the 6th (E13.5, single), or 1e-14 of |H| for the binary doubles — with
 //! the names built from the nodes, directions and specific data types.
 //!
-//! flexarm → pyuff: `flexarm_written*.uff` are what flexarm writes for the
+//! flexarm → pyuff: `flexarm_written*.uff` (double even, single uneven,
+//! double uneven) are what flexarm writes for the
 //! same closed form (checked here byte for byte; `FLEXARM_BLESS_UFF=1`
 //! rewrites them); tests/fixtures/check_pyuff_reads_flexarm.py reads them
 //! with pyuff and compares with the closed form (not in CI: it needs pyuff).
@@ -118,6 +119,23 @@ fn pyuff_single_uneven_file_reads_as_the_closed_form() {
     println!("pyuff single, uneven: largest relative error {largest:.2e}");
 }
 
+/// pyuff's double-precision file with uneven lines (E13.5, 2E20.12 for the
+/// FRFs; 2(E13.5, E20.12) for the real coherence): the lines exactly, the
+/// values and the coherence to 12 digits.
+#[test]
+fn pyuff_double_uneven_file_reads_as_the_closed_form() {
+    let set = read_fixture("pyuff_uneven_double.uff");
+    let largest = assert_closed_form(&set, &UNEVEN_HZ, 12);
+    assert!(
+        largest > 1e-14,
+        "{largest}: the values were not rounded to 12 digits"
+    );
+    for (k, c) in set.responses[0].2.iter().enumerate() {
+        assert!((c - coherence(k)).abs() <= half_unit(coherence(k), 12), "{c}");
+    }
+    println!("pyuff double, uneven: largest relative error {largest:.2e}");
+}
+
 /// pyuff's binary (58b) file: little-endian doubles, the closed form to 1e-14.
 #[test]
 fn pyuff_binary_file_reads_as_the_closed_form() {
@@ -158,6 +176,12 @@ fn flexarm_writes_the_files_pyuff_is_checked_on() {
             UNEVEN_HZ.to_vec(),
             UffPrecision::Single,
             6,
+        ),
+        (
+            "flexarm_written_uneven.uff",
+            UNEVEN_HZ.to_vec(),
+            UffPrecision::Double,
+            12,
         ),
     ] {
         let set = closed_form_set(&lines);

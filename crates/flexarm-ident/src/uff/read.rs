@@ -136,9 +136,13 @@ fn int_field(cursor: &Cursor, line: &str, start: usize, width: usize, what: &str
     })
 }
 
-/// A Fortran real field (`1.5E+00`, `1.5D+00`, `NaN`).
+/// A Fortran real field (`1.5E+00`, `1.5D+00`, `NaN`; blank is zero, as
+/// Fortran reads it: record 7's start and step of an uneven abscissa).
 fn real_field(cursor: &Cursor, text: &str, what: &str) -> Result<f64, DataError> {
     let text = text.trim();
+    if text.is_empty() {
+        return Ok(0.0);
+    }
     text.replace(['D', 'd'], "E")
         .parse()
         .map_err(|_| cursor.error(cursor.line, format!("{text:?} ({what}) is not a number")))

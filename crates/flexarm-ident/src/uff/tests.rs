@@ -223,6 +223,23 @@ fn names_map_to_nodes_and_back() {
     );
 }
 
+/// A dataset 58 FRF with a real ordinate (type 4) reads with zero imaginary
+/// parts: flexarm's coherence dataset of 1 − 1/(3 + k), relabelled as an FRF.
+#[test]
+fn real_frfs_read_with_zero_imaginary_parts() {
+    let set = sample(&["a3y_m_s2"], &even_lines());
+    let text = set.to_uff_string("x", UffPrecision::Double).unwrap();
+    let coherence_record: String = text.lines().skip(19).map(|l| format!("{l}\n")).collect();
+    assert!(coherence_record.contains(MARK_COHERENCE));
+    let as_frf = coherence_record.replacen("    9         0", "    4         0", 1);
+    let back = read("real.uff", &as_frf).unwrap();
+    for (k, value) in back.responses[0].1.iter().enumerate().skip(1) {
+        assert_written(value.re, 1.0 - 1.0 / (3.0 + k as f64), 12);
+        assert_eq!(value.im, 0.0);
+    }
+    assert!(back.responses[0].2.iter().all(|c| c.is_nan()));
+}
+
 /// The lines of the 10-line, one-response, coherence-free dataset: 1 `-1`,
 /// 2 `58`, 3-7 the ID lines, 8 record 6, 9 record 7, 10-13 the axes, 14-18
 /// the data, 19 `-1`.
