@@ -240,6 +240,67 @@ fn real_frfs_read_with_zero_imaginary_parts() {
     assert!(back.responses[0].2.iter().all(|c| c.is_nan()));
 }
 
+/// Binary datasets (58b) of either byte order, double or single precision:
+/// one response's values as IEEE 754 bytes after flexarm's ASCII header with
+/// record 2 saying so (and record 7 the precision) read back bit for bit
+/// (as f32 for single precision), NaN included.
+#[test]
+fn binary_datasets_of_either_byte_order_and_precision_are_read() {
+    let set = sample(&["a3y_m_s2"], &even_lines());
+    let header: Vec<String> = one_record().lines().take(13).map(str::to_string).collect();
+    for (big_endian, double) in [(true, true), (false, false), (true, false)] {
+        let mut bytes = Vec::new();
+        let record2 = format!(
+            "    58b{:6}{:6}{:12}{:12}",
+            if big_endian { 2 } else { 1 },
+            2,
+            11,
+            0
+        );
+        let record7 = header[8].replacen("         6", if double { "         6" } else { "         5" }, 1);
+        for (k, line) in header.iter().enumerate() {
+            let line = match k {
+                1 => &record2,
+                8 => &record7,
+                _ => line,
+            };
+            bytes.extend_from_slice(line.as_bytes());
+            bytes.push(b'\n');
+        }
+        for h in &set.responses[0].1 {
+            for x in [h.re, h.im] {
+                match (double, big_endian) {
+                    (true, true) => bytes.extend_from_slice(&x.to_be_bytes()),
+                    (true, false) => bytes.extend_from_slice(&x.to_le_bytes()),
+                    (false, true) => bytes.extend_from_slice(&(x as f32).to_be_bytes()),
+                    (false, false) => bytes.extend_from_slice(&(x as f32).to_le_bytes()),
+                }
+            }
+        }
+        bytes.extend_from_slice(b"\n    -1\n");
+        let back = FrfSet::from_uff_bytes("binary.uff", &bytes).unwrap();
+        assert_eq!(back.frequencies_hz, set.frequencies_hz);
+        for (a, b) in back.responses[0].1.iter().zip(&set.responses[0].1) {
+            let expected = if double {
+                *b
+            } else {
+                Complex64::new(f64::from(b.re as f32), f64::from(b.im as f32))
+            };
+            assert!(
+                a == &expected || (a.re.is_nan() && expected.re.is_nan()),
+                "{a} against {expected}"
+            );
+        }
+    }
+    // A binary dataset of VAX floats is refused on its record 2.
+    let mut text = one_record();
+    text = text.replacen("    58\n", "    58b     1     1          11         160\n", 1);
+    assert_eq!(
+        refusal(&text, 2),
+        "floating-point format 1: only 2 (IEEE 754) is read"
+    );
+}
+
 /// The lines of the 10-line, one-response, coherence-free dataset: 1 `-1`,
 /// 2 `58`, 3-7 the ID lines, 8 record 6, 9 record 7, 10-13 the axes, 14-18
 /// the data, 19 `-1`.

@@ -1,6 +1,13 @@
 //! Writing an [`FrfSet`] as UFF dataset 58: the parent module's layout.
 
 use super::*;
+
+/// The ordinates of a dataset: an FRF's complex values or a coherence's real ones.
+enum Ordinates<'a> {
+    Complex(&'a [Complex64]),
+    Real(&'a [f64]),
+}
+
 /// One dataset as written: what records 1-11 say and the ordinates.
 struct OutRecord<'a> {
     function: i64,
@@ -9,8 +16,7 @@ struct OutRecord<'a> {
     reference: Dof,
     ordinate: Axis,
     denominator: Axis,
-    complex: Option<&'a [Complex64]>,
-    real: &'a [f64],
+    ordinates: Ordinates<'a>,
 }
 
 /// Appends `record` on the lines `frequencies` (evenly spaced as `spacing` says).
@@ -22,7 +28,7 @@ fn write_record(
     precision: UffPrecision,
 ) {
     let double = precision == UffPrecision::Double;
-    let complex = record.complex.is_some();
+    let complex = matches!(record.ordinates, Ordinates::Complex(_));
     let ordinate_type = match (complex, double) {
         (false, false) => 2,
         (false, true) => 4,
@@ -64,24 +70,28 @@ fn write_record(
     }
     let widths = data_widths(double, spacing.is_some(), complex);
     let decimals = if double { 11 } else { 5 };
-    let mut fields: Vec<String> = Vec::new();
+    // Per line: its frequency (uneven only), then the real part, then the imaginary part (complex only).
+    let mut values: Vec<(f64, bool)> = Vec::new();
     for (k, f) in frequencies.iter().enumerate() {
         if spacing.is_none() {
-            fields.push(abscissa_field(*f));
+            values.push((*f, true));
         }
-        match record.complex {
-            Some(h) => {
-                let width = widths[fields.len() % widths.len()];
-                fields.push(fortran_e(h[k].re, width, decimals));
-                let width = widths[fields.len() % widths.len()];
-                fields.push(fortran_e(h[k].im, width, decimals));
-            }
-            None => {
-                let width = widths[fields.len() % widths.len()];
-                fields.push(fortran_e(record.real[k], width, decimals));
-            }
+        match record.ordinates {
+            Ordinates::Complex(h) => values.extend([(h[k].re, false), (h[k].im, false)]),
+            Ordinates::Real(v) => values.push((v[k], false)),
         }
     }
+    let fields: Vec<String> = values
+        .iter()
+        .enumerate()
+        .map(|(i, (x, abscissa))| {
+            if *abscissa {
+                abscissa_field(*x)
+            } else {
+                fortran_e(*x, widths[i % widths.len()], decimals)
+            }
+        })
+        .collect();
     for line in fields.chunks(widths.len()) {
         out.push_str(&line.concat());
         out.push('\n');
@@ -158,8 +168,7 @@ impl FrfSet {
                 reference,
                 ordinate: response_axis(name),
                 denominator,
-                complex: Some(h),
-                real: &[],
+                ordinates: Ordinates::Complex(h),
             };
             write_record(&mut out, &record, &self.frequencies_hz, spacing, precision);
         }
@@ -177,8 +186,7 @@ impl FrfSet {
                     ..NO_AXIS
                 },
                 denominator: NO_AXIS,
-                complex: None,
-                real: coherence,
+                ordinates: Ordinates::Real(coherence),
             };
             write_record(&mut out, &record, &self.frequencies_hz, spacing, precision);
         }
