@@ -14,6 +14,7 @@ use flexarm_ident::modal::lscf::{StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::mac::{complex_shape, mac};
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
+use flexarm_ident::modal::ssi::{SsiSettings, ssi_cov};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::modal::{FrfKind, ModalModel};
 use flexarm_ident::spectra::{WelchSettings, cross_spectra};
@@ -114,6 +115,53 @@ fn lscf_meets_its_goals_on_a_noisy_random_test() {
             "{:5.1} Hz LSCF: f {frequency_error:+.2e}  zeta {damping_error:+.4}  MAC {agreement:.5}",
             mode.frequency_hz
         );
+        assert!(frequency_error.abs() < 1e-3, "{mode:?}: {pole:?}");
+        assert!(damping_error.abs() < 0.03, "{mode:?}: {pole:?}");
+        assert!(agreement >= 0.99, "{mode:?}: MAC {agreement}");
+    }
+}
+
+/// SSI-cov from the three accelerations alone (the force unused), decimated
+/// 4 to 250 Hz, 40 block rows, even orders 2-60 over 2-40 Hz, the poles
+/// stable at the last 8 of them: every mode within 0.1 % on frequency and
+/// 3 % on damping, its shape with a MAC of at least 0.99.
+#[test]
+fn ssi_cov_meets_its_goals_on_the_responses_alone() {
+    let model = three_mode_example();
+    let test = RandomTest {
+        input_station: 0,
+        sample_rate_hz: 1000.0,
+        duration_s: std::env::var("DUR").map_or(240.0, |s| s.parse().unwrap()),
+        force_rms_n: 1.0,
+        snr_db: Some(40.0),
+        seed: std::env::var("SEED").map_or(3, |s| s.parse().unwrap()),
+    };
+    let measured = random_test(&model, &test);
+    let responses: Vec<&[f64]> = measured.accelerations_m_s2.iter().map(Vec::as_slice).collect();
+    let settings = SsiSettings {
+        decimation: 4,
+        block_rows: 40,
+        orders: [2, 60],
+        band_hz: [2.0, 40.0],
+    };
+    let tolerances = StabilityTolerances::default();
+    let result = ssi_cov(test.sample_rate_hz, &responses, &settings, tolerances).unwrap();
+    let poles = result.diagram.stable_poles(8, tolerances);
+    println!("{} stable poles: {:?}", poles.len(), poles.iter().map(|p| (p.frequency_hz, p.damping_ratio)).collect::<Vec<_>>());
+    for mode in &model.modes {
+        let pole = poles
+            .iter()
+            .min_by(|a, b| (a.frequency_hz - mode.frequency_hz).abs().total_cmp(&(b.frequency_hz - mode.frequency_hz).abs()))
+            .expect("stable poles");
+        let (_, shape) = result
+            .modes
+            .iter()
+            .min_by(|a, b| (a.0.frequency_hz - pole.frequency_hz).abs().total_cmp(&(b.0.frequency_hz - pole.frequency_hz).abs()))
+            .expect("the highest order's modes");
+        let frequency_error = pole.frequency_hz / mode.frequency_hz - 1.0;
+        let damping_error = pole.damping_ratio / mode.damping_ratio - 1.0;
+        let agreement = mac(shape, &complex_shape(&mode.shape));
+        println!("{:5.1} Hz SSI-cov: f {frequency_error:+.2e}  zeta {damping_error:+.4}  MAC {agreement:.5}", mode.frequency_hz);
         assert!(frequency_error.abs() < 1e-3, "{mode:?}: {pole:?}");
         assert!(damping_error.abs() < 0.03, "{mode:?}: {pole:?}");
         assert!(agreement >= 0.99, "{mode:?}: MAC {agreement}");

@@ -38,7 +38,7 @@ pub struct Pole {
 }
 
 impl Pole {
-    fn from_lambda(lambda: Complex64) -> Self {
+    pub(crate) fn from_lambda(lambda: Complex64) -> Self {
         let omega_n = lambda.norm();
         Pole {
             frequency_hz: omega_n / TAU,
@@ -244,26 +244,7 @@ pub fn stabilisation_diagram(
             })
             .collect();
         poles.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
-        let marked = poles
-            .iter()
-            .map(|p| {
-                let near = previous
-                    .iter()
-                    .filter(|q| (q.frequency_hz / p.frequency_hz - 1.0).abs() <= tolerances.frequency)
-                    .min_by(|x, y| {
-                        (x.frequency_hz - p.frequency_hz)
-                            .abs()
-                            .total_cmp(&(y.frequency_hz - p.frequency_hz).abs())
-                    });
-                DiagramPole {
-                    pole: *p,
-                    stable_frequency: near.is_some(),
-                    stable_damping: near.is_some_and(|q| {
-                        (q.damping_ratio / p.damping_ratio - 1.0).abs() <= tolerances.damping
-                    }),
-                }
-            })
-            .collect();
+        let marked = mark_stability(&previous, &poles, tolerances);
         diagram.push((order, marked));
         previous = poles;
     }
@@ -271,6 +252,30 @@ pub fn stabilisation_diagram(
         band_hz,
         orders: diagram,
     })
+}
+
+/// `poles` (of one order) marked against `previous` (the order below): a
+/// pole is stable in frequency if one below lies within the tolerance, and
+/// in damping too if the nearest such one's damping does.
+pub(crate) fn mark_stability(previous: &[Pole], poles: &[Pole], tolerances: StabilityTolerances) -> Vec<DiagramPole> {
+    poles
+        .iter()
+        .map(|p| {
+            let near = previous
+                .iter()
+                .filter(|q| (q.frequency_hz / p.frequency_hz - 1.0).abs() <= tolerances.frequency)
+                .min_by(|x, y| {
+                    (x.frequency_hz - p.frequency_hz)
+                        .abs()
+                        .total_cmp(&(y.frequency_hz - p.frequency_hz).abs())
+                });
+            DiagramPole {
+                pole: *p,
+                stable_frequency: near.is_some(),
+                stable_damping: near.is_some_and(|q| (q.damping_ratio / p.damping_ratio - 1.0).abs() <= tolerances.damping),
+            }
+        })
+        .collect()
 }
 
 impl StabilisationDiagram {

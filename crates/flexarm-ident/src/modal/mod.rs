@@ -16,6 +16,7 @@ pub mod lscf;
 pub mod lsfd;
 pub mod mac;
 pub mod sdof;
+pub mod ssi;
 pub mod synthetic;
 
 use crate::Complex64;
