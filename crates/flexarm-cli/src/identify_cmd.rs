@@ -5,21 +5,22 @@
 //!   response, the FRFs (H1, H2 or Hv) with coherence, as `frf.csv` and
 //!   `frf.svg` (magnitude, phase, coherence); the analyser of §5.1.2 by default.
 //! - `identify modal --frf FILE.csv --band LO:HI …`: each band's mode by the
-//!   circle fit or the peak amplitude, with its shape over the responses.
+//!   circle fit or the peak amplitude, with its shape over the responses;
+//!   `--method lscf` over one band with its stabilisation diagram.
+//! - `identify modal --method ssi --data FILE.csv --band LO:HI`: the modes
+//!   from the responses of a time series alone by SSI-cov ([`ssi`]).
 //! - `identify synthetic`: a virtual random modal test of a known 3-mode
 //!   model, written in the time-series layout, to try the two above on.
 
 use crate::input::read_text_limited;
-use crate::output::{json_text, write_atomically, write_json};
+use crate::output::{json_text, write_atomically};
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
 use crate::run_folder::RunFolder;
 use anyhow::{Context, bail, ensure};
 use clap::ValueEnum;
 use flexarm_ident::data::{FrfSet, MAX_DATA_FILE_BYTES, TimeSeries, kind_of_response};
 use flexarm_ident::frf::{Frf, FrfEstimator};
-use flexarm_ident::modal::lscf::{
-    MAX_ORDER, StabilisationDiagram, StabilityTolerances, stabilisation_diagram,
-};
+use flexarm_ident::modal::lscf::{MAX_ORDER, StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
@@ -32,6 +33,11 @@ use flexarm_study::joint_tests::{
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+mod modes;
+mod ssi;
+
+use modes::{ModeSummary, ModesOutput, print_modes};
+
 #[derive(clap::Args)]
 pub struct Args {
     #[command(subcommand)]
@@ -42,7 +48,7 @@ pub struct Args {
 enum IdentifyCommand {
     /// FRFs and coherence of every response to the force, from a time-series CSV.
     Frf(FrfArgs),
-    /// Modes (frequency, damping, shape) from an FRF CSV, one per band.
+    /// Modes (frequency, damping, shape) from an FRF CSV, one per band, or by SSI from a time series.
     Modal(ModalArgs),
     /// Write a virtual random modal test of a known 3-mode model as a time-series CSV.
     Synthetic(SyntheticArgs),
@@ -122,20 +128,33 @@ enum WindowArg {
 #[derive(clap::Args)]
 struct ModalArgs {
     /// The FRF file (docs/data-formats.md), as `identify frf` writes it.
+    #[arg(long, required_unless_present = "data", conflicts_with = "data")]
+    frf: Option<PathBuf>,
+    /// `ssi` only: the time series (docs/data-formats.md); its responses are
+    /// used, a force column is ignored.
     #[arg(long)]
-    frf: PathBuf,
-    /// A band holding one resonance, LO:HI in Hz; repeat for each mode.
+    data: Option<PathBuf>,
+    /// A band holding one resonance, LO:HI in Hz; repeat for each mode
+    /// (`lscf` and `ssi`: one band, the analysis band).
     #[arg(long = "band", value_parser = parse_band, required = true)]
     bands: Vec<[f64; 2]>,
     #[arg(long, value_enum, default_value_t = MethodArg::CircleFit)]
     method: MethodArg,
-    /// `lscf` only: the model orders of the stabilisation diagram, LO:HI.
+    /// `lscf` and `ssi`: the model orders of the stabilisation diagram, LO:HI
+    /// (`ssi` uses the even ones).
     #[arg(long, value_parser = parse_orders, default_value = "2:40")]
     orders: [usize; 2],
-    /// `lscf` only: the orders below the highest at which a pole must be stable.
+    /// `lscf` and `ssi`: the orders (`ssi`: even orders) below the highest at which a pole must be stable.
     #[arg(long, default_value_t = 8)]
     consecutive: usize,
-    /// Output directory: modes.json, modes.csv (and with `lscf` stabilisation.svg).
+    /// `ssi` only: keep every q-th sample after the low-pass; default: the
+    /// largest q whose new sample rate is at least 5 times the band's top.
+    #[arg(long)]
+    decimation: Option<usize>,
+    /// `ssi` only: block rows of the Toeplitz matrix of output correlations.
+    #[arg(long, default_value_t = 40)]
+    block_rows: usize,
+    /// Output directory: modes.json, modes.csv (and with `lscf` and `ssi` stabilisation.svg).
     #[arg(long, default_value = "out/identify-modal")]
     out: PathBuf,
     /// Print the modes as JSON.
@@ -151,6 +170,8 @@ enum MethodArg {
     PeakAmplitude,
     /// LSCF (PolyMAX's base) over one band, the poles stable over the orders, LSFD shapes.
     Lscf,
+    /// SSI-cov from the responses of a time series alone (`--data`), the poles stable over the orders.
+    Ssi,
 }
 
 #[derive(clap::Args)]
@@ -394,21 +415,15 @@ fn write_frf_plot(set: &FrfSet, path: &Path, title: &str) -> anyhow::Result<Path
     )
 }
 
-/// One mode as `identify modal --json` prints it.
-#[derive(Serialize)]
-struct ModeSummary {
-    band_hz: [f64; 2],
-    frequency_hz: f64,
-    damping_ratio: f64,
-    strongest_response: String,
-    /// The modal constants (or residues) over the responses, divided by the
-    /// strongest response's, which becomes +1 (re, im).
-    shape: Vec<(String, [f64; 2])>,
-}
-
 fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
-    let name = args.frf.display().to_string();
-    let text = read_text_limited(&args.frf, MAX_DATA_FILE_BYTES, "FRF file")?;
+    let frf = match (&args.frf, args.method) {
+        (None, MethodArg::Ssi) => return ssi::run(args),
+        (Some(_), MethodArg::Ssi) => bail!("--method ssi reads a time series (--data), not FRFs (--frf)"),
+        (Some(frf), _) => frf,
+        (None, _) => bail!("--data is for --method ssi; the other methods read FRFs (--frf)"),
+    };
+    let name = frf.display().to_string();
+    let text = read_text_limited(frf, MAX_DATA_FILE_BYTES, "FRF file")?;
     let set = FrfSet::from_csv_str(&name, &text)?;
     let kind = kind_of_response(&set.responses[0].0).with_context(|| {
         format!(
@@ -431,30 +446,14 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
         .iter()
         .map(|(_, h, _)| (set.frequencies_hz.as_slice(), h.as_slice()))
         .collect();
+    let names: Vec<String> = set.responses.iter().map(|(n, ..)| n.clone()).collect();
     let mode = |band: [f64; 2], frequency_hz: f64, damping_ratio: f64, shape: &[flexarm_ident::Complex64]| {
-        let strongest = (0..shape.len())
-            .max_by(|&a, &b| shape[a].norm().total_cmp(&shape[b].norm()))
-            .unwrap_or(0);
-        ModeSummary {
-            band_hz: band,
-            frequency_hz,
-            damping_ratio,
-            strongest_response: set.responses[strongest].0.clone(),
-            shape: set
-                .responses
-                .iter()
-                .zip(shape)
-                .map(|((n, ..), a)| {
-                    let v = a / shape[strongest];
-                    (n.clone(), [v.re, v.im])
-                })
-                .collect(),
-        }
+        ModeSummary::new(&names, band, frequency_hz, damping_ratio, shape)
     };
     let method = match args.method {
         MethodArg::CircleFit => Some(SdofMethod::CircleFit),
         MethodArg::PeakAmplitude => Some(SdofMethod::PeakAmplitude),
-        MethodArg::Lscf => None,
+        MethodArg::Lscf | MethodArg::Ssi => None,
     };
     let mut modes = Vec::new();
     let mut diagram = None;
@@ -488,122 +487,24 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
             diagram = Some(fitted_diagram);
         }
     }
-    // Written only once every mode is found: a refused run leaves no folder behind.
-    let folder = RunFolder::begin(&args.out, "identify-modal")?;
-    let mut files = Vec::new();
-    if let Some(diagram) = &diagram {
-        files.push(write_stabilisation_plot(
-            diagram,
-            &folder.dir().join("stabilisation.svg"),
-            &name,
-        )?);
+    let method_name = match args.method {
+        MethodArg::CircleFit => "circle fit",
+        MethodArg::PeakAmplitude => "peak amplitude",
+        MethodArg::Lscf | MethodArg::Ssi => "LSCF (LSFD shapes)",
+    };
+    let written = ModesOutput {
+        out: &args.out,
+        name: &name,
+        responses: &names,
+        diagram: diagram.as_ref().map(|d| (d, "LSCF")),
     }
-    let json_path = folder.dir().join("modes.json");
-    write_json(&json_path, &modes)?;
-    let csv_path = folder.dir().join("modes.csv");
-    write_atomically(&csv_path, |w| {
-        let mut csv = csv::Writer::from_writer(w);
-        let mut header: Vec<String> = ["mode", "frequency_hz", "damping_ratio", "strongest_response"]
-            .map(String::from)
-            .to_vec();
-        for (name, ..) in &set.responses {
-            header.extend([format!("{name}_shape_re"), format!("{name}_shape_im")]);
-        }
-        csv.write_record(&header)?;
-        for (i, m) in modes.iter().enumerate() {
-            let mut row = vec![
-                (i + 1).to_string(),
-                format!("{:.9e}", m.frequency_hz),
-                format!("{:.9e}", m.damping_ratio),
-                m.strongest_response.clone(),
-            ];
-            row.extend(m.shape.iter().flat_map(|(_, v)| v.map(|x| format!("{x:.9e}"))));
-            csv.write_record(&row)?;
-        }
-        csv.flush()?;
-        Ok(())
-    })?;
-    files.extend([json_path, csv_path]);
-    let written: Vec<PathBuf> = files.iter().map(|f| folder.final_path(f)).collect();
-    folder.commit()?;
+    .write(&modes)?;
     if args.json {
         outln!("{}", json_text(&modes)?);
         return Ok(());
     }
-    let method_name = match args.method {
-        MethodArg::CircleFit => "circle fit",
-        MethodArg::PeakAmplitude => "peak amplitude",
-        MethodArg::Lscf => "LSCF (LSFD shapes)",
-    };
-    outln!("modes of {name} by the {method_name}:");
-    outln!(
-        "{:<6}{:>14}{:>12}  {:<20}shape (real part, over the strongest)",
-        "mode",
-        "frequency Hz",
-        "damping %",
-        "strongest"
-    );
-    for (i, m) in modes.iter().enumerate() {
-        let shape: Vec<String> = m.shape.iter().map(|(_, v)| format!("{:+.3}", v[0])).collect();
-        outln!(
-            "{:<6}{:>14.4}{:>12.3}  {:<20}{}",
-            i + 1,
-            m.frequency_hz,
-            100.0 * m.damping_ratio,
-            m.strongest_response,
-            shape.join(" ")
-        );
-    }
-    for path in written {
-        outln!("wrote {}", path.display());
-    }
+    print_modes(&name, method_name, &modes, &written);
     Ok(())
-}
-
-/// Frequency against model order for every pole of the diagram: stable in
-/// frequency and damping, in frequency only, and not stable.
-fn write_stabilisation_plot(
-    diagram: &StabilisationDiagram,
-    path: &Path,
-    name: &str,
-) -> anyhow::Result<PathBuf> {
-    let class = |stable: fn(&flexarm_ident::modal::lscf::DiagramPole) -> bool, label: &str| XySeries {
-        name: label.into(),
-        points: diagram
-            .orders
-            .iter()
-            .flat_map(|(order, poles)| {
-                poles
-                    .iter()
-                    .filter(move |p| stable(p))
-                    .map(move |p| (p.pole.frequency_hz, *order as f64))
-            })
-            .collect(),
-        dashed: false,
-        markers: true,
-    };
-    let series = vec![
-        class(
-            |p| p.stable_frequency && p.stable_damping,
-            "stable: frequency and damping",
-        ),
-        class(|p| p.stable_frequency && !p.stable_damping, "stable: frequency"),
-        class(|p| !p.stable_frequency, "new"),
-    ]
-    .into_iter()
-    .filter(|s| !s.points.is_empty())
-    .collect();
-    write_xy_figure(
-        path,
-        &format!("Stabilisation diagram of {name}"),
-        &[XyPanel {
-            caption: format!("LSCF poles, {}-{} Hz", diagram.band_hz[0], diagram.band_hz[1]),
-            x_desc: "frequency (Hz)".into(),
-            y_desc: "model order".into(),
-            log_x: false,
-            series,
-        }],
-    )
 }
 
 fn run_synthetic(args: &SyntheticArgs) -> anyhow::Result<()> {

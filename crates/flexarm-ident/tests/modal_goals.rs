@@ -1,5 +1,7 @@
-//! Issue 12's goals for the thesis' single-degree-of-freedom methods, end to
-//! end on a virtual modal test of a known modal model: a white-noise force,
+//! Issue 12's goals for the modal methods — the thesis' single-degree-of-
+//! freedom methods and LSCF from FRFs, SSI-cov from the responses alone
+//! (its own record length, see [`SSI_RECORD_S`]) — end to end on a virtual
+//! modal test of a known modal model. The FRF methods: a white-noise force,
 //! the accelerations at three stations with 40 dB of measurement noise,
 //! 240 s at 1 kHz; the H1 FRFs by Welch (40 s Hann segments, half overlap:
 //! 0.025 Hz lines, 11 averages); the peak-amplitude and circle-fit
@@ -10,14 +12,15 @@
 
 use flexarm_ident::Complex64;
 use flexarm_ident::frf::{Frf, FrfEstimator};
-use flexarm_ident::modal::lscf::{StabilityTolerances, stabilisation_diagram};
+use flexarm_ident::modal::lscf::{Pole, StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::mac::{complex_shape, mac};
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
-use flexarm_ident::modal::ssi::{SsiSettings, ssi_cov};
+use flexarm_ident::modal::ssi::{SsiResult, SsiSettings, ssi_cov};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::modal::{FrfKind, ModalModel};
 use flexarm_ident::spectra::{WelchSettings, cross_spectra};
+use std::sync::OnceLock;
 
 /// The sample model and the H1 FRFs of its virtual test (module docs).
 fn measured_frfs() -> (ModalModel, Vec<Frf>) {
@@ -121,49 +124,131 @@ fn lscf_meets_its_goals_on_a_noisy_random_test() {
     }
 }
 
-/// SSI-cov from the three accelerations alone (the force unused), decimated
-/// 4 to 250 Hz, 40 block rows, even orders 2-60 over 2-40 Hz, the poles
-/// stable at the last 8 of them: every mode within 0.1 % on frequency and
-/// 3 % on damping, its shape with a MAC of at least 0.99.
+/// SSI-cov's virtual test: the responses alone of the sample model's
+/// random test (the force unused), 40 dB, at 1 kHz, for 6 h
+/// ([`SSI_RECORD_S`]), seeds 1-3.
+///
+/// Why 6 h and not the 60 s of issue 12: without the force, each mode is a
+/// narrow-band random process whose decay is seen only through the record,
+/// and the Cramér-Rao bound of one such mode is var(ζω) = ζω/T: relative
+/// spreads of 1/√(ζωT) on ζ and ζ/√(ζωT) on f (`modal::ssi`'s docs). At
+/// 60 s that is 16, 12 and 9 % on the damping of the 5, 12 and 31 Hz modes
+/// (0.33, 0.18, 0.09 % on their frequencies); `examples/ssi_scatter.rs`
+/// measures 17, 16 and 13 % (0.33, 0.22, 0.19 %) over 40 seeds, and only 2
+/// of the 56 stable estimates within the goals. The 3 % goal with three
+/// spreads to spare needs a 1 % spread on the 5 Hz mode: T = 1/(0.01² ζω)
+/// = 4.4 h by the bound, 6 h with the estimator's measured 1.0-1.6 times
+/// the bound. At 6 h, seeds 1-8: damping spreads 0.87, 0.81, 0.80 % (bound
+/// 0.86, 0.64, 0.49 %), means +0.25, +0.18, −0.50 % (no bias beyond their
+/// 0.3 % standard errors), worst 1.8 %; frequencies within 0.03 %; MAC
+/// above 0.99999; exactly the three modes stable in all 8.
+const SSI_RECORD_S: f64 = 21_600.0;
+
+/// The settings of `flexarm identify modal --method ssi --band 2:40`:
+/// decimation 5 to 200 Hz, 40 block rows, even orders 2-40.
+const SSI_SETTINGS: SsiSettings = SsiSettings {
+    decimation: 5,
+    block_rows: 40,
+    orders: [2, 40],
+    band_hz: [2.0, 40.0],
+};
+
+/// The even orders below the highest at which a mode must be stable.
+const SSI_CONSECUTIVE: usize = 8;
+
+/// SSI-cov of seeds 1-3, computed once for the tests below (each record is
+/// 690 MB while it lives; they are made one after another).
+fn ssi_results() -> &'static [SsiResult] {
+    static RESULTS: OnceLock<Vec<SsiResult>> = OnceLock::new();
+    RESULTS.get_or_init(|| {
+        (1..=3)
+            .map(|seed| {
+                let test = RandomTest {
+                    input_station: 0,
+                    sample_rate_hz: 1000.0,
+                    duration_s: SSI_RECORD_S,
+                    force_rms_n: 1.0,
+                    snr_db: Some(40.0),
+                    seed,
+                };
+                let measured = random_test(&three_mode_example(), &test);
+                let responses: Vec<&[f64]> = measured.accelerations_m_s2.iter().map(Vec::as_slice).collect();
+                ssi_cov(
+                    test.sample_rate_hz,
+                    &responses,
+                    &SSI_SETTINGS,
+                    StabilityTolerances::default(),
+                )
+                .unwrap()
+            })
+            .collect()
+    })
+}
+
+/// The one of `poles` within the stability's frequency tolerance of `mode`.
+fn pole_of(mode: &flexarm_ident::modal::Mode, mut poles: impl Iterator<Item = Pole>) -> Option<Pole> {
+    let tolerance = StabilityTolerances::default().frequency;
+    poles.find(|p| (p.frequency_hz / mode.frequency_hz - 1.0).abs() <= tolerance)
+}
+
+/// Every mode of every seed within 0.1 % on frequency and 3 % on damping,
+/// its shape over the three stations with a MAC of at least 0.99 (the
+/// numbers of seeds 1-8 at [`SSI_RECORD_S`]).
 #[test]
 fn ssi_cov_meets_its_goals_on_the_responses_alone() {
     let model = three_mode_example();
-    let test = RandomTest {
-        input_station: 0,
-        sample_rate_hz: 1000.0,
-        duration_s: std::env::var("DUR").map_or(240.0, |s| s.parse().unwrap()),
-        force_rms_n: 1.0,
-        snr_db: Some(40.0),
-        seed: std::env::var("SEED").map_or(3, |s| s.parse().unwrap()),
-    };
-    let measured = random_test(&model, &test);
-    let responses: Vec<&[f64]> = measured.accelerations_m_s2.iter().map(Vec::as_slice).collect();
-    let settings = SsiSettings {
-        decimation: 4,
-        block_rows: 40,
-        orders: [2, 60],
-        band_hz: [2.0, 40.0],
-    };
+    for (seed, result) in (1..).zip(ssi_results()) {
+        let modes = result.stable_modes(SSI_CONSECUTIVE, StabilityTolerances::default());
+        for mode in &model.modes {
+            let pole = pole_of(mode, modes.iter().map(|(p, _)| *p))
+                .unwrap_or_else(|| panic!("seed {seed}: {mode:?} not stable"));
+            let (_, shape) = modes
+                .iter()
+                .find(|(p, _)| *p == pole)
+                .expect("the pole's own shape");
+            let frequency_error = pole.frequency_hz / mode.frequency_hz - 1.0;
+            let damping_error = pole.damping_ratio / mode.damping_ratio - 1.0;
+            let agreement = mac(shape, &complex_shape(&mode.shape));
+            println!(
+                "seed {seed} {:5.1} Hz SSI-cov: f {frequency_error:+.2e}  zeta {damping_error:+.4}  MAC {agreement:.6}",
+                mode.frequency_hz
+            );
+            assert!(frequency_error.abs() < 1e-3, "seed {seed} {mode:?}: {pole:?}");
+            assert!(damping_error.abs() < 0.03, "seed {seed} {mode:?}: {pole:?}");
+            assert!(agreement >= 0.99, "seed {seed} {mode:?}: MAC {agreement}");
+        }
+    }
+}
+
+/// The stabilisation diagram: the column of poles stable in frequency and
+/// damping at each of the 8 even orders below the highest (24-40) holds
+/// exactly the three true modes for every seed, and at each of those
+/// orders each true mode has a pole so marked. Noise poles (the coloured
+/// measurement noise after the low-pass) are marked stable at single orders
+/// too — seed 1 at 35.4 Hz, order 34 — but none stays stable over the column.
+#[test]
+fn ssi_stabilisation_diagram_marks_exactly_the_true_modes() {
+    let model = three_mode_example();
     let tolerances = StabilityTolerances::default();
-    let result = ssi_cov(test.sample_rate_hz, &responses, &settings, tolerances).unwrap();
-    let poles = result.diagram.stable_poles(8, tolerances);
-    println!("{} stable poles: {:?}", poles.len(), poles.iter().map(|p| (p.frequency_hz, p.damping_ratio)).collect::<Vec<_>>());
-    for mode in &model.modes {
-        let pole = poles
-            .iter()
-            .min_by(|a, b| (a.frequency_hz - mode.frequency_hz).abs().total_cmp(&(b.frequency_hz - mode.frequency_hz).abs()))
-            .expect("stable poles");
-        let (_, shape) = result
-            .modes
-            .iter()
-            .min_by(|a, b| (a.0.frequency_hz - pole.frequency_hz).abs().total_cmp(&(b.0.frequency_hz - pole.frequency_hz).abs()))
-            .expect("the highest order's modes");
-        let frequency_error = pole.frequency_hz / mode.frequency_hz - 1.0;
-        let damping_error = pole.damping_ratio / mode.damping_ratio - 1.0;
-        let agreement = mac(shape, &complex_shape(&mode.shape));
-        println!("{:5.1} Hz SSI-cov: f {frequency_error:+.2e}  zeta {damping_error:+.4}  MAC {agreement:.5}", mode.frequency_hz);
-        assert!(frequency_error.abs() < 1e-3, "{mode:?}: {pole:?}");
-        assert!(damping_error.abs() < 0.03, "{mode:?}: {pole:?}");
-        assert!(agreement >= 0.99, "{mode:?}: MAC {agreement}");
+    for (seed, result) in (1..).zip(ssi_results()) {
+        let stable = result.diagram.stable_poles(SSI_CONSECUTIVE, tolerances);
+        assert_eq!(stable.len(), model.modes.len(), "seed {seed}: {stable:?}");
+        for mode in &model.modes {
+            assert!(
+                pole_of(mode, stable.iter().copied()).is_some(),
+                "seed {seed}: {mode:?} not in {stable:?}"
+            );
+        }
+        let column = &result.diagram.orders[result.diagram.orders.len() - SSI_CONSECUTIVE - 1..];
+        assert_eq!(column.first().map(|(order, _)| *order), Some(24));
+        for (order, poles) in column {
+            for mode in &model.modes {
+                let marked = poles.iter().filter(|p| p.stable_damping).map(|p| p.pole);
+                assert!(
+                    pole_of(mode, marked).is_some(),
+                    "seed {seed}, order {order}: {mode:?} not marked stable"
+                );
+            }
+        }
     }
 }

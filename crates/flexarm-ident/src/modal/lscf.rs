@@ -257,7 +257,11 @@ pub fn stabilisation_diagram(
 /// `poles` (of one order) marked against `previous` (the order below): a
 /// pole is stable in frequency if one below lies within the tolerance, and
 /// in damping too if the nearest such one's damping does.
-pub(crate) fn mark_stability(previous: &[Pole], poles: &[Pole], tolerances: StabilityTolerances) -> Vec<DiagramPole> {
+pub(crate) fn mark_stability(
+    previous: &[Pole],
+    poles: &[Pole],
+    tolerances: StabilityTolerances,
+) -> Vec<DiagramPole> {
     poles
         .iter()
         .map(|p| {
@@ -272,7 +276,8 @@ pub(crate) fn mark_stability(previous: &[Pole], poles: &[Pole], tolerances: Stab
             DiagramPole {
                 pole: *p,
                 stable_frequency: near.is_some(),
-                stable_damping: near.is_some_and(|q| (q.damping_ratio / p.damping_ratio - 1.0).abs() <= tolerances.damping),
+                stable_damping: near
+                    .is_some_and(|q| (q.damping_ratio / p.damping_ratio - 1.0).abs() <= tolerances.damping),
             }
         })
         .collect()
