@@ -2,9 +2,10 @@
 """SSI-cov parity with a textbook NumPy implementation on the same time series, and its time.
 
     pip install numpy scipy   # pyOMA2 was not installable from this machine's index
-    python3 crates/flexarm-ident/benches/compare_ssi.py [--duration-s S] [--seeds A:B] [--keep DIR] [--skip-cargo]
+    python3 crates/flexarm-ident/benches/compare_ssi.py [--duration-s S] [--seeds A:B] [--keep DIR] [--flexarm BINARY] [--skip-cargo]
 
-Not in CI. For each seed it writes the virtual random test of flexarm's sample modal model
+Not in CI (`--flexarm target/release/flexarm` uses a built binary instead of `cargo run
+--release`; `--skip-cargo` only times the reference). For each seed it writes the virtual random test of flexarm's sample modal model
 (`flexarm identify synthetic`: 1 kHz, 40 dB; 5, 12, 31 Hz, damping 2, 1.5, 1 %) and hands the
 one test.csv, force column dropped, to
 
@@ -20,6 +21,13 @@ one test.csv, force column dropped, to
 and prints per mode the frequencies, damping ratios and MACs of both against the truth,
 with each program's time. Then, as the peer of `cargo bench -p flexarm-ident --bench ssi`,
 the reference's median time on 60 s × 8 channels at 1 kHz (the bench's size and settings).
+
+Here, 1200 s, seeds 1-4: on each mode the two land within a small part of the statistical
+spread of each other (5 Hz damping −2.87/−2.99 %, +4.98/+5.50 %, −2.98/−4.50 %; frequencies
+within 0.02 % of each other; MACs 0.99999-1), both at the 1/√(ζωT) scatter about the truth
+(3.6, 2.7, 2.1 % on damping at 1200 s); which marginal pole passes the stability marks differs
+(flexarm did not find the 12 Hz mode stable for seeds 1-2, nor 5 Hz for seed 3; NumPy not 12 Hz
+for seed 4). The reference's time on the bench's size: 1.2 s median (flexarm: 40 ms).
 """
 
 import json
@@ -38,9 +46,11 @@ TRUTH = [(5.0, 0.02, [0.5, 0.9, 1.3]), (12.0, 0.015, [0.8, 0.4, -0.9]), (31.0, 0
 BAND, Q, P, ORDERS, CONSECUTIVE = (2.0, 40.0), 5, 40, (2, 40), 8
 
 
+FLEXARM = ["cargo", "run", "-q", "--release", "-p", "flexarm-cli", "--"]
+
+
 def flexarm(*args):
-    command = ["cargo", "run", "-q", "--release", "-p", "flexarm-cli", "--", *args]
-    return subprocess.run(command, capture_output=True, text=True, check=True).stdout
+    return subprocess.run([*FLEXARM, *args], capture_output=True, text=True, check=True).stdout
 
 
 def mac(a, b):
@@ -116,6 +126,8 @@ def main():
     duration = option("--duration-s", "1200")
     first, last = map(int, option("--seeds", "1:4").split(":"))
     keep = option("--keep", None)
+    if "--flexarm" in args:
+        FLEXARM[:] = [option("--flexarm", None)]
     work = pathlib.Path(keep or tempfile.mkdtemp())
     work.mkdir(parents=True, exist_ok=True)
     if "--skip-cargo" not in args:
@@ -126,7 +138,7 @@ def main():
             flexarm("identify", "synthetic", "--out", str(data), "--duration-s", duration, "--seed", str(seed))
             start = time.perf_counter()
             out = subprocess.run(
-                ["cargo", "run", "-q", "--release", "-p", "flexarm-cli", "--", "identify", "modal", "--method", "ssi",
+                [*FLEXARM, "identify", "modal", "--method", "ssi",
                  "--data", str(data), "--band", f"{BAND[0]}:{BAND[1]}", "--out", str(work / f"ssi-{seed}"), "--json"],
                 capture_output=True, text=True)
             ours_s = time.perf_counter() - start

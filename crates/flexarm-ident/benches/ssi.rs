@@ -4,7 +4,8 @@
 //! 40 dB), the settings of `flexarm identify modal --method ssi --band 2:40`:
 //! decimation 5 to 200 Hz, 40 block rows (a 320-square Toeplitz matrix),
 //! even orders 2-40. `benches/compare_ssi.py` times a textbook NumPy
-//! SSI-cov on the same sizes beside it.
+//! SSI-cov on the same sizes beside it. Here (2 cores shared with other
+//! builds): median 40 ms (37-41 ms over 20 samples); NumPy 1.2-2.4 s.
 
 use flexarm_ident::modal::lscf::StabilityTolerances;
 use flexarm_ident::modal::ssi::{SsiSettings, ssi_cov};

@@ -2,9 +2,10 @@
 //! processing for modal testing — windows ([`window`]), Welch-averaged auto
 //! and cross spectra ([`spectra`]) and the frequency response function with
 //! its coherence ([`frf`]), with the analyser settings of §5.1.2 as a preset
-//! — and the modal parameters from FRFs ([`modal`]: the thesis' peak
-//! amplitude and circle fit, the MAC, a virtual modal test of a known model)
-//! — and the model tuning of §6.5 ([`tune`]: a robot file's numbers fitted
+//! — and the modal parameters ([`modal`]: from FRFs the thesis' peak
+//! amplitude and circle fit and LSCF with LSFD shapes, from the responses
+//! alone SSI-cov; the stabilisation diagram, the MAC, a virtual modal test
+//! of a known model) — and the model tuning of §6.5 ([`tune`]: a robot file's numbers fitted
 //! to measured natural frequencies).
 //!
 //! Conventions (SciPy's `welch`/`csd`/`coherence`, against which the

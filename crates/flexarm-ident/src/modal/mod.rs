@@ -1,8 +1,10 @@
-//! Modal parameters from frequency response functions (§5.1.2): the modal
-//! model they are fitted to ([`ModalModel`]), the thesis' single-degree-of-
-//! freedom methods — peak amplitude with half-power damping and the circle
-//! fit ([`sdof`]) — the multi-degree-of-freedom LSCF with its stabilisation
-//! diagram ([`lscf`]) and the LSFD shapes ([`lsfd`]), the modal assurance
+//! Modal parameters from frequency response functions (§5.1.2) or from the
+//! responses alone: the modal model they are fitted to ([`ModalModel`]),
+//! the thesis' single-degree-of-freedom methods — peak amplitude with
+//! half-power damping and the circle fit ([`sdof`]) — the multi-degree-of-
+//! freedom LSCF with its stabilisation diagram ([`lscf`]) and the LSFD
+//! shapes ([`lsfd`]), the output-only covariance-driven stochastic subspace
+//! identification with the same diagram ([`ssi`]), the modal assurance
 //! criterion between sets of shapes ([`mac`]), and a virtual random test of
 //! a known model ([`synthetic`]).
 //!

@@ -27,7 +27,12 @@
 //! one such mode (a complex Ornstein-Uhlenbeck process) is var(ζω) = ζω/T,
 //! the same for its damped frequency: relative spreads of 1/√(ζωT) on ζ and
 //! ζ/√(ζωT) on f. The `ssi_scatter` example measures this estimator's
-//! spread over seeds against it.
+//! spread over seeds against it: on the sample model (5, 12, 31 Hz; 2, 1.5,
+//! 1 %) 1.0-1.6 times the bound on damping at 60 s to 6 h, with means
+//! within their standard errors of the truth (no bias to 0.3 % of ζ at
+//! 6 h). Starting the lags at 1 instead of s + 1 made no difference there
+//! that the seeds could show, at 40 dB and at 0 dB; the later start is
+//! kept because it is exact.
 
 use super::lscf::{Pole, StabilisationDiagram, StabilityTolerances, mark_stability};
 use crate::Complex64;
