@@ -135,13 +135,15 @@ fn lscf_meets_its_goals_on_a_noisy_random_test() {
 /// 60 s that is 16, 12 and 9 % on the damping of the 5, 12 and 31 Hz modes
 /// (0.33, 0.18, 0.09 % on their frequencies); `examples/ssi_scatter.rs`
 /// measures 17, 16 and 13 % (0.33, 0.22, 0.19 %) over 40 seeds, and only 2
-/// of the 56 stable estimates within the goals. The 3 % goal with three
-/// spreads to spare needs a 1 % spread on the 5 Hz mode: T = 1/(0.01² ζω)
-/// = 4.4 h by the bound, 6 h with the estimator's measured 1.0-1.6 times
-/// the bound. At 6 h, seeds 1-8: damping spreads 0.87, 0.81, 0.80 % (bound
-/// 0.86, 0.64, 0.49 %), means +0.25, +0.18, −0.50 % (no bias beyond their
-/// 0.3 % standard errors), worst 1.8 %; frequencies within 0.03 %; MAC
-/// above 0.99999; exactly the three modes stable in all 8.
+/// of the 56 stable estimates within the goals (at 1200 s: 57 of 103; the
+/// spreads 4.9, 3.2, 4.2 % against the bound's 3.6, 2.7, 2.1 %). The 3 %
+/// goal with three spreads to spare needs a 1 % spread on the 5 Hz mode:
+/// T = 1/(0.01² ζω) = 4.4 h by the bound; the estimator's spread is 1.0-2.0
+/// times the bound, so 6 h. There, seeds 1-8: damping spreads 0.87, 0.81,
+/// 0.80 % (bound 0.86, 0.64, 0.49 %: the goal 3.4-3.7 spreads away), means
+/// +0.25, +0.18, −0.50 % (no bias beyond their 0.3 % standard errors),
+/// worst 1.8 %; frequencies within 0.03 %; MAC above 0.99999; exactly the
+/// three modes stable in all 8.
 const SSI_RECORD_S: f64 = 21_600.0;
 
 /// The settings of `flexarm identify modal --method ssi --band 2:40`:

@@ -28,7 +28,7 @@
 //! the same for its damped frequency: relative spreads of 1/√(ζωT) on ζ and
 //! ζ/√(ζωT) on f. The `ssi_scatter` example measures this estimator's
 //! spread over seeds against it: on the sample model (5, 12, 31 Hz; 2, 1.5,
-//! 1 %) 1.0-1.6 times the bound on damping at 60 s to 6 h, with means
+//! 1 %) 1.0-2.0 times the bound on damping at 60 s to 6 h, with means
 //! within their standard errors of the truth (no bias to 0.3 % of ζ at
 //! 6 h). Starting the lags at 1 instead of s + 1 made no difference there
 //! that the seeds could show, at 40 dB and at 0 dB; the later start is
@@ -62,7 +62,11 @@ const FILTER_HALF_LENGTH: usize = 8;
 pub struct SsiSettings {
     /// q: every q-th sample is kept after the low-pass (1: none).
     pub decimation: usize,
-    /// p: block rows of the Toeplitz matrix (2p − 1 lags of the decimated signals).
+    /// p: block rows of the Toeplitz matrix (2p − 1 lags of the decimated
+    /// signals). The lags should span a period of the lowest mode or more:
+    /// at 200 Hz, 40 rows span lags 17-95, 0.4-2.4 periods of a 5 Hz mode;
+    /// twice as many rows (decimated to 250 Hz, 40 and 80 rows tried at
+    /// 240 s and 1200 s) did not narrow the scatter on the sample model.
     pub block_rows: usize,
     /// The model orders of the diagram, LO..=HI (at most p · channels); the even ones are used.
     pub orders: [usize; 2],
