@@ -55,6 +55,7 @@ fn thesis_high_order_through_the_interface(bencher: Bencher) {
             viscous: true,
             structural: true,
         },
+        external: &[],
     };
     let (mut qdd, mut lock) = (vec![0.0; n], vec![0.0; 3]);
     bencher.bench_local(|| {

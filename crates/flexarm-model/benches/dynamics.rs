@@ -42,6 +42,7 @@ fn forward_dynamics_through_the_interface(bencher: divan::Bencher) {
             viscous: true,
             structural: true,
         },
+        external: &[],
     };
     let (mut qdd, mut lock) = ([0.0; 7], [0.0; 3]);
     bencher.bench_local(|| {

@@ -41,6 +41,9 @@ pub enum DynamicsError {
     /// D(q) is not positive definite: a diverged state or a degenerate arm.
     #[error("the mass matrix is not positive definite (a diverged state or a degenerate arm)")]
     MassMatrixNotPositiveDefinite,
+    /// A sensed link's index beyond [`ArmModel::sensed_links`].
+    #[error("the arm has {count} sensed links; there is no sensed link {index} (from 0)")]
+    NoSuchSensedLink { index: usize, count: usize },
 }
 
 /// A link that carries a tip accelerometer.
@@ -68,6 +71,10 @@ pub struct DriveInputs<'a> {
     pub locked: &'a [bool],
     /// Which dissipative terms act.
     pub damping: Damping,
+    /// External generalised forces on every coordinate (N·m on angles, N on
+    /// deflections; [`ArmModel::sensed_tip_generalized_force`] makes them from
+    /// a force at a point), or empty for none.
+    pub external: &'a [f64],
 }
 
 /// Scratch buffers of one arm, sized by its [`Dims`] when created by
@@ -194,6 +201,9 @@ pub trait ArmModel: Debug + Send + Sync {
         for (j, friction) in drive.friction_n_m.iter().enumerate() {
             data.force[self.drive_coordinate(j)] -= friction;
         }
+        for (force, external) in data.force.iter_mut().zip(drive.external) {
+            *force += external;
+        }
         data.solve_with_locked_joints(self.as_dyn(), drive.locked, qdd, lock_torque)
     }
     /// This arm as a trait object (for the default methods).
@@ -213,6 +223,17 @@ pub trait ArmModel: Debug + Send + Sync {
     fn sensed_links(&self) -> Vec<SensedLink>;
     /// Tip deflections of the flexible links in their own frames, [y, z] per link (m).
     fn link_tip_deflections_m(&self, q: &[f64], out: &mut [f64]);
+    /// The generalised force Q = Jᵀ F (into `out`, one per coordinate) of a
+    /// force F (N) at the tip of sensed link `sensed` (the order of
+    /// [`ArmModel::sensed_links`]) along that link's undeformed y and z axes:
+    /// a shaker or a hammer at an accelerometer's station (§5.1).
+    fn sensed_tip_generalized_force(
+        &self,
+        q: &[f64],
+        sensed: usize,
+        force_n: [f64; 2],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError>;
     /// The velocity change Δq̇ = D⁻¹ Jᵀ P of an impulse P (N·s) at the end
     /// point along the undeformed last link's y and z axes, into `dqd`.
     fn tip_impulse_response(

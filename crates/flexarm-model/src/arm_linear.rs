@@ -133,6 +133,7 @@ mod tests {
                         viscous: true,
                         structural: true,
                     },
+                    external: &[],
                 };
                 arm.accelerations(&mut data, &q, qd, &drive, &mut qdd, &mut lock)
                     .unwrap();

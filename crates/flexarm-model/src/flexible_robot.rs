@@ -304,6 +304,28 @@ impl FlexibleRobot {
         self.joints.len() - 1
     }
 
+    /// Q = Jᵀ F of a force `force_n` at the tip of `link` along the link's
+    /// undeformed y and z axes (its frame at the root), into `out`.
+    fn link_tip_generalized_force(
+        &self,
+        q: &[f64],
+        link: usize,
+        force_n: [f64; 2],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let zero = vec![0.0; q.len()];
+        let tip = tip_kinematics(&self.model, q, &zero, link)
+            .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
+        let root = point_kinematics(&self.model, q, &zero, link, 0.0, [0.0; 3])
+            .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
+        let (y, z) = (root.rotation[1], root.rotation[2]);
+        let f: [f64; 3] = std::array::from_fn(|r| y[r] * force_n[0] + z[r] * force_n[1]);
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = (0..3).map(|r| tip.jacobian[(r, k)] * f[r]).sum();
+        }
+        Ok(())
+    }
+
     /// The end link's tip position and frame at (q, q̇), from one walk in the
     /// workspace (`None` for wrong lengths).
     fn end_tip(
@@ -499,6 +521,23 @@ impl ArmModel for FlexibleRobot {
         }
     }
 
+    fn sensed_tip_generalized_force(
+        &self,
+        q: &[f64],
+        sensed: usize,
+        force_n: [f64; 2],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let link = *self
+            .sensed_links
+            .get(sensed)
+            .ok_or(DynamicsError::NoSuchSensedLink {
+                index: sensed,
+                count: self.sensed_links.len(),
+            })?;
+        self.link_tip_generalized_force(q, link, force_n, out)
+    }
+
     fn tip_impulse_response(
         &self,
         q: &[f64],
@@ -507,14 +546,6 @@ impl ArmModel for FlexibleRobot {
     ) -> Result<(), DynamicsError> {
         let n = q.len();
         let zero = vec![0.0; n];
-        let link = self.end_link();
-        let tip = tip_kinematics(&self.model, q, &zero, link)
-            .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
-        // The undeformed last link's axes: the link frame at its root.
-        let root = point_kinematics(&self.model, q, &zero, link, 0.0, [0.0; 3])
-            .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite)?;
-        let (y, z) = (root.rotation[1], root.rotation[2]);
-        let p: [f64; 3] = std::array::from_fn(|r| y[r] * impulse_n_s[0] + z[r] * impulse_n_s[1]);
         let mut data = self.new_data();
         self.mass_and_forces(
             &mut data,
@@ -526,9 +557,7 @@ impl ArmModel for FlexibleRobot {
                 structural: false,
             },
         );
-        for (k, f) in data.force.iter_mut().enumerate() {
-            *f = (0..3).map(|r| tip.jacobian[(r, k)] * p[r]).sum();
-        }
+        self.link_tip_generalized_force(q, self.end_link(), impulse_n_s, &mut data.force)?;
         let free = vec![false; self.joints.len()];
         let mut lock = vec![0.0; self.joints.len()];
         data.solve_with_locked_joints(self, &free, dqd, &mut lock)
@@ -655,6 +684,7 @@ mod tests {
                 viscous: true,
                 structural: true,
             },
+            external: &[],
         };
         let mut data = arm.new_data();
         arm.accelerations(&mut data, &q, &qd, &drive, &mut qdd, &mut lock)

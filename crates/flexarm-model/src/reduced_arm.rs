@@ -89,6 +89,9 @@ impl ArmModel for Model {
                 force[i] -= drive.friction_n_m[i];
             }
         }
+        for (f, external) in force.iter_mut().zip(drive.external) {
+            *f += external;
+        }
         let locked = array_bool(drive.locked);
         let (a, lock) = dynamics::solve_accelerations(&t.mass_matrix, &force, locked)
             .ok_or(DynamicsError::MassMatrixNotPositiveDefinite)?;
@@ -135,18 +138,39 @@ impl ArmModel for Model {
         out.copy_from_slice(&q[3..DOF]);
     }
 
+    fn sensed_tip_generalized_force(
+        &self,
+        q: &[f64],
+        sensed: usize,
+        force_n: [f64; 2],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let q = array::<DOF>(q);
+        let k = kinematics::evaluate(self, &q, &[0.0; DOF]);
+        let (s3, c3) = q[2].sin_cos();
+        // The link's y and z axes in F2 (the Jacobians' frame): link 2's own, and
+        // the forearm's, the columns of R23.
+        let (point, y_axis) = match sensed {
+            0 => (&k.elbow, [0.0, 1.0, 0.0]),
+            1 => (&k.tip, [-s3, c3, 0.0]),
+            index => return Err(DynamicsError::NoSuchSensedLink { index, count: 2 }),
+        };
+        let f_f2 = [y_axis[0] * force_n[0], y_axis[1] * force_n[0], force_n[1]];
+        for (o, column) in out.iter_mut().zip(&point.jacobian) {
+            *o = kinematics::dot(*column, f_f2);
+        }
+        Ok(())
+    }
+
     fn tip_impulse_response(
         &self,
         q: &[f64],
         impulse_n_s: [f64; 2],
         dqd: &mut [f64],
     ) -> Result<(), DynamicsError> {
+        let mut generalized = Vector7::zeros();
+        self.sensed_tip_generalized_force(q, 1, impulse_n_s, generalized.as_mut_slice())?;
         let q = array::<DOF>(q);
-        let k = kinematics::evaluate(self, &q, &[0.0; DOF]);
-        let (s3, c3) = q[2].sin_cos();
-        // Forearm y and z axes in F2: columns of R23.
-        let p_f2 = [-s3 * impulse_n_s[0], c3 * impulse_n_s[0], impulse_n_s[1]];
-        let generalized = Vector7::from_fn(|j, _| kinematics::dot(k.tip.jacobian[j], p_f2));
         let d = Matrix7::from(dynamics::mass_matrix(self, &q));
         let dq = d
             .cholesky()
@@ -208,6 +232,48 @@ pub fn tip_vibration(model: &Model, q: &[f64; DOF]) -> [f64; 2] {
 mod tests {
     use super::*;
     use crate::robots;
+
+    /// Q = Jᵀ F is the virtual work of F: Q_k = F · ∂p/∂q_k, with p the
+    /// elbow's or the tip's base-frame position by central differences of
+    /// `kinematics::mass_positions` and F along the link's undeformed y and z
+    /// axes (link 2's, or the forearm's rotated by θ3) in the base frame.
+    #[test]
+    fn a_force_at_a_sensed_tip_does_its_virtual_work() {
+        let model = robots::thesis();
+        let q = [0.3, 0.6, -0.9, 0.004, -0.002, 0.006, 0.003];
+        let force = [2.0, -3.0];
+        for sensed in 0..2 {
+            let mut generalized = [0.0; DOF];
+            model
+                .sensed_tip_generalized_force(&q, sensed, force, &mut generalized)
+                .unwrap();
+            let frame = kinematics::link2_frame(q[0], q[1]);
+            let (s3, c3) = q[2].sin_cos();
+            let y_f2 = if sensed == 0 {
+                [0.0, 1.0, 0.0]
+            } else {
+                [-s3, c3, 0.0]
+            };
+            let f_f2 = [y_f2[0] * force[0], y_f2[1] * force[0], force[1]];
+            let f_base = kinematics::rotate(&frame, f_f2);
+            for k in 0..DOF {
+                let h = 1e-6;
+                let position = |sign: f64| {
+                    let mut p = q;
+                    p[k] += sign * h;
+                    let (elbow, tip) = kinematics::mass_positions(&model, &p);
+                    if sensed == 0 { elbow } else { tip }
+                };
+                let (plus, minus) = (position(1.0), position(-1.0));
+                let work: f64 = (0..3).map(|r| f_base[r] * (plus[r] - minus[r]) / (2.0 * h)).sum();
+                approx::assert_abs_diff_eq!(generalized[k], work, epsilon = 1e-7);
+            }
+        }
+        let err = model
+            .sensed_tip_generalized_force(&q, 2, force, &mut [0.0; DOF])
+            .unwrap_err();
+        assert_eq!(err, DynamicsError::NoSuchSensedLink { index: 2, count: 2 });
+    }
 
     /// Zero at the static equilibrium; elsewhere the difference of the two tip
     /// deflections (each against the rigid arm) computed by the kinematics.

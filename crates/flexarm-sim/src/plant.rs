@@ -149,6 +149,18 @@ struct Work {
     x_new: Vec<f64>,
     k1: Vec<f64>,
     joints: JointScratch,
+    held: HeldInputs,
+}
+
+/// What acts on the arm besides the amplifiers, held over an advance.
+#[derive(Debug, Clone)]
+struct HeldInputs {
+    /// External generalised forces (N·m, N; one per coordinate; zero unless
+    /// set): a shaker or hammer (§5.1).
+    external: Vec<f64>,
+    /// Joints whose brake is engaged: held at rest whatever the torque, with
+    /// or without the friction model.
+    brakes: Vec<bool>,
 }
 
 /// Per-joint buffers of one right-hand side: the held torques (in) and the
@@ -189,6 +201,10 @@ impl Plant {
                 locked: vec![false; dims.joints],
                 lock_torque: vec![0.0; dims.joints],
             },
+            held: HeldInputs {
+                external: vec![0.0; dims.coordinates],
+                brakes: vec![false; dims.joints],
+            },
         };
         Plant {
             arm,
@@ -212,6 +228,23 @@ impl Plant {
     /// How the plant is integrated.
     pub fn integrator(&self) -> Integrator {
         self.integrator
+    }
+
+    /// The external generalised forces (one per coordinate, N·m on angles and
+    /// N on deflections) that act from now on, held over every advance until
+    /// changed; [`ArmModel::sensed_tip_generalized_force`] makes them from a
+    /// force at a link's tip.
+    pub fn external_force_mut(&mut self) -> &mut [f64] {
+        &mut self.work.held.external
+    }
+
+    /// Engages (true) or releases each joint's fail-safe brake. An engaged
+    /// brake holds a stuck joint whatever the torque; engage it on a joint at
+    /// rest (a sliding joint keeps sliding until it sticks, then is held).
+    pub fn set_brakes(&mut self, engaged: &[bool]) {
+        for (b, e) in self.work.held.brakes.iter_mut().zip(engaged) {
+            *b = *e;
+        }
     }
 
     /// Advances `state` by `duration_s` with the amplifier voltages held (ZOH).
@@ -241,9 +274,11 @@ impl Plant {
                 x_new,
                 k1,
                 joints,
+                held,
             } = w;
             let motion = &state.joints;
-            let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| dynamics.derivative(data, x, motion, joints, dx);
+            let mut f =
+                |_t: f64, x: &[f64], dx: &mut [f64]| dynamics.derivative(data, x, motion, joints, held, dx);
             let t_new = match self.integrator {
                 Integrator::Rk4 { step_s } => {
                     let h = step_s.min(t_end - state.time_s);
@@ -287,7 +322,14 @@ impl Plant {
         let n = state.q.len();
         w.x[..n].copy_from_slice(&state.q);
         w.x[n..].copy_from_slice(&state.qd);
-        dynamics.derivative(&mut w.data, &w.x, &state.joints, &mut w.joints, &mut w.k1);
+        dynamics.derivative(
+            &mut w.data,
+            &w.x,
+            &state.joints,
+            &mut w.joints,
+            &w.held,
+            &mut w.k1,
+        );
         qdd.copy_from_slice(&w.k1[n..]);
     }
 
@@ -324,13 +366,20 @@ fn joint_torques(arm: &dyn ArmModel, volts: &[f64], torque: &mut [f64]) {
 /// k1 = f(x) for the friction modes that then hold in `w.k1`.
 fn start_step(dynamics: Dynamics, w: &mut Work, state: &mut PlantState) -> Result<(), IntegrationError> {
     loop {
-        dynamics.derivative(&mut w.data, &w.x, &state.joints, &mut w.joints, &mut w.k1);
+        dynamics.derivative(
+            &mut w.data,
+            &w.x,
+            &state.joints,
+            &mut w.joints,
+            &w.held,
+            &mut w.k1,
+        );
         if w.k1.iter().any(|v| !v.is_finite()) {
             return Err(IntegrationError::NonFinite { time_s: state.time_s });
         }
         // Release the joint that exceeds its breakaway torque by the most.
         let worst = (0..state.joints.len())
-            .filter(|&i| state.joints[i] == JointMotion::Stuck)
+            .filter(|&i| state.joints[i] == JointMotion::Stuck && !w.held.brakes[i])
             .map(|i| {
                 (
                     i,
@@ -382,6 +431,7 @@ impl Dynamics<'_> {
         x: &[f64],
         motion: &[JointMotion],
         joints: &mut JointScratch,
+        held: &HeldInputs,
         dx: &mut [f64],
     ) {
         let n = x.len() / 2;
@@ -400,7 +450,8 @@ impl Dynamics<'_> {
                     let level = self.arm.joints()[i].friction.sliding_at(qd[c], q[c]);
                     (level * direction, false)
                 }
-                (false, _) => (0.0, false),
+                (false, JointMotion::Stuck) => (0.0, held.brakes[i]),
+                (false, JointMotion::Sliding { .. }) => (0.0, false),
             };
         }
         let drive = DriveInputs {
@@ -411,6 +462,7 @@ impl Dynamics<'_> {
                 viscous: self.options.viscous_damping,
                 structural: self.options.structural_damping,
             },
+            external: &held.external,
         };
         let (dq, qdd) = dx.split_at_mut(n);
         if self
@@ -634,5 +686,32 @@ mod tests {
             state.q[0] != 0.0
         });
         assert_eq!(moved_from_crest_and_trough, [false, true]);
+    }
+
+    /// An engaged brake holds a joint at rest against ten times its
+    /// breakaway torque, with the friction model on or off; released, the
+    /// same torque turns it.
+    #[test]
+    fn a_brake_holds_a_joint_whatever_the_torque() {
+        for joint_friction in [true, false] {
+            let model = robots::thesis();
+            let options = PlantOptions {
+                joint_friction,
+                ..Default::default()
+            };
+            let mut plant = Plant::new(Arc::new(model.clone()), Integrator::default(), options);
+            let mut state = PlantState::at_rest(&model, &[0.0, 0.0, 0.0]);
+            let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
+            let t = dynamics::terms(&model, &q, &[0.0; DOF]);
+            let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
+            let push =
+                10.0 * model.joints[0].friction.breakaway_n_m / model.joints[0].torque_constant_n_m_per_v;
+            plant.set_brakes(&[true, false, false]);
+            plant.advance(&mut state, &[push, hold(1), hold(2)], 0.2).unwrap();
+            assert_eq!((state.q[0], state.qd[0]), (0.0, 0.0), "friction {joint_friction}");
+            plant.set_brakes(&[false; 3]);
+            plant.advance(&mut state, &[push, hold(1), hold(2)], 0.2).unwrap();
+            assert!(state.q[0] > 1e-3, "friction {joint_friction}: {}", state.q[0]);
+        }
     }
 }

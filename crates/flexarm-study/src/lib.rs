@@ -16,6 +16,7 @@ pub mod experiments;
 pub mod joint_tests;
 pub mod measures;
 pub mod metrics;
+pub mod modal_test;
 pub mod observer_study;
 pub mod statistics;
 pub mod summary;
