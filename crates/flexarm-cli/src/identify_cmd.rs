@@ -13,6 +13,7 @@
 //! - `identify synthetic`: a virtual random modal test of a known 3-mode
 //!   model, written in the time-series layout, to try the two above on.
 
+use crate::band_arg::{parse_band, parse_orders};
 use crate::input::{read_limited, read_text_limited};
 use crate::output::{json_text, write_atomically};
 use crate::plots::{XyPanel, XySeries, write_xy_figure};
@@ -21,7 +22,7 @@ use anyhow::{Context, bail, ensure};
 use clap::ValueEnum;
 use flexarm_ident::data::{FrfSet, MAX_DATA_FILE_BYTES, TimeSeries, kind_of_response};
 use flexarm_ident::frf::{Frf, FrfEstimator};
-use flexarm_ident::modal::lscf::{MAX_ORDER, StabilityTolerances, stabilisation_diagram};
+use flexarm_ident::modal::lscf::{StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::residues;
 use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
@@ -194,36 +195,6 @@ struct SyntheticArgs {
 
 /// Longest synthetic record (s): an hour at 1 kHz.
 const MAX_SYNTHETIC_S: f64 = 3600.0;
-
-fn parse_orders(text: &str) -> Result<[usize; 2], String> {
-    let (low, high) = text.split_once(':').ok_or("orders are LO:HI")?;
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<usize>()
-            .map_err(|_| format!("{v:?} is not a whole number"))
-    };
-    let (low, high) = (parse(low)?, parse(high)?);
-    if !(1 <= low && low <= high && high <= MAX_ORDER) {
-        return Err(format!(
-            "the orders {low}:{high} must satisfy 1 <= LO <= HI <= {MAX_ORDER}"
-        ));
-    }
-    Ok([low, high])
-}
-
-fn parse_band(text: &str) -> Result<[f64; 2], String> {
-    let (low, high) = text.split_once(':').ok_or("a band is LO:HI in Hz")?;
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<f64>()
-            .map_err(|_| format!("{v:?} is not a number"))
-    };
-    let (low, high) = (parse(low)?, parse(high)?);
-    if !(low >= 0.0 && high > low && high.is_finite()) {
-        return Err(format!("the band {low}:{high} Hz must have 0 <= LO < HI"));
-    }
-    Ok([low, high])
-}
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.command {

@@ -12,6 +12,7 @@ macro_rules! outln {
 }
 
 mod assumed_modes_modal;
+mod band_arg;
 mod compare_cmd;
 mod design_cmd;
 mod dynamics_cmd;
@@ -23,6 +24,7 @@ mod interrupt;
 mod limits_arg;
 mod linear_cmd;
 mod maps_cmd;
+mod modal_test_cmd;
 mod observe_cmd;
 mod output;
 mod plots;
@@ -93,6 +95,8 @@ enum Command {
     Identify(identify_cmd::Args),
     /// Model tuning (§6.5): a robot file's parameters fitted to measured natural frequencies; Table 6.1-like report, tuned robot file.
     Tune(tune_cmd::Args),
+    /// The modal test of §5.1 on a simulated arm (brakes or PD, shaker or hammer): the record, the modes found, the plant's own and Tables 5.2-5.5.
+    ModalTest(modal_test_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -116,6 +120,7 @@ fn main() -> std::process::ExitCode {
         Command::Observe(args) => observe_cmd::run(&args),
         Command::Identify(args) => identify_cmd::run(&args),
         Command::Tune(args) => tune_cmd::run(&args),
+        Command::ModalTest(args) => modal_test_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

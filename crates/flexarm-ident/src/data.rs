@@ -144,6 +144,27 @@ impl TimeSeries {
         })
     }
 
+    /// Writes the series in the module's layout (`time_s` from 0, then the
+    /// channels; 10 significant digits), which [`TimeSeries::from_csv_str`] reads.
+    pub fn write_csv(&self, out: impl std::io::Write) -> std::io::Result<()> {
+        use std::io::Write;
+        let mut out = std::io::BufWriter::new(out);
+        write!(out, "time_s")?;
+        for (name, _) in &self.channels {
+            write!(out, ",{name}")?;
+        }
+        writeln!(out)?;
+        let samples = self.channels.first().map_or(0, |(_, s)| s.len());
+        for k in 0..samples {
+            write!(out, "{:.9e}", k as f64 / self.sample_rate_hz)?;
+            for (_, series) in &self.channels {
+                write!(out, ",{:.9e}", series[k])?;
+            }
+            writeln!(out)?;
+        }
+        out.flush()
+    }
+
     /// The channel named `name`.
     pub fn channel(&self, name: &str) -> Option<&[f64]> {
         self.channels
@@ -262,6 +283,29 @@ mod tests {
     /// A time series is read with its sample rate from the time column; a
     /// gap in the time column, a word for a number, a missing force and a
     /// column named twice are refused, naming the file, the row and the column.
+    /// A written series reads back with its rate and channels to the
+    /// written 10 digits.
+    #[test]
+    fn time_series_round_trip() {
+        let series = TimeSeries {
+            sample_rate_hz: 250.0,
+            channels: vec![
+                ("force_N".into(), vec![1.0, -0.5, 1.0 / 3.0]),
+                ("a1y_m_s2".into(), vec![2e-3, 7.0, -1e5]),
+            ],
+        };
+        let mut text = Vec::new();
+        series.write_csv(&mut text).unwrap();
+        let back = TimeSeries::from_csv_str("back.csv", std::str::from_utf8(&text).unwrap()).unwrap();
+        assert!((back.sample_rate_hz / 250.0 - 1.0).abs() < 1e-9);
+        for ((name, a), (other, b)) in series.channels.iter().zip(&back.channels) {
+            assert_eq!(name, other);
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() <= 5e-10 * x.abs(), "{x} {y}");
+            }
+        }
+    }
+
     #[test]
     fn time_series_are_read_and_bad_ones_located() {
         let text = "time_s,force_N,a3y_m_s2\n0.000,1.0,0.5\n0.001,-1.0,0.25\n0.002,0.5,-0.5\n";

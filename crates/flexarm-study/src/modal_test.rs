@@ -23,6 +23,7 @@ use flexarm_ident::modal::lsfd::{LsfdError, residues};
 use flexarm_ident::spectra::{SpectralError, WelchSettings, cross_spectra};
 use flexarm_model::arm::{ArmModel, DynamicsError};
 use flexarm_model::arm_modal::Hold;
+use flexarm_model::modal::Plane;
 use flexarm_sim::integrate::IntegrationError;
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use rand::SeedableRng;
@@ -99,7 +100,9 @@ pub fn channel_names(arm: &dyn ArmModel) -> Vec<String> {
 }
 
 impl ModalTest {
-    fn check(&self, arm: &dyn ArmModel) -> Result<usize, ModalTestError> {
+    /// Checks the test against `arm` (what [`run_modal_test`] does first):
+    /// the number of samples, or the setting it cannot run with.
+    pub fn check(&self, arm: &dyn ArmModel) -> Result<usize, ModalTestError> {
         let setting = |key, reason: String| Err(ModalTestError::Setting { key, reason });
         if !(self.sample_rate_hz > 0.0 && self.sample_rate_hz <= MAX_SAMPLE_RATE_HZ) {
             return setting(
@@ -408,3 +411,61 @@ pub fn identify_modes(series: &TimeSeries, analysis: &Analysis) -> Result<Vec<Fo
         })
         .collect())
 }
+
+/// A bending mode the thesis measured with the brakes on (Tables 5.2-5.5):
+/// the two per plane that a model with one bending rigidity per link has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasuredMode {
+    pub table: &'static str,
+    /// The joint angles (degrees, model convention): the straight
+    /// horizontal arm, or the bent arm (shoulder 45°, elbow 90°, elbow up).
+    pub theta_deg: [f64; 3],
+    /// Vertical modes are in the arm's plane, horizontal ones out of it.
+    pub plane: Plane,
+    /// 1 or 2: first or second bending mode of the plane.
+    pub rank: usize,
+    pub frequency_hz: f64,
+    pub damping_ratio: f64,
+    /// The same mode with the payload detached.
+    pub without_payload_hz: f64,
+}
+
+/// Tables 5.2-5.5's bending modes (the torsion and joint modes the reduced
+/// model lacks are left out).
+#[allow(
+    clippy::approx_constant,
+    reason = "3.14 Hz is Table 5.4's first horizontal mode, not π"
+)]
+pub const THESIS_BENDING_MODES: [MeasuredMode; 8] = {
+    const STRAIGHT: [f64; 3] = [0.0, 0.0, 0.0];
+    const BENT: [f64; 3] = [0.0, 45.0, 90.0];
+    const fn m(
+        table: &'static str,
+        theta_deg: [f64; 3],
+        plane: Plane,
+        rank: usize,
+        frequency_hz: f64,
+        damping_percent: f64,
+        without_payload_hz: f64,
+    ) -> MeasuredMode {
+        MeasuredMode {
+            table,
+            theta_deg,
+            plane,
+            rank,
+            frequency_hz,
+            damping_ratio: damping_percent / 100.0,
+            without_payload_hz,
+        }
+    }
+    [
+        m("5.2", STRAIGHT, Plane::OutOfPlane, 1, 2.59, 0.18, 4.68),
+        m("5.2", STRAIGHT, Plane::OutOfPlane, 2, 7.68, 1.27, 19.45),
+        m("5.3", STRAIGHT, Plane::InPlane, 1, 2.32, 0.68, 4.27),
+        m("5.3", STRAIGHT, Plane::InPlane, 2, 7.00, 1.40, 17.24),
+        m("5.4", BENT, Plane::OutOfPlane, 1, 3.14, 0.51, 4.63),
+        m("5.4", BENT, Plane::OutOfPlane, 2, 5.66, 0.87, 13.22),
+        m("5.5", BENT, Plane::InPlane, 1, 2.93, 0.87, 4.74),
+        m("5.5", BENT, Plane::InPlane, 2, 5.52, 1.31, 15.89),
+    ]
+};

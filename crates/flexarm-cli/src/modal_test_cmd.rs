@@ -1,0 +1,515 @@
+//! `flexarm modal-test`: the modal test of §5.1 on a simulated arm
+//! (`flexarm_study::modal_test`): the record written as a time series that
+//! `identify` reads, the modes LSCF finds in it, beside the plant's own held
+//! modes and, at the thesis' two configurations, Tables 5.2-5.5.
+
+use crate::band_arg::{parse_band, parse_orders};
+use crate::limits_arg::LimitsArg;
+use crate::output::{json_text, write_atomically, write_json};
+use crate::progress::DelayedProgress;
+use crate::robot_arg;
+use crate::run_folder::RunFolder;
+use anyhow::Context;
+use flexarm_model::arm_modal::{ArmMode, Hold, held_modes};
+use flexarm_model::joint_limits::JointLimits;
+use flexarm_model::modal::Plane;
+use flexarm_study::modal_test::{
+    Analysis, Excitation, FoundMode, MeasuredMode, ModalTest, THESIS_BENDING_MODES, identify_modes,
+    run_modal_test,
+};
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The simulated arm: an embedded robot name or a robot TOML file of either kind.
+    #[arg(long, default_value = "thesis")]
+    plant: String,
+    /// Joint angles θ1,θ2,θ3 in degrees (model convention): the straight
+    /// horizontal arm of Tables 5.2-5.3 by default; 0,45,90 is the bent arm of Tables 5.4-5.5.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "0,0,0"
+    )]
+    at: Vec<f64>,
+    /// How the joints are held: `brakes` (the thesis' grounded condition) or
+    /// `pd` (a joint PD about the angles, gains --kp and --kd, Fig 5.1).
+    #[arg(long, default_value = "brakes", value_parser = ["brakes", "pd"])]
+    hold: String,
+    /// PD hold: proportional gains (V/rad), one per joint.
+    #[arg(long, value_delimiter = ',', default_value = "2.6,4.5,2.8")]
+    kp: Vec<f64>,
+    /// PD hold: derivative gains (V·s/rad), one per joint.
+    #[arg(long, value_delimiter = ',', default_value = "2.08,3.6,2.24")]
+    kd: Vec<f64>,
+    /// `random` (a white-noise shaker, §5.1.1) or `hammer` (impacts).
+    #[arg(long, default_value = "random", value_parser = ["random", "hammer"])]
+    excitation: String,
+    /// The shaker's RMS force or the hammer's peak force (N).
+    #[arg(long, default_value_t = 2.0)]
+    force_n: f64,
+    /// Hammer: the half-sine pulse's width (ms).
+    #[arg(long, default_value_t = 10.0)]
+    pulse_ms: f64,
+    /// Hammer: the time between blows (s), at least a segment.
+    #[arg(long, default_value_t = 40.0)]
+    interval_s: f64,
+    /// The sensed link at whose tip the force acts, from 1 (the thesis arm: 1 the elbow, 2 the end point).
+    #[arg(long, default_value_t = 2)]
+    at_link: usize,
+    /// The force's direction on that link: `y` (in the arm's plane, vertical
+    /// on the thesis arm), `z` (out of it, horizontal) or `yz` (both, 45°).
+    #[arg(long, default_value = "yz", value_parser = ["y", "z", "yz"])]
+    direction: String,
+    /// Record length (s), at most an hour.
+    #[arg(long, default_value_t = 400.0)]
+    duration_s: f64,
+    /// Sample rate of the record (Hz), at most 10 kHz.
+    #[arg(long, default_value_t = 200.0)]
+    sample_rate_hz: f64,
+    /// Accelerometer noise floor below the strongest channel (dB).
+    #[arg(long, default_value_t = 40.0)]
+    snr_db: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Payload change at the end point (kg), as in the payload tests.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    payload_delta: f64,
+    /// Welch segment (s); the lines are 1/segment apart.
+    #[arg(long, default_value_t = 40.0)]
+    segment_s: f64,
+    /// The band LSCF fits, LO:HI in Hz.
+    #[arg(long, value_parser = parse_band, default_value = "1:30")]
+    band: [f64; 2],
+    /// LSCF orders MIN:MAX.
+    #[arg(long, value_parser = parse_orders, default_value = "2:40")]
+    orders: [usize; 2],
+    /// A pole counts when stable at this many consecutive orders.
+    #[arg(long, default_value_t = 8)]
+    consecutive: usize,
+    /// Output directory (record.csv, modes.json).
+    #[arg(long, default_value = "out/modal-test")]
+    out: PathBuf,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+    /// Run the thesis' four tests instead — the straight and the bent arm
+    /// (`--at` ignored), pushed vertically (y) then horizontally (z)
+    /// (`--direction` ignored) — and print the modes beside Tables 5.2-5.5.
+    /// The 0.2 % modes need segments of minutes: e.g. --segment-s 200 --duration-s 1600.
+    #[arg(long)]
+    tables: bool,
+    #[command(flatten)]
+    limits: LimitsArg,
+}
+
+/// A found mode beside the plant's mode nearest in frequency.
+#[derive(Serialize)]
+struct Row {
+    found_hz: f64,
+    found_damping_ratio: f64,
+    /// |shape| over the responses, the strongest 1 (in record.csv's order).
+    shape_magnitude: Vec<f64>,
+    plant_hz: f64,
+    plant_damping_ratio: f64,
+    plant_plane: Plane,
+    frequency_error: f64,
+    damping_error: f64,
+}
+
+/// What `--json` prints and modes.json holds.
+#[derive(Serialize)]
+struct Report {
+    plant: String,
+    theta_deg: Vec<f64>,
+    hold: String,
+    responses: Vec<String>,
+    modes: Vec<Row>,
+    /// The plant's held modes in the band.
+    plant_modes: Vec<PlantMode>,
+    /// Tables 5.2-5.5 at these angles (empty elsewhere).
+    thesis: Vec<ThesisMode>,
+}
+
+#[derive(Serialize)]
+struct PlantMode {
+    frequency_hz: f64,
+    damping_ratio: f64,
+    plane: Plane,
+}
+
+#[derive(Serialize)]
+struct ThesisMode {
+    table: &'static str,
+    plane: Plane,
+    rank: usize,
+    frequency_hz: f64,
+    damping_ratio: f64,
+    without_payload_hz: f64,
+}
+
+impl From<&MeasuredMode> for ThesisMode {
+    fn from(m: &MeasuredMode) -> Self {
+        ThesisMode {
+            table: m.table,
+            plane: m.plane,
+            rank: m.rank,
+            frequency_hz: m.frequency_hz,
+            damping_ratio: m.damping_ratio,
+            without_payload_hz: m.without_payload_hz,
+        }
+    }
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    if args.tables {
+        return run_tables(args);
+    }
+    let (report, warnings) = run_one(args)?;
+    if args.json {
+        outln!("{}", json_text(&report)?);
+        return Ok(());
+    }
+    print_report(args, &report, &warnings);
+    Ok(())
+}
+
+/// One test as `args` sets it: its folder written, its report and warnings.
+fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
+    let base = robot_arg::load_plant(Some(&args.plant))?.context("a plant is required")?;
+    let arm = base
+        .with_payload_delta(args.payload_delta)
+        .with_context(|| format!("--payload-delta {} kg", args.payload_delta))?;
+    let joints = arm.dims().joints;
+    anyhow::ensure!(
+        args.at.len() == joints && args.at.iter().all(|v| v.is_finite()),
+        "--at needs {joints} joint angles in degrees, e.g. --at 0,45,90"
+    );
+    let theta: Vec<f64> = args.at.iter().map(|d| d.to_radians()).collect();
+    let mut warnings = Vec::new();
+    args.limits
+        .judge("--at", JointLimits::of(&*arm).check(&theta), &mut warnings)?;
+    let hold = match args.hold.as_str() {
+        "pd" => Hold::Pd {
+            kp_v_per_rad: args.kp.clone(),
+            kd_v_s_per_rad: args.kd.clone(),
+        },
+        _ => Hold::Locked,
+    };
+    let sensed = arm.sensed_links().len();
+    anyhow::ensure!(
+        (1..=sensed).contains(&args.at_link),
+        "--at-link {} must name a sensed link from 1 to {sensed}",
+        args.at_link
+    );
+    let excitation = match args.excitation.as_str() {
+        "hammer" => Excitation::Hammer {
+            peak_force_n: args.force_n,
+            pulse_s: args.pulse_ms / 1000.0,
+            interval_s: args.interval_s,
+        },
+        _ => Excitation::Random {
+            rms_force_n: args.force_n,
+        },
+    };
+    let force_direction = match args.direction.as_str() {
+        "y" => [1.0, 0.0],
+        "z" => [0.0, 1.0],
+        _ => [1.0, 1.0],
+    };
+    let test = ModalTest {
+        theta_rad: theta.clone(),
+        hold: hold.clone(),
+        excitation,
+        force_link: args.at_link - 1,
+        force_direction,
+        duration_s: args.duration_s,
+        sample_rate_hz: args.sample_rate_hz,
+        snr_db: Some(args.snr_db),
+        seed: args.seed,
+    };
+    let analysis = Analysis {
+        segment_s: args.segment_s,
+        band_hz: args.band,
+        orders: args.orders,
+        consecutive: args.consecutive,
+    };
+    anyhow::ensure!(
+        args.segment_s > 0.0 && args.segment_s <= args.duration_s,
+        "--segment-s {} must lie in (0, --duration-s {}]",
+        args.segment_s,
+        args.duration_s
+    );
+    // Check everything before the simulation: the plant's modes are the truth.
+    test.check(&*arm)?;
+    let truth = held_modes(&*arm, &theta, &hold).context("the plant's held modes")?;
+    let folder = RunFolder::begin(&args.out, "modal-test")?;
+    let mut progress = DelayedProgress::new("modal test");
+    let record = run_modal_test(arm.clone(), &test, &mut |f| progress.update(f))?;
+    progress.finish();
+    let found = identify_modes(&record, &analysis).context("the record's modes")?;
+    let in_band: Vec<&ArmMode> = truth
+        .iter()
+        .filter(|m| m.frequency_hz >= args.band[0] && m.frequency_hz <= args.band[1])
+        .collect();
+    let rows: Vec<Row> = found.iter().filter_map(|f| row(f, &in_band)).collect();
+    let thesis: Vec<ThesisMode> = THESIS_BENDING_MODES
+        .iter()
+        .filter(|m| {
+            m.theta_deg
+                .iter()
+                .zip(&args.at)
+                .all(|(a, b)| (a - b).abs() < 1e-9)
+        })
+        .map(ThesisMode::from)
+        .collect();
+    let report = Report {
+        plant: arm.name().to_string(),
+        theta_deg: args.at.clone(),
+        hold: args.hold.clone(),
+        responses: record.channels.iter().skip(1).map(|(n, _)| n.clone()).collect(),
+        modes: rows,
+        plant_modes: in_band
+            .iter()
+            .map(|m| PlantMode {
+                frequency_hz: m.frequency_hz,
+                damping_ratio: m.damping_ratio,
+                plane: m.plane,
+            })
+            .collect(),
+        thesis,
+    };
+    let record_path = folder.dir().join("record.csv");
+    write_atomically(&record_path, |w| Ok(record.write_csv(w)?))?;
+    write_json(&folder.dir().join("modes.json"), &report)?;
+    folder.commit()?;
+    Ok((report, warnings))
+}
+
+/// `found` beside the plant's mode nearest in frequency (`None` without one).
+fn row(found: &FoundMode, plant: &[&ArmMode]) -> Option<Row> {
+    let nearest = plant.iter().min_by(|a, b| {
+        (a.frequency_hz / found.frequency_hz - 1.0)
+            .abs()
+            .total_cmp(&(b.frequency_hz / found.frequency_hz - 1.0).abs())
+    })?;
+    Some(Row {
+        found_hz: found.frequency_hz,
+        found_damping_ratio: found.damping_ratio,
+        shape_magnitude: found.shape.iter().map(|a| a.norm()).collect(),
+        plant_hz: nearest.frequency_hz,
+        plant_damping_ratio: nearest.damping_ratio,
+        plant_plane: nearest.plane,
+        frequency_error: found.frequency_hz / nearest.frequency_hz - 1.0,
+        damping_error: found.damping_ratio / nearest.damping_ratio - 1.0,
+    })
+}
+
+fn plane_name(plane: Plane) -> &'static str {
+    match plane {
+        Plane::InPlane => "in-plane (vertical)",
+        Plane::OutOfPlane => "out-of-plane (horizontal)",
+    }
+}
+
+fn print_report(args: &Args, report: &Report, warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    outln!(
+        "modal test of \"{}\" at θ = ({}) deg, joints held by {}, {} at sensed link {} along {}: {} s at {} Hz, {} dB",
+        report.plant,
+        args.at
+            .iter()
+            .map(|a| format!("{a}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if args.hold == "pd" { "PD" } else { "the brakes" },
+        args.excitation,
+        args.at_link,
+        args.direction,
+        args.duration_s,
+        args.sample_rate_hz,
+        args.snr_db
+    );
+    outln!(
+        "found by LSCF (H1, {} s segments, {}-{} Hz) beside the plant's own held modes:",
+        args.segment_s,
+        args.band[0],
+        args.band[1]
+    );
+    outln!(
+        "{:>10} {:>9}   {:>10} {:>9}  {:<26} {:>10} {:>9}",
+        "found Hz",
+        "ζ %",
+        "plant Hz",
+        "ζ %",
+        "plane",
+        "Δf",
+        "Δζ"
+    );
+    for r in &report.modes {
+        outln!(
+            "{:>10.4} {:>9.3}   {:>10.4} {:>9.3}  {:<26} {:>9.3}% {:>8.1}%",
+            r.found_hz,
+            100.0 * r.found_damping_ratio,
+            r.plant_hz,
+            100.0 * r.plant_damping_ratio,
+            plane_name(r.plant_plane),
+            100.0 * r.frequency_error,
+            100.0 * r.damping_error
+        );
+    }
+    let missed = report
+        .plant_modes
+        .iter()
+        .filter(|m| !report.modes.iter().any(|r| r.plant_hz == m.frequency_hz))
+        .count();
+    if missed > 0 {
+        outln!(
+            "{missed} of the plant's {} modes in the band not found (not excited along --direction, or too close to another)",
+            report.plant_modes.len()
+        );
+    }
+    if !report.thesis.is_empty() {
+        outln!("the real arm at these angles (bending modes, brakes on):");
+        for t in &report.thesis {
+            outln!(
+                "  Table {}: {} mode {}: {:.2} Hz, ζ {:.2} %, {:.2} Hz without the payload",
+                t.table,
+                plane_name(t.plane),
+                t.rank,
+                t.frequency_hz,
+                100.0 * t.damping_ratio,
+                t.without_payload_hz
+            );
+        }
+    }
+    outln!(
+        "wrote record.csv (read it with `flexarm identify frf --data`) and modes.json in {}",
+        args.out.display()
+    );
+}
+
+/// One line of `--tables`: a thesis bending mode, the plant's and what the
+/// virtual test found for it.
+#[derive(Serialize)]
+struct TableLine {
+    thesis: ThesisMode,
+    plant_hz: Option<f64>,
+    plant_damping_ratio: Option<f64>,
+    found_hz: Option<f64>,
+    found_damping_ratio: Option<f64>,
+}
+
+/// `--tables`: the four tests of §5.1.2 and Tables 5.2-5.5 beside them. The
+/// plant's mode of a thesis row is the plant's rank-th held mode of that
+/// plane; the found one is the found mode nearest it within 5 %.
+fn run_tables(args: &Args) -> anyhow::Result<()> {
+    let configurations: [[f64; 3]; 2] = [[0.0, 0.0, 0.0], [0.0, 45.0, 90.0]];
+    let mut lines = Vec::new();
+    for (c, theta_deg) in configurations.iter().enumerate() {
+        for (d, (direction, plane)) in [("y", Plane::InPlane), ("z", Plane::OutOfPlane)]
+            .into_iter()
+            .enumerate()
+        {
+            let out = args.out.join(format!("{}-{direction}", ["straight", "bent"][c]));
+            let one = Args {
+                at: theta_deg.to_vec(),
+                direction: direction.to_string(),
+                out,
+                json: true,
+                tables: false,
+                plant: args.plant.clone(),
+                hold: args.hold.clone(),
+                kp: args.kp.clone(),
+                kd: args.kd.clone(),
+                excitation: args.excitation.clone(),
+                ..*args
+            };
+            eprintln!(
+                "test {} of 4: θ = {theta_deg:?} deg, force along {direction}",
+                2 * c + d + 1
+            );
+            let (report, _) = run_one(&one)?;
+            for thesis in THESIS_BENDING_MODES
+                .iter()
+                .filter(|m| m.theta_deg == *theta_deg && m.plane == plane)
+            {
+                let plant = report
+                    .plant_modes
+                    .iter()
+                    .filter(|m| m.plane == plane)
+                    .nth(thesis.rank - 1);
+                let found = plant.and_then(|p| {
+                    report
+                        .modes
+                        .iter()
+                        .filter(|r| (r.found_hz / p.frequency_hz - 1.0).abs() < 0.05)
+                        .min_by(|a, b| {
+                            (a.found_hz - p.frequency_hz)
+                                .abs()
+                                .total_cmp(&(b.found_hz - p.frequency_hz).abs())
+                        })
+                });
+                lines.push(TableLine {
+                    thesis: ThesisMode::from(thesis),
+                    plant_hz: plant.map(|p| p.frequency_hz),
+                    plant_damping_ratio: plant.map(|p| p.damping_ratio),
+                    found_hz: found.map(|r| r.found_hz),
+                    found_damping_ratio: found.map(|r| r.found_damping_ratio),
+                });
+            }
+        }
+    }
+    if args.json {
+        outln!("{}", json_text(&lines)?);
+        return Ok(());
+    }
+    outln!(
+        "Tables 5.2-5.5 (the real arm, brakes on) beside the plant \"{}\" and its virtual test ({} s records, {} s segments, {} dB)",
+        args.plant,
+        args.duration_s,
+        args.segment_s,
+        args.snr_db
+    );
+    outln!(
+        "{:<6} {:<26} {:>4}  {:>9} {:>7}  {:>9} {:>7}  {:>9} {:>7}",
+        "table",
+        "plane",
+        "mode",
+        "thesis Hz",
+        "ζ %",
+        "plant Hz",
+        "ζ %",
+        "test Hz",
+        "ζ %"
+    );
+    let cell = |v: Option<f64>, scale: f64, digits: usize| {
+        v.map_or_else(|| "n/a".to_string(), |x| format!("{:.*}", digits, scale * x))
+    };
+    for l in &lines {
+        outln!(
+            "{:<6} {:<26} {:>4}  {:>9.2} {:>7.2}  {:>9} {:>7}  {:>9} {:>7}",
+            l.thesis.table,
+            plane_name(l.thesis.plane),
+            l.thesis.rank,
+            l.thesis.frequency_hz,
+            100.0 * l.thesis.damping_ratio,
+            cell(l.plant_hz, 1.0, 3),
+            cell(l.plant_damping_ratio, 100.0, 3),
+            cell(l.found_hz, 1.0, 3),
+            cell(l.found_damping_ratio, 100.0, 3)
+        );
+    }
+    if lines.iter().any(|l| l.found_hz.is_none()) {
+        outln!("n/a: no stable pole within 5 % of the plant's mode (or the plant lacks the mode)");
+    }
+    outln!(
+        "each test's record.csv and modes.json are in {}/<straight|bent>-<y|z>",
+        args.out.display()
+    );
+    Ok(())
+}

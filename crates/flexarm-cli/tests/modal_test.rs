@@ -1,0 +1,102 @@
+//! `flexarm modal-test` as a user meets it: the virtual modal test of §5.1
+//! on the simulated thesis arm, its record readable by `identify`, and
+//! impossible settings refused before anything runs.
+
+mod common;
+
+use common::{flexarm, read_json, scratch_dir};
+use flexarm_model::arm_modal::{Hold, held_modes};
+use flexarm_model::robots;
+
+/// A shaker pushing the braked straight arm's end point vertically (200 s
+/// at 200 Hz): the modes found are the plant's two in-plane locked modes
+/// (`arm_modal::held_modes`, from the linearisation) within 0.1 % on
+/// frequency; Table 5.3 is printed beside them; record.csv reads back as a
+/// time series with the force and four accelerometers, and `identify frf`
+/// accepts it.
+#[test]
+fn a_shaker_test_finds_the_plants_in_plane_modes() {
+    let dir = scratch_dir("modal-test");
+    let out = dir.join("test");
+    let args = [
+        "modal-test",
+        "--direction",
+        "y",
+        "--duration-s",
+        "200",
+        "--segment-s",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let run = flexarm(&args);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let text = String::from_utf8(run.stdout).unwrap();
+    assert!(
+        text.contains("Table 5.3: in-plane (vertical) mode 1: 2.32 Hz"),
+        "{text}"
+    );
+    let report = read_json(out.join("modes.json"));
+    let arm = robots::embedded_arm("thesis").unwrap().unwrap();
+    let truth = held_modes(&*arm, &[0.0; 3], &Hold::Locked).unwrap();
+    let in_plane: Vec<f64> = truth
+        .iter()
+        .filter(|m| m.plane == flexarm_model::modal::Plane::InPlane)
+        .map(|m| m.frequency_hz)
+        .collect();
+    let found: Vec<f64> = report["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["found_hz"].as_f64().unwrap())
+        .collect();
+    assert_eq!(found.len(), in_plane.len(), "{report}");
+    for (f, t) in found.iter().zip(&in_plane) {
+        assert!((f / t - 1.0).abs() < 1e-3, "{f} against {t}");
+    }
+    let record = std::fs::read_to_string(out.join("record.csv")).unwrap();
+    assert!(
+        record.starts_with("time_s,force_N,a1y_m_s2,a1z_m_s2,a2y_m_s2,a2z_m_s2\n"),
+        "{}",
+        &record[..80]
+    );
+    assert_eq!(record.lines().count(), 1 + 200 * 200);
+    let frf = flexarm(&[
+        "identify",
+        "frf",
+        "--data",
+        out.join("record.csv").to_str().unwrap(),
+        "--segment-s",
+        "40",
+        "--out",
+        dir.join("frf").to_str().unwrap(),
+    ]);
+    assert!(frf.status.success(), "{}", String::from_utf8_lossy(&frf.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A link the arm does not sense, a segment longer than the record, a rate
+/// beyond 10 kHz and angles outside the joint limits are refused, and no
+/// folder is made.
+#[test]
+fn impossible_tests_are_refused_before_running() {
+    let dir = scratch_dir("modal-test-bad");
+    let out = dir.join("never");
+    let out = out.to_str().unwrap();
+    for (extra, needle) in [
+        (
+            &["--at-link", "3"][..],
+            "--at-link 3 must name a sensed link from 1 to 2",
+        ),
+        (&["--segment-s", "500"][..], "--segment-s 500"),
+        (&["--sample-rate-hz", "1e6"][..], "sample_rate_hz"),
+        (&["--at", "0,120,0"][..], "limit"),
+    ] {
+        let run = flexarm(&[&["modal-test", "--out", out][..], extra].concat());
+        assert!(!run.status.success());
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains(needle), "{extra:?}: {err}");
+    }
+    assert!(!dir.join("never").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
