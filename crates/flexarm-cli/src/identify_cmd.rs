@@ -7,7 +7,9 @@
 //!   phase, coherence); the analyser of §5.1.2 by default.
 //! - `identify modal --frf FILE.csv|FILE.uff --band LO:HI …`: each band's mode by the
 //!   circle fit or the peak amplitude, with its shape over the responses;
-//!   `--method lscf` over one band with its stabilisation diagram.
+//!   `--method lscf` over one band with its stabilisation diagram; the
+//!   circle fit's plot of each band and, with `--geometry`, the mode shapes
+//!   as stick figures of the structure ([`plots`]).
 //! - `identify modal --method ssi --data FILE.csv --band LO:HI`: the modes
 //!   from the responses of a time series alone by SSI-cov ([`ssi`]).
 //! - `identify synthetic`: a virtual random modal test of a known 3-mode
@@ -23,7 +25,7 @@ use flexarm_ident::data::{FrfSet, MAX_DATA_FILE_BYTES, TimeSeries, kind_of_respo
 use flexarm_ident::frf::{Frf, FrfEstimator};
 use flexarm_ident::modal::lscf::{MAX_ORDER, StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::residues;
-use flexarm_ident::modal::sdof::{SdofMethod, mode_from_stations};
+use flexarm_ident::modal::sdof::{SdofMethod, circle_fit_detail, mode_from_stations};
 use flexarm_ident::modal::synthetic::{RandomTest, random_test, three_mode_example};
 use flexarm_ident::spectra::{AnalyserPreset, cross_spectra};
 use flexarm_ident::uff::{UffPrecision, looks_like_uff};
@@ -36,9 +38,11 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 mod modes;
+mod plots;
 mod ssi;
 
-use modes::{ModeSummary, ModesOutput, print_modes};
+use modes::{Figure, ModeSummary, ModesOutput, print_modes, stabilisation_figure};
+use plots::{BandCircle, read_geometry, write_circle_plot, write_shapes_plot};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -157,7 +161,13 @@ struct ModalArgs {
     /// `ssi` only: block rows of the Toeplitz matrix of output correlations.
     #[arg(long, default_value_t = 40)]
     block_rows: usize,
-    /// Output directory: modes.json, modes.csv (and with `lscf` and `ssi` stabilisation.svg).
+    /// The test geometry (docs/data-formats.md): each response's station
+    /// position and measurement direction; writes shapes.svg, the modes as
+    /// stick figures. Responses it leaves out are not drawn.
+    #[arg(long)]
+    geometry: Option<PathBuf>,
+    /// Output directory: modes.json, modes.csv, circle-fit.svg (`circle-fit`),
+    /// stabilisation.svg (`lscf` and `ssi`), shapes.svg (`--geometry`).
     #[arg(long, default_value = "out/identify-modal")]
     out: PathBuf,
     /// Print the modes as JSON.
@@ -400,6 +410,7 @@ fn write_frf_plot(set: &FrfSet, path: &Path, title: &str) -> anyhow::Result<Path
         x_desc: "frequency (Hz)".into(),
         y_desc: y_desc.into(),
         log_x: false,
+        x_range: None,
         series: set
             .responses
             .iter()
@@ -476,6 +487,11 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
         .map(|(_, h, _)| (set.frequencies_hz.as_slice(), h.as_slice()))
         .collect();
     let names: Vec<String> = set.responses.iter().map(|(n, ..)| n.clone()).collect();
+    let geometry = args
+        .geometry
+        .as_deref()
+        .map(|g| read_geometry(g, &names))
+        .transpose()?;
     let mode = |band: [f64; 2], frequency_hz: f64, damping_ratio: f64, shape: &[flexarm_ident::Complex64]| {
         ModeSummary::new(&names, band, frequency_hz, damping_ratio, shape)
     };
@@ -486,12 +502,23 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
     };
     let mut modes = Vec::new();
     let mut diagram = None;
+    let mut circles = Vec::new();
     match method {
         Some(method) => {
             for band in &args.bands {
                 let m = mode_from_stations(&stations, kind, *band, method)
                     .map_err(|(i, e)| anyhow::anyhow!("{name}, response {:?}: {e}", set.responses[i].0))?;
                 modes.push(mode(*band, m.frequency_hz, m.damping_ratio, &m.shape));
+                if method == SdofMethod::CircleFit {
+                    let (response, h, _) = &set.responses[m.strongest_station];
+                    let detail = circle_fit_detail(&set.frequencies_hz, h, kind, *band)
+                        .with_context(|| format!("{name}, response {response:?}"))?;
+                    circles.push(BandCircle {
+                        band_hz: *band,
+                        response: response.clone(),
+                        detail,
+                    });
+                }
             }
         }
         None => {
@@ -521,19 +548,54 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
         MethodArg::PeakAmplitude => "peak amplitude",
         MethodArg::Lscf | MethodArg::Ssi => "LSCF (LSFD shapes)",
     };
+    let mut figures: Vec<Figure> = Vec::new();
+    if let Some(d) = &diagram {
+        figures.push(stabilisation_figure(d, &name, "LSCF"));
+    }
+    if !circles.is_empty() {
+        figures.push(Box::new(|dir: &Path| write_circle_plot(dir, &name, &circles)));
+    }
+    let note = shapes_figure(&mut figures, geometry.as_ref(), &name, &modes);
     let written = ModesOutput {
         out: &args.out,
-        name: &name,
         responses: &names,
-        diagram: diagram.as_ref().map(|d| (d, "LSCF")),
+        figures,
     }
     .write(&modes)?;
     if args.json {
+        // Standard output holds the JSON alone.
+        if let Some(note) = note {
+            eprintln!("{note}");
+        }
         outln!("{}", json_text(&modes)?);
         return Ok(());
     }
+    if let Some(note) = note {
+        outln!("{note}");
+    }
     print_modes(&name, method_name, &modes, &written);
     Ok(())
+}
+
+/// With a `geometry` (and the responses it leaves out), adds shapes.svg
+/// to the `figures` of the `modes` from the file `name`; the note to print
+/// of the responses left out, if any.
+fn shapes_figure<'a>(
+    figures: &mut Vec<Figure<'a>>,
+    geometry: Option<&'a (flexarm_ident::geometry::Geometry, Vec<String>)>,
+    name: &'a str,
+    modes: &'a [ModeSummary],
+) -> Option<String> {
+    let (geometry, left_out) = geometry?;
+    figures.push(Box::new(move |dir: &Path| {
+        write_shapes_plot(dir, name, geometry, modes, left_out)
+    }));
+    (!left_out.is_empty()).then(|| {
+        format!(
+            "shapes.svg leaves out the responses without geometry: {}",
+            left_out.join(", ")
+        )
+    })
 }
 
 fn run_synthetic(args: &SyntheticArgs) -> anyhow::Result<()> {

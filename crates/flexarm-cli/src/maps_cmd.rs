@@ -135,6 +135,7 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
             x_desc: "elbow angle θ3 (deg)".into(),
             y_desc: "frequency (Hz)".into(),
             log_x: false,
+            x_range: None,
             series: shoulder
                 .iter()
                 .enumerate()
@@ -270,6 +271,7 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         x_desc: "frequency (Hz)".into(),
         y_desc: y_desc.into(),
         log_x: true,
+        x_range: None,
         series: vec![XySeries {
             name: caption.into(),
             points: hz.iter().copied().zip(response.iter().map(pick)).collect(),

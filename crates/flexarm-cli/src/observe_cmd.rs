@@ -196,6 +196,7 @@ fn write_plots(study: &ObserverStudy, dir: &std::path::Path, title: &str) -> any
             x_desc: "time (s)".into(),
             y_desc: y_desc.into(),
             log_x: false,
+            x_range: None,
             series: vec![
                 series("true", false, &c.truth),
                 series("estimated", true, &c.estimate),

@@ -12,12 +12,14 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+pub mod plane;
+
 const FONT: &str = "sans-serif";
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 /// What the thesis calls its sensed links 2 and 3 (`deflections.svg` captions).
 const THESIS_LINK_NAMES: [(usize, &str); 2] = [(2, "upper-arm"), (3, "forearm")];
 /// Series colours (0xRRGGBB) by index within a panel, repeating after eight.
-const PALETTE: [u32; 8] = [
+pub(crate) const PALETTE: [u32; 8] = [
     0x1f77b4, 0xd62728, 0x2ca02c, 0xff7f0e, 0x9467bd, 0x8c564b, 0xe377c2, 0x6e6e6e,
 ];
 
@@ -32,13 +34,17 @@ pub struct XySeries {
 }
 
 /// One panel of a figure: caption, axis descriptions (with units), whether
-/// the x axis is logarithmic, and the curves.
+/// the x axis is logarithmic, the x axis' span, and the curves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct XyPanel {
     pub caption: String,
     pub x_desc: String,
     pub y_desc: String,
     pub log_x: bool,
+    /// The x axis' span (LO < HI, finite), where it is set by the question
+    /// rather than the data — a requested band; points outside are left
+    /// out. `None`: the points' range.
+    pub x_range: Option<[f64; 2]>,
     pub series: Vec<XySeries>,
 }
 
@@ -127,6 +133,7 @@ fn time_panel(
         x_desc,
         y_desc,
         log_x: false,
+        x_range: None,
         series,
     }
 }
@@ -145,14 +152,20 @@ pub fn write_xy_figure(path: &Path, heading: &str, panels: &[XyPanel]) -> anyhow
     Ok(path.to_path_buf())
 }
 
-/// `panel` with its finite points only, which must exist and, on a log x
-/// axis, lie at positive x.
+/// `panel` with its finite points only (and within its `x_range`), which
+/// must exist and, on a log x axis, lie at positive x; a `x_range` must be
+/// finite and increasing.
 fn finite(panel: &XyPanel) -> anyhow::Result<XyPanel> {
     let mut panel = panel.clone();
-    for s in &mut panel.series {
-        s.points.retain(|(x, y)| x.is_finite() && y.is_finite());
-    }
     let caption = &panel.caption;
+    let [lo, hi] = panel.x_range.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+    if panel.x_range.is_some() && !(lo < hi && lo.is_finite() && hi.is_finite()) {
+        bail!("panel {caption:?} has the x range {lo}..{hi}: finite and increasing");
+    }
+    for s in &mut panel.series {
+        s.points
+            .retain(|(x, y)| x.is_finite() && y.is_finite() && (lo..=hi).contains(x));
+    }
     let mut xs = panel.series.iter().flat_map(|s| &s.points).map(|p| p.0);
     if xs.clone().next().is_none() {
         bail!("panel {caption:?} has no series with finite points");
@@ -170,7 +183,10 @@ fn render(file: &Path, heading: &str, panels: &[XyPanel]) -> anyhow::Result<()> 
     root.fill(&WHITE)?;
     let areas = root.titled(heading, (FONT, 26))?.split_evenly((panels.len(), 1));
     for (area, panel) in areas.iter().zip(panels) {
-        let (lo, hi) = bounds(panel, |p| p.0);
+        let (lo, hi) = match panel.x_range {
+            Some([lo, hi]) => (lo, hi),
+            None => bounds(panel, |p| p.0),
+        };
         if panel.log_x {
             // Widened a hair so that decades at the ends get their ticks.
             let pad = if hi > lo { 1.0 + 1e-9 } else { 2.0 };
@@ -363,6 +379,7 @@ mod tests {
             x_desc,
             y_desc,
             log_x,
+            x_range: None,
             series: series.collect(),
         }
     }

@@ -5,8 +5,9 @@
 //! — and the modal parameters ([`modal`]: from FRFs the thesis' peak
 //! amplitude and circle fit and LSCF with LSFD shapes, from the responses
 //! alone SSI-cov; the stabilisation diagram, the MAC, a virtual modal test
-//! of a known model) — and the model tuning of §6.5 ([`tune`]: a robot file's numbers fitted
-//! to measured natural frequencies).
+//! of a known model), the test geometry ([`geometry`]: where each response
+//! was measured, for mode-shape displays) — and the model tuning of §6.5
+//! ([`tune`]: a robot file's numbers fitted to measured natural frequencies).
 //!
 //! Conventions (SciPy's `welch`/`csd`/`coherence`, against which the
 //! estimates are tested): one-sided spectral densities in unit²/Hz, the
@@ -16,6 +17,7 @@
 
 pub mod data;
 pub mod frf;
+pub mod geometry;
 pub mod modal;
 pub mod spectra;
 pub mod tune;

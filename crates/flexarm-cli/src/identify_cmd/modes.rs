@@ -1,5 +1,6 @@
 //! What `identify modal` writes and prints, whatever the method: the modes
-//! (modes.json, modes.csv, a table) and the stabilisation diagram of LSCF
+//! (modes.json, modes.csv, a table), the figures beside them (the
+//! method's and [`super::plots`]'), and the stabilisation diagram of LSCF
 //! and SSI (stabilisation.svg).
 
 use crate::output::{write_atomically, write_json};
@@ -13,9 +14,9 @@ use std::path::{Path, PathBuf};
 #[derive(Serialize)]
 pub(super) struct ModeSummary {
     band_hz: [f64; 2],
-    frequency_hz: f64,
-    damping_ratio: f64,
-    strongest_response: String,
+    pub(super) frequency_hz: f64,
+    pub(super) damping_ratio: f64,
+    pub(super) strongest_response: String,
     /// The modal constants (or residues) over the responses, divided by the
     /// strongest response's, which becomes +1 (re, im).
     shape: Vec<(String, [f64; 2])>,
@@ -48,32 +49,45 @@ impl ModeSummary {
                 .collect(),
         }
     }
+
+    /// The shape's entry (over the strongest) at `response`, if it has one.
+    pub(super) fn shape_of(&self, response: &str) -> Option<flexarm_ident::Complex64> {
+        let (_, [re, im]) = self.shape.iter().find(|(n, _)| n == response)?;
+        Some(flexarm_ident::Complex64::new(*re, *im))
+    }
 }
+
+/// A figure written beside the modes: given the run folder, it writes
+/// itself there and returns its path.
+pub(super) type Figure<'a> = Box<dyn FnOnce(&Path) -> anyhow::Result<PathBuf> + 'a>;
 
 /// Where and how `identify modal` writes its modes.
 pub(super) struct ModesOutput<'a> {
     pub(super) out: &'a Path,
-    /// The file the modes come from.
-    pub(super) name: &'a str,
     pub(super) responses: &'a [String],
-    /// The stabilisation diagram and the method's short name for its caption.
-    pub(super) diagram: Option<(&'a StabilisationDiagram, &'a str)>,
+    /// The figures to write beside the modes, in order.
+    pub(super) figures: Vec<Figure<'a>>,
+}
+
+/// The figure of `diagram` (stabilisation.svg) of the modes from the file
+/// `name` by `method` (its short name for the caption).
+pub(super) fn stabilisation_figure<'a>(
+    diagram: &'a StabilisationDiagram,
+    name: &'a str,
+    method: &'a str,
+) -> Figure<'a> {
+    Box::new(move |dir| write_stabilisation_plot(diagram, &dir.join("stabilisation.svg"), name, method))
 }
 
 impl ModesOutput<'_> {
-    /// modes.json, modes.csv (and stabilisation.svg) into a fresh run folder;
-    /// the files' final paths.
-    pub(super) fn write(&self, modes: &[ModeSummary]) -> anyhow::Result<Vec<PathBuf>> {
+    /// modes.json, modes.csv and the figures into a fresh run folder; the
+    /// files' final paths.
+    pub(super) fn write(self, modes: &[ModeSummary]) -> anyhow::Result<Vec<PathBuf>> {
         // Written only once every mode is found: a refused run leaves no folder behind.
         let folder = RunFolder::begin(self.out, "identify-modal")?;
         let mut files = Vec::new();
-        if let Some((diagram, method)) = self.diagram {
-            files.push(write_stabilisation_plot(
-                diagram,
-                &folder.dir().join("stabilisation.svg"),
-                self.name,
-                method,
-            )?);
+        for figure in self.figures {
+            files.push(figure(folder.dir())?);
         }
         let json_path = folder.dir().join("modes.json");
         write_json(&json_path, &modes)?;
@@ -134,7 +148,9 @@ pub(super) fn print_modes(name: &str, method: &str, modes: &[ModeSummary], writt
 }
 
 /// Frequency against model order for every pole of the diagram: stable in
-/// frequency and damping, in frequency only, and not stable.
+/// frequency and damping, in frequency only, and not stable; the frequency
+/// axis spans the diagram's band, so that a pole at its edge is not drawn
+/// on the axis line.
 fn write_stabilisation_plot(
     diagram: &StabilisationDiagram,
     path: &Path,
@@ -175,6 +191,7 @@ fn write_stabilisation_plot(
             x_desc: "frequency (Hz)".into(),
             y_desc: "model order".into(),
             log_x: false,
+            x_range: Some(diagram.band_hz),
             series,
         }],
     )

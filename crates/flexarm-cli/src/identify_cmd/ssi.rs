@@ -6,7 +6,9 @@
 //! poles stable over the `--consecutive` even orders below the highest,
 //! their shapes from the highest order's output matrix.
 
-use super::{ModalArgs, ModeSummary, ModesOutput, print_modes};
+use super::{
+    ModalArgs, ModeSummary, ModesOutput, print_modes, read_geometry, shapes_figure, stabilisation_figure,
+};
 use crate::input::read_text_limited;
 use crate::output::json_text;
 use anyhow::{Context, bail, ensure};
@@ -47,6 +49,12 @@ pub(super) fn run(args: &ModalArgs) -> anyhow::Result<()> {
     {
         bail!("{name}: the responses must all be of one kind; {other:?} is not like {first:?}");
     }
+    let names: Vec<String> = responses.iter().map(|(n, _)| n.clone()).collect();
+    let geometry = args
+        .geometry
+        .as_deref()
+        .map(|g| read_geometry(g, &names))
+        .transpose()?;
     let fs = series.sample_rate_hz;
     let decimation = args.decimation.unwrap_or_else(|| default_decimation(fs, band[1]));
     ensure!(
@@ -64,7 +72,6 @@ pub(super) fn run(args: &ModalArgs) -> anyhow::Result<()> {
     let tolerances = StabilityTolerances::default();
     let signals: Vec<&[f64]> = responses.iter().map(|(_, v)| v.as_slice()).collect();
     let result = ssi_cov(fs, &signals, &settings, tolerances).with_context(|| name.clone())?;
-    let names: Vec<String> = responses.iter().map(|(n, _)| n.clone()).collect();
     let modes: Vec<ModeSummary> = result
         .stable_modes(args.consecutive, tolerances)
         .iter()
@@ -79,25 +86,31 @@ pub(super) fn run(args: &ModalArgs) -> anyhow::Result<()> {
         args.consecutive
     );
     let ignored: Vec<&str> = ignored.iter().map(|(n, _)| n.as_str()).collect();
-    let note = (!ignored.is_empty())
-        .then(|| format!("SSI-cov uses the responses only: {} ignored", ignored.join(", ")));
+    let mut notes: Vec<String> = Vec::new();
+    if !ignored.is_empty() {
+        notes.push(format!(
+            "SSI-cov uses the responses only: {} ignored",
+            ignored.join(", ")
+        ));
+    }
     let method = "SSI-cov (responses only)";
+    let mut figures = vec![stabilisation_figure(&result.diagram, &name, "SSI-cov")];
+    notes.extend(shapes_figure(&mut figures, geometry.as_ref(), &name, &modes));
     let written = ModesOutput {
         out: &args.out,
-        name: &name,
         responses: &names,
-        diagram: Some((&result.diagram, "SSI-cov")),
+        figures,
     }
     .write(&modes)?;
     if args.json {
         // Standard output holds the JSON alone.
-        if let Some(note) = note {
+        for note in &notes {
             eprintln!("{note}");
         }
         outln!("{}", json_text(&modes)?);
         return Ok(());
     }
-    if let Some(note) = note {
+    for note in &notes {
         outln!("{note}");
     }
     outln!(

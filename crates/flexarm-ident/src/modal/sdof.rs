@@ -24,6 +24,9 @@
 //!
 //! Each returns the modal constant A_r (a complex number; real for a real
 //! mode), so that near ω_r the receptance is A_r / (ω_r² − ω² + 2jζω_rω).
+//! [`circle_fit_detail`] also returns what a plot of the fit shows (Ewins'
+//! Nyquist plot, the thesis' Fig 5.7): the band's mobility, the lines fitted,
+//! the circle and the points on it at ω_r and at the half-power frequencies.
 
 use super::FrfKind;
 use crate::Complex64;
@@ -262,6 +265,34 @@ pub fn circle_fit(
     kind: FrfKind,
     band_hz: [f64; 2],
 ) -> Result<SdofEstimate, SdofError> {
+    circle_fit_detail(frequencies_hz, values, kind, band_hz).map(|d| d.estimate)
+}
+
+/// A circle fit with what its plot shows, all in the mobility plane ((m/s)/N).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CircleFitDetail {
+    /// The estimate [`circle_fit`] returns; its `circle` is [`Self::circle`].
+    pub estimate: SdofEstimate,
+    pub circle: Circle,
+    /// The band's defined lines: (frequency in Hz, mobility).
+    pub band_lines: Vec<(f64, Complex64)>,
+    /// The lines the circle was fitted to (|Y| above half the peak), a
+    /// contiguous range of `band_lines`.
+    pub fitted: std::ops::Range<usize>,
+    /// The point on the circle at ω_r (angle θ_r about the centre), with ω_r in Hz.
+    pub natural: (f64, Complex64),
+    /// The points on the circle at the half-power frequencies below and
+    /// above ω_r, ω_r (√(1 + ζ²) ∓ ζ), where tan(θ/2) = ±1: θ_r ± 90°.
+    pub half_power: [(f64, Complex64); 2],
+}
+
+/// [`circle_fit`] with its [`CircleFitDetail`].
+pub fn circle_fit_detail(
+    frequencies_hz: &[f64],
+    values: &[Complex64],
+    kind: FrfKind,
+    band_hz: [f64; 2],
+) -> Result<CircleFitDetail, SdofError> {
     let lines = mobility_in_band(frequencies_hz, values, kind, band_hz);
     let peak = peak_index(&lines, band_hz)?;
     let peak_hz = lines[peak].0 / TAU;
@@ -344,12 +375,25 @@ pub fn circle_fit(
         });
     }
     let direction = Complex64::from_polar(1.0, theta_r);
-    Ok(SdofEstimate {
-        frequency_hz: omega_r / TAU,
-        damping_ratio: zeta,
-        modal_constant: direction * 2.0 * circle.radius * 2.0 * zeta * omega_r,
-        lines: resonance.len(),
-        circle: Some(circle),
+    let on_circle = |angle: f64| centre + Complex64::from_polar(circle.radius, angle);
+    let root = (1.0 + zeta * zeta).sqrt();
+    let quarter = std::f64::consts::FRAC_PI_2;
+    Ok(CircleFitDetail {
+        estimate: SdofEstimate {
+            frequency_hz: omega_r / TAU,
+            damping_ratio: zeta,
+            modal_constant: direction * 2.0 * circle.radius * 2.0 * zeta * omega_r,
+            lines: resonance.len(),
+            circle: Some(circle),
+        },
+        circle,
+        natural: (omega_r / TAU, on_circle(theta_r)),
+        half_power: [
+            (omega_r * (root - zeta) / TAU, on_circle(theta_r + quarter)),
+            (omega_r * (root + zeta) / TAU, on_circle(theta_r - quarter)),
+        ],
+        fitted: first..last + 1,
+        band_lines: lines.iter().map(|&(w, y)| (w / TAU, y)).collect(),
     })
 }
 
@@ -506,6 +550,46 @@ mod tests {
                     <= (peak.damping_ratio / mode.damping_ratio - 1.0).abs() + 1e-3,
                 "{mode:?}: circle {circle:?} peak {peak:?}"
             );
+        }
+    }
+
+    /// One mode's mobility Y = A jω / (ω_r² − ω² + 2jζω_rω) traces the
+    /// circle through 0 of diameter D = A / (2ζω_r), centred at D/2 (A real):
+    /// from its receptance (converted) the fitted circle has that centre and
+    /// radius to 1e-9 D (the points are exact, the fit a linear least
+    /// squares), every fitted line lies on it to 1e-9 D, the natural-frequency
+    /// point is D, and the half-power points are D/2 (1 ± j), at
+    /// ω_r (√(1 + ζ²) ∓ ζ).
+    #[test]
+    fn the_circle_of_one_mode_is_its_mobility_circle() {
+        let (fr, zeta, constant) = (7.7, 0.0127, 0.6 * 0.9);
+        let one = ModalModel {
+            modes: vec![Mode {
+                frequency_hz: fr,
+                damping_ratio: zeta,
+                shape: vec![0.6, 0.9],
+            }],
+        };
+        let (f, h) = sampled(&one, FrfKind::Receptance, 1);
+        let d = circle_fit_detail(&f, &h, FrfKind::Receptance, [6.0, 9.5]).unwrap();
+        let diameter = constant / (2.0 * zeta * TAU * fr);
+        let tolerance = 1e-9 * diameter;
+        let near = |a: Complex64, b: Complex64| (a - b).norm() < tolerance;
+        let centre = Complex64::new(d.circle.centre_re, d.circle.centre_im);
+        assert!(near(centre, Complex64::new(diameter / 2.0, 0.0)), "{d:?}");
+        assert!((d.circle.radius - diameter / 2.0).abs() < tolerance, "{d:?}");
+        assert_eq!(d.estimate.circle, Some(d.circle));
+        assert_eq!(d.fitted.len(), d.estimate.lines);
+        assert!(d.fitted.len() >= CIRCLE_FIT_MIN_LINES && d.fitted.end <= d.band_lines.len());
+        for (_, y) in &d.band_lines[d.fitted.clone()] {
+            assert!(((y - centre).norm() - d.circle.radius).abs() < tolerance, "{y}");
+        }
+        assert!(near(d.natural.1, Complex64::new(diameter, 0.0)), "{d:?}");
+        assert!((d.natural.0 / fr - 1.0).abs() < 1e-9, "{d:?}");
+        let root = (1.0 + zeta * zeta).sqrt();
+        for ((hz, point), sign) in d.half_power.iter().zip([1.0, -1.0]) {
+            assert!(near(*point, Complex64::new(1.0, sign) * diameter / 2.0), "{d:?}");
+            assert!((hz / (fr * (root - sign * zeta)) - 1.0).abs() < 1e-9, "{d:?}");
         }
     }
 

@@ -1,0 +1,409 @@
+//! Where the responses of a modal test were measured (docs/data-formats.md,
+//! "Test geometry"): for each response channel its station's position and
+//! the direction its transducer measures, and the lines of stations that
+//! make the structure's stick figure. What turns a mode's shape over the
+//! channels into the displaced stations of a mode-shape display (the
+//! thesis' Figs 5.8-5.9), and where a virtual modal test places its
+//! transducers.
+//!
+//! A geometry file is CSV with the columns `response`, `x_m`, `y_m`, `z_m`
+//! and `direction` (`+x`, `-x`, `+y`, `-y`, `+z` or `-z`), in any order,
+//! and an optional `line`: the name of the line of stations the row is on
+//! (without it, every row is on one line). Within a line the rows are in
+//! station order along the structure, and consecutive rows at the same
+//! position are one station measured in several directions.
+
+use crate::data::DataError;
+use std::fmt;
+
+/// Most rows of a geometry file.
+pub const MAX_GEOMETRY_ROWS: usize = 100_000;
+
+/// The direction a transducer measures: ± one of the axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    PlusX,
+    MinusX,
+    PlusY,
+    MinusY,
+    PlusZ,
+    MinusZ,
+}
+
+impl Direction {
+    /// Every direction, in the order of their spellings in a file.
+    pub const ALL: [Direction; 6] = [
+        Direction::PlusX,
+        Direction::MinusX,
+        Direction::PlusY,
+        Direction::MinusY,
+        Direction::PlusZ,
+        Direction::MinusZ,
+    ];
+
+    /// The unit vector along the direction.
+    pub fn unit_vector(self) -> [f64; 3] {
+        let axis = self as usize / 2;
+        let sign = if self as usize % 2 == 0 { 1.0 } else { -1.0 };
+        let mut v = [0.0; 3];
+        v[axis] = sign;
+        v
+    }
+
+    /// The spelling in a file: `+x`, `-x`, … .
+    pub fn as_str(self) -> &'static str {
+        ["+x", "-x", "+y", "-y", "+z", "-z"][self as usize]
+    }
+
+    /// The direction spelt `text`, if one.
+    pub fn parse(text: &str) -> Option<Direction> {
+        Direction::ALL.into_iter().find(|d| d.as_str() == text)
+    }
+}
+
+impl fmt::Display for Direction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One response channel at a station.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// The response's name in the data (`a1_m_s2`).
+    pub response: String,
+    pub direction: Direction,
+    /// The row of the geometry file (the header is row 1), for messages.
+    pub row: usize,
+}
+
+/// A point of the structure and the channels measured there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Station {
+    pub position_m: [f64; 3],
+    pub channels: Vec<Channel>,
+}
+
+/// A line of stations joined in order: one link, or one chain of them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    /// The `line` column's value; empty without the column.
+    pub name: String,
+    pub stations: Vec<Station>,
+}
+
+/// The test geometry: its lines of stations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    pub lines: Vec<Line>,
+}
+
+const REQUIRED: [&str; 5] = ["response", "x_m", "y_m", "z_m", "direction"];
+
+impl Geometry {
+    /// Parses the CSV text of `file` (the module's layout). Refused, naming
+    /// the file and the row and column where there is one: a missing,
+    /// repeated or unknown column, no rows, an empty or repeated response,
+    /// a coordinate that is not a finite number, a direction not among the six.
+    pub fn from_csv_str(file: &str, text: &str) -> Result<Geometry, DataError> {
+        let layout = |reason: String| DataError::Layout {
+            file: file.to_string(),
+            reason,
+        };
+        let value = |row: usize, column: &str, reason: String| DataError::Value {
+            file: file.to_string(),
+            row,
+            column: column.to_string(),
+            reason,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let header: Vec<String> = reader
+            .headers()
+            .map_err(|e| layout(format!("no header row ({e})")))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        if let Some(c) = (1..header.len()).find(|&c| header[..c].contains(&header[c])) {
+            return Err(layout(format!("the column {:?} appears twice", header[c])));
+        }
+        if let Some(unknown) = header
+            .iter()
+            .find(|h| !REQUIRED.contains(&h.as_str()) && h.as_str() != "line")
+        {
+            return Err(layout(format!(
+                "unknown column {unknown:?}; the columns are {} and optionally line",
+                REQUIRED.join(", ")
+            )));
+        }
+        let column = |name: &str| header.iter().position(|h| h == name);
+        let mut required = [0; 5];
+        for (index, name) in required.iter_mut().zip(REQUIRED) {
+            *index = column(name).ok_or_else(|| {
+                layout(format!(
+                    "no column {name:?}; the header must hold {} (and optionally line), got {header:?}",
+                    REQUIRED.join(", ")
+                ))
+            })?;
+        }
+        let [response_at, x_at, y_at, z_at, direction_at] = required;
+        let line_at = column("line");
+        let mut lines: Vec<Line> = Vec::new();
+        let mut seen: Vec<(String, usize)> = Vec::new();
+        for (r, record) in reader.records().enumerate() {
+            let row = r + 2;
+            let record = record.map_err(|e| layout(format!("row {row}: {e}")))?;
+            if r >= MAX_GEOMETRY_ROWS {
+                return Err(layout(format!("more than {MAX_GEOMETRY_ROWS} rows")));
+            }
+            let field = |c: usize| record.get(c).unwrap_or("");
+            let response = field(response_at).to_string();
+            if response.is_empty() {
+                return Err(value(
+                    row,
+                    "response",
+                    "empty: name a response of the data".into(),
+                ));
+            }
+            if let Some((_, first)) = seen.iter().find(|(n, _)| *n == response) {
+                return Err(value(
+                    row,
+                    "response",
+                    format!("{response:?} is already at row {first}: one row per response"),
+                ));
+            }
+            seen.push((response.clone(), row));
+            let mut position_m = [0.0; 3];
+            for (p, (c, name)) in position_m
+                .iter_mut()
+                .zip([(x_at, "x_m"), (y_at, "y_m"), (z_at, "z_m")])
+            {
+                let text = field(c);
+                *p = match text.parse::<f64>() {
+                    Ok(v) if v.is_finite() => v,
+                    Ok(v) => return Err(value(row, name, format!("{v} is not finite"))),
+                    Err(_) => return Err(value(row, name, format!("{text:?} is not a number"))),
+                };
+            }
+            let text = field(direction_at);
+            let direction = Direction::parse(text).ok_or_else(|| {
+                let all: Vec<&str> = Direction::ALL.iter().map(|d| d.as_str()).collect();
+                value(
+                    row,
+                    "direction",
+                    format!("{text:?} is not a direction: one of {}", all.join(", ")),
+                )
+            })?;
+            let name = line_at.map_or("", |c| field(c)).to_string();
+            let line = match lines.iter().position(|l| l.name == name) {
+                Some(i) => &mut lines[i],
+                None => {
+                    lines.push(Line {
+                        name,
+                        stations: Vec::new(),
+                    });
+                    lines.last_mut().expect("just pushed")
+                }
+            };
+            let channel = Channel {
+                response,
+                direction,
+                row,
+            };
+            match line.stations.last_mut() {
+                Some(last) if last.position_m == position_m => last.channels.push(channel),
+                _ => line.stations.push(Station {
+                    position_m,
+                    channels: vec![channel],
+                }),
+            }
+        }
+        if lines.is_empty() {
+            return Err(layout("no rows: one per response channel".into()));
+        }
+        Ok(Geometry { lines })
+    }
+
+    /// Every channel with its station's position, in file order within each line.
+    pub fn channels(&self) -> impl Iterator<Item = (&Channel, [f64; 3])> {
+        self.lines
+            .iter()
+            .flat_map(|l| &l.stations)
+            .flat_map(|s| s.channels.iter().map(move |c| (c, s.position_m)))
+    }
+
+    /// Checks the geometry of `file` against the `responses` of the data:
+    /// a channel the data has not is an error naming its row (a misspelt
+    /// name would otherwise vanish from the plot); the responses without a
+    /// channel here are returned, in their order (a reference transducer
+    /// need not be drawn).
+    pub fn match_responses<'r>(
+        &self,
+        file: &str,
+        responses: &'r [String],
+    ) -> Result<Vec<&'r str>, DataError> {
+        if let Some((channel, _)) = self.channels().find(|(c, _)| !responses.contains(&c.response)) {
+            return Err(DataError::Value {
+                file: file.to_string(),
+                row: channel.row,
+                column: "response".into(),
+                reason: format!(
+                    "the data has no response {:?} (it has {})",
+                    channel.response,
+                    responses.join(", ")
+                ),
+            });
+        }
+        Ok(responses
+            .iter()
+            .filter(|r| !self.channels().any(|(c, _)| c.response == **r))
+            .map(String::as_str)
+            .collect())
+    }
+
+    /// The smallest and largest coordinates of the stations, per axis.
+    pub fn bounds_m(&self) -> [[f64; 2]; 3] {
+        let mut bounds = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
+        for (_, p) in self.channels() {
+            for (b, v) in bounds.iter_mut().zip(p) {
+                *b = [b[0].min(v), b[1].max(v)];
+            }
+        }
+        bounds
+    }
+
+    /// The length of the diagonal of the stations' bounding box: the
+    /// structure's size.
+    pub fn size_m(&self) -> f64 {
+        self.bounds_m()
+            .iter()
+            .map(|[lo, hi]| (hi - lo).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two links of the thesis arm's kind: three stations along x, the
+    /// elbow measured in z and y, a second line up in z; a reference
+    /// response without geometry.
+    const ARM: &str = "line,response,x_m,y_m,z_m,direction\n\
+        upper,a1_m_s2,0.0,0,0,+z\n\
+        upper,a2z_m_s2,0.5,0,0,+z\n\
+        upper,a2y_m_s2,0.5,0,0,-y\n\
+        fore,a2x_m_s2,0.5,0,0,+x\n\
+        fore,a3_m_s2,0.5,0,0.4,-x\n";
+
+    #[test]
+    fn a_geometry_file_gives_its_lines_stations_and_channels() {
+        let g = Geometry::from_csv_str("arm.csv", ARM).unwrap();
+        assert_eq!(g.lines.len(), 2);
+        let upper = &g.lines[0];
+        assert_eq!(upper.name, "upper");
+        assert_eq!(upper.stations.len(), 2, "the elbow's two rows are one station");
+        assert_eq!(upper.stations[1].position_m, [0.5, 0.0, 0.0]);
+        let elbow: Vec<(&str, Direction)> = upper.stations[1]
+            .channels
+            .iter()
+            .map(|c| (c.response.as_str(), c.direction))
+            .collect();
+        assert_eq!(
+            elbow,
+            [("a2z_m_s2", Direction::PlusZ), ("a2y_m_s2", Direction::MinusY)]
+        );
+        assert_eq!(g.lines[1].stations.len(), 2);
+        assert_eq!(g.lines[1].stations[1].channels[0].row, 6);
+        assert_eq!(g.channels().count(), 5);
+        assert_eq!(g.bounds_m(), [[0.0, 0.5], [0.0, 0.0], [0.0, 0.4]]);
+        assert!((g.size_m() - (0.25f64 + 0.16).sqrt()).abs() < 1e-12);
+        let responses: Vec<String> = [
+            "force_N", "a1_m_s2", "a2z_m_s2", "a2y_m_s2", "a2x_m_s2", "a3_m_s2",
+        ]
+        .map(String::from)
+        .to_vec();
+        assert_eq!(g.match_responses("arm.csv", &responses).unwrap(), ["force_N"]);
+        // Without a line column every row is on one line, columns in any order.
+        let one = Geometry::from_csv_str(
+            "one.csv",
+            "direction,z_m,y_m,x_m,response\n-z,0,0,0,a\n+y,0,0,1,b\n",
+        )
+        .unwrap();
+        assert_eq!(one.lines.len(), 1);
+        assert_eq!(one.lines[0].name, "");
+        assert_eq!(one.lines[0].stations[1].position_m, [1.0, 0.0, 0.0]);
+        assert_eq!(one.lines[0].stations[1].channels[0].direction, Direction::PlusY);
+    }
+
+    #[test]
+    fn directions_are_unit_vectors_spelt_as_in_the_file() {
+        for d in Direction::ALL {
+            assert_eq!(Direction::parse(d.as_str()), Some(d));
+            let v = d.unit_vector();
+            assert_eq!(v.iter().map(|x| x.abs()).sum::<f64>(), 1.0);
+        }
+        assert_eq!(Direction::MinusY.unit_vector(), [0.0, -1.0, 0.0]);
+        assert_eq!(Direction::PlusZ.to_string(), "+z");
+        assert_eq!(Direction::parse("z"), None);
+    }
+
+    /// Each bad file is refused with the file, and the row and column where
+    /// there is one.
+    #[test]
+    fn bad_geometry_files_are_refused_with_their_place() {
+        let header = "response,x_m,y_m,z_m,direction\n";
+        let bad = [
+            (
+                format!("{header}a,0,0,0,+x\nb,1,0,0,up\n"),
+                "g.csv, row 3, column \"direction\": \"up\" is not a direction",
+            ),
+            (
+                format!("{header}a,0,0,0,+x\nb,1,NaN,0,+x\n"),
+                "g.csv, row 3, column \"y_m\": NaN is not finite",
+            ),
+            (
+                format!("{header}a,0,0,inf,+x\n"),
+                "g.csv, row 2, column \"z_m\": inf is not finite",
+            ),
+            (
+                format!("{header}a,0,0,one,+x\n"),
+                "g.csv, row 2, column \"z_m\": \"one\" is not a number",
+            ),
+            (
+                format!("{header}a,0,0,0,+x\na,1,0,0,+x\n"),
+                "g.csv, row 3, column \"response\": \"a\" is already at row 2",
+            ),
+            (
+                format!("{header},0,0,0,+x\n"),
+                "g.csv, row 2, column \"response\": empty",
+            ),
+            (header.to_string(), "g.csv: no rows"),
+            (
+                "response,x_m,y_m,direction\na,0,0,+x\n".into(),
+                "g.csv: no column \"z_m\"",
+            ),
+            (
+                "response,x_m,y_m,z_m,direction,colour\n".into(),
+                "g.csv: unknown column \"colour\"",
+            ),
+            (
+                "response,x_m,x_m,y_m,z_m,direction\n".into(),
+                "g.csv: the column \"x_m\" appears twice",
+            ),
+            (format!("{header}a,0,0,0\n"), "g.csv: row 2"),
+        ];
+        for (text, expected) in bad {
+            let err = Geometry::from_csv_str("g.csv", &text).unwrap_err().to_string();
+            assert!(err.starts_with(expected), "{text:?}: {err}");
+        }
+        let g = Geometry::from_csv_str("g.csv", &format!("{header}a,0,0,0,+x\nc,1,0,0,+x\n")).unwrap();
+        let err = g.match_responses("g.csv", &["a".into(), "b".into()]).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "g.csv, row 3, column \"response\": the data has no response \"c\" (it has a, b)"
+        );
+    }
+}
