@@ -11,7 +11,10 @@
 //! and an optional `line`: the name of the line of stations the row is on
 //! (without it, every row is on one line). Within a line the rows are in
 //! station order along the structure, and consecutive rows at the same
-//! position are one station measured in several directions.
+//! position are one station measured in several directions. A row whose
+//! `response` and `direction` are both empty is a station without a
+//! transducer: a clamped base, or the start of a line at a point of
+//! another (a joint), which it then moves with ([`Geometry::displaced`]).
 
 use crate::data::DataError;
 use std::fmt;
@@ -77,7 +80,8 @@ pub struct Channel {
     pub row: usize,
 }
 
-/// A point of the structure and the channels measured there.
+/// A point of the structure and the channels measured there (none: a
+/// point drawn, moved only by the channels of other stations there).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Station {
     pub position_m: [f64; 3],
@@ -103,8 +107,9 @@ const REQUIRED: [&str; 5] = ["response", "x_m", "y_m", "z_m", "direction"];
 impl Geometry {
     /// Parses the CSV text of `file` (the module's layout). Refused, naming
     /// the file and the row and column where there is one: a missing,
-    /// repeated or unknown column, no rows, an empty or repeated response,
-    /// a coordinate that is not a finite number, a direction not among the six.
+    /// repeated or unknown column, a repeated response, a coordinate that
+    /// is not a finite number, a direction not among the six (or one
+    /// without a response), no response at all.
     pub fn from_csv_str(file: &str, text: &str) -> Result<Geometry, DataError> {
         let layout = |reason: String| DataError::Layout {
             file: file.to_string(),
@@ -159,13 +164,6 @@ impl Geometry {
             }
             let field = |c: usize| record.get(c).unwrap_or("");
             let response = field(response_at).to_string();
-            if response.is_empty() {
-                return Err(value(
-                    row,
-                    "response",
-                    "empty: name a response of the data".into(),
-                ));
-            }
             if let Some((_, first)) = seen.iter().find(|(n, _)| *n == response) {
                 return Err(value(
                     row,
@@ -173,7 +171,6 @@ impl Geometry {
                     format!("{response:?} is already at row {first}: one row per response"),
                 ));
             }
-            seen.push((response.clone(), row));
             let mut position_m = [0.0; 3];
             for (p, (c, name)) in position_m
                 .iter_mut()
@@ -187,40 +184,55 @@ impl Geometry {
                 };
             }
             let text = field(direction_at);
-            let direction = Direction::parse(text).ok_or_else(|| {
-                let all: Vec<&str> = Direction::ALL.iter().map(|d| d.as_str()).collect();
-                value(
+            let channel = if response.is_empty() {
+                if !text.is_empty() {
+                    return Err(value(
+                        row,
+                        "direction",
+                        format!(
+                            "{text:?} without a response: leave both empty for a station without a transducer"
+                        ),
+                    ));
+                }
+                None
+            } else {
+                let direction = Direction::parse(text).ok_or_else(|| {
+                    let all: Vec<&str> = Direction::ALL.iter().map(|d| d.as_str()).collect();
+                    value(
+                        row,
+                        "direction",
+                        format!("{text:?} is not a direction: one of {}", all.join(", ")),
+                    )
+                })?;
+                seen.push((response.clone(), row));
+                Some(Channel {
+                    response,
+                    direction,
                     row,
-                    "direction",
-                    format!("{text:?} is not a direction: one of {}", all.join(", ")),
-                )
-            })?;
-            let name = line_at.map_or("", |c| field(c)).to_string();
-            let line = match lines.iter().position(|l| l.name == name) {
-                Some(i) => &mut lines[i],
+                })
+            };
+            let name = line_at.map_or("", |c| field(c));
+            let index = match lines.iter().position(|l| l.name == name) {
+                Some(i) => i,
                 None => {
                     lines.push(Line {
-                        name,
+                        name: name.to_string(),
                         stations: Vec::new(),
                     });
-                    lines.last_mut().expect("just pushed")
+                    lines.len() - 1
                 }
             };
-            let channel = Channel {
-                response,
-                direction,
-                row,
-            };
-            match line.stations.last_mut() {
-                Some(last) if last.position_m == position_m => last.channels.push(channel),
-                _ => line.stations.push(Station {
+            let stations = &mut lines[index].stations;
+            match stations.last_mut() {
+                Some(last) if last.position_m == position_m => last.channels.extend(channel),
+                _ => stations.push(Station {
                     position_m,
-                    channels: vec![channel],
+                    channels: channel.into_iter().collect(),
                 }),
             }
         }
-        if lines.is_empty() {
-            return Err(layout("no rows: one per response channel".into()));
+        if seen.is_empty() {
+            return Err(layout("no response: a row per response channel at least".into()));
         }
         Ok(Geometry { lines })
     }
@@ -262,11 +274,52 @@ impl Geometry {
             .collect())
     }
 
-    /// The smallest and largest coordinates of the stations, per axis.
+    /// Each line's stations displaced by `scale` × `shape(response)` along
+    /// each channel's direction, where the channels of every station at
+    /// the same position add up: a point measured in several directions
+    /// (or on several lines) moves as one, and a line's station without a
+    /// transducer at another's point moves with it. A response `shape`
+    /// gives no value for adds nothing.
+    pub fn displaced(&self, scale: f64, shape: impl Fn(&str) -> Option<f64>) -> Vec<Vec<[f64; 3]>> {
+        let mut moves: Vec<([f64; 3], [f64; 3])> = Vec::new();
+        for (channel, position) in self.channels() {
+            let Some(value) = shape(&channel.response) else {
+                continue;
+            };
+            let index = match moves.iter().position(|(p, _)| *p == position) {
+                Some(i) => i,
+                None => {
+                    moves.push((position, [0.0; 3]));
+                    moves.len() - 1
+                }
+            };
+            for (d, u) in moves[index].1.iter_mut().zip(channel.direction.unit_vector()) {
+                *d += scale * value * u;
+            }
+        }
+        self.lines
+            .iter()
+            .map(|line| {
+                line.stations
+                    .iter()
+                    .map(|s| {
+                        let shift = moves
+                            .iter()
+                            .find(|(p, _)| *p == s.position_m)
+                            .map_or([0.0; 3], |(_, d)| *d);
+                        [0, 1, 2].map(|i| s.position_m[i] + shift[i])
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The smallest and largest coordinates of the stations (with or
+    /// without transducers), per axis.
     pub fn bounds_m(&self) -> [[f64; 2]; 3] {
         let mut bounds = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
-        for (_, p) in self.channels() {
-            for (b, v) in bounds.iter_mut().zip(p) {
+        for station in self.lines.iter().flat_map(|l| &l.stations) {
+            for (b, v) in bounds.iter_mut().zip(station.position_m) {
                 *b = [b[0].min(v), b[1].max(v)];
             }
         }
@@ -288,10 +341,11 @@ impl Geometry {
 mod tests {
     use super::*;
 
-    /// Two links of the thesis arm's kind: three stations along x, the
-    /// elbow measured in z and y, a second line up in z; a reference
-    /// response without geometry.
+    /// Two links of the thesis arm's kind: the base (a row without a
+    /// transducer, then one there), the elbow measured in z, y and x, a
+    /// second line up in z; a reference response without geometry.
     const ARM: &str = "line,response,x_m,y_m,z_m,direction\n\
+        upper,,0.0,0,0,\n\
         upper,a1_m_s2,0.0,0,0,+z\n\
         upper,a2z_m_s2,0.5,0,0,+z\n\
         upper,a2y_m_s2,0.5,0,0,-y\n\
@@ -316,7 +370,7 @@ mod tests {
             [("a2z_m_s2", Direction::PlusZ), ("a2y_m_s2", Direction::MinusY)]
         );
         assert_eq!(g.lines[1].stations.len(), 2);
-        assert_eq!(g.lines[1].stations[1].channels[0].row, 6);
+        assert_eq!(g.lines[1].stations[1].channels[0].row, 7);
         assert_eq!(g.channels().count(), 5);
         assert_eq!(g.bounds_m(), [[0.0, 0.5], [0.0, 0.0], [0.0, 0.4]]);
         assert!((g.size_m() - (0.25f64 + 0.16).sqrt()).abs() < 1e-12);
@@ -329,13 +383,41 @@ mod tests {
         // Without a line column every row is on one line, columns in any order.
         let one = Geometry::from_csv_str(
             "one.csv",
-            "direction,z_m,y_m,x_m,response\n-z,0,0,0,a\n+y,0,0,1,b\n",
+            "direction,z_m,y_m,x_m,response\n-z,0,0,0,a\n+y,0,0,1,b\n,0,0,2,\n",
         )
         .unwrap();
         assert_eq!(one.lines.len(), 1);
+        assert_eq!(one.lines[0].stations.len(), 3);
+        assert_eq!(one.size_m(), 2.0, "the stations without transducers count");
+        assert!(
+            one.lines[0].stations[2].channels.is_empty(),
+            "a station without a transducer"
+        );
         assert_eq!(one.lines[0].name, "");
         assert_eq!(one.lines[0].stations[1].position_m, [1.0, 0.0, 0.0]);
         assert_eq!(one.lines[0].stations[1].channels[0].direction, Direction::PlusY);
+    }
+
+    /// The elbow of [`ARM`] moves as one point on both lines, by its three
+    /// channels; the base by a1's alone; a response without a value (a3)
+    /// leaves its station where it is.
+    #[test]
+    fn stations_at_one_point_move_together() {
+        let g = Geometry::from_csv_str("arm.csv", ARM).unwrap();
+        let shape = |r: &str| match r {
+            "a1_m_s2" => Some(1.0),
+            "a2z_m_s2" => Some(0.5),
+            "a2y_m_s2" => Some(-2.0),
+            "a2x_m_s2" => Some(0.25),
+            _ => None,
+        };
+        let moved = g.displaced(0.1, shape);
+        let elbow = [0.5 + 0.025, 0.2, 0.05];
+        let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12);
+        assert!(close(moved[0][0], [0.0, 0.0, 0.1]), "{moved:?}");
+        assert!(close(moved[0][1], elbow), "{moved:?}");
+        assert!(close(moved[1][0], elbow), "{moved:?}");
+        assert!(close(moved[1][1], [0.5, 0.0, 0.4]), "{moved:?}");
     }
 
     #[test]
@@ -378,9 +460,10 @@ mod tests {
             ),
             (
                 format!("{header},0,0,0,+x\n"),
-                "g.csv, row 2, column \"response\": empty",
+                "g.csv, row 2, column \"direction\": \"+x\" without a response",
             ),
-            (header.to_string(), "g.csv: no rows"),
+            (header.to_string(), "g.csv: no response"),
+            (format!("{header},0,0,0,\n"), "g.csv: no response"),
             (
                 "response,x_m,y_m,direction\na,0,0,+x\n".into(),
                 "g.csv: no column \"z_m\"",

@@ -88,13 +88,13 @@ pub(super) fn write_circle_plot(dir: &Path, name: &str, bands: &[BandCircle]) ->
             ];
             all.extend(radii);
             all.push(series(
-                &format!("ω_r: {:.4} Hz", d.natural.0),
+                &format!("ω_r {:.3} Hz", d.natural.0),
                 vec![point(&d.natural.1)],
                 PlaneStyle::Markers(6),
                 PALETTE[2],
             ));
             all.push(series(
-                &format!("half power: {:.3}, {:.3} Hz", below.0, above.0),
+                &format!("half power {:.2}, {:.2} Hz", below.0, above.0),
                 vec![point(&below.1), point(&above.1)],
                 PlaneStyle::Markers(6),
                 PALETTE[3],
@@ -139,28 +139,9 @@ pub(super) fn write_circle_plot(dir: &Path, name: &str, bands: &[BandCircle]) ->
 const PROJECTIONS: [(&str, [usize; 2]); 2] = [("side (x-z)", [0, 2]), ("top (x-y)", [0, 1])];
 
 /// Each line's stations displaced by `scale` × the real part of `mode`'s
-/// shape along their channels' directions (channels the mode has no entry
-/// for add nothing).
+/// shape ([`Geometry::displaced`]).
 fn displaced(geometry: &Geometry, mode: &ModeSummary, scale: f64) -> Vec<Vec<[f64; 3]>> {
-    geometry
-        .lines
-        .iter()
-        .map(|line| {
-            line.stations
-                .iter()
-                .map(|s| {
-                    let mut p = s.position_m;
-                    for c in &s.channels {
-                        let re = mode.shape_of(&c.response).map_or(0.0, |v| v.re);
-                        for (p, u) in p.iter_mut().zip(c.direction.unit_vector()) {
-                            *p += scale * re * u;
-                        }
-                    }
-                    p
-                })
-                .collect()
-        })
-        .collect()
+    geometry.displaced(scale, |response| mode.shape_of(response).map(|v| v.re))
 }
 
 /// The scale that draws `mode`'s largest station displacement at
@@ -287,7 +268,7 @@ pub(super) fn write_shapes_plot(
         &dir.join("shapes.svg"),
         &format!("Mode shapes of {name}"),
         &rows,
-        560,
+        720,
         &notes,
     )
 }

@@ -63,7 +63,7 @@ pub struct PlaneRow {
 const Y_LABELS: u32 = 70;
 const X_LABELS: u32 = 40;
 const MARGIN: u32 = 8;
-const LEGEND_WIDTH: u32 = 190;
+const LEGEND_WIDTH: u32 = 200;
 const LEGEND_LINE: i32 = 20;
 const TITLE_HEIGHT: u32 = 30;
 const CAPTION_HEIGHT: u32 = 28;
