@@ -42,7 +42,7 @@ mod plots;
 mod ssi;
 
 use modes::{Figure, ModeSummary, ModesOutput, print_modes, stabilisation_figure};
-use plots::{BandCircle, read_geometry, write_circle_plot, write_shapes_plot};
+use plots::{BandCircle, read_geometry, shapes_figure, write_circle_plot};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -575,27 +575,6 @@ fn run_modal(args: &ModalArgs) -> anyhow::Result<()> {
     }
     print_modes(&name, method_name, &modes, &written);
     Ok(())
-}
-
-/// With a `geometry` (and the responses it leaves out), adds shapes.svg
-/// to the `figures` of the `modes` from the file `name`; the note to print
-/// of the responses left out, if any.
-fn shapes_figure<'a>(
-    figures: &mut Vec<Figure<'a>>,
-    geometry: Option<&'a (flexarm_ident::geometry::Geometry, Vec<String>)>,
-    name: &'a str,
-    modes: &'a [ModeSummary],
-) -> Option<String> {
-    let (geometry, left_out) = geometry?;
-    figures.push(Box::new(move |dir: &Path| {
-        write_shapes_plot(dir, name, geometry, modes, left_out)
-    }));
-    (!left_out.is_empty()).then(|| {
-        format!(
-            "shapes.svg leaves out the responses without geometry: {}",
-            left_out.join(", ")
-        )
-    })
 }
 
 fn run_synthetic(args: &SyntheticArgs) -> anyhow::Result<()> {

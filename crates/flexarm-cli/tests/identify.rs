@@ -46,10 +46,15 @@ fn assert_modes(modes: &Value, frequency_goal: f64, damping_goal: f64) {
 /// damping within 10 %, and its shape over the three responses with a MAC
 /// of at least 0.99 against the truth; the FRF file and plot are written.
 /// By LSCF over 2-40 Hz: the three modes, and no other, to 0.1 % and 3 %,
-/// and its stabilisation diagram.
+/// and its stabilisation diagram over the band. With the beam's geometry,
+/// both write the mode shapes ([`assert_shapes_plot`]); the circle fit its
+/// plot ([`assert_circle_plot`]).
 #[test]
 fn a_random_test_file_gives_back_its_modes() {
     let dir = scratch_dir("identify");
+    let geometry = dir.join("beam.csv");
+    std::fs::write(&geometry, BEAM).unwrap();
+    let geometry = geometry.to_str().unwrap();
     let data = dir.join("test.csv");
     let data = data.to_str().unwrap();
     identify(&["synthetic", "--out", data, "--seed", "2"]);
@@ -78,7 +83,16 @@ fn a_random_test_file_gives_back_its_modes() {
     let circle_out = circle_dir.to_str().unwrap();
     let circle = identify(
         &[
-            &["modal", "--frf", frf, "--json", "--out", circle_out][..],
+            &[
+                "modal",
+                "--frf",
+                frf,
+                "--json",
+                "--out",
+                circle_out,
+                "--geometry",
+                geometry,
+            ][..],
             &bands,
         ]
         .concat(),
@@ -92,15 +106,162 @@ fn a_random_test_file_gives_back_its_modes() {
         "{table}"
     );
     assert_eq!(table.lines().count(), 4);
+    assert_circle_plot(
+        &circle_dir.join("circle-fit.svg"),
+        &["3.5-7 Hz", "10-15 Hz", "26-36 Hz"],
+    );
+    assert_shapes_plot(&circle_dir.join("shapes.svg"), 3, 4);
     // LSCF over the whole band: the three modes and no other, damping within 3 %.
     let modal_dir = dir.join("modal");
     let modal_out = modal_dir.to_str().unwrap();
     let lscf = identify(&[
-        "modal", "--frf", frf, "--band", "2:40", "--method", "lscf", "--out", modal_out, "--json",
+        "modal",
+        "--frf",
+        frf,
+        "--band",
+        "2:40",
+        "--method",
+        "lscf",
+        "--out",
+        modal_out,
+        "--json",
+        "--geometry",
+        geometry,
     ]);
     assert_modes(&serde_json::from_slice(&lscf).unwrap(), 1e-3, 0.03);
-    assert!(modal_dir.join("stabilisation.svg").exists());
+    assert_frequency_axis(&modal_dir.join("stabilisation.svg"), [2.0, 40.0]);
+    assert_shapes_plot(&modal_dir.join("shapes.svg"), 3, 4);
+    assert!(!modal_dir.join("circle-fit.svg").exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The sample model's three stations along a beam in x, measured in z,
+/// from a clamped base without a transducer.
+const BEAM: &str = "response,x_m,y_m,z_m,direction\n,0,0,0,\n\
+    a1_m_s2,0.3,0,0,+z\na2_m_s2,0.6,0,0,+z\na3_m_s2,0.9,0,0,+z\n";
+
+/// The polylines of `svg`, each as its text up to the closing `/>`.
+fn polylines(svg: &str) -> Vec<&str> {
+    svg.split("<polyline")
+        .skip(1)
+        .map(|p| p.split("/>").next().unwrap())
+        .collect()
+}
+
+/// The points (px) of an SVG polyline.
+fn polyline_points(polyline: &str) -> Vec<(f64, f64)> {
+    let points = polyline
+        .split("points=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    points
+        .split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect()
+}
+
+/// The file `path` as text, which must be a whole SVG document.
+fn read_svg(path: &std::path::Path) -> String {
+    let svg = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(svg.trim_end().ends_with("</svg>"), "{}", path.display());
+    svg
+}
+
+/// circle-fit.svg holds a panel per band (its caption with the frequency
+/// and damping), each with its legend, and the fitted circles drawn round:
+/// as wide as tall to 2 px, with equal axes.
+fn assert_circle_plot(path: &std::path::Path, bands: &[&str]) {
+    let svg = read_svg(path);
+    for band in bands {
+        assert!(svg.contains(&format!("{band}, a")), "{band}");
+    }
+    assert_eq!(svg.matches("fitted circle").count(), bands.len());
+    assert_eq!(svg.matches(" Hz, ζ = ").count(), bands.len());
+    assert_eq!(svg.matches("half power ").count(), bands.len());
+    let circles: Vec<Vec<(f64, f64)>> = polylines(&svg)
+        .into_iter()
+        .map(polyline_points)
+        .filter(|p| p.len() == 361)
+        .collect();
+    assert_eq!(circles.len(), bands.len());
+    for circle in circles {
+        let span = |c: fn(&(f64, f64)) -> f64| {
+            let v = circle.iter().map(c);
+            v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+        };
+        let (width, height) = (span(|p| p.0), span(|p| p.1));
+        assert!(
+            width > 100.0 && (width - height).abs() <= 2.0,
+            "{width} × {height}"
+        );
+    }
+}
+
+/// shapes.svg holds a row per mode (frequency, damping and scale in its
+/// title) of two projections, each with the undeformed and the displaced
+/// stick of `stations` stations.
+fn assert_shapes_plot(path: &std::path::Path, modes: usize, stations: usize) {
+    let svg = read_svg(path);
+    for m in 1..=modes {
+        assert!(svg.contains(&format!("mode {m}: ")), "mode {m}");
+    }
+    assert!(!svg.contains(&format!("mode {}: ", modes + 1)));
+    assert_eq!(svg.matches("m × shape)").count(), modes);
+    assert_eq!(svg.matches("side (x-z)").count(), modes);
+    assert_eq!(svg.matches("top (x-y)").count(), modes);
+    assert!(svg.contains("largest displacement drawn at 15 %"));
+    // The displaced sticks: a solid polyline through every station per panel.
+    let sticks = polylines(&svg)
+        .into_iter()
+        .filter(|p| !p.contains("dasharray") && polyline_points(p).len() == stations)
+        .count();
+    assert!(sticks >= 2 * modes, "{sticks} sticks");
+}
+
+/// The frequency axis of the stabilisation diagram `path` spans `band_hz`
+/// to a pixel: its ends read off the grid's horizontal lines (the plot's
+/// width) and the x ticks' labels (their positions in Hz).
+fn assert_frequency_axis(path: &std::path::Path, band_hz: [f64; 2]) {
+    let svg = read_svg(path);
+    let attribute = |element: &str, name: &str| -> Option<f64> {
+        let value = element.split(&format!(" {name}=\"")).nth(1)?.split('"').next()?;
+        value.parse().ok()
+    };
+    // The horizontal grid lines run across the plot.
+    let (left, right) = svg
+        .split("<line")
+        .skip(1)
+        .filter(|l| attribute(l, "y1") == attribute(l, "y2"))
+        .fold((f64::MAX, f64::MIN), |(lo, hi), l| {
+            let (a, b) = (attribute(l, "x1").unwrap(), attribute(l, "x2").unwrap());
+            (lo.min(a.min(b)), hi.max(a.max(b)))
+        });
+    // The x ticks: labels centred below the plot, numbers.
+    let ticks: Vec<(f64, f64)> = svg
+        .split("<text")
+        .skip(1)
+        .filter(|t| t.contains("text-anchor=\"middle\"") && t.contains("dy=\"0.76em\""))
+        .filter_map(|t| {
+            let label = t.split('>').nth(1)?.split('<').next()?.trim();
+            Some((attribute(t, "x")?, label.parse::<f64>().ok()?))
+        })
+        .collect();
+    assert!(ticks.len() >= 2, "{ticks:?}");
+    let ((x0, f0), (x1, f1)) = (ticks[0], ticks[ticks.len() - 1]);
+    let hz_per_px = (f1 - f0) / (x1 - x0);
+    let ends = [f0 - (x0 - left) * hz_per_px, f1 + (right - x1) * hz_per_px];
+    for (end, expected) in ends.iter().zip(band_hz) {
+        assert!(
+            (end - expected).abs() <= 1.5 * hz_per_px,
+            "{ends:?} against {band_hz:?}"
+        );
+    }
 }
 
 /// `identify frf` writes frf.uff beside frf.csv, and `identify modal` finds
@@ -205,7 +366,8 @@ fn modes_from_frf_uff_are_those_from_frf_csv() {
 /// estimate of the 5 Hz mode at 240 s, 1/√(ζωT) = 8 %; issue 12's 0.1 % and
 /// 3 % need hours of record, tests/modal_goals.rs in flexarm-ident), MACs
 /// of 0.99; the force column ignored and said so; modes.json, modes.csv
-/// and stabilisation.svg written. At 240 s the diagram holds all three
+/// and stabilisation.svg (over the band) written, and with a geometry of
+/// two of the three responses shapes.svg, the third said to be left out. At 240 s the diagram holds all three
 /// modes for 14 of 40 seeds (examples/ssi_scatter.rs): seed 4 is one.
 #[test]
 fn ssi_finds_the_modes_from_the_responses_alone() {
@@ -226,12 +388,28 @@ fn ssi_finds_the_modes_from_the_responses_alone() {
         table.starts_with("mode,frequency_hz,damping_ratio,strongest_response,a1_m_s2_shape_re,"),
         "{table}"
     );
-    assert!(out_dir.join("stabilisation.svg").exists());
-    let text = String::from_utf8(identify(&ssi)).unwrap();
+    assert_frequency_axis(&out_dir.join("stabilisation.svg"), [2.0, 40.0]);
+    let geometry = dir.join("two.csv");
+    let two: String = BEAM
+        .lines()
+        .filter(|l| !l.starts_with("a3"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&geometry, two).unwrap();
+    let text = String::from_utf8(identify(
+        &[&ssi[..], &["--geometry", geometry.to_str().unwrap()]].concat(),
+    ))
+    .unwrap();
     assert!(
         text.contains("SSI-cov uses the responses only: force_N ignored"),
         "{text}"
     );
+    assert!(
+        text.contains("shapes.svg leaves out the responses without geometry: a3_m_s2"),
+        "{text}"
+    );
+    assert_shapes_plot(&out_dir.join("shapes.svg"), 3, 3);
+    assert!(read_svg(&out_dir.join("shapes.svg")).contains("not drawn (no geometry): a3_m_s2"));
     assert!(
         text.contains("decimated 5 to 200 Hz, 40 block rows (lags 17-95)"),
         "{text}"
@@ -347,6 +525,39 @@ fn bad_files_and_bands_are_refused_with_their_place() {
         ],
         "fits one band",
     );
+    // Geometry files: a response the FRFs have not, a bad direction, a
+    // coordinate not finite; refused before anything is written.
+    let geometry_out = dir.join("geometry-out");
+    let bad_geometry = [
+        (
+            "a1_m_s2,0,0,0,+z\na4_m_s2,1,0,0,+z\n",
+            "row 3, column \"response\": the data has no response \"a4_m_s2\"",
+        ),
+        (
+            "a1_m_s2,0,0,0,up\n",
+            "row 2, column \"direction\": \"up\" is not a direction",
+        ),
+        ("a1_m_s2,0,nan,0,+z\n", "row 2, column \"y_m\": NaN is not finite"),
+    ];
+    for (rows, needle) in bad_geometry {
+        let path = dir.join("geometry.csv");
+        std::fs::write(&path, format!("response,x_m,y_m,z_m,direction\n{rows}")).unwrap();
+        assert_refused(
+            &[
+                "modal",
+                "--frf",
+                frf,
+                "--band",
+                "3.5:7",
+                "--geometry",
+                path.to_str().unwrap(),
+                "--out",
+                geometry_out.to_str().unwrap(),
+            ],
+            &format!("geometry.csv, {needle}"),
+        );
+    }
+    assert!(!geometry_out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

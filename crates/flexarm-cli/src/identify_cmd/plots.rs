@@ -4,7 +4,7 @@
 //! figures of the structure (`shapes.svg`, Figs 5.8-5.9). The stabilisation
 //! diagram of LSCF and SSI is in [`super::modes`].
 
-use super::modes::ModeSummary;
+use super::modes::{Figure, ModeSummary};
 use crate::input::read_text_limited;
 use crate::plots::PALETTE;
 use crate::plots::plane::{GREY, PlanePanel, PlaneRow, PlaneSeries, PlaneStyle, write_plane_figure};
@@ -271,4 +271,25 @@ pub(super) fn write_shapes_plot(
         720,
         &notes,
     )
+}
+
+/// With a `geometry` (and the responses it leaves out), adds shapes.svg
+/// to the `figures` of the `modes` from the file `name`; the note to print
+/// of the responses left out, if any.
+pub(super) fn shapes_figure<'a>(
+    figures: &mut Vec<Figure<'a>>,
+    geometry: Option<&'a (Geometry, Vec<String>)>,
+    name: &'a str,
+    modes: &'a [ModeSummary],
+) -> Option<String> {
+    let (geometry, left_out) = geometry?;
+    figures.push(Box::new(move |dir: &Path| {
+        write_shapes_plot(dir, name, geometry, modes, left_out)
+    }));
+    (!left_out.is_empty()).then(|| {
+        format!(
+            "shapes.svg leaves out the responses without geometry: {}",
+            left_out.join(", ")
+        )
+    })
 }
