@@ -420,6 +420,39 @@ mod tests {
         assert!(close(moved[1][1], [0.5, 0.0, 0.4]), "{moved:?}");
     }
 
+    /// The worked example of docs/data-formats.md reads as it says: two
+    /// lines, the elbow's two channels one station, the forearm moving
+    /// with the elbow, 1.6 m long, and its example mode drawn as it says.
+    #[test]
+    fn the_documented_example_reads_as_documented() {
+        let doc = include_str!("../../../docs/data-formats.md");
+        let section = doc.split("## Test geometry").nth(1).unwrap();
+        let example = section
+            .split("```csv\n")
+            .nth(1)
+            .unwrap()
+            .split("```")
+            .next()
+            .unwrap();
+        let g = Geometry::from_csv_str("example.csv", example).unwrap();
+        assert_eq!(g.lines.len(), 2);
+        assert_eq!(g.lines[0].stations.len(), 3);
+        assert_eq!(g.lines[0].stations[2].channels.len(), 2);
+        assert_eq!(g.size_m(), 1.6);
+        let shape = |r: &str| match r {
+            "a_mid_z_m_s2" => Some(0.4),
+            "a_elbow_z_m_s2" => Some(1.0),
+            "a_elbow_y_m_s2" => Some(0.0),
+            "a_tip_z_m_s2" => Some(-0.5),
+            _ => None,
+        };
+        let scale = 0.15 * g.size_m();
+        let moved = g.displaced(scale, shape);
+        assert_eq!(moved[0][2], [0.85, 0.0, 0.24]);
+        assert_eq!(moved[1][0], moved[0][2]);
+        assert_eq!(moved[1][1], [1.6, 0.0, -0.12]);
+    }
+
     #[test]
     fn directions_are_unit_vectors_spelt_as_in_the_file() {
         for d in Direction::ALL {
