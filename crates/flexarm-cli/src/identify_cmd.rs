@@ -411,6 +411,7 @@ fn write_frf_plot(set: &FrfSet, path: &Path, title: &str) -> anyhow::Result<Path
         y_desc: y_desc.into(),
         log_x: false,
         x_range: None,
+        y_range: None,
         series: set
             .responses
             .iter()

@@ -136,6 +136,7 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
             y_desc: "frequency (Hz)".into(),
             log_x: false,
             x_range: None,
+            y_range: None,
             series: shoulder
                 .iter()
                 .enumerate()
@@ -272,6 +273,7 @@ pub fn run_frf(args: &FrfArgs) -> anyhow::Result<()> {
         y_desc: y_desc.into(),
         log_x: true,
         x_range: None,
+        y_range: None,
         series: vec![XySeries {
             name: caption.into(),
             points: hz.iter().copied().zip(response.iter().map(pick)).collect(),

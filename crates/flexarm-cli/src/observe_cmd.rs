@@ -197,6 +197,7 @@ fn write_plots(study: &ObserverStudy, dir: &std::path::Path, title: &str) -> any
             y_desc: y_desc.into(),
             log_x: false,
             x_range: None,
+            y_range: None,
             series: vec![
                 series("true", false, &c.truth),
                 series("estimated", true, &c.estimate),

@@ -45,6 +45,9 @@ pub struct XyPanel {
     /// rather than the data — a requested band; points outside are left
     /// out. `None`: the points' range.
     pub x_range: Option<[f64; 2]>,
+    /// The y axis' span likewise, points outside left out; `None`: the
+    /// points' range, padded.
+    pub y_range: Option<[f64; 2]>,
     pub series: Vec<XySeries>,
 }
 
@@ -134,6 +137,7 @@ fn time_panel(
         y_desc,
         log_x: false,
         x_range: None,
+        y_range: None,
         series,
     }
 }
@@ -152,19 +156,24 @@ pub fn write_xy_figure(path: &Path, heading: &str, panels: &[XyPanel]) -> anyhow
     Ok(path.to_path_buf())
 }
 
-/// `panel` with its finite points only (and within its `x_range`), which
-/// must exist and, on a log x axis, lie at positive x; a `x_range` must be
-/// finite and increasing.
+/// `panel` with its finite points only (and within its `x_range` and
+/// `y_range`), which must exist and, on a log x axis, lie at positive x;
+/// the ranges must be finite and increasing.
 fn finite(panel: &XyPanel) -> anyhow::Result<XyPanel> {
     let mut panel = panel.clone();
     let caption = &panel.caption;
-    let [lo, hi] = panel.x_range.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
-    if panel.x_range.is_some() && !(lo < hi && lo.is_finite() && hi.is_finite()) {
-        bail!("panel {caption:?} has the x range {lo}..{hi}: finite and increasing");
+    for (axis, range) in [("x", panel.x_range), ("y", panel.y_range)] {
+        if let Some([lo, hi]) = range.filter(|[lo, hi]| !(lo < hi && lo.is_finite() && hi.is_finite())) {
+            bail!("panel {caption:?} has the {axis} range {lo}..{hi}: finite and increasing");
+        }
     }
+    let all = [f64::NEG_INFINITY, f64::INFINITY];
+    let [x_lo, x_hi] = panel.x_range.unwrap_or(all);
+    let [y_lo, y_hi] = panel.y_range.unwrap_or(all);
     for s in &mut panel.series {
-        s.points
-            .retain(|(x, y)| x.is_finite() && y.is_finite() && (lo..=hi).contains(x));
+        s.points.retain(|(x, y)| {
+            x.is_finite() && y.is_finite() && (x_lo..=x_hi).contains(x) && (y_lo..=y_hi).contains(y)
+        });
     }
     let mut xs = panel.series.iter().flat_map(|s| &s.points).map(|p| p.0);
     if xs.clone().next().is_none() {
@@ -207,15 +216,21 @@ where
     X: AsRangedCoord<Value = f64>,
     X::CoordDescType: ValueFormatter<f64>,
 {
-    let (lo, hi) = bounds(panel, |p| p.1);
-    let pad = if hi > lo { 0.08 * (hi - lo) } else { 1.0 };
+    let (lo, hi) = match panel.y_range {
+        Some([lo, hi]) => (lo, hi),
+        None => {
+            let (lo, hi) = bounds(panel, |p| p.1);
+            let pad = if hi > lo { 0.08 * (hi - lo) } else { 1.0 };
+            (lo - pad, hi + pad)
+        }
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.caption, (FONT, 19))
         .margin(6)
         .margin_right(20)
         .x_label_area_size(34)
         .y_label_area_size(64)
-        .build_cartesian_2d(x, lo - pad..hi + pad)?;
+        .build_cartesian_2d(x, lo..hi)?;
     let mut mesh = chart.configure_mesh();
     mesh.light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(210, 210, 210))
@@ -380,6 +395,7 @@ mod tests {
             y_desc,
             log_x,
             x_range: None,
+            y_range: None,
             series: series.collect(),
         }
     }
@@ -427,6 +443,36 @@ mod tests {
         fs::remove_dir_all(&dir).unwrap();
     }
 
+    /// Set ranges are the axes' spans whatever the points': the ticks reach
+    /// their ends (-40 and 140 for points in 0-100, 0 and 300 for points
+    /// in 10-20), and points outside are left out.
+    #[test]
+    fn set_ranges_span_the_axes() {
+        let dir = temp_dir("xy-range");
+        let line: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64, 10.0 + i as f64 / 10.0)).collect();
+        let mut outside = line.clone();
+        outside.push((500.0, 15.0));
+        outside.push((50.0, 1000.0));
+        let ranged = XyPanel {
+            x_range: Some([-40.0, 140.0]),
+            y_range: Some([0.0, 300.0]),
+            ..panel("ranged", false, vec![outside])
+        };
+        let path = write_xy_figure(&dir.join("ranged.svg"), "ranges", &[ranged]).unwrap();
+        let svg = fs::read_to_string(&path).unwrap();
+        let numbers: Vec<f64> = svg
+            .split("<text")
+            .filter_map(|t| t.split('>').nth(1)?.split('<').next()?.trim().parse().ok())
+            .collect();
+        for tick in [-40.0, 140.0, 0.0, 300.0] {
+            assert!(numbers.contains(&tick), "{tick} in {numbers:?}");
+        }
+        assert!(!numbers.iter().any(|&v| v < -40.0 || v > 300.0), "{numbers:?}");
+        let lines = polylines(&svg);
+        assert_eq!(lines.iter().filter(|p| p.matches(',').count() == 101).count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn bad_panels_are_errors_naming_them_and_write_nothing() {
         let dir = temp_dir("xy-bad");
@@ -438,6 +484,18 @@ mod tests {
             panel("log axis at zero", true, vec![points.clone()]),
             panel("no finite points", false, vec![vec![(f64::NAN, 1.0)]]),
             panel("no series", false, vec![]),
+            XyPanel {
+                x_range: Some([1.0, 1.0]),
+                ..panel("empty x range", false, vec![points.clone()])
+            },
+            XyPanel {
+                y_range: Some([0.0, f64::NAN]),
+                ..panel("y range not finite", false, vec![points.clone()])
+            },
+            XyPanel {
+                x_range: Some([5.0, 6.0]),
+                ..panel("no point in the x range", false, vec![points.clone()])
+            },
         ];
         for bad in bad {
             let err = write_xy_figure(&path, "bad", &[fine(), bad.clone()]).unwrap_err();

@@ -150,7 +150,8 @@ pub(super) fn print_modes(name: &str, method: &str, modes: &[ModeSummary], writt
 /// Frequency against model order for every pole of the diagram: stable in
 /// frequency and damping, in frequency only, and not stable; the frequency
 /// axis spans the diagram's band, so that a pole at its edge is not drawn
-/// on the axis line.
+/// on the axis line, and the order axis runs from 0 with room at the top
+/// for the legend.
 fn write_stabilisation_plot(
     diagram: &StabilisationDiagram,
     path: &Path,
@@ -183,6 +184,7 @@ fn write_stabilisation_plot(
     .into_iter()
     .filter(|s| !s.points.is_empty())
     .collect();
+    let top_order = diagram.orders.iter().map(|(order, _)| *order).max().unwrap_or(1);
     write_xy_figure(
         path,
         &format!("Stabilisation diagram of {name}"),
@@ -192,6 +194,9 @@ fn write_stabilisation_plot(
             y_desc: "model order".into(),
             log_x: false,
             x_range: Some(diagram.band_hz),
+            // Headroom above the highest order for the legend, which would
+            // otherwise hide the top of the columns at the band's upper end.
+            y_range: Some([0.0, 1.3 * top_order.max(1) as f64]),
             series,
         }],
     )

@@ -221,6 +221,8 @@ fn draw_plane_panel(
     let (chart_area, legend_area) = area.split_horizontally(plot_w + Y_LABELS + 3 * MARGIN);
     let plot_h = area_height.saturating_sub(X_LABELS + 2 * MARGIN).max(20);
     let [x, y] = equal_axes(region, plot_w, plot_h);
+    let x_label = |v: &f64| tick_label(*v, x[1] - x[0]);
+    let y_label = |v: &f64| tick_label(*v, y[1] - y[0]);
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(MARGIN)
         .margin_right(2 * MARGIN)
@@ -235,6 +237,8 @@ fn draw_plane_panel(
         .y_desc(&panel.y_desc)
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
+        .x_label_formatter(&x_label)
+        .y_label_formatter(&y_label)
         .draw()?;
     let mut legend: Vec<(&str, PlaneStyle, RGBColor)> = Vec::new();
     for s in &panel.series {
@@ -264,6 +268,20 @@ fn draw_plane_panel(
         legend_area.draw(&Text::new(name, (36, y - 8), (FONT, 14)))?;
     }
     Ok(())
+}
+
+/// A tick label of `v` on an axis spanning `span`: to a ten-thousandth of
+/// the span, without trailing zeros, and 0 rather than -0 (the ticks of a
+/// region centred on 0 come out a hair below it).
+fn tick_label(v: f64, span: f64) -> String {
+    let decimals = (4 - span.log10().floor() as i32).clamp(0, 15) as usize;
+    let text = format!("{v:.decimals$}");
+    let text = if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &text
+    };
+    if text == "-0" { "0".into() } else { text.into() }
 }
 
 /// One series' points in its style and colour.
@@ -304,6 +322,15 @@ mod tests {
     use crate::plots::PALETTE;
     use std::fs;
 
+    #[test]
+    fn tick_labels_are_short_and_never_minus_zero() {
+        assert_eq!(tick_label(-1e-17, 0.6), "0");
+        assert_eq!(tick_label(0.1, 0.27), "0.1");
+        assert_eq!(tick_label(-0.25, 0.6), "-0.25");
+        assert_eq!(tick_label(1500.0, 4000.0), "1500");
+        assert_eq!(tick_label(2.5e-6, 1e-5), "0.0000025");
+    }
+
     /// The x and y extents, in px, of the points of an SVG polyline.
     fn extents(polyline: &str) -> [f64; 2] {
         let points = polyline
@@ -327,9 +354,9 @@ mod tests {
         [span(|p| p.0), span(|p| p.1)]
     }
 
-    /// A unit circle and a 4 × 1 ellipse in panels of different shapes
-    /// come out with equal axes: the circle as wide as tall to a pixel, the
-    /// ellipse four times as wide; a legend entry per name; bad panels are
+    /// A unit circle and 4 × 1 and 1 × 3 ellipses in panels of different
+    /// shapes come out with equal axes: the circle as wide as tall, the
+    /// ellipses four times as wide and three times as tall, to 2 px; a legend entry per name; bad panels are
     /// errors naming them and write nothing.
     #[test]
     fn plane_panels_have_equal_axes() {
@@ -396,9 +423,10 @@ mod tests {
             .map(extents)
             .collect();
         assert_eq!(curves.len(), 3);
-        assert!((curves[0][0] - curves[0][1]).abs() <= 1.5, "{curves:?}");
-        assert!((curves[1][0] / curves[1][1] - 4.0).abs() < 0.05, "{curves:?}");
-        assert!((curves[2][1] / curves[2][0] - 3.0).abs() < 0.05, "{curves:?}");
+        // To the pixel rounding of the coordinates (±1 px each end).
+        assert!((curves[0][0] - curves[0][1]).abs() <= 2.0, "{curves:?}");
+        assert!((curves[1][0] / 4.0 - curves[1][1]).abs() <= 2.0, "{curves:?}");
+        assert!((curves[2][1] / 3.0 - curves[2][0]).abs() <= 2.0, "{curves:?}");
         assert!(!svg.contains("NaN"));
         fs::remove_file(&path).unwrap();
         let mut empty = panel("nothing finite", 1.0, 1.0, "");
