@@ -467,7 +467,7 @@ mod tests {
         for tick in [-40.0, 140.0, 0.0, 300.0] {
             assert!(numbers.contains(&tick), "{tick} in {numbers:?}");
         }
-        assert!(!numbers.iter().any(|&v| v < -40.0 || v > 300.0), "{numbers:?}");
+        assert!(numbers.iter().all(|v| (-40.0..=300.0).contains(v)), "{numbers:?}");
         let lines = polylines(&svg);
         assert_eq!(lines.iter().filter(|p| p.matches(',').count() == 101).count(), 1);
         fs::remove_dir_all(&dir).unwrap();

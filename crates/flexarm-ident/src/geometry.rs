@@ -47,7 +47,11 @@ impl Direction {
     /// The unit vector along the direction.
     pub fn unit_vector(self) -> [f64; 3] {
         let axis = self as usize / 2;
-        let sign = if self as usize % 2 == 0 { 1.0 } else { -1.0 };
+        let sign = if (self as usize).is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        };
         let mut v = [0.0; 3];
         v[axis] = sign;
         v
