@@ -5,9 +5,10 @@
 
 use crate::dynamics;
 use crate::friction::JointFriction;
+use crate::modal_damping;
 use crate::model::{JointParams, Model, ModelError, ModelParams};
 use crate::robot::{DampingLaw, LinkSpec, RobotSpec};
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{DMatrix, Matrix4};
 
 /// Builds the reduced model of a robot file; γ is set so the first joint-locked mode of the straight
 /// horizontal arm has the spec's damping ratio (docs/conventions.md §6), or the modal damping
@@ -82,10 +83,8 @@ pub fn compile(spec: &RobotSpec) -> Result<Model, ModelError> {
             out_of_plane,
         } => {
             let (zeta, shapes) = modal_ratios(&modes.shapes, in_plane, out_of_plane);
-            // eq 5.8 with ψ⁻¹ = ψᵀ M (mass-normalised ψ): C = M ψ diag(2ζω) ψᵀ M.
-            let modal = Matrix4::from_diagonal(&Vector4::from_fn(|i, _| 2.0 * zeta[i] * omega[i]));
-            let mpsi = modes.mass * shapes;
-            let c = mpsi * modal * mpsi.transpose();
+            let dynamic = |m: &Matrix4<f64>| DMatrix::from_iterator(4, 4, m.iter().copied());
+            let c = modal_damping::damping_matrix(&dynamic(&modes.mass), &dynamic(&shapes), &omega, &zeta);
             model.first_mode_damping_ratio = zeta[0];
             model.modal_damping_n_s_per_m = Some(std::array::from_fn(|r| std::array::from_fn(|j| c[(r, j)])));
         }
@@ -119,8 +118,7 @@ fn modal_ratios(
         for r in other_rows {
             planar[(r, i)] = 0.0;
         }
-        // A plane with a third mode (not possible with two per plane) keeps the last ratio.
-        let z = ratios[(*next).min(1)];
+        let z = modal_damping::ratio_by_rank(ratios, *next);
         *next += 1;
         z
     });

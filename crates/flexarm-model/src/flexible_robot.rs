@@ -93,8 +93,10 @@ impl FlexibleRobotSpec {
         toml::to_string(self).expect("a FlexibleRobotSpec always serialises")
     }
 
-    /// The actuators' admissibility; the arm's own is checked when it compiles.
+    /// The actuators' and the structural damping's admissibility (so their
+    /// errors name the line); the rest of the arm is checked when it compiles.
     fn validate(&self) -> Result<(), (String, String)> {
+        assumed_modes::check_damping(&self.arm).map_err(|(key, reason)| (format!("arm.{key}"), reason))?;
         for (i, a) in self.actuators.iter().enumerate() {
             let key = |k: &str| format!("actuators[{i}].{k}");
             for (k, v, bound) in [
@@ -158,10 +160,11 @@ pub struct FlexibleRobot {
     zero_rates: Vec<f64>,
 }
 
-/// The damping matrix C of the model (joint viscous damping plus γ K on the
-/// flexible coordinates, eq 4.11) and its two parts as their non-zero
-/// entries (row, column, value) in row-major order, so the plant's switches
-/// pick one without splitting C at every evaluation; and B likewise.
+/// The damping matrix C of the model (joint viscous damping plus the
+/// structural damping of the flexible coordinates, γ K of eq 4.11 or the
+/// modal C of eq 5.8) and its two parts as their non-zero entries (row,
+/// column, value) in row-major order, so the plant's switches pick one
+/// without splitting C at every evaluation; and B likewise.
 #[derive(Debug)]
 struct ForceEntries {
     full: Vec<(usize, usize, f64)>,
@@ -173,20 +176,12 @@ struct ForceEntries {
 impl ForceEntries {
     fn of(model: &AssumedModesModel) -> Self {
         let n = model.coordinate_count();
-        let (c, k, gamma, b) = (
+        let (c, structural, b) = (
             model.damping_matrix(),
-            model.stiffness_matrix(),
-            model.structural_damping_s(),
+            model.structural_damping_matrix(),
             model.input_matrix(),
         );
-        let flexible = model.flexible_coordinates();
-        let structural_at = |r: usize, s: usize| {
-            if flexible.contains(&r) {
-                gamma * k[(r, s)]
-            } else {
-                0.0
-            }
-        };
+        let structural_at = |r: usize, s: usize| structural[(r, s)];
         let entries = |columns: usize, entry: &dyn Fn(usize, usize) -> f64| {
             (0..n * columns)
                 .map(|i| (i / columns, i % columns, entry(i / columns, i % columns)))
@@ -356,7 +351,7 @@ impl ArmModel for FlexibleRobot {
     }
 
     /// D, C q̇ and ∂V/∂q from the assumed-modes dynamics; B τ and the damping
-    /// matrix (joint viscous damping plus γ K, eq 4.11) applied here.
+    /// matrix (joint viscous damping plus the structural damping, eqs 4.11 and 5.8) applied here.
     fn potential_gradient(&self, q: &[f64], out: &mut [f64]) {
         if q.len() != self.zero_rates.len() {
             out.fill(f64::NAN);

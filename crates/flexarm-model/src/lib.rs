@@ -38,6 +38,7 @@ pub mod joint_limits;
 pub mod kinematics;
 pub mod linearize;
 pub mod modal;
+mod modal_damping;
 pub mod model;
 pub mod parallel;
 pub mod reduced_arm;

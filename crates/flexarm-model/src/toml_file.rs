@@ -218,8 +218,15 @@ fn is_bare_key(s: &str) -> bool {
 }
 
 /// Finds the line of a dotted key (`joints.elbow.inertia_kg_m2`) by following
-/// table headers; good for the plain layout these files use.
+/// table headers; good for the plain layout these files use. An element
+/// (`in_plane[1]`) is found at its array's key, and a key inside an inline
+/// table (`arm.structural_damping.modal-ratios.in_plane`) at the nearest
+/// enclosing key that is written out.
 fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
+    let dotted = match dotted.rsplit_once('[') {
+        Some((array, index)) if index.ends_with(']') && !index.contains('.') => array,
+        _ => dotted,
+    };
     let (table, key) = match dotted.rsplit_once('.') {
         Some((t, k)) => (t, k),
         None => ("", dotted),
@@ -238,5 +245,9 @@ fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
             return Some(i + 1);
         }
     }
-    None
+    if table.is_empty() {
+        None
+    } else {
+        line_of_key(text, table)
+    }
 }

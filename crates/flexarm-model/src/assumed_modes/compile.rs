@@ -17,6 +17,7 @@
 
 use crate::assumed_modes::analysis::{self, Constraint, ModalError};
 use crate::assumed_modes::cholesky::cholesky_in_place;
+use crate::assumed_modes::modal_damping::{check_damping, modal_damping};
 use crate::assumed_modes::model::{
     AssumedModesData, AssumedModesModel, Body, Link, MassMoments, Station, StationRotation,
 };
@@ -66,6 +67,15 @@ pub enum CompileError {
     NoLockedMode,
     #[error("structural_damping: {0}")]
     Modal(#[from] ModalError),
+    /// A structural damping form that is not admissible (`check_damping`).
+    #[error("{key}: {reason}")]
+    Damping { key: String, reason: String },
+    #[error(
+        "structural_damping: a locked mode at q = 0 has ω² ≤ 0 ({frequency_rad_s} rad/s); modal damping needs a stable rest"
+    )]
+    UnstableLockedMode { frequency_rad_s: f64 },
+    #[error("{key}: {given} ratios given, but the locked modes at q = 0 have {modes} of that kind")]
+    UnusedRatios { key: String, given: usize, modes: usize },
 }
 
 const STIFFNESS_POINTS: usize = 48;
@@ -146,19 +156,17 @@ pub fn compile(spec: &ArmSpec) -> Result<AssumedModesModel, CompileError> {
         damping_entries: Vec::new(),
         stiffness,
         damping,
+        structural_damping: DMatrix::zeros(n, n),
         input,
         own_inertia_kg_m2: own_inertia,
         structural_damping_s: 0.0,
     };
     check_mass_matrix(&model)?;
-    let gamma = match spec.structural_damping {
-        StructuralDamping::None => 0.0,
-        StructuralDamping::StiffnessProportionalS(gamma) => {
-            non_negative("structural_damping.stiffness-proportional-s", gamma)?;
-            gamma
-        }
+    check_damping(spec).map_err(|(key, reason)| CompileError::Damping { key, reason })?;
+    let gamma = match &spec.structural_damping {
+        StructuralDamping::None | StructuralDamping::ModalRatios(_) => 0.0,
+        StructuralDamping::StiffnessProportionalS(gamma) => *gamma,
         StructuralDamping::FirstLockedModeRatio(zeta) => {
-            non_negative("structural_damping.first-locked-mode-ratio", zeta)?;
             let mut data = AssumedModesData::new(&model);
             let q = vec![0.0; model.coordinate_count()];
             let modes = analysis::modal_analysis(&model, &mut data, &q, Constraint::Locked)?;
@@ -167,12 +175,19 @@ pub fn compile(spec: &ArmSpec) -> Result<AssumedModesModel, CompileError> {
         }
     };
     model.structural_damping_s = gamma;
-    let range = model.flexible.clone();
-    for i in range.clone() {
-        for j in range.clone() {
-            model.damping[(i, j)] += gamma * model.stiffness[(i, j)];
+    let mut structural = DMatrix::zeros(n, n);
+    if let StructuralDamping::ModalRatios(ratios) = &spec.structural_damping {
+        structural = modal_damping(&model, ratios)?;
+    } else {
+        let range = model.flexible.clone();
+        for i in range.clone() {
+            for j in range.clone() {
+                structural[(i, j)] = gamma * model.stiffness[(i, j)];
+            }
         }
     }
+    model.damping += &structural;
+    model.structural_damping = structural;
     model.stiffness_entries = entries(&model.stiffness);
     model.damping_entries = entries(&model.damping);
     Ok(model)

@@ -62,6 +62,7 @@ mod compile;
 mod distributed;
 mod dynamics;
 mod kinematics;
+mod modal_damping;
 mod model;
 mod points;
 mod samples;
@@ -81,6 +82,7 @@ pub use dynamics::{
 };
 pub(crate) use dynamics::{TermsOut, evaluate_potential_gradient, terms_into};
 pub use kinematics::Scalar;
+pub(crate) use modal_damping::check_damping;
 pub use model::{AssumedModesData, AssumedModesModel};
 pub(crate) use points::visit_tips;
 pub use points::{PointError, PointKinematics, point_kinematics, tip_kinematics};
@@ -92,8 +94,8 @@ pub use samples::{
 };
 pub use shapes::{Shape, ShapeError, frequency_equation, frequency_roots, gauss_legendre_unit};
 pub use spec::{
-    ArmSpec, Axis, AxisRotation, BodySpec, FlexibleLinkSpec, JointSpec, LinkSpec, RigidLinkSpec, ShapeChoice,
-    StructuralDamping,
+    ArmSpec, Axis, AxisRotation, BodySpec, FlexibleLinkSpec, JointSpec, LinkSpec, ModalDampingRatios,
+    RigidLinkSpec, ShapeChoice, StructuralDamping,
 };
 pub use static_tracker::StaticTracker;
 pub use transfer::{

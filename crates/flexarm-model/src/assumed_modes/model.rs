@@ -22,8 +22,11 @@ pub struct AssumedModesModel {
     /// The non-zero entries (row, column, value) of K and of the damping matrix.
     pub(crate) stiffness_entries: Vec<(usize, usize, f64)>,
     pub(crate) damping_entries: Vec<(usize, usize, f64)>,
-    /// Joint viscous damping plus γ K on the flexible coordinates (eq 4.11).
+    /// Joint viscous damping plus the structural damping.
     pub(crate) damping: DMatrix<f64>,
+    /// The structural part of `damping`, non-zero on the flexible block only:
+    /// γ K (eq 4.11) or the modal damping matrix of eq 5.8.
+    pub(crate) structural_damping: DMatrix<f64>,
     /// B: joint torques to generalised forces.
     pub(crate) input: DMatrix<f64>,
     /// Inertias that see only their own coordinate's rate (eq 4.35).
@@ -180,9 +183,16 @@ impl AssumedModesModel {
         &self.stiffness
     }
 
-    /// The constant damping matrix (joint viscous damping and γ K).
+    /// The constant damping matrix (joint viscous damping and the structural damping).
     pub fn damping_matrix(&self) -> &DMatrix<f64> {
         &self.damping
+    }
+
+    /// The structural part of [`Self::damping_matrix`] (n × n, zero outside
+    /// the flexible coordinates): γ K (eq 4.11) or the modal damping matrix
+    /// of eq 5.8, constant, so the plant can switch it off on its own.
+    pub fn structural_damping_matrix(&self) -> &DMatrix<f64> {
+        &self.structural_damping
     }
 
     /// B (n × joints): torques act on the motor angles with a flexible drive,
@@ -191,7 +201,7 @@ impl AssumedModesModel {
         &self.input
     }
 
-    /// γ of C = γ K (eq 4.11), s.
+    /// γ of C = γ K (eq 4.11), s; 0 with modal or no structural damping.
     pub fn structural_damping_s(&self) -> f64 {
         self.structural_damping_s
     }

@@ -202,7 +202,7 @@ pub fn thesis_layout(p: &ThesisLayout) -> ArmSpec {
                 p.payload_inertia_kg_m2,
             ),
         ],
-        structural_damping: p.structural_damping,
+        structural_damping: p.structural_damping.clone(),
     }
 }
 

@@ -16,7 +16,8 @@ pub struct ArmSpec {
     /// Point masses and rigid bodies attached to links (elbow drive, payload).
     #[serde(default)]
     pub bodies: Vec<BodySpec>,
-    /// Structural damping of the flexible coordinates, C = γ K (eq 4.11).
+    /// Structural damping of the flexible coordinates: C = γ K (eq 4.11) or
+    /// modal (eq 5.8).
     #[serde(default)]
     pub structural_damping: StructuralDamping,
 }
@@ -181,8 +182,10 @@ pub struct BodySpec {
     pub inertia_kg_m2: [[f64; 3]; 3],
 }
 
-/// Structural damping C = γ K on the flexible coordinates (eq 4.11).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// Structural damping of the flexible coordinates, in one form: none,
+/// stiffness proportional C = γ K (eq 4.11) with γ given or chosen from the
+/// first locked mode, or modal (eq 5.8) from measured ratios per mode.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StructuralDamping {
     #[default]
@@ -191,4 +194,31 @@ pub enum StructuralDamping {
     StiffnessProportionalS(f64),
     /// γ = 2ζ/ω1 so that the first locked mode at q = 0 has damping ratio ζ.
     FirstLockedModeRatio(f64),
+    /// C = M ψ diag(2ζω) ψᵀ M (eq 5.8) from the mass-normalised joint-locked
+    /// modes ψ of the arm at q = 0 (the straight horizontal arm in the
+    /// thesis layout), each mode given its ratio by kind and rank
+    /// ([`ModalDampingRatios`]).
+    ModalRatios(ModalDampingRatios),
+}
+
+/// The damping ratios (not percentages) of the joint-locked modes at q = 0, by
+/// kind. A mode's kind is where most of its elastic energy lies (summed over
+/// the links): bending along the links' y (in-plane: vertical in the thesis
+/// layout), along z (out-of-plane: horizontal), or torsion. Within a kind the
+/// modes are ranked by frequency: the lowest gets the first ratio of its
+/// list, a mode beyond the list the last one. Torsion modes get `torsion`,
+/// or without it the last out-of-plane ratio (a twist is antisymmetric about
+/// the vertical plane, as the horizontal bending is).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModalDampingRatios {
+    /// In-plane (y) bending modes, lowest first (Table 5.3: 0.0068, 0.0140);
+    /// at least one, at most one per y bending coordinate of the arm.
+    pub in_plane: Vec<f64>,
+    /// Out-of-plane (z) bending modes, lowest first (Table 5.2: 0.0018,
+    /// 0.0127); at least one, at most one per z bending coordinate.
+    pub out_of_plane: Vec<f64>,
+    /// Every torsion mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torsion: Option<f64>,
 }
