@@ -3,16 +3,20 @@
 //! zeros of each joint's angle-to-torque transfer function (§4.5, Table 4.1);
 //! and `flexarm linearize` on it (x = [q̇; q − q0], volts in, as for every arm).
 //!
-//! The analysis is undamped (every pole and zero a pair ±iω, reported by
-//! ω/2π), so there is no damping column. `--locked` holds the drive
-//! coordinates (the motor angles where a drive is flexible): the fail-safe
-//! brakes of the modal test (§5.1.1), under which the drive modes appear.
+//! The named modes are undamped (every pole and zero a pair ±iω, reported by
+//! ω/2π). `--locked` holds the drive coordinates (the motor angles where a
+//! drive is flexible): the fail-safe brakes of the modal test (§5.1.1),
+//! under which the drive modes appear; it adds each mode's damping ratio,
+//! −Re λ/|λ| of the damped locked system's eigenvalue nearest in |λ|
+//! ([`held_modes`]: joint viscous and structural damping, eqs 4.11 and 5.8),
+//! what a modal test of the braked arm would measure.
 
 use crate::limits_arg::LimitsArg;
 use crate::linear_cmd::{LinearPrintout, PointArgs};
 use anyhow::Context;
 use flexarm_model::ArmModel;
 use flexarm_model::arm_linear::ArmLinearModel;
+use flexarm_model::arm_modal::{Hold, held_modes};
 use flexarm_model::assumed_modes::{AssumedModesModel, Clamp, MeasuredAngle, NamedMode};
 use flexarm_model::assumed_modes::{modes_at, poles_and_zeros};
 use flexarm_model::flexible_robot::{FlexibleRobot, FlexibleRobotSpec, compile_flexible};
@@ -125,9 +129,15 @@ pub fn run(mut spec: FlexibleRobotSpec, request: &Request) -> anyhow::Result<()>
         Clamp::None
     };
     let modes = modes_at(model, &theta, clamp).with_context(context)?;
+    let damping = if request.locked {
+        Some(locked_damping(&robot, &theta, &modes).with_context(context)?)
+    } else {
+        None
+    };
     if request.json {
         let out = serde_json::json!({
             "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
+            "damping": damping,
             "modes": modes,
             "coordinates": model.coordinate_names(),
             "warnings": warnings,
@@ -140,15 +150,65 @@ pub fn run(mut spec: FlexibleRobotSpec, request: &Request) -> anyhow::Result<()>
     } else {
         "unlocked"
     };
+    let damped = if request.locked {
+        "undamped frequencies, damping of the damped system"
+    } else {
+        "undamped"
+    };
     outln!(
-        "{kind} modes of {} at θ = {:?} deg, undamped; {} coordinates ({})",
+        "{kind} modes of {} at θ = {:?} deg, {damped}; {} coordinates ({})",
         spec.name,
         point.at,
         model.coordinate_count(),
         coordinate_summary(model)
     );
-    print_modes(&modes);
+    match damping {
+        Some(damping) => print_damped_modes(&modes, &damping),
+        None => print_modes(&modes),
+    }
     Ok(())
+}
+
+/// The damping ratio of each named locked mode: that of the damped locked
+/// system's mode ([`held_modes`], the same drive coordinates held) nearest in
+/// frequency; NaN for a mode with no oscillatory counterpart (an unstable or
+/// overdamped one).
+fn locked_damping(robot: &FlexibleRobot, theta: &[f64], modes: &[NamedMode]) -> anyhow::Result<Vec<f64>> {
+    let held = held_modes(robot, theta, &Hold::Locked)?;
+    Ok(modes
+        .iter()
+        .map(|m| {
+            held.iter()
+                .min_by(|a, b| {
+                    (a.frequency_hz - m.frequency_hz)
+                        .abs()
+                        .total_cmp(&(b.frequency_hz - m.frequency_hz).abs())
+                })
+                .filter(|h| (h.frequency_hz - m.frequency_hz).abs() <= 0.01 * m.frequency_hz.abs())
+                .map_or(f64::NAN, |h| h.damping_ratio)
+        })
+        .collect())
+}
+
+fn print_damped_modes(modes: &[NamedMode], damping: &[f64]) {
+    outln!(
+        "{:>4}{:>14}{:>12}  {:<36}{:>8}",
+        "mode",
+        "frequency Hz",
+        "damping %",
+        "kind",
+        "share %"
+    );
+    for (i, (m, z)) in modes.iter().zip(damping).enumerate() {
+        outln!(
+            "{:>4}{:>14.4}{:>12.3}  {:<36}{:>8.1}",
+            i + 1,
+            m.frequency_hz,
+            100.0 * z,
+            m.label,
+            100.0 * m.share
+        );
+    }
 }
 
 fn print_modes(modes: &[NamedMode]) {

@@ -714,6 +714,27 @@ fn modal_on_an_assumed_modes_robot_names_its_modes() {
         z.iter().zip(&l).all(|(a, b)| (a - b).abs() < 1e-9 * b),
         "{z:?} vs {l:?}"
     );
+    // Locked, each mode has the (positive, underdamped) ratio of the damped braked arm.
+    let thesis = json(&[
+        "modal",
+        "--robot",
+        "thesis-high-order",
+        "--at",
+        "0,0,0",
+        "--locked",
+        "--json",
+    ]);
+    let (damping, modes) = (
+        thesis["damping"].as_array().unwrap(),
+        thesis["modes"].as_array().unwrap(),
+    );
+    assert_eq!(damping.len(), modes.len());
+    assert!(
+        damping
+            .iter()
+            .all(|z| z.as_f64().is_some_and(|z| z > 0.0 && z < 1.0)),
+        "{damping:?}"
+    );
     let out = flexarm(&["modal", "--robot", "single-link-hub", "--at", "0,0,0"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--at needs 1 finite joint angles"));
     let out = flexarm(&["modal", "--at", "0,0,0", "--zeros"]);
