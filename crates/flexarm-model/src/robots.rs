@@ -2,7 +2,7 @@
 //! thesis arm works with no file on disk and serves tests, benches and apps.
 
 use crate::arm::ArmModel;
-use crate::assumed_modes::{self, StructuralDamping};
+use crate::assumed_modes::{self, ModalDampingRatios, StructuralDamping};
 use crate::flexible_robot::{self, ActuatorSpec, FlexibleRobotError, FlexibleRobotSpec, ModelKind};
 use crate::friction::FrictionCurveSpec;
 use crate::model::Model;
@@ -137,13 +137,20 @@ fn ideal_actuator() -> ActuatorSpec {
 /// one bending mode per plane and torsion per link, joint flexibility with the
 /// drive stiffnesses of Table 3.4, 12 coordinates, the estimated parameters of
 /// Table 3.4), with the joint viscous damping of Table 5.7 (on the motor
-/// angles, where the drives' friction acts) and 1 % damping of the first
-/// locked mode, as `thesis.toml`.
+/// angles, where the drives' friction acts) and the modal damping (eq 5.8)
+/// of `thesis.toml`: the measured ratios of the straight arm's locked modes,
+/// Tables 5.2-5.3 (vertical 0.68 % and 1.40 %, horizontal 0.18 % and 1.27 %);
+/// its link torsion modes (59 and 106 Hz braked, unlike the 20-22 Hz "elbow
+/// torsion" the thesis measured) take the last horizontal ratio.
 fn thesis_high_order_spec() -> FlexibleRobotSpec {
     let mut layout =
         assumed_modes::thesis_high_order_layout(assumed_modes::JointInertiaSplit::RotorOnMotor, true);
     layout.viscous_damping_n_m_s_rad = [13.05, 9.55, 2.65];
-    layout.structural_damping = StructuralDamping::FirstLockedModeRatio(0.01);
+    layout.structural_damping = StructuralDamping::ModalRatios(ModalDampingRatios {
+        in_plane: vec![0.0068, 0.0140],
+        out_of_plane: vec![0.0018, 0.0127],
+        torsion: None,
+    });
     FlexibleRobotSpec {
         name: "thesis-high-order".into(),
         description:

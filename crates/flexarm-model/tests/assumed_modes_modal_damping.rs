@@ -172,9 +172,14 @@ fn the_arm_interface_sees_the_given_ratios_on_the_straight_arm() {
 
 /// The thesis high-order arm (gravity, drive springs, one cubic mode per
 /// plane and torsion per link), its damped locked system at q = 0 solved
-/// directly; with and without a torsion ratio.
+/// directly; with and without a torsion ratio. The embedded arm carries
+/// Tables 5.2-5.3's ratios without one.
 #[test]
 fn the_thesis_arm_locked_at_q0_has_the_measured_ratios() {
+    assert_eq!(
+        robots_thesis_arm().structural_damping,
+        StructuralDamping::ModalRatios(thesis_ratios(None))
+    );
     for torsion in [None, Some(0.0014)] {
         let ratios = thesis_ratios(torsion);
         let model = compile(&with_modal(robots_thesis_arm(), ratios.clone())).unwrap();
