@@ -77,7 +77,8 @@ pub struct Args {
     /// Payload change at the end point (kg), as in the payload tests.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     payload_delta: f64,
-    /// Welch segment (s); the lines are 1/segment apart.
+    /// Welch segment (s) for the shaker; the lines are 1/segment apart (a
+    /// hammer test's segments are its --interval-s).
     #[arg(long, default_value_t = 40.0)]
     segment_s: f64,
     /// The band LSCF fits, LO:HI in Hz.
@@ -230,8 +231,11 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
         snr_db: Some(args.snr_db),
         seed: args.seed,
     };
+    let impacts = matches!(excitation, Excitation::Hammer { .. });
     let analysis = Analysis {
-        segment_s: args.segment_s,
+        // Hammer blows: one segment per blow.
+        segment_s: if impacts { args.interval_s } else { args.segment_s },
+        impacts,
         band_hz: args.band,
         orders: args.orders,
         consecutive: args.consecutive,

@@ -21,6 +21,7 @@ use flexarm_ident::modal::FrfKind;
 use flexarm_ident::modal::lscf::{LscfError, StabilityTolerances, stabilisation_diagram};
 use flexarm_ident::modal::lsfd::{LsfdError, residues};
 use flexarm_ident::spectra::{SpectralError, WelchSettings, cross_spectra};
+use flexarm_ident::window::Window;
 use flexarm_model::arm::{ArmModel, DynamicsError};
 use flexarm_model::arm_modal::Hold;
 use flexarm_model::modal::Plane;
@@ -317,8 +318,11 @@ fn varying_rms(series: &[f64]) -> f64 {
 /// How [`identify_modes`] analyses a record.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Analysis {
-    /// Welch segments (s), Hann, half overlapping.
+    /// Segment length (s): Hann, half overlapping for a shaker's record;
+    /// for hammer blows ([`Analysis::impacts`]) the interval between them,
+    /// rectangular and end to end, each segment a blow and its response.
     pub segment_s: f64,
+    pub impacts: bool,
     pub band_hz: [f64; 2],
     /// LSCF orders, and how many consecutive orders a pole must be stable at.
     pub orders: [usize; 2],
@@ -361,7 +365,17 @@ pub fn identify_modes(series: &TimeSeries, analysis: &Analysis) -> Result<Vec<Fo
         return Err(AnalysisError::Channels);
     }
     let segment = (analysis.segment_s * series.sample_rate_hz).round() as usize;
-    let settings = WelchSettings::hann(segment);
+    let settings = if analysis.impacts {
+        // The blow at each segment's start, its response died away by the
+        // next: no window is needed, and a Hann one would erase the blow.
+        WelchSettings {
+            overlap_samples: 0,
+            window: Window::Rectangular,
+            ..WelchSettings::hann(segment)
+        }
+    } else {
+        WelchSettings::hann(segment)
+    };
     let spectra = cross_spectra(series.sample_rate_hz, force, &responses, &settings)?;
     let frfs: Vec<Frf> = (0..responses.len())
         .map(|r| Frf::from_spectra(&spectra, r, FrfEstimator::H1))

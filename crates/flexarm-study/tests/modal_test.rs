@@ -58,25 +58,17 @@ fn sensor_shape(arm: &dyn ArmModel, mode: &ArmMode) -> Vec<f64> {
     moving.iter().zip(&still).map(|(a, b)| a - b).collect()
 }
 
-/// A white-noise shaker at the end point of the braked bent arm (400 s at
-/// 200 Hz, 40 dB on the accelerometers), pushing vertically then
-/// horizontally, finds each plane's two locked modes (the vertical plane is
-/// a plane of symmetry, so each test sees one plane's): frequency within
-/// 0.1 %, damping within 3 %, and the accelerometers' shape with a MAC of
-/// 0.99 against the plant's (measured: 0.003-0.02 % and 0.1-1.9 %).
-#[test]
-fn a_shaker_test_under_brakes_finds_the_locked_modes() {
+/// Runs `test_along(direction)` pushing in the arm's plane (y) and out of
+/// it (z), and checks that each finds its plane's locked modes below the
+/// band's top (the vertical plane is a plane of symmetry, so each test sees
+/// one plane's): frequency within 0.1 %, damping within 3 %, and the
+/// accelerometers' shape with a MAC of 0.99 against the plant's.
+fn assert_each_plane_found(test_along: impl Fn([f64; 2]) -> ModalTest, analysis: &Analysis) {
     let arm = damped_thesis();
     let truth = held_modes(&*arm, &bent(), &Hold::Locked).unwrap();
-    let analysis = Analysis {
-        segment_s: 40.0,
-        band_hz: [1.0, 30.0],
-        orders: [2, 40],
-        consecutive: 8,
-    };
     for (direction, plane) in [([1.0, 0.0], Plane::InPlane), ([0.0, 1.0], Plane::OutOfPlane)] {
-        let record = run_modal_test(arm.clone(), &shaker_test(direction), &mut |_| {}).unwrap();
-        let found = identify_modes(&record, &analysis).unwrap();
+        let record = run_modal_test(arm.clone(), &test_along(direction), &mut |_| {}).unwrap();
+        let found = identify_modes(&record, analysis).unwrap();
         let expected: Vec<&ArmMode> = truth
             .iter()
             .filter(|m| m.plane == plane && m.frequency_hz < analysis.band_hz[1])
@@ -104,6 +96,47 @@ fn a_shaker_test_under_brakes_finds_the_locked_modes() {
             assert!(agreement >= 0.99, "MAC {agreement}");
         }
     }
+}
+
+/// A white-noise shaker at the end point of the braked bent arm (400 s at
+/// 200 Hz, 40 dB noise floor) finds each plane's locked modes (measured:
+/// 0.003-0.02 % and 0.1-1.9 %).
+#[test]
+fn a_shaker_test_under_brakes_finds_the_locked_modes() {
+    let analysis = Analysis {
+        segment_s: 40.0,
+        impacts: false,
+        band_hz: [1.0, 30.0],
+        orders: [2, 40],
+        consecutive: 8,
+    };
+    assert_each_plane_found(shaker_test, &analysis);
+}
+
+/// Hammer blows at the bent arm's elbow (a 10 ms half-sine of 50 N every
+/// 40 s for 400 s): each 40 s segment holds one blow and its response,
+/// which has died away (e^−15 for the slowest mode) by the next, so the
+/// segments need no window; each plane's locked modes come out as from the
+/// shaker (measured: within 0.003 % and 0.7 %).
+#[test]
+fn hammer_blows_at_the_elbow_find_the_locked_modes() {
+    let hammer = |direction| ModalTest {
+        excitation: Excitation::Hammer {
+            peak_force_n: 50.0,
+            pulse_s: 0.01,
+            interval_s: 40.0,
+        },
+        force_link: 0,
+        ..shaker_test(direction)
+    };
+    let analysis = Analysis {
+        segment_s: 40.0,
+        impacts: true,
+        band_hz: [1.0, 30.0],
+        orders: [2, 40],
+        consecutive: 8,
+    };
+    assert_each_plane_found(hammer, &analysis);
 }
 
 /// Settings a test cannot run with are refused with the key, and a force at
