@@ -10,6 +10,7 @@ use crate::progress::DelayedProgress;
 use crate::robot_arg;
 use crate::run_folder::RunFolder;
 use anyhow::Context;
+use clap::ValueEnum;
 use flexarm_model::arm_modal::{ArmMode, Hold, held_modes};
 use flexarm_model::joint_limits::JointLimits;
 use flexarm_model::modal::Plane;
@@ -34,19 +35,28 @@ pub struct Args {
         default_value = "0,0,0"
     )]
     at: Vec<f64>,
-    /// How the joints are held: `brakes` (the thesis' grounded condition) or
-    /// `pd` (a joint PD about the angles, gains --kp and --kd, Fig 5.1).
-    #[arg(long, default_value = "brakes", value_parser = ["brakes", "pd"])]
-    hold: String,
+    /// How the joints are held.
+    #[arg(long, value_enum, default_value_t = HoldArg::Brakes)]
+    hold: HoldArg,
     /// PD hold: proportional gains (V/rad), one per joint.
-    #[arg(long, value_delimiter = ',', default_value = "2.6,4.5,2.8")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "2.6,4.5,2.8"
+    )]
     kp: Vec<f64>,
     /// PD hold: derivative gains (V·s/rad), one per joint.
-    #[arg(long, value_delimiter = ',', default_value = "2.08,3.6,2.24")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "2.08,3.6,2.24"
+    )]
     kd: Vec<f64>,
-    /// `random` (a white-noise shaker, §5.1.1) or `hammer` (impacts).
-    #[arg(long, default_value = "random", value_parser = ["random", "hammer"])]
-    excitation: String,
+    /// How the structure is excited.
+    #[arg(long, value_enum, default_value_t = ExcitationArg::Random)]
+    excitation: ExcitationArg,
     /// The shaker's RMS force or the hammer's peak force (N).
     #[arg(long, default_value_t = 2.0)]
     force_n: f64,
@@ -59,10 +69,9 @@ pub struct Args {
     /// The sensed link at whose tip the force acts, from 1 (the thesis arm: 1 the elbow, 2 the end point).
     #[arg(long, default_value_t = 2)]
     at_link: usize,
-    /// The force's direction on that link: `y` (in the arm's plane, vertical
-    /// on the thesis arm), `z` (out of it, horizontal) or `yz` (both, 45°).
-    #[arg(long, default_value = "yz", value_parser = ["y", "z", "yz"])]
-    direction: String,
+    /// The force's direction on that link.
+    #[arg(long, value_enum, default_value_t = DirectionArg::Yz)]
+    direction: DirectionArg,
     /// Record length (s), at most an hour.
     #[arg(long, default_value_t = 400.0)]
     duration_s: f64,
@@ -72,6 +81,7 @@ pub struct Args {
     /// Accelerometer noise floor below the strongest channel (dB).
     #[arg(long, default_value_t = 40.0)]
     snr_db: f64,
+    /// Seed of the shaker's noise and the accelerometers' (the same seed, the same record).
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Payload change at the end point (kg), as in the payload tests.
@@ -106,6 +116,43 @@ pub struct Args {
     limits: LimitsArg,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+enum HoldArg {
+    /// The fail-safe brakes: the thesis' grounded condition (§5.1.1).
+    Brakes,
+    /// A joint PD about the angles with --kp and --kd (Fig 5.1), gravity balanced.
+    Pd,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ExcitationArg {
+    /// A shaker driven by white noise of --force-n RMS (§5.1.1).
+    Random,
+    /// Hammer blows: half-sines of --force-n peak and --pulse-ms every --interval-s.
+    Hammer,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum DirectionArg {
+    /// Along the link's y: in the arm's plane (vertical on the thesis arm).
+    Y,
+    /// Along the link's z: out of the arm's plane (horizontal).
+    Z,
+    /// Both at 45°.
+    Yz,
+}
+
+impl DirectionArg {
+    fn name(self) -> &'static str {
+        match self {
+            DirectionArg::Y => "y",
+            DirectionArg::Z => "z",
+            DirectionArg::Yz => "yz",
+        }
+    }
+}
+
 /// A found mode beside the plant's mode nearest in frequency.
 #[derive(Serialize)]
 struct Row {
@@ -125,7 +172,7 @@ struct Row {
 struct Report {
     plant: String,
     theta_deg: Vec<f64>,
-    hold: String,
+    hold: HoldArg,
     responses: Vec<String>,
     modes: Vec<Row>,
     /// The plant's held modes in the band.
@@ -192,12 +239,12 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
     let mut warnings = Vec::new();
     args.limits
         .judge("--at", JointLimits::of(&*arm).check(&theta), &mut warnings)?;
-    let hold = match args.hold.as_str() {
-        "pd" => Hold::Pd {
+    let hold = match args.hold {
+        HoldArg::Pd => Hold::Pd {
             kp_v_per_rad: args.kp.clone(),
             kd_v_s_per_rad: args.kd.clone(),
         },
-        _ => Hold::Locked,
+        HoldArg::Brakes => Hold::Locked,
     };
     let sensed = arm.sensed_links().len();
     anyhow::ensure!(
@@ -205,20 +252,20 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
         "--at-link {} must name a sensed link from 1 to {sensed}",
         args.at_link
     );
-    let excitation = match args.excitation.as_str() {
-        "hammer" => Excitation::Hammer {
+    let excitation = match args.excitation {
+        ExcitationArg::Hammer => Excitation::Hammer {
             peak_force_n: args.force_n,
             pulse_s: args.pulse_ms / 1000.0,
             interval_s: args.interval_s,
         },
-        _ => Excitation::Random {
+        ExcitationArg::Random => Excitation::Random {
             rms_force_n: args.force_n,
         },
     };
-    let force_direction = match args.direction.as_str() {
-        "y" => [1.0, 0.0],
-        "z" => [0.0, 1.0],
-        _ => [1.0, 1.0],
+    let force_direction = match args.direction {
+        DirectionArg::Y => [1.0, 0.0],
+        DirectionArg::Z => [0.0, 1.0],
+        DirectionArg::Yz => [1.0, 1.0],
     };
     let test = ModalTest {
         theta_rad: theta.clone(),
@@ -272,7 +319,7 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
     let report = Report {
         plant: arm.name().to_string(),
         theta_deg: args.at.clone(),
-        hold: args.hold.clone(),
+        hold: args.hold,
         responses: record.channels.iter().skip(1).map(|(n, _)| n.clone()).collect(),
         modes: rows,
         plant_modes: in_band
@@ -330,10 +377,18 @@ fn print_report(args: &Args, report: &Report, warnings: &[String]) {
             .map(|a| format!("{a}"))
             .collect::<Vec<_>>()
             .join(", "),
-        if args.hold == "pd" { "PD" } else { "the brakes" },
-        args.excitation,
+        if args.hold == HoldArg::Pd {
+            "PD"
+        } else {
+            "the brakes"
+        },
+        if args.excitation == ExcitationArg::Hammer {
+            "hammer blows"
+        } else {
+            "a random shaker"
+        },
         args.at_link,
-        args.direction,
+        args.direction.name(),
         args.duration_s,
         args.sample_rate_hz,
         args.snr_db
@@ -415,27 +470,31 @@ fn run_tables(args: &Args) -> anyhow::Result<()> {
     let configurations: [[f64; 3]; 2] = [[0.0, 0.0, 0.0], [0.0, 45.0, 90.0]];
     let mut lines = Vec::new();
     for (c, theta_deg) in configurations.iter().enumerate() {
-        for (d, (direction, plane)) in [("y", Plane::InPlane), ("z", Plane::OutOfPlane)]
-            .into_iter()
-            .enumerate()
+        for (d, (direction, plane)) in [
+            (DirectionArg::Y, Plane::InPlane),
+            (DirectionArg::Z, Plane::OutOfPlane),
+        ]
+        .into_iter()
+        .enumerate()
         {
-            let out = args.out.join(format!("{}-{direction}", ["straight", "bent"][c]));
+            let out = args
+                .out
+                .join(format!("{}-{}", ["straight", "bent"][c], direction.name()));
             let one = Args {
                 at: theta_deg.to_vec(),
-                direction: direction.to_string(),
+                direction,
                 out,
                 json: true,
                 tables: false,
                 plant: args.plant.clone(),
-                hold: args.hold.clone(),
                 kp: args.kp.clone(),
                 kd: args.kd.clone(),
-                excitation: args.excitation.clone(),
                 ..*args
             };
             eprintln!(
-                "test {} of 4: θ = {theta_deg:?} deg, force along {direction}",
-                2 * c + d + 1
+                "test {} of 4: θ = {theta_deg:?} deg, force along {}",
+                2 * c + d + 1,
+                direction.name()
             );
             let (report, _) = run_one(&one)?;
             for thesis in THESIS_BENDING_MODES
