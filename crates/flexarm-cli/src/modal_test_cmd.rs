@@ -58,7 +58,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ExcitationArg::Random)]
     excitation: ExcitationArg,
     /// The shaker's RMS force or the hammer's peak force (N).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     force_n: f64,
     /// Hammer: the half-sine pulse's width (ms).
     #[arg(long, default_value_t = 10.0)]
