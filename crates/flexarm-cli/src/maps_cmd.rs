@@ -2,6 +2,7 @@
 //! workspace (Figures 5.10-5.12) and frequency responses (Figures 6.2-6.5),
 //! as CSV and SVG.
 
+use crate::band_arg::grid;
 use crate::limits_arg::LimitsArg;
 use crate::linear_cmd::PointArgs;
 use crate::output::write_atomically;
@@ -17,25 +18,6 @@ use flexarm_model::linearize::{LinearizeOptions, Signal, output_row};
 use flexarm_model::modal::{self, Plane};
 use std::io::Write;
 use std::path::PathBuf;
-
-/// `FROM:TO:STEP` in degrees, inclusive of TO when it falls on the grid.
-fn grid(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
-    let parts: Vec<f64> = text
-        .split(':')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("{flag} {text:?}: expected FROM:TO:STEP in degrees"))?;
-    let [from, to, step] = parts[..] else {
-        anyhow::bail!("{flag} {text:?}: expected FROM:TO:STEP in degrees");
-    };
-    anyhow::ensure!(
-        step > 0.0 && from <= to && [from, to, step].iter().all(|v| v.is_finite()),
-        "{flag} {text:?}: need FROM <= TO and a positive STEP"
-    );
-    let n = (((to - from) / step + 1e-9).floor() as usize).saturating_add(1);
-    anyhow::ensure!(n <= 2000, "{flag} {text:?}: {n} points is too many");
-    Ok((0..n).map(|i| from + i as f64 * step).collect())
-}
 
 #[derive(clap::Args)]
 pub struct ModalMapArgs {
