@@ -11,6 +11,7 @@ use crate::robot_arg;
 use crate::run_folder::RunFolder;
 use anyhow::Context;
 use clap::ValueEnum;
+use flexarm_model::arm::ArmModel;
 use flexarm_model::arm_modal::{ArmMode, Hold, held_modes};
 use flexarm_model::joint_limits::JointLimits;
 use flexarm_model::modal::Plane;
@@ -20,6 +21,7 @@ use flexarm_study::modal_test::{
 };
 use serde::Serialize;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -165,6 +167,55 @@ impl DirectionArg {
     }
 }
 
+impl Args {
+    /// The plant with `--payload-delta`.
+    fn arm(&self) -> anyhow::Result<Arc<dyn ArmModel>> {
+        let base = robot_arg::load_plant(Some(&self.plant))?.context("a plant is required")?;
+        base.with_payload_delta(self.payload_delta)
+            .with_context(|| format!("--payload-delta {} kg", self.payload_delta))
+    }
+
+    fn excitation(&self) -> Excitation {
+        match self.excitation {
+            ExcitationArg::Hammer => Excitation::Hammer {
+                peak_force_n: self.force_n,
+                pulse_s: self.pulse_ms / 1000.0,
+                interval_s: self.interval_s,
+            },
+            ExcitationArg::Random => Excitation::Random {
+                rms_force_n: self.force_n,
+            },
+        }
+    }
+
+    /// A test at `theta_rad` held by `hold`, pushing along `direction`.
+    fn test(&self, theta_rad: Vec<f64>, hold: Hold, direction: [f64; 2]) -> ModalTest {
+        ModalTest {
+            theta_rad,
+            hold,
+            excitation: self.excitation(),
+            force_link: self.at_link.saturating_sub(1),
+            force_direction: direction,
+            duration_s: self.duration_s,
+            sample_rate_hz: self.sample_rate_hz,
+            snr_db: Some(self.snr_db),
+            seed: self.seed,
+        }
+    }
+
+    /// A hammer test's segments are its blows (one each, no window).
+    fn analysis(&self) -> Analysis {
+        let impacts = self.excitation == ExcitationArg::Hammer;
+        Analysis {
+            segment_s: if impacts { self.interval_s } else { self.segment_s },
+            impacts,
+            band_hz: self.band,
+            orders: self.orders,
+            consecutive: self.consecutive,
+        }
+    }
+}
+
 /// A found mode beside the plant's mode nearest in frequency.
 #[derive(Serialize)]
 struct Row {
@@ -241,10 +292,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 /// One test as `args` sets it: its folder written, its report and warnings.
 fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
-    let base = robot_arg::load_plant(Some(&args.plant))?.context("a plant is required")?;
-    let arm = base
-        .with_payload_delta(args.payload_delta)
-        .with_context(|| format!("--payload-delta {} kg", args.payload_delta))?;
+    let arm = args.arm()?;
     let joints = arm.dims().joints;
     anyhow::ensure!(
         args.at.len() == joints && args.at.iter().all(|v| v.is_finite()),
@@ -267,41 +315,13 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
         "--at-link {} must name a sensed link from 1 to {sensed}",
         args.at_link
     );
-    let excitation = match args.excitation {
-        ExcitationArg::Hammer => Excitation::Hammer {
-            peak_force_n: args.force_n,
-            pulse_s: args.pulse_ms / 1000.0,
-            interval_s: args.interval_s,
-        },
-        ExcitationArg::Random => Excitation::Random {
-            rms_force_n: args.force_n,
-        },
-    };
     let force_direction = match args.direction {
         DirectionArg::Y => [1.0, 0.0],
         DirectionArg::Z => [0.0, 1.0],
         DirectionArg::Yz => [1.0, 1.0],
     };
-    let test = ModalTest {
-        theta_rad: theta.clone(),
-        hold: hold.clone(),
-        excitation,
-        force_link: args.at_link - 1,
-        force_direction,
-        duration_s: args.duration_s,
-        sample_rate_hz: args.sample_rate_hz,
-        snr_db: Some(args.snr_db),
-        seed: args.seed,
-    };
-    let impacts = matches!(excitation, Excitation::Hammer { .. });
-    let analysis = Analysis {
-        // Hammer blows: one segment per blow.
-        segment_s: if impacts { args.interval_s } else { args.segment_s },
-        impacts,
-        band_hz: args.band,
-        orders: args.orders,
-        consecutive: args.consecutive,
-    };
+    let test = args.test(theta.clone(), hold.clone(), force_direction);
+    let analysis = args.analysis();
     anyhow::ensure!(
         args.segment_s > 0.0 && args.segment_s <= args.duration_s,
         "--segment-s {} must lie in (0, --duration-s {}]",
@@ -599,10 +619,7 @@ fn run_tables(args: &Args) -> anyhow::Result<()> {
 fn run_map(args: &Args) -> anyhow::Result<()> {
     let shoulder = grid("--shoulder", &args.shoulder)?;
     let elbow = grid("--elbow", &args.elbow)?;
-    let base = robot_arg::load_plant(Some(&args.plant))?.context("a plant is required")?;
-    let arm = base
-        .with_payload_delta(args.payload_delta)
-        .with_context(|| format!("--payload-delta {} kg", args.payload_delta))?;
+    let arm = args.arm()?;
     anyhow::ensure!(
         arm.dims().joints == 3,
         "--map takes a three-joint arm (base, shoulder, elbow); \"{}\" has {} joints",
@@ -623,34 +640,8 @@ fn run_map(args: &Args) -> anyhow::Result<()> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let template = |theta_deg: &[f64; 3], direction: [f64; 2]| ModalTest {
-        theta_rad: rad(theta_deg),
-        hold: Hold::Locked,
-        excitation: match args.excitation {
-            ExcitationArg::Hammer => Excitation::Hammer {
-                peak_force_n: args.force_n,
-                pulse_s: args.pulse_ms / 1000.0,
-                interval_s: args.interval_s,
-            },
-            ExcitationArg::Random => Excitation::Random {
-                rms_force_n: args.force_n,
-            },
-        },
-        force_link: args.at_link.saturating_sub(1),
-        force_direction: direction,
-        duration_s: args.duration_s,
-        sample_rate_hz: args.sample_rate_hz,
-        snr_db: Some(args.snr_db),
-        seed: args.seed,
-    };
-    let impacts = args.excitation == ExcitationArg::Hammer;
-    let analysis = Analysis {
-        segment_s: if impacts { args.interval_s } else { args.segment_s },
-        impacts,
-        band_hz: args.band,
-        orders: args.orders,
-        consecutive: args.consecutive,
-    };
+    let template = |theta_deg: &[f64; 3], direction| args.test(rad(theta_deg), Hold::Locked, direction);
+    let analysis = args.analysis();
     // Everything a point could refuse, before the first run.
     template(&points[0], [1.0, 0.0]).check(&*arm)?;
     let folder = RunFolder::begin(&args.out, "modal-test")?;
