@@ -570,19 +570,21 @@ fn run_tables(args: &Args) -> anyhow::Result<()> {
         return Ok(());
     }
     outln!(
-        "Tables 5.2-5.5 (the real arm, brakes on) beside the plant \"{}\" and its virtual test ({} s records, {} s segments, {} dB)",
+        "Tables 5.2-5.5 (the real arm, brakes on; \"no payload\": the payload of 1.54 kg, Table 3.4, detached: --payload-delta -1.54) beside the plant \"{}\" with {} kg more payload and its virtual test ({} s records, {} s segments, {} dB)",
         args.plant,
+        args.payload_delta,
         args.duration_s,
         args.segment_s,
         args.snr_db
     );
     outln!(
-        "{:<6} {:<26} {:>4}  {:>9} {:>7}  {:>9} {:>7}  {:>9} {:>7}",
+        "{:<6} {:<26} {:>4}  {:>9} {:>7} {:>11}  {:>9} {:>7}  {:>9} {:>7}",
         "table",
         "plane",
         "mode",
         "thesis Hz",
         "ζ %",
+        "no payload",
         "plant Hz",
         "ζ %",
         "test Hz",
@@ -593,12 +595,13 @@ fn run_tables(args: &Args) -> anyhow::Result<()> {
     };
     for l in &lines {
         outln!(
-            "{:<6} {:<26} {:>4}  {:>9.2} {:>7.2}  {:>9} {:>7}  {:>9} {:>7}",
+            "{:<6} {:<26} {:>4}  {:>9.2} {:>7.2} {:>11.2}  {:>9} {:>7}  {:>9} {:>7}",
             l.thesis.table,
             plane_name(l.thesis.plane),
             l.thesis.rank,
             l.thesis.frequency_hz,
             100.0 * l.thesis.damping_ratio,
+            l.thesis.without_payload_hz,
             cell(l.plant_hz, 1.0, 3),
             cell(l.plant_damping_ratio, 100.0, 3),
             cell(l.found_hz, 1.0, 3),
