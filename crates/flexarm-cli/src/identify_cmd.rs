@@ -38,6 +38,7 @@ use flexarm_study::joint_tests::{
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+pub mod modal_test;
 mod modes;
 mod plots;
 mod ssi;

@@ -24,7 +24,6 @@ mod interrupt;
 mod limits_arg;
 mod linear_cmd;
 mod maps_cmd;
-mod modal_test_cmd;
 mod observe_cmd;
 mod output;
 mod plots;
@@ -96,7 +95,7 @@ enum Command {
     /// Model tuning (§6.5): a robot file's parameters fitted to measured natural frequencies; Table 6.1-like report, tuned robot file.
     Tune(tune_cmd::Args),
     /// The modal test of §5.1 on a simulated arm (brakes or PD, shaker or hammer): the record, the modes found, the plant's own and Tables 5.2-5.5.
-    ModalTest(modal_test_cmd::Args),
+    ModalTest(identify_cmd::modal_test::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -120,7 +119,7 @@ fn main() -> std::process::ExitCode {
         Command::Observe(args) => observe_cmd::run(&args),
         Command::Identify(args) => identify_cmd::run(&args),
         Command::Tune(args) => tune_cmd::run(&args),
-        Command::ModalTest(args) => modal_test_cmd::run(&args),
+        Command::ModalTest(args) => identify_cmd::modal_test::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -13,7 +13,7 @@ use flexarm_model::robots;
 /// (`arm_modal::held_modes`, from the linearisation) within 0.1 % on
 /// frequency; Table 5.3 is printed beside them; record.csv reads back as a
 /// time series with the force and four accelerometers, and `identify frf`
-/// accepts it.
+/// accepts it; frf.svg and stabilisation.svg are written beside it.
 #[test]
 fn a_shaker_test_finds_the_plants_in_plane_modes() {
     let dir = scratch_dir("modal-test");
@@ -53,6 +53,10 @@ fn a_shaker_test_finds_the_plants_in_plane_modes() {
     assert_eq!(found.len(), in_plane.len(), "{report}");
     for (f, t) in found.iter().zip(&in_plane) {
         assert!((f / t - 1.0).abs() < 1e-3, "{f} against {t}");
+    }
+    for figure in ["frf.svg", "stabilisation.svg"] {
+        let svg = std::fs::read_to_string(out.join(figure)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("</svg>"), "{figure}");
     }
     let record = std::fs::read_to_string(out.join("record.csv")).unwrap();
     assert!(

@@ -18,7 +18,9 @@ use flexarm_ident::Complex64;
 use flexarm_ident::data::TimeSeries;
 use flexarm_ident::frf::{Frf, FrfEstimator};
 use flexarm_ident::modal::FrfKind;
-use flexarm_ident::modal::lscf::{LscfError, StabilityTolerances, stabilisation_diagram};
+use flexarm_ident::modal::lscf::{
+    LscfError, StabilisationDiagram, StabilityTolerances, stabilisation_diagram,
+};
 use flexarm_ident::modal::lsfd::{LsfdError, residues};
 use flexarm_ident::spectra::{SpectralError, WelchSettings, cross_spectra};
 use flexarm_ident::window::Window;
@@ -351,9 +353,25 @@ pub enum AnalysisError {
     Lsfd(#[from] LsfdError),
 }
 
-/// The FRFs (H1) of a modal test's record and the modes LSCF finds stable
-/// in them, with their LSFD shapes, by ascending frequency.
+/// What [`identify`] finds in a record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identified {
+    /// The FRFs (H1) of every response, in the record's order.
+    pub frfs: Vec<Frf>,
+    /// LSCF's diagram over the driven responses.
+    pub diagram: StabilisationDiagram,
+    /// The stable modes by ascending frequency.
+    pub modes: Vec<FoundMode>,
+}
+
+/// The modes of a modal test's record ([`identify`]'s).
 pub fn identify_modes(series: &TimeSeries, analysis: &Analysis) -> Result<Vec<FoundMode>, AnalysisError> {
+    identify(series, analysis).map(|found| found.modes)
+}
+
+/// The FRFs (H1) of a modal test's record, LSCF's stabilisation diagram and
+/// the modes it finds stable, with their LSFD shapes, by ascending frequency.
+pub fn identify(series: &TimeSeries, analysis: &Analysis) -> Result<Identified, AnalysisError> {
     let force = series.channel("force_N").ok_or(AnalysisError::Channels)?;
     let responses: Vec<&[f64]> = series
         .channels
@@ -408,7 +426,7 @@ pub fn identify_modes(series: &TimeSeries, analysis: &Analysis) -> Result<Vec<Fo
         analysis.band_hz,
         &poles,
     )?;
-    Ok(poles
+    let modes = poles
         .iter()
         .zip(fitted.residues)
         .map(|(pole, shape)| {
@@ -423,7 +441,8 @@ pub fn identify_modes(series: &TimeSeries, analysis: &Analysis) -> Result<Vec<Fo
                 shape: shape.iter().map(|a| a / strongest).collect(),
             }
         })
-        .collect())
+        .collect();
+    Ok(Identified { frfs, diagram, modes })
 }
 
 /// A bending mode the thesis measured with the brakes on (Tables 5.2-5.5):

@@ -1,8 +1,12 @@
 //! `flexarm modal-test`: the modal test of §5.1 on a simulated arm
 //! (`flexarm_study::modal_test`): the record written as a time series that
-//! `identify` reads, the modes LSCF finds in it, beside the plant's own held
-//! modes and, at the thesis' two configurations, Tables 5.2-5.5.
+//! `identify` reads, its FRFs and stabilisation diagram drawn as `identify`
+//! draws them (hence a part of the identify command's module), the modes
+//! LSCF finds in it, beside the plant's own held modes and, at the thesis'
+//! two configurations, Tables 5.2-5.5.
 
+use super::modes::stabilisation_figure;
+use super::write_frf_plot;
 use crate::band_arg::{grid, parse_band, parse_orders};
 use crate::limits_arg::LimitsArg;
 use crate::output::{json_text, write_atomically, write_json};
@@ -11,12 +15,13 @@ use crate::robot_arg;
 use crate::run_folder::RunFolder;
 use anyhow::Context;
 use clap::ValueEnum;
+use flexarm_ident::data::FrfSet;
 use flexarm_model::arm::ArmModel;
 use flexarm_model::arm_modal::{ArmMode, Hold, held_modes};
 use flexarm_model::joint_limits::JointLimits;
 use flexarm_model::modal::Plane;
 use flexarm_study::modal_test::{
-    Analysis, Excitation, FoundMode, MeasuredMode, ModalTest, THESIS_BENDING_MODES, identify_modes,
+    Analysis, Excitation, FoundMode, MeasuredMode, ModalTest, THESIS_BENDING_MODES, identify, identify_modes,
     run_modal_test,
 };
 use serde::Serialize;
@@ -335,7 +340,8 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
     let mut progress = DelayedProgress::new("modal test");
     let record = run_modal_test(arm.clone(), &test, &mut |f| progress.update(f))?;
     progress.finish();
-    let found = identify_modes(&record, &analysis).context("the record's modes")?;
+    let identified = identify(&record, &analysis).context("the record's modes")?;
+    let found = &identified.modes;
     let in_band: Vec<&ArmMode> = truth
         .iter()
         .filter(|m| m.frequency_hz >= args.band[0] && m.frequency_hz <= args.band[1])
@@ -369,6 +375,14 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
     };
     let record_path = folder.dir().join("record.csv");
     write_atomically(&record_path, |w| Ok(record.write_csv(w)?))?;
+    let names: Vec<String> = record.channels.iter().skip(1).map(|(n, _)| n.clone()).collect();
+    let title = format!("modal test of {} at θ = {:?} deg", arm.name(), args.at);
+    write_frf_plot(
+        &FrfSet::new("force_N", &names, &identified.frfs),
+        &folder.dir().join("frf.svg"),
+        &title,
+    )?;
+    stabilisation_figure(&identified.diagram, &title, "LSCF")(folder.dir())?;
     write_json(&folder.dir().join("modes.json"), &report)?;
     folder.commit()?;
     Ok((report, warnings))
