@@ -139,6 +139,51 @@ fn hammer_blows_at_the_elbow_find_the_locked_modes() {
     assert_each_plane_found(hammer, &analysis);
 }
 
+/// Fig 5.1: "there is no difference between the FRF with low-gains PD and
+/// the brakes locked". The same shaker test with the joints held by the
+/// thesis' low PD gains instead of the brakes: the shaker's torques about
+/// the joints stay below the friction's breakaway, so the joints stick and
+/// the modes found are the locked ones, to the same tolerances. Without
+/// friction the gains would hold the arm otherwise: the linear PD-held modes
+/// below 30 Hz are 3.29, 4.09, 7.87 and 9.73 Hz against the locked 3.25,
+/// 3.25, 5.74 and 6.56 (the free joints' flexible modes lie above the
+/// clamped ones, as a pinned beam's do), so the test tells the two apart.
+#[test]
+fn a_low_gain_pd_hold_gives_the_locked_modes_as_in_fig_5_1() {
+    let pd = |direction| ModalTest {
+        hold: Hold::Pd {
+            kp_v_per_rad: vec![2.6, 4.5, 2.8],
+            kd_v_s_per_rad: vec![2.08, 3.6, 2.24],
+        },
+        ..shaker_test(direction)
+    };
+    let analysis = Analysis {
+        segment_s: 40.0,
+        impacts: false,
+        band_hz: [1.0, 30.0],
+        orders: [2, 40],
+        consecutive: 8,
+    };
+    assert_each_plane_found(pd, &analysis);
+    // Without friction the same gains would hold the arm otherwise (the
+    // linear PD-held modes): the test tells sticking from holding.
+    let arm = damped_thesis();
+    let below_30 = |hold: &Hold| -> Vec<f64> {
+        held_modes(&*arm, &bent(), hold)
+            .unwrap()
+            .iter()
+            .map(|m| m.frequency_hz)
+            .filter(|f| *f < 30.0)
+            .collect()
+    };
+    let (locked, held) = (below_30(&Hold::Locked), below_30(&pd([1.0, 0.0]).hold));
+    println!("locked {locked:.4?} Hz, PD-held without friction {held:.4?} Hz");
+    let moved = locked
+        .iter()
+        .any(|l| held.iter().all(|h| (h / l - 1.0).abs() > 0.01));
+    assert!(moved || held.len() != locked.len(), "{held:?} against {locked:?}");
+}
+
 /// Settings a test cannot run with are refused with the key, and a force at
 /// a link the arm does not sense with the sensed links' count.
 #[test]
