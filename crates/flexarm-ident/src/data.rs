@@ -53,21 +53,33 @@ pub struct TimeSeries {
     pub channels: Vec<(String, Vec<f64>)>,
 }
 
+/// A reader of the CSV text of `file` (fields trimmed) and its header row.
+pub(crate) fn csv_with_header<'t>(
+    file: &str,
+    text: &'t str,
+) -> Result<(csv::Reader<&'t [u8]>, Vec<String>), DataError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| DataError::Layout {
+            file: file.to_string(),
+            reason: format!("no header row ({e})"),
+        })?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    Ok((reader, header))
+}
+
 /// The rows of a CSV text: its header and its numbers, checked.
 fn numeric_table(file: &str, text: &str) -> Result<(Vec<String>, Vec<Vec<f64>>), DataError> {
     let layout = |reason: String| DataError::Layout {
         file: file.to_string(),
         reason,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = reader
-        .headers()
-        .map_err(|e| layout(format!("no header row ({e})")))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let (mut reader, header) = csv_with_header(file, text)?;
     let mut columns = vec![Vec::new(); header.len()];
     for (r, record) in reader.records().enumerate() {
         let row = r + 2;

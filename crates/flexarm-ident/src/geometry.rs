@@ -125,15 +125,7 @@ impl Geometry {
             column: column.to_string(),
             reason,
         };
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let header: Vec<String> = reader
-            .headers()
-            .map_err(|e| layout(format!("no header row ({e})")))?
-            .iter()
-            .map(str::to_string)
-            .collect();
+        let (mut reader, header) = crate::data::csv_with_header(file, text)?;
         if let Some(c) = (1..header.len()).find(|&c| header[..c].contains(&header[c])) {
             return Err(layout(format!("the column {:?} appears twice", header[c])));
         }

@@ -493,6 +493,23 @@ mod tests {
         kinetic + potential
     }
 
+    /// The arm at rest at `theta_rad` (links at their static sag), the
+    /// voltages that hold the shoulder and elbow there against gravity (the
+    /// base's 0: no gravity acts about it), and the base's inertia D_00 there.
+    fn held_at_rest(model: &flexarm_model::Model, theta_rad: [f64; 3]) -> (PlantState, [f64; 3], f64) {
+        let state = PlantState::at_rest(model, &theta_rad);
+        let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
+        let t = dynamics::terms(model, &q, &[0.0; DOF]);
+        let hold = std::array::from_fn(|i| {
+            if i == 0 {
+                0.0
+            } else {
+                t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v
+            }
+        });
+        (state, hold, t.mass_matrix[0][0])
+    }
+
     fn conservative(integrator: Integrator) -> (Plant, PlantState) {
         let model = robots::thesis();
         let options = PlantOptions {
@@ -561,24 +578,20 @@ mod tests {
             PlantOptions::default(),
         );
         // Base joint: no gravity torque, so the applied torque meets friction alone.
-        let mut state = PlantState::at_rest(&model, &[0.0, 0.0, 0.0]);
-        // Hold the shoulder and elbow against gravity with the exact static torque.
-        let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
-        let t = dynamics::terms(&model, &q, &[0.0; DOF]);
-        let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
+        let (mut state, hold, _) = held_at_rest(&model, [0.0, 0.0, 0.0]);
         let below = 0.9 * model.joints[0].friction.breakaway_n_m / model.joints[0].torque_constant_n_m_per_v;
         plant
-            .advance(&mut state, &[below, hold(1), hold(2)], 0.5)
+            .advance(&mut state, &[below, hold[1], hold[2]], 0.5)
             .unwrap();
         assert_eq!(state.q[0], 0.0);
         assert_eq!(state.joints[0], JointMotion::Stuck);
 
         let above = 1.5 * model.joints[0].friction.breakaway_n_m / model.joints[0].torque_constant_n_m_per_v;
         plant
-            .advance(&mut state, &[above, hold(1), hold(2)], 0.5)
+            .advance(&mut state, &[above, hold[1], hold[2]], 0.5)
             .unwrap();
         assert!(state.q[0] > 1e-3, "base moved {}", state.q[0]);
-        plant.advance(&mut state, &[0.0, hold(1), hold(2)], 2.0).unwrap();
+        plant.advance(&mut state, &[0.0, hold[1], hold[2]], 2.0).unwrap();
         assert_eq!(state.joints[0], JointMotion::Stuck);
         assert_eq!(state.qd[0], 0.0);
     }
@@ -596,18 +609,11 @@ mod tests {
         };
         let mut plant = Plant::new(Arc::new(model.clone()), Integrator::default(), options);
         // Arm straight up: the base sees only the joint inertia and the masses on its axis.
-        let mut state = PlantState::at_rest(&model, &[0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+        let (mut state, hold, inertia) = held_at_rest(&model, [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
         let v0 = 0.3;
         state.qd[0] = v0;
         state.joints[0] = JointMotion::Sliding { direction: 1.0 };
-        let (q, qd): ([f64; DOF], [f64; DOF]) = (
-            std::array::from_fn(|i| state.q[i]),
-            std::array::from_fn(|i| state.qd[i]),
-        );
-        let t = dynamics::terms(&model, &q, &qd);
-        let inertia = t.mass_matrix[0][0];
-        let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
-        plant.advance(&mut state, &[0.0, hold(1), hold(2)], 1.0).unwrap();
+        plant.advance(&mut state, &[0.0, hold[1], hold[2]], 1.0).unwrap();
         let expected = v0 * v0 * inertia / (2.0 * model.joints[0].friction.coulomb_n_m);
         assert_eq!(state.joints[0], JointMotion::Stuck);
         approx::assert_abs_diff_eq!(state.q[0], expected, epsilon = 1e-6);
@@ -632,15 +638,11 @@ mod tests {
             ..Default::default()
         };
         let mut plant = Plant::new(Arc::new(model.clone()), Integrator::default(), options);
-        let mut state = PlantState::at_rest(&model, &[0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+        let (mut state, hold, inertia) = held_at_rest(&model, [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
         let v0 = 0.1;
         state.qd[0] = v0;
         state.joints[0] = JointMotion::Sliding { direction: 1.0 };
-        let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
-        let t = dynamics::terms(&model, &q, &[0.0; DOF]);
-        let inertia = t.mass_matrix[0][0];
-        let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
-        plant.advance(&mut state, &[0.0, hold(1), hold(2)], 1.0).unwrap();
+        plant.advance(&mut state, &[0.0, hold[1], hold[2]], 1.0).unwrap();
         let friction = |v: f64| coulomb + (breakaway - coulomb) * (-(v / 0.05f64).powi(2)).exp();
         let panels = 10_000;
         let h = v0 / panels as f64;
@@ -677,12 +679,9 @@ mod tests {
                 Integrator::default(),
                 PlantOptions::default(),
             );
-            let mut state = PlantState::at_rest(&model, &[0.0, 0.0, 0.0]);
-            let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
-            let t = dynamics::terms(&model, &q, &[0.0; DOF]);
-            let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
+            let (mut state, hold, _) = held_at_rest(&model, [0.0, 0.0, 0.0]);
             let push = 1.05 * breakaway / model.joints[0].torque_constant_n_m_per_v;
-            plant.advance(&mut state, &[push, hold(1), hold(2)], 0.2).unwrap();
+            plant.advance(&mut state, &[push, hold[1], hold[2]], 0.2).unwrap();
             state.q[0] != 0.0
         });
         assert_eq!(moved_from_crest_and_trough, [false, true]);
@@ -700,17 +699,14 @@ mod tests {
                 ..Default::default()
             };
             let mut plant = Plant::new(Arc::new(model.clone()), Integrator::default(), options);
-            let mut state = PlantState::at_rest(&model, &[0.0, 0.0, 0.0]);
-            let q: [f64; DOF] = std::array::from_fn(|i| state.q[i]);
-            let t = dynamics::terms(&model, &q, &[0.0; DOF]);
-            let hold = |i: usize| t.potential_gradient[i] / model.joints[i].torque_constant_n_m_per_v;
+            let (mut state, hold, _) = held_at_rest(&model, [0.0, 0.0, 0.0]);
             let push =
                 10.0 * model.joints[0].friction.breakaway_n_m / model.joints[0].torque_constant_n_m_per_v;
             plant.set_brakes(&[true, false, false]);
-            plant.advance(&mut state, &[push, hold(1), hold(2)], 0.2).unwrap();
+            plant.advance(&mut state, &[push, hold[1], hold[2]], 0.2).unwrap();
             assert_eq!((state.q[0], state.qd[0]), (0.0, 0.0), "friction {joint_friction}");
             plant.set_brakes(&[false; 3]);
-            plant.advance(&mut state, &[push, hold(1), hold(2)], 0.2).unwrap();
+            plant.advance(&mut state, &[push, hold[1], hold[2]], 0.2).unwrap();
             assert!(state.q[0] > 1e-3, "friction {joint_friction}: {}", state.q[0]);
         }
     }

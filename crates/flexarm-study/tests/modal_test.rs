@@ -27,6 +27,18 @@ fn damped_thesis() -> Arc<dyn ArmModel> {
     robots::arm_from_toml_str("damped", &damped).unwrap()
 }
 
+/// H1 FRFs of `segment_s` segments (a hammer's: one blow each), LSCF over
+/// 1-30 Hz at orders 2-40, a pole counted when stable at 8 consecutive orders.
+fn analysis(segment_s: f64, impacts: bool) -> Analysis {
+    Analysis {
+        segment_s,
+        impacts,
+        band_hz: [1.0, 30.0],
+        orders: [2, 40],
+        consecutive: 8,
+    }
+}
+
 /// The bent arm of Tables 5.4-5.5 (shoulder 45°, elbow 90°).
 fn bent() -> Vec<f64> {
     vec![0.0, 45f64.to_radians(), 90f64.to_radians()]
@@ -103,14 +115,7 @@ fn assert_each_plane_found(test_along: impl Fn([f64; 2]) -> ModalTest, analysis:
 /// 0.003-0.02 % and 0.1-1.9 %).
 #[test]
 fn a_shaker_test_under_brakes_finds_the_locked_modes() {
-    let analysis = Analysis {
-        segment_s: 40.0,
-        impacts: false,
-        band_hz: [1.0, 30.0],
-        orders: [2, 40],
-        consecutive: 8,
-    };
-    assert_each_plane_found(shaker_test, &analysis);
+    assert_each_plane_found(shaker_test, &analysis(40.0, false));
 }
 
 /// Hammer blows at the bent arm's elbow (a 10 ms half-sine of 50 N every
@@ -129,14 +134,7 @@ fn hammer_blows_at_the_elbow_find_the_locked_modes() {
         force_link: 0,
         ..shaker_test(direction)
     };
-    let analysis = Analysis {
-        segment_s: 40.0,
-        impacts: true,
-        band_hz: [1.0, 30.0],
-        orders: [2, 40],
-        consecutive: 8,
-    };
-    assert_each_plane_found(hammer, &analysis);
+    assert_each_plane_found(hammer, &analysis(40.0, true));
 }
 
 /// Fig 5.1: "there is no difference between the FRF with low-gains PD and
@@ -157,14 +155,7 @@ fn a_low_gain_pd_hold_gives_the_locked_modes_as_in_fig_5_1() {
         },
         ..shaker_test(direction)
     };
-    let analysis = Analysis {
-        segment_s: 40.0,
-        impacts: false,
-        band_hz: [1.0, 30.0],
-        orders: [2, 40],
-        consecutive: 8,
-    };
-    assert_each_plane_found(pd, &analysis);
+    assert_each_plane_found(pd, &analysis(40.0, false));
     // Without friction the same gains would hold the arm otherwise (the
     // linear PD-held modes): the test tells sticking from holding.
     let arm = damped_thesis();
