@@ -130,6 +130,41 @@ fn a_modal_map_from_hammer_blows_finds_the_plants_modes() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `--tables` writes its four tests as one run (tables.json and a folder
+/// per test); a single test into the same folder afterwards replaces that
+/// run whole, so no folder mixes the files of two runs.
+#[test]
+fn a_tables_run_and_a_single_run_never_mix_in_one_folder() {
+    let dir = scratch_dir("modal-test-mix");
+    let out = dir.join("out");
+    let out_arg = out.to_str().unwrap();
+    let short = ["--duration-s", "20", "--segment-s", "10", "--out", out_arg];
+    let tables = flexarm(&[&["modal-test", "--tables"][..], &short].concat());
+    assert!(
+        tables.status.success(),
+        "{}",
+        String::from_utf8_lossy(&tables.stderr)
+    );
+    assert!(out.join("tables.json").exists() && out.join("bent-z").join("record.csv").exists());
+    let single = flexarm(&[&["modal-test"][..], &short].concat());
+    assert!(
+        single.status.success(),
+        "{}",
+        String::from_utf8_lossy(&single.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["frf.svg", "modes.json", "record.csv", "stabilisation.svg"]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A link the arm does not sense, a segment longer than the record, a rate
 /// beyond 10 kHz and angles outside the joint limits are refused, and no
 /// folder is made.

@@ -25,7 +25,7 @@ use flexarm_study::modal_test::{
     run_modal_test,
 };
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 #[derive(clap::Args)]
@@ -286,7 +286,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if args.map {
         return run_map(args);
     }
-    let (report, warnings) = run_one(args)?;
+    let prepared = prepare(args)?;
+    let folder = RunFolder::begin(&args.out, "modal-test")?;
+    let report = execute(args, &prepared, folder.dir())?;
+    folder.commit()?;
+    let warnings = prepared.warnings;
     if args.json {
         outln!("{}", json_text(&report)?);
         return Ok(());
@@ -295,8 +299,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One test as `args` sets it: its folder written, its report and warnings.
-fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
+/// One test as `args` sets it, checked and ready to run.
+struct Prepared {
+    arm: Arc<dyn ArmModel>,
+    test: ModalTest,
+    analysis: Analysis,
+    /// The plant's own held modes.
+    truth: Vec<ArmMode>,
+    warnings: Vec<String>,
+}
+
+/// Everything `args` asks for, checked before anything runs or is written.
+fn prepare(args: &Args) -> anyhow::Result<Prepared> {
     let arm = args.arm()?;
     let joints = arm.dims().joints;
     anyhow::ensure!(
@@ -336,11 +350,29 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
     // Check everything before the simulation: the plant's modes are the truth.
     test.check(&*arm)?;
     let truth = held_modes(&*arm, &theta, &hold).context("the plant's held modes")?;
-    let folder = RunFolder::begin(&args.out, "modal-test")?;
+    Ok(Prepared {
+        arm,
+        test,
+        analysis,
+        truth,
+        warnings,
+    })
+}
+
+/// Runs a prepared test, writing record.csv, frf.svg, stabilisation.svg and
+/// modes.json into `dir` (a run folder's, or a folder in it); its report.
+fn execute(args: &Args, prepared: &Prepared, dir: &Path) -> anyhow::Result<Report> {
+    let Prepared {
+        arm,
+        test,
+        analysis,
+        truth,
+        ..
+    } = prepared;
     let mut progress = DelayedProgress::new("modal test");
-    let record = run_modal_test(arm.clone(), &test, &mut |f| progress.update(f))?;
+    let record = run_modal_test(arm.clone(), test, &mut |f| progress.update(f))?;
     progress.finish();
-    let identified = identify(&record, &analysis).context("the record's modes")?;
+    let identified = identify(&record, analysis).context("the record's modes")?;
     let found = &identified.modes;
     let in_band: Vec<&ArmMode> = truth
         .iter()
@@ -373,19 +405,18 @@ fn run_one(args: &Args) -> anyhow::Result<(Report, Vec<String>)> {
             .collect(),
         thesis,
     };
-    let record_path = folder.dir().join("record.csv");
+    let record_path = dir.join("record.csv");
     write_atomically(&record_path, |w| Ok(record.write_csv(w)?))?;
     let names: Vec<String> = record.channels.iter().skip(1).map(|(n, _)| n.clone()).collect();
     let title = format!("modal test of {} at θ = {:?} deg", arm.name(), args.at);
     write_frf_plot(
         &FrfSet::new("force_N", &names, &identified.frfs),
-        &folder.dir().join("frf.svg"),
+        &dir.join("frf.svg"),
         &title,
     )?;
-    stabilisation_figure(&identified.diagram, &title, "LSCF")(folder.dir())?;
-    write_json(&folder.dir().join("modes.json"), &report)?;
-    folder.commit()?;
-    Ok((report, warnings))
+    stabilisation_figure(&identified.diagram, &title, "LSCF")(dir)?;
+    write_json(&dir.join("modes.json"), &report)?;
+    Ok(report)
 }
 
 /// `found` beside the plant's mode nearest in frequency (`None` without one).
@@ -496,7 +527,7 @@ fn print_report(args: &Args, report: &Report, warnings: &[String]) {
         }
     }
     outln!(
-        "wrote record.csv (read it with `flexarm identify frf --data`) and modes.json in {}",
+        "wrote record.csv (read it with `flexarm identify frf --data`), frf.svg, stabilisation.svg and modes.json in {}",
         args.out.display()
     );
 }
@@ -517,68 +548,78 @@ struct TableLine {
 /// plane; the found one is the found mode nearest it within 5 %.
 fn run_tables(args: &Args) -> anyhow::Result<()> {
     let configurations: [[f64; 3]; 2] = [[0.0, 0.0, 0.0], [0.0, 45.0, 90.0]];
-    let mut lines = Vec::new();
-    for (c, theta_deg) in configurations.iter().enumerate() {
-        for (d, (direction, plane)) in [
+    // All four checked before the folder is made; written as one run.
+    let mut cases = Vec::new();
+    for theta_deg in &configurations {
+        for (direction, plane) in [
             (DirectionArg::Y, Plane::InPlane),
             (DirectionArg::Z, Plane::OutOfPlane),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let out = args
-                .out
-                .join(format!("{}-{}", ["straight", "bent"][c], direction.name()));
+        ] {
+            let case = format!(
+                "{}-{}",
+                if theta_deg[1] == 0.0 { "straight" } else { "bent" },
+                direction.name()
+            );
             let one = Args {
                 at: theta_deg.to_vec(),
                 direction,
-                out,
                 json: true,
                 tables: false,
+                map: false,
+                out: args.out.clone(),
                 plant: args.plant.clone(),
                 kp: args.kp.clone(),
                 kd: args.kd.clone(),
                 shoulder: args.shoulder.clone(),
                 elbow: args.elbow.clone(),
-                map: false,
                 ..*args
             };
-            eprintln!(
-                "test {} of 4: θ = {theta_deg:?} deg, force along {}",
-                2 * c + d + 1,
-                direction.name()
-            );
-            let (report, _) = run_one(&one)?;
-            for thesis in THESIS_BENDING_MODES
-                .iter()
-                .filter(|m| m.theta_deg == *theta_deg && m.plane == plane)
-            {
-                let plant = report
-                    .plant_modes
-                    .iter()
-                    .filter(|m| m.plane == plane)
-                    .nth(thesis.rank - 1);
-                let found = plant.and_then(|p| {
-                    report
-                        .modes
-                        .iter()
-                        .filter(|r| (r.found_hz / p.frequency_hz - 1.0).abs() < 0.05)
-                        .min_by(|a, b| {
-                            (a.found_hz - p.frequency_hz)
-                                .abs()
-                                .total_cmp(&(b.found_hz - p.frequency_hz).abs())
-                        })
-                });
-                lines.push(TableLine {
-                    thesis: ThesisMode::from(thesis),
-                    plant_hz: plant.map(|p| p.frequency_hz),
-                    plant_damping_ratio: plant.map(|p| p.damping_ratio),
-                    found_hz: found.map(|r| r.found_hz),
-                    found_damping_ratio: found.map(|r| r.found_damping_ratio),
-                });
-            }
+            let prepared = prepare(&one)?;
+            cases.push((case, *theta_deg, plane, one, prepared));
         }
     }
+    let folder = RunFolder::begin(&args.out, "modal-test")?;
+    let mut lines = Vec::new();
+    for (k, (case, theta_deg, plane, one, prepared)) in cases.iter().enumerate() {
+        eprintln!(
+            "test {} of 4: θ = {theta_deg:?} deg, force along {}",
+            k + 1,
+            one.direction.name()
+        );
+        let dir = folder.dir().join(case);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let report = execute(one, prepared, &dir)?;
+        for thesis in THESIS_BENDING_MODES
+            .iter()
+            .filter(|m| m.theta_deg == *theta_deg && m.plane == *plane)
+        {
+            let plant = report
+                .plant_modes
+                .iter()
+                .filter(|m| m.plane == *plane)
+                .nth(thesis.rank - 1);
+            let found = plant.and_then(|p| {
+                report
+                    .modes
+                    .iter()
+                    .filter(|r| (r.found_hz / p.frequency_hz - 1.0).abs() < 0.05)
+                    .min_by(|a, b| {
+                        (a.found_hz - p.frequency_hz)
+                            .abs()
+                            .total_cmp(&(b.found_hz - p.frequency_hz).abs())
+                    })
+            });
+            lines.push(TableLine {
+                thesis: ThesisMode::from(thesis),
+                plant_hz: plant.map(|p| p.frequency_hz),
+                plant_damping_ratio: plant.map(|p| p.damping_ratio),
+                found_hz: found.map(|r| r.found_hz),
+                found_damping_ratio: found.map(|r| r.found_damping_ratio),
+            });
+        }
+    }
+    write_json(&folder.dir().join("tables.json"), &lines)?;
+    folder.commit()?;
     if args.json {
         outln!("{}", json_text(&lines)?);
         return Ok(());
@@ -626,7 +667,7 @@ fn run_tables(args: &Args) -> anyhow::Result<()> {
         outln!("n/a: no stable pole within 5 % of the plant's mode (or the plant lacks the mode)");
     }
     outln!(
-        "each test's record.csv and modes.json are in {}/<straight|bent>-<y|z>",
+        "wrote tables.json in {0}; each test's record.csv, frf.svg, stabilisation.svg and modes.json are in {0}/<straight|bent>-<y|z>",
         args.out.display()
     );
     Ok(())
