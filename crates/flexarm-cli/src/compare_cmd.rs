@@ -21,7 +21,7 @@ use flexarm_study::comparison::{self, Comparison, ComparisonPlan};
 use flexarm_study::experiments::Experiment;
 use flexarm_study::experiments::{self, StandardTest};
 use flexarm_study::measures::{measure_rows, payload_key};
-use flexarm_study::shaping_study::{ShapingRow, run_shaping_study};
+use flexarm_study::shaping_study::{ShapingStudyResult, run_shaping_study};
 use flexarm_study::summary::{ComparisonSummary, CostRow};
 use flexarm_study::thesis_claims;
 use std::path::{Path, PathBuf};
@@ -202,8 +202,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let folder = RunFolder::begin(&args.out, "compare")?;
     let out = folder.dir();
     write_runs_csv(&result, &out.join("runs.csv"))?;
-    if let Some(rows) = &shaping {
-        write_atomically(&out.join("shaping.csv"), |w| shaping_table::write_csv(w, rows))?;
+    if let Some(study) = &shaping {
+        write_atomically(&out.join("shaping.csv"), |w| {
+            shaping_table::write_csv(w, &study.rows)
+        })?;
     }
     write_tables_csv(&result, out)?;
     let figures = write_figures(&result, out)?;
@@ -218,8 +220,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         costs: &costs,
         figures: &figures,
         shaping: shaping
-            .as_deref()
-            .map(|rows| (tracking_reference_name(args), rows)),
+            .as_ref()
+            .map(|study| (tracking_reference_name(args), study)),
     })?;
     write_atomically(&report_path, |w| {
         use std::io::Write;
@@ -450,7 +452,7 @@ fn shaping_rows(
     designs: &Designs,
     plant: Option<&dyn ArmModel>,
     plan: &ComparisonPlan,
-) -> anyhow::Result<Vec<ShapingRow>> {
+) -> anyhow::Result<ShapingStudyResult> {
     let study = args
         .shapers
         .study(&[], plan.controllers.clone(), plan.payload_deltas_kg.clone())?;

@@ -7,7 +7,7 @@ use anyhow::Context;
 use flexarm_study::comparison::{Case, Comparison, values};
 use flexarm_study::experiments::StandardTest;
 use flexarm_study::measures::{measure_rows, payload_key};
-use flexarm_study::shaping_study::ShapingRow;
+use flexarm_study::shaping_study::ShapingStudyResult;
 use flexarm_study::statistics::welch_t_test;
 use flexarm_study::summary::CostRow;
 use flexarm_study::thesis_claims::{Claim, Verdict};
@@ -28,7 +28,7 @@ pub struct Report<'a> {
     pub costs: &'a [CostRow],
     pub figures: &'a [Figure],
     /// `compare --shapers`: what the tracking test followed, and the rows.
-    pub shaping: Option<(String, &'a [ShapingRow])>,
+    pub shaping: Option<(String, &'a ShapingStudyResult)>,
 }
 
 /// CSS class of a verdict's cell.
@@ -116,8 +116,8 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
     for test in StandardTest::ALL {
         h += &table_html(c, test);
     }
-    if let Some((what, rows)) = &r.shaping {
-        h += &shaping_html(what, rows);
+    if let Some((what, study)) = &r.shaping {
+        h += &shaping_html(what, study);
     }
     h += "<h2>The thesis' ordering against the simulation (§11.3)</h2>";
     if c.plan.motion.is_some() {
@@ -235,7 +235,7 @@ fn payload_tests_html(c: &Comparison) -> String {
 }
 
 /// `compare --shapers`' table: each shaper against the unshaped command.
-fn shaping_html(what: &str, rows: &[ShapingRow]) -> String {
+fn shaping_html(what: &str, study: &ShapingStudyResult) -> String {
     let mut h = format!(
         "<h2>Input shaping (§12.2.4) on {}</h2><p>Residual vibration energy E = E_y + E_z over {} s after each run's command ends, \
          against the unshaped command of the same controller and payload; the shapers are designed on the nominal model.</p>\
@@ -244,7 +244,7 @@ fn shaping_html(what: &str, rows: &[ShapingRow]) -> String {
         escape(what),
         flexarm_study::motion_runs::RESIDUAL_WINDOW_S
     );
-    for r in rows {
+    for r in &study.rows {
         let _ = write!(
             h,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td></tr>",
@@ -260,5 +260,8 @@ fn shaping_html(what: &str, rows: &[ShapingRow]) -> String {
         );
     }
     h += "</table>";
+    for line in crate::shaping_table::not_designed_text(&study.not_designed).lines() {
+        let _ = write!(h, "<p>{}</p>", escape(line));
+    }
     h
 }

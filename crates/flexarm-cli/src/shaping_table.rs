@@ -2,12 +2,14 @@
 //! as `shaper study` and `compare --shapers` print it, and its CSV.
 
 use flexarm_study::metrics::Measure;
-use flexarm_study::shaping_study::ShapingRow;
+use flexarm_study::shaping_study::{NotDesigned, ShapingRow, ShapingStudyResult};
 use std::fmt::Write as _;
 use std::io::Write;
 
-/// The rows as a console table, with a heading naming `what` was shaped.
-pub fn text(rows: &[ShapingRow], what: &str) -> String {
+/// The rows as a console table, with a heading naming `what` was shaped,
+/// and the shapers that could not be designed, with why.
+pub fn text(study: &ShapingStudyResult, what: &str) -> String {
+    let rows = &study.rows;
     let mut t = String::new();
     let _ = writeln!(
         t,
@@ -62,7 +64,21 @@ pub fn text(rows: &[ShapingRow], what: &str) -> String {
         t,
         "f1: the plant's first lightly damped mode where the reference ends, held as the shapers' modes (the shapers keep the nominal model's)"
     );
+    t += &not_designed_text(&study.not_designed);
     t
+}
+
+/// One line per shaper left out of a study, or nothing.
+pub fn not_designed_text(left_out: &[NotDesigned]) -> String {
+    left_out
+        .iter()
+        .map(|n| {
+            format!(
+                "{}: n/a, not designed for this reference ({})\n",
+                n.shaper, n.reason
+            )
+        })
+        .collect()
 }
 
 /// A row's plant first mode (Hz), or `given` where the modes were the user's.

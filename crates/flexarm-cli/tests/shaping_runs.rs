@@ -137,11 +137,20 @@ fn a_motion_runs_shaped_and_the_study_compares_the_shapers() {
         "--payloads",
         "0",
         "--shapers",
-        "zv,zvd",
+        "zv,zvd,ei2",
         "--out",
         study.to_str().unwrap(),
     ]));
     assert!(text.contains(" %"), "{text}");
+    // EI2 has no solution at the pick-and-place's heavily damped PD-held
+    // modes (ζ ≈ 0.35): the study leaves it out and says why.
+    assert!(
+        text.contains("ei2: n/a, not designed") && text.contains("did not converge"),
+        "{text}"
+    );
+    let json = read_json(study.join("study.json"));
+    assert_eq!(json["not_designed"][0]["shaper"], "ei2", "{json}");
+    assert_eq!(json["rows"].as_array().map(Vec::len), Some(3), "{json}");
     let csv = std::fs::read_to_string(study.join("study.csv")).unwrap();
     let shapers: Vec<&str> = csv
         .lines()

@@ -8,7 +8,7 @@
 use flexarm_control::controllers::ControllerSettings;
 use flexarm_control::shaping::command::{ShapedCommand, Shaping};
 use flexarm_control::shaping::modes::design_along_motion;
-use flexarm_control::shaping::{ShaperKind, ShaperOptions};
+use flexarm_control::shaping::{Shaper, ShaperKind, ShaperOptions, VibrationMode};
 use flexarm_model::arm_modal::Hold;
 use flexarm_model::inverse_kinematics::ElbowArm;
 use flexarm_model::motion::{MotionPlan, Reference};
@@ -80,12 +80,35 @@ fn sample_command(bencher: divan::Bencher, shaping: &str) {
         "none" => Shaping::None,
         _ => scheduled(&plan),
     };
-    let reference = Reference::Motion(Arc::new(plan));
-    let mut command = ShapedCommand::new(&reference, &shaping).expect("fits");
+    sample_forward(bencher, &Reference::Motion(Arc::new(plan)), &shaping, 2.0, 4.0);
+}
+
+/// One sample of the standard manoeuvre (fifth-order steps, eq 7.8),
+/// unshaped and through a two-mode ZVD (3.9 and 9.6 Hz, ζ = 0.2 and 0.05).
+#[divan::bench(args = ["none", "zvd-2-modes"], sample_count = 100, sample_size = 1000)]
+fn sample_standard_manoeuvre(bencher: divan::Bencher, shaping: &str) {
+    let modes = [(3.9, 0.2), (9.6, 0.05)].map(|(frequency_hz, damping_ratio)| VibrationMode {
+        frequency_hz,
+        damping_ratio,
+    });
+    let shaping = match shaping {
+        "none" => Shaping::None,
+        _ => Shaping::Whole(
+            Shaper::design_for_modes(ShaperKind::Zvd, &modes, &ShaperOptions::default()).expect("designs"),
+        ),
+    };
+    let reference = Reference::Trajectory(flexarm_model::trajectory::standard_manoeuvre());
+    sample_forward(bencher, &reference, &shaping, 0.0, 2.0);
+}
+
+/// Samples `reference` through `shaping` forward in 0.1 ms steps from
+/// `from_s` to `to_s` and round again, as a run does.
+fn sample_forward(bencher: divan::Bencher, reference: &Reference, shaping: &Shaping, from_s: f64, to_s: f64) {
+    let mut command = ShapedCommand::new(reference, shaping).expect("fits");
     let mut r = command.new_reference();
-    let mut t = 2.0;
+    let mut t = from_s;
     bencher.bench_local(|| {
-        t = if t > 4.0 { 2.0 } else { t + 1e-3 };
+        t = if t > to_s { from_s } else { t + 1e-4 };
         command.sample_into(divan::black_box(t), &mut r);
     });
 }

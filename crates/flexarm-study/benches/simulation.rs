@@ -25,3 +25,92 @@ fn standard_manoeuvre_under_pd_on_the_high_order_plant(bencher: divan::Bencher) 
     let experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
     bencher.bench_local(|| experiments::run_on(&designs, Some(&*plant), &experiment, &mut |_| {}).unwrap());
 }
+
+/// The pick-and-place example (11 segments, Cartesian lines through the
+/// inverse kinematics) under PD for 12 s, unshaped and with a two-mode ZVD
+/// scheduled along it (PD-held modes at each segment's end): what shaping
+/// costs a simulation (issue 13 §4), the design excluded.
+#[divan::bench(args = ["none", "scheduled-zvd-2-modes"], sample_count = 10)]
+fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
+    use flexarm_control::shaping::{ShaperKind, ShaperOptions, command::Shaping};
+    use flexarm_model::inverse_kinematics::ElbowArm;
+    use flexarm_model::motion::{MotionPlan, Reference};
+    use flexarm_study::motion_runs::{self, ModeSource, ModelHold, ShaperRequest};
+    let model = robots::thesis();
+    let designs = Designs::new(&model);
+    let text = include_str!("../../flexarm-model/motions/pick-and-place.toml");
+    let plan = MotionPlan::from_toml_str("pick-and-place.toml", text, 3, Some(ElbowArm::of(&model))).unwrap();
+    let reference = Reference::Motion(std::sync::Arc::new(plan));
+    let shaping = match shaping {
+        "none" => Shaping::None,
+        _ => motion_runs::design_shaping(
+            &designs,
+            &reference,
+            &ShaperRequest {
+                kind: ShaperKind::Zvd,
+                modes: ModeSource::Model {
+                    count: 2,
+                    hold: ModelHold::Pd,
+                },
+                options: ShaperOptions::default(),
+            },
+        )
+        .unwrap(),
+    };
+    let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
+    experiment.duration_s = Some(12.0);
+    bencher.bench_local(|| {
+        motion_runs::run_motion(
+            &designs,
+            None,
+            &experiment,
+            reference.clone(),
+            shaping.clone(),
+            &mut |_| {},
+        )
+        .unwrap()
+    });
+}
+
+/// The standard manoeuvre under PD, unshaped, through the identity shaper
+/// (the shaped command's table, the same motion: its cost alone) and with a
+/// ZVD on the first two PD-held modes at its end posture (a different
+/// motion, whose stick-slip costs the integrator differently).
+#[divan::bench(args = ["none", "identity", "zvd-2-modes"], sample_count = 10)]
+fn standard_manoeuvre_shaped_under_pd(bencher: divan::Bencher, shaping: &str) {
+    use flexarm_control::shaping::{ShaperKind, ShaperOptions, command::Shaping};
+    use flexarm_model::motion::Reference;
+    use flexarm_study::motion_runs::{self, ModeSource, ModelHold, ShaperRequest};
+    let designs = Designs::new(&robots::thesis());
+    let reference = Reference::Trajectory(flexarm_model::trajectory::standard_manoeuvre());
+    let shaping = match shaping {
+        "none" => Shaping::None,
+        "identity" => Shaping::Whole(flexarm_control::shaping::Shaper::identity()),
+        _ => motion_runs::design_shaping(
+            &designs,
+            &reference,
+            &ShaperRequest {
+                kind: ShaperKind::Zvd,
+                modes: ModeSource::Model {
+                    count: 2,
+                    hold: ModelHold::Pd,
+                },
+                options: ShaperOptions::default(),
+            },
+        )
+        .unwrap(),
+    };
+    let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
+    experiment.duration_s = Some(10.0);
+    bencher.bench_local(|| {
+        motion_runs::run_motion(
+            &designs,
+            None,
+            &experiment,
+            reference.clone(),
+            shaping.clone(),
+            &mut |_| {},
+        )
+        .unwrap()
+    });
+}

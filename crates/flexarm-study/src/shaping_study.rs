@@ -63,17 +63,26 @@ pub struct ShapingRow {
     pub settling_time_s: [Measure; 2],
 }
 
+/// A study's rows and the shapers it could not design (left out of the rows).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShapingStudyResult {
+    pub rows: Vec<ShapingRow>,
+    pub not_designed: Vec<NotDesigned>,
+}
+
+/// A shaper the study left out, and why (its design's error, cause included).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NotDesigned {
+    pub shaper: &'static str,
+    pub reason: String,
+}
+
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ShapingStudyError {
     #[error("the study has no {0}: give at least one")]
     Empty(&'static str),
     #[error("{runs} runs is more than the limit of {MAX_COMPARISON_RUNS}")]
     TooManyRuns { runs: usize },
-    #[error("the {shaper} shaper")]
-    Shaper {
-        shaper: &'static str,
-        source: crate::motion_runs::ShapingDesignError,
-    },
     #[error("the plant at Δm = {payload_delta_kg} kg")]
     Plant {
         payload_delta_kg: f64,
@@ -97,7 +106,9 @@ pub enum ShapingStudyError {
 /// the accelerometers of the controllers that read them; its controller and
 /// payload are the study's), calling
 /// `progress(done, total)` after each run. The rows are in the order
-/// controller, payload, then the unshaped run and each shaper.
+/// controller, payload, then the unshaped run and each shaper; a shaper that
+/// cannot be designed for the reference (EI3's equations at a heavily
+/// damped mode) is left out and named in the result with the reason.
 pub fn run_shaping_study(
     designs: &Designs,
     plant: Option<&dyn ArmModel>,
@@ -105,7 +116,7 @@ pub fn run_shaping_study(
     reference: &Reference,
     study: &ShapingStudy,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<ShapingRow>, ShapingStudyError> {
+) -> Result<ShapingStudyResult, ShapingStudyError> {
     for (what, empty) in [
         ("controller", study.controllers.is_empty()),
         ("payload", study.payload_deltas_kg.is_empty()),
@@ -115,17 +126,19 @@ pub fn run_shaping_study(
         }
     }
     let mut shapings = vec![(None, Shaping::None)];
+    let mut not_designed = Vec::new();
     for &kind in &study.shapers {
         let request = ShaperRequest {
             kind,
             ..study.request.clone()
         };
-        let shaping =
-            design_shaping(designs, reference, &request).map_err(|source| ShapingStudyError::Shaper {
+        match design_shaping(designs, reference, &request) {
+            Ok(shaping) => shapings.push((Some(kind.key()), shaping)),
+            Err(e) => not_designed.push(NotDesigned {
                 shaper: kind.key(),
-                source,
-            })?;
-        shapings.push((Some(kind.key()), shaping));
+                reason: error_chain(&e),
+            }),
+        }
     }
     let mut first_modes = Vec::with_capacity(study.payload_deltas_kg.len());
     for &payload in &study.payload_deltas_kg {
@@ -215,7 +228,21 @@ pub fn run_shaping_study(
             })
         },
     )?;
-    Ok(with_reductions(measured))
+    Ok(ShapingStudyResult {
+        rows: with_reductions(measured),
+        not_designed,
+    })
+}
+
+/// An error and its causes, `: `-separated.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text += &format!(": {c}");
+        cause = c.source();
+    }
+    text
 }
 
 /// Each row's reduction against the unshaped row of its controller and payload.

@@ -83,15 +83,15 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
             flexarm_study::experiments::ControllerChoice::Pd,
         )
     };
-    let rows = progress::counting("shaper study", "runs", |report| {
+    let result = progress::counting("shaper study", "runs", |report| {
         run_shaping_study(&designs, plant.as_deref(), &base, &reference, &study, report)
     })?;
     let folder = RunFolder::begin(&args.out, "shaper-study")?;
-    write_json(&folder.dir().join("study.json"), &rows)?;
-    write_atomically(&folder.dir().join("study.csv"), |w| write_csv(w, &rows))?;
+    write_json(&folder.dir().join("study.json"), &result)?;
+    write_atomically(&folder.dir().join("study.csv"), |w| write_csv(w, &result.rows))?;
     folder.commit()?;
     if args.json {
-        outln!("{}", json_text(&rows)?);
+        outln!("{}", json_text(&result)?);
         return Ok(());
     }
     let what = args
@@ -100,7 +100,7 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
         .map_or("the standard manoeuvre (§11.3.1)".to_string(), |p| {
             format!("motion {}", p.display())
         });
-    out!("{}", shaping_table::text(&rows, &what));
+    out!("{}", shaping_table::text(&result, &what));
     outln!("wrote study.csv and study.json in {}", args.out.display());
     Ok(())
 }

@@ -16,9 +16,9 @@
 //! whole motion (the convolution is linear), to round-off.
 
 use super::Shaper;
-use super::tabulated::TabulatedSegment;
+use super::tabulated::Tabulated;
 use flexarm_model::motion::{MotionPlan, Reference};
-use flexarm_model::trajectory::JointReference;
+use flexarm_model::trajectory::{JointReference, Trajectory};
 use thiserror::Error;
 
 /// How a run's reference is shaped.
@@ -75,55 +75,57 @@ impl Shaping {
 ///
 /// **Ports**: input: the time t (s); output: the shaped joint reference
 /// (rad, rad/s, rad/s², one entry per joint, as the reference orders its
-/// joints); state: a scratch reference and the last sample, allocated once
-/// in [`ShapedCommand::new`]. A run asks for the same instant twice (the
-/// signal sample ending one controller period and the next period's
-/// reference), and a shaped motion's sample costs an inverse kinematics per
-/// impulse, so the last sample is kept and given again.
+/// joints); state: the table's interval last used (the table is made once,
+/// in [`ShapedCommand::new`]).
+///
+/// A shaped sample is a sum over the impulses, each a sample of the
+/// reference (an inverse kinematics on a Cartesian segment), so the shaped
+/// command is computed once at nodes and interpolated ([`Tabulated`]): a
+/// node at every time one impulse's copy of the reference starts or ends a
+/// segment (where the command's third derivative may jump), and between
+/// them the shaped command is a sum of fifth-order steps (eq 7.8), which
+/// one quintic interpolates exactly, or, while a Cartesian segment's copy
+/// is under way, nodes [`NODE_SPACING_S`](super::tabulated::NODE_SPACING_S) apart. A sample then costs one
+/// interpolation, whatever the number of impulses and segments.
 #[derive(Debug, Clone)]
 pub struct ShapedCommand<'a> {
     reference: &'a Reference,
-    shaping: &'a Shaping,
-    scratch: JointReference,
-    /// The last instant sampled (s; NaN before the first) and its sample.
-    last: (f64, JointReference),
-    /// Per segment of a per-segment shaping, its joint path tabulated when it
-    /// is Cartesian (an inverse kinematics per impulse otherwise).
-    tables: Vec<Option<TabulatedSegment>>,
+    /// The shaped command tabulated; `None` unshaped (the reference itself).
+    table: Option<Tabulated>,
+    /// The table's interval the last sample fell in.
+    interval: usize,
 }
 
 impl<'a> ShapedCommand<'a> {
     /// `reference` shaped by `shaping`; `Err` where a per-segment shaping
     /// does not match the reference's segments.
     pub fn new(reference: &'a Reference, shaping: &'a Shaping) -> Result<Self, ShapingError> {
-        if let Shaping::PerSegment(shapers) = shaping {
-            let Reference::Motion(plan) = reference else {
-                return Err(ShapingError::NotAMotion);
-            };
-            if shapers.len() != plan.segments().len() {
-                return Err(ShapingError::SegmentCount {
-                    shapers: shapers.len(),
-                    segments: plan.segments().len(),
-                });
+        let table = match (shaping, reference) {
+            (Shaping::None, _) => None,
+            (Shaping::PerSegment(_), Reference::Trajectory(_)) => return Err(ShapingError::NotAMotion),
+            (Shaping::PerSegment(shapers), Reference::Motion(plan)) => {
+                if shapers.len() != plan.segments().len() {
+                    return Err(ShapingError::SegmentCount {
+                        shapers: shapers.len(),
+                        segments: plan.segments().len(),
+                    });
+                }
+                Some(per_segment_table(plan, shapers))
             }
-        }
-        let tables = match (shaping, reference) {
-            (Shaping::PerSegment(_), Reference::Motion(plan)) => (0..plan.segments().len())
-                .map(|k| {
-                    plan.segments()[k]
-                        .path
-                        .is_some()
-                        .then(|| TabulatedSegment::of(plan, k))
-                })
-                .collect(),
-            _ => Vec::new(),
+            // One shaper on every segment is that shaper on the whole
+            // motion (the convolution is linear).
+            (Shaping::Whole(shaper), Reference::Motion(plan)) => Some(per_segment_table(
+                plan,
+                &vec![shaper.clone(); plan.segments().len()],
+            )),
+            (Shaping::Whole(shaper), Reference::Trajectory(trajectory)) => {
+                Some(trajectory_table(reference, trajectory, shaper))
+            }
         };
         Ok(ShapedCommand {
             reference,
-            shaping,
-            scratch: reference.new_reference(),
-            last: (f64::NAN, reference.new_reference()),
-            tables,
+            table,
+            interval: 0,
         })
     }
 
@@ -133,43 +135,105 @@ impl<'a> ShapedCommand<'a> {
     }
 
     /// The shaped reference at `t_s` into `r`. Unshaped, the reference's own
-    /// values bit for bit; shaped as a whole, the first impulse's term is
-    /// written and the others added (the identity shaper changes nothing).
+    /// values bit for bit.
     pub fn sample_into(&mut self, t_s: f64, r: &mut JointReference) {
-        if self.last.0 == t_s {
-            copy(&self.last.1, r);
-            return;
-        }
-        self.evaluate(t_s, r);
-        self.last.0 = t_s;
-        copy(r, &mut self.last.1);
-    }
-
-    fn evaluate(&mut self, t_s: f64, r: &mut JointReference) {
-        match (self.shaping, self.reference) {
-            (Shaping::None, reference) => reference.sample_into(t_s, r),
-            (Shaping::Whole(shaper), reference) => shape_into(reference, shaper, t_s, r, &mut self.scratch),
-            (Shaping::PerSegment(shapers), Reference::Motion(plan)) => {
-                per_segment(plan, shapers, &self.tables, t_s, r, &mut self.scratch)
-            }
-            // Refused by `new`.
-            (Shaping::PerSegment(_), reference) => reference.sample_into(t_s, r),
+        match &self.table {
+            None => self.reference.sample_into(t_s, r),
+            Some(table) => table.sample_near(t_s, &mut self.interval, r),
         }
     }
 }
 
-fn copy(from: &JointReference, to: &mut JointReference) {
-    to.angles_rad.copy_from_slice(&from.angles_rad);
-    to.velocities_rad_s.copy_from_slice(&from.velocities_rad_s);
-    to.accelerations_rad_s2
-        .copy_from_slice(&from.accelerations_rad_s2);
+/// Node times closer than this (s) are one node: an interval much shorter
+/// would divide by its length in the interpolation.
+const SAME_NODE_S: f64 = 1e-9;
+
+/// `times_s` sorted, with times within [`SAME_NODE_S`] of the previous kept one dropped.
+fn sorted_distinct(mut times_s: Vec<f64>) -> Vec<f64> {
+    times_s.sort_by(f64::total_cmp);
+    times_s.dedup_by(|later, kept| *later - *kept < SAME_NODE_S);
+    times_s
+}
+
+/// A trajectory of fifth-order steps through `shaper`, tabulated at every
+/// waypoint delayed by every impulse (exact: a sum of quintics between them).
+fn trajectory_table(reference: &Reference, trajectory: &Trajectory, shaper: &Shaper) -> Tabulated {
+    let kinks = trajectory
+        .waypoints()
+        .flat_map(|(time_s, _)| shaper.impulses.iter().map(move |i| time_s + i.time_s))
+        .chain([0.0])
+        .collect();
+    let mut times_s = sorted_distinct(kinks);
+    if times_s.len() < 2 {
+        times_s.push(times_s[0] + 1.0);
+    }
+    let mut scratch = reference.new_reference();
+    Tabulated::at_nodes(reference.joint_count(), times_s, |t, r| {
+        shape_into(reference, shaper, t, r, &mut scratch)
+    })
+}
+
+/// A motion with each segment's increment through its own shaper,
+/// tabulated: nodes where any impulse's copy of a segment starts or ends,
+/// and [`NODE_SPACING_S`](super::tabulated::NODE_SPACING_S) apart while a Cartesian segment's copy is under way.
+fn per_segment_table(plan: &MotionPlan, shapers: &[Shaper]) -> Tabulated {
+    let copies = || {
+        plan.segments().iter().zip(shapers).flat_map(|(segment, shaper)| {
+            shaper.impulses.iter().map(move |i| {
+                (
+                    segment.start_s + i.time_s,
+                    segment.end_s() + i.time_s,
+                    segment.path.is_some(),
+                )
+            })
+        })
+    };
+    let kinks = copies()
+        .flat_map(|(from_s, to_s, _)| [from_s, to_s])
+        .chain([0.0])
+        .collect();
+    let kinks = sorted_distinct(kinks);
+    let mut times_s = Vec::with_capacity(kinks.len());
+    for pair in kinks.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let on_a_path = copies().any(|(from_s, to_s, cartesian)| cartesian && from_s < b && to_s > a);
+        match on_a_path {
+            true => {
+                Tabulated::uniform_nodes(a, b, &mut times_s);
+                times_s.pop();
+            }
+            false => times_s.push(a),
+        }
+    }
+    times_s.extend(kinks.last());
+    if times_s.len() < 2 {
+        times_s.push(times_s[0] + 1.0);
+    }
+    // The Cartesian segments' own joint paths, tabulated first: every
+    // node then costs an interpolation per impulse, not an inverse kinematics.
+    let paths: Vec<Option<Tabulated>> = (0..plan.segments().len())
+        .map(|k| {
+            let segment = &plan.segments()[k];
+            segment.path.is_some().then(|| {
+                let mut nodes = Vec::new();
+                Tabulated::uniform_nodes(segment.start_s, segment.end_s(), &mut nodes);
+                Tabulated::at_nodes(plan.joint_count(), nodes, |t, r| {
+                    plan.sample_segment_into(k, t, r)
+                })
+            })
+        })
+        .collect();
+    let mut scratch = plan.new_reference();
+    Tabulated::at_nodes(plan.joint_count(), times_s, |t, r| {
+        per_segment(plan, shapers, &paths, t, r, &mut scratch)
+    })
 }
 
 /// The motion's start plus each segment's increment shaped by its shaper.
 fn per_segment(
     plan: &MotionPlan,
     shapers: &[Shaper],
-    tables: &[Option<TabulatedSegment>],
+    paths: &[Option<Tabulated>],
     t_s: f64,
     r: &mut JointReference,
     scratch: &mut JointReference,
@@ -191,9 +255,9 @@ fn per_segment(
         }
         for impulse in &shaper.impulses {
             let at_s = t_s - impulse.time_s;
-            match &tables[index] {
-                Some(table) if at_s > segment.start_s && at_s < segment.end_s() => {
-                    table.sample_into(at_s, scratch)
+            match &paths[index] {
+                Some(path) if at_s > segment.start_s && at_s < segment.end_s() => {
+                    path.sample_into(at_s, scratch)
                 }
                 _ => plan.sample_segment_into(index, at_s, scratch),
             }
@@ -282,28 +346,127 @@ to_deg = [10, 20]
         Shaper::design(ShaperKind::Zvd, &mode, &ShaperOptions::default()).unwrap()
     }
 
-    /// The same shaper on every segment is that shaper on the whole motion
-    /// (the convolution is linear), to round-off, at every time.
-    #[test]
-    fn one_shaper_per_segment_is_the_shaper_on_the_whole_motion() {
-        let reference = two_steps();
-        let shaper = zvd(3.0);
-        let whole = Shaping::Whole(shaper.clone());
-        let scheduled = Shaping::PerSegment(vec![shaper; 3]);
-        let mut a = ShapedCommand::new(&reference, &whole).unwrap();
-        let mut b = ShapedCommand::new(&reference, &scheduled).unwrap();
-        let (mut ra, mut rb) = (a.new_reference(), b.new_reference());
-        for k in 0..=400 {
-            let t = k as f64 * 0.01;
-            a.sample_into(t, &mut ra);
-            b.sample_into(t, &mut rb);
-            for (x, y) in [
-                (&ra.angles_rad, &rb.angles_rad),
-                (&ra.velocities_rad_s, &rb.velocities_rad_s),
-                (&ra.accelerations_rad_s2, &rb.accelerations_rad_s2),
-            ] {
+    /// The definition, sample by sample: the motion's start plus Σ_k Σ_i
+    /// A_ki (segment k at t − t_ki, less its start angles), each segment
+    /// through the exact inverse kinematics.
+    fn by_definition(plan: &MotionPlan, shapers: &[Shaper], t_s: f64) -> JointReference {
+        let mut sum = JointReference::at_rest(plan.initial_angles_rad());
+        let mut term = plan.new_reference();
+        for (k, (segment, shaper)) in plan.segments().iter().zip(shapers).enumerate() {
+            for impulse in &shaper.impulses {
+                plan.sample_segment_into(k, t_s - impulse.time_s, &mut term);
+                for j in 0..plan.joint_count() {
+                    sum.angles_rad[j] += impulse.amplitude * (term.angles_rad[j] - segment.from_rad[j]);
+                    sum.velocities_rad_s[j] += impulse.amplitude * term.velocities_rad_s[j];
+                    sum.accelerations_rad_s2[j] += impulse.amplitude * term.accelerations_rad_s2[j];
+                }
+            }
+        }
+        sum
+    }
+
+    /// The largest differences in angle, rate and acceleration between the
+    /// command and the definition over the motion and 1 s after it, at
+    /// times that fall between nodes and on them.
+    fn largest_error(reference: &Reference, shaping: &Shaping, shapers: &[Shaper]) -> [f64; 3] {
+        let Reference::Motion(plan) = reference else {
+            unreachable!()
+        };
+        let mut command = ShapedCommand::new(reference, shaping).unwrap();
+        let mut r = command.new_reference();
+        let end = shaping.motion_end_s(reference) + 1.0;
+        let mut worst = [0.0f64; 3];
+        for k in 0..=20_000 {
+            let t = end * k as f64 / 20_000.0 + if k % 2 == 0 { 0.0 } else { 1.3e-4 };
+            command.sample_into(t, &mut r);
+            let want = by_definition(plan, shapers, t);
+            for (w, (x, y)) in worst.iter_mut().zip([
+                (&r.angles_rad, &want.angles_rad),
+                (&r.velocities_rad_s, &want.velocities_rad_s),
+                (&r.accelerations_rad_s2, &want.accelerations_rad_s2),
+            ]) {
                 for (x, y) in x.iter().zip(y) {
-                    assert!((x - y).abs() < 1e-12, "t = {t}: {x} against {y}");
+                    *w = w.max((x - y).abs());
+                }
+            }
+        }
+        worst
+    }
+
+    /// Joint steps and holds: between nodes the shaped command is a sum of
+    /// quintics, which the table reproduces to round-off; one shaper on
+    /// the whole motion is that shaper on every segment.
+    #[test]
+    fn a_shaped_motion_of_joint_steps_is_its_definition_to_round_off() {
+        let reference = two_steps();
+        let Reference::Motion(plan) = &reference else {
+            unreachable!()
+        };
+        let scheduled = vec![zvd(3.0), Shaper::identity(), zvd(5.5)];
+        let whole = vec![zvd(3.0); 3];
+        for (shaping, shapers) in [
+            (Shaping::PerSegment(scheduled.clone()), &scheduled),
+            (Shaping::Whole(zvd(3.0)), &whole),
+        ] {
+            let [angle, rate, acceleration] = largest_error(&reference, &shaping, shapers);
+            assert!(
+                angle < 1e-14 && rate < 1e-13 && acceleration < 1e-11,
+                "{angle} {rate} {acceleration}"
+            );
+        }
+        assert_eq!(plan.segments().len(), 3);
+    }
+
+    /// Cartesian lines through the inverse kinematics: the table follows
+    /// the definition to the accuracy asked of a tabulated path
+    /// ([`tabulated::ACCURACY`](super::super::tabulated::ACCURACY)).
+    #[test]
+    fn a_scheduled_shaped_cartesian_motion_is_its_definition() {
+        let model = flexarm_model::robots::thesis();
+        let text = include_str!("../../../flexarm-model/motions/pick-and-place.toml");
+        let kinematics = flexarm_model::inverse_kinematics::ElbowArm::of(&model);
+        let plan = MotionPlan::from_toml_str("pick-and-place.toml", text, 3, Some(kinematics)).unwrap();
+        let shapers: Vec<Shaper> = (0..plan.segments().len())
+            .map(|k| zvd(2.5 + 0.3 * k as f64).convolve(&zvd(7.0)).unwrap())
+            .collect();
+        let reference = Reference::Motion(Arc::new(plan));
+        let shaping = Shaping::PerSegment(shapers.clone());
+        let [angle, rate, acceleration] = largest_error(&reference, &shaping, &shapers);
+        let [a, v, dv] = crate::shaping::tabulated::ACCURACY;
+        assert!(
+            angle < a && rate < v && acceleration < dv,
+            "{angle} {rate} {acceleration}"
+        );
+    }
+
+    /// A trajectory of fifth-order steps (the standard manoeuvre) through a
+    /// two-mode shaper is Σ A_i r(t − t_i) to round-off, at every time.
+    #[test]
+    fn a_shaped_trajectory_is_its_definition_to_round_off() {
+        let trajectory = flexarm_model::trajectory::standard_manoeuvre();
+        let reference = Reference::Trajectory(trajectory.clone());
+        let shaper = zvd(3.1).convolve(&zvd(8.4)).unwrap();
+        let shaping = Shaping::Whole(shaper.clone());
+        let mut command = ShapedCommand::new(&reference, &shaping).unwrap();
+        let (mut r, mut term) = (command.new_reference(), command.new_reference());
+        for k in 0..=20_000 {
+            let t = -0.5 + 12.0 * k as f64 / 20_000.0;
+            command.sample_into(t, &mut r);
+            let mut want = [[0.0; 3]; 3];
+            for impulse in &shaper.impulses {
+                trajectory.sample_into(t - impulse.time_s, &mut term);
+                for j in 0..3 {
+                    want[0][j] += impulse.amplitude * term.angles_rad[j];
+                    want[1][j] += impulse.amplitude * term.velocities_rad_s[j];
+                    want[2][j] += impulse.amplitude * term.accelerations_rad_s2[j];
+                }
+            }
+            for (got, (want, tolerance)) in [&r.angles_rad, &r.velocities_rad_s, &r.accelerations_rad_s2]
+                .iter()
+                .zip(want.iter().zip([1e-14, 1e-13, 1e-11]))
+            {
+                for (x, y) in got.iter().zip(want) {
+                    assert!((x - y).abs() < tolerance, "t = {t}: {x} against {y}");
                 }
             }
         }

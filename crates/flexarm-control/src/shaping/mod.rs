@@ -178,7 +178,7 @@ pub enum ShaperError {
         reason: String,
     },
     #[error(
-        "the {shaper} shaper's equations did not converge in {iterations} iterations (residual {residual:.2e}) at damping ratio {damping_ratio}"
+        "the {shaper} shaper's equations did not converge in {iterations} iterations (residual {residual:.2e}) at damping ratio {damping_ratio:.4}"
     )]
     NotConverged {
         shaper: &'static str,
@@ -187,7 +187,7 @@ pub enum ShaperError {
         residual: f64,
     },
     #[error(
-        "the {shaper} shaper has no solution with positive impulses in time order at damping ratio {damping_ratio}"
+        "the {shaper} shaper has no solution with positive impulses in time order at damping ratio {damping_ratio:.4}"
     )]
     Infeasible {
         shaper: &'static str,
