@@ -90,15 +90,23 @@ impl TipAccelerometers {
     /// `specific_force_m_s2` (bias included, no noise): the sensors have been on
     /// long before the controller starts, so there is no start-up transient.
     pub fn settle(&mut self, specific_force_m_s2: &[f64]) {
-        for c in 0..self.filters.len() {
-            let bias = self.bias_m_s2(c);
-            self.filters[c].settle(specific_force_m_s2[c] + bias);
+        let mut rest = vec![0.0; self.filters.len()];
+        self.rest_reading_into(specific_force_m_s2, &mut rest);
+        for (filter, rest) in self.filters.iter_mut().zip(rest) {
+            filter.settle(rest);
         }
     }
 
-    /// One sample at `time_s`: the true specific force in, the filtered
-    /// reading out into `reading_m_s2` (m/s², one per channel); no allocation.
-    pub fn sample_into(&mut self, time_s: f64, specific_force_m_s2: &[f64], reading_m_s2: &mut [f64]) {
+    /// One sample at `time_s`: the true specific force in, the sensors' raw
+    /// output (bias and noise added, m/s²) into `raw_m_s2` and the filtered
+    /// reading into `reading_m_s2` (m/s², one per channel); no allocation.
+    pub fn sample_into(
+        &mut self,
+        time_s: f64,
+        specific_force_m_s2: &[f64],
+        raw_m_s2: &mut [f64],
+        reading_m_s2: &mut [f64],
+    ) {
         let dead = self
             .config
             .disconnection
@@ -106,12 +114,21 @@ impl TipAccelerometers {
             .map(|d| d.channel);
         for c in 0..self.filters.len() {
             let noise = self.noise.sample(&mut self.rng);
-            let raw = if dead == Some(c) {
+            raw_m_s2[c] = if dead == Some(c) {
                 0.0
             } else {
                 specific_force_m_s2[c] + self.bias_m_s2(c) + noise
             };
-            reading_m_s2[c] = self.filters[c].update(raw);
+            reading_m_s2[c] = self.filters[c].update(raw_m_s2[c]);
+        }
+    }
+
+    /// What the sensors read at rest under `specific_force_m_s2` (bias
+    /// included, no noise): the value [`TipAccelerometers::settle`] settles
+    /// the filters on, into `rest_m_s2`.
+    pub fn rest_reading_into(&self, specific_force_m_s2: &[f64], rest_m_s2: &mut [f64]) {
+        for (c, rest) in rest_m_s2.iter_mut().enumerate() {
+            *rest = specific_force_m_s2[c] + self.bias_m_s2(c);
         }
     }
 
@@ -127,8 +144,8 @@ mod tests {
 
     /// The thesis' four channels at once.
     fn sample(sensors: &mut TipAccelerometers, time_s: f64, force: &[f64; CHANNELS]) -> [f64; CHANNELS] {
-        let mut out = [0.0; CHANNELS];
-        sensors.sample_into(time_s, force, &mut out);
+        let (mut raw, mut out) = ([0.0; CHANNELS], [0.0; CHANNELS]);
+        sensors.sample_into(time_s, force, &mut raw, &mut out);
         out
     }
 

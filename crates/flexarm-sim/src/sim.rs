@@ -259,6 +259,19 @@ impl RunLog {
     }
 }
 
+/// How a run cuts one controller period of `period_s` (s, positive) with
+/// `accelerometers`: as [`run`] does, for a backend that must advance the
+/// arm exactly as it would.
+pub fn period_cut(period_s: f64, accelerometers: Option<AccelerometerConfig>) -> PeriodCut {
+    let cut = Chunking::of(period_s, accelerometers);
+    let (sub_steps, chunks) = (cut.sub_steps as usize, cut.chunks as usize);
+    PeriodCut {
+        sub_steps,
+        chunks,
+        chunk_s: period_s / (sub_steps * chunks) as f64,
+    }
+}
+
 /// Runs `controller` against `plant` for `config.duration_s`. `progress` is
 /// called with the fraction done, about a hundred times per run.
 pub fn run(

@@ -89,6 +89,11 @@ pub struct SimulatedArm {
     /// The voltages held by the zero-order hold (V), saturated, one per joint.
     held_v: Vec<f64>,
     cut: PeriodCut,
+    /// The period's raw accelerometer samples (m/s², before the band-pass),
+    /// sample-major: sample k of channel c at `k * channels + c`.
+    raw_samples: Vec<f64>,
+    /// What the accelerometers read at rest before the run (m/s²).
+    rest_reading: Vec<f64>,
     /// Scratch: q̈, the specific force at the sensors, one sample's readings
     /// and their sum over the period.
     qdd: Vec<f64>,
@@ -120,7 +125,10 @@ impl SimulatedArm {
             }
             None => None,
         };
+        let samples = accelerometers.as_ref().map_or(0, |_| cut.sub_steps);
         let mut arm = SimulatedArm {
+            raw_samples: vec![0.0; samples * dims.tip_channels],
+            rest_reading: vec![0.0; dims.tip_channels],
             qdd: vec![0.0; dims.coordinates],
             plant,
             state: initial,
@@ -140,6 +148,7 @@ impl SimulatedArm {
                 .arm()
                 .tip_specific_force(&s.q, &s.qd, &zero, &mut arm.specific_force);
             sensors.settle(&arm.specific_force);
+            sensors.rest_reading_into(&arm.specific_force, &mut arm.rest_reading);
         }
         Ok(arm)
     }
@@ -197,6 +206,24 @@ impl SimulatedArm {
         &self.measurement.tip_accelerations_m_s2
     }
 
+    /// The last period's raw accelerometer samples (m/s², bias and noise in,
+    /// before the band-pass), sample-major (sample k of channel c at
+    /// `k * channels + c`); empty without accelerometers.
+    pub fn raw_accelerometer_samples(&self) -> &[f64] {
+        &self.raw_samples
+    }
+
+    /// What the accelerometers read at rest before the run (m/s², per
+    /// channel): the value their band-pass filters start settled on.
+    pub fn accelerometer_rest_reading(&self) -> Option<&[f64]> {
+        self.accelerometers.as_ref().map(|_| &self.rest_reading[..])
+    }
+
+    /// Engages (true) or releases each joint's fail-safe brake ([`Plant::set_brakes`]).
+    pub fn set_brakes(&mut self, engaged: &[bool]) {
+        self.plant.set_brakes(engaged);
+    }
+
     /// Applies an impulse at the end point (N·s, [y, z] of the undeformed last link).
     pub fn apply_tip_impulse(&mut self, impulse_n_s: [f64; 2]) {
         self.plant.apply_tip_impulse(&mut self.state, impulse_n_s);
@@ -226,7 +253,9 @@ impl SimulatedArm {
                 self.plant
                     .arm()
                     .tip_specific_force(&st.q, &st.qd, &self.qdd, &mut self.specific_force);
-                sensors.sample_into(st.time_s, &self.specific_force, &mut self.reading);
+                let channels = self.reading.len();
+                let raw = &mut self.raw_samples[s * channels..(s + 1) * channels];
+                sensors.sample_into(st.time_s, &self.specific_force, raw, &mut self.reading);
                 for (sum, reading) in self.reading_sum.iter_mut().zip(&self.reading) {
                     *sum += reading;
                 }

@@ -86,8 +86,8 @@ fn compensated_reading_has_the_slow_high_pass_phase() {
                     offset
                 };
                 let force = [gravity[0] + wave, wave, gravity[2] + wave, wave];
-                let mut r = [0.0; CHANNELS];
-                accelerometers.sample_into(t, &force, &mut r);
+                let (mut raw, mut r) = ([0.0; CHANNELS], [0.0; CHANNELS]);
+                accelerometers.sample_into(t, &force, &mut raw, &mut r);
                 (0..CHANNELS).for_each(|ch| sum[ch] += 0.25 * r[ch]);
             }
             last = if compensated { c.update(&theta, &sum) } else { sum };
