@@ -29,10 +29,7 @@ pub const MAX_CONVERTER_BITS: u32 = 24;
 impl Converter {
     /// A 12-bit converter over ±`full_scale`, the thesis' A/D and D/A (App. C.1).
     pub fn twelve_bit(full_scale: f64) -> Self {
-        Converter::Bits {
-            bits: 12,
-            full_scale,
-        }
+        Converter::Bits { bits: 12, full_scale }
     }
 
     /// `Some(reason)` when the converter cannot work: bits outside
@@ -88,7 +85,8 @@ impl Converter {
 
     /// Whether `counts` sits on a rail (never for the ideal converter).
     pub fn at_rail(&self, counts: f64) -> bool {
-        self.rails().is_some_and(|(low, high)| counts <= low || counts >= high)
+        self.rails()
+            .is_some_and(|(low, high)| counts <= low || counts >= high)
     }
 }
 
@@ -111,6 +109,10 @@ pub struct HardwareInfo {
     pub accelerometer_adc: Converter,
     /// The amplifier D/A, volts to counts.
     pub dac: Converter,
+    /// Each amplifier's limit (V): what the loop clips its commands to.
+    pub voltage_limit_v: Vec<f64>,
+    /// Each joint's range (rad, model convention; Table 3.5).
+    pub joint_range_rad: Vec<(f64, f64)>,
     /// The exchange period the backend runs at (s).
     pub period_s: f64,
     /// What the accelerometers read at rest before the run (m/s², per
@@ -143,7 +145,8 @@ pub struct RawInputs {
     /// The backend's clock (s): simulated time, or the plant's own.
     pub time_s: f64,
     /// Which cycle's reply this is: the sequence of the outputs it follows
-    /// (0 before the first write).
+    /// (0 before the first write, when the period's accelerometer samples
+    /// do not exist yet and read zero).
     pub sequence: u64,
     pub encoder_counts: Vec<f64>,
     /// false where the encoder board reports a cable or supply failure.
@@ -176,7 +179,7 @@ impl RawInputs {
 /// One write to the boards: what the controller commands for the next period.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RawOutputs {
-    /// Increases by one per cycle; the reply carries it back.
+    /// 1 for the first write, then one more per cycle; the reply carries it back.
     pub sequence: u64,
     /// Amplifier D/A counts, per joint.
     pub dac_counts: Vec<f64>,
@@ -236,8 +239,24 @@ mod tests {
 
     #[test]
     fn converters_that_cannot_work_are_named() {
-        assert!(Converter::Bits { bits: 1, full_scale: 1.0 }.problem().unwrap().contains("1 bits"));
-        assert!(Converter::Bits { bits: 12, full_scale: -1.0 }.problem().unwrap().contains("full scale"));
+        assert!(
+            Converter::Bits {
+                bits: 1,
+                full_scale: 1.0
+            }
+            .problem()
+            .unwrap()
+            .contains("1 bits")
+        );
+        assert!(
+            Converter::Bits {
+                bits: 12,
+                full_scale: -1.0
+            }
+            .problem()
+            .unwrap()
+            .contains("full scale")
+        );
         assert!(Converter::twelve_bit(10.0).problem().is_none());
     }
 }

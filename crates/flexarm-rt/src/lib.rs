@@ -10,6 +10,11 @@
 //! The crate sits above the simulator and the controllers and below the
 //! applications (`flexarm run`, `flexarm plant`).
 
+pub mod conditioning;
+pub mod faults;
 pub mod hardware;
 pub mod io;
+pub mod runtime;
+pub mod safety;
 pub mod sim_hardware;
+pub mod timing;

@@ -111,7 +111,10 @@ impl SimulatedHardware {
         period_s: f64,
         boards: SimulatedBoards,
     ) -> Result<Self, HardwareError> {
-        for (what, converter) in [("accelerometer A/D", boards.accelerometer_adc), ("D/A", boards.dac)] {
+        for (what, converter) in [
+            ("accelerometer A/D", boards.accelerometer_adc),
+            ("D/A", boards.dac),
+        ] {
             if let Some(problem) = converter.problem() {
                 return Err(HardwareError::Plant(format!("the {what}: {problem}")));
             }
@@ -130,9 +133,8 @@ impl SimulatedHardware {
         let dims = model.dims();
         for fault in &boards.faults {
             let (what, index, count) = match fault.fault {
-                SensorFaultInjection::EncoderJump { joint, .. } | SensorFaultInjection::EncoderCable { joint } => {
-                    ("joint", joint, dims.joints)
-                }
+                SensorFaultInjection::EncoderJump { joint, .. }
+                | SensorFaultInjection::EncoderCable { joint } => ("joint", joint, dims.joints),
                 SensorFaultInjection::AccelerometerDead { channel }
                 | SensorFaultInjection::AccelerometerStuck { channel }
                 | SensorFaultInjection::AccelerometerSaturated { channel }
@@ -155,6 +157,12 @@ impl SimulatedHardware {
             encoder_rad_per_count: model.joints().iter().map(|j| j.encoder_resolution_rad).collect(),
             accelerometer_adc: boards.accelerometer_adc,
             dac: boards.dac,
+            voltage_limit_v: model.joints().iter().map(|j| j.voltage_limit_v).collect(),
+            joint_range_rad: model
+                .joints()
+                .iter()
+                .map(|j| (j.lower_limit_rad, j.upper_limit_rad))
+                .collect(),
             period_s,
             accelerometer_rest_m_s2: arm.accelerometer_rest_reading().map(<[f64]>::to_vec),
         };
@@ -252,7 +260,8 @@ impl SimulatedHardware {
                 }
                 SensorFaultInjection::EncoderJump { joint, counts } => inputs.encoder_counts[joint] += counts,
                 SensorFaultInjection::EncoderCable { joint } => {
-                    inputs.encoder_counts[joint] = *self.frozen[joint].get_or_insert(inputs.encoder_counts[joint]);
+                    inputs.encoder_counts[joint] =
+                        *self.frozen[joint].get_or_insert(inputs.encoder_counts[joint]);
                     inputs.encoder_cable_ok[joint] = false;
                 }
             }
