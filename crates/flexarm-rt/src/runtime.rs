@@ -30,9 +30,11 @@ use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
-/// Most joints and accelerometer channels a frame carries.
+/// Most joints and accelerometer channels a frame carries, and most A/D
+/// samples per period (all channels).
 pub const MAX_JOINTS: usize = 8;
 pub const MAX_CHANNELS: usize = 16;
+pub const MAX_RAW_SAMPLES: usize = 128;
 
 /// Longest run (s) and fastest and slowest rates (Hz) the loop accepts.
 pub const MAX_DURATION_S: f64 = 24.0 * 3600.0;
@@ -68,6 +70,20 @@ pub struct LoopSettings {
     pub homing_speed_rad_s: Option<f64>,
     /// Consecutive cycles over their period that stop the arm (wall clock).
     pub max_consecutive_overruns: u32,
+    /// Whether a sensor fault that leaves the encoders good switches to the
+    /// fallback (off: the fault is logged and the controller goes on, as
+    /// the thesis' arm did, §12.2.4).
+    pub fallback_on_sensor_fault: bool,
+    /// Operator commands at given times of the loop's clock (s), in order:
+    /// a scripted session (tests, a lab's procedure), as deterministic as the run.
+    pub script: Vec<ScriptedCommand>,
+}
+
+/// An operator command at a time of the loop's clock.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScriptedCommand {
+    pub at_s: f64,
+    pub command: OperatorCommand,
 }
 
 impl Default for LoopSettings {
@@ -80,6 +96,8 @@ impl Default for LoopSettings {
             band_hz: [1.0, 40.0],
             homing_speed_rad_s: Some(0.1),
             max_consecutive_overruns: 3,
+            fallback_on_sensor_fault: true,
+            script: Vec::new(),
         }
     }
 }
@@ -104,6 +122,16 @@ pub struct Frame {
     pub volts_v: [f64; MAX_JOINTS],
     /// The conditioned accelerometer readings (m/s²).
     pub accelerations_m_s2: [f64; MAX_CHANNELS],
+    /// The boards' inputs as read (what a replay gives back): their clock
+    /// and sequence, the encoder counts, cable and watchdog flags (bit j
+    /// for joint j) and the period's A/D samples (`raw_samples` of them).
+    pub input_time_s: f64,
+    pub input_sequence: u64,
+    pub encoder_counts: [f64; MAX_JOINTS],
+    pub cable_ok_bits: u32,
+    pub watchdog_bits: u32,
+    pub raw_samples: usize,
+    pub accelerometer_counts: [f64; MAX_RAW_SAMPLES],
     /// How late the cycle woke (ns; 0 on the simulated clock).
     pub wake_late_ns: u64,
     /// Read to write (ns, the wall clock, on either clock).
@@ -141,7 +169,7 @@ pub enum LoopError {
         range: String,
     },
     #[error(
-        "the arm has {joints} joints and {channels} accelerometer channels; the runtime carries at most {MAX_JOINTS} and {MAX_CHANNELS}"
+        "the arm has {joints} joints and {channels} accelerometer channels; the runtime carries at most {MAX_JOINTS} and {MAX_CHANNELS}, and {MAX_RAW_SAMPLES} A/D samples a period"
     )]
     TooLarge { joints: usize, channels: usize },
     #[error("the controller {controller} drives {controller_joints} joints; the arm has {joints}")]
@@ -193,6 +221,9 @@ pub struct LoopOutcome {
 
 /// Faults a run's outcome keeps; later ones are counted.
 pub const MAX_FAULTS_KEPT: usize = 256;
+
+/// Operator commands taken in one cycle; more wait for the next.
+pub const MAX_COMMANDS_PER_CYCLE: usize = 8;
 
 /// The rings between the loop and the rest of the program.
 pub struct LoopChannels {
@@ -266,7 +297,10 @@ pub fn run_loop(
             settings.limits.max_speed_rad_s,
         )?;
     }
-    if info.joints > MAX_JOINTS || info.accelerometer_channels > MAX_CHANNELS {
+    if info.joints > MAX_JOINTS
+        || info.accelerometer_channels > MAX_CHANNELS
+        || info.accelerometer_channels * info.accelerometer_samples_per_period > MAX_RAW_SAMPLES
+    {
         return Err(LoopError::TooLarge {
             joints: info.joints,
             channels: info.accelerometer_channels,
@@ -354,6 +388,8 @@ pub fn run_loop(
     let wall_start = Instant::now();
     let period = Duration::from_secs_f64(period_s);
     let mut k: u64 = 0;
+    let mut next_scripted = 0;
+    let mut commands = [OperatorCommand::EStop; MAX_COMMANDS_PER_CYCLE];
     loop {
         // Wake at the absolute deadline (wall clock) and record how late.
         let mut wake_late_ns = 0;
@@ -383,8 +419,25 @@ pub fn run_loop(
             cycle.speeds[j] = (cycle.measurement.joint_angles_rad[j] - cycle.last_angles[j]) / period_s;
             cycle.last_angles[j] = cycle.measurement.joint_angles_rad[j];
         }
-        // Operator commands.
-        while let Ok(command_in) = channels.operator.pop() {
+        // Operator commands: the script's due ones, then the operator's.
+        let mut taken = 0;
+        while taken < MAX_COMMANDS_PER_CYCLE
+            && settings
+                .script
+                .get(next_scripted)
+                .is_some_and(|c| c.at_s <= time_s + 1e-12)
+        {
+            commands[taken] = settings.script[next_scripted].command;
+            (taken, next_scripted) = (taken + 1, next_scripted + 1);
+        }
+        while taken < MAX_COMMANDS_PER_CYCLE {
+            let Ok(command_in) = channels.operator.pop() else {
+                break;
+            };
+            commands[taken] = command_in;
+            taken += 1;
+        }
+        for &command_in in &commands[..taken] {
             match command_in {
                 OperatorCommand::EStop => {
                     trip(
@@ -432,7 +485,8 @@ pub fn run_loop(
             .flatten();
         for cause in [sensor_fault, limit_fault].into_iter().flatten() {
             let can_fall_back = cause.encoders_still_good();
-            if can_fall_back && controllers.main.tip_channel_count() > 0 && !fallback_active {
+            let falls_back = can_fall_back && settings.fallback_on_sensor_fault;
+            if falls_back && controllers.main.tip_channel_count() > 0 && !fallback_active {
                 fallback_active = true;
                 outcome.fallback_from_cycle.get_or_insert(k);
                 controllers.fallback.reset(&cycle.measurement, &cycle.reference);
@@ -611,6 +665,14 @@ pub fn run_loop(
     Ok(outcome)
 }
 
+/// Flags as bits, flag j at bit j.
+fn bits(flags: &[bool]) -> u32 {
+    flags
+        .iter()
+        .enumerate()
+        .fold(0, |b, (j, &f)| b | (u32::from(f) << j))
+}
+
 /// `state` after `event`, announced on `events`; an event the state does
 /// not take changes nothing.
 fn transition(
@@ -688,9 +750,19 @@ fn frame_of(
         angles_rad: [0.0; MAX_JOINTS],
         volts_v: [0.0; MAX_JOINTS],
         accelerations_m_s2: [0.0; MAX_CHANNELS],
+        input_time_s: cycle.inputs.time_s,
+        input_sequence: cycle.inputs.sequence,
+        encoder_counts: [0.0; MAX_JOINTS],
+        cable_ok_bits: bits(&cycle.inputs.encoder_cable_ok),
+        watchdog_bits: bits(&cycle.inputs.watchdog_tripped),
+        raw_samples: cycle.inputs.accelerometer_counts.len(),
+        accelerometer_counts: [0.0; MAX_RAW_SAMPLES],
         wake_late_ns,
         compute_ns: compute.as_nanos() as u64,
     };
+    frame.encoder_counts[..info.joints].copy_from_slice(&cycle.inputs.encoder_counts);
+    let raw = cycle.inputs.accelerometer_counts.len();
+    frame.accelerometer_counts[..raw].copy_from_slice(&cycle.inputs.accelerometer_counts);
     let j = info.joints;
     frame.reference_rad[..j].copy_from_slice(&cycle.reference.angles_rad);
     frame.angles_rad[..j].copy_from_slice(&cycle.measurement.joint_angles_rad);

@@ -199,6 +199,11 @@ impl SimulatedHardware {
         self.start_s + self.cycles as f64 * self.info.period_s
     }
 
+    /// The exchange period (s).
+    pub fn info_period_s(&self) -> f64 {
+        self.info.period_s
+    }
+
     /// Whether the watchdog has disabled the arm.
     pub fn watchdog_tripped(&self) -> bool {
         self.watchdog_tripped

@@ -1,0 +1,90 @@
+//! A recorded session: the loop on its own thread, the recorder on the
+//! caller's, the rings between them ([`crate::runtime`], [`crate::recorder`]).
+//! The caller sees every event as it happens (for the operator) and may
+//! press the E-stop through `stop` (Ctrl-C in `flexarm run`).
+
+use crate::hardware::ArmHardware;
+use crate::recorder::{Recorder, RecorderError};
+use crate::runtime::{
+    Controllers, Event, LoopChannels, LoopError, LoopOutcome, LoopSettings, OperatorCommand, run_loop,
+};
+use flexarm_control::shaping::command::Shaping;
+use flexarm_model::motion::Reference;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use thiserror::Error;
+
+/// Frames the ring holds: 1 s at 4 kHz.
+pub const FRAME_RING: usize = 4096;
+
+#[derive(Debug, Error)]
+pub enum SessionError {
+    #[error(transparent)]
+    Loop(#[from] LoopError),
+    #[error("the run's record")]
+    Record(#[from] RecorderError),
+    #[error("the loop's thread ended abnormally")]
+    LoopThread,
+}
+
+/// Runs the loop on `hardware` with a recorder writing into `dir`;
+/// `on_event` sees each event, `on_frame` every frame (a progress line, a
+/// live plot); `stop`, once set, presses the E-stop.
+#[allow(clippy::too_many_arguments)]
+pub fn run_recorded(
+    hardware: &mut (dyn ArmHardware + Send),
+    controllers: &mut Controllers,
+    reference: &Reference,
+    shaping: &Shaping,
+    settings: &LoopSettings,
+    dir: &Path,
+    stop: &AtomicBool,
+    on_event: &mut dyn FnMut(&Event),
+    on_frame: &mut dyn FnMut(&crate::runtime::Frame),
+) -> Result<LoopOutcome, SessionError> {
+    let mut recorder = Recorder::create(dir, hardware.info())?;
+    let (frames_in, mut frames) = rtrb::RingBuffer::new(FRAME_RING);
+    let (events_in, mut events) = rtrb::RingBuffer::new(256);
+    let (mut operator_in, operator) = rtrb::RingBuffer::new(16);
+    let mut channels = LoopChannels {
+        frames: frames_in,
+        events: events_in,
+        operator,
+    };
+    let finished = AtomicBool::new(false);
+    let mut stop_sent = false;
+    let outcome = std::thread::scope(|scope| -> Result<Result<LoopOutcome, LoopError>, SessionError> {
+        let looping = scope.spawn(|| {
+            let result = run_loop(hardware, controllers, reference, shaping, settings, &mut channels);
+            finished.store(true, Ordering::Release);
+            result
+        });
+        let mut drain = |recorder: &mut Recorder| -> Result<bool, SessionError> {
+            let mut any = false;
+            while let Ok(event) = events.pop() {
+                recorder.event(&event)?;
+                on_event(&event);
+                any = true;
+            }
+            while let Ok(frame) = frames.pop() {
+                recorder.frame(&frame)?;
+                on_frame(&frame);
+                any = true;
+            }
+            Ok(any)
+        };
+        while !finished.load(Ordering::Acquire) {
+            if stop.load(Ordering::Relaxed) && !stop_sent {
+                stop_sent = operator_in.push(OperatorCommand::EStop).is_ok();
+            }
+            if !drain(&mut recorder)? {
+                std::thread::sleep(std::time::Duration::from_micros(200));
+            }
+        }
+        let result = looping.join().map_err(|_| SessionError::LoopThread)?;
+        drain(&mut recorder)?;
+        Ok(result)
+    })??;
+    recorder.finish(&outcome)?;
+    Ok(outcome)
+}

@@ -1,0 +1,150 @@
+//! The thesis arm on the in-process backend, for the runtime's tests.
+#![allow(dead_code)]
+
+use flexarm_control::controllers::{ControllerChoice, Designs};
+use flexarm_control::shaping::command::Shaping;
+use flexarm_model::motion::Reference;
+use flexarm_model::robots;
+use flexarm_rt::hardware::{ArmHardware, HardwareError};
+use flexarm_rt::io::{HardwareInfo, RawInputs, RawOutputs};
+use flexarm_rt::runtime::{Controllers, Frame, LoopChannels, LoopOutcome, LoopSettings, run_loop};
+use flexarm_rt::sim_hardware::{SimulatedBoards, SimulatedHardware};
+use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
+use flexarm_sim::sensors::AccelerometerConfig;
+use std::sync::Arc;
+
+pub struct Rig {
+    pub hardware: SimulatedHardware,
+    pub controllers: Controllers,
+    pub reference: Reference,
+}
+
+/// `choice` on the thesis arm following the standard manoeuvre, behind `boards`, at the controller's period
+/// (or `period_s`).
+pub fn rig(choice: ControllerChoice, boards: SimulatedBoards, period_s: Option<f64>) -> Rig {
+    let model = robots::thesis();
+    let designs = Designs::new(&model);
+    let arm = Arc::clone(designs.arm());
+    let plant = Plant::new(
+        Arc::clone(&arm),
+        Integrator::Rk4 { step_s: 1e-4 },
+        PlantOptions::default(),
+    );
+    let reference = Reference::Trajectory(flexarm_model::trajectory::standard_manoeuvre());
+    let initial = PlantState::at_rest(&*arm, reference.initial_angles_rad());
+    let accelerometers = choice.uses_accelerometers().then(AccelerometerConfig::default);
+    let main = choice.build(&designs).unwrap();
+    let period_s = period_s.unwrap_or(main.sample_period_s());
+    let hardware = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards).unwrap();
+    Rig {
+        hardware,
+        controllers: Controllers {
+            main,
+            fallback: ControllerChoice::Pd.build(&designs).unwrap(),
+        },
+        reference,
+    }
+}
+
+/// Runs the loop on `hardware` (the rig's, or a wrapper of it) and returns
+/// the outcome and every frame.
+pub fn run(
+    hardware: &mut dyn ArmHardware,
+    controllers: &mut Controllers,
+    reference: &Reference,
+    settings: &LoopSettings,
+    ring: usize,
+) -> (LoopOutcome, Vec<Frame>) {
+    let (frames_in, mut frames) = rtrb::RingBuffer::new(ring);
+    let (events_in, _events) = rtrb::RingBuffer::new(1024);
+    let (_operator, operator) = rtrb::RingBuffer::new(8);
+    let mut channels = LoopChannels {
+        frames: frames_in,
+        events: events_in,
+        operator,
+    };
+    let outcome = run_loop(
+        hardware,
+        controllers,
+        reference,
+        &Shaping::None,
+        settings,
+        &mut channels,
+    )
+    .unwrap();
+    let mut all = Vec::new();
+    while let Ok(f) = frames.pop() {
+        all.push(f);
+    }
+    (outcome, all)
+}
+
+/// A simulated run's settings: simulated clock, no homing (the arm starts at the reference's start).
+pub fn simulated(duration_s: f64) -> LoopSettings {
+    LoopSettings {
+        duration_s,
+        homing_speed_rad_s: None,
+        ..LoopSettings::default()
+    }
+}
+
+/// The in-process arm with the true end-point vibration [y, z] (m) recorded
+/// after every period, and hooks to break it: a heartbeat frozen from a
+/// time on, a plant that vanishes after some cycles.
+pub struct Watched {
+    pub inner: SimulatedHardware,
+    pub vibration_m: Vec<[f64; 2]>,
+    pub freeze_heartbeat_from_s: Option<f64>,
+    pub vanish_after_writes: Option<usize>,
+    frozen: Option<u64>,
+    writes: usize,
+}
+
+impl Watched {
+    pub fn new(inner: SimulatedHardware) -> Self {
+        Watched {
+            inner,
+            vibration_m: Vec::with_capacity(100_000),
+            freeze_heartbeat_from_s: None,
+            vanish_after_writes: None,
+            frozen: None,
+            writes: 0,
+        }
+    }
+}
+
+impl ArmHardware for Watched {
+    fn info(&self) -> &HardwareInfo {
+        self.inner.info()
+    }
+    fn configure(&mut self) -> Result<(), HardwareError> {
+        self.inner.configure()
+    }
+    fn activate(&mut self) -> Result<(), HardwareError> {
+        self.inner.activate()
+    }
+    fn deactivate(&mut self) -> Result<(), HardwareError> {
+        self.inner.deactivate()
+    }
+    fn read(&mut self, inputs: &mut RawInputs) -> Result<(), HardwareError> {
+        if self.vanish_after_writes.is_some_and(|n| self.writes >= n) {
+            return Err(HardwareError::Disconnected("the test pulled the plug".into()));
+        }
+        self.inner.read(inputs)
+    }
+    fn write(&mut self, outputs: &RawOutputs) -> Result<(), HardwareError> {
+        let mut outputs = outputs.clone();
+        if self
+            .freeze_heartbeat_from_s
+            .is_some_and(|t| self.inner.time_s() >= t)
+        {
+            outputs.heartbeat = *self.frozen.get_or_insert(outputs.heartbeat);
+        }
+        self.inner.write(&outputs)?;
+        self.writes += 1;
+        let arm = self.inner.arm();
+        self.vibration_m
+            .push(arm.arm().end_point_vibration_m(&arm.state().q));
+        Ok(())
+    }
+}
