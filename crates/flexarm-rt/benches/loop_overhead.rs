@@ -101,7 +101,7 @@ fn go(hardware: &mut dyn ArmHardware, controllers: &mut Controllers, reference: 
     };
     let outcome = run_loop(
         hardware,
-        controllers,
+        controllers.borrowed(),
         reference,
         &Shaping::None,
         &settings(period_s),
@@ -142,7 +142,9 @@ fn loop_alone_per_10000_cycles(bencher: divan::Bencher) {
             };
             (hardware, controllers)
         })
-        .bench_local_values(|(mut hardware, mut controllers)| go(&mut hardware, &mut controllers, &reference, 1e-3));
+        .bench_local_values(|(mut hardware, mut controllers)| {
+            go(&mut hardware, &mut controllers, &reference, 1e-3)
+        });
 }
 
 #[divan::bench(args = ["pd", "gs-lqr"], sample_count = 5)]
@@ -156,11 +158,16 @@ fn on_the_simulated_arm_per_10000_cycles(bencher: divan::Bencher, controller: &s
         .with_inputs(|| {
             let main = choice.build(&designs).expect("builds");
             let period_s = main.sample_period_s();
-            let plant = Plant::new(Arc::clone(&arm), Integrator::Rk4 { step_s: 1e-4 }, PlantOptions::default());
+            let plant = Plant::new(
+                Arc::clone(&arm),
+                Integrator::Rk4 { step_s: 1e-4 },
+                PlantOptions::default(),
+            );
             let initial = PlantState::at_rest(&*arm, reference.initial_angles_rad());
             let sensors = choice.uses_accelerometers().then(AccelerometerConfig::default);
             let hardware =
-                SimulatedHardware::new(plant, initial, sensors, period_s, SimulatedBoards::default()).expect("boards");
+                SimulatedHardware::new(plant, initial, sensors, period_s, SimulatedBoards::default())
+                    .expect("boards");
             let controllers = Controllers {
                 main,
                 fallback: ControllerChoice::Pd.build(&designs).expect("pd"),

@@ -55,7 +55,14 @@ pub fn run_recorded(
     let mut stop_sent = false;
     let outcome = std::thread::scope(|scope| -> Result<Result<LoopOutcome, LoopError>, SessionError> {
         let looping = scope.spawn(|| {
-            let result = run_loop(hardware, controllers, reference, shaping, settings, &mut channels);
+            let result = run_loop(
+                hardware,
+                controllers.borrowed(),
+                reference,
+                shaping,
+                settings,
+                &mut channels,
+            );
             finished.store(true, Ordering::Release);
             result
         });

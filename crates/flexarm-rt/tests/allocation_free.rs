@@ -55,7 +55,7 @@ fn allocations_of_a_run(duration_s: f64) -> usize {
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     let outcome = run_loop(
         &mut r.hardware,
-        &mut r.controllers,
+        r.controllers.borrowed(),
         &r.reference,
         &Shaping::None,
         &settings,

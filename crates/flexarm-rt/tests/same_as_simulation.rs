@@ -70,7 +70,7 @@ fn compare(choice: ControllerChoice, duration_s: f64) {
     };
     let outcome = run_loop(
         &mut hardware,
-        &mut controllers,
+        controllers.borrowed(),
         &reference,
         &Shaping::None,
         &settings,

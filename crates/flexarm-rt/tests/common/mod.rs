@@ -65,7 +65,7 @@ pub fn run(
     };
     let outcome = run_loop(
         hardware,
-        controllers,
+        controllers.borrowed(),
         reference,
         &Shaping::None,
         settings,
