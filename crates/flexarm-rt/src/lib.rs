@@ -20,4 +20,5 @@ pub mod runtime;
 pub mod safety;
 pub mod session;
 pub mod sim_hardware;
+pub mod simulation;
 pub mod timing;

@@ -9,9 +9,10 @@
 
 use crate::hardware::{ArmHardware, HardwareError, Lifecycle, LifecycleState, check_output_sizes};
 use crate::io::{Converter, HardwareInfo, RawInputs, RawOutputs};
+use flexarm_sim::integrate::IntegrationError;
 use flexarm_sim::plant::{Plant, PlantState};
 use flexarm_sim::sensors::AccelerometerConfig;
-use flexarm_sim::sim::period_cut;
+use flexarm_sim::sim::{LogRow, TipImpulse, period_cut, signal_stride};
 use flexarm_sim::simulated_arm::SimulatedArm;
 use serde::{Deserialize, Serialize};
 
@@ -75,12 +76,37 @@ impl Default for SimulatedBoards {
     }
 }
 
+/// One sample of the true arm for a simulation's measures (a real arm has
+/// no such record): its time (s), the first joints' coordinates (rad), the
+/// end-point vibration [y, z] (m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrueSample {
+    pub time_s: f64,
+    pub q_rad: Vec<f64>,
+    pub tip_vibration_m: [f64; 2],
+}
+
+/// What a simulation records of the true arm, as the simulator always has:
+/// a [`LogRow`] every `log_every` cycles (its `reference_rad` left for the
+/// caller, who knows the reference), [`TrueSample`]s at every plant advance
+/// that ends a signal interval, and the state after the last period.
+#[derive(Debug, Clone, Default)]
+pub struct TruthRecord {
+    pub log_every: u64,
+    pub rows: Vec<LogRow>,
+    pub samples: Vec<TrueSample>,
+    /// The state after the last write: its own clock (s), q and q̇.
+    pub end: Option<PlantState>,
+    stride: usize,
+}
+
 /// The simulated arm as a backend.
 #[derive(Debug, Clone)]
 pub struct SimulatedHardware {
     arm: SimulatedArm,
     info: HardwareInfo,
     boards: SimulatedBoards,
+    accelerometers: Option<AccelerometerConfig>,
     lifecycle: Lifecycle,
     start_s: f64,
     /// Cycles written so far: the clock is `start_s + cycles × period`.
@@ -98,6 +124,11 @@ pub struct SimulatedHardware {
     brakes: Vec<bool>,
     /// A noise source for injected noise (seeded, reproducible).
     noise_state: u64,
+    /// An impulse at the tip, applied at the first read at or after its time.
+    impulse: Option<TipImpulse>,
+    truth: Option<TruthRecord>,
+    /// Why the plant could not be advanced, if it could not.
+    failure: Option<IntegrationError>,
 }
 
 impl SimulatedHardware {
@@ -174,6 +205,7 @@ impl SimulatedHardware {
             arm,
             info,
             boards,
+            accelerometers,
             lifecycle: Lifecycle::default(),
             start_s,
             cycles: 0,
@@ -181,7 +213,46 @@ impl SimulatedHardware {
             heartbeat: (0, start_s),
             watchdog_tripped: false,
             noise_state: 0x9E37_79B9_7F4A_7C15,
+            impulse: None,
+            truth: None,
+            failure: None,
         })
+    }
+
+    /// An impulse at the end point (N·s) at `impulse.time_s`, applied to the
+    /// plant at the first cycle at or after it (§11.3.2's disturbance).
+    pub fn with_tip_impulse(mut self, impulse: Option<TipImpulse>) -> Self {
+        self.impulse = impulse;
+        self
+    }
+
+    /// Records the true arm as the simulator does ([`TruthRecord`]): a row
+    /// every `log_every` cycles, capacity for `cycles` cycles.
+    pub fn with_truth(mut self, log_every: u64, cycles: usize) -> Self {
+        let stride = signal_stride(self.info.period_s, self.accelerometers);
+        let pieces = self.arm.cut().pieces();
+        let mut truth = TruthRecord {
+            log_every: log_every.max(1),
+            rows: Vec::with_capacity(cycles / log_every.max(1) as usize + 2),
+            samples: Vec::with_capacity(cycles * pieces.div_ceil(stride) + 1),
+            end: None,
+            stride,
+        };
+        truth
+            .samples
+            .push(true_sample(&self.arm, self.arm.state(), self.start_s));
+        self.truth = Some(truth);
+        self
+    }
+
+    /// The truth recorded so far ([`SimulatedHardware::with_truth`]).
+    pub fn take_truth(&mut self) -> Option<TruthRecord> {
+        self.truth.take()
+    }
+
+    /// Why the plant could not be advanced, if a write failed so.
+    pub fn failure(&self) -> Option<&IntegrationError> {
+        self.failure.as_ref()
     }
 
     /// The simulated arm (its true state, for logs and measures).
@@ -308,6 +379,10 @@ impl ArmHardware for SimulatedHardware {
         self.lifecycle.allow("read")?;
         let time_s = self.time_s();
         self.arm.set_time(time_s);
+        if let Some(impulse) = self.impulse.filter(|i| i.time_s <= time_s) {
+            self.arm.apply_tip_impulse(impulse.impulse_n_s);
+            self.impulse = None;
+        }
         inputs.time_s = time_s;
         inputs.sequence = self.last_sequence;
         let model = self.arm.arm();
@@ -343,11 +418,71 @@ impl ArmHardware for SimulatedHardware {
         self.arm.write(&self.volts);
         self.arm.set_brakes(&self.brakes);
         self.last_sequence = outputs.sequence;
-        self.arm.advance_period(&mut |_, _, _| {}).map_err(|e| {
+        let (arm, truth, k) = (&mut self.arm, &mut self.truth, self.cycles);
+        let period_start_s = self.start_s + k as f64 * self.info.period_s;
+        if let Some(truth) = truth.as_mut().filter(|t| k % t.log_every == 0) {
+            truth.rows.push(true_row(arm));
+        }
+        let cut = arm.cut();
+        let pieces = cut.pieces();
+        let next_start_s = self.start_s + (k + 1) as f64 * self.info.period_s;
+        let advanced = arm.advance_period(&mut |piece, state, model| {
+            if let Some(truth) = truth
+                .as_mut()
+                .filter(|t| piece.is_multiple_of(t.stride) || piece == pieces)
+            {
+                // At the period's end, the controller's clock (the plant's
+                // sums chunks and drifts by round-off).
+                let time_s = match piece == pieces {
+                    true => next_start_s,
+                    false => period_start_s + piece as f64 * cut.chunk_s,
+                };
+                truth.samples.push(TrueSample {
+                    time_s,
+                    q_rad: state.q[..model.dims().joints].to_vec(),
+                    tip_vibration_m: model.end_point_vibration_m(&state.q),
+                });
+            }
+        });
+        if let Err(e) = advanced {
             self.lifecycle.fail();
-            HardwareError::Plant(e.to_string())
-        })?;
+            self.failure = Some(e.clone());
+            return Err(HardwareError::Plant(e.to_string()));
+        }
+        if let Some(truth) = self.truth.as_mut() {
+            match truth.end.as_mut() {
+                Some(end) => end.clone_from(self.arm.state()),
+                None => truth.end = Some(self.arm.state().clone()),
+            }
+        }
         self.cycles += 1;
         Ok(())
+    }
+}
+
+/// The true arm now, as the simulator logs it (the reference left empty).
+fn true_row(arm: &SimulatedArm) -> LogRow {
+    let (model, state) = (arm.arm(), arm.state());
+    let dims = model.dims();
+    let mut deflections_m = vec![0.0; dims.tip_channels];
+    model.link_tip_deflections_m(&state.q, &mut deflections_m);
+    LogRow {
+        time_s: state.time_s,
+        joint_angles_rad: state.q[..dims.joints].to_vec(),
+        reference_rad: Vec::new(),
+        joint_velocities_rad_s: state.qd[..dims.joints].to_vec(),
+        deflections_m,
+        tip_vibration_m: model.end_point_vibration_m(&state.q),
+        voltages_v: arm.held_voltages_v().to_vec(),
+        tip_accelerations_m_s2: arm.readings().to_vec(),
+    }
+}
+
+fn true_sample(arm: &SimulatedArm, state: &PlantState, time_s: f64) -> TrueSample {
+    let model = arm.arm();
+    TrueSample {
+        time_s,
+        q_rad: state.q[..model.dims().joints].to_vec(),
+        tip_vibration_m: model.end_point_vibration_m(&state.q),
     }
 }

@@ -1,17 +1,18 @@
-//! The sampled-data simulator: a controller running at its own rate drives
-//! the simulated arm through a zero-order hold, reading quantised encoders
-//! (Table 3.5), exactly as it would drive the real arm.
+//! A sampled-data run's description, its record and its bounds: what a
+//! controller running at its own rate through a zero-order hold on the
+//! simulated arm is asked to do ([`RunConfig`]), what the run records
+//! ([`RunLog`]: logged rows and the measures' full-rate signals), how a
+//! period is cut ([`period_cut`]) and the work a run may take
+//! ([`PlannedWork`]). The run itself is the runtime's loop on the
+//! in-process arm (`flexarm_rt::simulation::run`).
 
 use crate::integrate::IntegrationError;
-use crate::plant::{Integrator, Plant, PlantState};
+use crate::plant::{Integrator, PlantState};
 use crate::sensors::AccelerometerConfig;
-use crate::simulated_arm::{PeriodCut, SignalSizeMismatch, SimulatedArm};
-use flexarm_control::Controller;
-use flexarm_control::shaping::command::{ShapedCommand, Shaping, ShapingError};
-use flexarm_model::arm::ArmModel;
+use crate::simulated_arm::{PeriodCut, SignalSizeMismatch};
+use flexarm_control::shaping::command::{Shaping, ShapingError};
 use flexarm_model::bounds::{MAX_INTEGRATOR_STEPS, MAX_LOG_ROWS, MAX_SIGNAL_SAMPLES};
 use flexarm_model::motion::Reference;
-use flexarm_model::trajectory::JointReference;
 use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -36,6 +37,10 @@ pub enum SimError {
     },
     #[error("the shaping of the reference")]
     Shaping(#[from] ShapingError),
+    /// The runtime's loop refused the run (a size or setting the checks
+    /// before it should have caught).
+    #[error("the runtime's loop: {0}")]
+    Runtime(String),
     #[error(
         "the controller's sample rate of {rate_hz} Hz gives only {samples} samples in the {duration_s} s run; \
          at least {MIN_CONTROLLER_SAMPLES} are needed: raise the rate or lengthen the run"
@@ -260,8 +265,8 @@ impl RunLog {
 }
 
 /// How a run cuts one controller period of `period_s` (s, positive) with
-/// `accelerometers`: as [`run`] does, for a backend that must advance the
-/// arm exactly as it would.
+/// `accelerometers`: accelerometer samples per period, plant advances per
+/// sample, none longer than [`MAX_SIGNAL_PERIOD_S`].
 pub fn period_cut(period_s: f64, accelerometers: Option<AccelerometerConfig>) -> PeriodCut {
     let cut = Chunking::of(period_s, accelerometers);
     let (sub_steps, chunks) = (cut.sub_steps as usize, cut.chunks as usize);
@@ -272,173 +277,9 @@ pub fn period_cut(period_s: f64, accelerometers: Option<AccelerometerConfig>) ->
     }
 }
 
-/// Runs `controller` against `plant` for `config.duration_s`. `progress` is
-/// called with the fraction done, about a hundred times per run.
-pub fn run(
-    plant: Plant,
-    controller: &mut dyn Controller,
-    config: &RunConfig,
-    progress: &mut dyn FnMut(f64),
-) -> Result<RunLog, SimError> {
-    let period = controller.sample_period_s();
-    for (what, value) in [
-        ("controller sample period", period),
-        ("duration", config.duration_s),
-        ("log period", config.log_period_s),
-    ] {
-        if !(value > 0.0 && value.is_finite()) {
-            return Err(SimError::BadSetting { what, value });
-        }
-    }
-    PlannedWork::of(period, config, plant.integrator()).check()?;
-    let samples = (config.duration_s / period).round() as usize;
-    if samples < MIN_CONTROLLER_SAMPLES {
-        return Err(SimError::TooFewSamples {
-            rate_hz: 1.0 / period,
-            duration_s: config.duration_s,
-            samples,
-        });
-    }
-    let log_every = ((config.log_period_s / period).round() as usize).max(1);
-    let mut impulse = config.impulse;
-    let report_every = (samples / 100).max(1);
-    // Accelerometer samples per controller period (the filters are designed
-    // for the rate that results), plant chunks per sample, signal stride;
-    // bounded by the work check above.
-    let cut = Chunking::of(period, config.accelerometers);
-    let (sub_steps, chunks, stride) = (cut.sub_steps as usize, cut.chunks as usize, cut.stride as usize);
-    let chunk_s = period / (sub_steps * chunks) as f64;
-    let period_cut = PeriodCut {
-        sub_steps,
-        chunks,
-        chunk_s,
-    };
-    let mut log = RunLog {
-        controller: controller.name().to_string(),
-        rows: Vec::with_capacity(samples / log_every + 2),
-        signals: Vec::with_capacity(samples * cut.signals_per_period() as usize + 1),
-        sensed_links: plant.arm().sensed_links().iter().map(|l| l.joint + 1).collect(),
-        sample_period_s: period,
-        log_period_s: log_every as f64 * period,
-        chunk_s,
-    };
-    let mut arm = SimulatedArm::new(
-        plant,
-        config.initial_state.clone(),
-        config.accelerometers,
-        period_cut,
-        period,
-    )?;
-    SignalSizeMismatch::check(controller, arm.arm())?;
-    let joints = arm.arm().dims().joints;
-    if config.trajectory.joint_count() != joints {
-        return Err(SimError::TrajectorySize {
-            trajectory_joints: config.trajectory.joint_count(),
-            arm: arm.arm().name().to_string(),
-            arm_joints: joints,
-        });
-    }
-    let start_s = config.initial_state.time_s;
-    let mut commanded = ShapedCommand::new(&config.trajectory, &config.shaping)?;
-    let mut reference = commanded.new_reference();
-    log.signals.push(signal_sample(
-        arm.arm(),
-        &mut commanded,
-        &mut reference,
-        arm.state(),
-        start_s,
-    ));
-    commanded.sample_into(start_s, &mut reference);
-    controller.reset(arm.read(), &reference);
-    let mut command = vec![0.0; joints];
-    let pieces = period_cut.pieces();
-    for k in 0..samples {
-        let t = start_s + k as f64 * period;
-        arm.set_time(t);
-        if let Some(i) = impulse.filter(|i| i.time_s <= t) {
-            arm.apply_tip_impulse(i.impulse_n_s);
-            impulse = None;
-        }
-        commanded.sample_into(t, &mut reference);
-        controller.update(arm.read(), &reference, &mut command);
-        arm.write(&command);
-        if k % log_every == 0 {
-            // The end-point vibration of the signal sample just taken at this
-            // state (an impulse changes q̇, not q): evaluated once per sample.
-            let vibration = log.signals.last().map_or([0.0; 2], |s| s.tip_vibration_m);
-            log.rows.push(log_row(&arm, vibration, &reference.angles_rad));
-        }
-        // Whether piece (1-based) of this period ends with a signal sample, and
-        // its time as the controller's clock counts it (the plant's clock sums
-        // chunks and drifts by round-off across sample boundaries).
-        let signals = &mut log.signals;
-        let trajectory = &mut commanded;
-        let scratch = &mut reference;
-        let mut after_piece = |piece: usize, state: &PlantState, arm: &dyn ArmModel| {
-            if piece.is_multiple_of(stride) || piece == pieces {
-                let time_s = if piece == pieces {
-                    start_s + (k + 1) as f64 * period
-                } else {
-                    t + piece as f64 * chunk_s
-                };
-                signals.push(signal_sample(arm, trajectory, scratch, state, time_s));
-            }
-        };
-        arm.advance_period(&mut after_piece)?;
-        if k % report_every == 0 {
-            progress(k as f64 / samples as f64);
-        }
-    }
-    commanded.sample_into(arm.state().time_s, &mut reference);
-    let vibration = arm.arm().end_point_vibration_m(&arm.state().q);
-    let mut last = log_row(&arm, vibration, &reference.angles_rad);
-    // The final row repeats the last logged voltages (none is commanded at the end).
-    last.voltages_v = log
-        .rows
-        .last()
-        .map_or_else(|| vec![0.0; joints], |r| r.voltages_v.clone());
-    log.rows.push(last);
-    progress(1.0);
-    Ok(log)
-}
-
-/// The measures' signals at `state`, stamped `time_s`; `reference` is scratch
-/// sized by the trajectory.
-fn signal_sample(
-    arm: &dyn ArmModel,
-    trajectory: &mut ShapedCommand,
-    reference: &mut JointReference,
-    state: &PlantState,
-    time_s: f64,
-) -> SignalSample {
-    trajectory.sample_into(time_s, reference);
-    SignalSample {
-        time_s,
-        tracking_error_rad: reference
-            .angles_rad
-            .iter()
-            .enumerate()
-            .map(|(j, r)| r - state.q[j])
-            .collect(),
-        tip_vibration_m: arm.end_point_vibration_m(&state.q),
-    }
-}
-
-/// The logged row of `arm` now: its true state, the voltages it holds, the
-/// readings it gave, the desired angles `reference_rad`.
-fn log_row(arm: &SimulatedArm, tip_vibration_m: [f64; 2], reference_rad: &[f64]) -> LogRow {
-    let (model, state) = (arm.arm(), arm.state());
-    let dims = model.dims();
-    let mut deflections_m = vec![0.0; dims.tip_channels];
-    model.link_tip_deflections_m(&state.q, &mut deflections_m);
-    LogRow {
-        time_s: state.time_s,
-        joint_angles_rad: state.q[..dims.joints].to_vec(),
-        reference_rad: reference_rad.to_vec(),
-        joint_velocities_rad_s: state.qd[..dims.joints].to_vec(),
-        deflections_m,
-        tip_vibration_m,
-        voltages_v: arm.held_voltages_v().to_vec(),
-        tip_accelerations_m_s2: arm.readings().to_vec(),
-    }
+/// Every how many plant advances a run takes a signal sample (and at each
+/// period's end), for a controller of period `period_s` (s, positive) with
+/// `accelerometers`: at most [`MAX_SIGNAL_PERIOD_S`] apart.
+pub fn signal_stride(period_s: f64, accelerometers: Option<AccelerometerConfig>) -> usize {
+    Chunking::of(period_s, accelerometers).stride as usize
 }

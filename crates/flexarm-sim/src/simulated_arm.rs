@@ -1,9 +1,10 @@
 //! The simulated arm as one piece: the plant, its integrator and the sensor
 //! models (encoder quantisation, Table 3.5; tip accelerometers sampled several
 //! times per controller period and averaged, §8.4) behind the read/write
-//! surface a real arm's hardware interface has. The sampled-data loop
-//! ([`crate::sim::run`]) reads measurements from it and writes voltages to it;
-//! it never reaches into the arm's kinematics.
+//! surface a real arm's hardware interface has. The runtime's in-process
+//! backend (`flexarm_rt::sim_hardware`) puts the boards' converters, the
+//! watchdog and the faults around it; nothing reaches into the arm's
+//! kinematics through it.
 
 use crate::integrate::IntegrationError;
 use crate::plant::{Plant, PlantState};
@@ -151,6 +152,11 @@ impl SimulatedArm {
             sensors.rest_reading_into(&arm.specific_force, &mut arm.rest_reading);
         }
         Ok(arm)
+    }
+
+    /// How a controller period is cut.
+    pub fn cut(&self) -> PeriodCut {
+        self.cut
     }
 
     /// The arm being simulated.

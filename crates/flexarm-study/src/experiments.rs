@@ -14,7 +14,7 @@ pub use flexarm_model::trajectory::{
     OTHER_ARM_STEP_DEG, STANDARD_END_DEG, STANDARD_RISE_TIME_S, STANDARD_START_DEG, standard_manoeuvre,
 };
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
-use flexarm_sim::sim::{self, RunConfig, RunLog, SignalSample, SimError, TipImpulse};
+use flexarm_sim::sim::{RunConfig, RunLog, SignalSample, SimError, TipImpulse};
 use flexarm_sim::small_deflection;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -473,7 +473,7 @@ pub(crate) fn simulate<M>(
         impulse: run.impulse,
         accelerometers: experiment.accelerometers,
     };
-    let log = sim::run(plant, controller.as_mut(), &config, progress)?;
+    let log = flexarm_rt::simulation::run(plant, controller.as_mut(), &config, progress)?;
     let measures = measures(&log.signals);
     if let Err(beyond) = small_deflection::check_run(&*run.plant_arm, &log) {
         warnings.push(beyond.to_string());

@@ -21,7 +21,7 @@ use flexarm_control::{Controller, JointReference, Measurement};
 use flexarm_model::arm::ArmModel;
 use flexarm_model::trajectory::Trajectory;
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
-use flexarm_sim::sim::{self, RunConfig, SimError};
+use flexarm_sim::sim::{RunConfig, SimError};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use thiserror::Error;
@@ -153,7 +153,7 @@ fn constant_voltage_run(
         Integrator::Rk4 { step_s: 1e-4 },
         PlantOptions::default(),
     );
-    let log = sim::run(simulated, &mut controller, &config, &mut |_| {})?;
+    let log = flexarm_rt::simulation::run(simulated, &mut controller, &config, &mut |_| {})?;
     Ok(log
         .rows
         .iter()

@@ -33,7 +33,7 @@ use flexarm_model::model::{Model, ModelError};
 use flexarm_model::trajectory::Trajectory;
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sensors::AccelerometerConfig;
-use flexarm_sim::sim::{self, LogRow, RunConfig, SimError};
+use flexarm_sim::sim::{LogRow, RunConfig, RunLog, SimError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -446,7 +446,7 @@ fn watch(
     plant_model: &Arc<dyn ArmModel>,
     plan: &ObserverStudyPlan,
     progress: &mut dyn FnMut(f64),
-) -> Result<(sim::RunLog, Vec<TimedEstimate>), SimError> {
+) -> Result<(RunLog, Vec<TimedEstimate>), SimError> {
     let trajectory = trapezoid(plant_model.dims().joints);
     let duration = trajectory.end_time_s();
     let period = controller.sample_period_s();
@@ -466,14 +466,14 @@ fn watch(
         Integrator::Rk4 { step_s: 1e-4 },
         PlantOptions::default(),
     );
-    let log = sim::run(plant, &mut watched, &config, progress)?;
+    let log = flexarm_rt::simulation::run(plant, &mut watched, &config, progress)?;
     Ok((log, watched.estimates()))
 }
 
 /// True and estimated quantities (display units) at the logged samples that
 /// have an estimate. The true vibration is δ minus the plant's static
 /// deflection at the true angles; its rate the central difference of that.
-fn compare(log: &sim::RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel) -> ObservedRun {
+fn compare(log: &RunLog, estimates: &[TimedEstimate], plant: &dyn ArmModel) -> ObservedRun {
     let rows: Vec<&LogRow> = log.rows.iter().take(estimates.len()).collect();
     let mut rest = vec![0.0; plant.dims().coordinates];
     let mut sag = vec![0.0; plant.dims().tip_channels];

@@ -76,7 +76,7 @@
 //!   arm's states corrected, the same gain makes the observer diverge.)
 //! - At a reset the model's chain is put in the steady state of the reading
 //!   at rest there (gravity along the axes), as the sensors have been on long
-//!   before the run (`sim::run` settles them likewise): no start-up transient.
+//!   before the run (a simulation settles them likewise): no start-up transient.
 //!
 //! The state is the deviation x = [q̇; q] − [0; q0] from the operating point,
 //! q0 including the static sag there. The estimate reports the vibration: the

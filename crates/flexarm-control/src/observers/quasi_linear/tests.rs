@@ -106,7 +106,7 @@ pub(crate) struct Sample {
 /// every sample. The plant's accelerometers read e·r̈ + g e·up as the
 /// rate of e·ṙ over the period plus the transport terms (eq 8.14, checked
 /// in `tip_velocities`), through the 1-40 Hz band-pass settled at the
-/// plant's start (as `sim::run` settles the sensors).
+/// plant's start (as a simulation settles the sensors).
 pub(crate) fn track<'a>(
     model: &'a Model,
     design: &'a QuasiLinearDesign,

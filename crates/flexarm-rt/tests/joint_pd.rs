@@ -12,7 +12,7 @@ use flexarm_model::dynamics::Damping;
 use flexarm_model::robots;
 use flexarm_model::trajectory::{STANDARD_END_DEG, Trajectory};
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
-use flexarm_sim::sim::{self, RunConfig, RunLog, SimError};
+use flexarm_sim::sim::{RunConfig, RunLog, SimError};
 use std::sync::Arc;
 
 fn arm(name: &str) -> Arc<dyn ArmModel> {
@@ -54,7 +54,7 @@ fn run(
         ..PlantOptions::default()
     };
     let plant = Plant::new(arm.clone(), Integrator::default(), options);
-    sim::run(plant, controller, &config, &mut |_| {}).unwrap()
+    flexarm_rt::simulation::run(plant, controller, &config, &mut |_| {}).unwrap()
 }
 
 /// A two-joint planar arm (vertical axes, so gravity does no work; ideal
@@ -94,7 +94,7 @@ fn a_controller_of_another_size_is_refused() {
         accelerometers: None,
     };
     let plant = Plant::new(two, Integrator::default(), PlantOptions::default());
-    let err = sim::run(plant, &mut controller, &config, &mut |_| {}).unwrap_err();
+    let err = flexarm_rt::simulation::run(plant, &mut controller, &config, &mut |_| {}).unwrap_err();
     assert!(matches!(err, SimError::SignalSizes(_)), "{err}");
     assert!(err.to_string().contains("drives 3 joints"), "{err}");
 }
@@ -187,7 +187,7 @@ fn a_one_link_arm_has_two_accelerometer_channels() {
         accelerometers: Some(quiet),
     };
     let plant = Plant::new(arm.clone(), Integrator::default(), PlantOptions::default());
-    let log = sim::run(plant, &mut controller, &config, &mut |_| {}).unwrap();
+    let log = flexarm_rt::simulation::run(plant, &mut controller, &config, &mut |_| {}).unwrap();
     let (before, after): (Vec<_>, Vec<_>) = log.rows.iter().partition(|r| r.time_s < 1.0);
     assert!(before.iter().all(|r| r.tip_accelerations_m_s2.len() == 2));
     let largest = |rows: &[&flexarm_sim::sim::LogRow]| {

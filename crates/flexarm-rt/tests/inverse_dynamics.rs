@@ -10,7 +10,7 @@ use flexarm_model::robots;
 use flexarm_model::trajectory::{STANDARD_START_DEG, standard_manoeuvre};
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sensors::AccelerometerConfig;
-use flexarm_sim::sim::{self, RunConfig, RunLog};
+use flexarm_sim::sim::{RunConfig, RunLog};
 use std::sync::{Arc, OnceLock};
 
 /// Simulated time of the tracking runs: the 1 s manoeuvre and 2 s of settling.
@@ -51,7 +51,7 @@ fn run(controller: &mut dyn Controller, payload_delta_kg: f64, options: PlantOpt
         accelerometers: Some(AccelerometerConfig::default()),
     };
     let plant = Plant::new(Arc::new(plant_model), Integrator::default(), options);
-    sim::run(plant, controller, &config, &mut |_| {}).unwrap()
+    flexarm_rt::simulation::run(plant, controller, &config, &mut |_| {}).unwrap()
 }
 
 fn inverse_dynamics(config: InverseDynamicsConfig) -> InverseDynamicsController {

@@ -7,7 +7,7 @@ use flexarm_model::robots;
 use flexarm_model::trajectory::{STANDARD_END_DEG, STANDARD_START_DEG, standard_manoeuvre};
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sensors::{AccelerometerConfig, CHANNELS, TipAccelerometers};
-use flexarm_sim::sim::{self, RunConfig};
+use flexarm_sim::sim::RunConfig;
 use std::f64::consts::TAU;
 use std::sync::Arc;
 
@@ -32,7 +32,7 @@ fn standard_manoeuvre_reaches_the_target() {
         accelerometers: Some(AccelerometerConfig::default()),
     };
     let plant = Plant::new(Arc::new(model), Integrator::default(), PlantOptions::default());
-    let log = sim::run(plant, &mut controller, &config, &mut |_| {}).unwrap();
+    let log = flexarm_rt::simulation::run(plant, &mut controller, &config, &mut |_| {}).unwrap();
     let last = log.rows.last().unwrap();
     let errors_deg: [f64; 3] =
         std::array::from_fn(|j| last.joint_angles_rad[j].to_degrees() - STANDARD_END_DEG[j]);
