@@ -6,10 +6,13 @@
 //!   lifecycle.
 //! - [`sim_hardware`]: the in-process simulated arm behind that interface,
 //!   with the plant-side watchdog and injectable sensor faults.
+//! - [`remote`]: the same arm in another process over a UDP protocol (the
+//!   thesis' DSP/PC split), client and server.
 //!
 //! The crate sits above the simulator and the controllers and below the
 //! applications (`flexarm run`, `flexarm plant`).
 
 pub mod hardware;
 pub mod io;
+pub mod remote;
 pub mod sim_hardware;
