@@ -29,10 +29,7 @@ pub const MAX_CONVERTER_BITS: u32 = 24;
 impl Converter {
     /// A 12-bit converter over ±`full_scale`, the thesis' A/D and D/A (App. C.1).
     pub fn twelve_bit(full_scale: f64) -> Self {
-        Converter::Bits {
-            bits: 12,
-            full_scale,
-        }
+        Converter::Bits { bits: 12, full_scale }
     }
 
     /// `Some(reason)` when the converter cannot work: bits outside
@@ -88,7 +85,8 @@ impl Converter {
 
     /// Whether `counts` sits on a rail (never for the ideal converter).
     pub fn at_rail(&self, counts: f64) -> bool {
-        self.rails().is_some_and(|(low, high)| counts <= low || counts >= high)
+        self.rails()
+            .is_some_and(|(low, high)| counts <= low || counts >= high)
     }
 }
 
@@ -236,8 +234,24 @@ mod tests {
 
     #[test]
     fn converters_that_cannot_work_are_named() {
-        assert!(Converter::Bits { bits: 1, full_scale: 1.0 }.problem().unwrap().contains("1 bits"));
-        assert!(Converter::Bits { bits: 12, full_scale: -1.0 }.problem().unwrap().contains("full scale"));
+        assert!(
+            Converter::Bits {
+                bits: 1,
+                full_scale: 1.0
+            }
+            .problem()
+            .unwrap()
+            .contains("1 bits")
+        );
+        assert!(
+            Converter::Bits {
+                bits: 12,
+                full_scale: -1.0
+            }
+            .problem()
+            .unwrap()
+            .contains("full scale")
+        );
         assert!(Converter::twelve_bit(10.0).problem().is_none());
     }
 }

@@ -111,7 +111,10 @@ impl SimulatedHardware {
         period_s: f64,
         boards: SimulatedBoards,
     ) -> Result<Self, HardwareError> {
-        for (what, converter) in [("accelerometer A/D", boards.accelerometer_adc), ("D/A", boards.dac)] {
+        for (what, converter) in [
+            ("accelerometer A/D", boards.accelerometer_adc),
+            ("D/A", boards.dac),
+        ] {
             if let Some(problem) = converter.problem() {
                 return Err(HardwareError::Plant(format!("the {what}: {problem}")));
             }
@@ -130,9 +133,8 @@ impl SimulatedHardware {
         let dims = model.dims();
         for fault in &boards.faults {
             let (what, index, count) = match fault.fault {
-                SensorFaultInjection::EncoderJump { joint, .. } | SensorFaultInjection::EncoderCable { joint } => {
-                    ("joint", joint, dims.joints)
-                }
+                SensorFaultInjection::EncoderJump { joint, .. }
+                | SensorFaultInjection::EncoderCable { joint } => ("joint", joint, dims.joints),
                 SensorFaultInjection::AccelerometerDead { channel }
                 | SensorFaultInjection::AccelerometerStuck { channel }
                 | SensorFaultInjection::AccelerometerSaturated { channel }
@@ -252,7 +254,8 @@ impl SimulatedHardware {
                 }
                 SensorFaultInjection::EncoderJump { joint, counts } => inputs.encoder_counts[joint] += counts,
                 SensorFaultInjection::EncoderCable { joint } => {
-                    inputs.encoder_counts[joint] = *self.frozen[joint].get_or_insert(inputs.encoder_counts[joint]);
+                    inputs.encoder_counts[joint] =
+                        *self.frozen[joint].get_or_insert(inputs.encoder_counts[joint]);
                     inputs.encoder_cable_ok[joint] = false;
                 }
             }
