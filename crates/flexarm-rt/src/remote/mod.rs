@@ -7,18 +7,22 @@
 //! - [`messages`]: each kind's payload.
 //! - [`server`]: [`PlantServer`], a [`crate::sim_hardware::SimulatedHardware`]
 //!   behind a socket, with the wall-clock watchdog and the reply cache that
-//!   makes retransmission idempotent.
+//!   makes retransmission idempotent (each controller's session and how its
+//!   requests are answered: `session`); [`RunningServer`], one on a thread.
 //! - [`client`]: [`RemoteHardware`], the [`crate::hardware::ArmHardware`]
 //!   that talks to it, with timeouts and bounded retransmission.
 
 pub mod client;
 pub mod messages;
 pub mod protocol;
+mod running;
 pub mod server;
+mod session;
 
 pub use client::{ClientCounters, RemoteConfig, RemoteHardware};
 pub use messages::PlantSettings;
-pub use server::{PlantServer, RunningServer, ServerConfig, ServerStats};
+pub use running::RunningServer;
+pub use server::{PlantServer, ServerConfig, ServerStats};
 
 #[cfg(test)]
 mod tests;

@@ -7,11 +7,10 @@
 //! is not active (never configured, deactivated, said Bye, or its watchdog
 //! tripped).
 
-use super::messages::{
-    PlantSettings, decode_hello, decode_outputs_into, encode_error, encode_info, encode_inputs,
-};
-use super::protocol::{Kind, MAX_MESSAGE_BYTES, decode_header, encode_empty};
-use crate::hardware::{ArmHardware, HardwareError, LifecycleState};
+use super::messages::{PlantSettings, decode_hello, encode_error, encode_info};
+use super::protocol::{Kind, MAX_MESSAGE_BYTES, decode_header};
+use super::session::{Session, answer};
+use crate::hardware::{ArmHardware, HardwareError};
 use crate::io::{RawInputs, RawOutputs};
 use crate::sim_hardware::{SimulatedBoards, SimulatedHardware, WATCHDOG_TIMEOUT_S};
 use flexarm_model::ArmModel;
@@ -69,29 +68,6 @@ pub struct ServerStats {
 impl ServerStats {
     fn bump(counter: &AtomicU64) {
         counter.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-/// One controller's session.
-struct Session {
-    client: SocketAddr,
-    last_sequence: u64,
-    /// The reply to `last_sequence`, resent for a duplicate.
-    reply: Vec<u8>,
-    hardware: SimulatedHardware,
-    outputs: RawOutputs,
-    inputs: RawInputs,
-    /// When the watchdog trips if no Write comes (active, not tripped).
-    deadline: Option<Instant>,
-    tripped: bool,
-    /// The controller said Bye.
-    ended: bool,
-}
-
-impl Session {
-    /// Whether another controller may take the arm over.
-    fn replaceable(&self) -> bool {
-        self.ended || self.tripped || self.hardware.state() != LifecycleState::Active
     }
 }
 
@@ -325,78 +301,6 @@ impl PlantServer {
     }
 }
 
-/// Runs a request of the session's client and leaves the reply in its
-/// cache; `Err` is sent as an Error reply.
-fn answer(
-    session: &mut Session,
-    kind: Kind,
-    sequence: u64,
-    payload: &[u8],
-    watchdog: Duration,
-) -> Result<(), HardwareError> {
-    let empty = |payload: &[u8]| match payload.len() {
-        0 => Ok(()),
-        n => Err(HardwareError::Protocol(format!(
-            "a {kind:?} has no payload, this one {n} bytes"
-        ))),
-    };
-    match kind {
-        Kind::Configure => {
-            empty(payload)?;
-            session.hardware.configure()?;
-        }
-        Kind::Activate => {
-            empty(payload)?;
-            session.hardware.activate()?;
-            session.tripped = false;
-            session.deadline = Some(Instant::now() + watchdog);
-        }
-        Kind::Deactivate => {
-            empty(payload)?;
-            session.hardware.deactivate()?;
-            session.deadline = None;
-        }
-        Kind::Bye => {
-            empty(payload)?;
-            // Best effort: whatever state the arm is in, it ends held.
-            let _ = session.hardware.deactivate();
-            session.deadline = None;
-            session.ended = true;
-        }
-        Kind::Read => {
-            empty(payload)?;
-            return read_into_reply(session, sequence);
-        }
-        Kind::Write => {
-            decode_outputs_into(payload, &mut session.outputs)?;
-            if session.tripped {
-                let zero_counts = session.hardware.info().dac.to_counts(0.0);
-                session.outputs.dac_counts.fill(zero_counts);
-                session.outputs.brakes_engaged.fill(true);
-                session.outputs.amplifiers_enabled.fill(false);
-            }
-            session.hardware.write(&session.outputs)?;
-            if session.deadline.is_some() {
-                session.deadline = Some(Instant::now() + watchdog);
-            }
-            return read_into_reply(session, sequence);
-        }
-        Kind::Hello | Kind::Info | Kind::Ack | Kind::Inputs | Kind::Error => {
-            return Err(HardwareError::Protocol(format!("{kind:?} is not a request here")));
-        }
-    }
-    encode_empty(&mut session.reply, Kind::Ack, sequence)
-}
-
-/// The arm's inputs now, with the wall-clock watchdog's trip, as the reply.
-fn read_into_reply(session: &mut Session, sequence: u64) -> Result<(), HardwareError> {
-    session.hardware.read(&mut session.inputs)?;
-    if session.tripped {
-        session.inputs.watchdog_tripped.fill(true);
-    }
-    encode_inputs(&mut session.reply, sequence, &session.inputs)
-}
-
 fn send(socket: &UdpSocket, message: &[u8], to: SocketAddr) -> io::Result<()> {
     match socket.send_to(message, to) {
         Ok(_) => Ok(()),
@@ -415,62 +319,4 @@ fn send(socket: &UdpSocket, message: &[u8], to: SocketAddr) -> io::Result<()> {
 
 fn to_io(e: HardwareError) -> io::Error {
     io::Error::other(e.to_string())
-}
-
-/// A [`PlantServer`] serving on its own thread until stopped or dropped.
-pub struct RunningServer {
-    address: SocketAddr,
-    stats: Arc<ServerStats>,
-    stop: Arc<AtomicBool>,
-    thread: Option<std::thread::JoinHandle<io::Result<()>>>,
-}
-
-impl PlantServer {
-    /// Serves on a new thread.
-    pub fn spawn(mut self) -> io::Result<RunningServer> {
-        let address = self.local_addr()?;
-        let stats = self.stats();
-        let stop = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&stop);
-        let thread = std::thread::Builder::new()
-            .name("plant-server".into())
-            .spawn(move || self.serve(&flag))?;
-        Ok(RunningServer {
-            address,
-            stats,
-            stop,
-            thread: Some(thread),
-        })
-    }
-}
-
-impl RunningServer {
-    /// Where the server listens.
-    pub fn address(&self) -> SocketAddr {
-        self.address
-    }
-
-    pub fn stats(&self) -> &ServerStats {
-        &self.stats
-    }
-
-    /// Stops the server (within [`POLL_S`]) and reports how its loop ended.
-    pub fn stop(mut self) -> io::Result<()> {
-        self.finish()
-    }
-
-    fn finish(&mut self) -> io::Result<()> {
-        self.stop.store(true, Ordering::Relaxed);
-        match self.thread.take().map(std::thread::JoinHandle::join) {
-            Some(Ok(result)) => result,
-            Some(Err(_)) => Err(io::Error::other("the plant server's thread panicked")),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for RunningServer {
-    fn drop(&mut self) {
-        let _ = self.finish();
-    }
 }
