@@ -29,6 +29,7 @@ mod motion_arg;
 mod motion_cmd;
 mod observe_cmd;
 mod output;
+mod plant_cmd;
 mod plots;
 mod progress;
 mod report;
@@ -109,6 +110,8 @@ enum Command {
     Motion(motion_cmd::Args),
     /// The thesis' other experiments by name (§7.4, §8.5, §9.6, §11.3.3): list them, or run one beside what the thesis says.
     Scenario(scenario_cmd::Args),
+    /// Serve the simulated arm over the remote plant protocol (UDP, docs/runtime.md) to a controller in another process.
+    Plant(plant_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -136,6 +139,7 @@ fn main() -> std::process::ExitCode {
         Command::Shaper(args) => shaper_cmd::run(&args),
         Command::Motion(args) => motion_cmd::run(&args),
         Command::Scenario(args) => scenario_cmd::run(&args),
+        Command::Plant(args) => plant_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -166,6 +166,8 @@ impl RemoteHardware {
             self.counters.sent += 1;
             match self.socket.send(&self.send) {
                 Ok(_) => {}
+                // Interrupted by a signal: the attempt times out and is sent again.
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(gone(&e)),
             }
             let deadline = Instant::now() + per_try;
@@ -176,6 +178,7 @@ impl RemoteHardware {
                 self.socket.set_read_timeout(Some(left)).map_err(|e| gone(&e))?;
                 let n = match self.socket.recv(&mut self.receive) {
                     Ok(n) => n,
+                    Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
                     Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
                         break;
                     }

@@ -147,7 +147,13 @@ impl PlantServer {
                 self.check_watchdog();
                 self.handle(n, from)
             }
-            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+            // A signal (the stop flag may just have been set): looked at by the caller.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                ) =>
+            {
                 self.check_watchdog();
                 Ok(())
             }
