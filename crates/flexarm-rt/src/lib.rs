@@ -6,6 +6,13 @@
 //!   lifecycle.
 //! - [`sim_hardware`]: the in-process simulated arm behind that interface,
 //!   with the plant-side watchdog and injectable sensor faults.
+//! - [`remote`]: the same arm in another process over a UDP protocol (the
+//!   thesis' DSP/PC split), client and server; [`replay`]: a recorded run.
+//! - [`runtime`]: the fixed-rate loop, with [`conditioning`] (counts to
+//!   SI, the band-pass), [`faults`] (the sensor monitor), [`safety`] (the
+//!   state machine and limits) and [`timing`] (histograms); [`session`] runs
+//!   it on its own thread with the [`recorder`]; [`simulation`] is the loop
+//!   on the in-process arm recording the truth, the simulator's run.
 //!
 //! The crate sits above the simulator and the controllers and below the
 //! applications (`flexarm run`, `flexarm plant`).
@@ -15,6 +22,7 @@ pub mod faults;
 pub mod hardware;
 pub mod io;
 pub mod recorder;
+pub mod remote;
 pub mod replay;
 pub mod runtime;
 pub mod safety;

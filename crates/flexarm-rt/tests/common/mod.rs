@@ -1,6 +1,9 @@
 //! What the runtime's and the closed-loop tests share: the thesis arm on
 //! the in-process backend, and a controller holding a reference on any arm.
-#![allow(dead_code)]
+#![allow(dead_code)] // each test binary uses its own part
+
+pub mod plant;
+pub mod relay;
 
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_control::shaping::command::Shaping;
