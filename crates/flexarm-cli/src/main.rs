@@ -35,6 +35,7 @@ mod progress;
 mod report;
 mod robot_arg;
 mod robot_cmd;
+mod run_cmd;
 mod run_folder;
 mod scenario_cmd;
 mod schedule_cmd;
@@ -112,6 +113,9 @@ enum Command {
     Scenario(scenario_cmd::Args),
     /// Serve the simulated arm over the remote plant protocol (UDP, docs/runtime.md) to a controller in another process.
     Plant(plant_cmd::Args),
+    /// Drive an arm through the runtime (docs/runtime.md): the fixed-rate loop, the safety chain and the sensor
+    /// fallback on the in-process simulated arm, a remote plant or a recorded run; frames, faults and timing recorded.
+    Run(run_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -140,6 +144,7 @@ fn main() -> std::process::ExitCode {
         Command::Motion(args) => motion_cmd::run(&args),
         Command::Scenario(args) => scenario_cmd::run(&args),
         Command::Plant(args) => plant_cmd::run(&args),
+        Command::Run(args) => run_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -21,6 +21,7 @@ pub mod conditioning;
 pub mod faults;
 pub mod hardware;
 pub mod io;
+pub mod realtime;
 pub mod recorder;
 pub mod remote;
 pub mod replay;

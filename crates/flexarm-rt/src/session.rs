@@ -4,6 +4,7 @@
 //! press the E-stop through `stop` (Ctrl-C in `flexarm run`).
 
 use crate::hardware::ArmHardware;
+use crate::realtime::Promotion;
 use crate::recorder::{Recorder, RecorderError};
 use crate::runtime::{
     Controllers, Event, LoopChannels, LoopError, LoopOutcome, LoopSettings, OperatorCommand, run_loop,
@@ -27,9 +28,25 @@ pub enum SessionError {
     LoopThread,
 }
 
-/// Runs the loop on `hardware` with a recorder writing into `dir`;
-/// `on_event` sees each event, `on_frame` every frame (a progress line, a
-/// live plot); `stop`, once set, presses the E-stop.
+/// How the loop's thread is scheduled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Scheduling {
+    /// Ask for real-time priority and pin to `cpu` ([`crate::realtime`]).
+    pub realtime: bool,
+    pub cpu: Option<usize>,
+}
+
+/// What a recorded session did: the loop's outcome and, when real-time
+/// scheduling was asked for, what the system granted.
+#[derive(Debug)]
+pub struct SessionOutcome {
+    pub outcome: LoopOutcome,
+    pub promotion: Option<Promotion>,
+}
+
+/// Runs the loop on `hardware` on its own thread with a recorder writing
+/// into `dir`; `on_event` sees each event, `on_frame` every frame (a
+/// progress line, a live plot); `stop`, once set, presses the E-stop.
 #[allow(clippy::too_many_arguments)]
 pub fn run_recorded(
     hardware: &mut (dyn ArmHardware + Send),
@@ -37,11 +54,12 @@ pub fn run_recorded(
     reference: &Reference,
     shaping: &Shaping,
     settings: &LoopSettings,
+    scheduling: Scheduling,
     dir: &Path,
     stop: &AtomicBool,
     on_event: &mut dyn FnMut(&Event),
     on_frame: &mut dyn FnMut(&crate::runtime::Frame),
-) -> Result<LoopOutcome, SessionError> {
+) -> Result<SessionOutcome, SessionError> {
     let mut recorder = Recorder::create(dir, hardware.info())?;
     let (frames_in, mut frames) = rtrb::RingBuffer::new(FRAME_RING);
     let (events_in, mut events) = rtrb::RingBuffer::new(256);
@@ -53,45 +71,50 @@ pub fn run_recorded(
     };
     let finished = AtomicBool::new(false);
     let mut stop_sent = false;
-    let outcome = std::thread::scope(|scope| -> Result<Result<LoopOutcome, LoopError>, SessionError> {
-        let looping = scope.spawn(|| {
-            let result = run_loop(
-                hardware,
-                controllers.borrowed(),
-                reference,
-                shaping,
-                settings,
-                &mut channels,
-            );
-            finished.store(true, Ordering::Release);
-            result
-        });
-        let mut drain = |recorder: &mut Recorder| -> Result<bool, SessionError> {
-            let mut any = false;
-            while let Ok(event) = events.pop() {
-                recorder.event(&event)?;
-                on_event(&event);
-                any = true;
+    let session = std::thread::scope(
+        |scope| -> Result<Result<SessionOutcome, LoopError>, SessionError> {
+            let looping = scope.spawn(|| {
+                let promotion = scheduling
+                    .realtime
+                    .then(|| crate::realtime::promote_current_thread(scheduling.cpu));
+                let result = run_loop(
+                    hardware,
+                    controllers.borrowed(),
+                    reference,
+                    shaping,
+                    settings,
+                    &mut channels,
+                );
+                finished.store(true, Ordering::Release);
+                result.map(|outcome| SessionOutcome { outcome, promotion })
+            });
+            let mut drain = |recorder: &mut Recorder| -> Result<bool, SessionError> {
+                let mut any = false;
+                while let Ok(event) = events.pop() {
+                    recorder.event(&event)?;
+                    on_event(&event);
+                    any = true;
+                }
+                while let Ok(frame) = frames.pop() {
+                    recorder.frame(&frame)?;
+                    on_frame(&frame);
+                    any = true;
+                }
+                Ok(any)
+            };
+            while !finished.load(Ordering::Acquire) {
+                if stop.load(Ordering::Relaxed) && !stop_sent {
+                    stop_sent = operator_in.push(OperatorCommand::EStop).is_ok();
+                }
+                if !drain(&mut recorder)? {
+                    std::thread::sleep(std::time::Duration::from_micros(200));
+                }
             }
-            while let Ok(frame) = frames.pop() {
-                recorder.frame(&frame)?;
-                on_frame(&frame);
-                any = true;
-            }
-            Ok(any)
-        };
-        while !finished.load(Ordering::Acquire) {
-            if stop.load(Ordering::Relaxed) && !stop_sent {
-                stop_sent = operator_in.push(OperatorCommand::EStop).is_ok();
-            }
-            if !drain(&mut recorder)? {
-                std::thread::sleep(std::time::Duration::from_micros(200));
-            }
-        }
-        let result = looping.join().map_err(|_| SessionError::LoopThread)?;
-        drain(&mut recorder)?;
-        Ok(result)
-    })??;
-    recorder.finish(&outcome)?;
-    Ok(outcome)
+            let result = looping.join().map_err(|_| SessionError::LoopThread)?;
+            drain(&mut recorder)?;
+            Ok(result)
+        },
+    )??;
+    recorder.finish(&session.outcome)?;
+    Ok(session)
 }

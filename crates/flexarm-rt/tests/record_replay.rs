@@ -41,12 +41,14 @@ fn a_recorded_run_replays_bit_for_bit() {
         &r.reference,
         &Shaping::None,
         &settings,
+        Default::default(),
         &dir,
         &stop,
         &mut |_| events += 1,
         &mut |_| frames += 1,
     )
-    .unwrap();
+    .unwrap()
+    .outcome;
     assert_eq!(live.ending, Ending::Finished);
     assert_eq!(frames as u64, live.cycles);
     assert!(events >= 4, "power-on, at home, start, finish: {events}");
@@ -74,12 +76,14 @@ fn a_recorded_run_replays_bit_for_bit() {
             &r.reference,
             &Shaping::None,
             &settings,
+            Default::default(),
             &again,
             &stop,
             &mut |_| {},
             &mut |_| {},
         )
-        .unwrap();
+        .unwrap()
+        .outcome;
         assert_eq!(outcome.cycles, live.cycles);
         let (mismatches, first) = replay.mismatches();
         match same {
@@ -121,6 +125,7 @@ fn a_record_cut_short_replays_up_to_its_last_whole_line() {
         &r.reference,
         &Shaping::None,
         &simulated(0.2),
+        Default::default(),
         &dir,
         &stop,
         &mut |_| {},
