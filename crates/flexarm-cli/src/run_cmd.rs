@@ -74,7 +74,7 @@ pub struct Args {
     /// the controller's code faster or slower than designed (its discrete
     /// gains and filters keep their design period), as Table 11.1's
     /// "maximum allowable sampling rate" was found.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     rate: Option<f64>,
     /// The clock; default simulated for sim and replay, wall for remote.
     #[arg(long, value_enum)]
@@ -86,10 +86,10 @@ pub struct Args {
     #[arg(long, requires = "rt")]
     cpu: Option<usize>,
     /// How long the reference runs (s); default the manoeuvre or motion plus 5 s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Move the arm from where it is to the reference's start first, at this speed (rad/s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     homing_speed: Option<f64>,
     /// A fault the simulated boards develop, KIND:INDEX@SECONDS (sim backend):
     /// accelerometer-dead|stuck|saturated|nan|noisy:CHANNEL, encoder-jump|cable:JOINT (from 0). Repeatable.
@@ -102,7 +102,7 @@ pub struct Args {
     #[arg(long)]
     ideal_converters: bool,
     /// The accelerometer A/D's range (± g) with 12-bit boards.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     adc_range_g: f64,
     /// Controller and sensor settings over the thesis' (see `flexarm experiment`).
     #[arg(long)]
@@ -156,6 +156,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     });
     if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
         bail!("--duration {duration_s}: it must be in (0, {MAX_DURATION_S}] s");
+    }
+    if let Some(speed) = args.homing_speed {
+        let top = flexarm_rt::safety::SafetyLimits::default().max_speed_rad_s;
+        if !(speed > 0.0 && speed <= top) {
+            bail!(
+                "--homing-speed {speed}: the homing speed must be in (0, {top:.3}] rad/s (the joints' limit)"
+            );
+        }
     }
     let period_s = 1.0 / rate_hz;
     let accelerometers = choice.uses_accelerometers().then_some(settings.accelerometers);
