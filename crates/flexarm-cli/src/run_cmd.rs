@@ -127,15 +127,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let robot = robot_arg::load_design(&args.robot)?;
     let settings = experiment_arg::load(args.experiment.as_ref())?;
     let designs = robot.designs(settings.controllers);
-    let mut controllers = Controllers {
-        main: choice.build(&designs)?,
-        fallback: ControllerChoice::Pd.build(&designs)?,
-    };
+    let main = choice.build(&designs)?;
     let reference = match &args.motion {
         Some(path) => Reference::Motion(motion_arg::load(path, &robot)?),
         None => experiments::reference(StandardTest::Tracking, designs.arm().dims().joints).into(),
     };
-    let design_rate_hz = 1.0 / controllers.main.sample_period_s();
+    let design_rate_hz = 1.0 / main.sample_period_s();
     let rate_hz = args.rate.unwrap_or(design_rate_hz);
     if !(flexarm_rt::runtime::MIN_RATE_HZ..=flexarm_rt::runtime::MAX_RATE_HZ).contains(&rate_hz) {
         bail!(
@@ -166,6 +163,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
     let period_s = 1.0 / rate_hz;
+    // The fallback PD at the loop's period (its derivative filter is discrete).
+    let mut controllers = Controllers {
+        main,
+        fallback: ControllerChoice::fallback_pd(&designs, period_s)?,
+    };
     let accelerometers = choice.uses_accelerometers().then_some(settings.accelerometers);
     let (adc, dac) = match args.ideal_converters {
         true => (Converter::Ideal, Converter::Ideal),

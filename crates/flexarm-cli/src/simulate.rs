@@ -63,9 +63,13 @@ pub struct Args {
     #[arg(long)]
     experiment: Option<PathBuf>,
     /// Disconnect one tip accelerometer during the run, CHANNEL@SECONDS with CHANNEL
-    /// one of a2y, a2z, a3y, a3z (the hazard of §12.2.4), e.g. `a3z@2.0`.
+    /// one of a2y, a2z, a3y, a3z (the hazard of §12.2.4), e.g. `a3z@2.0`: the
+    /// runtime's sensor monitor detects it and the run falls back to PD.
     #[arg(long)]
     disconnect: Option<String>,
+    /// With --disconnect: log the detected fault but keep the controller (the thesis' arm, §12.2.4).
+    #[arg(long, requires = "disconnect")]
+    no_fallback: bool,
     /// Disturbance impulse at the tip, Y,Z along the forearm's y and z (N·s).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = experiments::DEFAULT_IMPULSE_N_S)]
     impulse: Vec<f64>,
@@ -170,6 +174,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     experiment.impulse_n_s = [args.impulse[0], args.impulse[1]];
     experiment.allow_outside_limits = args.limits.allow_outside_limits;
     experiment.plant_options = plant_options;
+    experiment.sensor_fallback = args.disconnect.is_some() && !args.no_fallback;
     if experiment.accelerometers.is_some() {
         let disconnection = args.disconnect.as_deref().map(parse_disconnection).transpose()?;
         experiment.accelerometers = Some(AccelerometerConfig {
@@ -240,6 +245,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut warnings = robot.warnings();
     for w in &result.warnings {
         limits_arg::warn(w.clone(), &mut warnings);
+    }
+    for fault in &result.faults {
+        limits_arg::warn(
+            format!(
+                "{} detected at {:.4} s: the run fell back to PD with gravity and friction compensation",
+                fault.cause.describe(),
+                fault.time_s
+            ),
+            &mut warnings,
+        );
+    }
+    if experiment.sensor_fallback && result.faults.is_empty() {
+        limits_arg::warn("the sensor monitor detected no fault".to_string(), &mut warnings);
     }
 
     let measures = result.measures.named();

@@ -114,23 +114,23 @@ impl ControllerChoice {
         })
     }
 
+    /// The fallback a runtime switches to on a sensor fault (§12.2.4): the
+    /// PD of `designs`' settings (Table 7.1, gravity and friction
+    /// compensation; encoders only) sampled every `period_s` (s, the loop's).
+    pub fn fallback_pd(designs: &Designs, period_s: f64) -> Result<Box<dyn Controller + Send>, BuildError> {
+        let config = PdConfig {
+            sample_period_s: period_s,
+            ..designs.settings.pd.clone()
+        };
+        build_pd(designs, &config).map_err(|reason| BuildError {
+            controller: ControllerChoice::Pd.key(),
+            reason,
+        })
+    }
+
     fn build_unnamed(self, designs: &Designs) -> Result<Box<dyn Controller + Send>, BuildFailure> {
         let settings = &designs.settings;
-        let pd = |config: &PdConfig| -> Result<Box<dyn Controller + Send>, BuildFailure> {
-            let Some(nominal) = &designs.nominal else {
-                return Ok(Box::new(JointPd::new(config.clone(), designs.arm.clone())?));
-            };
-            let gains = &config.gains;
-            for (what, given) in [
-                ("proportional_v_per_rad", gains.proportional_v_per_rad.len()),
-                ("derivative_v_s_per_rad", gains.derivative_v_s_per_rad.len()),
-            ] {
-                if given != 3 {
-                    return Err(BuildFailure::ThesisGainCount { what, given });
-                }
-            }
-            Ok(Box::new(PdController::new(config.clone(), nominal)))
-        };
+        let pd = |config: &PdConfig| build_pd(designs, config);
         Ok(match self {
             ControllerChoice::Pd => pd(&settings.pd)?,
             ControllerChoice::PdHigh => pd(&settings.pd_high)?,
@@ -171,6 +171,24 @@ impl ControllerChoice {
             }
         })
     }
+}
+
+/// `config`'s PD on `designs`' arm: the thesis-layout PD on the reduced
+/// model (three joints), the joint PD on any other arm.
+fn build_pd(designs: &Designs, config: &PdConfig) -> Result<Box<dyn Controller + Send>, BuildFailure> {
+    let Some(nominal) = &designs.nominal else {
+        return Ok(Box::new(JointPd::new(config.clone(), designs.arm.clone())?));
+    };
+    let gains = &config.gains;
+    for (what, given) in [
+        ("proportional_v_per_rad", gains.proportional_v_per_rad.len()),
+        ("derivative_v_s_per_rad", gains.derivative_v_s_per_rad.len()),
+    ] {
+        if given != 3 {
+            return Err(BuildFailure::ThesisGainCount { what, given });
+        }
+    }
+    Ok(Box::new(PdController::new(config.clone(), nominal)))
 }
 
 /// The workload on which a controller step is timed (Table 11.1's cost), for

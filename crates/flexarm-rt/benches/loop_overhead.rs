@@ -170,7 +170,7 @@ fn on_the_simulated_arm_per_10000_cycles(bencher: divan::Bencher, controller: &s
                     .expect("boards");
             let controllers = Controllers {
                 main,
-                fallback: ControllerChoice::Pd.build(&designs).expect("pd"),
+                fallback: ControllerChoice::fallback_pd(&designs, period_s).expect("pd"),
             };
             (hardware, controllers, period_s)
         })

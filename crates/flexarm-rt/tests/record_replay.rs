@@ -66,7 +66,7 @@ fn a_recorded_run_replays_bit_for_bit() {
         assert_eq!(replay.len() as u64, live.cycles);
         let mut controllers = Controllers {
             main: choice.build(&designs).unwrap(),
-            fallback: ControllerChoice::Pd.build(&designs).unwrap(),
+            fallback: ControllerChoice::fallback_pd(&designs, 1e-3).unwrap(),
         };
         let again = dir.join(format!("again-{}", choice.key()));
         std::fs::create_dir_all(&again).unwrap();

@@ -57,7 +57,7 @@ fn compare(choice: ControllerChoice, duration_s: f64) {
     .unwrap();
     let mut controllers = Controllers {
         main: choice.build(&designs).unwrap(),
-        fallback: ControllerChoice::Pd.build(&designs).unwrap(),
+        fallback: ControllerChoice::fallback_pd(&designs, period_s).unwrap(),
     };
     let cycles = (duration_s / period_s).round() as usize;
     let (frames_in, mut frames) = rtrb::RingBuffer::new(cycles + 8);

@@ -13,6 +13,7 @@ use flexarm_model::trajectory::Trajectory;
 pub use flexarm_model::trajectory::{
     OTHER_ARM_STEP_DEG, STANDARD_END_DEG, STANDARD_RISE_TIME_S, STANDARD_START_DEG, standard_manoeuvre,
 };
+use flexarm_rt::faults::Fault;
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sim::{RunConfig, RunLog, SignalSample, SimError, TipImpulse};
 use flexarm_sim::small_deflection;
@@ -111,6 +112,11 @@ pub struct Experiment {
     /// for the step responses of §7.4 and §8.5 ([`crate::scenarios`]).
     #[serde(default)]
     pub plant_options: PlantOptions,
+    /// Watch the sensors as the runtime does (`flexarm_rt::faults`) and fall
+    /// back to PD with gravity and friction compensation on a sensor fault
+    /// (§12.2.4's reconfiguration); off, a run is what the simulator always did.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub sensor_fallback: bool,
 }
 
 impl Experiment {
@@ -128,6 +134,7 @@ impl Experiment {
                 .then(flexarm_sim::sensors::AccelerometerConfig::default),
             allow_outside_limits: false,
             plant_options: PlantOptions::default(),
+            sensor_fallback: false,
         }
     }
 
@@ -251,6 +258,8 @@ pub struct ExperimentResult<M = Measures> {
     /// outside the joint ranges (allowed by the experiment), deflections
     /// beyond the small-deflection model ([`flexarm_sim::small_deflection`]).
     pub warnings: Vec<String>,
+    /// The sensor faults detected where [`Experiment::sensor_fallback`] is on.
+    pub faults: Vec<Fault>,
 }
 
 impl<M> ExperimentResult<M> {
@@ -260,6 +269,7 @@ impl<M> ExperimentResult<M> {
             log: self.log,
             measures: f(self.measures),
             warnings: self.warnings,
+            faults: self.faults,
         }
     }
 }
@@ -473,7 +483,24 @@ pub(crate) fn simulate<M>(
         impulse: run.impulse,
         accelerometers: experiment.accelerometers,
     };
-    let log = flexarm_rt::simulation::run(plant, controller.as_mut(), &config, progress)?;
+    let (log, faults) = match experiment.sensor_fallback {
+        false => (
+            flexarm_rt::simulation::run(plant, controller.as_mut(), &config, progress)?,
+            Vec::new(),
+        ),
+        true => {
+            let mut fallback = ControllerChoice::fallback_pd(designs, controller.sample_period_s())?;
+            let monitor = flexarm_rt::faults::MonitorSettings::default();
+            flexarm_rt::simulation::run_monitored(
+                plant,
+                controller.as_mut(),
+                fallback.as_mut(),
+                monitor,
+                &config,
+                progress,
+            )?
+        }
+    };
     let measures = measures(&log.signals);
     if let Err(beyond) = small_deflection::check_run(&*run.plant_arm, &log) {
         warnings.push(beyond.to_string());
@@ -482,6 +509,7 @@ pub(crate) fn simulate<M>(
         log,
         measures,
         warnings,
+        faults,
     })
 }
 

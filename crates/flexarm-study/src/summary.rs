@@ -365,6 +365,7 @@ mod tests {
                 chunk_s: 2e-4,
                 ..RunLog::default()
             },
+            faults: Vec::new(),
             measures: Measures::Tracking(TrackingMeasures {
                 steady_state_error_deg: vec![value; 3],
                 max_tracking_error_deg: vec![value; 3],

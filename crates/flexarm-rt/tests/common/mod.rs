@@ -47,7 +47,7 @@ pub fn rig(choice: ControllerChoice, boards: SimulatedBoards, period_s: Option<f
         hardware,
         controllers: Controllers {
             main,
-            fallback: ControllerChoice::Pd.build(&designs).unwrap(),
+            fallback: ControllerChoice::fallback_pd(&designs, period_s).unwrap(),
         },
         reference,
     }
