@@ -27,6 +27,12 @@ pub struct Args {
     /// long is held (zero volts, brakes engaged) until it is activated again.
     #[arg(long, default_value_t = 20.0)]
     watchdog_ms: f64,
+    /// Serve at real-time priority (SCHED_FIFO) pinned to one core (--cpu, default the first), where permitted.
+    #[arg(long)]
+    rt: bool,
+    /// The core to pin the plant to with --rt.
+    #[arg(long, requires = "rt")]
+    cpu: Option<usize>,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -61,6 +67,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         signal_hook::consts::SIGHUP,
     ] {
         signal_hook::flag::register(signal, Arc::clone(&stop)).context("installing the signal handlers")?;
+    }
+    if args.rt {
+        let promotion = flexarm_rt::realtime::promote_current_thread(Some(args.cpu.unwrap_or(0)));
+        for why in [promotion.realtime.err(), promotion.pinned_to.err()]
+            .into_iter()
+            .flatten()
+        {
+            eprintln!("warning: {why}");
+        }
     }
     outln!("listening on {}", server.local_addr()?);
     server.serve(&stop).context("serving the plant")?;

@@ -95,6 +95,9 @@ pub struct Args {
     /// accelerometer-dead|stuck|saturated|nan|noisy:CHANNEL, encoder-jump|cable:JOINT (from 0). Repeatable.
     #[arg(long)]
     fault: Vec<String>,
+    /// Consecutive cycles over their period that stop the arm (wall clock).
+    #[arg(long, default_value_t = 3)]
+    max_overruns: u32,
     /// Log a sensor fault but keep the controller (as the thesis' arm did, §12.2.4).
     #[arg(long)]
     no_fallback: bool,
@@ -258,6 +261,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         band_hz: settings.accelerometers.band_hz,
         homing_speed_rad_s: args.homing_speed,
         fallback_on_sensor_fault: !args.no_fallback,
+        max_consecutive_overruns: args.max_overruns.max(1),
         ..LoopSettings::default()
     };
 

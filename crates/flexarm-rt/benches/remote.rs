@@ -93,3 +93,27 @@ fn remote_cycle(bencher: divan::Bencher) {
     drop(remote);
     server.stop().unwrap();
 }
+
+/// The protocol's round trip alone: a Read → Inputs exchange (the plant
+/// reads its boards without advancing), issue 14 §6's ≤ 50 µs median.
+#[divan::bench(sample_count = 200, sample_size = 20)]
+fn remote_read_round_trip(bencher: divan::Bencher) {
+    let config = ServerConfig {
+        watchdog_timeout_s: 3600.0,
+        ..ServerConfig::default()
+    };
+    let server = PlantServer::bind("127.0.0.1:0", arm(), config)
+        .unwrap()
+        .spawn()
+        .unwrap();
+    let patient = RemoteConfig {
+        timeout_s: 1.0,
+        retries: 0,
+    };
+    let mut remote = RemoteHardware::connect(server.address(), &settings(), patient).unwrap();
+    remote.configure().unwrap();
+    let mut inputs = RawInputs::sized(remote.info());
+    bencher.bench_local(|| remote.read(&mut inputs).unwrap());
+    drop(remote);
+    server.stop().unwrap();
+}
