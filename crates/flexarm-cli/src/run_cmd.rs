@@ -4,14 +4,18 @@
 //! plant in another process (`--backend remote`, `flexarm plant`) or a
 //! recorded run (`--backend replay`). It records frames.csv, events.jsonl
 //! (state changes and faults), hardware.json, outcome.json and timing.csv
-//! (the wake-up and compute histograms), prints the timing and the faults,
+//! (the wake-up and compute histograms) and, on the in-process arm, what
+//! `simulate` writes of the true arm (run.csv, the plots, the measures);
+//! it prints the timing and the faults,
 //! and exits non-zero naming the fault when the safety chain trips (the
 //! record complete). Ctrl-C presses the E-stop; a second Ctrl-C aborts.
 
+use crate::output::{measures_table, write_run_csv};
 use crate::run_folder::RunFolder;
-use crate::{experiment_arg, interrupt, motion_arg, robot_arg};
+use crate::{experiment_arg, interrupt, motion_arg, plots, robot_arg};
 use anyhow::{Context, bail};
 use flexarm_control::controllers::ControllerChoice;
+use flexarm_control::shaping::command::{ShapedCommand, Shaping};
 use flexarm_model::motion::Reference;
 use flexarm_rt::hardware::ArmHardware;
 use flexarm_rt::io::Converter;
@@ -192,7 +196,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !faults.is_empty() && args.backend != Backend::Sim {
         bail!("--fault: faults are injected into the in-process simulated arm (--backend sim)");
     }
-    let mut hardware: Box<dyn ArmHardware> = match args.backend {
+    // The in-process arm also records the truth (as a simulation does) for
+    // run.csv, the plots and the measures, when the run starts at the
+    // reference (no homing) and fits the simulator's bounds.
+    let log_every = ((1e-3 / period_s).round() as u64).max(1);
+    let cycles = (duration_s / period_s).round();
+    let truth_fits = args.homing_speed.is_none()
+        && cycles / log_every as f64 <= flexarm_model::bounds::MAX_LOG_ROWS
+        && cycles * 10.0 <= flexarm_model::bounds::MAX_SIGNAL_SAMPLES;
+    let mut arm: Arm = match args.backend {
         Backend::Sim => {
             let plant_arm =
                 robot_arg::load_plant(args.plant.as_deref())?.unwrap_or_else(|| Arc::clone(designs.arm()));
@@ -208,13 +220,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 faults,
                 ..SimulatedBoards::default()
             };
-            Box::new(SimulatedHardware::new(
-                plant,
-                initial,
-                accelerometers,
-                period_s,
-                boards,
-            )?)
+            let simulated = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)?;
+            Arm::Sim(match truth_fits {
+                true => simulated.with_truth(log_every, cycles as usize),
+                false => simulated,
+            })
         }
         Backend::Remote => {
             let address = args
@@ -227,7 +237,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 dac,
                 initial_angles_rad: reference.initial_angles_rad().to_vec(),
             };
-            Box::new(
+            Arm::Remote(
                 RemoteHardware::connect(address, &plant_settings, RemoteConfig::default())
                     .with_context(|| format!("connecting to the plant at {address}"))?,
             )
@@ -245,7 +255,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     replay.len()
                 );
             }
-            Box::new(replay)
+            Arm::Replay(replay)
         }
     };
     let clock = args.clock.unwrap_or(match args.backend {
@@ -271,7 +281,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     eprintln!(
         "{} on {} at {rate_hz} Hz ({} clock), recording into {} (Ctrl-C: E-stop)",
         choice.key(),
-        hardware.info().name,
+        arm.hardware().info().name,
         match clock {
             Clock::Simulated => "simulated",
             Clock::Wall => "wall",
@@ -280,8 +290,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let total = (duration_s * rate_hz).round().max(1.0);
     let mut next_report = 0.1;
+    let mut references = Vec::new();
     let session = run_recorded(
-        &mut *hardware,
+        arm.hardware(),
         &mut controllers,
         &reference,
         &Default::default(),
@@ -294,6 +305,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         &stop,
         &mut |event| print_event(event),
         &mut |frame| {
+            if truth_fits && frame.cycle.is_multiple_of(log_every) {
+                references.push(frame.reference_rad[..frame.joints].to_vec());
+            }
             let done = frame.cycle as f64 / total;
             if done >= next_report {
                 eprint!("\r{:>3.0} % ", 100.0 * done);
@@ -312,12 +326,36 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let outcome = session.outcome;
     write_timing(folder.dir(), &outcome)?;
+    let mut written = vec![
+        "frames.csv",
+        "events.jsonl",
+        "hardware.json",
+        "outcome.json",
+        "timing.csv",
+    ];
+    if let Arm::Sim(simulated) = &mut arm {
+        let mut command = ShapedCommand::new(&reference, &Shaping::None)?;
+        let name = choice.key().to_string();
+        if let Some(log) = flexarm_rt::simulation::truth_log(simulated, &mut command, references, name) {
+            let end_s = match &reference {
+                Reference::Motion(plan) => plan.manoeuvre_end_s(),
+                Reference::Trajectory(t) => t.end_time_s(),
+            };
+            let measures = flexarm_study::metrics::tracking_measures(&log.signals, end_s).named();
+            let title = format!(
+                "{} on the simulated {}: the true arm",
+                choice.key(),
+                designs.arm().name()
+            );
+            outln!("{}", measures_table(&title, &measures, None));
+            write_run_csv(&log, &folder.dir().join("run.csv"))?;
+            plots::write_run_plots(&log, folder.dir(), &title)?;
+            written.extend(["run.csv", "joints.svg", "deflections.svg", "voltages.svg"]);
+        }
+    }
     folder.commit()?;
     outln!("{}", outcome_text(&outcome, rate_hz));
-    outln!(
-        "wrote frames.csv, events.jsonl, hardware.json, outcome.json and timing.csv in {}",
-        args.out.display()
-    );
+    outln!("wrote {} in {}", written.join(", "), args.out.display());
     if outcome.ending == Ending::Tripped {
         let cause = outcome
             .faults
@@ -337,6 +375,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The backend, kept by kind: the in-process arm's truth is read after the run.
+enum Arm {
+    Sim(SimulatedHardware),
+    Remote(RemoteHardware),
+    Replay(ReplayHardware),
+}
+
+impl Arm {
+    fn hardware(&mut self) -> &mut (dyn ArmHardware + Send) {
+        match self {
+            Arm::Sim(h) => h,
+            Arm::Remote(h) => h,
+            Arm::Replay(h) => h,
+        }
+    }
 }
 
 /// `accelerometer-dead:3@1.2` → channel 3 dead from 1.2 s.

@@ -237,3 +237,43 @@ fn impossible_runs_are_refused_before_anything_moves() {
     assert!(!dir.join("never").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// With ideal converters the runtime on the in-process arm (its monitor and
+/// limits watching) writes the same run.csv as `simulate`, byte for byte.
+#[test]
+fn run_with_ideal_converters_writes_what_simulate_writes() {
+    let dir = scratch_dir("run-as-simulate");
+    for controller in ["pd", "gs-lqr"] {
+        let (run, sim) = (
+            dir.join(format!("run-{controller}")),
+            dir.join(format!("sim-{controller}")),
+        );
+        let o = flexarm(&[
+            "run",
+            "--controller",
+            controller,
+            "--duration",
+            "2",
+            "--ideal-converters",
+            "--out",
+            run.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o).1);
+        let o = flexarm(&[
+            "simulate",
+            "--controller",
+            controller,
+            "--duration",
+            "2",
+            "--out",
+            sim.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o).1);
+        let (a, b) = (
+            std::fs::read(run.join("run.csv")).unwrap(),
+            std::fs::read(sim.join("run.csv")).unwrap(),
+        );
+        assert!(a == b, "{controller}: run.csv differs from simulate's");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

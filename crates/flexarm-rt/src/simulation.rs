@@ -16,9 +16,7 @@ use crate::sim_hardware::{SimulatedBoards, SimulatedHardware, TrueSample};
 use flexarm_control::Controller;
 use flexarm_control::shaping::command::ShapedCommand;
 use flexarm_sim::plant::Plant;
-use flexarm_sim::sim::{
-    MIN_CONTROLLER_SAMPLES, PlannedWork, RunConfig, RunLog, SignalSample, SimError, period_cut,
-};
+use flexarm_sim::sim::{MIN_CONTROLLER_SAMPLES, PlannedWork, RunConfig, RunLog, SignalSample, SimError};
 use flexarm_sim::simulated_arm::SignalSizeMismatch;
 
 /// Runs `controller` against `plant` for `config.duration_s`; `progress`
@@ -102,10 +100,7 @@ fn simulate<'a>(
     }
     let log_every = ((config.log_period_s / period).round() as usize).max(1);
     let arm = plant.shared_arm();
-    let (joints, sensed_links) = (
-        arm.dims().joints,
-        arm.sensed_links().iter().map(|l| l.joint + 1).collect(),
-    );
+    let joints = arm.dims().joints;
     let hardware = SimulatedHardware::new(
         plant,
         config.initial_state.clone(),
@@ -165,19 +160,34 @@ fn simulate<'a>(
     if let Some(failure) = hardware.failure() {
         return Err(SimError::Integration(failure.clone()));
     }
-    let Some(mut truth) = hardware.take_truth() else {
-        return Err(SimError::Runtime("the simulation recorded no truth".into()));
-    };
-    // The rows, with the reference the controller followed; the final row
-    // at the plant's own clock after the last period, with the last volts.
+    let log = truth_log(&mut hardware, &mut command, recording.references, controller_name)
+        .ok_or_else(|| SimError::Runtime("the simulation recorded no truth".into()))?;
+    (recording.progress)(1.0);
+    Ok((log, outcome.faults))
+}
+
+/// The simulator's [`RunLog`] from what `hardware` recorded of the true arm
+/// ([`SimulatedHardware::with_truth`]) and the reference angles of its logged
+/// cycles (`references`, in order): the rows with those references, the
+/// final row at the plant's own clock after the last period (with the last
+/// logged volts), and the full-rate signals with the tracking error against
+/// `command` sampled at their times. `None` without a truth record.
+pub fn truth_log(
+    hardware: &mut SimulatedHardware,
+    command: &mut ShapedCommand,
+    references: Vec<Vec<f64>>,
+    controller: String,
+) -> Option<RunLog> {
+    let mut truth = hardware.take_truth()?;
+    let model = hardware.arm().arm();
+    let joints = model.dims().joints;
     let mut rows = std::mem::take(&mut truth.rows);
-    for (row, reference) in rows.iter_mut().zip(recording.references) {
+    for (row, reference) in rows.iter_mut().zip(references) {
         row.reference_rad = reference;
     }
     let mut reference = command.new_reference();
     if let (Some(end), Some(last)) = (truth.end.take(), rows.last().cloned()) {
         command.sample_into(end.time_s, &mut reference);
-        let model = hardware.arm().arm();
         let mut deflections_m = vec![0.0; model.dims().tip_channels];
         model.link_tip_deflections_m(&end.q, &mut deflections_m);
         rows.push(flexarm_sim::sim::LogRow {
@@ -208,16 +218,14 @@ fn simulate<'a>(
             }
         })
         .collect();
-    (recording.progress)(1.0);
-    let chunk_s = period_cut(period, config.accelerometers).chunk_s;
-    let log = RunLog {
-        controller: controller_name,
+    let period_s = hardware.info_period_s();
+    Some(RunLog {
+        controller,
         rows,
         signals,
-        sensed_links,
-        sample_period_s: period,
-        log_period_s: log_every as f64 * period,
-        chunk_s,
-    };
-    Ok((log, outcome.faults))
+        sensed_links: model.sensed_links().iter().map(|l| l.joint + 1).collect(),
+        sample_period_s: period_s,
+        log_period_s: truth.log_every as f64 * period_s,
+        chunk_s: hardware.arm().cut().chunk_s,
+    })
 }
