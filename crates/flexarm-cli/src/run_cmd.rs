@@ -221,10 +221,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 ..SimulatedBoards::default()
             };
             let simulated = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)?;
-            Arm::Sim(match truth_fits {
+            Arm::Sim(Box::new(match truth_fits {
                 true => simulated.with_truth(log_every, cycles as usize),
                 false => simulated,
-            })
+            }))
         }
         Backend::Remote => {
             let address = args
@@ -379,7 +379,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 /// The backend, kept by kind: the in-process arm's truth is read after the run.
 enum Arm {
-    Sim(SimulatedHardware),
+    Sim(Box<SimulatedHardware>),
     Remote(RemoteHardware),
     Replay(ReplayHardware),
 }
@@ -387,7 +387,7 @@ enum Arm {
 impl Arm {
     fn hardware(&mut self) -> &mut (dyn ArmHardware + Send) {
         match self {
-            Arm::Sim(h) => h,
+            Arm::Sim(h) => h.as_mut(),
             Arm::Remote(h) => h,
             Arm::Replay(h) => h,
         }
