@@ -7,7 +7,9 @@
 use flexarm_model::ArmModel;
 use flexarm_rt::hardware::ArmHardware;
 use flexarm_rt::io::{Converter, HardwareInfo, RawInputs, RawOutputs};
-use flexarm_rt::remote::{PlantServer, PlantSettings, RemoteConfig, RemoteHardware, ServerConfig};
+use flexarm_rt::remote::{
+    PlantServer, PlantSettings, RemoteConfig, RemoteHardware, RunningServer, ServerConfig,
+};
 use flexarm_rt::sim_hardware::{SimulatedBoards, SimulatedHardware};
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sensors::AccelerometerConfig;
@@ -75,20 +77,7 @@ fn in_process_cycle(bencher: divan::Bencher) {
 /// loopback UDP (the plant integrates the period in between).
 #[divan::bench(sample_count = 200, sample_size = 20)]
 fn remote_cycle(bencher: divan::Bencher) {
-    let config = ServerConfig {
-        // divan pauses between samples: no watchdog here.
-        watchdog_timeout_s: 3600.0,
-        ..ServerConfig::default()
-    };
-    let server = PlantServer::bind("127.0.0.1:0", arm(), config)
-        .unwrap()
-        .spawn()
-        .unwrap();
-    let patient = RemoteConfig {
-        timeout_s: 1.0,
-        retries: 0,
-    };
-    let mut remote = RemoteHardware::connect(server.address(), &settings(), patient).unwrap();
+    let (server, mut remote) = connected();
     cycles(bencher, &mut remote);
     drop(remote);
     server.stop().unwrap();
@@ -98,6 +87,17 @@ fn remote_cycle(bencher: divan::Bencher) {
 /// reads its boards without advancing), issue 14 §6's ≤ 50 µs median.
 #[divan::bench(sample_count = 200, sample_size = 20)]
 fn remote_read_round_trip(bencher: divan::Bencher) {
+    let (server, mut remote) = connected();
+    remote.configure().unwrap();
+    let mut inputs = RawInputs::sized(remote.info());
+    bencher.bench_local(|| remote.read(&mut inputs).unwrap());
+    drop(remote);
+    server.stop().unwrap();
+}
+
+/// A plant on its own thread and a patient client connected to it (divan
+/// pauses between samples: no watchdog, a long timeout, no retransmission).
+fn connected() -> (RunningServer, RemoteHardware) {
     let config = ServerConfig {
         watchdog_timeout_s: 3600.0,
         ..ServerConfig::default()
@@ -110,10 +110,6 @@ fn remote_read_round_trip(bencher: divan::Bencher) {
         timeout_s: 1.0,
         retries: 0,
     };
-    let mut remote = RemoteHardware::connect(server.address(), &settings(), patient).unwrap();
-    remote.configure().unwrap();
-    let mut inputs = RawInputs::sized(remote.info());
-    bencher.bench_local(|| remote.read(&mut inputs).unwrap());
-    drop(remote);
-    server.stop().unwrap();
+    let remote = RemoteHardware::connect(server.address(), &settings(), patient).unwrap();
+    (server, remote)
 }

@@ -32,10 +32,10 @@ fn standard_manoeuvre_under_pd_on_the_high_order_plant(bencher: divan::Bencher) 
 /// costs a simulation (issue 13 §4), the design excluded.
 #[divan::bench(args = ["none", "scheduled-zvd-2-modes"], sample_count = 10)]
 fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
-    use flexarm_control::shaping::{ShaperKind, ShaperOptions, command::Shaping};
+    use flexarm_control::shaping::command::Shaping;
     use flexarm_model::inverse_kinematics::ElbowArm;
     use flexarm_model::motion::{MotionPlan, Reference};
-    use flexarm_study::motion_runs::{self, ModeSource, ModelHold, ShaperRequest};
+    use flexarm_study::motion_runs;
     let model = robots::thesis();
     let designs = Designs::new(&model);
     let text = include_str!("../../flexarm-model/motions/pick-and-place.toml");
@@ -43,19 +43,7 @@ fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
     let reference = Reference::Motion(std::sync::Arc::new(plan));
     let shaping = match shaping {
         "none" => Shaping::None,
-        _ => motion_runs::design_shaping(
-            &designs,
-            &reference,
-            &ShaperRequest {
-                kind: ShaperKind::Zvd,
-                modes: ModeSource::Model {
-                    count: 2,
-                    hold: ModelHold::Pd,
-                },
-                options: ShaperOptions::default(),
-            },
-        )
-        .unwrap(),
+        _ => two_mode_zvd(&designs, &reference),
     };
     let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
     experiment.duration_s = Some(12.0);
@@ -78,27 +66,15 @@ fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
 /// motion, whose stick-slip costs the integrator differently).
 #[divan::bench(args = ["none", "identity", "zvd-2-modes"], sample_count = 10)]
 fn standard_manoeuvre_shaped_under_pd(bencher: divan::Bencher, shaping: &str) {
-    use flexarm_control::shaping::{ShaperKind, ShaperOptions, command::Shaping};
+    use flexarm_control::shaping::command::Shaping;
     use flexarm_model::motion::Reference;
-    use flexarm_study::motion_runs::{self, ModeSource, ModelHold, ShaperRequest};
+    use flexarm_study::motion_runs;
     let designs = Designs::new(&robots::thesis());
     let reference = Reference::Trajectory(flexarm_model::trajectory::standard_manoeuvre());
     let shaping = match shaping {
         "none" => Shaping::None,
         "identity" => Shaping::Whole(flexarm_control::shaping::Shaper::identity()),
-        _ => motion_runs::design_shaping(
-            &designs,
-            &reference,
-            &ShaperRequest {
-                kind: ShaperKind::Zvd,
-                modes: ModeSource::Model {
-                    count: 2,
-                    hold: ModelHold::Pd,
-                },
-                options: ShaperOptions::default(),
-            },
-        )
-        .unwrap(),
+        _ => two_mode_zvd(&designs, &reference),
     };
     let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
     experiment.duration_s = Some(10.0);
@@ -113,4 +89,22 @@ fn standard_manoeuvre_shaped_under_pd(bencher: divan::Bencher, shaping: &str) {
         )
         .unwrap()
     });
+}
+
+/// A two-mode ZVD from the PD-held modes (scheduled along a motion).
+fn two_mode_zvd(
+    designs: &Designs,
+    reference: &flexarm_model::motion::Reference,
+) -> flexarm_control::shaping::command::Shaping {
+    use flexarm_control::shaping::{ShaperKind, ShaperOptions};
+    use flexarm_study::motion_runs::{ModeSource, ModelHold, ShaperRequest};
+    let request = ShaperRequest {
+        kind: ShaperKind::Zvd,
+        modes: ModeSource::Model {
+            count: 2,
+            hold: ModelHold::Pd,
+        },
+        options: ShaperOptions::default(),
+    };
+    flexarm_study::motion_runs::design_shaping(designs, reference, &request).expect("the thesis arm's modes")
 }
