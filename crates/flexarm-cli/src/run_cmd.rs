@@ -446,6 +446,16 @@ fn print_event(event: &Event) {
                 ""
             }
         ),
+        Event::ResumeRefused {
+            time_s,
+            joint,
+            offset_rad,
+            ..
+        } => eprintln!(
+            "\nresume refused at {time_s:.4} s: joint {} is {:.4}° from where tele-operation began",
+            joint + 1,
+            offset_rad.to_degrees()
+        ),
         Event::State { .. } | Event::FallbackReset { .. } => {}
     }
 }

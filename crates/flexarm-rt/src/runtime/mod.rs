@@ -72,6 +72,8 @@ pub struct LoopSettings {
     /// fallback (off: the fault is logged and the controller goes on, as
     /// the thesis' arm did, §12.2.4).
     pub fallback_on_sensor_fault: bool,
+    /// How fast a jog moves a joint in tele-operation (rad/s).
+    pub jog_speed_rad_s: f64,
     /// Operator commands at given times of the loop's clock (s), in order:
     /// a scripted session (tests, a lab's procedure), as deterministic as the run.
     pub script: Vec<ScriptedCommand>,
@@ -95,6 +97,7 @@ impl Default for LoopSettings {
             homing_speed_rad_s: Some(0.1),
             max_consecutive_overruns: 3,
             fallback_on_sensor_fault: true,
+            jog_speed_rad_s: 0.05,
             script: Vec::new(),
         }
     }
@@ -151,6 +154,13 @@ pub enum Event {
     Fault { fault: Fault, fell_back: bool },
     /// The operator reset a latched fallback: the full controller again.
     FallbackReset { time_s: f64, cycle: u64 },
+    /// A resume refused: `joint` is `offset_rad` away from the paused motion.
+    ResumeRefused {
+        time_s: f64,
+        cycle: u64,
+        joint: usize,
+        offset_rad: f64,
+    },
 }
 
 /// Why the loop could not start.
@@ -220,6 +230,10 @@ pub struct LoopOutcome {
 /// Faults a run's outcome keeps; later ones are counted.
 pub const MAX_FAULTS_KEPT: usize = 256;
 
+/// How close to where tele-operation began every joint must be jogged back
+/// before the motion resumes (rad): the reference must not jump.
+pub const RESUME_TOLERANCE_RAD: f64 = 1e-3;
+
 /// Operator commands taken in one cycle; more wait for the next.
 pub const MAX_COMMANDS_PER_CYCLE: usize = 8;
 
@@ -274,7 +288,17 @@ impl LoopIo for LoopChannels {
 pub enum OperatorCommand {
     EStop,
     Stop,
+    /// Pause the motion and hand the joints to the operator (App. C.2's
+    /// tele-operation: each joint driven CW or CCW from the panel).
     Teleoperate,
+    /// In tele-operation, drive `joint` (from 0) at the jog speed in
+    /// `direction` (+1, −1; 0 stops it).
+    Jog {
+        joint: usize,
+        direction: i8,
+    },
+    /// Back to the motion, where it was paused: refused until every jogged
+    /// joint is back within [`RESUME_TOLERANCE_RAD`] of where it was.
     Resume,
     /// Back to the full controller after a sensor fault (the sensor fixed).
     ResetFallback,

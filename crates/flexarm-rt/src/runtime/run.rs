@@ -1,6 +1,7 @@
 //! The loop itself ([`run_loop`]): one cycle is read, condition, check,
 //! command, write, record.
 
+use super::RESUME_TOLERANCE_RAD;
 use super::{
     ControllerRefs, Ending, Event, Frame, LoopError, LoopIo, LoopOutcome, LoopSettings, MAX_CHANNELS,
     MAX_COMMANDS_PER_CYCLE, MAX_DURATION_S, MAX_FAULTS_KEPT, MAX_JOINTS, MAX_RATE_HZ, MAX_RAW_SAMPLES,
@@ -167,6 +168,12 @@ pub fn run_loop(
         transition(&mut state, SafetyEvent::AtHome, t0, 0, io);
     }
     let mut running_start_s = f64::NAN;
+    let mut jog = Teleoperation {
+        velocity_rad_s: vec![0.0; info.joints],
+        offset_rad: vec![0.0; info.joints],
+        paused_at_s: 0.0,
+        began_s: 0.0,
+    };
     let mut fallback_active = false;
     let mut heartbeat = 0u64;
     let mut consecutive_overruns = 0u32;
@@ -237,10 +244,34 @@ pub fn run_loop(
                     transition(&mut state, SafetyEvent::Stop, time_s, k, io);
                     outcome.ending = Ending::Stopped;
                 }
-                OperatorCommand::Teleoperate => {
-                    transition(&mut state, SafetyEvent::Teleoperate, time_s, k, io)
+                OperatorCommand::Teleoperate if state == SafetyState::Running => {
+                    jog.begin(time_s - running_start_s, time_s);
+                    transition(&mut state, SafetyEvent::Teleoperate, time_s, k, io);
                 }
-                OperatorCommand::Resume => transition(&mut state, SafetyEvent::Resume, time_s, k, io),
+                OperatorCommand::Teleoperate => {}
+                OperatorCommand::Jog { joint, direction } if state == SafetyState::Teleoperation => {
+                    if let Some(v) = jog.velocity_rad_s.get_mut(joint) {
+                        *v = f64::from(direction.signum()) * settings.jog_speed_rad_s;
+                    }
+                }
+                OperatorCommand::Jog { .. } => {}
+                OperatorCommand::Resume if state == SafetyState::Teleoperation => match jog.farthest() {
+                    Some((joint, offset_rad)) if offset_rad.abs() > RESUME_TOLERANCE_RAD => {
+                        io.event(&Event::ResumeRefused {
+                            time_s,
+                            cycle: k,
+                            joint,
+                            offset_rad,
+                        });
+                    }
+                    _ => {
+                        // The motion goes on from where it paused.
+                        running_start_s += time_s - jog.began_s;
+                        jog.velocity_rad_s.fill(0.0);
+                        transition(&mut state, SafetyEvent::Resume, time_s, k, io);
+                    }
+                },
+                OperatorCommand::Resume => {}
                 OperatorCommand::ResetFallback if fallback_active => {
                     fallback_active = false;
                     main.reset(&cycle.measurement, &cycle.reference);
@@ -315,8 +346,9 @@ pub fn run_loop(
                 command.sample_into(t, &mut cycle.reference);
             }
         }
-        // Tele-operation holds the reference where it is (a set-point the
-        // operator moves is the next step); the controller keeps running.
+        if state == SafetyState::Teleoperation {
+            jog.reference_into(&mut command, period_s, &mut cycle.reference);
+        }
         if matches!(state, SafetyState::Running | SafetyState::Teleoperation) {
             let active: &mut dyn Controller = match (fallback_active, fallback.as_deref_mut()) {
                 (true, Some(f)) => f,
@@ -498,4 +530,42 @@ fn frame_of(
     frame.encoder_counts[..joints].copy_from_slice(&cycle.inputs.encoder_counts);
     frame.accelerometer_counts[..raw].copy_from_slice(&cycle.inputs.accelerometer_counts);
     frame
+}
+
+/// Tele-operation's state: the motion's clock paused at `paused_at_s` (the
+/// loop's `began_s`), each joint's reference moved by the operator's jog.
+struct Teleoperation {
+    velocity_rad_s: Vec<f64>,
+    offset_rad: Vec<f64>,
+    paused_at_s: f64,
+    began_s: f64,
+}
+
+impl Teleoperation {
+    fn begin(&mut self, motion_time_s: f64, time_s: f64) {
+        self.velocity_rad_s.fill(0.0);
+        self.offset_rad.fill(0.0);
+        (self.paused_at_s, self.began_s) = (motion_time_s, time_s);
+    }
+
+    /// The joint jogged farthest from where it was, and by how much (rad).
+    fn farthest(&self) -> Option<(usize, f64)> {
+        self.offset_rad
+            .iter()
+            .copied()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    }
+
+    /// One period of jogging, and the reference it gives: the paused
+    /// motion's angles plus the offsets, moving at the jog velocities.
+    fn reference_into(&mut self, command: &mut ShapedCommand, period_s: f64, reference: &mut JointReference) {
+        command.sample_into(self.paused_at_s, reference);
+        for j in 0..self.offset_rad.len() {
+            self.offset_rad[j] += self.velocity_rad_s[j] * period_s;
+            reference.angles_rad[j] += self.offset_rad[j];
+            reference.velocities_rad_s[j] = self.velocity_rad_s[j];
+            reference.accelerations_rad_s2[j] = 0.0;
+        }
+    }
 }
