@@ -7,9 +7,10 @@
 //! accelerometer always moves by its noise, so a channel that repeats the
 //! same sample for [`MonitorSettings::stuck_samples`] samples is stuck (dead
 //! when the value is zero volts); one on its rail for
-//! [`MonitorSettings::saturated_samples`] is saturated; one whose
-//! sample-to-sample change has an rms beyond [`MonitorSettings::noise_limit_m_s2`]
-//! is noisy beyond its band. An encoder whose count moves more in one
+//! [`MonitorSettings::saturated_samples`] is saturated; one whose white
+//! noise, estimated from the second difference of its samples (which a
+//! motion or vibration in the sensors' band hardly has), exceeds
+//! [`MonitorSettings::noise_limit_m_s2`] is noisy beyond its band. An encoder whose count moves more in one
 //! period than the joint can ([`MonitorSettings::max_joint_speed_rad_s`]) has
 //! jumped. Any NaN is a fault.
 
@@ -59,6 +60,12 @@ pub enum FaultCause {
         joint: usize,
         speed_rad_s: f64,
     },
+    /// A tip accelerometer (band-passed, its channel not itself faulty)
+    /// reads more than the tip can take (Table 3.5's maximum tip acceleration).
+    TipAcceleration {
+        channel: usize,
+        acceleration_m_s2: f64,
+    },
     /// The operator pressed the E-stop.
     EmergencyStop,
     /// The controller's computation took longer than its period.
@@ -79,6 +86,18 @@ impl FaultCause {
                 | FaultCause::AccelerometerNoisy { .. }
                 | FaultCause::AccelerometerNan { .. }
         )
+    }
+
+    /// The accelerometer channel a sensor fault is on, if it is on one.
+    pub fn accelerometer_channel(&self) -> Option<usize> {
+        match *self {
+            FaultCause::AccelerometerDead { channel }
+            | FaultCause::AccelerometerStuck { channel }
+            | FaultCause::AccelerometerSaturated { channel }
+            | FaultCause::AccelerometerNoisy { channel, .. }
+            | FaultCause::AccelerometerNan { channel } => Some(channel),
+            _ => None,
+        }
     }
 
     /// In words, for the operator.
@@ -120,6 +139,12 @@ impl FaultCause {
                     speed_rad_s
                 )
             }
+            FaultCause::TipAcceleration {
+                channel,
+                acceleration_m_s2,
+            } => format!(
+                "tip accelerometer channel {channel} reads {acceleration_m_s2:.1} m/s², beyond the tip's limit"
+            ),
             FaultCause::EmergencyStop => "emergency stop".into(),
             FaultCause::Overrun { compute_s } => {
                 format!(
@@ -152,11 +177,15 @@ pub struct MonitorSettings {
     pub saturated_samples: usize,
     /// On an ideal A/D (no rails), the reading that counts as saturated (m/s²).
     pub saturation_m_s2: f64,
-    /// The rms of the sample-to-sample change, /√2, beyond which a channel
-    /// is noisy (m/s²): 1 m/s², 50 times the sensors' noise, above what a
-    /// 10 Hz vibration of 10 m/s² gives at 4 kHz (0.11 m/s²).
+    /// The white noise, rms (m/s²), beyond which a channel is noisy: 1 m/s²,
+    /// 50 times the sensors' (§8.4). It is estimated as the rms of the
+    /// second difference x[k] − 2x[k−1] + x[k−2] over √6 (exact for white
+    /// noise); a vibration of amplitude A at f adds A(2πf/f_s)², at 4 kHz
+    /// 2.5e-4 A at 10 Hz and 0.025 A at 100 Hz: a tip struck to 30 g at the
+    /// first modes stays far below.
     pub noise_limit_m_s2: f64,
-    /// Samples the noise estimate averages over (its time constant).
+    /// Samples the noise estimate averages over (its time constant), and
+    /// how long it must stay beyond the limit.
     pub noise_window_samples: usize,
     /// Above this a joint's encoder cannot move in one period (rad/s).
     pub max_joint_speed_rad_s: f64,
@@ -175,14 +204,18 @@ impl Default for MonitorSettings {
     }
 }
 
-/// Per channel: the last sample, how long it has repeated, how long on a
-/// rail, the running mean square of the change and samples seen.
+/// Per channel: the last two samples, how long the last has repeated, how
+/// long on a rail, the running mean square of the second difference and
+/// samples seen.
 #[derive(Debug, Clone, Copy, Default)]
 struct ChannelWatch {
     last: f64,
+    before_last: f64,
     repeats: usize,
     on_rail: usize,
     change_ms: f64,
+    /// Samples in a row the noise estimate has been beyond the limit.
+    noisy_for: usize,
     seen: usize,
 }
 
@@ -247,10 +280,13 @@ impl SensorMonitor {
                 w.on_rail = if saturated { w.on_rail + 1 } else { 0 };
                 if w.seen > 0 {
                     w.repeats = if counts == w.last { w.repeats + 1 } else { 0 };
-                    let change = adc.to_value(counts) - adc.to_value(w.last);
-                    w.change_ms += (change * change - w.change_ms) / s.noise_window_samples as f64;
                 }
-                w.last = counts;
+                if w.seen > 1 {
+                    let curvature =
+                        adc.to_value(counts) - 2.0 * adc.to_value(w.last) + adc.to_value(w.before_last);
+                    w.change_ms += (curvature * curvature - w.change_ms) / s.noise_window_samples as f64;
+                }
+                (w.before_last, w.last) = (w.last, counts);
                 w.seen += 1;
                 if w.on_rail >= s.saturated_samples {
                     return Some(FaultCause::AccelerometerSaturated { channel: c });
@@ -261,8 +297,15 @@ impl SensorMonitor {
                         false => FaultCause::AccelerometerStuck { channel: c },
                     });
                 }
-                let rms_m_s2 = (w.change_ms / 2.0).sqrt();
-                if w.seen > 2 * s.noise_window_samples && rms_m_s2 > s.noise_limit_m_s2 {
+                // Beyond the limit for a whole window: noise, not one spike
+                // (a blow at the tip, a quantisation step).
+                let rms_m_s2 = (w.change_ms / 6.0).sqrt();
+                w.noisy_for = if rms_m_s2 > s.noise_limit_m_s2 {
+                    w.noisy_for + 1
+                } else {
+                    0
+                };
+                if w.seen > 2 * s.noise_window_samples && w.noisy_for >= s.noise_window_samples {
                     return Some(FaultCause::AccelerometerNoisy { channel: c, rms_m_s2 });
                 }
             }

@@ -110,6 +110,12 @@ pub struct SafetyLimits {
     /// for every joint with no usable unit; 45 rpm at the joint (4.7 rad/s)
     /// is three times the standard manoeuvre's peak.
     pub max_speed_rad_s: f64,
+    /// The most a tip accelerometer may read (m/s², band-passed): Table
+    /// 3.5's maximum tip acceleration of the base motion, 11.5 g (the
+    /// elbow's is 15 g). At the first mode (about 3.9 Hz held by PD) that is
+    /// a vibration of 190 mm, far beyond the links' elastic range: the
+    /// tip-deflection limit the accelerometers can enforce.
+    pub max_tip_acceleration_m_s2: f64,
 }
 
 impl Default for SafetyLimits {
@@ -118,6 +124,7 @@ impl Default for SafetyLimits {
             braking_deceleration_rad_s2: 20.0,
             overtravel_rad: 0.5f64.to_radians(),
             max_speed_rad_s: 45.0 * std::f64::consts::TAU / 60.0,
+            max_tip_acceleration_m_s2: 11.5 * 9.80665,
         }
     }
 }
@@ -147,6 +154,22 @@ impl SafetyLimits {
             }
         }
         None
+    }
+}
+
+impl SafetyLimits {
+    /// The first accelerometer channel, not among `suspect` (bit c for
+    /// channel c: a channel found faulty), reading beyond the tip's limit.
+    pub fn check_tip(&self, accelerations_m_s2: &[f64], suspect: u32) -> Option<FaultCause> {
+        accelerations_m_s2
+            .iter()
+            .enumerate()
+            .filter(|(c, _)| suspect & (1 << c) == 0)
+            .find(|(_, a)| a.abs() > self.max_tip_acceleration_m_s2)
+            .map(|(channel, &acceleration_m_s2)| FaultCause::TipAcceleration {
+                channel,
+                acceleration_m_s2,
+            })
     }
 }
 
@@ -210,5 +233,15 @@ mod tests {
             limits.check(&[0.0], &[5.0], &range),
             Some(FaultCause::JointSpeed { joint: 0, .. })
         ));
+        // 11.5 g is 112.8 m/s²: 120 trips, unless the channel is suspect.
+        assert_eq!(
+            limits.check_tip(&[3.0, -120.0], 0),
+            Some(FaultCause::TipAcceleration {
+                channel: 1,
+                acceleration_m_s2: -120.0
+            })
+        );
+        assert_eq!(limits.check_tip(&[3.0, -120.0], 0b10), None);
+        assert_eq!(limits.check_tip(&[112.0], 0), None);
     }
 }

@@ -268,3 +268,33 @@ fn a_dead_accelerometer_with_and_without_the_fallback() {
     );
     assert!(with > without);
 }
+
+/// A blow at the tip far beyond the disturbance test's (30 N·s against
+/// 0.5): the band-passed tip accelerometers read beyond Table 3.5's 11.5 g
+/// and the arm is stopped (not mistaken for a noisy sensor: the blow is one
+/// spike in the noise estimate); the test's own impulse leaves it running.
+#[test]
+fn a_tip_acceleration_beyond_the_arms_limit_stops_it() {
+    for (impulse_n_s, stopped) in [(30.0, true), (0.5, false)] {
+        let r = rig(ControllerChoice::GsLqr, SimulatedBoards::default(), None);
+        let (mut controllers, reference) = (r.controllers, r.reference);
+        let mut hardware = r.hardware.with_tip_impulse(Some(flexarm_sim::sim::TipImpulse {
+            time_s: 1.5,
+            impulse_n_s: [0.0, impulse_n_s],
+        }));
+        let (outcome, _) = run(&mut hardware, &mut controllers, &reference, &simulated(2.0), 4096);
+        match stopped {
+            true => {
+                assert_eq!(outcome.ending, Ending::Tripped);
+                let fault = outcome.faults[0];
+                assert!(
+                    matches!(fault.cause, FaultCause::TipAcceleration { acceleration_m_s2, .. } if acceleration_m_s2.abs() > 11.5 * 9.80665),
+                    "{fault:?}"
+                );
+                // Within the band-pass's rise to the blow (a few periods of its 40 Hz corner).
+                assert!((1.5..1.55).contains(&fault.time_s), "{fault:?}");
+            }
+            false => assert_eq!(outcome.ending, Ending::Finished, "{:?}", outcome.faults),
+        }
+    }
+}

@@ -175,6 +175,8 @@ pub fn run_loop(
         began_s: 0.0,
     };
     let mut fallback_active = false;
+    // Accelerometer channels found faulty (bit c): the tip limit ignores them.
+    let mut suspect_channels = 0u32;
     let mut heartbeat = 0u64;
     let mut consecutive_overruns = 0u32;
     let mut lost_since_last = 0u64;
@@ -290,7 +292,15 @@ pub fn run_loop(
                 &info.joint_range_rad,
             )
         });
-        for cause in [sensor_fault, limit_fault].into_iter().flatten() {
+        if let Some(channel) = sensor_fault.and_then(|f| f.accelerometer_channel()) {
+            suspect_channels |= 1 << channel;
+        }
+        let tip_fault = settings
+            .limits
+            .as_ref()
+            .filter(|_| state.drives())
+            .and_then(|l| l.check_tip(&cycle.measurement.tip_accelerations_m_s2, suspect_channels));
+        for cause in [sensor_fault, limit_fault, tip_fault].into_iter().flatten() {
             let seen = fault(time_s, k, cause);
             if cause.encoders_still_good() {
                 let can_switch =
