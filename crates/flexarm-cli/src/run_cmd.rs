@@ -26,6 +26,7 @@ use flexarm_rt::session::{Scheduling, run_recorded};
 use flexarm_rt::sim_hardware::{ScheduledFault, SensorFaultInjection, SimulatedBoards, SimulatedHardware};
 use flexarm_rt::timing::Histogram;
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
+use flexarm_sim::sim::TipImpulse;
 use flexarm_study::experiments::{self, StandardTest};
 use std::io::Write as _;
 use std::net::SocketAddr;
@@ -41,6 +42,14 @@ enum Backend {
     Remote,
     /// A recorded run (`--replay DIR`) played back, the writes checked against it.
     Replay,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TestArg {
+    /// §11.3.1: 40° fifth-order steps in 1 s, ending elbow up.
+    Tracking,
+    /// §11.3.2: an impulse at the tip at the regulated end posture (in-process arm only).
+    Disturbance,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -62,9 +71,12 @@ pub struct Args {
     /// The controller (pd, pd-high, lqr, gs-lqr, mrac, inv-gs); the fallback is always pd.
     #[arg(long, default_value = "pd")]
     controller: String,
-    /// A motion file (docs/motion-file.md) to follow instead of the standard manoeuvre of §11.3.1.
-    #[arg(long)]
+    /// A motion file (docs/motion-file.md) to follow instead of a standard test.
+    #[arg(long, conflicts_with = "test")]
     motion: Option<PathBuf>,
+    /// The standard test of §11.3 to run when no motion is given.
+    #[arg(long, value_enum, default_value_t = TestArg::Tracking)]
+    test: TestArg,
     /// Where the arm's I/O comes from.
     #[arg(long, value_enum, default_value_t = Backend::Sim)]
     backend: Backend,
@@ -135,9 +147,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = experiment_arg::load(args.experiment.as_ref())?;
     let designs = robot.designs(settings.controllers);
     let main = choice.build(&designs)?;
+    let test = match args.test {
+        TestArg::Tracking => StandardTest::Tracking,
+        TestArg::Disturbance => StandardTest::Disturbance,
+    };
+    if test == StandardTest::Disturbance && args.backend != Backend::Sim {
+        bail!(
+            "--test disturbance: the impulse at the tip is given to the in-process simulated arm (--backend sim)"
+        );
+    }
     let reference = match &args.motion {
         Some(path) => Reference::Motion(motion_arg::load(path, &robot)?),
-        None => experiments::reference(StandardTest::Tracking, designs.arm().dims().joints).into(),
+        None => experiments::reference(test, designs.arm().dims().joints).into(),
     };
     let design_rate_hz = 1.0 / main.sample_period_s();
     let rate_hz = args.rate.unwrap_or(design_rate_hz);
@@ -155,6 +176,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let duration_s = args.duration.unwrap_or(match &reference {
+        _ if test == StandardTest::Disturbance && args.motion.is_none() => {
+            experiments::DISTURBANCE_TIME_S + experiments::DISTURBANCE_WINDOW_S
+        }
         Reference::Motion(plan) => plan.manoeuvre_end_s() + 5.0,
         Reference::Trajectory(t) => t.end_time_s() + 5.0,
     });
@@ -220,7 +244,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 faults,
                 ..SimulatedBoards::default()
             };
-            let simulated = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)?;
+            let impulse = (test == StandardTest::Disturbance).then_some(TipImpulse {
+                time_s: experiments::DISTURBANCE_TIME_S,
+                impulse_n_s: experiments::DEFAULT_IMPULSE_N_S,
+            });
+            let simulated = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)?
+                .with_tip_impulse(impulse);
             Arm::Sim(Box::new(match truth_fits {
                 true => simulated.with_truth(log_every, cycles as usize),
                 false => simulated,
@@ -341,7 +370,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 Reference::Motion(plan) => plan.manoeuvre_end_s(),
                 Reference::Trajectory(t) => t.end_time_s(),
             };
-            let measures = flexarm_study::metrics::tracking_measures(&log.signals, end_s).named();
+            let measures = match (test, &args.motion) {
+                (StandardTest::Disturbance, None) => flexarm_study::metrics::disturbance_measures(
+                    &log.signals,
+                    experiments::DISTURBANCE_TIME_S,
+                    experiments::DISTURBANCE_WINDOW_S,
+                )
+                .named(),
+                _ => flexarm_study::metrics::tracking_measures(&log.signals, end_s).named(),
+            };
             let title = format!(
                 "{} on the simulated {}: the true arm",
                 choice.key(),

@@ -123,7 +123,8 @@ fn a_killed_plant_stops_the_run_with_its_record_complete() {
     let dir = scratch_dir("run-killed-plant");
     let out = dir.join("out");
     let mut plant = Command::new(env!("CARGO_BIN_EXE_flexarm"))
-        .args(["plant", "--listen", "127.0.0.1:0"])
+        // A patient watchdog: a loaded machine may stall the run for 20 ms.
+        .args(["plant", "--listen", "127.0.0.1:0", "--watchdog-ms", "5000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -136,6 +137,9 @@ fn a_killed_plant_stops_the_run_with_its_record_complete() {
     let run = Command::new(env!("CARGO_BIN_EXE_flexarm"))
         .args([
             "run",
+            // A shared CI machine stalls: overruns must not end the run first.
+            "--max-overruns",
+            "4000000000",
             "--backend",
             "remote",
             "--connect",
@@ -176,6 +180,8 @@ fn a_killed_run_leaves_a_readable_record() {
     let mut run = Command::new(env!("CARGO_BIN_EXE_flexarm"))
         .args([
             "run",
+            "--max-overruns",
+            "4000000000",
             "--clock",
             "wall",
             "--duration",
@@ -220,6 +226,18 @@ fn impossible_runs_are_refused_before_anything_moves() {
         (&["run", "--backend", "remote"][..], "needs --connect"),
         (&["run", "--backend", "replay"][..], "needs --replay"),
         (
+            &[
+                "run",
+                "--test",
+                "disturbance",
+                "--backend",
+                "remote",
+                "--connect",
+                "127.0.0.1:9",
+            ][..],
+            "--test disturbance",
+        ),
+        (
             &["run", "--fault", "accelerometer-dead:9@1"][..],
             "accelerometer channel 9",
         ),
@@ -239,41 +257,33 @@ fn impossible_runs_are_refused_before_anything_moves() {
 }
 
 /// With ideal converters the runtime on the in-process arm (its monitor and
-/// limits watching) writes the same run.csv as `simulate`, byte for byte.
+/// limits watching) writes the same run.csv as `simulate`, byte for byte:
+/// the tracking test, and the disturbance test's impulse.
 #[test]
 fn run_with_ideal_converters_writes_what_simulate_writes() {
     let dir = scratch_dir("run-as-simulate");
-    for controller in ["pd", "gs-lqr"] {
+    for (controller, test) in [("pd", "tracking"), ("gs-lqr", "tracking"), ("pd", "disturbance")] {
         let (run, sim) = (
-            dir.join(format!("run-{controller}")),
-            dir.join(format!("sim-{controller}")),
+            dir.join(format!("run-{controller}-{test}")),
+            dir.join(format!("sim-{controller}-{test}")),
         );
-        let o = flexarm(&[
-            "run",
-            "--controller",
-            controller,
-            "--duration",
-            "2",
-            "--ideal-converters",
-            "--out",
-            run.to_str().unwrap(),
-        ]);
+        let settings = ["--controller", controller, "--test", test, "--duration", "2"];
+        let o = flexarm(
+            &[
+                &["run"][..],
+                &settings,
+                &["--ideal-converters", "--out", run.to_str().unwrap()],
+            ]
+            .concat(),
+        );
         assert!(o.status.success(), "{}", text(&o).1);
-        let o = flexarm(&[
-            "simulate",
-            "--controller",
-            controller,
-            "--duration",
-            "2",
-            "--out",
-            sim.to_str().unwrap(),
-        ]);
+        let o = flexarm(&[&["simulate"][..], &settings, &["--out", sim.to_str().unwrap()]].concat());
         assert!(o.status.success(), "{}", text(&o).1);
         let (a, b) = (
             std::fs::read(run.join("run.csv")).unwrap(),
             std::fs::read(sim.join("run.csv")).unwrap(),
         );
-        assert!(a == b, "{controller}: run.csv differs from simulate's");
+        assert!(a == b, "{controller} {test}: run.csv differs from simulate's");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

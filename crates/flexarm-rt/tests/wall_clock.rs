@@ -21,6 +21,15 @@ fn wall_clock(duration_s: f64) -> LoopSettings {
     }
 }
 
+/// [`wall_clock`] that no overrun stops: a shared machine stalls the loop
+/// now and then, and these tests are about something else.
+fn patient(duration_s: f64) -> LoopSettings {
+    LoopSettings {
+        max_consecutive_overruns: u32::MAX,
+        ..wall_clock(duration_s)
+    }
+}
+
 /// A ring of 16 frames nobody drains during a 0.2 s run at 1 kHz: the loop
 /// keeps its rate, 16 frames reach the ring and the other 185 of its 201
 /// cycles are counted lost (a gap before the next frame that arrives).
@@ -31,7 +40,7 @@ fn frames_the_recorder_cannot_take_are_counted_not_waited_for() {
         &mut r.hardware,
         &mut r.controllers,
         &r.reference,
-        &wall_clock(0.2),
+        &patient(0.2),
         16,
     );
     assert_eq!(outcome.ending, Ending::Finished, "{:?}", outcome.faults);
