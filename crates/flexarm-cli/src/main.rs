@@ -39,6 +39,7 @@ mod run_cmd;
 mod run_folder;
 mod scenario_cmd;
 mod schedule_cmd;
+mod serve_cmd;
 mod shaper_arg;
 mod shaper_cmd;
 mod shaping_table;
@@ -116,6 +117,8 @@ enum Command {
     /// Drive an arm through the runtime (docs/runtime.md): the fixed-rate loop, the safety chain and the sensor
     /// fallback on the in-process simulated arm, a remote plant or a recorded run; frames, faults and timing recorded.
     Run(run_cmd::Args),
+    /// The operator's page in the browser and its HTTP/JSON API (loopback), every run kept in a history.
+    Serve(serve_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -145,6 +148,7 @@ fn main() -> std::process::ExitCode {
         Command::Scenario(args) => scenario_cmd::run(&args),
         Command::Plant(args) => plant_cmd::run(&args),
         Command::Run(args) => run_cmd::run(&args),
+        Command::Serve(args) => serve_cmd::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

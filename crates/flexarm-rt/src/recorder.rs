@@ -144,8 +144,8 @@ impl Recorder {
     }
 }
 
-/// The CSV header for `info`'s arm.
-fn header(info: &HardwareInfo) -> String {
+/// The frames.csv header for `info`'s arm.
+pub fn header(info: &HardwareInfo) -> String {
     let mut h = String::from(
         "cycle,time_s,state,fallback,input_time_s,input_sequence,cable_ok_bits,watchdog_bits,wake_late_ns,compute_ns",
     );
@@ -167,7 +167,8 @@ fn header(info: &HardwareInfo) -> String {
     h
 }
 
-fn line(out: &mut String, f: &Frame) {
+/// Frame `f` as one frames.csv line, appended to `out`.
+pub fn line(out: &mut String, f: &Frame) {
     let _ = write!(
         out,
         "{},{},{},{},{},{},{},{},{},{}",

@@ -1,0 +1,178 @@
+//! The HTTP/JSON API under `/api/` and the page at `/` (issue 15 §1),
+//! over the library's own types: every request is validated with an error
+//! naming the field and the reason (`{"error": …, "field": …}`, status 400),
+//! an unknown run is 404, and nothing a browser sends runs anything but
+//! flexarm's own operations or writes outside the data folder.
+
+use crate::runs::{RequestError, RunRequest, execute};
+use crate::store::{MAX_LISTED, RunStore, StoreError};
+use axum::body::Bytes;
+use axum::extract::{Path, Query, State};
+use axum::http::{StatusCode, header};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::get;
+use axum::{Json, Router};
+use flexarm_control::controllers::{ControllerChoice, Designs};
+use serde::Deserialize;
+use std::sync::{Arc, Mutex};
+
+/// The page, served from the binary (no network at run time).
+const PAGE: &str = include_str!("page.html");
+
+/// What the handlers share: the history and the designs of the thesis arm.
+pub struct AppState {
+    pub store: Mutex<RunStore>,
+    pub designs: Designs,
+}
+
+/// The server's routes over `state`.
+pub fn router(state: Arc<AppState>) -> Router {
+    Router::new()
+        .route("/", get(|| async { Html(PAGE) }))
+        .route("/api/controllers", get(controllers))
+        .route("/api/runs", get(list_runs).post(start_run))
+        .route("/api/runs/{id}", get(get_run))
+        .route("/api/runs/{id}/frames.csv", get(frames_csv))
+        .with_state(state)
+}
+
+/// A refusal or a failure, as JSON.
+struct ApiError {
+    status: StatusCode,
+    error: String,
+    field: Option<&'static str>,
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let body = serde_json::json!({ "error": self.error, "field": self.field });
+        (self.status, Json(body)).into_response()
+    }
+}
+
+impl From<RequestError> for ApiError {
+    fn from(e: RequestError) -> Self {
+        ApiError {
+            status: StatusCode::BAD_REQUEST,
+            error: e.reason,
+            field: Some(e.field),
+        }
+    }
+}
+
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> Self {
+        ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            error: e.to_string(),
+            field: None,
+        }
+    }
+}
+
+fn not_found(id: i64) -> ApiError {
+    ApiError {
+        status: StatusCode::NOT_FOUND,
+        error: format!("no run {id} in the history"),
+        field: None,
+    }
+}
+
+fn locked(state: &AppState) -> std::sync::MutexGuard<'_, RunStore> {
+    state
+        .store
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+async fn controllers() -> Json<Vec<serde_json::Value>> {
+    Json(
+        ControllerChoice::ALL
+            .iter()
+            .map(|c| serde_json::json!({ "key": c.key(), "uses_accelerometers": c.uses_accelerometers() }))
+            .collect(),
+    )
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ListQuery {
+    controller: Option<String>,
+    limit: Option<usize>,
+}
+
+async fn list_runs(
+    State(state): State<Arc<AppState>>,
+    query: Result<Query<ListQuery>, axum::extract::rejection::QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(query) = query.map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: e.body_text(),
+        field: Some("query"),
+    })?;
+    let limit = query.limit.unwrap_or(100);
+    if limit == 0 || limit > MAX_LISTED {
+        return Err(ApiError {
+            status: StatusCode::BAD_REQUEST,
+            error: format!("{limit}: it must be in 1..={MAX_LISTED}"),
+            field: Some("limit"),
+        });
+    }
+    let runs = locked(&state).list(query.controller.as_deref(), limit)?;
+    Ok(Json(runs).into_response())
+}
+
+async fn start_run(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
+    let request: RunRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: format!("the run's description: {e}"),
+        field: Some("body"),
+    })?;
+    let worker = Arc::clone(&state);
+    let record = tokio::task::spawn_blocking(move || execute(&worker.designs, &request))
+        .await
+        .map_err(|e| ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            error: format!("the run failed: {e}"),
+            field: None,
+        })??;
+    let id = locked(&state).insert(&record)?;
+    let run = locked(&state).get(id)?.ok_or_else(|| not_found(id))?;
+    Ok((StatusCode::CREATED, Json(run)).into_response())
+}
+
+async fn get_run(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> Result<Response, ApiError> {
+    let run = locked(&state).get(id)?.ok_or_else(|| not_found(id))?;
+    Ok(Json(run).into_response())
+}
+
+async fn frames_csv(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> Result<Response, ApiError> {
+    let csv = locked(&state).frames_csv(id)?.ok_or_else(|| not_found(id))?;
+    Ok(([(header::CONTENT_TYPE, "text/csv")], csv).into_response())
+}
+
+/// Serves the page and the API on `listener` with the history in `data` until `shutdown` resolves.
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    data: &std::path::Path,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<(), ServeError> {
+    let store = RunStore::open(data)?;
+    let designs = Designs::new(&flexarm_model::robots::thesis());
+    let state = Arc::new(AppState {
+        store: Mutex::new(store),
+        designs,
+    });
+    axum::serve(listener, router(state))
+        .with_graceful_shutdown(shutdown)
+        .await
+        .map_err(ServeError::Io)
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("serving: {0}")]
+    Io(std::io::Error),
+}

@@ -1,0 +1,234 @@
+//! A run the page asks for: a controller on the in-process simulated arm
+//! through the runtime's loop (its safety chain, sensor monitor and
+//! fallback), a standard test of §11.3, optionally a payload change and an
+//! injected sensor fault; the record the history keeps.
+
+use crate::store::NewRun;
+use flexarm_control::controllers::{ControllerChoice, Designs};
+use flexarm_control::shaping::command::{ShapedCommand, Shaping};
+use flexarm_model::motion::Reference;
+use flexarm_rt::io::Converter;
+use flexarm_rt::recorder;
+use flexarm_rt::runtime::{ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, run_loop};
+use flexarm_rt::sim_hardware::{ScheduledFault, SimulatedBoards, SimulatedHardware};
+use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
+use flexarm_sim::sim::TipImpulse;
+use flexarm_study::experiments::{self, StandardTest};
+use flexarm_study::metrics;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Longest run the page may ask for (s of the arm's time).
+pub const MAX_DURATION_S: f64 = 60.0;
+/// Largest payload change (kg, either sign).
+pub const MAX_PAYLOAD_DELTA_KG: f64 = 5.0;
+
+/// What the page sends: `POST /api/runs`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunRequest {
+    /// A controller key (pd, pd-high, lqr, gs-lqr, mrac, inv-gs).
+    pub controller: String,
+    #[serde(default)]
+    pub test: TestKind,
+    /// The arm's time the run lasts (s); the test's default when absent.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// Mass added at the tip of the plant (kg); the controller keeps the nominal model.
+    #[serde(default)]
+    pub payload_delta_kg: f64,
+    /// A sensor fault the simulated boards develop.
+    #[serde(default)]
+    pub fault: Option<ScheduledFault>,
+    /// Ideal A/D and D/A (the Chapter 11 simulations) instead of 12-bit boards.
+    #[serde(default)]
+    pub ideal_converters: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TestKind {
+    /// §11.3.1.
+    #[default]
+    Tracking,
+    /// §11.3.2.
+    Disturbance,
+}
+
+/// A request that cannot run: which field, and why.
+#[derive(Debug, Clone, PartialEq, Error, Serialize)]
+#[error("{field}: {reason}")]
+pub struct RequestError {
+    pub field: &'static str,
+    pub reason: String,
+}
+
+fn refuse(field: &'static str, reason: impl Into<String>) -> RequestError {
+    RequestError {
+        field,
+        reason: reason.into(),
+    }
+}
+
+/// Collects the frames as CSV and the references of the logged cycles.
+struct Collect {
+    csv: String,
+    references: Vec<Vec<f64>>,
+    log_every: u64,
+}
+
+impl LoopIo for Collect {
+    fn frame(&mut self, frame: &Frame, _wait: bool) -> bool {
+        recorder::line(&mut self.csv, frame);
+        if frame.cycle.is_multiple_of(self.log_every) {
+            self.references.push(frame.reference_rad[..frame.joints].to_vec());
+        }
+        true
+    }
+
+    fn event(&mut self, _event: &Event) {}
+
+    fn command(&mut self) -> Option<OperatorCommand> {
+        None
+    }
+}
+
+/// Runs `request` on `designs`' arm; the record for the history, or which
+/// field of the request cannot run.
+pub fn execute(designs: &Designs, request: &RunRequest) -> Result<NewRun, RequestError> {
+    let choice = ControllerChoice::from_key(&request.controller).ok_or_else(|| {
+        let known: Vec<_> = ControllerChoice::ALL.iter().map(|c| c.key()).collect();
+        refuse(
+            "controller",
+            format!(
+                "unknown controller {:?} (known: {})",
+                request.controller,
+                known.join(", ")
+            ),
+        )
+    })?;
+    let test = match request.test {
+        TestKind::Tracking => StandardTest::Tracking,
+        TestKind::Disturbance => StandardTest::Disturbance,
+    };
+    let duration_s = request.duration_s.unwrap_or(match test {
+        StandardTest::Tracking => 10.0,
+        StandardTest::Disturbance => experiments::DISTURBANCE_TIME_S + experiments::DISTURBANCE_WINDOW_S,
+    });
+    if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
+        return Err(refuse(
+            "duration_s",
+            format!("{duration_s}: it must be in (0, {MAX_DURATION_S}] s"),
+        ));
+    }
+    if !(request.payload_delta_kg.is_finite() && request.payload_delta_kg.abs() <= MAX_PAYLOAD_DELTA_KG) {
+        return Err(refuse(
+            "payload_delta_kg",
+            format!(
+                "{}: it must be within ±{MAX_PAYLOAD_DELTA_KG} kg",
+                request.payload_delta_kg
+            ),
+        ));
+    }
+    let mut main = choice
+        .build(designs)
+        .map_err(|e| refuse("controller", e.to_string()))?;
+    let period_s = main.sample_period_s();
+    let mut fallback =
+        ControllerChoice::fallback_pd(designs, period_s).map_err(|e| refuse("controller", e.to_string()))?;
+    let arm = designs
+        .arm()
+        .with_payload_delta(request.payload_delta_kg)
+        .map_err(|e| refuse("payload_delta_kg", e.to_string()))?;
+    let reference: Reference = experiments::reference(test, arm.dims().joints).into();
+    let plant = Plant::new(
+        arm.clone(),
+        Integrator::Rk4 { step_s: 1e-4 },
+        PlantOptions::default(),
+    );
+    let initial = PlantState::at_rest(&*arm, reference.initial_angles_rad());
+    let accelerometers = choice
+        .uses_accelerometers()
+        .then(flexarm_sim::sensors::AccelerometerConfig::default);
+    let (accelerometer_adc, dac) = match request.ideal_converters {
+        true => (Converter::Ideal, Converter::Ideal),
+        false => (Converter::twelve_bit(5.0 * 9.80665), Converter::twelve_bit(10.0)),
+    };
+    let boards = SimulatedBoards {
+        accelerometer_adc,
+        dac,
+        faults: request.fault.into_iter().collect(),
+        ..SimulatedBoards::default()
+    };
+    let impulse = (test == StandardTest::Disturbance).then_some(TipImpulse {
+        time_s: experiments::DISTURBANCE_TIME_S,
+        impulse_n_s: experiments::DEFAULT_IMPULSE_N_S,
+    });
+    let log_every = ((1e-3 / period_s).round() as u64).max(1);
+    let cycles = (duration_s / period_s).round() as usize;
+    let mut hardware = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)
+        .map_err(|e| refuse("fault", e.to_string()))?
+        .with_tip_impulse(impulse)
+        .with_truth(log_every, cycles);
+    let settings = LoopSettings {
+        duration_s,
+        homing_speed_rad_s: None,
+        ..LoopSettings::default()
+    };
+    let mut collect = Collect {
+        csv: recorder::header(flexarm_rt::hardware::ArmHardware::info(&hardware)),
+        references: Vec::with_capacity(cycles / log_every as usize + 2),
+        log_every,
+    };
+    let refs = ControllerRefs {
+        main: main.as_mut(),
+        fallback: Some(fallback.as_mut()),
+    };
+    let outcome = run_loop(
+        &mut hardware,
+        refs,
+        &reference,
+        &Shaping::None,
+        &settings,
+        &mut collect,
+    )
+    .map_err(|e| refuse("controller", e.to_string()))?;
+    let mut command =
+        ShapedCommand::new(&reference, &Shaping::None).map_err(|e| refuse("test", e.to_string()))?;
+    let measures = match flexarm_rt::simulation::truth_log(
+        &mut hardware,
+        &mut command,
+        collect.references,
+        choice.key().into(),
+    ) {
+        None => serde_json::Value::Null,
+        Some(log) => {
+            let named = match test {
+                StandardTest::Tracking => {
+                    metrics::tracking_measures(&log.signals, flexarm_model::trajectory::STANDARD_RISE_TIME_S)
+                        .named()
+                }
+                StandardTest::Disturbance => metrics::disturbance_measures(
+                    &log.signals,
+                    experiments::DISTURBANCE_TIME_S,
+                    experiments::DISTURBANCE_WINDOW_S,
+                )
+                .named(),
+            };
+            // A measure without a value is null with its reason, never 0.
+            named
+                .iter()
+                .map(|m| serde_json::json!({ "key": m.key, "label": m.label, "value": m.value.value(), "note": m.value.reason() }))
+                .collect()
+        }
+    };
+    Ok(NewRun {
+        controller: choice.key().to_string(),
+        test: test.key().to_string(),
+        ending: format!("{:?}", outcome.ending).to_lowercase(),
+        request: serde_json::to_value(request).unwrap_or(serde_json::Value::Null),
+        outcome: serde_json::to_value(&outcome).unwrap_or(serde_json::Value::Null),
+        measures,
+        frames_csv: collect.csv,
+    })
+}

@@ -1,0 +1,201 @@
+//! The run history (issue 15 §2): every run kept in an embedded SQLite
+//! database under the data folder (`DATA/flexarm.sqlite`), with its inputs
+//! (the request as given, the software version) and its outputs (the
+//! loop's outcome, the measures, every frame as CSV), so that any run can be
+//! re-opened and reproduced. Write-ahead logging; a run is inserted in one
+//! transaction, whole or not at all (a killed server loses no committed run
+//! and leaves no half run); the schema's version is SQLite's `user_version`
+//! and each migration is one step from the previous.
+
+use rusqlite::{Connection, OptionalExtension, params};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The schema this code reads and writes.
+pub const SCHEMA_VERSION: i64 = 1;
+
+/// Most runs one listing returns.
+pub const MAX_LISTED: usize = 10_000;
+
+const MIGRATIONS: [&str; 1] = ["CREATE TABLE runs (
+        id INTEGER PRIMARY KEY,
+        created_unix_s REAL NOT NULL,
+        controller TEXT NOT NULL,
+        test TEXT NOT NULL,
+        ending TEXT NOT NULL,
+        software_version TEXT NOT NULL,
+        request_json TEXT NOT NULL,
+        outcome_json TEXT NOT NULL,
+        measures_json TEXT NOT NULL,
+        frames_csv TEXT NOT NULL
+    );
+    CREATE INDEX runs_by_controller ON runs (controller, id);"];
+
+#[derive(Debug, Error)]
+pub enum StoreError {
+    #[error("the run history {path}: {source}")]
+    Database { path: PathBuf, source: rusqlite::Error },
+    #[error(
+        "the run history {path} has schema version {found}, newer than this flexarm's {SCHEMA_VERSION}: use a newer flexarm"
+    )]
+    Newer { path: PathBuf, found: i64 },
+}
+
+/// One run as stored.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StoredRun {
+    pub id: i64,
+    pub created_unix_s: f64,
+    pub controller: String,
+    pub test: String,
+    pub ending: String,
+    pub software_version: String,
+    pub request: serde_json::Value,
+    pub outcome: serde_json::Value,
+    pub measures: serde_json::Value,
+}
+
+/// What a new run brings to the history.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewRun {
+    pub controller: String,
+    pub test: String,
+    pub ending: String,
+    pub request: serde_json::Value,
+    pub outcome: serde_json::Value,
+    pub measures: serde_json::Value,
+    pub frames_csv: String,
+}
+
+/// The history's database, open.
+pub struct RunStore {
+    path: PathBuf,
+    db: Connection,
+}
+
+impl RunStore {
+    /// Opens (or creates) the history in `dir`, migrating it to [`SCHEMA_VERSION`].
+    pub fn open(dir: &Path) -> Result<Self, StoreError> {
+        let path = dir.join("flexarm.sqlite");
+        let fail = |source| StoreError::Database {
+            path: path.clone(),
+            source,
+        };
+        let db = Connection::open(&path).map_err(fail)?;
+        db.pragma_update(None, "journal_mode", "WAL").map_err(fail)?;
+        db.pragma_update(None, "synchronous", "NORMAL").map_err(fail)?;
+        let found: i64 = db
+            .pragma_query_value(None, "user_version", |r| r.get(0))
+            .map_err(fail)?;
+        if found > SCHEMA_VERSION {
+            return Err(StoreError::Newer { path, found });
+        }
+        for (version, migration) in MIGRATIONS.iter().enumerate().skip(found as usize) {
+            let tx = db.unchecked_transaction().map_err(fail)?;
+            tx.execute_batch(migration).map_err(fail)?;
+            tx.pragma_update(None, "user_version", version as i64 + 1)
+                .map_err(fail)?;
+            tx.commit().map_err(fail)?;
+        }
+        Ok(RunStore { path, db })
+    }
+
+    fn fail(&self, source: rusqlite::Error) -> StoreError {
+        StoreError::Database {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Stores `run` in one transaction; its id.
+    pub fn insert(&mut self, run: &NewRun) -> Result<i64, StoreError> {
+        let created = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64());
+        let path = self.path.clone();
+        let fail = |source| StoreError::Database {
+            path: path.clone(),
+            source,
+        };
+        let tx = self.db.transaction().map_err(fail)?;
+        tx.execute(
+            "INSERT INTO runs (created_unix_s, controller, test, ending, software_version,
+                request_json, outcome_json, measures_json, frames_csv)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+            params![
+                created,
+                run.controller,
+                run.test,
+                run.ending,
+                env!("CARGO_PKG_VERSION"),
+                run.request.to_string(),
+                run.outcome.to_string(),
+                run.measures.to_string(),
+                run.frames_csv,
+            ],
+        )
+        .map_err(fail)?;
+        let id = tx.last_insert_rowid();
+        tx.commit().map_err(fail)?;
+        Ok(id)
+    }
+
+    /// The newest runs first, at most `limit` (≤ [`MAX_LISTED`]), of
+    /// `controller` if given.
+    pub fn list(&self, controller: Option<&str>, limit: usize) -> Result<Vec<StoredRun>, StoreError> {
+        let mut query = self
+            .db
+            .prepare(
+                "SELECT id, created_unix_s, controller, test, ending, software_version,
+                    request_json, outcome_json, measures_json
+                 FROM runs WHERE (?1 IS NULL OR controller = ?1) ORDER BY id DESC LIMIT ?2",
+            )
+            .map_err(|e| self.fail(e))?;
+        let rows = query
+            .query_map(params![controller, limit.min(MAX_LISTED) as i64], read_run)
+            .map_err(|e| self.fail(e))?;
+        rows.collect::<Result<_, _>>().map_err(|e| self.fail(e))
+    }
+
+    /// Run `id`, if it is stored.
+    pub fn get(&self, id: i64) -> Result<Option<StoredRun>, StoreError> {
+        self.db
+            .query_row(
+                "SELECT id, created_unix_s, controller, test, ending, software_version,
+                    request_json, outcome_json, measures_json FROM runs WHERE id = ?1",
+                [id],
+                read_run,
+            )
+            .optional()
+            .map_err(|e| self.fail(e))
+    }
+
+    /// Run `id`'s frames as CSV (the recorder's `frames.csv`), if it is stored.
+    pub fn frames_csv(&self, id: i64) -> Result<Option<String>, StoreError> {
+        self.db
+            .query_row("SELECT frames_csv FROM runs WHERE id = ?1", [id], |r| r.get(0))
+            .optional()
+            .map_err(|e| self.fail(e))
+    }
+}
+
+fn read_run(r: &rusqlite::Row) -> rusqlite::Result<StoredRun> {
+    let json = |i: usize| -> rusqlite::Result<serde_json::Value> {
+        let text: String = r.get(i)?;
+        serde_json::from_str(&text).map_err(|e| {
+            rusqlite::Error::FromSqlConversionFailure(i, rusqlite::types::Type::Text, Box::new(e))
+        })
+    };
+    Ok(StoredRun {
+        id: r.get(0)?,
+        created_unix_s: r.get(1)?,
+        controller: r.get(2)?,
+        test: r.get(3)?,
+        ending: r.get(4)?,
+        software_version: r.get(5)?,
+        request: json(6)?,
+        outcome: json(7)?,
+        measures: json(8)?,
+    })
+}
