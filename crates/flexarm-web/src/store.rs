@@ -13,12 +13,14 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The schema this code reads and writes.
-pub const SCHEMA_VERSION: i64 = 1;
+pub const SCHEMA_VERSION: i64 = 2;
 
 /// Most runs one listing returns.
 pub const MAX_LISTED: usize = 10_000;
 
-const MIGRATIONS: [&str; 1] = ["CREATE TABLE runs (
+/// Each schema version's step from the one before (index 0: from empty to 1).
+const MIGRATIONS: [&str; 2] = [
+    "CREATE TABLE runs (
         id INTEGER PRIMARY KEY,
         created_unix_s REAL NOT NULL,
         controller TEXT NOT NULL,
@@ -30,7 +32,11 @@ const MIGRATIONS: [&str; 1] = ["CREATE TABLE runs (
         measures_json TEXT NOT NULL,
         frames_csv TEXT NOT NULL
     );
-    CREATE INDEX runs_by_controller ON runs (controller, id);"];
+    CREATE INDEX runs_by_controller ON runs (controller, id);",
+    // 2: the fault count beside each run, so that a listing need not read the outcomes.
+    "ALTER TABLE runs ADD COLUMN fault_count INTEGER NOT NULL DEFAULT 0;
+     UPDATE runs SET fault_count = json_array_length(json_extract(outcome_json, '$.faults'));",
+];
 
 #[derive(Debug, Error)]
 pub enum StoreError {
@@ -53,6 +59,18 @@ pub struct StoredRun {
     pub software_version: String,
     pub request: serde_json::Value,
     pub outcome: serde_json::Value,
+    pub measures: serde_json::Value,
+}
+
+/// A run as a listing shows it: what it was and how it ended, not its record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    pub id: i64,
+    pub created_unix_s: f64,
+    pub controller: String,
+    pub test: String,
+    pub ending: String,
+    pub fault_count: i64,
     pub measures: serde_json::Value,
 }
 
@@ -121,8 +139,8 @@ impl RunStore {
         let tx = self.db.transaction().map_err(fail)?;
         tx.execute(
             "INSERT INTO runs (created_unix_s, controller, test, ending, software_version,
-                request_json, outcome_json, measures_json, frames_csv)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+                request_json, outcome_json, measures_json, frames_csv, fault_count)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
             params![
                 created,
                 run.controller,
@@ -133,6 +151,7 @@ impl RunStore {
                 run.outcome.to_string(),
                 run.measures.to_string(),
                 run.frames_csv,
+                run.outcome["faults"].as_array().map_or(0, Vec::len) as i64,
             ],
         )
         .map_err(fail)?;
@@ -143,17 +162,29 @@ impl RunStore {
 
     /// The newest runs first, at most `limit` (≤ [`MAX_LISTED`]), of
     /// `controller` if given.
-    pub fn list(&self, controller: Option<&str>, limit: usize) -> Result<Vec<StoredRun>, StoreError> {
+    pub fn list(&self, controller: Option<&str>, limit: usize) -> Result<Vec<RunSummary>, StoreError> {
         let mut query = self
             .db
-            .prepare(
-                "SELECT id, created_unix_s, controller, test, ending, software_version,
-                    request_json, outcome_json, measures_json
+            .prepare_cached(
+                "SELECT id, created_unix_s, controller, test, ending, fault_count, measures_json
                  FROM runs WHERE (?1 IS NULL OR controller = ?1) ORDER BY id DESC LIMIT ?2",
             )
             .map_err(|e| self.fail(e))?;
         let rows = query
-            .query_map(params![controller, limit.min(MAX_LISTED) as i64], read_run)
+            .query_map(params![controller, limit.min(MAX_LISTED) as i64], |r| {
+                let text: String = r.get(6)?;
+                Ok(RunSummary {
+                    id: r.get(0)?,
+                    created_unix_s: r.get(1)?,
+                    controller: r.get(2)?,
+                    test: r.get(3)?,
+                    ending: r.get(4)?,
+                    fault_count: r.get(5)?,
+                    measures: serde_json::from_str(&text).map_err(|e| {
+                        rusqlite::Error::FromSqlConversionFailure(6, rusqlite::types::Type::Text, Box::new(e))
+                    })?,
+                })
+            })
             .map_err(|e| self.fail(e))?;
         rows.collect::<Result<_, _>>().map_err(|e| self.fail(e))
     }
@@ -198,4 +229,49 @@ fn read_run(r: &rusqlite::Row) -> rusqlite::Result<StoredRun> {
         outcome: json(7)?,
         measures: json(8)?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("flexarm-store-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A history written by schema 1 (no fault counts) opens under schema
+    /// 2 with each run's count taken from its outcome; a history from a
+    /// newer flexarm is refused, naming the versions.
+    #[test]
+    fn migrations_carry_old_histories_forward_and_newer_ones_are_refused() {
+        let dir = scratch("migrate");
+        {
+            let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
+            db.execute_batch(MIGRATIONS[0]).unwrap();
+            db.pragma_update(None, "user_version", 1).unwrap();
+            db.execute(
+                "INSERT INTO runs (created_unix_s, controller, test, ending, software_version,
+                    request_json, outcome_json, measures_json, frames_csv)
+                 VALUES (0, 'gs-lqr', 'tracking', 'finished', '0.1.0', '{}', ?1, '[]', '')",
+                [r#"{"faults": [{"cause": 1}, {"cause": 2}]}"#],
+            )
+            .unwrap();
+        }
+        let store = RunStore::open(&dir).unwrap();
+        let listed = store.list(None, 10).unwrap();
+        assert_eq!((listed.len(), listed[0].fault_count), (1, 2));
+        drop(store);
+        let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
+        db.pragma_update(None, "user_version", SCHEMA_VERSION + 1)
+            .unwrap();
+        drop(db);
+        let Err(StoreError::Newer { found, .. }) = RunStore::open(&dir) else {
+            panic!("a newer schema must be refused")
+        };
+        assert_eq!(found, SCHEMA_VERSION + 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
