@@ -4,13 +4,15 @@
 //! an unknown run is 404, and nothing a browser sends runs anything but
 //! flexarm's own operations or writes outside the data folder.
 
-use crate::runs::{RequestError, RunRequest, execute};
+use crate::live::LiveRuns;
+use crate::runs::{RequestError, RunRequest, execute, prepare};
 use crate::store::{MAX_LISTED, RunStore, StoreError};
 use axum::body::Bytes;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
 use axum::response::{Html, IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use axum::{Json, Router};
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use serde::Deserialize;
@@ -19,10 +21,23 @@ use std::sync::{Arc, Mutex};
 /// The page, served from the binary (no network at run time).
 const PAGE: &str = include_str!("page.html");
 
-/// What the handlers share: the history and the designs of the thesis arm.
+/// What the handlers share: the history, the designs of the thesis arm,
+/// and the runs going on.
 pub struct AppState {
-    pub store: Mutex<RunStore>,
+    pub store: Arc<Mutex<RunStore>>,
     pub designs: Designs,
+    pub live: Arc<LiveRuns>,
+}
+
+impl AppState {
+    /// The state over `store` for the thesis arm.
+    pub fn new(store: RunStore) -> Self {
+        AppState {
+            store: Arc::new(Mutex::new(store)),
+            designs: Designs::new(&flexarm_model::robots::thesis()),
+            live: Arc::new(LiveRuns::default()),
+        }
+    }
 }
 
 /// The server's routes over `state`.
@@ -33,6 +48,9 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/runs", get(list_runs).post(start_run))
         .route("/api/runs/{id}", get(get_run))
         .route("/api/runs/{id}/frames.csv", get(frames_csv))
+        .route("/api/live", post(start_live))
+        .route("/api/live/{id}/ws", get(watch_live))
+        .route("/api/live/{id}/estop", post(estop_live))
         .with_state(state)
 }
 
@@ -151,18 +169,66 @@ async fn frames_csv(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> 
     Ok(([(header::CONTENT_TYPE, "text/csv")], csv).into_response())
 }
 
+/// Starts a run on the wall clock that the page watches; `202 {"live": ID}`.
+async fn start_live(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
+    let request: RunRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: format!("the run's description: {e}"),
+        field: Some("body"),
+    })?;
+    let prepared = prepare(&state.designs, &request, flexarm_rt::runtime::Pacing::WallClock)?;
+    let id = state.live.start(prepared, Arc::clone(&state.store));
+    Ok((StatusCode::ACCEPTED, Json(serde_json::json!({ "live": id }))).into_response())
+}
+
+fn no_live(id: u64) -> ApiError {
+    ApiError {
+        status: StatusCode::NOT_FOUND,
+        error: format!("no run {id} going on"),
+        field: None,
+    }
+}
+
+/// The E-stop of a run going on: the loop stops the arm in its next cycle.
+async fn estop_live(State(state): State<Arc<AppState>>, Path(id): Path<u64>) -> Result<Response, ApiError> {
+    let run = state.live.get(id).ok_or_else(|| no_live(id))?;
+    run.estop.store(true, std::sync::atomic::Ordering::Relaxed);
+    Ok(Json(serde_json::json!({ "estop": id })).into_response())
+}
+
+/// A WebSocket on a run going on: its samples at the display rate, then
+/// the message that it is done.
+async fn watch_live(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<u64>,
+    upgrade: WebSocketUpgrade,
+) -> Result<Response, ApiError> {
+    let run = state.live.get(id).ok_or_else(|| no_live(id))?;
+    let mut samples = run.samples.subscribe();
+    Ok(upgrade.on_upgrade(move |mut socket: WebSocket| async move {
+        loop {
+            let text = match samples.recv().await {
+                Ok(text) => text,
+                // Fell behind: the page misses samples, the stored run none.
+                Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => continue,
+                Err(tokio::sync::broadcast::error::RecvError::Closed) => break,
+            };
+            let done = text.starts_with("{\"done\"");
+            if socket.send(Message::Text(text.into())).await.is_err() || done {
+                break;
+            }
+        }
+        let _ = socket.send(Message::Close(None)).await;
+    }))
+}
+
 /// Serves the page and the API on `listener` with the history in `data` until `shutdown` resolves.
 pub async fn serve(
     listener: tokio::net::TcpListener,
     data: &std::path::Path,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
-    let store = RunStore::open(data)?;
-    let designs = Designs::new(&flexarm_model::robots::thesis());
-    let state = Arc::new(AppState {
-        store: Mutex::new(store),
-        designs,
-    });
+    let state = Arc::new(AppState::new(RunStore::open(data)?));
     axum::serve(listener, router(state))
         .with_graceful_shutdown(shutdown)
         .await

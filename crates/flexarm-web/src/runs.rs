@@ -4,18 +4,22 @@
 //! injected sensor fault; the record the history keeps.
 
 use crate::store::NewRun;
+use flexarm_control::Controller;
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_control::shaping::command::{ShapedCommand, Shaping};
 use flexarm_model::motion::Reference;
 use flexarm_rt::io::Converter;
 use flexarm_rt::recorder;
-use flexarm_rt::runtime::{ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, run_loop};
+use flexarm_rt::runtime::{
+    ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, Pacing, run_loop,
+};
 use flexarm_rt::sim_hardware::{ScheduledFault, SimulatedBoards, SimulatedHardware};
 use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
 use flexarm_sim::sim::TipImpulse;
 use flexarm_study::experiments::{self, StandardTest};
 use flexarm_study::metrics;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 use thiserror::Error;
 
 /// Longest run the page may ask for (s of the arm's time).
@@ -70,32 +74,70 @@ fn refuse(field: &'static str, reason: impl Into<String>) -> RequestError {
     }
 }
 
-/// Collects the frames as CSV and the references of the logged cycles.
-struct Collect {
+/// Collects the frames as CSV and the references of the logged cycles,
+/// shows each frame to `watch` (a live plot), and presses the E-stop once
+/// `estop` is set.
+struct Collect<'a> {
     csv: String,
     references: Vec<Vec<f64>>,
     log_every: u64,
+    watch: &'a mut dyn FnMut(&Frame),
+    estop: &'a AtomicBool,
+    estop_sent: bool,
 }
 
-impl LoopIo for Collect {
+impl LoopIo for Collect<'_> {
     fn frame(&mut self, frame: &Frame, _wait: bool) -> bool {
         recorder::line(&mut self.csv, frame);
         if frame.cycle.is_multiple_of(self.log_every) {
             self.references.push(frame.reference_rad[..frame.joints].to_vec());
         }
+        (self.watch)(frame);
         true
     }
 
     fn event(&mut self, _event: &Event) {}
 
     fn command(&mut self) -> Option<OperatorCommand> {
+        if self.estop.load(Ordering::Relaxed) && !self.estop_sent {
+            self.estop_sent = true;
+            return Some(OperatorCommand::EStop);
+        }
         None
     }
 }
 
-/// Runs `request` on `designs`' arm; the record for the history, or which
-/// field of the request cannot run.
+/// A run checked and built, ready to go: its controllers, the in-process
+/// arm recording its truth, the reference and the loop's settings.
+pub struct Prepared {
+    request: RunRequest,
+    choice: ControllerChoice,
+    test: StandardTest,
+    main: Box<dyn Controller + Send>,
+    fallback: Box<dyn Controller + Send>,
+    hardware: SimulatedHardware,
+    reference: Reference,
+    settings: LoopSettings,
+    log_every: u64,
+    cycles: usize,
+}
+
+impl Prepared {
+    /// The controller's period (s).
+    pub fn period_s(&self) -> f64 {
+        self.hardware.info_period_s()
+    }
+}
+
+/// Runs `request` on `designs`' arm on the simulated clock; the record for
+/// the history, or which field of the request cannot run.
 pub fn execute(designs: &Designs, request: &RunRequest) -> Result<NewRun, RequestError> {
+    let prepared = prepare(designs, request, Pacing::Simulated)?;
+    run_prepared(prepared, &mut |_| {}, &AtomicBool::new(false))
+}
+
+/// `request` checked and built on `designs`' arm, paced by `pacing`.
+pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Result<Prepared, RequestError> {
     let choice = ControllerChoice::from_key(&request.controller).ok_or_else(|| {
         let known: Vec<_> = ControllerChoice::ALL.iter().map(|c| c.key()).collect();
         refuse(
@@ -130,11 +172,11 @@ pub fn execute(designs: &Designs, request: &RunRequest) -> Result<NewRun, Reques
             ),
         ));
     }
-    let mut main = choice
+    let main = choice
         .build(designs)
         .map_err(|e| refuse("controller", e.to_string()))?;
     let period_s = main.sample_period_s();
-    let mut fallback =
+    let fallback =
         ControllerChoice::fallback_pd(designs, period_s).map_err(|e| refuse("controller", e.to_string()))?;
     let arm = designs
         .arm()
@@ -166,19 +208,60 @@ pub fn execute(designs: &Designs, request: &RunRequest) -> Result<NewRun, Reques
     });
     let log_every = ((1e-3 / period_s).round() as u64).max(1);
     let cycles = (duration_s / period_s).round() as usize;
-    let mut hardware = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)
+    let hardware = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)
         .map_err(|e| refuse("fault", e.to_string()))?
         .with_tip_impulse(impulse)
         .with_truth(log_every, cycles);
     let settings = LoopSettings {
+        pacing,
         duration_s,
         homing_speed_rad_s: None,
+        // The simulated arm is not hurt by a late cycle, and the server's
+        // machine is shared: only a second of them in a row stops it (a
+        // lab's arm keeps the runtime's rule of three).
+        max_consecutive_overruns: (1.0 / period_s).ceil() as u32,
         ..LoopSettings::default()
     };
+    Ok(Prepared {
+        request: request.clone(),
+        choice,
+        test,
+        main,
+        fallback,
+        hardware,
+        reference,
+        settings,
+        log_every,
+        cycles,
+    })
+}
+
+/// Runs `prepared`, showing every frame to `watch`; `estop`, once set,
+/// presses the E-stop. The record for the history.
+pub fn run_prepared(
+    prepared: Prepared,
+    watch: &mut dyn FnMut(&Frame),
+    estop: &AtomicBool,
+) -> Result<NewRun, RequestError> {
+    let Prepared {
+        request,
+        choice,
+        test,
+        mut main,
+        mut fallback,
+        mut hardware,
+        reference,
+        settings,
+        log_every,
+        cycles,
+    } = prepared;
     let mut collect = Collect {
         csv: recorder::header(flexarm_rt::hardware::ArmHardware::info(&hardware)),
         references: Vec::with_capacity(cycles / log_every as usize + 2),
         log_every,
+        watch,
+        estop,
+        estop_sent: false,
     };
     let refs = ControllerRefs {
         main: main.as_mut(),
@@ -226,7 +309,7 @@ pub fn execute(designs: &Designs, request: &RunRequest) -> Result<NewRun, Reques
         controller: choice.key().to_string(),
         test: test.key().to_string(),
         ending: format!("{:?}", outcome.ending).to_lowercase(),
-        request: serde_json::to_value(request).unwrap_or(serde_json::Value::Null),
+        request: serde_json::to_value(&request).unwrap_or(serde_json::Value::Null),
         outcome: serde_json::to_value(&outcome).unwrap_or(serde_json::Value::Null),
         measures,
         frames_csv: collect.csv,

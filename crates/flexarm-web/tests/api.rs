@@ -4,10 +4,9 @@
 
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
-use flexarm_control::controllers::Designs;
 use flexarm_web::api::{AppState, router};
 use flexarm_web::store::RunStore;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use tower::ServiceExt;
 
 fn scratch(name: &str) -> std::path::PathBuf {
@@ -18,10 +17,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 }
 
 fn state(dir: &std::path::Path) -> Arc<AppState> {
-    Arc::new(AppState {
-        store: Mutex::new(RunStore::open(dir).unwrap()),
-        designs: Designs::new(&flexarm_model::robots::thesis()),
-    })
+    Arc::new(AppState::new(RunStore::open(dir).unwrap()))
 }
 
 async fn call(state: &Arc<AppState>, method: &str, uri: &str, body: &str) -> (StatusCode, String) {
@@ -168,5 +164,107 @@ async fn two_runs_at_once_both_land() {
     assert_eq!(json(&a.1)["measures"], json(&b.1)["measures"]);
     let (_, list) = call(&s, "GET", "/api/runs?controller=pd", "").await;
     assert_eq!(json(&list).as_array().unwrap().len(), 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A WebSocket client of the fewest lines: the handshake, then the server's
+/// text frames (unmasked, as servers send them) until a close.
+async fn websocket_messages(
+    address: std::net::SocketAddr,
+    path: &str,
+    on_message: impl Fn(usize),
+) -> Vec<String> {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut stream = tokio::net::TcpStream::connect(address).await.unwrap();
+    let request = format!(
+        "GET {path} HTTP/1.1\r\nHost: {address}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+         Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
+    );
+    stream.write_all(request.as_bytes()).await.unwrap();
+    let mut head = Vec::new();
+    while !head.ends_with(b"\r\n\r\n") {
+        head.push(stream.read_u8().await.unwrap());
+    }
+    assert!(
+        head.starts_with(b"HTTP/1.1 101"),
+        "{}",
+        String::from_utf8_lossy(&head)
+    );
+    let mut messages = Vec::new();
+    loop {
+        let first = stream.read_u8().await.unwrap();
+        let mut length = u64::from(stream.read_u8().await.unwrap() & 0x7f);
+        if length == 126 {
+            length = u64::from(stream.read_u16().await.unwrap());
+        } else if length == 127 {
+            length = stream.read_u64().await.unwrap();
+        }
+        let mut payload = vec![0; length as usize];
+        stream.read_exact(&mut payload).await.unwrap();
+        match first & 0x0f {
+            0x1 => {
+                messages.push(String::from_utf8(payload).unwrap());
+                on_message(messages.len());
+            }
+            0x8 => return messages,
+            _ => {}
+        }
+    }
+}
+
+/// A run on the wall clock watched over a WebSocket: samples arrive at the
+/// display rate while it runs; the E-stop from the API stops it within a
+/// cycle; the stored run says so, its frames complete up to the stop.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
+    let dir = scratch("live");
+    let s = state(&dir);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let address = listener.local_addr().unwrap();
+    let app = router(Arc::clone(&s));
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let (status, body) = call(
+        &s,
+        "POST",
+        "/api/live",
+        r#"{"controller": "pd", "duration_s": 20}"#,
+    )
+    .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    let live = json(&body)["live"].as_u64().unwrap();
+    // After 15 samples (half a second at 30 per second) press the E-stop.
+    let estop = Arc::clone(&s);
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+    let messages = tokio::spawn(async move {
+        websocket_messages(address, &format!("/api/live/{live}/ws"), move |n| {
+            if n == 15 {
+                let _ = tx.send(());
+            }
+        })
+        .await
+    });
+    rx.recv().await.expect("15 samples before the run ended");
+    let (status, _) = call(&estop, "POST", &format!("/api/live/{live}/estop"), "").await;
+    assert_eq!(status, StatusCode::OK);
+    let messages = messages.await.unwrap();
+    let last = json(messages.last().unwrap());
+    assert_eq!(last["done"], true);
+    assert_eq!(last["ending"], "tripped");
+    let samples: Vec<serde_json::Value> = messages[..messages.len() - 1].iter().map(|m| json(m)).collect();
+    assert!(samples.len() >= 15);
+    // At the display rate: 1/30 s apart on the arm's clock.
+    let dt = samples[1]["t"].as_f64().unwrap() - samples[0]["t"].as_f64().unwrap();
+    assert!((dt - 1.0 / 30.0).abs() < 1e-3, "{dt}");
+    let run = last["run"].as_i64().unwrap();
+    let (_, stored) = call(&s, "GET", &format!("/api/runs/{run}"), "").await;
+    let stored = json(&stored);
+    assert_eq!(stored["outcome"]["faults"][0]["cause"]["kind"], "emergency-stop");
+    // Stopped long before its 20 s: within a second of the 15th sample.
+    let cycles = stored["outcome"]["cycles"].as_u64().unwrap();
+    assert!(cycles < 5000 * 2, "{cycles}");
+    let (_, csv) = call(&s, "GET", &format!("/api/runs/{run}/frames.csv"), "").await;
+    assert_eq!(csv.lines().count() as u64, 1 + cycles);
+    let (status, _) = call(&s, "POST", "/api/live/999/estop", "").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
     std::fs::remove_dir_all(&dir).unwrap();
 }
