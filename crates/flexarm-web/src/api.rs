@@ -48,6 +48,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/runs", get(list_runs).post(start_run))
         .route("/api/runs/{id}", get(get_run))
         .route("/api/runs/{id}/frames.csv", get(frames_csv))
+        .route("/api/compare", post(compare_runs))
         .route("/api/live", post(start_live))
         .route("/api/live/{id}/ws", get(watch_live))
         .route("/api/live/{id}/estop", post(estop_live))
@@ -167,6 +168,45 @@ async fn get_run(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> Res
 async fn frames_csv(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> Result<Response, ApiError> {
     let csv = locked(&state).frames_csv(id)?.ok_or_else(|| not_found(id))?;
     Ok(([(header::CONTENT_TYPE, "text/csv")], csv).into_response())
+}
+
+/// Most runs on one side of a comparison.
+pub const MAX_COMPARED: usize = 1000;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CompareRequest {
+    a: Vec<i64>,
+    b: Vec<i64>,
+}
+
+/// Two sets of stored runs side by side: `{"a": [ids], "b": [ids]}`.
+async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
+    let request: CompareRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: format!("the comparison's description: {e}"),
+        field: Some("body"),
+    })?;
+    let mut sides = Vec::new();
+    for (field, ids) in [("a", &request.a), ("b", &request.b)] {
+        if ids.is_empty() || ids.len() > MAX_COMPARED {
+            return Err(ApiError {
+                status: StatusCode::BAD_REQUEST,
+                error: format!("{} runs: a side has 1 to {MAX_COMPARED}", ids.len()),
+                field: Some(field),
+            });
+        }
+        let store = locked(&state);
+        let mut runs = Vec::with_capacity(ids.len());
+        for &id in ids {
+            runs.push(store.get(id)?.ok_or_else(|| ApiError {
+                field: Some(field),
+                ..not_found(id)
+            })?);
+        }
+        sides.push(runs);
+    }
+    Ok(Json(crate::compare::compare(&sides[0], &sides[1])).into_response())
 }
 
 /// Starts a run on the wall clock that the page watches; `202 {"live": ID}`.

@@ -14,6 +14,7 @@
 //! the remote plant as a backend.
 
 pub mod api;
+pub mod compare;
 pub mod live;
 pub mod runs;
 pub mod store;

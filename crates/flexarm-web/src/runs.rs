@@ -47,6 +47,9 @@ pub struct RunRequest {
     /// Ideal A/D and D/A (the Chapter 11 simulations) instead of 12-bit boards.
     #[serde(default)]
     pub ideal_converters: bool,
+    /// The accelerometers' noise seed (repeats of a run differ by it).
+    #[serde(default)]
+    pub seed: Option<u64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -191,7 +194,10 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
     let initial = PlantState::at_rest(&*arm, reference.initial_angles_rad());
     let accelerometers = choice
         .uses_accelerometers()
-        .then(flexarm_sim::sensors::AccelerometerConfig::default);
+        .then(|| flexarm_sim::sensors::AccelerometerConfig {
+            seed: request.seed.unwrap_or(1),
+            ..Default::default()
+        });
     let (accelerometer_adc, dac) = match request.ideal_converters {
         true => (Converter::Ideal, Converter::Ideal),
         false => (Converter::twelve_bit(5.0 * 9.80665), Converter::twelve_bit(10.0)),

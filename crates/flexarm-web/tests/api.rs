@@ -268,3 +268,88 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     assert_eq!(status, StatusCode::NOT_FOUND);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Two sets side by side: GS-LQR at the nominal payload and at +0.5 kg,
+/// three noise seeds each. The means are the runs' own measures averaged
+/// (read back here), Welch's test is there where the values vary; PD
+/// repeated (no sensor noise: the same run) gets no test and says why.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_sets_of_runs_are_compared_measure_by_measure() {
+    let dir = scratch("compare");
+    let s = state(&dir);
+    let mut ids = [Vec::new(), Vec::new(), Vec::new()];
+    for seed in 1..=3 {
+        for (side, body) in [
+            (
+                0,
+                format!(r#"{{"controller": "gs-lqr", "duration_s": 3, "seed": {seed}}}"#),
+            ),
+            (
+                1,
+                format!(
+                    r#"{{"controller": "gs-lqr", "duration_s": 3, "seed": {seed}, "payload_delta_kg": 0.5}}"#
+                ),
+            ),
+            (2, r#"{"controller": "pd", "duration_s": 3}"#.to_string()),
+        ] {
+            let (status, text) = call(&s, "POST", "/api/runs", &body).await;
+            assert_eq!(status, StatusCode::CREATED, "{text}");
+            ids[side].push(json(&text)["id"].as_i64().unwrap());
+        }
+    }
+    let body = serde_json::json!({"a": ids[0], "b": ids[1]}).to_string();
+    let (status, text) = call(&s, "POST", "/api/compare", &body).await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    let rows = json(&text);
+    let row = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["key"] == "delta_y_max_mm")
+        .unwrap()
+        .clone();
+    let mut own = Vec::new();
+    for id in &ids[0] {
+        let (_, run) = call(&s, "GET", &format!("/api/runs/{id}"), "").await;
+        let run = json(&run);
+        let m = run["measures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["key"] == "delta_y_max_mm")
+            .unwrap()
+            .clone();
+        own.push(m["value"].as_f64().unwrap());
+    }
+    let mean = own.iter().sum::<f64>() / 3.0;
+    assert!(
+        (row["a"]["stats"]["mean"].as_f64().unwrap() - mean).abs() < 1e-12,
+        "{row}"
+    );
+    assert_eq!(row["a"]["entered"], 3);
+    assert!(row["welch"]["p_value"].is_number(), "{row}");
+    // The payload moves the peak deflection far beyond the noise's spread.
+    assert!(row["welch"]["p_value"].as_f64().unwrap() < 0.01, "{row}");
+    let body = serde_json::json!({"a": ids[2], "b": ids[2]}).to_string();
+    let (_, text) = call(&s, "POST", "/api/compare", &body).await;
+    let pd = json(&text);
+    let row = pd
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["key"] == "delta_y_max_mm")
+        .unwrap()
+        .clone();
+    assert!(
+        row["welch"].is_null() && row["note"].as_str().unwrap().contains("neither side varies"),
+        "{row}"
+    );
+    let (status, text) = call(&s, "POST", "/api/compare", r#"{"a": [], "b": [1]}"#).await;
+    assert_eq!(
+        (status, json(&text)["field"].as_str()),
+        (StatusCode::BAD_REQUEST, Some("a"))
+    );
+    let (status, _) = call(&s, "POST", "/api/compare", r#"{"a": [1], "b": [999]}"#).await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
