@@ -35,7 +35,6 @@ fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
     use flexarm_control::shaping::command::Shaping;
     use flexarm_model::inverse_kinematics::ElbowArm;
     use flexarm_model::motion::{MotionPlan, Reference};
-    use flexarm_study::motion_runs;
     let model = robots::thesis();
     let designs = Designs::new(&model);
     let text = include_str!("../../flexarm-model/motions/pick-and-place.toml");
@@ -45,19 +44,7 @@ fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
         "none" => Shaping::None,
         _ => two_mode_zvd(&designs, &reference),
     };
-    let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
-    experiment.duration_s = Some(12.0);
-    bencher.bench_local(|| {
-        motion_runs::run_motion(
-            &designs,
-            None,
-            &experiment,
-            reference.clone(),
-            shaping.clone(),
-            &mut |_| {},
-        )
-        .unwrap()
-    });
+    pd_runs(bencher, &designs, &reference, &shaping, 12.0);
 }
 
 /// The standard manoeuvre under PD, unshaped, through the identity shaper
@@ -68,7 +55,6 @@ fn pick_and_place_under_pd(bencher: divan::Bencher, shaping: &str) {
 fn standard_manoeuvre_shaped_under_pd(bencher: divan::Bencher, shaping: &str) {
     use flexarm_control::shaping::command::Shaping;
     use flexarm_model::motion::Reference;
-    use flexarm_study::motion_runs;
     let designs = Designs::new(&robots::thesis());
     let reference = Reference::Trajectory(flexarm_model::trajectory::standard_manoeuvre());
     let shaping = match shaping {
@@ -76,19 +62,7 @@ fn standard_manoeuvre_shaped_under_pd(bencher: divan::Bencher, shaping: &str) {
         "identity" => Shaping::Whole(flexarm_control::shaping::Shaper::identity()),
         _ => two_mode_zvd(&designs, &reference),
     };
-    let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
-    experiment.duration_s = Some(10.0);
-    bencher.bench_local(|| {
-        motion_runs::run_motion(
-            &designs,
-            None,
-            &experiment,
-            reference.clone(),
-            shaping.clone(),
-            &mut |_| {},
-        )
-        .unwrap()
-    });
+    pd_runs(bencher, &designs, &reference, &shaping, 10.0);
 }
 
 /// A two-mode ZVD from the PD-held modes (scheduled along a motion).
@@ -107,4 +81,27 @@ fn two_mode_zvd(
         options: ShaperOptions::default(),
     };
     flexarm_study::motion_runs::design_shaping(designs, reference, &request).expect("the thesis arm's modes")
+}
+
+/// `reference` through `shaping` under PD for `duration_s`, as the bench's iterations.
+fn pd_runs(
+    bencher: divan::Bencher,
+    designs: &Designs,
+    reference: &flexarm_model::motion::Reference,
+    shaping: &flexarm_control::shaping::command::Shaping,
+    duration_s: f64,
+) {
+    let mut experiment = Experiment::new(StandardTest::Tracking, ControllerChoice::Pd);
+    experiment.duration_s = Some(duration_s);
+    bencher.bench_local(|| {
+        flexarm_study::motion_runs::run_motion(
+            designs,
+            None,
+            &experiment,
+            reference.clone(),
+            shaping.clone(),
+            &mut |_| {},
+        )
+        .expect("the run")
+    });
 }

@@ -172,7 +172,6 @@ impl RunStore {
             .map_err(|e| self.fail(e))?;
         let rows = query
             .query_map(params![controller, limit.min(MAX_LISTED) as i64], |r| {
-                let text: String = r.get(6)?;
                 Ok(RunSummary {
                     id: r.get(0)?,
                     created_unix_s: r.get(1)?,
@@ -180,9 +179,7 @@ impl RunStore {
                     test: r.get(3)?,
                     ending: r.get(4)?,
                     fault_count: r.get(5)?,
-                    measures: serde_json::from_str(&text).map_err(|e| {
-                        rusqlite::Error::FromSqlConversionFailure(6, rusqlite::types::Type::Text, Box::new(e))
-                    })?,
+                    measures: json_column(r, 6)?,
                 })
             })
             .map_err(|e| self.fail(e))?;
@@ -211,13 +208,15 @@ impl RunStore {
     }
 }
 
+/// Column `i` of `r`, JSON text, parsed.
+fn json_column(r: &rusqlite::Row, i: usize) -> rusqlite::Result<serde_json::Value> {
+    let text: String = r.get(i)?;
+    serde_json::from_str(&text)
+        .map_err(|e| rusqlite::Error::FromSqlConversionFailure(i, rusqlite::types::Type::Text, Box::new(e)))
+}
+
 fn read_run(r: &rusqlite::Row) -> rusqlite::Result<StoredRun> {
-    let json = |i: usize| -> rusqlite::Result<serde_json::Value> {
-        let text: String = r.get(i)?;
-        serde_json::from_str(&text).map_err(|e| {
-            rusqlite::Error::FromSqlConversionFailure(i, rusqlite::types::Type::Text, Box::new(e))
-        })
-    };
+    let json = |i: usize| json_column(r, i);
     Ok(StoredRun {
         id: r.get(0)?,
         created_unix_s: r.get(1)?,
