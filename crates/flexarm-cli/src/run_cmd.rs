@@ -194,6 +194,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
     let period_s = 1.0 / rate_hz;
+    if duration_s < 10.0 * period_s {
+        bail!("--duration {duration_s}: under ten of the loop's periods ({period_s} s)");
+    }
     // The fallback PD at the loop's period (its derivative filter is discrete).
     let mut controllers = Controllers {
         main,
@@ -219,6 +222,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     if !faults.is_empty() && args.backend != Backend::Sim {
         bail!("--fault: faults are injected into the in-process simulated arm (--backend sim)");
+    }
+    for (fault, text) in faults.iter().zip(&args.fault) {
+        if fault.at_time_s >= duration_s {
+            eprintln!(
+                "warning: --fault {text}: it would begin after the run's {duration_s} s and never happen"
+            );
+        }
     }
     // The in-process arm also records the truth (as a simulation does) for
     // run.csv, the plots and the measures, when the run starts at the

@@ -245,6 +245,11 @@ fn impossible_runs_are_refused_before_anything_moves() {
         (&["run", "--fault", "encoder-jump:1"][..], "KIND:INDEX@SECONDS"),
         (&["run", "--rate", "1e9"][..], "--rate"),
         (&["run", "--duration", "-1"][..], "--duration"),
+        (
+            &["run", "--duration", "1e-9"][..],
+            "under ten of the loop's periods",
+        ),
+        (&["run", "--fault", "accelerometer-dead:1@-1"][..], "not a time"),
         (&["run", "--homing-speed", "100"][..], "homing speed"),
     ] {
         let o = flexarm(&[args, &["--out", out]].concat());

@@ -29,8 +29,12 @@ pub struct ReplayHardware {
     complete: bool,
 }
 
+/// `path` (at `line`, from 1; 0 for the whole file) and why it cannot replay.
 fn bad(path: &Path, line: usize, reason: impl std::fmt::Display) -> HardwareError {
-    HardwareError::Replay(format!("{}:{line}: {reason}", path.display()))
+    match line {
+        0 => HardwareError::Replay(format!("{}: {reason}", path.display())),
+        _ => HardwareError::Replay(format!("{}:{line}: {reason}", path.display())),
+    }
 }
 
 impl ReplayHardware {

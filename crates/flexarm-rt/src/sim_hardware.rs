@@ -179,6 +179,22 @@ impl SimulatedHardware {
                     "an injected fault on {what} {index}: the arm has {count}"
                 )));
             }
+            let size = match fault.fault {
+                SensorFaultInjection::AccelerometerNoisy { std_m_s2, .. } => Some(("noise", std_m_s2)),
+                SensorFaultInjection::EncoderJump { counts, .. } => Some(("jump", counts.abs())),
+                _ => None,
+            };
+            if let Some((what, value)) = size.filter(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+                return Err(HardwareError::Plant(format!(
+                    "an injected fault's {what} of {value}: it must be finite and not negative"
+                )));
+            }
+            if !(fault.at_time_s.is_finite() && fault.at_time_s >= 0.0) {
+                return Err(HardwareError::Plant(format!(
+                    "an injected fault at {} s: its time must be finite and not negative",
+                    fault.at_time_s
+                )));
+            }
         }
         let info = HardwareInfo {
             name: model.name().to_string(),

@@ -8,6 +8,7 @@ use crate::live::LiveRuns;
 use crate::runs::{RequestError, RunRequest, execute, prepare};
 use crate::store::{MAX_LISTED, RunStore, StoreError};
 use axum::body::Bytes;
+use axum::extract::rejection::PathRejection;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
@@ -89,6 +90,15 @@ impl From<StoreError> for ApiError {
     }
 }
 
+/// A run id from the path, or a 400 naming it.
+fn path_id<T>(id: Result<Path<T>, PathRejection>) -> Result<T, ApiError> {
+    id.map(|Path(id)| id).map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: e.body_text(),
+        field: Some("id"),
+    })
+}
+
 fn not_found(id: i64) -> ApiError {
     ApiError {
         status: StatusCode::NOT_FOUND,
@@ -160,12 +170,20 @@ async fn start_run(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Re
     Ok((StatusCode::CREATED, Json(run)).into_response())
 }
 
-async fn get_run(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> Result<Response, ApiError> {
+async fn get_run(
+    State(state): State<Arc<AppState>>,
+    id: Result<Path<i64>, PathRejection>,
+) -> Result<Response, ApiError> {
+    let id = path_id(id)?;
     let run = locked(&state).get(id)?.ok_or_else(|| not_found(id))?;
     Ok(Json(run).into_response())
 }
 
-async fn frames_csv(State(state): State<Arc<AppState>>, Path(id): Path<i64>) -> Result<Response, ApiError> {
+async fn frames_csv(
+    State(state): State<Arc<AppState>>,
+    id: Result<Path<i64>, PathRejection>,
+) -> Result<Response, ApiError> {
+    let id = path_id(id)?;
     let csv = locked(&state).frames_csv(id)?.ok_or_else(|| not_found(id))?;
     Ok(([(header::CONTENT_TYPE, "text/csv")], csv).into_response())
 }
@@ -230,7 +248,11 @@ fn no_live(id: u64) -> ApiError {
 }
 
 /// The E-stop of a run going on: the loop stops the arm in its next cycle.
-async fn estop_live(State(state): State<Arc<AppState>>, Path(id): Path<u64>) -> Result<Response, ApiError> {
+async fn estop_live(
+    State(state): State<Arc<AppState>>,
+    id: Result<Path<u64>, PathRejection>,
+) -> Result<Response, ApiError> {
+    let id = path_id(id)?;
     let run = state.live.get(id).ok_or_else(|| no_live(id))?;
     run.estop.store(true, std::sync::atomic::Ordering::Relaxed);
     Ok(Json(serde_json::json!({ "estop": id })).into_response())
@@ -240,9 +262,10 @@ async fn estop_live(State(state): State<Arc<AppState>>, Path(id): Path<u64>) -> 
 /// the message that it is done.
 async fn watch_live(
     State(state): State<Arc<AppState>>,
-    Path(id): Path<u64>,
+    id: Result<Path<u64>, PathRejection>,
     upgrade: WebSocketUpgrade,
 ) -> Result<Response, ApiError> {
+    let id = path_id(id)?;
     let run = state.live.get(id).ok_or_else(|| no_live(id))?;
     let mut samples = run.samples.subscribe();
     Ok(upgrade.on_upgrade(move |mut socket: WebSocket| async move {

@@ -179,6 +179,15 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
         .build(designs)
         .map_err(|e| refuse("controller", e.to_string()))?;
     let period_s = main.sample_period_s();
+    if duration_s < 10.0 * period_s {
+        return Err(refuse(
+            "duration_s",
+            format!(
+                "{duration_s} s is under ten of {}'s periods ({period_s} s)",
+                choice.key()
+            ),
+        ));
+    }
     let fallback =
         ControllerChoice::fallback_pd(designs, period_s).map_err(|e| refuse("controller", e.to_string()))?;
     let arm = designs

@@ -127,6 +127,30 @@ async fn bad_requests_are_refused_naming_the_field() {
             "fault",
         ),
         ("GET", "/api/runs?limit=0", "", 400, "limit"),
+        (
+            "POST",
+            "/api/runs",
+            r#"{"controller": "pd", "duration_s": 1e-9}"#,
+            400,
+            "duration_s",
+        ),
+        (
+            "POST",
+            "/api/runs",
+            r#"{"controller": "pd", "fault": {"at_time_s": -5, "fault": {"kind": "encoder-cable", "joint": 0}}}"#,
+            400,
+            "fault",
+        ),
+        (
+            "POST",
+            "/api/runs",
+            r#"{"controller": "pd", "fault": {"at_time_s": 1, "fault": {"kind": "accelerometer-noisy", "channel": 0, "std_m_s2": -3}}}"#,
+            400,
+            "fault",
+        ),
+        ("GET", "/api/runs/abc", "", 400, "id"),
+        ("GET", "/api/runs/abc/frames.csv", "", 400, "id"),
+        ("POST", "/api/live/abc/estop", "", 400, "id"),
         ("GET", "/api/runs?colour=red", "", 400, "query"),
     ] {
         let (got, text) = call(&s, method, uri, body).await;
