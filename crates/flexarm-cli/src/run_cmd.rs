@@ -25,9 +25,8 @@ use flexarm_rt::runtime::{Controllers, Ending, Event, LoopOutcome, LoopSettings,
 use flexarm_rt::session::{Scheduling, run_recorded};
 use flexarm_rt::sim_hardware::{ScheduledFault, SensorFaultInjection, SimulatedBoards, SimulatedHardware};
 use flexarm_rt::timing::Histogram;
-use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
-use flexarm_sim::sim::TipImpulse;
 use flexarm_study::experiments::{self, StandardTest};
+use flexarm_study::in_process::simulated_hardware;
 use std::io::Write as _;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -242,24 +241,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Backend::Sim => {
             let plant_arm =
                 robot_arg::load_plant(args.plant.as_deref())?.unwrap_or_else(|| Arc::clone(designs.arm()));
-            let plant = Plant::new(
-                Arc::clone(&plant_arm),
-                Integrator::Rk4 { step_s: 1e-4 },
-                PlantOptions::default(),
-            );
-            let initial = PlantState::at_rest(&*plant_arm, reference.initial_angles_rad());
             let boards = SimulatedBoards {
                 accelerometer_adc: adc,
                 dac,
                 faults,
                 ..SimulatedBoards::default()
             };
-            let impulse = (test == StandardTest::Disturbance).then_some(TipImpulse {
-                time_s: experiments::DISTURBANCE_TIME_S,
-                impulse_n_s: experiments::DEFAULT_IMPULSE_N_S,
-            });
-            let simulated = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)?
-                .with_tip_impulse(impulse);
+            let test = args.motion.is_none().then_some(test);
+            let simulated =
+                simulated_hardware(plant_arm, &reference, test, accelerometers, period_s, boards)?;
             Arm::Sim(Box::new(match truth_fits {
                 true => simulated.with_truth(log_every, cycles as usize),
                 false => simulated,

@@ -14,6 +14,7 @@
 pub mod comparison;
 pub mod experiment_file;
 pub mod experiments;
+pub mod in_process;
 pub mod joint_tests;
 pub mod measures;
 pub mod metrics;

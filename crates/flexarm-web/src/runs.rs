@@ -14,9 +14,8 @@ use flexarm_rt::runtime::{
     ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, Pacing, run_loop,
 };
 use flexarm_rt::sim_hardware::{ScheduledFault, SimulatedBoards, SimulatedHardware};
-use flexarm_sim::plant::{Integrator, Plant, PlantOptions, PlantState};
-use flexarm_sim::sim::TipImpulse;
 use flexarm_study::experiments::{self, StandardTest};
+use flexarm_study::in_process::simulated_hardware;
 use flexarm_study::metrics;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -195,12 +194,6 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
         .with_payload_delta(request.payload_delta_kg)
         .map_err(|e| refuse("payload_delta_kg", e.to_string()))?;
     let reference: Reference = experiments::reference(test, arm.dims().joints).into();
-    let plant = Plant::new(
-        arm.clone(),
-        Integrator::Rk4 { step_s: 1e-4 },
-        PlantOptions::default(),
-    );
-    let initial = PlantState::at_rest(&*arm, reference.initial_angles_rad());
     let accelerometers = choice
         .uses_accelerometers()
         .then(|| flexarm_sim::sensors::AccelerometerConfig {
@@ -217,15 +210,10 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
         faults: request.fault.into_iter().collect(),
         ..SimulatedBoards::default()
     };
-    let impulse = (test == StandardTest::Disturbance).then_some(TipImpulse {
-        time_s: experiments::DISTURBANCE_TIME_S,
-        impulse_n_s: experiments::DEFAULT_IMPULSE_N_S,
-    });
     let log_every = ((1e-3 / period_s).round() as u64).max(1);
     let cycles = (duration_s / period_s).round() as usize;
-    let hardware = SimulatedHardware::new(plant, initial, accelerometers, period_s, boards)
+    let hardware = simulated_hardware(arm, &reference, Some(test), accelerometers, period_s, boards)
         .map_err(|e| refuse("fault", e.to_string()))?
-        .with_tip_impulse(impulse)
         .with_truth(log_every, cycles);
     let settings = LoopSettings {
         pacing,
