@@ -48,7 +48,7 @@ pub enum ModeSource {
 }
 
 /// How the design model is held when its modes are computed for a shaper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelHold {
     /// By the PD of the controller settings (Table 7.1 by default).

@@ -4,6 +4,7 @@
 //! an unknown run is 404, and nothing a browser sends runs anything but
 //! flexarm's own operations or writes outside the data folder.
 
+use crate::lab::Lab;
 use crate::live::LiveRuns;
 use crate::runs::{RequestError, RunRequest, execute, prepare};
 use crate::store::{MAX_LISTED, RunStore, StoreError};
@@ -15,18 +16,18 @@ use axum::http::{StatusCode, header};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
-use flexarm_control::controllers::{ControllerChoice, Designs};
+use flexarm_control::controllers::ControllerChoice;
 use serde::Deserialize;
 use std::sync::{Arc, Mutex};
 
 /// The page, served from the binary (no network at run time).
 const PAGE: &str = include_str!("page.html");
 
-/// What the handlers share: the history, the designs of the thesis arm,
-/// and the runs going on.
+/// What the handlers share: the history, the thesis arm with its designs
+/// and plants, and the runs going on.
 pub struct AppState {
     pub store: Arc<Mutex<RunStore>>,
-    pub designs: Designs,
+    pub lab: Arc<Lab>,
     pub live: Arc<LiveRuns>,
 }
 
@@ -35,7 +36,7 @@ impl AppState {
     pub fn new(store: RunStore) -> Self {
         AppState {
             store: Arc::new(Mutex::new(store)),
-            designs: Designs::new(&flexarm_model::robots::thesis()),
+            lab: Arc::new(Lab::thesis()),
             live: Arc::new(LiveRuns::default()),
         }
     }
@@ -46,6 +47,8 @@ pub fn router(state: Arc<AppState>) -> Router {
     Router::new()
         .route("/", get(|| async { Html(PAGE) }))
         .route("/api/controllers", get(controllers))
+        .route("/api/arm", get(arm))
+        .route("/api/motions/preview", post(preview_motion))
         .route("/api/runs", get(list_runs).post(start_run))
         .route("/api/runs/{id}", get(get_run))
         .route("/api/runs/{id}/frames.csv", get(frames_csv))
@@ -60,7 +63,7 @@ pub fn router(state: Arc<AppState>) -> Router {
 struct ApiError {
     status: StatusCode,
     error: String,
-    field: Option<&'static str>,
+    field: Option<String>,
 }
 
 impl IntoResponse for ApiError {
@@ -95,7 +98,7 @@ fn path_id<T>(id: Result<Path<T>, PathRejection>) -> Result<T, ApiError> {
     id.map(|Path(id)| id).map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         error: e.body_text(),
-        field: Some("id"),
+        field: Some(String::from("id")),
     })
 }
 
@@ -123,6 +126,58 @@ async fn controllers() -> Json<Vec<serde_json::Value>> {
     )
 }
 
+/// What the page needs to know of the arm: its name, the rigid link lengths
+/// (the 3D view, the builder's tips), each joint's range and amplifier
+/// limit, the plants and shapers a run may use, and the experiment file
+/// with the thesis' defaults (every key).
+async fn arm(State(state): State<Arc<AppState>>) -> Json<serde_json::Value> {
+    let lab = &state.lab;
+    let arm = lab.designs().arm();
+    let kinematics = lab.kinematics();
+    let joints: Vec<_> = arm
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
+            serde_json::json!({
+                "name": flexarm_model::joint_limits::joint_name(j, arm.dims().joints),
+                "lower_limit_deg": p.lower_limit_rad.to_degrees(),
+                "upper_limit_deg": p.upper_limit_rad.to_degrees(),
+                "voltage_limit_v": p.voltage_limit_v,
+            })
+        })
+        .collect();
+    Json(serde_json::json!({
+        "name": arm.name(),
+        "upper_arm_m": kinematics.upper_m,
+        "forearm_m": kinematics.fore_m,
+        "joints": joints,
+        "plants": Lab::plant_names(),
+        "shapers": flexarm_control::shaping::ShaperKind::ALL.iter().map(|k| k.key()).collect::<Vec<_>>(),
+        "experiment_toml": flexarm_study::experiment_file::ExperimentSettings::thesis().to_toml_string(),
+        "max_duration_s": crate::runs::MAX_DURATION_S,
+        "max_payload_delta_kg": crate::runs::MAX_PAYLOAD_DELTA_KG,
+    }))
+}
+
+/// A motion from the builder checked and sampled (`crate::motions`).
+async fn preview_motion(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
+    let spec: flexarm_model::motion::MotionSpec = serde_json::from_slice(&body).map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: format!("the motion: {e}"),
+        field: Some(String::from("motion")),
+    })?;
+    let lab = Arc::clone(&state.lab);
+    let preview = tokio::task::spawn_blocking(move || crate::motions::preview(&lab, &spec))
+        .await
+        .map_err(|e| ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            error: format!("the check failed: {e}"),
+            field: None,
+        })??;
+    Ok(Json(preview).into_response())
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ListQuery {
@@ -137,14 +192,14 @@ async fn list_runs(
     let Query(query) = query.map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         error: e.body_text(),
-        field: Some("query"),
+        field: Some(String::from("query")),
     })?;
     let limit = query.limit.unwrap_or(100);
     if limit == 0 || limit > MAX_LISTED {
         return Err(ApiError {
             status: StatusCode::BAD_REQUEST,
             error: format!("{limit}: it must be in 1..={MAX_LISTED}"),
-            field: Some("limit"),
+            field: Some(String::from("limit")),
         });
     }
     let runs = locked(&state).list(query.controller.as_deref(), limit)?;
@@ -155,10 +210,10 @@ async fn start_run(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Re
     let request: RunRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         error: format!("the run's description: {e}"),
-        field: Some("body"),
+        field: Some(String::from("body")),
     })?;
     let worker = Arc::clone(&state);
-    let record = tokio::task::spawn_blocking(move || execute(&worker.designs, &request))
+    let record = tokio::task::spawn_blocking(move || execute(&worker.lab, &request))
         .await
         .map_err(|e| ApiError {
             status: StatusCode::INTERNAL_SERVER_ERROR,
@@ -203,7 +258,7 @@ async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result
     let request: CompareRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         error: format!("the comparison's description: {e}"),
-        field: Some("body"),
+        field: Some(String::from("body")),
     })?;
     let mut sides = Vec::new();
     for (field, ids) in [("a", &request.a), ("b", &request.b)] {
@@ -211,14 +266,14 @@ async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result
             return Err(ApiError {
                 status: StatusCode::BAD_REQUEST,
                 error: format!("{} runs: a side has 1 to {MAX_COMPARED}", ids.len()),
-                field: Some(field),
+                field: Some(field.to_string()),
             });
         }
         let store = locked(&state);
         let mut runs = Vec::with_capacity(ids.len());
         for &id in ids {
             runs.push(store.get(id)?.ok_or_else(|| ApiError {
-                field: Some(field),
+                field: Some(field.to_string()),
                 ..not_found(id)
             })?);
         }
@@ -232,9 +287,17 @@ async fn start_live(State(state): State<Arc<AppState>>, body: Bytes) -> Result<R
     let request: RunRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         error: format!("the run's description: {e}"),
-        field: Some("body"),
+        field: Some(String::from("body")),
     })?;
-    let prepared = prepare(&state.designs, &request, flexarm_rt::runtime::Pacing::WallClock)?;
+    let lab = Arc::clone(&state.lab);
+    let prepared =
+        tokio::task::spawn_blocking(move || prepare(&lab, &request, flexarm_rt::runtime::Pacing::WallClock))
+            .await
+            .map_err(|e| ApiError {
+                status: StatusCode::INTERNAL_SERVER_ERROR,
+                error: format!("preparing the run failed: {e}"),
+                field: None,
+            })??;
     let id = state.live.start(prepared, Arc::clone(&state.store));
     Ok((StatusCode::ACCEPTED, Json(serde_json::json!({ "live": id }))).into_response())
 }

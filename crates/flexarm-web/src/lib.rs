@@ -15,6 +15,8 @@
 
 pub mod api;
 pub mod compare;
+pub mod lab;
 pub mod live;
+pub mod motions;
 pub mod runs;
 pub mod store;

@@ -1,13 +1,17 @@
-//! A run the page asks for: a controller on the in-process simulated arm
-//! through the runtime's loop (its safety chain, sensor monitor and
-//! fallback), a standard test of §11.3, optionally a payload change and an
-//! injected sensor fault; the record the history keeps.
+//! A run the page asks for: a controller (with an experiment file's
+//! settings) on the in-process simulated arm through the runtime's loop
+//! (its safety chain, sensor monitor and fallback), a standard test of
+//! §11.3 or a motion from the builder, optionally shaped, a payload change,
+//! another embedded arm as the plant and an injected sensor fault; the
+//! record the history keeps.
 
+use crate::lab::Lab;
 use crate::store::NewRun;
 use flexarm_control::Controller;
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_control::shaping::command::{ShapedCommand, Shaping};
-use flexarm_model::motion::Reference;
+use flexarm_control::shaping::{ShaperKind, ShaperOptions};
+use flexarm_model::motion::{MotionSpec, Reference};
 use flexarm_rt::io::Converter;
 use flexarm_rt::recorder;
 use flexarm_rt::runtime::{
@@ -17,6 +21,7 @@ use flexarm_rt::sim_hardware::{ScheduledFault, SimulatedBoards, SimulatedHardwar
 use flexarm_study::experiments::{self, StandardTest};
 use flexarm_study::in_process::simulated_hardware;
 use flexarm_study::metrics;
+use flexarm_study::motion_runs::{ModeSource, ModelHold, ShaperRequest, design_shaping};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use thiserror::Error;
@@ -32,9 +37,25 @@ pub const MAX_PAYLOAD_DELTA_KG: f64 = 5.0;
 pub struct RunRequest {
     /// A controller key (pd, pd-high, lqr, gs-lqr, mrac, inv-gs).
     pub controller: String,
+    /// The standard test of §11.3 run when no motion is given.
     #[serde(default)]
     pub test: TestKind,
-    /// The arm's time the run lasts (s); the test's default when absent.
+    /// A motion to follow instead of a standard test: the motion file's
+    /// keys (docs/motion-file.md) as JSON.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<MotionSpec>,
+    /// An input shaper on the reference (§12.2.4), designed on the design model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaper: Option<ShaperChoice>,
+    /// Controller and sensor settings: an experiment file's text
+    /// (docs/experiment-file.md) over the thesis' defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub experiment: Option<String>,
+    /// The simulated arm, an embedded robot (default: the design model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<String>,
+    /// The arm's time the run lasts (s); by default the test's, or a
+    /// motion's (shaped) command plus [`SETTLE_S`].
     #[serde(default)]
     pub duration_s: Option<f64>,
     /// Mass added at the tip of the plant (kg); the controller keeps the nominal model.
@@ -51,6 +72,36 @@ pub struct RunRequest {
     pub seed: Option<u64>,
 }
 
+/// How long a motion's run goes on after its command ends, by default (s).
+pub const SETTLE_S: f64 = 5.0;
+
+/// Most modes a shaper is designed for.
+pub const MAX_SHAPED_MODES: usize = 4;
+
+/// The shaper a run asks for: designed on the design model's first `modes`
+/// lightly damped modes, held by the PD or the brakes, scheduled along a
+/// motion (a shaper per segment, from the modes where it ends).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShaperChoice {
+    pub kind: ShaperKind,
+    #[serde(default = "default_shaped_modes")]
+    pub modes: usize,
+    #[serde(default = "default_hold")]
+    pub hold: ModelHold,
+    /// The vibration the EI and SI shapers allow (fraction; default 5 %).
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+}
+
+fn default_shaped_modes() -> usize {
+    2
+}
+
+fn default_hold() -> ModelHold {
+    ModelHold::Pd
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TestKind {
@@ -61,17 +112,28 @@ pub enum TestKind {
     Disturbance,
 }
 
+impl TestKind {
+    fn standard(self) -> StandardTest {
+        match self {
+            TestKind::Tracking => StandardTest::Tracking,
+            TestKind::Disturbance => StandardTest::Disturbance,
+        }
+    }
+}
+
 /// A request that cannot run: which field, and why.
 #[derive(Debug, Clone, PartialEq, Error, Serialize)]
 #[error("{field}: {reason}")]
 pub struct RequestError {
-    pub field: &'static str,
+    /// The field, dotted into nested ones (`motion.segment[2].to_m`).
+    pub field: String,
     pub reason: String,
 }
 
-fn refuse(field: &'static str, reason: impl Into<String>) -> RequestError {
+/// A refusal of `field` for `reason`.
+pub(crate) fn refuse(field: impl Into<String>, reason: impl Into<String>) -> RequestError {
     RequestError {
-        field,
+        field: field.into(),
         reason: reason.into(),
     }
 }
@@ -110,15 +172,19 @@ impl LoopIo for Collect<'_> {
 }
 
 /// A run checked and built, ready to go: its controllers, the in-process
-/// arm recording its truth, the reference and the loop's settings.
+/// arm recording its truth, the (shaped) reference and the loop's settings.
 pub struct Prepared {
     request: RunRequest,
     choice: ControllerChoice,
-    test: StandardTest,
+    /// The standard test, or `None` for a motion.
+    test: Option<StandardTest>,
     main: Box<dyn Controller + Send>,
     fallback: Box<dyn Controller + Send>,
     hardware: SimulatedHardware,
     reference: Reference,
+    shaping: Shaping,
+    /// When the (shaped) command stops moving (s): tracking is measured after it.
+    command_end_s: f64,
     settings: LoopSettings,
     log_every: u64,
     cycles: usize,
@@ -131,15 +197,15 @@ impl Prepared {
     }
 }
 
-/// Runs `request` on `designs`' arm on the simulated clock; the record for
+/// Runs `request` on `lab`'s arm on the simulated clock; the record for
 /// the history, or which field of the request cannot run.
-pub fn execute(designs: &Designs, request: &RunRequest) -> Result<NewRun, RequestError> {
-    let prepared = prepare(designs, request, Pacing::Simulated)?;
+pub fn execute(lab: &Lab, request: &RunRequest) -> Result<NewRun, RequestError> {
+    let prepared = prepare(lab, request, Pacing::Simulated)?;
     run_prepared(prepared, &mut |_| {}, &AtomicBool::new(false))
 }
 
-/// `request` checked and built on `designs`' arm, paced by `pacing`.
-pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Result<Prepared, RequestError> {
+/// `request` checked and built on `lab`'s arm, paced by `pacing`.
+pub fn prepare(lab: &Lab, request: &RunRequest, pacing: Pacing) -> Result<Prepared, RequestError> {
     let choice = ControllerChoice::from_key(&request.controller).ok_or_else(|| {
         let known: Vec<_> = ControllerChoice::ALL.iter().map(|c| c.key()).collect();
         refuse(
@@ -151,20 +217,23 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
             ),
         )
     })?;
-    let test = match request.test {
-        TestKind::Tracking => StandardTest::Tracking,
-        TestKind::Disturbance => StandardTest::Disturbance,
+    let (designs, experiment) = lab
+        .designs_for(request.experiment.as_deref())
+        .map_err(|reason| refuse("experiment", reason))?;
+    let joints = designs.arm().dims().joints;
+    let (test, reference): (Option<StandardTest>, Reference) = match &request.motion {
+        Some(_) if request.test != TestKind::Tracking => {
+            return Err(refuse(
+                "test",
+                "a motion is tracked: leave the test out (the disturbance test holds the arm still)",
+            ));
+        }
+        Some(spec) => (None, Reference::Motion(crate::motions::plan(lab, spec)?)),
+        None => {
+            let test = request.test.standard();
+            (Some(test), experiments::reference(test, joints).into())
+        }
     };
-    let duration_s = request.duration_s.unwrap_or(match test {
-        StandardTest::Tracking => 10.0,
-        StandardTest::Disturbance => experiments::DISTURBANCE_TIME_S + experiments::DISTURBANCE_WINDOW_S,
-    });
-    if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
-        return Err(refuse(
-            "duration_s",
-            format!("{duration_s}: it must be in (0, {MAX_DURATION_S}] s"),
-        ));
-    }
     if !(request.payload_delta_kg.is_finite() && request.payload_delta_kg.abs() <= MAX_PAYLOAD_DELTA_KG) {
         return Err(refuse(
             "payload_delta_kg",
@@ -174,8 +243,47 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
             ),
         ));
     }
+    let plant = lab
+        .plant(request.plant.as_deref())
+        .map_err(|reason| refuse("plant", reason))?;
+    let arm = plant
+        .with_payload_delta(request.payload_delta_kg)
+        .map_err(|e| refuse("payload_delta_kg", e.to_string()))?;
+    if let Reference::Motion(plan) = &reference {
+        flexarm_model::motion::check(plan, &*arm).map_err(|e| refuse("motion", e.to_string()))?;
+    }
+    let shaping = match &request.shaper {
+        None => Shaping::None,
+        Some(_) if test == Some(StandardTest::Disturbance) => {
+            return Err(refuse(
+                "shaper",
+                "the disturbance test's reference does not move: there is nothing to shape",
+            ));
+        }
+        Some(shaper) => design_shaper(&designs, &reference, shaper)?,
+    };
+    // Tracking is measured from the end of the move (§11.2): the standard
+    // manoeuvre's rise time, a motion's last moving segment, plus what a
+    // shaper adds.
+    let command_end_s = match &reference {
+        Reference::Motion(plan) => plan.manoeuvre_end_s(),
+        Reference::Trajectory(_) => flexarm_model::trajectory::STANDARD_RISE_TIME_S,
+    } + shaping.added_time_s(&reference);
+    let duration_s = request.duration_s.unwrap_or(match test {
+        Some(StandardTest::Tracking) => 10.0,
+        Some(StandardTest::Disturbance) => {
+            experiments::DISTURBANCE_TIME_S + experiments::DISTURBANCE_WINDOW_S
+        }
+        None => command_end_s + SETTLE_S,
+    });
+    if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
+        return Err(refuse(
+            "duration_s",
+            format!("{duration_s}: it must be in (0, {MAX_DURATION_S}] s"),
+        ));
+    }
     let main = choice
-        .build(designs)
+        .build(&designs)
         .map_err(|e| refuse("controller", e.to_string()))?;
     let period_s = main.sample_period_s();
     if duration_s < 10.0 * period_s {
@@ -188,18 +296,12 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
         ));
     }
     let fallback =
-        ControllerChoice::fallback_pd(designs, period_s).map_err(|e| refuse("controller", e.to_string()))?;
-    let arm = designs
-        .arm()
-        .with_payload_delta(request.payload_delta_kg)
-        .map_err(|e| refuse("payload_delta_kg", e.to_string()))?;
-    let reference: Reference = experiments::reference(test, arm.dims().joints).into();
-    let accelerometers = choice
-        .uses_accelerometers()
-        .then(|| flexarm_sim::sensors::AccelerometerConfig {
-            seed: request.seed.unwrap_or(1),
-            ..Default::default()
-        });
+        ControllerChoice::fallback_pd(&designs, period_s).map_err(|e| refuse("controller", e.to_string()))?;
+    let accelerometer_config = flexarm_sim::sensors::AccelerometerConfig {
+        seed: request.seed.unwrap_or(1),
+        ..experiment.accelerometers
+    };
+    let accelerometers = choice.uses_accelerometers().then_some(accelerometer_config);
     let (accelerometer_adc, dac) = match request.ideal_converters {
         true => (Converter::Ideal, Converter::Ideal),
         false => (Converter::twelve_bit(5.0 * 9.80665), Converter::twelve_bit(10.0)),
@@ -212,7 +314,7 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
     };
     let log_every = ((1e-3 / period_s).round() as u64).max(1);
     let cycles = (duration_s / period_s).round() as usize;
-    let hardware = simulated_hardware(arm, &reference, Some(test), accelerometers, period_s, boards)
+    let hardware = simulated_hardware(arm, &reference, test, accelerometers, period_s, boards)
         .map_err(|e| refuse("fault", e.to_string()))?
         .with_truth(log_every, cycles);
     let settings = LoopSettings {
@@ -233,9 +335,54 @@ pub fn prepare(designs: &Designs, request: &RunRequest, pacing: Pacing) -> Resul
         fallback,
         hardware,
         reference,
+        shaping,
+        command_end_s,
         settings,
         log_every,
         cycles,
+    })
+}
+
+/// The shaping `shaper` asks for on `reference`, designed on `designs`' model.
+fn design_shaper(
+    designs: &Designs,
+    reference: &Reference,
+    shaper: &ShaperChoice,
+) -> Result<Shaping, RequestError> {
+    if !(1..=MAX_SHAPED_MODES).contains(&shaper.modes) {
+        return Err(refuse(
+            "shaper.modes",
+            format!("{}: shape 1 to {MAX_SHAPED_MODES} modes", shaper.modes),
+        ));
+    }
+    let mut options = ShaperOptions::default();
+    if let Some(tolerance) = shaper.tolerance {
+        if !(tolerance > 0.0 && tolerance < 1.0) {
+            return Err(refuse(
+                "shaper.tolerance",
+                format!("{tolerance}: the vibration allowed is a fraction in (0, 1)"),
+            ));
+        }
+        options.tolerance = tolerance;
+    }
+    let request = ShaperRequest {
+        kind: shaper.kind,
+        modes: ModeSource::Model {
+            count: shaper.modes,
+            hold: shaper.hold,
+        },
+        options,
+    };
+    design_shaping(designs, reference, &request).map_err(|e| {
+        // The chain of causes: which mode, which segment, why.
+        let mut reason = e.to_string();
+        let mut cause = std::error::Error::source(&e);
+        while let Some(c) = cause {
+            reason.push_str(": ");
+            reason.push_str(&c.to_string());
+            cause = c.source();
+        }
+        refuse("shaper", reason)
     })
 }
 
@@ -254,6 +401,8 @@ pub fn run_prepared(
         mut fallback,
         mut hardware,
         reference,
+        shaping,
+        command_end_s,
         settings,
         log_every,
         cycles,
@@ -270,17 +419,10 @@ pub fn run_prepared(
         main: main.as_mut(),
         fallback: Some(fallback.as_mut()),
     };
-    let outcome = run_loop(
-        &mut hardware,
-        refs,
-        &reference,
-        &Shaping::None,
-        &settings,
-        &mut collect,
-    )
-    .map_err(|e| refuse("controller", e.to_string()))?;
+    let outcome = run_loop(&mut hardware, refs, &reference, &shaping, &settings, &mut collect)
+        .map_err(|e| refuse("controller", e.to_string()))?;
     let mut command =
-        ShapedCommand::new(&reference, &Shaping::None).map_err(|e| refuse("test", e.to_string()))?;
+        ShapedCommand::new(&reference, &shaping).map_err(|e| refuse("shaper", e.to_string()))?;
     let measures = match flexarm_rt::simulation::truth_log(
         &mut hardware,
         &mut command,
@@ -290,16 +432,13 @@ pub fn run_prepared(
         None => serde_json::Value::Null,
         Some(log) => {
             let named = match test {
-                StandardTest::Tracking => {
-                    metrics::tracking_measures(&log.signals, flexarm_model::trajectory::STANDARD_RISE_TIME_S)
-                        .named()
-                }
-                StandardTest::Disturbance => metrics::disturbance_measures(
+                Some(StandardTest::Disturbance) => metrics::disturbance_measures(
                     &log.signals,
                     experiments::DISTURBANCE_TIME_S,
                     experiments::DISTURBANCE_WINDOW_S,
                 )
                 .named(),
+                _ => metrics::tracking_measures(&log.signals, command_end_s).named(),
             };
             // A measure without a value is null with its reason, never 0.
             named
@@ -310,7 +449,7 @@ pub fn run_prepared(
     };
     Ok(NewRun {
         controller: choice.key().to_string(),
-        test: test.key().to_string(),
+        test: test.map_or("motion", StandardTest::key).to_string(),
         ending: format!("{:?}", outcome.ending).to_lowercase(),
         request: serde_json::to_value(&request).unwrap_or(serde_json::Value::Null),
         outcome: serde_json::to_value(&outcome).unwrap_or(serde_json::Value::Null),

@@ -2,40 +2,13 @@
 //! listed, opened and its frames read; bad requests are refused naming the
 //! field; two runs at once both land; the history survives a reopen.
 
-use axum::body::Body;
-use axum::http::{Request, StatusCode};
-use flexarm_web::api::{AppState, router};
+use axum::http::StatusCode;
+use flexarm_web::api::router;
 use flexarm_web::store::RunStore;
 use std::sync::Arc;
-use tower::ServiceExt;
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-web-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn state(dir: &std::path::Path) -> Arc<AppState> {
-    Arc::new(AppState::new(RunStore::open(dir).unwrap()))
-}
-
-async fn call(state: &Arc<AppState>, method: &str, uri: &str, body: &str) -> (StatusCode, String) {
-    let request = Request::builder()
-        .method(method)
-        .uri(uri)
-        .header("content-type", "application/json")
-        .body(Body::from(body.to_string()))
-        .unwrap();
-    let response = router(Arc::clone(state)).oneshot(request).await.unwrap();
-    let status = response.status();
-    let bytes = axum::body::to_bytes(response.into_body(), 1 << 30).await.unwrap();
-    (status, String::from_utf8_lossy(&bytes).into_owned())
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("{e}: {text}"))
-}
+mod common;
+use common::{call, json, scratch, state};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_is_started_listed_opened_and_its_frames_read() {

@@ -133,8 +133,10 @@ impl MotionSpec {
         Ok(spec)
     }
 
-    /// Every key's admissibility: `Err((dotted key, reason))`.
-    fn validate(&self, joints: usize) -> Result<(), (String, String)> {
+    /// Every key's admissibility for an arm of `joints` joints: `Err((dotted
+    /// key, reason))`. A motion that did not come from a file (the operator
+    /// page's JSON) is checked with this before it is planned.
+    pub fn validate(&self, joints: usize) -> Result<(), (String, String)> {
         if self.angles == AngleConvention::Operator && joints != 3 {
             return Err((
                 "angles".into(),
