@@ -1,9 +1,11 @@
 //! Runs on the wall clock that the page watches as they go (issue 15 §1):
-//! each runs on its own thread through the runtime's loop, its frames
-//! decimated to the display rate and broadcast as JSON to any WebSocket
-//! that listens (a slow page misses samples, never the stored run, which
-//! keeps every frame); the E-stop is a flag the loop reads every cycle. When
-//! the run ends it is stored in the history and the listeners are told.
+//! each runs on its own thread through the runtime's loop; its frames are
+//! gathered into batches sent at the display rate as JSON to any WebSocket
+//! that listens, every cycle's sample in them (the plot decimates what it
+//! draws, not what it receives; a page too slow to keep up misses whole
+//! batches, never the stored run, which keeps every frame); the E-stop is a
+//! flag the loop reads every cycle. When the run ends it is stored in the
+//! history and the listeners are told.
 
 use crate::runs::{Prepared, run_prepared};
 use crate::store::RunStore;
@@ -13,7 +15,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::broadcast;
 
-/// Samples a second a page is sent (at most).
+/// Batches a second a page is sent.
 pub const DISPLAY_RATE_HZ: f64 = 30.0;
 
 /// Messages a listener may fall behind by before it misses some.
@@ -53,12 +55,14 @@ impl LiveRuns {
             estop: Arc::new(AtomicBool::new(false)),
         });
         self.locked().insert(id, Arc::clone(&run));
-        let every = ((1.0 / DISPLAY_RATE_HZ) / prepared.period_s()).round().max(1.0) as u64;
+        let every = ((1.0 / DISPLAY_RATE_HZ) / prepared.period_s()).round().max(1.0) as usize;
         let runs = Arc::clone(self);
         std::thread::spawn(move || {
+            let mut batch = Batch::with_capacity(every);
             let mut watch = |frame: &Frame| {
-                if frame.cycle.is_multiple_of(every) {
-                    let _ = run.samples.send(sample_json(frame));
+                batch.push(frame);
+                if batch.len() == every {
+                    let _ = run.samples.send(batch.take_json());
                 }
             };
             let last = match run_prepared(prepared, &mut watch, &run.estop) {
@@ -73,6 +77,9 @@ impl LiveRuns {
                 }
                 Err(e) => serde_json::json!({ "done": true, "error": e.to_string() }),
             };
+            if !batch.is_empty() {
+                let _ = run.samples.send(batch.take_json());
+            }
             let _ = run.samples.send(last.to_string());
             runs.locked().remove(&id);
         });
@@ -80,16 +87,93 @@ impl LiveRuns {
     }
 }
 
-/// A frame as the page plots it.
-fn sample_json(f: &Frame) -> String {
-    serde_json::json!({
-        "t": f.time_s,
-        "state": f.state.key(),
-        "fallback": f.fallback,
-        "angles": &f.angles_rad[..f.joints],
-        "reference": &f.reference_rad[..f.joints],
-        "volts": &f.volts_v[..f.joints],
-        "accelerations": &f.accelerations_m_s2[..f.channels],
-    })
-    .to_string()
+/// Consecutive cycles' samples, by channel, as the page plots them: the
+/// time (s), each joint's measured and desired angle (rad) and volts (V),
+/// each accelerometer channel (m/s², conditioned; [a2y, a2z, a3y, a3z] on
+/// the thesis arm, docs/conventions.md), with the safety state and the
+/// fallback flag of the batch's last cycle and the frames the ring dropped.
+struct Batch {
+    first_cycle: u64,
+    time_s: Vec<f64>,
+    angles_rad: Vec<Vec<f64>>,
+    reference_rad: Vec<Vec<f64>>,
+    volts_v: Vec<Vec<f64>>,
+    accelerations_m_s2: Vec<Vec<f64>>,
+    lost: u64,
+    state: &'static str,
+    fallback: bool,
+    capacity: usize,
+}
+
+impl Batch {
+    fn with_capacity(capacity: usize) -> Self {
+        Batch {
+            first_cycle: 0,
+            time_s: Vec::with_capacity(capacity),
+            angles_rad: Vec::new(),
+            reference_rad: Vec::new(),
+            volts_v: Vec::new(),
+            accelerations_m_s2: Vec::new(),
+            lost: 0,
+            state: "",
+            fallback: false,
+            capacity,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    fn push(&mut self, f: &Frame) {
+        if self.is_empty() {
+            self.first_cycle = f.cycle;
+        }
+        let capacity = self.capacity;
+        let append = |columns: &mut Vec<Vec<f64>>, values: &[f64]| {
+            columns.resize_with(values.len(), || Vec::with_capacity(capacity));
+            for (column, &v) in columns.iter_mut().zip(values) {
+                column.push(v);
+            }
+        };
+        self.time_s.push(f.time_s);
+        append(&mut self.angles_rad, &f.angles_rad[..f.joints]);
+        append(&mut self.reference_rad, &f.reference_rad[..f.joints]);
+        append(&mut self.volts_v, &f.volts_v[..f.joints]);
+        append(&mut self.accelerations_m_s2, &f.accelerations_m_s2[..f.channels]);
+        self.lost += f.lost_before;
+        self.state = f.state.key();
+        self.fallback = f.fallback;
+    }
+
+    /// The batch as JSON, emptied for the next one.
+    fn take_json(&mut self) -> String {
+        let text = serde_json::json!({
+            "cycle": self.first_cycle,
+            "state": self.state,
+            "fallback": self.fallback,
+            "lost": self.lost,
+            "t": &self.time_s,
+            "angles_rad": &self.angles_rad,
+            "reference_rad": &self.reference_rad,
+            "volts_v": &self.volts_v,
+            "accelerations_m_s2": &self.accelerations_m_s2,
+        })
+        .to_string();
+        self.time_s.clear();
+        for column in [
+            &mut self.angles_rad,
+            &mut self.reference_rad,
+            &mut self.volts_v,
+            &mut self.accelerations_m_s2,
+        ] {
+            column.iter_mut().for_each(Vec::clear);
+        }
+        self.lost = 0;
+        text
+    }
 }

@@ -164,49 +164,29 @@ async fn two_runs_at_once_both_land() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A WebSocket client of the fewest lines: the handshake, then the server's
-/// text frames (unmasked, as servers send them) until a close.
+/// The text messages of the WebSocket at `path` until the server closes
+/// it, `on_message` told each one's count as it arrives.
 async fn websocket_messages(
     address: std::net::SocketAddr,
     path: &str,
     on_message: impl Fn(usize),
 ) -> Vec<String> {
-    use tokio::io::{AsyncReadExt, AsyncWriteExt};
-    let mut stream = tokio::net::TcpStream::connect(address).await.unwrap();
-    let request = format!(
-        "GET {path} HTTP/1.1\r\nHost: {address}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
-         Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
-    );
-    stream.write_all(request.as_bytes()).await.unwrap();
-    let mut head = Vec::new();
-    while !head.ends_with(b"\r\n\r\n") {
-        head.push(stream.read_u8().await.unwrap());
-    }
-    assert!(
-        head.starts_with(b"HTTP/1.1 101"),
-        "{}",
-        String::from_utf8_lossy(&head)
-    );
+    use futures_util::StreamExt;
+    let (mut socket, _) = tokio_tungstenite::connect_async(format!("ws://{address}{path}"))
+        .await
+        .unwrap();
     let mut messages = Vec::new();
-    loop {
-        let first = stream.read_u8().await.unwrap();
-        let mut length = u64::from(stream.read_u8().await.unwrap() & 0x7f);
-        if length == 126 {
-            length = u64::from(stream.read_u16().await.unwrap());
-        } else if length == 127 {
-            length = stream.read_u64().await.unwrap();
-        }
-        let mut payload = vec![0; length as usize];
-        stream.read_exact(&mut payload).await.unwrap();
-        match first & 0x0f {
-            0x1 => {
-                messages.push(String::from_utf8(payload).unwrap());
+    while let Some(message) = socket.next().await {
+        match message.unwrap() {
+            tokio_tungstenite::tungstenite::Message::Text(text) => {
+                messages.push(text.to_string());
                 on_message(messages.len());
             }
-            0x8 => return messages,
+            tokio_tungstenite::tungstenite::Message::Close(_) => break,
             _ => {}
         }
     }
+    messages
 }
 
 /// A run on the wall clock watched over a WebSocket: samples arrive at the
@@ -247,11 +227,28 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     let last = json(messages.last().unwrap());
     assert_eq!(last["done"], true);
     assert_eq!(last["ending"], "tripped");
-    let samples: Vec<serde_json::Value> = messages[..messages.len() - 1].iter().map(|m| json(m)).collect();
-    assert!(samples.len() >= 15);
-    // At the display rate: 1/30 s apart on the arm's clock.
-    let dt = samples[1]["t"].as_f64().unwrap() - samples[0]["t"].as_f64().unwrap();
+    let batches: Vec<serde_json::Value> = messages[..messages.len() - 1].iter().map(|m| json(m)).collect();
+    assert!(batches.len() >= 15);
+    // At the display rate: a batch every 1/30 s of the arm's clock, each
+    // with every cycle's sample (PD at 5 kHz: 167 of them), the batches
+    // contiguous from the first one received to the stopping cycle.
+    let t0 = |b: &serde_json::Value| b["t"][0].as_f64().unwrap();
+    let dt = t0(&batches[2]) - t0(&batches[1]);
     assert!((dt - 1.0 / 30.0).abs() < 1e-3, "{dt}");
+    let mut next = batches[0]["cycle"].as_u64().unwrap();
+    for b in &batches {
+        assert_eq!(
+            b["cycle"].as_u64().unwrap(),
+            next,
+            "a batch begins where the last ended"
+        );
+        let n = b["t"].as_array().unwrap().len();
+        for joint in b["angles_rad"].as_array().unwrap() {
+            assert_eq!(joint.as_array().unwrap().len(), n);
+        }
+        next += n as u64;
+    }
+    assert_eq!(batches[1]["t"].as_array().unwrap().len(), 167);
     let run = last["run"].as_i64().unwrap();
     let (_, stored) = call(&s, "GET", &format!("/api/runs/{run}"), "").await;
     let stored = json(&stored);
@@ -261,6 +258,8 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     assert!(cycles < 5000 * 2, "{cycles}");
     let (_, csv) = call(&s, "GET", &format!("/api/runs/{run}/frames.csv"), "").await;
     assert_eq!(csv.lines().count() as u64, 1 + cycles);
+    // The page received every sample from its first batch on: none lost to the plot's rate.
+    assert_eq!(next, cycles);
     let (status, _) = call(&s, "POST", "/api/live/999/estop", "").await;
     assert_eq!(status, StatusCode::NOT_FOUND);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -348,5 +347,52 @@ async fn two_sets_of_runs_are_compared_measure_by_measure() {
     );
     let (status, _) = call(&s, "POST", "/api/compare", r#"{"a": [1], "b": [999]}"#).await;
     assert_eq!(status, StatusCode::NOT_FOUND);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A page that goes away mid-stream costs the run nothing: it runs to its
+/// end and is stored with every frame.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_disconnects_mid_stream_leaves_the_run_whole() {
+    use futures_util::StreamExt;
+    let dir = scratch("disconnect");
+    let s = state(&dir);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let address = listener.local_addr().unwrap();
+    let app = router(Arc::clone(&s));
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let (status, body) = call(
+        &s,
+        "POST",
+        "/api/live",
+        r#"{"controller": "pd", "duration_s": 1.5}"#,
+    )
+    .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    let live = json(&body)["live"].as_u64().unwrap();
+    let (mut socket, _) = tokio_tungstenite::connect_async(format!("ws://{address}/api/live/{live}/ws"))
+        .await
+        .unwrap();
+    for _ in 0..3 {
+        socket.next().await.unwrap().unwrap();
+    }
+    drop(socket);
+    // The run ends on its own and lands in the history (within a minute on a loaded machine).
+    let mut stored_id = None;
+    for _ in 0..600 {
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        let (_, list) = call(&s, "GET", "/api/runs", "").await;
+        if let Some(run) = json(&list).as_array().unwrap().first() {
+            stored_id = run["id"].as_i64();
+            break;
+        }
+    }
+    let run = stored_id.expect("the run stored within a minute");
+    let (_, stored) = call(&s, "GET", &format!("/api/runs/{run}"), "").await;
+    let stored = json(&stored);
+    assert_eq!(stored["ending"], "finished");
+    // 1.5 s at PD's 5 kHz and the stopping cycle.
+    let (_, csv) = call(&s, "GET", &format!("/api/runs/{run}/frames.csv"), "").await;
+    assert_eq!(csv.lines().count(), 1 + 7501);
     std::fs::remove_dir_all(&dir).unwrap();
 }
