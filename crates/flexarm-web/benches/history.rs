@@ -52,7 +52,9 @@ fn list_10000_runs(bencher: divan::Bencher) {
     let (dir, _) = history();
     let store = RunStore::open(dir).expect("the history");
     bencher.bench_local(|| {
-        let runs = store.list(None, RUNS).expect("listed");
+        let runs = store
+            .list(&flexarm_web::store::RunFilter::default(), RUNS)
+            .expect("listed");
         assert_eq!(runs.len(), RUNS);
         runs
     });

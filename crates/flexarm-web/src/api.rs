@@ -7,7 +7,7 @@
 use crate::lab::Lab;
 use crate::live::LiveRuns;
 use crate::runs::{RequestError, RunRequest, execute, prepare};
-use crate::store::{MAX_LISTED, RunStore, StoreError};
+use crate::store::{MAX_LISTED, RunFilter, RunStore, StoreError, StoredRun};
 use axum::body::Bytes;
 use axum::extract::rejection::PathRejection;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -53,6 +53,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/runs/{id}", get(get_run))
         .route("/api/runs/{id}/frames.csv", get(frames_csv))
         .route("/api/compare", post(compare_runs))
+        .route("/api/export", get(export_runs))
         .route("/api/live", post(start_live))
         .route("/api/live/{id}/ws", get(watch_live))
         .route("/api/live/{id}/estop", post(estop_live))
@@ -178,13 +179,21 @@ async fn preview_motion(State(state): State<Arc<AppState>>, body: Bytes) -> Resu
     Ok(Json(preview).into_response())
 }
 
+/// `GET /api/runs?controller=&test=&ending=&faulted=&text=&after_unix_s=&before_unix_s=&limit=`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ListQuery {
     controller: Option<String>,
+    test: Option<String>,
+    ending: Option<String>,
+    faulted: Option<bool>,
+    text: Option<String>,
+    after_unix_s: Option<f64>,
+    before_unix_s: Option<f64>,
     limit: Option<usize>,
 }
 
+/// The history's newest runs that pass the query's filter (`store::RunFilter`).
 async fn list_runs(
     State(state): State<Arc<AppState>>,
     query: Result<Query<ListQuery>, axum::extract::rejection::QueryRejection>,
@@ -202,7 +211,17 @@ async fn list_runs(
             field: Some(String::from("limit")),
         });
     }
-    let runs = locked(&state).list(query.controller.as_deref(), limit)?;
+    let filter = RunFilter {
+        controller: query.controller,
+        test: query.test,
+        ending: query.ending,
+        faulted: query.faulted,
+        // An empty search box searches nothing out.
+        text: query.text.filter(|t| !t.is_empty()),
+        after_unix_s: query.after_unix_s,
+        before_unix_s: query.before_unix_s,
+    };
+    let runs = locked(&state).list(&filter, limit)?;
     Ok(Json(runs).into_response())
 }
 
@@ -253,6 +272,26 @@ struct CompareRequest {
     b: Vec<i64>,
 }
 
+/// The stored runs `ids` of side `field`: 1 to [`MAX_COMPARED`] of them, each stored.
+fn load_set(state: &AppState, field: &str, ids: &[i64]) -> Result<Vec<StoredRun>, ApiError> {
+    if ids.is_empty() || ids.len() > MAX_COMPARED {
+        return Err(ApiError {
+            status: StatusCode::BAD_REQUEST,
+            error: format!("{} runs: a side has 1 to {MAX_COMPARED}", ids.len()),
+            field: Some(field.to_string()),
+        });
+    }
+    let store = locked(state);
+    ids.iter()
+        .map(|&id| {
+            store.get(id)?.ok_or_else(|| ApiError {
+                field: Some(field.to_string()),
+                ..not_found(id)
+            })
+        })
+        .collect()
+}
+
 /// Two sets of stored runs side by side: `{"a": [ids], "b": [ids]}`.
 async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
     let request: CompareRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
@@ -260,26 +299,73 @@ async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result
         error: format!("the comparison's description: {e}"),
         field: Some(String::from("body")),
     })?;
-    let mut sides = Vec::new();
-    for (field, ids) in [("a", &request.a), ("b", &request.b)] {
-        if ids.is_empty() || ids.len() > MAX_COMPARED {
+    let a = load_set(&state, "a", &request.a)?;
+    let b = load_set(&state, "b", &request.b)?;
+    Ok(Json(crate::compare::compare(&a, &b)).into_response())
+}
+
+/// `GET /api/export?a=1,2,3[&b=4,5]&format=csv|json|html`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExportQuery {
+    a: String,
+    b: Option<String>,
+    format: String,
+}
+
+/// Comma-separated run ids, or a 400 naming `field`.
+fn ids(field: &str, text: &str) -> Result<Vec<i64>, ApiError> {
+    text.split(',')
+        .map(|id| {
+            id.trim().parse().map_err(|_| ApiError {
+                status: StatusCode::BAD_REQUEST,
+                error: format!("{id:?} is not a run id (give ids separated by commas)"),
+                field: Some(field.to_string()),
+            })
+        })
+        .collect()
+}
+
+/// A set of runs, or two, as a file: CSV, JSON or an HTML report (`crate::export`).
+async fn export_runs(
+    State(state): State<Arc<AppState>>,
+    query: Result<Query<ExportQuery>, axum::extract::rejection::QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(query) = query.map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error: e.body_text(),
+        field: Some(String::from("query")),
+    })?;
+    let a = load_set(&state, "a", &ids("a", &query.a)?)?;
+    let b = match &query.b {
+        Some(text) => Some(load_set(&state, "b", &ids("b", text)?)?),
+        None => None,
+    };
+    let mut sets: Vec<(&str, &[StoredRun])> = vec![("A", &a)];
+    if let Some(b) = &b {
+        sets.push(("B", b));
+    }
+    let (content_type, extension, body) = match query.format.as_str() {
+        "csv" => ("text/csv", "csv", crate::export::csv(&sets)),
+        "json" => ("application/json", "json", crate::export::json(&sets).to_string()),
+        "html" => ("text/html; charset=utf-8", "html", crate::export::html(&sets)),
+        other => {
             return Err(ApiError {
                 status: StatusCode::BAD_REQUEST,
-                error: format!("{} runs: a side has 1 to {MAX_COMPARED}", ids.len()),
-                field: Some(field.to_string()),
+                error: format!("{other:?}: export as csv, json or html"),
+                field: Some(String::from("format")),
             });
         }
-        let store = locked(&state);
-        let mut runs = Vec::with_capacity(ids.len());
-        for &id in ids {
-            runs.push(store.get(id)?.ok_or_else(|| ApiError {
-                field: Some(field.to_string()),
-                ..not_found(id)
-            })?);
-        }
-        sides.push(runs);
-    }
-    Ok(Json(crate::compare::compare(&sides[0], &sides[1])).into_response())
+    };
+    let disposition = format!("attachment; filename=\"flexarm-runs.{extension}\"");
+    Ok((
+        [
+            (header::CONTENT_TYPE, content_type.to_string()),
+            (header::CONTENT_DISPOSITION, disposition),
+        ],
+        body,
+    )
+        .into_response())
 }
 
 /// Starts a run on the wall clock that the page watches; `202 {"live": ID}`.

@@ -31,28 +31,36 @@ pub struct Side {
     pub excluded: usize,
 }
 
+/// Measure `key` of `run`: its value, or why it has none (the run's note;
+/// "not measured" when the run has no such measure).
+pub(crate) fn measure(run: &StoredRun, key: &str) -> Result<f64, String> {
+    let found = run
+        .measures
+        .as_array()
+        .and_then(|ms| ms.iter().find(|m| m["key"] == key));
+    match found {
+        None => Err("not measured".to_string()),
+        Some(m) => m["value"]
+            .as_f64()
+            .ok_or_else(|| m["note"].as_str().unwrap_or("no value").to_string()),
+    }
+}
+
 fn values(runs: &[StoredRun], key: &str) -> (Vec<f64>, usize) {
     let mut values = Vec::new();
     let mut excluded = 0;
     for run in runs {
-        let value = run.measures.as_array().and_then(|ms| {
-            ms.iter()
-                .find(|m| m["key"] == key)
-                .and_then(|m| m["value"].as_f64())
-        });
-        match value {
-            Some(v) => values.push(v),
-            None => excluded += 1,
+        match measure(run, key) {
+            Ok(v) => values.push(v),
+            Err(_) => excluded += 1,
         }
     }
     (values, excluded)
 }
 
-/// Every measure of the runs of `a`, compared with `b`'s.
-pub fn compare(a: &[StoredRun], b: &[StoredRun]) -> Vec<MeasureComparison> {
-    let keys: Vec<(String, String)> = a
-        .iter()
-        .chain(b)
+/// Every measure's key and label among `runs`, in the order they first appear.
+pub(crate) fn measure_keys<'a>(runs: impl IntoIterator<Item = &'a StoredRun>) -> Vec<(String, String)> {
+    runs.into_iter()
         .filter_map(|r| r.measures.as_array())
         .flatten()
         .filter_map(|m| Some((m["key"].as_str()?.to_string(), m["label"].as_str()?.to_string())))
@@ -61,7 +69,12 @@ pub fn compare(a: &[StoredRun], b: &[StoredRun]) -> Vec<MeasureComparison> {
                 keys.push(k);
             }
             keys
-        });
+        })
+}
+
+/// Every measure of the runs of `a`, compared with `b`'s.
+pub fn compare(a: &[StoredRun], b: &[StoredRun]) -> Vec<MeasureComparison> {
+    let keys = measure_keys(a.iter().chain(b));
     keys.into_iter()
         .map(|(key, label)| {
             let ((va, xa), (vb, xb)) = (values(a, &key), values(b, &key));

@@ -15,6 +15,7 @@
 
 pub mod api;
 pub mod compare;
+pub mod export;
 pub mod lab;
 pub mod live;
 pub mod motions;

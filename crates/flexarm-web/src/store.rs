@@ -75,6 +75,25 @@ pub struct RunSummary {
 }
 
 /// What a new run brings to the history.
+/// Which runs a listing keeps: every condition given must hold.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunFilter {
+    /// A controller key.
+    pub controller: Option<String>,
+    /// `tracking`, `disturbance` or `motion`.
+    pub test: Option<String>,
+    /// How the run ended: `finished`, `stopped`, `tripped`.
+    pub ending: Option<String>,
+    /// Runs with (true) or without (false) a detected fault.
+    pub faulted: Option<bool>,
+    /// Text anywhere in the run's request (a shaper, a plant, a motion's keys,
+    /// an experiment file's), ignoring case.
+    pub text: Option<String>,
+    /// Stored at or after / before these times (s since 1970, UTC).
+    pub after_unix_s: Option<f64>,
+    pub before_unix_s: Option<f64>,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct NewRun {
     pub controller: String,
@@ -160,28 +179,47 @@ impl RunStore {
         Ok(id)
     }
 
-    /// The newest runs first, at most `limit` (≤ [`MAX_LISTED`]), of
-    /// `controller` if given.
-    pub fn list(&self, controller: Option<&str>, limit: usize) -> Result<Vec<RunSummary>, StoreError> {
+    /// The newest `limit` runs (at most [`MAX_LISTED`]) that pass `filter`, newest first.
+    pub fn list(&self, filter: &RunFilter, limit: usize) -> Result<Vec<RunSummary>, StoreError> {
         let mut query = self
             .db
             .prepare_cached(
                 "SELECT id, created_unix_s, controller, test, ending, fault_count, measures_json
-                 FROM runs WHERE (?1 IS NULL OR controller = ?1) ORDER BY id DESC LIMIT ?2",
+                 FROM runs WHERE (?1 IS NULL OR controller = ?1)
+                    AND (?2 IS NULL OR test = ?2)
+                    AND (?3 IS NULL OR ending = ?3)
+                    AND (?4 IS NULL OR (fault_count > 0) = ?4)
+                    AND (?5 IS NULL OR instr(lower(request_json), lower(?5)) > 0)
+                    AND (?6 IS NULL OR created_unix_s >= ?6)
+                    AND (?7 IS NULL OR created_unix_s < ?7)
+                 ORDER BY id DESC LIMIT ?8",
             )
             .map_err(|e| self.fail(e))?;
+        let f = filter;
         let rows = query
-            .query_map(params![controller, limit.min(MAX_LISTED) as i64], |r| {
-                Ok(RunSummary {
-                    id: r.get(0)?,
-                    created_unix_s: r.get(1)?,
-                    controller: r.get(2)?,
-                    test: r.get(3)?,
-                    ending: r.get(4)?,
-                    fault_count: r.get(5)?,
-                    measures: json_column(r, 6)?,
-                })
-            })
+            .query_map(
+                params![
+                    f.controller,
+                    f.test,
+                    f.ending,
+                    f.faulted,
+                    f.text,
+                    f.after_unix_s,
+                    f.before_unix_s,
+                    limit.min(MAX_LISTED) as i64
+                ],
+                |r| {
+                    Ok(RunSummary {
+                        id: r.get(0)?,
+                        created_unix_s: r.get(1)?,
+                        controller: r.get(2)?,
+                        test: r.get(3)?,
+                        ending: r.get(4)?,
+                        fault_count: r.get(5)?,
+                        measures: json_column(r, 6)?,
+                    })
+                },
+            )
             .map_err(|e| self.fail(e))?;
         rows.collect::<Result<_, _>>().map_err(|e| self.fail(e))
     }
@@ -260,7 +298,7 @@ mod tests {
             .unwrap();
         }
         let store = RunStore::open(&dir).unwrap();
-        let listed = store.list(None, 10).unwrap();
+        let listed = store.list(&RunFilter::default(), 10).unwrap();
         assert_eq!((listed.len(), listed[0].fault_count), (1, 2));
         drop(store);
         let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();

@@ -132,7 +132,13 @@ async fn bad_requests_are_refused_naming_the_field() {
     }
     let (got, text) = call(&s, "GET", "/api/runs/42", "").await;
     assert_eq!(got, StatusCode::NOT_FOUND, "{text}");
-    assert!(RunStore::open(&dir).unwrap().list(None, 10).unwrap().is_empty());
+    assert!(
+        RunStore::open(&dir)
+            .unwrap()
+            .list(&flexarm_web::store::RunFilter::default(), 10)
+            .unwrap()
+            .is_empty()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
