@@ -1,7 +1,8 @@
-//! The operator's page in a real headless Chromium (issue 15 §4): the page
-//! served by `flexarm serve` loads, fetches the controllers and the history
-//! from the API, renders a run started through the API in its history
-//! table and plots its joint angles from its frames. `.ci/run` installs Debian's chromium and sets
+//! `flexarm serve` in a real headless Chromium (issue 15 §4): the binary's
+//! page loads its scripts, fetches the controllers and the history from the
+//! API, renders a run started through the API in its history table and
+//! plots it. (The page's workings, clicked through, are
+//! crates/flexarm-web/tests/browser.rs.) `.ci/run` installs Debian's chromium and sets
 //! FLEXARM_REQUIRE_BROWSER=1, so there a missing browser fails the test;
 //! elsewhere it is skipped, saying so.
 
@@ -85,11 +86,15 @@ fn the_page_lists_a_run_in_a_real_browser() {
     // The controllers came from the API, and the run is in the history table.
     assert!(dom.contains("<option>gs-lqr</option>"), "{dom}");
     assert!(
-        dom.contains("<td>1</td><td>mrac</td><td>tracking</td><td>finished</td>"),
+        dom.contains(
+            r#"<td>1</td><td class="l">mrac</td><td class="l">tracking</td><td class="l">finished</td>"#
+        ),
         "{dom}"
     );
-    // The newest run's joint angles plotted from its frames: 3 measured, 3 desired.
-    // (The rendered lines have their colours; the script's template has none.)
-    assert_eq!(dom.matches(r##"<polyline fill="none" stroke="#"##).count(), 6);
+    // The scripts ran to the end, and the newest run is shown: its plots
+    // (uPlot, from the binary), its measures.
+    assert!(dom.contains(r#"data-ready="yes""#), "{dom}");
+    assert!(dom.contains("run 1: mrac, tracking, finished"), "{dom}");
+    assert!(dom.matches(r#"class="uplot"#).count() >= 3, "{dom}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

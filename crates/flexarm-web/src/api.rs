@@ -13,15 +13,12 @@ use axum::extract::rejection::PathRejection;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
-use axum::response::{Html, IntoResponse, Response};
+use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use flexarm_control::controllers::ControllerChoice;
 use serde::Deserialize;
 use std::sync::{Arc, Mutex};
-
-/// The page, served from the binary (no network at run time).
-const PAGE: &str = include_str!("page.html");
 
 /// What the handlers share: the history, the thesis arm with its designs
 /// and plants, and the runs going on.
@@ -45,7 +42,6 @@ impl AppState {
 /// The server's routes over `state`.
 pub fn router(state: Arc<AppState>) -> Router {
     Router::new()
-        .route("/", get(|| async { Html(PAGE) }))
         .route("/api/controllers", get(controllers))
         .route("/api/arm", get(arm))
         .route("/api/motions/preview", post(preview_motion))
@@ -57,6 +53,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/live", post(start_live))
         .route("/api/live/{id}/ws", get(watch_live))
         .route("/api/live/{id}/estop", post(estop_live))
+        .merge(crate::assets::routes())
         .with_state(state)
 }
 

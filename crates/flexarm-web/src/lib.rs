@@ -14,6 +14,7 @@
 //! the remote plant as a backend.
 
 pub mod api;
+pub mod assets;
 pub mod compare;
 pub mod export;
 pub mod lab;

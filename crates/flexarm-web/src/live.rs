@@ -15,8 +15,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::broadcast;
 
-/// Batches a second a page is sent.
-pub const DISPLAY_RATE_HZ: f64 = 30.0;
+/// Batches a second a page is sent: twice the 30 frames a second the plots
+/// must keep up (issue 15 §5), so a redraw never waits for data.
+pub const DISPLAY_RATE_HZ: f64 = 60.0;
 
 /// Messages a listener may fall behind by before it misses some.
 const BACKLOG: usize = 1024;

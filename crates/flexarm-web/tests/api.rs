@@ -16,7 +16,10 @@ async fn a_run_is_started_listed_opened_and_its_frames_read() {
     let s = state(&dir);
     let (status, page) = call(&s, "GET", "/", "").await;
     assert_eq!(status, StatusCode::OK);
-    assert!(page.contains("/api/runs"));
+    assert!(page.contains("/static/app.js"));
+    let (status, script) = call(&s, "GET", "/static/app.js", "").await;
+    assert_eq!(status, StatusCode::OK);
+    assert!(script.contains("/api/runs"));
     let request = r#"{"controller": "gs-lqr", "duration_s": 2.0,
         "fault": {"at_time_s": 1.2, "fault": {"kind": "accelerometer-dead", "channel": 3}}}"#;
     let (status, body) = call(&s, "POST", "/api/runs", request).await;
@@ -215,7 +218,7 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     .await;
     assert_eq!(status, StatusCode::ACCEPTED, "{body}");
     let live = json(&body)["live"].as_u64().unwrap();
-    // After 15 samples (half a second at 30 per second) press the E-stop.
+    // After 15 batches (a quarter of a second at 60 a second) press the E-stop.
     let estop = Arc::clone(&s);
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let messages = tokio::spawn(async move {
@@ -226,7 +229,7 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
         })
         .await
     });
-    rx.recv().await.expect("15 samples before the run ended");
+    rx.recv().await.expect("15 batches before the run ended");
     let (status, _) = call(&estop, "POST", &format!("/api/live/{live}/estop"), "").await;
     assert_eq!(status, StatusCode::OK);
     let messages = messages.await.unwrap();
@@ -235,12 +238,13 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     assert_eq!(last["ending"], "tripped");
     let batches: Vec<serde_json::Value> = messages[..messages.len() - 1].iter().map(|m| json(m)).collect();
     assert!(batches.len() >= 15);
-    // At the display rate: a batch every 1/30 s of the arm's clock, each
-    // with every cycle's sample (PD at 5 kHz: 167 of them), the batches
+    // At the display rate: a batch every 1/60 s of the arm's clock, each
+    // with every cycle's sample (PD at 5 kHz: 83 of them), the batches
     // contiguous from the first one received to the stopping cycle.
+    let rate = flexarm_web::live::DISPLAY_RATE_HZ;
     let t0 = |b: &serde_json::Value| b["t"][0].as_f64().unwrap();
     let dt = t0(&batches[2]) - t0(&batches[1]);
-    assert!((dt - 1.0 / 30.0).abs() < 1e-3, "{dt}");
+    assert!((dt - (5000.0 / rate).round() / 5000.0).abs() < 1e-9, "{dt}");
     let mut next = batches[0]["cycle"].as_u64().unwrap();
     for b in &batches {
         assert_eq!(
@@ -254,7 +258,10 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
         }
         next += n as u64;
     }
-    assert_eq!(batches[1]["t"].as_array().unwrap().len(), 167);
+    assert_eq!(
+        batches[1]["t"].as_array().unwrap().len() as f64,
+        (5000.0 / rate).round()
+    );
     let run = last["run"].as_i64().unwrap();
     let (_, stored) = call(&s, "GET", &format!("/api/runs/{run}"), "").await;
     let stored = json(&stored);
