@@ -16,6 +16,9 @@ pub struct Args {
     /// Accept a --listen address that is not loopback: anyone who reaches it can run the arm.
     #[arg(long)]
     allow_remote: bool,
+    /// A remote plant (`flexarm plant`'s address) the page may run on; repeat for more.
+    #[arg(long = "plant")]
+    plants: Vec<SocketAddr>,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -54,7 +57,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let shutdown = async {
             let _ = tokio::signal::ctrl_c().await;
         };
-        flexarm_web::api::serve(listener, &args.data, shutdown).await?;
+        let lab = flexarm_web::lab::Lab::thesis().with_remote_plants(args.plants.clone());
+        flexarm_web::api::serve(listener, &args.data, lab, shutdown).await?;
         anyhow::Ok(())
     })
 }

@@ -31,9 +31,14 @@ pub struct AppState {
 impl AppState {
     /// The state over `store` for the thesis arm.
     pub fn new(store: RunStore) -> Self {
+        Self::with_lab(store, Lab::thesis())
+    }
+
+    /// The state over `store` for `lab`'s arm and plants.
+    pub fn with_lab(store: RunStore, lab: Lab) -> Self {
         AppState {
             store: Arc::new(Mutex::new(store)),
-            lab: Arc::new(Lab::thesis()),
+            lab: Arc::new(lab),
             live: Arc::new(LiveRuns::default()),
         }
     }
@@ -151,6 +156,7 @@ async fn arm(State(state): State<Arc<AppState>>) -> Json<serde_json::Value> {
         "forearm_m": kinematics.fore_m,
         "joints": joints,
         "plants": Lab::plant_names(),
+        "remote_plants": lab.remote_plants(),
         "shapers": flexarm_control::shaping::ShaperKind::ALL.iter().map(|k| k.key()).collect::<Vec<_>>(),
         "experiment_toml": flexarm_study::experiment_file::ExperimentSettings::thesis().to_toml_string(),
         "max_duration_s": crate::runs::MAX_DURATION_S,
@@ -431,13 +437,15 @@ async fn watch_live(
     }))
 }
 
-/// Serves the page and the API on `listener` with the history in `data` until `shutdown` resolves.
+/// Serves the page and the API on `listener` with the history in `data`
+/// and `lab`'s arm and plants until `shutdown` resolves.
 pub async fn serve(
     listener: tokio::net::TcpListener,
     data: &std::path::Path,
+    lab: Lab,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
-    let state = Arc::new(AppState::new(RunStore::open(data)?));
+    let state = Arc::new(AppState::with_lab(RunStore::open(data)?, lab));
     axum::serve(listener, router(state))
         .with_graceful_shutdown(shutdown)
         .await

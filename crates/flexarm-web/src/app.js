@@ -263,7 +263,9 @@ function request() {
   if ($('#use-motion').checked) r.motion = builder.spec(); else r.test = $('#test').value;
   if ($('#shaper').value) r.shaper = { kind: $('#shaper').value, modes: Number($('#shaper-modes').value), hold: $('#shaper-hold').value };
   if ($('#experiment').value !== defaultExperiment) r.experiment = $('#experiment').value;
-  if ($('#plant').value) r.plant = $('#plant').value;
+  const plant = $('#plant').value;
+  if (plant.startsWith('remote:')) r.remote_plant = plant.slice('remote:'.length);
+  else if (plant) r.plant = plant;
   if ($('#duration').value) r.duration_s = Number($('#duration').value);
   r.payload_delta_kg = Number($('#payload').value);
   if ($('#seed').value) r.seed = Number($('#seed').value);
@@ -305,6 +307,9 @@ let controllers = [];
   $('#controller').value = 'gs-lqr';
   for (const k of arm.shapers) { const o = document.createElement('option'); o.textContent = k; $('#shaper').append(o); }
   for (const p of arm.plants) { const o = document.createElement('option'); o.textContent = p; $('#plant').append(o); }
+  for (const a of arm.remote_plants) {
+    const o = document.createElement('option'); o.value = `remote:${a}`; o.textContent = `the remote plant at ${a}`; $('#plant').append(o);
+  }
   defaultExperiment = arm.experiment_toml;
   $('#experiment').value = defaultExperiment;
   $('#experiment-reset').onclick = () => { $('#experiment').value = defaultExperiment; };

@@ -22,6 +22,7 @@ pub struct Lab {
     designs: Arc<Designs>,
     custom: Mutex<HashMap<String, (Arc<Designs>, ExperimentSettings)>>,
     plants: Mutex<HashMap<String, Arc<dyn ArmModel>>>,
+    remote_plants: Vec<std::net::SocketAddr>,
 }
 
 /// Why a setting the page sent cannot be used: the reason.
@@ -36,7 +37,21 @@ impl Lab {
             model,
             custom: Mutex::new(HashMap::new()),
             plants: Mutex::new(HashMap::new()),
+            remote_plants: Vec::new(),
         }
+    }
+
+    /// The same, with the `flexarm plant`s at `addresses` a run may use.
+    pub fn with_remote_plants(self, addresses: Vec<std::net::SocketAddr>) -> Self {
+        Lab {
+            remote_plants: addresses,
+            ..self
+        }
+    }
+
+    /// The remote plants a run may use.
+    pub fn remote_plants(&self) -> &[std::net::SocketAddr] {
+        &self.remote_plants
     }
 
     /// The design model.

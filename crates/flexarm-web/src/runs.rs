@@ -12,8 +12,10 @@ use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_control::shaping::command::{ShapedCommand, Shaping};
 use flexarm_control::shaping::{ShaperKind, ShaperOptions};
 use flexarm_model::motion::{MotionSpec, Reference};
+use flexarm_rt::hardware::ArmHardware;
 use flexarm_rt::io::Converter;
 use flexarm_rt::recorder;
+use flexarm_rt::remote::{PlantSettings, RemoteConfig, RemoteHardware};
 use flexarm_rt::runtime::{
     ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, Pacing, run_loop,
 };
@@ -54,6 +56,11 @@ pub struct RunRequest {
     /// The simulated arm, an embedded robot (default: the design model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plant: Option<String>,
+    /// Run on the remote plant at this address (a `flexarm plant` the
+    /// server was started with, `flexarm serve --plant ADDR`) instead of
+    /// the in-process arm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remote_plant: Option<std::net::SocketAddr>,
     /// The arm's time the run lasts (s); by default the test's, or a
     /// motion's (shaped) command plus [`SETTLE_S`].
     #[serde(default)]
@@ -180,7 +187,9 @@ pub struct Prepared {
     test: Option<StandardTest>,
     main: Box<dyn Controller + Send>,
     fallback: Box<dyn Controller + Send>,
-    hardware: SimulatedHardware,
+    hardware: Backend,
+    /// The controller's period (s), the loop's.
+    period_s: f64,
     reference: Reference,
     shaping: Shaping,
     /// When the (shaped) command stops moving (s): tracking is measured after it.
@@ -193,7 +202,7 @@ pub struct Prepared {
 impl Prepared {
     /// The controller's period (s).
     pub fn period_s(&self) -> f64 {
-        self.hardware.info_period_s()
+        self.period_s
     }
 }
 
@@ -314,9 +323,31 @@ pub fn prepare(lab: &Lab, request: &RunRequest, pacing: Pacing) -> Result<Prepar
     };
     let log_every = ((1e-3 / period_s).round() as u64).max(1);
     let cycles = (duration_s / period_s).round() as usize;
-    let hardware = simulated_hardware(arm, &reference, test, accelerometers, period_s, boards)
-        .map_err(|e| refuse("fault", e.to_string()))?
-        .with_truth(log_every, cycles);
+    let hardware = match request.remote_plant {
+        None => Backend::InProcess(Box::new(
+            simulated_hardware(arm, &reference, test, accelerometers, period_s, boards)
+                .map_err(|e| refuse("fault", e.to_string()))?
+                .with_truth(log_every, cycles),
+        )),
+        Some(address) => {
+            remote_allowed(lab, request, test)?;
+            let settings = PlantSettings {
+                period_s,
+                accelerometers,
+                accelerometer_adc,
+                dac,
+                initial_angles_rad: reference.initial_angles_rad().to_vec(),
+            };
+            Backend::Remote(Box::new(
+                RemoteHardware::connect(address, &settings, RemoteConfig::default()).map_err(|e| {
+                    refuse(
+                        "remote_plant",
+                        format!("the plant at {address} does not answer: {e}"),
+                    )
+                })?,
+            ))
+        }
+    };
     let settings = LoopSettings {
         pacing,
         duration_s,
@@ -334,6 +365,7 @@ pub fn prepare(lab: &Lab, request: &RunRequest, pacing: Pacing) -> Result<Prepar
         main,
         fallback,
         hardware,
+        period_s,
         reference,
         shaping,
         command_end_s,
@@ -341,6 +373,81 @@ pub fn prepare(lab: &Lab, request: &RunRequest, pacing: Pacing) -> Result<Prepar
         log_every,
         cycles,
     })
+}
+
+/// Measures as the history keeps them: key, label, value or null, and the reason for a null.
+fn named_json(named: &[metrics::NamedMeasure]) -> serde_json::Value {
+    named
+        .iter()
+        .map(|m| serde_json::json!({ "key": m.key, "label": m.label, "value": m.value.value(), "note": m.value.reason() }))
+        .collect()
+}
+
+/// The arm a run drives.
+enum Backend {
+    /// The simulated arm in this process, recording its truth for the measures.
+    InProcess(Box<SimulatedHardware>),
+    /// A `flexarm plant` over UDP: the boards' readings only.
+    Remote(Box<RemoteHardware>),
+}
+
+impl Backend {
+    fn get(&mut self) -> &mut dyn ArmHardware {
+        match self {
+            Backend::InProcess(h) => h.as_mut(),
+            Backend::Remote(h) => h.as_mut(),
+        }
+    }
+}
+
+/// Whether `request` may run on a remote plant: one the server was started
+/// with, and no setting only the in-process arm has.
+fn remote_allowed(lab: &Lab, request: &RunRequest, test: Option<StandardTest>) -> Result<(), RequestError> {
+    let address = request.remote_plant.expect("a remote run");
+    if !lab.remote_plants().contains(&address) {
+        let known: Vec<String> = lab.remote_plants().iter().map(ToString::to_string).collect();
+        return Err(refuse(
+            "remote_plant",
+            match known.is_empty() {
+                true => {
+                    format!("{address}: the server knows no remote plant (start it with --plant ADDRESS)")
+                }
+                false => format!(
+                    "{address} is not one of the server's plants ({})",
+                    known.join(", ")
+                ),
+            },
+        ));
+    }
+    let in_process_only = [
+        (
+            request.fault.is_some(),
+            "fault",
+            "faults are injected into the in-process arm",
+        ),
+        (
+            request.plant.is_some(),
+            "plant",
+            "the remote plant simulates its own robot",
+        ),
+        (
+            request.payload_delta_kg != 0.0,
+            "payload_delta_kg",
+            "the remote plant's payload is its robot file's",
+        ),
+        (
+            test == Some(StandardTest::Disturbance),
+            "test",
+            "the impulse at the tip is given to the in-process arm",
+        ),
+    ];
+    match in_process_only.iter().find(|(given, _, _)| *given) {
+        Some((_, field, reason)) => Err(refuse(
+            *field,
+            format!("{reason}: leave it out for a remote plant"),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// The shaping `shaper` asks for on `reference`, designed on `designs`' model.
@@ -400,6 +507,7 @@ pub fn run_prepared(
         mut main,
         mut fallback,
         mut hardware,
+        period_s: _,
         reference,
         shaping,
         command_end_s,
@@ -408,7 +516,7 @@ pub fn run_prepared(
         cycles,
     } = prepared;
     let mut collect = Collect {
-        csv: recorder::header(flexarm_rt::hardware::ArmHardware::info(&hardware)),
+        csv: recorder::header(hardware.get().info()),
         references: Vec::with_capacity(cycles / log_every as usize + 2),
         log_every,
         watch,
@@ -419,31 +527,45 @@ pub fn run_prepared(
         main: main.as_mut(),
         fallback: Some(fallback.as_mut()),
     };
-    let outcome = run_loop(&mut hardware, refs, &reference, &shaping, &settings, &mut collect)
-        .map_err(|e| refuse("controller", e.to_string()))?;
+    let outcome = run_loop(
+        hardware.get(),
+        refs,
+        &reference,
+        &shaping,
+        &settings,
+        &mut collect,
+    )
+    .map_err(|e| refuse("controller", e.to_string()))?;
     let mut command =
         ShapedCommand::new(&reference, &shaping).map_err(|e| refuse("shaper", e.to_string()))?;
-    let measures = match flexarm_rt::simulation::truth_log(
-        &mut hardware,
-        &mut command,
-        collect.references,
-        choice.key().into(),
-    ) {
-        None => serde_json::Value::Null,
-        Some(log) => {
-            let named = match test {
-                Some(StandardTest::Disturbance) => metrics::disturbance_measures(
-                    &log.signals,
-                    experiments::DISTURBANCE_TIME_S,
-                    experiments::DISTURBANCE_WINDOW_S,
-                )
-                .named(),
-                _ => metrics::tracking_measures(&log.signals, command_end_s).named(),
+    let truth = match &mut hardware {
+        Backend::InProcess(simulated) => flexarm_rt::simulation::truth_log(
+            simulated,
+            &mut command,
+            collect.references,
+            choice.key().into(),
+        )
+        .ok_or("the run was too long to record the simulated arm's truth"),
+        Backend::Remote(_) => Err("the remote plant reports only its sensors, not the true arm"),
+    };
+    // A measure without a value is null with its reason, never 0.
+    let measures = match (&truth, test) {
+        (Ok(log), Some(StandardTest::Disturbance)) => named_json(
+            &metrics::disturbance_measures(
+                &log.signals,
+                experiments::DISTURBANCE_TIME_S,
+                experiments::DISTURBANCE_WINDOW_S,
+            )
+            .named(),
+        ),
+        (Ok(log), _) => named_json(&metrics::tracking_measures(&log.signals, command_end_s).named()),
+        (Err(why), test) => {
+            let rows: &[(&str, &str)] = match test {
+                Some(StandardTest::Disturbance) => &metrics::DISTURBANCE_ROWS,
+                _ => &metrics::TRACKING_ROWS,
             };
-            // A measure without a value is null with its reason, never 0.
-            named
-                .iter()
-                .map(|m| serde_json::json!({ "key": m.key, "label": m.label, "value": m.value.value(), "note": m.value.reason() }))
+            rows.iter()
+                .map(|(key, label)| serde_json::json!({ "key": key, "label": label, "value": null, "note": why }))
                 .collect()
         }
     };

@@ -16,8 +16,14 @@ pub fn scratch(name: &str) -> std::path::PathBuf {
     dir
 }
 
+#[allow(dead_code)] // tests/remote.rs builds its own lab
 pub fn state(dir: &std::path::Path) -> Arc<AppState> {
-    Arc::new(AppState::new(RunStore::open(dir).unwrap()))
+    state_with(dir, flexarm_web::lab::Lab::thesis())
+}
+
+/// The server's state over `dir` for `lab`'s arm and plants.
+pub fn state_with(dir: &std::path::Path, lab: flexarm_web::lab::Lab) -> Arc<AppState> {
+    Arc::new(AppState::with_lab(RunStore::open(dir).unwrap(), lab))
 }
 
 pub async fn call(state: &Arc<AppState>, method: &str, uri: &str, body: &str) -> (StatusCode, String) {
