@@ -67,11 +67,24 @@ function showEstimatesNote(controller) {
 let armView = null;
 let watching = null;
 
+// An event of the run going on, newest first: a state change, a fault and what the loop did.
+function showEvent(e) {
+  const item = document.createElement('li');
+  if (e.event === 'state') item.textContent = `${fmt(e.time_s, 3)} s: ${e.from} → ${e.to}`;
+  else if (e.event === 'fault') {
+    item.className = 'error';
+    item.textContent = `${fmt(e.fault.time_s, 3)} s: ${e.fault.cause.kind}${e.fault.cause.channel !== undefined ? ` (channel ${e.fault.cause.channel})` : ''}` +
+      ` — ${e.fell_back ? 'the fallback PD took over' : 'the arm was stopped'}`;
+  } else item.textContent = `${fmt(e.time_s, 3)} s: ${e.event}`;
+  $('#events').prepend(item);
+}
+
 // A run going on: its batches over the WebSocket, drawn at the screen's rate.
 function watch(live, controller) {
   const socket = new WebSocket(`ws://${location.host}/api/live/${live}/ws`);
   let columns = null;
   showEstimatesNote(controller);
+  $('#events').textContent = '';
   let dirty = false, frames = 0, since = performance.now();
   $('#estop').disabled = false;
   $('#estop').onclick = () => fetch(`/api/live/${live}/estop`, { method: 'POST' });
@@ -94,6 +107,7 @@ function watch(live, controller) {
       if (b.run) await openRun(b.run);
       return;
     }
+    if (b.event) { showEvent(b.event); return; }
     if (!columns) {
       // The first batch says how many accelerometer channels the run has.
       columns = emptyColumns(b.accelerations_m_s2.length);

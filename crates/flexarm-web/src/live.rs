@@ -4,10 +4,11 @@
 //! that listens, every cycle's sample in them (the plot decimates what it
 //! draws, not what it receives; a page too slow to keep up misses whole
 //! batches, never the stored run, which keeps every frame); the E-stop is a
-//! flag the loop reads every cycle. When the run ends it is stored in the
-//! history and the listeners are told.
+//! flag the loop reads every cycle. Events (state changes, faults and the
+//! fallback) go as they happen, `{"event": …}`. When the run ends it is
+//! stored in the history and the listeners are told.
 
-use crate::runs::{Prepared, run_prepared};
+use crate::runs::{Prepared, Watched, run_prepared};
 use crate::store::RunStore;
 use flexarm_rt::runtime::Frame;
 use std::collections::HashMap;
@@ -60,10 +61,21 @@ impl LiveRuns {
         let runs = Arc::clone(self);
         std::thread::spawn(move || {
             let mut batch = Batch::with_capacity(every);
-            let mut watch = |frame: &Frame| {
-                batch.push(frame);
-                if batch.len() == every {
-                    let _ = run.samples.send(batch.take_json());
+            let mut watch = |watched: Watched| match watched {
+                Watched::Frame(frame) => {
+                    batch.push(frame);
+                    if batch.len() == every {
+                        let _ = run.samples.send(batch.take_json());
+                    }
+                }
+                // An event goes at once, after the samples before it.
+                Watched::Event(event) => {
+                    if !batch.is_empty() {
+                        let _ = run.samples.send(batch.take_json());
+                    }
+                    let _ = run
+                        .samples
+                        .send(serde_json::json!({ "event": event }).to_string());
                 }
             };
             let last = match run_prepared(prepared, &mut watch, &run.estop) {

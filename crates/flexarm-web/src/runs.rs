@@ -145,14 +145,21 @@ pub(crate) fn refuse(field: impl Into<String>, reason: impl Into<String>) -> Req
     }
 }
 
+/// What a run shows as it goes: each frame, and each event (a state
+/// change, a fault and what the loop did about it).
+pub enum Watched<'a> {
+    Frame(&'a Frame),
+    Event(&'a Event),
+}
+
 /// Collects the frames as CSV and the references of the logged cycles,
-/// shows each frame to `watch` (a live plot), and presses the E-stop once
-/// `estop` is set.
+/// shows each frame and event to `watch` (a live plot), and presses the
+/// E-stop once `estop` is set.
 struct Collect<'a> {
     csv: String,
     references: Vec<Vec<f64>>,
     log_every: u64,
-    watch: &'a mut dyn FnMut(&Frame),
+    watch: &'a mut dyn FnMut(Watched),
     estop: &'a AtomicBool,
     estop_sent: bool,
 }
@@ -163,11 +170,13 @@ impl LoopIo for Collect<'_> {
         if frame.cycle.is_multiple_of(self.log_every) {
             self.references.push(frame.reference_rad[..frame.joints].to_vec());
         }
-        (self.watch)(frame);
+        (self.watch)(Watched::Frame(frame));
         true
     }
 
-    fn event(&mut self, _event: &Event) {}
+    fn event(&mut self, event: &Event) {
+        (self.watch)(Watched::Event(event));
+    }
 
     fn command(&mut self) -> Option<OperatorCommand> {
         if self.estop.load(Ordering::Relaxed) && !self.estop_sent {
@@ -493,11 +502,11 @@ fn design_shaper(
     })
 }
 
-/// Runs `prepared`, showing every frame to `watch`; `estop`, once set,
-/// presses the E-stop. The record for the history.
+/// Runs `prepared`, showing every frame and event to `watch`; `estop`,
+/// once set, presses the E-stop. The record for the history.
 pub fn run_prepared(
     prepared: Prepared,
-    watch: &mut dyn FnMut(&Frame),
+    watch: &mut dyn FnMut(Watched),
     estop: &AtomicBool,
 ) -> Result<NewRun, RequestError> {
     let Prepared {

@@ -218,26 +218,37 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     .await;
     assert_eq!(status, StatusCode::ACCEPTED, "{body}");
     let live = json(&body)["live"].as_u64().unwrap();
-    // After 15 batches (a quarter of a second at 60 a second) press the E-stop.
+    // After 20 messages (the start's state changes, then batches at 60 a second) press the E-stop.
     let estop = Arc::clone(&s);
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let messages = tokio::spawn(async move {
         websocket_messages(address, &format!("/api/live/{live}/ws"), move |n| {
-            if n == 15 {
+            if n == 20 {
                 let _ = tx.send(());
             }
         })
         .await
     });
-    rx.recv().await.expect("15 batches before the run ended");
+    rx.recv().await.expect("20 messages before the run ended");
     let (status, _) = call(&estop, "POST", &format!("/api/live/{live}/estop"), "").await;
     assert_eq!(status, StatusCode::OK);
     let messages = messages.await.unwrap();
     let last = json(messages.last().unwrap());
     assert_eq!(last["done"], true);
     assert_eq!(last["ending"], "tripped");
-    let batches: Vec<serde_json::Value> = messages[..messages.len() - 1].iter().map(|m| json(m)).collect();
-    assert!(batches.len() >= 15);
+    let (events, batches): (Vec<serde_json::Value>, Vec<serde_json::Value>) = messages[..messages.len() - 1]
+        .iter()
+        .map(|m| json(m))
+        .partition(|m| m.get("event").is_some());
+    // The safety chain's events went live too: the E-stop and the state it put the arm in.
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"]["event"] == "fault"
+                && e["event"]["fault"]["cause"]["kind"] == "emergency-stop"),
+        "{events:?}"
+    );
+    assert!(batches.len() >= 10, "{} batches", batches.len());
     // At the display rate: a batch every 1/60 s of the arm's clock, each
     // with every cycle's sample (PD at 5 kHz: 83 of them), the batches
     // contiguous from the first one received to the stopping cycle.

@@ -183,6 +183,15 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
         MINUTE,
     )
     .await;
+    // The safety chain's events were shown as they came: the E-stop's fault and the stop.
+    let events = b.eval("document.querySelector('#events').textContent").await;
+    assert!(
+        events
+            .as_str()
+            .unwrap()
+            .contains("emergency-stop — the arm was stopped"),
+        "{events}"
+    );
     let third = newest_run(&mut b).await;
     let stored = b
         .eval(&format!("fetch('/api/runs/{third}').then((r) => r.json())"))
