@@ -8,27 +8,10 @@
 
 mod common;
 
-use common::scratch_dir;
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
-use std::process::{Command, Stdio};
+use common::{http, scratch_dir, serve};
+use std::process::Command;
 
 const CHROMIUM: &str = "/usr/bin/chromium";
-
-/// A POST of `body` to `path` on `address` over a plain HTTP/1.1 connection; the response body.
-fn post(address: &str, path: &str, body: &str) -> String {
-    let mut stream = TcpStream::connect(address).unwrap();
-    write!(
-        stream,
-        "POST {path} HTTP/1.1\r\nHost: {address}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    )
-    .unwrap();
-    let mut response = String::new();
-    stream.read_to_string(&mut response).unwrap();
-    assert!(response.starts_with("HTTP/1.1 201"), "{response}");
-    response
-}
 
 #[test]
 fn the_page_lists_a_run_in_a_real_browser() {
@@ -41,33 +24,14 @@ fn the_page_lists_a_run_in_a_real_browser() {
         return;
     }
     let dir = scratch_dir("browser");
-    let mut server = Command::new(env!("CARGO_BIN_EXE_flexarm"))
-        .args([
-            "serve",
-            "--listen",
-            "127.0.0.1:0",
-            "--data",
-            dir.join("data").to_str().unwrap(),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let address = line
-        .split_whitespace()
-        .nth(1)
-        .and_then(|url| url.strip_prefix("http://"))
-        .unwrap_or_else(|| panic!("{line:?}"))
-        .to_string();
-    post(
+    let (mut server, address) = serve(&dir.join("data"));
+    let (status, body) = http(
         &address,
+        "POST",
         "/api/runs",
         r#"{"controller": "mrac", "duration_s": 1.5}"#,
     );
+    assert_eq!(status, 201, "{body}");
     let dom = Command::new(CHROMIUM)
         .args([
             "--headless=new",
