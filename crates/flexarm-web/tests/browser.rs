@@ -55,7 +55,7 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
         .await
         .unwrap()
     });
-    let mut b = Browser::open(&format!("http://{address}/"), &dir.join("profile"), 1400, 2400).await;
+    let mut b = Browser::open(&format!("http://{address}/"), &dir.join("profile"), 1400, 3000).await;
     b.wait_for("document.body.dataset.ready === 'yes'", MINUTE).await;
     let loaded_ms = b
         .eval("performance.getEntriesByType('navigation')[0].loadEventEnd")
