@@ -387,7 +387,17 @@ async fn start_live(State(state): State<Arc<AppState>>, body: Bytes) -> Result<R
                 error: format!("preparing the run failed: {e}"),
                 field: None,
             })??;
-    let id = state.live.start(prepared, Arc::clone(&state.store));
+    let id = state
+        .live
+        .start(prepared, Arc::clone(&state.store))
+        .ok_or_else(|| ApiError {
+            status: StatusCode::TOO_MANY_REQUESTS,
+            error: format!(
+                "{} runs are going on, the most at once: stop one or wait for it to end",
+                crate::live::MAX_LIVE_RUNS
+            ),
+            field: None,
+        })?;
     Ok((StatusCode::ACCEPTED, Json(serde_json::json!({ "live": id }))).into_response())
 }
 

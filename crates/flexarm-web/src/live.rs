@@ -20,6 +20,10 @@ use tokio::sync::broadcast;
 /// must keep up (issue 15 §5), so a redraw never waits for data.
 pub const DISPLAY_RATE_HZ: f64 = 60.0;
 
+/// Most runs going on at once: each takes a thread on the wall clock, and
+/// more would only make each other late.
+pub const MAX_LIVE_RUNS: usize = 4;
+
 /// Messages a listener may fall behind by before it misses some.
 const BACKLOG: usize = 1024;
 
@@ -46,17 +50,24 @@ impl LiveRuns {
         self.locked().get(&id).cloned()
     }
 
-    /// Starts `prepared` on its own thread; its live id. When it ends it is
-    /// stored in `store`, and a last message says so: `{"done": true,
-    /// "run": ID, "ending": …}` (or `{"done": true, "error": …}`).
-    pub fn start(self: &Arc<Self>, prepared: Prepared, store: Arc<Mutex<RunStore>>) -> u64 {
+    /// Starts `prepared` on its own thread; its live id, or `None` when
+    /// [`MAX_LIVE_RUNS`] are going on. When it ends it is stored in `store`,
+    /// and a last message says so: `{"done": true, "run": ID, "ending": …}`
+    /// (or `{"done": true, "error": …}`).
+    pub fn start(self: &Arc<Self>, prepared: Prepared, store: Arc<Mutex<RunStore>>) -> Option<u64> {
         let id = self.next.fetch_add(1, Ordering::Relaxed) + 1;
         let (samples, _) = broadcast::channel(BACKLOG);
         let run = Arc::new(LiveRun {
             samples,
             estop: Arc::new(AtomicBool::new(false)),
         });
-        self.locked().insert(id, Arc::clone(&run));
+        {
+            let mut going = self.locked();
+            if going.len() >= MAX_LIVE_RUNS {
+                return None;
+            }
+            going.insert(id, Arc::clone(&run));
+        }
         let every = ((1.0 / DISPLAY_RATE_HZ) / prepared.period_s()).round().max(1.0) as usize;
         let runs = Arc::clone(self);
         std::thread::spawn(move || {
@@ -96,7 +107,7 @@ impl LiveRuns {
             let _ = run.samples.send(last.to_string());
             runs.locked().remove(&id);
         });
-        id
+        Some(id)
     }
 }
 

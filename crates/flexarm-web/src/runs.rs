@@ -339,7 +339,7 @@ pub fn prepare(lab: &Lab, request: &RunRequest, pacing: Pacing) -> Result<Prepar
                 .with_truth(log_every, cycles),
         )),
         Some(address) => {
-            remote_allowed(lab, request, test)?;
+            remote_allowed(lab, address, request, test)?;
             let settings = PlantSettings {
                 period_s,
                 accelerometers,
@@ -411,8 +411,12 @@ impl Backend {
 
 /// Whether `request` may run on a remote plant: one the server was started
 /// with, and no setting only the in-process arm has.
-fn remote_allowed(lab: &Lab, request: &RunRequest, test: Option<StandardTest>) -> Result<(), RequestError> {
-    let address = request.remote_plant.expect("a remote run");
+fn remote_allowed(
+    lab: &Lab,
+    address: std::net::SocketAddr,
+    request: &RunRequest,
+    test: Option<StandardTest>,
+) -> Result<(), RequestError> {
     if !lab.remote_plants().contains(&address) {
         let known: Vec<String> = lab.remote_plants().iter().map(ToString::to_string).collect();
         return Err(refuse(

@@ -420,3 +420,48 @@ async fn a_client_that_disconnects_mid_stream_leaves_the_run_whole() {
     assert_eq!(csv.lines().count(), 1 + 7501);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Live runs are bounded: one more than the most at once is refused (429)
+/// until one ends; the E-stop ends them.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn live_runs_beyond_the_most_at_once_are_refused() {
+    let dir = scratch("live-bound");
+    let s = state(&dir);
+    let request = r#"{"controller": "gs-lqr", "duration_s": 30}"#;
+    let mut going = Vec::new();
+    for _ in 0..flexarm_web::live::MAX_LIVE_RUNS {
+        let (status, body) = call(&s, "POST", "/api/live", request).await;
+        assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+        going.push(json(&body)["live"].as_u64().unwrap());
+    }
+    let (status, body) = call(&s, "POST", "/api/live", request).await;
+    assert_eq!(status, StatusCode::TOO_MANY_REQUESTS, "{body}");
+    for id in &going {
+        let (status, _) = call(&s, "POST", &format!("/api/live/{id}/estop"), "").await;
+        assert_eq!(status, StatusCode::OK);
+    }
+    // Once they have stopped (stored), a new one starts.
+    let mut stored = 0;
+    for _ in 0..600 {
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        let (_, list) = call(&s, "GET", "/api/runs", "").await;
+        stored = json(&list).as_array().unwrap().len();
+        if stored == going.len() {
+            break;
+        }
+    }
+    assert_eq!(stored, going.len());
+    // (A run leaves the runs going on just after it is stored.)
+    let (mut status, mut body) = call(&s, "POST", "/api/live", request).await;
+    for _ in 0..50 {
+        if status != StatusCode::TOO_MANY_REQUESTS {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        (status, body) = call(&s, "POST", "/api/live", request).await;
+    }
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    let id = json(&body)["live"].as_u64().unwrap();
+    call(&s, "POST", &format!("/api/live/{id}/estop"), "").await;
+    std::fs::remove_dir_all(&dir).unwrap();
+}
