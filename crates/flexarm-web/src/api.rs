@@ -58,6 +58,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/live", post(start_live))
         .route("/api/live/{id}/ws", get(watch_live))
         .route("/api/live/{id}/estop", post(estop_live))
+        .route("/api/live/{id}/command", post(command_live))
         .merge(crate::assets::routes())
         .with_state(state)
 }
@@ -416,8 +417,48 @@ async fn estop_live(
 ) -> Result<Response, ApiError> {
     let id = path_id(id)?;
     let run = state.live.get(id).ok_or_else(|| no_live(id))?;
-    run.estop.store(true, std::sync::atomic::Ordering::Relaxed);
+    run.controls.estop();
     Ok(Json(serde_json::json!({ "estop": id })).into_response())
+}
+
+/// One of App. C.2's panel commands for a run going on, the runtime's own
+/// `OperatorCommand` as JSON: `"stop"`, `"teleoperate"`, `{"jog": {"joint":
+/// 0, "direction": 1}}` (−1, 0, +1), `"resume"`, `"reset-fallback"`
+/// (`"e-stop"` too, though the E-stop has its own route, which nothing holds up).
+async fn command_live(
+    State(state): State<Arc<AppState>>,
+    id: Result<Path<u64>, PathRejection>,
+    body: Bytes,
+) -> Result<Response, ApiError> {
+    let id = path_id(id)?;
+    let command: flexarm_rt::runtime::OperatorCommand =
+        serde_json::from_slice(&body).map_err(|e| ApiError {
+            status: StatusCode::BAD_REQUEST,
+            error: format!("the command: {e}"),
+            field: Some(String::from("body")),
+        })?;
+    if let flexarm_rt::runtime::OperatorCommand::Jog { joint, direction } = command {
+        let joints = state.lab.designs().arm().dims().joints;
+        if joint >= joints || !(-1..=1).contains(&direction) {
+            return Err(ApiError {
+                status: StatusCode::BAD_REQUEST,
+                error: format!("joint {joint} of {joints} (from 0), direction {direction} (−1, 0 or +1)"),
+                field: Some(String::from("jog")),
+            });
+        }
+    }
+    let run = state.live.get(id).ok_or_else(|| no_live(id))?;
+    if !run.controls.send(command) {
+        return Err(ApiError {
+            status: StatusCode::TOO_MANY_REQUESTS,
+            error: format!(
+                "{} commands wait for the loop already",
+                crate::runs::MAX_QUEUED_COMMANDS
+            ),
+            field: None,
+        });
+    }
+    Ok(Json(serde_json::json!({ "sent": command })).into_response())
 }
 
 /// A WebSocket on a run going on: its samples at the display rate, then

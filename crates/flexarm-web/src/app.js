@@ -88,6 +88,7 @@ function watch(live, controller) {
   let dirty = false, frames = 0, since = performance.now();
   $('#estop').disabled = false;
   $('#estop').onclick = () => fetch(`/api/live/${live}/estop`, { method: 'POST' });
+  panel(live);
   const frame = (now) => {
     if (dirty) { showColumns(columns); dirty = false; stats.draws += 1; frames += 1; }
     if (now - since >= 1000) { stats.fps = (frames * 1000) / (now - since); frames = 0; since = now; }
@@ -99,6 +100,7 @@ function watch(live, controller) {
     const b = JSON.parse(m.data);
     if (b.done) {
       watching = null;
+      panel(null);
       $('#estop').disabled = true; $('#go').disabled = false;
       $('#state').className = b.ending || 'stopped';
       $('#state').textContent = b.ending ? `ended: ${b.ending}` : 'failed';
@@ -127,6 +129,29 @@ function watch(live, controller) {
     $('#live-stats').textContent = `live run ${live}: t = ${b.t[b.t.length - 1].toFixed(2)} s · ${stats.samples} samples in ${stats.batches} batches` +
       ` · ${stats.fps.toFixed(0)} frames/s drawn${stats.gaps ? ` · ${stats.gaps} batches missed (this page fell behind)` : ''}${b.lost ? ` · ${b.lost} frames dropped by the runtime` : ''}`;
   };
+}
+
+// App. C.2's panel for run `live` (null: no run going, the buttons off).
+function panel(live) {
+  const send = (command) => live !== null && api(`/api/live/${live}/command`, {
+    method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(command),
+  }).catch((err) => { $('#error').textContent = err.message; });
+  document.querySelectorAll('[data-command]').forEach((b) => {
+    b.disabled = live === null;
+    b.onclick = () => send(b.dataset.command);
+  });
+  const jog = $('#jog');
+  jog.textContent = '';
+  for (let j = 0; j < joints(); j++) {
+    for (const direction of [-1, 1]) {
+      const b = document.createElement('button');
+      b.type = 'button'; b.disabled = live === null;
+      b.textContent = `θ${j + 1} ${direction < 0 ? '−' : '+'}`;
+      b.onpointerdown = () => send({ jog: { joint: j, direction } });
+      b.onpointerup = b.onpointerleave = () => send({ jog: { joint: j, direction: 0 } });
+      jog.append(b);
+    }
+  }
 }
 
 // A stored run's frames (frames.csv) as columns.
@@ -329,6 +354,7 @@ let controllers = [];
   $('#experiment-reset').onclick = () => { $('#experiment').value = defaultExperiment; };
   armView = new ArmView($('#arm3d'), arm.upper_arm_m, arm.forearm_m);
   armView.draw([0, Math.PI / 2, 0], null);
+  panel(null);
   builder.init(arm);
   $('#go').onclick = go;
   $('#overlay').onclick = overlay;

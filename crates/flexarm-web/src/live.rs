@@ -8,11 +8,11 @@
 //! fallback) go as they happen, `{"event": …}`. When the run ends it is
 //! stored in the history and the listeners are told.
 
-use crate::runs::{Prepared, Watched, run_prepared};
+use crate::runs::{Controls, Prepared, Watched, run_prepared};
 use crate::store::RunStore;
 use flexarm_rt::runtime::Frame;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::broadcast;
 
@@ -30,7 +30,7 @@ const BACKLOG: usize = 1024;
 /// One run going on.
 pub struct LiveRun {
     pub samples: broadcast::Sender<String>,
-    pub estop: Arc<AtomicBool>,
+    pub controls: Controls,
 }
 
 /// The runs going on, by their live id.
@@ -59,7 +59,7 @@ impl LiveRuns {
         let (samples, _) = broadcast::channel(BACKLOG);
         let run = Arc::new(LiveRun {
             samples,
-            estop: Arc::new(AtomicBool::new(false)),
+            controls: Controls::default(),
         });
         {
             let mut going = self.locked();
@@ -89,7 +89,7 @@ impl LiveRuns {
                         .send(serde_json::json!({ "event": event }).to_string());
                 }
             };
-            let last = match run_prepared(prepared, &mut watch, &run.estop) {
+            let last = match run_prepared(prepared, &mut watch, &run.controls) {
                 Ok(record) => {
                     let stored = store.lock().unwrap_or_else(|p| p.into_inner()).insert(&record);
                     match stored {

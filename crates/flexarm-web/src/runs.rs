@@ -152,15 +152,58 @@ pub enum Watched<'a> {
     Event(&'a Event),
 }
 
+/// Most operator commands waiting for the loop (App. C.2's panel: a person
+/// clicks far slower than the loop reads them).
+pub const MAX_QUEUED_COMMANDS: usize = 64;
+
+/// The operator's hold on a run going on: the E-stop, a flag the loop reads
+/// every cycle and nothing can hold up, and the other commands of App.
+/// C.2's panel (stop, tele-operation, jog, resume, reset the fallback),
+/// queued for the loop, which takes them without waiting.
+#[derive(Default)]
+pub struct Controls {
+    estop: AtomicBool,
+    commands: std::sync::Mutex<std::collections::VecDeque<OperatorCommand>>,
+}
+
+impl Controls {
+    /// Presses the E-stop: the loop stops the arm in its next cycle.
+    pub fn estop(&self) {
+        self.estop.store(true, Ordering::Relaxed);
+    }
+
+    /// Queues `command` for the loop; `false` when [`MAX_QUEUED_COMMANDS`] wait already.
+    pub fn send(&self, command: OperatorCommand) -> bool {
+        let mut queue = self.commands.lock().unwrap_or_else(|p| p.into_inner());
+        if queue.len() >= MAX_QUEUED_COMMANDS {
+            return false;
+        }
+        queue.push_back(command);
+        true
+    }
+
+    /// The next command for the loop, the E-stop first; never waits.
+    fn next(&self, estop_sent: &mut bool) -> Option<OperatorCommand> {
+        if self.estop.load(Ordering::Relaxed) && !*estop_sent {
+            *estop_sent = true;
+            return Some(OperatorCommand::EStop);
+        }
+        self.commands
+            .try_lock()
+            .ok()
+            .and_then(|mut queue| queue.pop_front())
+    }
+}
+
 /// Collects the frames as CSV and the references of the logged cycles,
-/// shows each frame and event to `watch` (a live plot), and presses the
-/// E-stop once `estop` is set.
+/// shows each frame and event to `watch` (a live plot), and passes the
+/// operator's `controls` to the loop.
 struct Collect<'a> {
     csv: String,
     references: Vec<Vec<f64>>,
     log_every: u64,
     watch: &'a mut dyn FnMut(Watched),
-    estop: &'a AtomicBool,
+    controls: &'a Controls,
     estop_sent: bool,
 }
 
@@ -179,11 +222,7 @@ impl LoopIo for Collect<'_> {
     }
 
     fn command(&mut self) -> Option<OperatorCommand> {
-        if self.estop.load(Ordering::Relaxed) && !self.estop_sent {
-            self.estop_sent = true;
-            return Some(OperatorCommand::EStop);
-        }
-        None
+        self.controls.next(&mut self.estop_sent)
     }
 }
 
@@ -219,7 +258,7 @@ impl Prepared {
 /// the history, or which field of the request cannot run.
 pub fn execute(lab: &Lab, request: &RunRequest) -> Result<NewRun, RequestError> {
     let prepared = prepare(lab, request, Pacing::Simulated)?;
-    run_prepared(prepared, &mut |_| {}, &AtomicBool::new(false))
+    run_prepared(prepared, &mut |_| {}, &Controls::default())
 }
 
 /// `request` checked and built on `lab`'s arm, paced by `pacing`.
@@ -506,12 +545,12 @@ fn design_shaper(
     })
 }
 
-/// Runs `prepared`, showing every frame and event to `watch`; `estop`,
-/// once set, presses the E-stop. The record for the history.
+/// Runs `prepared`, showing every frame and event to `watch`, taking the
+/// operator's `controls`. The record for the history.
 pub fn run_prepared(
     prepared: Prepared,
     watch: &mut dyn FnMut(Watched),
-    estop: &AtomicBool,
+    controls: &Controls,
 ) -> Result<NewRun, RequestError> {
     let Prepared {
         request,
@@ -533,7 +572,7 @@ pub fn run_prepared(
         references: Vec::with_capacity(cycles / log_every as usize + 2),
         log_every,
         watch,
-        estop,
+        controls,
         estop_sent: false,
     };
     let refs = ControllerRefs {

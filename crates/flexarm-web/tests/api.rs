@@ -465,3 +465,110 @@ async fn live_runs_beyond_the_most_at_once_are_refused() {
     call(&s, "POST", &format!("/api/live/{id}/estop"), "").await;
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// App. C.2's panel on a live run: tele-operation pauses the motion, a jog
+/// drives the base joint's reference at the runtime's jog speed, a resume
+/// away from where the motion paused is refused, a stop ends the run.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
+    use futures_util::StreamExt;
+    let dir = scratch("teleop");
+    let s = state(&dir);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let address = listener.local_addr().unwrap();
+    let app = router(Arc::clone(&s));
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let (status, body) = call(
+        &s,
+        "POST",
+        "/api/live",
+        r#"{"controller": "gs-lqr", "test": "disturbance", "duration_s": 30}"#,
+    )
+    .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    let live = json(&body)["live"].as_u64().unwrap();
+    let (mut socket, _) = tokio_tungstenite::connect_async(format!("ws://{address}/api/live/{live}/ws"))
+        .await
+        .unwrap();
+    let send = |command: &'static str| {
+        let s = Arc::clone(&s);
+        async move {
+            let (status, body) = call(&s, "POST", &format!("/api/live/{live}/command"), command).await;
+            assert_eq!(status, StatusCode::OK, "{command}: {body}");
+        }
+    };
+    // Each message in turn; the time and base reference of the last sample of a batch.
+    let mut phase = 0;
+    let mut jog = Vec::new();
+    let mut refused = None;
+    let mut ending = None;
+    while let Some(message) = socket.next().await {
+        let tokio_tungstenite::tungstenite::Message::Text(text) = message.unwrap() else {
+            continue;
+        };
+        let m = json(&text);
+        if m["done"] == true {
+            ending = Some(m["ending"].clone());
+            break;
+        }
+        if m["event"]["event"] == "resume-refused" {
+            refused = Some(m["event"].clone());
+            send(r#""stop""#).await;
+            continue;
+        }
+        let Some(t) = m["t"].as_array() else { continue };
+        let (t, reference) = (
+            t.last().unwrap().as_f64().unwrap(),
+            m["reference_rad"][0]
+                .as_array()
+                .unwrap()
+                .last()
+                .unwrap()
+                .as_f64()
+                .unwrap(),
+        );
+        match (phase, m["state"].as_str().unwrap()) {
+            (0, "running") if t > 0.5 => {
+                send(r#""teleoperate""#).await;
+                phase = 1;
+            }
+            (1, "teleoperation") => {
+                send(r#"{"jog": {"joint": 0, "direction": 1}}"#).await;
+                phase = 2;
+            }
+            (2, "teleoperation") => {
+                jog.push((t, reference));
+                if jog.len() == 20 {
+                    send(r#"{"jog": {"joint": 0, "direction": 0}}"#).await;
+                    send(r#""resume""#).await;
+                    phase = 3;
+                }
+            }
+            _ => {}
+        }
+    }
+    // The base reference moved at the runtime's jog speed while jogged (between two
+    // batches well inside the jog: the first may straddle its start).
+    let speed = flexarm_rt::runtime::LoopSettings::default().jog_speed_rad_s;
+    let ((t0, r0), (t1, r1)) = (jog[2], jog[18]);
+    assert!(
+        ((r1 - r0) / (t1 - t0) - speed).abs() < 1e-9 * speed.max(1.0),
+        "{jog:?}"
+    );
+    // The resume was refused, the base joint named, as far off as it was jogged.
+    let refused = refused.expect("the resume refused");
+    assert_eq!(refused["joint"], 0);
+    assert!(refused["offset_rad"].as_f64().unwrap().abs() >= (t1 - t0) * speed);
+    assert_eq!(ending.unwrap(), "stopped");
+    // A jog of a joint the arm does not have is refused naming it.
+    let (status, body) = call(
+        &s,
+        "POST",
+        "/api/live/999/command",
+        r#"{"jog": {"joint": 7, "direction": 1}}"#,
+    )
+    .await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{body}");
+    assert_eq!(json(&body)["field"], "jog");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

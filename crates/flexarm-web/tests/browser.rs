@@ -192,6 +192,11 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
             .contains("emergency-stop — the arm was stopped"),
         "{events}"
     );
+    b.wait_for(
+        &format!("Number(document.querySelector('#history tbody tr').dataset.id) > {second}"),
+        MINUTE,
+    )
+    .await;
     let third = newest_run(&mut b).await;
     let stored = b
         .eval(&format!("fetch('/api/runs/{third}').then((r) => r.json())"))
