@@ -1,7 +1,6 @@
 //! Argument parsers shared by commands: the frequency band and LSCF orders
 //! (`identify modal`, `modal-test`) and the angle grids (`modal-map`, `modal-test --map`).
 
-use anyhow::Context;
 use flexarm_ident::modal::lscf::MAX_ORDER;
 
 /// `--orders LO:HI`: LSCF model orders, 1 ≤ LO ≤ HI ≤ [`MAX_ORDER`].
@@ -36,21 +35,8 @@ pub fn parse_band(text: &str) -> Result<[f64; 2], String> {
     Ok([low, high])
 }
 
-/// `FROM:TO:STEP` in degrees, inclusive of TO when it falls on the grid.
+/// `FROM:TO:STEP` in degrees, inclusive of TO when it falls on the grid
+/// ([`flexarm_report::modal_map::parse_grid`]); the error names `flag`.
 pub fn grid(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
-    let parts: Vec<f64> = text
-        .split(':')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("{flag} {text:?}: expected FROM:TO:STEP in degrees"))?;
-    let [from, to, step] = parts[..] else {
-        anyhow::bail!("{flag} {text:?}: expected FROM:TO:STEP in degrees");
-    };
-    anyhow::ensure!(
-        step > 0.0 && from <= to && [from, to, step].iter().all(|v| v.is_finite()),
-        "{flag} {text:?}: need FROM <= TO and a positive STEP"
-    );
-    let n = (((to - from) / step + 1e-9).floor() as usize).saturating_add(1);
-    anyhow::ensure!(n <= 2000, "{flag} {text:?}: {n} points is too many");
-    Ok((0..n).map(|i| from + i as f64 * step).collect())
+    flexarm_report::modal_map::parse_grid(text).map_err(|e| anyhow::anyhow!("{flag} {e}"))
 }

@@ -6,24 +6,22 @@
 
 use crate::limits_arg::{self, LimitsArg};
 use crate::output::{write_atomically, write_json, write_run_csv};
-use crate::report::{self, Figure};
 use crate::run_folder::RunFolder;
 use crate::shaper_arg::StudyShapers;
-use crate::{experiment_arg, plots, progress, robot_arg, shaping_table, step_cost};
+use crate::{experiment_arg, plots, progress, robot_arg};
 use anyhow::{Context, bail};
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_model::ArmModel;
 use flexarm_model::motion::Reference;
+use flexarm_report::compare::{self, ComparisonReport, RunFigures, TABLES};
+use flexarm_report::{html, shaping_table};
 use flexarm_sim::sensors::AccelerometerConfig;
-use flexarm_sim::sim::RunLog;
 use flexarm_sim::small_deflection;
 use flexarm_study::comparison::{self, Comparison, ComparisonPlan};
 use flexarm_study::experiments::Experiment;
 use flexarm_study::experiments::{self, StandardTest};
-use flexarm_study::measures::{measure_rows, payload_key};
 use flexarm_study::shaping_study::{ShapingStudyResult, run_shaping_study};
-use flexarm_study::summary::{ComparisonSummary, CostRow};
-use flexarm_study::thesis_claims;
+use flexarm_study::summary::ComparisonSummary;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -152,45 +150,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let wall_s = started.elapsed().as_secs_f64();
     deflection_warnings(&result, plant.as_deref().unwrap_or(&*robot.arm), &mut warnings)?;
 
-    let costs = plan
-        .controllers
-        .iter()
-        .map(|&c| {
-            let (update_ns, period) = step_cost::median_update_ns(c, &designs)?;
-            Ok(CostRow {
-                controller: c,
-                sample_rate_hz: 1.0 / period,
-                update_ns,
-                thesis_max_rate_hz: experiments::thesis_table_11_1_max_rate_hz(c),
-            })
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    // The claims of §11.3 are about the thesis' manoeuvre.
-    let claims = if plan.motion.is_none() {
-        thesis_claims::evaluate(&result)
-    } else {
-        Vec::new()
-    };
-
-    let title = format!(
-        "Controller comparison on robot {:?}{}: {} runs ({} repeats) in {wall_s:.1} s",
-        robot.name,
-        robot_arg::plant_text(plant.as_deref()),
-        result.results.len(),
-        plan.repeats
-    );
+    let report = ComparisonReport::of(result, &designs, wall_s)?;
+    let (result, claims, costs) = (&report.comparison, &report.claims, &report.costs);
+    let title = report.title(&robot.name, plant.as_ref().map(|p| p.name()));
     outln!("{title}\n");
     for test in StandardTest::ALL {
-        outln!("{}", console_table(&result, test));
+        outln!("{}", compare::console_table(result, test));
     }
     match &args.motion {
-        None => outln!("{}", report::claims_text(&claims)),
+        None => outln!("{}", html::claims_text(claims)),
         Some(path) => outln!(
             "tracking test: motion {} (no thesis column; the claims of §11.3 are about its manoeuvre and are not evaluated)\n",
             path.display()
         ),
     }
-    outln!("{}", report::cost_text(&costs));
+    outln!("{}", html::cost_text(costs));
 
     let shaping = match args.shapers.shapers.is_empty() {
         true => None,
@@ -201,28 +175,27 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let folder = RunFolder::begin(&args.out, "compare")?;
     let out = folder.dir();
-    write_runs_csv(&result, &out.join("runs.csv"))?;
+    write_atomically(&out.join("runs.csv"), |w| Ok(compare::write_runs_csv(result, w)?))?;
     if let Some(study) = &shaping {
         write_atomically(&out.join("shaping.csv"), |w| {
-            shaping_table::write_csv(w, &study.rows)
+            Ok(shaping_table::write_csv(w, &study.rows)?)
         })?;
     }
-    write_tables_csv(&result, out)?;
-    let figures = write_figures(&result, out)?;
-    let mut summary = ComparisonSummary::of(&result, &robot.name, &claims, &costs, wall_s, warnings);
+    for (test, file) in TABLES {
+        write_atomically(&out.join(file), |w| {
+            Ok(compare::write_table_csv(result, test, w)?)
+        })?;
+    }
+    let figures = compare::run_figures(result)?;
+    write_figures(&figures, out)?;
+    let mut summary = ComparisonSummary::of(result, &robot.name, claims, costs, wall_s, warnings);
     summary.plant = plant.as_ref().map(|p| p.name().to_string());
     write_json(&out.join("summary.json"), &summary)?;
     let report_path = out.join("report.html");
-    let html = report::html(&report::Report {
-        title: &title,
-        comparison: &result,
-        claims: &claims,
-        costs: &costs,
-        figures: &figures,
-        shaping: shaping
-            .as_ref()
-            .map(|study| (tracking_reference_name(args), study)),
-    })?;
+    let shaping_named = shaping
+        .as_ref()
+        .map(|study| (tracking_reference_name(args), study));
+    let html = report.html(&title, &figures, shaping_named);
     write_atomically(&report_path, |w| {
         use std::io::Write;
         Ok(w.write_all(html.as_bytes())?)
@@ -263,176 +236,17 @@ fn deflection_warnings(
     Ok(())
 }
 
-/// Mean ± std per controller and payload, one row per measure, with the
-/// count of runs that settled where some did not.
-fn console_table(c: &Comparison, test: StandardTest) -> String {
-    let rows = measure_rows(test);
-    let width = rows.iter().map(|m| m.label.chars().count()).max().unwrap_or(10) + 2;
-    let heading = match test {
-        StandardTest::Tracking => "Table 11.2 analogue: trajectory tracking (mean ± std)",
-        StandardTest::Disturbance => "Table 11.3 analogue: disturbance rejection (mean ± std)",
-    };
-    let columns = c.plan.columns();
-    let cells: Vec<Vec<String>> = rows
-        .iter()
-        .map(|m| {
-            columns
-                .iter()
-                .map(|&(k, p)| c.statistics(k, p, test, m.key).text())
-                .collect()
-        })
-        .collect();
-    let titles: Vec<String> = columns
-        .iter()
-        .map(|(k, p)| format!("{} {}", k.key(), payload_key(*p)))
-        .collect();
-    // Each column as wide as its widest cell.
-    let widths: Vec<usize> = titles
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            cells
-                .iter()
-                .map(|row| row[i].chars().count())
-                .chain([t.chars().count()])
-                .max()
-                .unwrap_or(10)
-                + 2
-        })
-        .collect();
-    let mut out = format!("{heading}\n{:<width$}", "measure");
-    for (t, w) in titles.iter().zip(&widths) {
-        out += &format!("{t:>w$}");
-    }
-    out += "\n";
-    for (m, row) in rows.iter().zip(&cells) {
-        out += &format!("{}{}", m.label, " ".repeat(width - m.label.chars().count()));
-        for (cell, w) in row.iter().zip(&widths) {
-            out += &format!("{cell:>w$}");
+/// Each representative run's CSV and figures under `dir/runs/NAME/`.
+fn write_figures(figures: &[RunFigures], dir: &Path) -> anyhow::Result<()> {
+    for f in figures {
+        let run_dir = dir.join("runs").join(&f.name);
+        std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+        write_run_csv(f.log, &run_dir.join("run.csv"))?;
+        for (file, svg) in &f.svgs {
+            plots::write_svg(&run_dir.join(file), Ok(svg.clone()))?;
         }
-        out += "\n";
-    }
-    out
-}
-
-/// Every run's every measure, long format (one row per run and measure).
-fn write_runs_csv(c: &Comparison, path: &Path) -> anyhow::Result<()> {
-    write_atomically(path, |w| {
-        let mut csv = csv::Writer::from_writer(w);
-        csv.write_record([
-            "controller",
-            "payload_delta_kg",
-            "test",
-            "repeat",
-            "seed",
-            "measure",
-            "value",
-            "status",
-        ])?;
-        for r in &c.results {
-            for m in r.measures.named() {
-                csv.write_record([
-                    r.case.controller.key().to_string(),
-                    payload_key(r.case.payload_delta_kg),
-                    r.case.test.key().into(),
-                    r.case.repeat.to_string(),
-                    r.seed.to_string(),
-                    m.key.into(),
-                    m.value.value().map_or(String::new(), |v| format!("{v:.9e}")),
-                    m.value.status().key().into(),
-                ])?;
-            }
-        }
-        csv.flush()?;
-        Ok(())
-    })
-}
-
-/// The two tables' statistics as CSV, with Table 11.2's published values.
-fn write_tables_csv(c: &Comparison, dir: &Path) -> anyhow::Result<()> {
-    for (test, file) in [
-        (StandardTest::Tracking, "table_11_2.csv"),
-        (StandardTest::Disturbance, "table_11_3.csv"),
-    ] {
-        write_atomically(&dir.join(file), |w| {
-            let mut csv = csv::Writer::from_writer(w);
-            csv.write_record([
-                "measure",
-                "controller",
-                "payload_delta_kg",
-                "mean",
-                "std",
-                "n",
-                "runs",
-                "not_settled",
-                "too_short",
-                "thesis",
-            ])?;
-            for (i, m) in measure_rows(test).iter().enumerate() {
-                for &k in &c.plan.controllers {
-                    for &p in &c.plan.payload_deltas_kg {
-                        let s = c.statistics(k, p, test, m.key);
-                        let thesis = c.thesis_value(test, k, p, i);
-                        let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
-                        csv.write_record([
-                            m.key.to_string(),
-                            k.key().into(),
-                            payload_key(p),
-                            num(s.stats.map(|s| s.mean)),
-                            num(s.stats.map(|s| s.std)),
-                            s.stats.map_or(0, |s| s.n).to_string(),
-                            s.runs.to_string(),
-                            s.not_settled.to_string(),
-                            s.too_short.to_string(),
-                            num(thesis),
-                        ])?;
-                    }
-                }
-            }
-            csv.flush()?;
-            Ok(())
-        })?;
     }
     Ok(())
-}
-
-/// Logged rows per plotted point in the report's figures.
-const PLOT_EVERY: usize = 10;
-
-/// Plots and CSV of each case's first repeat under `dir/runs/`.
-fn write_figures(c: &Comparison, dir: &Path) -> anyhow::Result<Vec<Figure>> {
-    let mut figures = Vec::new();
-    for r in c.results.iter().filter(|r| r.log.is_some()) {
-        let log = r.log.as_ref().expect("filtered on the log");
-        let name = format!(
-            "{}_{}_{}",
-            r.case.controller.key(),
-            payload_key(r.case.payload_delta_kg),
-            r.case.test.key()
-        );
-        let run_dir = dir.join("runs").join(&name);
-        std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
-        write_run_csv(log, &run_dir.join("run.csv"))?;
-        let label = format!(
-            "{} {} (Δm = {} kg)",
-            r.case.controller.key(),
-            r.case.test.key(),
-            r.case.payload_delta_kg
-        );
-        // Every 10th row is plenty for a figure and keeps the report light.
-        let thinned = RunLog {
-            controller: log.controller.clone(),
-            rows: log.rows.iter().step_by(PLOT_EVERY).cloned().collect(),
-            sensed_links: log.sensed_links.clone(),
-            ..RunLog::default()
-        };
-        let svgs: Vec<PathBuf> = plots::write_run_plots(&thinned, &run_dir, &label)?;
-        figures.push(Figure {
-            case: r.case,
-            svg_paths: svgs,
-        });
-    }
-    Ok(figures)
 }
 
 /// What the tracking test follows, as the shaping table names it.

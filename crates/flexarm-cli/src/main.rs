@@ -32,7 +32,6 @@ mod output;
 mod plant_cmd;
 mod plots;
 mod progress;
-mod report;
 mod robot_arg;
 mod robot_cmd;
 mod run_cmd;
@@ -42,10 +41,8 @@ mod schedule_cmd;
 mod serve_cmd;
 mod shaper_arg;
 mod shaper_cmd;
-mod shaping_table;
 mod simulate;
 mod stdout;
-mod step_cost;
 mod tune_cmd;
 mod welch_cmd;
 

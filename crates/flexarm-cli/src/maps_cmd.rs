@@ -6,7 +6,7 @@ use crate::band_arg::grid;
 use crate::limits_arg::LimitsArg;
 use crate::linear_cmd::PointArgs;
 use crate::output::write_atomically;
-use crate::plots::{XyPanel, XySeries, write_xy_figure};
+use crate::plots::{self, XyPanel, XySeries, write_xy_figure};
 use crate::run_folder::RunFolder;
 use crate::{progress, robot_arg};
 use anyhow::Context;
@@ -15,7 +15,7 @@ use flexarm_linear::Mat;
 use flexarm_linear::state_space::{StateSpace, log_space};
 use flexarm_model::joint_limits::JointLimits;
 use flexarm_model::linearize::{LinearizeOptions, Signal, output_row};
-use flexarm_model::modal::{self, Plane};
+use flexarm_report::modal_map::ModalMap;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -46,14 +46,6 @@ pub struct ModalMapArgs {
     limits: LimitsArg,
 }
 
-/// The dominant four: first and second mode in each plane (§5.1.3).
-const DOMINANT: [(Plane, usize, &str); 4] = [
-    (Plane::InPlane, 0, "first in-plane (vertical)"),
-    (Plane::InPlane, 1, "second in-plane (vertical)"),
-    (Plane::OutOfPlane, 0, "first out-of-plane (horizontal)"),
-    (Plane::OutOfPlane, 1, "second out-of-plane (horizontal)"),
-];
-
 pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
     let shoulder = grid("--shoulder", &args.shoulder)?;
     let elbow = grid("--elbow", &args.elbow)?;
@@ -65,85 +57,23 @@ pub fn run_modal_map(args: &ModalMapArgs) -> anyhow::Result<()> {
         joints_locked: args.locked,
     };
     let rad = |v: &[f64]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
-    let (shoulder_rad, elbow_rad) = (rad(&shoulder), rad(&elbow));
-    let check = JointLimits::of(&model).check_grid(&shoulder_rad, &elbow_rad);
+    let check = JointLimits::of(&model).check_grid(&rad(&shoulder), &rad(&elbow));
     // The map writes no JSON: the warnings go to stderr only.
     args.limits
         .judge("--shoulder × --elbow grid", check, &mut warnings)?;
     let map = progress::counting("modal map", "configurations", |report| {
-        modal::modal_map(&model, &shoulder_rad, &elbow_rad, options, report)
+        ModalMap::compute(&model, shoulder, elbow, options, report)
             .with_context(|| format!("modal map of robot {:?}", args.robot))
     })?;
-    // Frequency and damping of the dominant four at each point (NaN if absent).
-    let dominant = |point: &modal::MapPoint| -> [(f64, f64); 4] {
-        DOMINANT.map(|(plane, rank, _)| {
-            point
-                .modes
-                .iter()
-                .filter(|m| m.plane == plane)
-                .nth(rank)
-                .map_or((f64::NAN, f64::NAN), |m| (m.frequency_hz, m.damping_ratio))
-        })
-    };
     let folder = RunFolder::begin(&args.out, "modal-map")?;
     let csv = folder.dir().join("modal_map.csv");
-    write_atomically(&csv, |w| {
-        writeln!(
-            w,
-            "shoulder_deg,elbow_deg,f_in1_hz,f_in2_hz,f_out1_hz,f_out2_hz,zeta_in1,zeta_in2,zeta_out1,zeta_out2"
-        )?;
-        for p in &map {
-            let d = dominant(p);
-            let f: Vec<String> = d
-                .iter()
-                .map(|(f, _)| format!("{f:.6}"))
-                .chain(d.iter().map(|(_, z)| format!("{z:.6}")))
-                .collect();
-            writeln!(
-                w,
-                "{:.4},{:.4},{}",
-                p.shoulder_rad.to_degrees(),
-                p.elbow_rad.to_degrees(),
-                f.join(",")
-            )?;
-        }
-        Ok(())
-    })?;
-    let panels: Vec<XyPanel> = DOMINANT
-        .iter()
-        .enumerate()
-        .map(|(k, (_, _, caption))| XyPanel {
-            caption: caption.to_string(),
-            x_desc: "elbow angle θ3 (deg)".into(),
-            y_desc: "frequency (Hz)".into(),
-            log_x: false,
-            x_range: None,
-            y_range: None,
-            series: shoulder
-                .iter()
-                .enumerate()
-                .map(|(s, shoulder_deg)| XySeries {
-                    name: format!("θ2 = {shoulder_deg}°"),
-                    points: (0..elbow.len())
-                        .map(|e| (elbow[e], dominant(&map[s * elbow.len() + e])[k].0))
-                        .collect(),
-                    dashed: false,
-                    markers: false,
-                })
-                .collect(),
-        })
-        .collect();
-    let kind = if args.locked { "joint-locked" } else { "unlocked" };
-    let svg = write_xy_figure(
-        &folder.dir().join("modal_map.svg"),
-        &format!("Dominant {kind} modes over the workspace"),
-        &panels,
-    )?;
+    write_atomically(&csv, |w| Ok(w.write_all(map.csv().as_bytes())?))?;
+    let svg = plots::write_svg(&folder.dir().join("modal_map.svg"), map.svg())?;
     let (csv, svg) = (folder.final_path(&csv), folder.final_path(&svg));
     folder.commit()?;
     outln!(
         "{} configurations; wrote {}, {}",
-        map.len(),
+        map.points.len(),
         csv.display(),
         svg.display()
     );

@@ -8,10 +8,10 @@ use crate::output::{json_text, write_atomically, write_json};
 use crate::progress;
 use crate::run_folder::RunFolder;
 use crate::shaper_arg::StudyShapers;
-use crate::shaping_table::{self, write_csv};
 use crate::{controller_arg, experiment_arg, motion_arg, robot_arg};
 use flexarm_control::shaping::ShaperKind;
 use flexarm_model::motion::Reference;
+use flexarm_report::shaping_table::{self, write_csv};
 use flexarm_study::experiments::{self, Experiment, StandardTest};
 use flexarm_study::shaping_study::run_shaping_study;
 use std::path::PathBuf;
@@ -88,7 +88,9 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
     })?;
     let folder = RunFolder::begin(&args.out, "shaper-study")?;
     write_json(&folder.dir().join("study.json"), &result)?;
-    write_atomically(&folder.dir().join("study.csv"), |w| write_csv(w, &result.rows))?;
+    write_atomically(&folder.dir().join("study.csv"), |w| {
+        Ok(write_csv(w, &result.rows)?)
+    })?;
     folder.commit()?;
     if args.json {
         outln!("{}", json_text(&result)?);

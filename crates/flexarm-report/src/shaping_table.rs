@@ -97,7 +97,7 @@ pub fn reduction_cell(r: &ShapingRow) -> String {
 }
 
 /// The rows as CSV: a measure without a value is `n/a`.
-pub fn write_csv(w: &mut dyn Write, rows: &[ShapingRow]) -> anyhow::Result<()> {
+pub fn write_csv(w: &mut dyn Write, rows: &[ShapingRow]) -> std::io::Result<()> {
     writeln!(
         w,
         "controller,payload_delta_kg,plant_first_mode_hz,shaper,residual_energy_mm2_s,reduction,added_time_s,max_deflection_y_mm,max_deflection_z_mm,settling_y_s,settling_z_s"

@@ -3,12 +3,10 @@
 //! with equal axes, in rows, each with its legend beside it.
 
 use super::FONT;
-use crate::output::write_via_temporary;
-use anyhow::{Context, bail};
+use crate::error::PlotError;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use std::path::{Path, PathBuf};
 
 /// Grey, for what a panel shows for reference (an undeformed structure).
 pub const GREY: u32 = 0x9a9a9a;
@@ -70,41 +68,38 @@ const CAPTION_HEIGHT: u32 = 28;
 const NOTE_LINE: u32 = 20;
 const PLOT_HEIGHT: [f64; 2] = [160.0, 460.0];
 
-/// Writes a figure of `rows` under `heading`, `notes` as lines of text at
-/// its foot, to `path` (SVG; a panel of each row is `panel_width` px wide,
-/// with the legend of its named series on its right), via a temporary file
-/// ([`write_via_temporary`]); returns `path`. Each panel's axes are equal:
+/// A figure of `rows` under `heading`, `notes` as lines of text at its
+/// foot (SVG; a panel of each row is `panel_width` px wide, with the
+/// legend of its named series on its right). Each panel's axes are equal:
 /// the region it shows is its points' (or its `bounds`), padded by 6 %,
 /// widened along one axis to the plot's aspect; a row's plot height follows
 /// its tallest panel's region, within 160-460 px. Non-finite points are
 /// left out; a panel without finite points (and no bounds), or a row
-/// without panels, is an error naming it, and then nothing is written.
-pub fn write_plane_figure(
-    path: &Path,
+/// without panels, is an error naming it.
+pub fn plane_figure(
     heading: &str,
     rows: &[PlaneRow],
     panel_width: u32,
     notes: &[String],
-) -> anyhow::Result<PathBuf> {
+) -> Result<String, PlotError> {
     let regions = rows
         .iter()
         .map(|row| {
             if row.panels.is_empty() {
-                bail!("row {:?} has no panels", row.title);
+                let title = row.title.clone();
+                return Err(PlotError::EmptyRow { title });
             }
-            row.panels.iter().map(region).collect::<anyhow::Result<Vec<_>>>()
+            row.panels.iter().map(region).collect::<Result<Vec<_>, _>>()
         })
-        .collect::<anyhow::Result<Vec<_>>>()
-        .with_context(|| format!("writing plot {}", path.display()))?;
-    write_via_temporary(path, |tmp| {
-        render(tmp, heading, rows, &regions, panel_width, notes)
-    })?;
-    Ok(path.to_path_buf())
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut svg = String::new();
+    render(&mut svg, heading, rows, &regions, panel_width, notes)?;
+    Ok(svg)
 }
 
 /// The region [[x lo, x hi], [y lo, y hi]] a panel shows before it is
 /// widened to its plot's aspect: its bounds and finite points, padded.
-pub(super) fn region(panel: &PlanePanel) -> anyhow::Result<[[f64; 2]; 2]> {
+pub(super) fn region(panel: &PlanePanel) -> Result<[[f64; 2]; 2], PlotError> {
     let mut r = panel.bounds.unwrap_or([[f64::INFINITY, f64::NEG_INFINITY]; 2]);
     for (x, y) in panel.series.iter().flat_map(|s| &s.points) {
         if x.is_finite() && y.is_finite() {
@@ -115,7 +110,8 @@ pub(super) fn region(panel: &PlanePanel) -> anyhow::Result<[[f64; 2]; 2]> {
         }
     }
     if !r.iter().flatten().all(|v| v.is_finite()) {
-        bail!("panel {:?} has no finite points", panel.caption);
+        let caption = panel.caption.clone();
+        return Err(PlotError::NoFinitePoints { caption });
     }
     let size = (r[0][1] - r[0][0]).max(r[1][1] - r[1][0]);
     let pad = if size > 0.0 { 0.06 * size } else { 1.0 };
@@ -132,15 +128,15 @@ fn plot_width(panel: &PlanePanel, panel_width: u32) -> u32 {
     panel_width.saturating_sub(Y_LABELS + 3 * MARGIN + legend).max(50)
 }
 
-/// Renders the figure into `file`, complete once `present()` returns.
+/// Renders the figure into `svg`, complete once `present()` returns.
 fn render(
-    file: &Path,
+    svg: &mut String,
     heading: &str,
     rows: &[PlaneRow],
     regions: &[Vec<[[f64; 2]; 2]>],
     panel_width: u32,
     notes: &[String],
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     let columns = rows.iter().map(|r| r.panels.len()).max().unwrap_or(1) as u32;
     let width = panel_width * columns;
     let heights: Vec<u32> = rows
@@ -163,7 +159,7 @@ fn render(
         .collect();
     let foot = NOTE_LINE * notes.len() as u32 + if notes.is_empty() { 0 } else { MARGIN };
     let height = heights.iter().sum::<u32>() + 40 + foot;
-    let root = SVGBackend::new(file, (width, height)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
     let body = root.titled(heading, (FONT, 24))?;
     let (_, body_height) = body.dim_in_pixel();
@@ -214,7 +210,7 @@ pub(super) fn draw_plane_panel(
     panel: &PlanePanel,
     region: [[f64; 2]; 2],
     panel_width: u32,
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     let area = area.titled(&panel.caption, (FONT, 16))?;
     let (area_width, area_height) = area.dim_in_pixel();
     let plot_w = plot_width(panel, panel_width).min(area_width.saturating_sub(Y_LABELS + 3 * MARGIN));
@@ -294,7 +290,7 @@ fn draw_series<DB: DrawingBackend>(
     points: impl Iterator<Item = (f64, f64)> + Clone,
     style: PlaneStyle,
     colour: RGBColor,
-) -> anyhow::Result<()>
+) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
 {
@@ -320,7 +316,6 @@ where
 mod tests {
     use super::*;
     use crate::plots::PALETTE;
-    use std::fs;
 
     #[test]
     fn tick_labels_are_short_and_never_minus_zero() {
@@ -357,12 +352,9 @@ mod tests {
     /// A unit circle and 4 × 1 and 1 × 3 ellipses in panels of different
     /// shapes come out with equal axes: the circle as wide as tall, the
     /// ellipses four times as wide and three times as tall, to 2 px; a legend entry per name; bad panels are
-    /// errors naming them and write nothing.
+    /// errors naming them.
     #[test]
     fn plane_panels_have_equal_axes() {
-        let dir = std::env::temp_dir().join(format!("flexarm-plane-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
         let ring = |a: f64, b: f64| -> Vec<(f64, f64)> {
             (0..=360)
                 .map(|k| (k as f64).to_radians())
@@ -402,9 +394,7 @@ mod tests {
                 panels: vec![panel("tall ellipse", 1.0, 3.0, "")],
             },
         ];
-        let path = dir.join("plane.svg");
-        write_plane_figure(&path, "Equal <axes>", &rows, 500, &["a note".into()]).unwrap();
-        let svg = fs::read_to_string(&path).unwrap();
+        let svg = plane_figure("Equal <axes>", &rows, 500, &["a note".into()]).unwrap();
         for label in [
             "Equal &lt;axes&gt;",
             "row one",
@@ -428,16 +418,13 @@ mod tests {
         assert!((curves[1][0] / 4.0 - curves[1][1]).abs() <= 2.0, "{curves:?}");
         assert!((curves[2][1] / 3.0 - curves[2][0]).abs() <= 2.0, "{curves:?}");
         assert!(!svg.contains("NaN"));
-        fs::remove_file(&path).unwrap();
         let mut empty = panel("nothing finite", 1.0, 1.0, "");
         empty.series.truncate(0);
         let bad = [PlaneRow {
             title: "bad".into(),
             panels: vec![empty],
         }];
-        let err = write_plane_figure(&path, "bad", &bad, 500, &[]).unwrap_err();
-        assert!(format!("{err:#}").contains("nothing finite"), "{err:#}");
-        assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
-        fs::remove_dir_all(&dir).unwrap();
+        let err = plane_figure("bad", &bad, 500, &[]).unwrap_err();
+        assert!(err.to_string().contains("nothing finite"), "{err}");
     }
 }

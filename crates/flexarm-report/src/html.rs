@@ -1,9 +1,8 @@
-//! The comparison report: one self-contained HTML file (tables, the thesis'
-//! claims with verdicts, step costs, and the run figures inlined as SVG) that
-//! opens offline, plus the same tables as console text.
+//! The comparison report: one self-contained HTML document (tables, the
+//! thesis' claims with verdicts, step costs, and the run figures inlined as
+//! SVG) that opens offline, plus the claims and costs as console text.
 
 use crate::shaping_table::{first_mode_cell, reduction_cell};
-use anyhow::Context;
 use flexarm_study::comparison::{Case, Comparison, values};
 use flexarm_study::experiments::StandardTest;
 use flexarm_study::measures::{measure_rows, payload_key};
@@ -12,15 +11,16 @@ use flexarm_study::statistics::welch_t_test;
 use flexarm_study::summary::CostRow;
 use flexarm_study::thesis_claims::{Claim, Verdict};
 use std::fmt::Write;
-use std::path::PathBuf;
 
-/// The SVG figures written for one representative run.
+/// The SVG figures of one representative run (the first repeat of a case).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     pub case: Case,
-    pub svg_paths: Vec<PathBuf>,
+    /// Each figure's SVG document, in the order the report shows them.
+    pub svgs: Vec<String>,
 }
 
+/// What the report shows: the comparison and what was derived from it.
 pub struct Report<'a> {
     pub title: &'a str,
     pub comparison: &'a Comparison,
@@ -41,6 +41,7 @@ fn verdict_class(v: Verdict) -> &'static str {
     }
 }
 
+/// The thesis' claims with their verdicts and evidence, as console text.
 pub fn claims_text(claims: &[Claim]) -> String {
     let mut out = String::from("The thesis' ordering (§11.3) against the simulation\n");
     for c in claims {
@@ -66,6 +67,7 @@ fn rate_text(hz: f64) -> String {
     }
 }
 
+/// Table 11.1's analogue (each controller's step cost), as console text.
 pub fn cost_text(costs: &[CostRow]) -> String {
     let mut out = String::from(
         "Table 11.1 analogue: controller step cost (one core of this machine vs the thesis' DSP)\n",
@@ -93,8 +95,8 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// The whole report; reads the figures' SVG files to inline them.
-pub fn html(r: &Report) -> anyhow::Result<String> {
+/// The whole report as one HTML document, the figures' SVG inline.
+pub fn html(r: &Report) -> String {
     let c = r.comparison;
     let mut h = String::new();
     let _ = write!(
@@ -158,15 +160,14 @@ pub fn html(r: &Report) -> anyhow::Result<String> {
             f.case.test.key(),
             f.case.payload_delta_kg
         );
-        for path in &f.svg_paths {
-            let svg = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        for svg in &f.svgs {
             let start = svg.find("<svg").unwrap_or(0);
             h += &svg[start..];
         }
         h += "</details>";
     }
     h += "</body></html>\n";
-    Ok(h)
+    h
 }
 
 fn table_html(c: &Comparison, test: StandardTest) -> String {

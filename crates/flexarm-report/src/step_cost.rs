@@ -1,12 +1,12 @@
 //! What one controller step costs on this machine (Table 11.1's "maximum
 //! allowable sampling rate"): a measurement taken when asked, not a test.
 
-use flexarm_control::controllers::{ControllerChoice, Designs, cost_probe};
+use flexarm_control::controllers::{BuildError, ControllerChoice, Designs, cost_probe};
 use std::time::Instant;
 
 /// Median wall time of one `update` (ns) over several batches of
 /// [`cost_probe`]'s measurements, and the controller's sample period (s).
-pub fn median_update_ns(controller: ControllerChoice, designs: &Designs) -> anyhow::Result<(f64, f64)> {
+pub fn median_update_ns(controller: ControllerChoice, designs: &Designs) -> Result<(f64, f64), BuildError> {
     let mut c = controller.build(designs)?;
     const BATCH: usize = 20_000;
     let (reference, stream) = cost_probe(c.sample_period_s(), BATCH);
