@@ -60,6 +60,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/live/{id}/estop", post(estop_live))
         .route("/api/live/{id}/command", post(command_live))
         .merge(crate::assets::routes())
+        .merge(crate::reports::routes())
         .with_state(state)
 }
 

@@ -6,8 +6,9 @@
 //! (`live`: the wall clock, every sample over a WebSocket in batches at the
 //! display rate, the safety chain's events, the E-stop), the run history in
 //! SQLite (`store`), two sets of runs compared (`compare`) and exported
-//! (`export`), and the page's files served from the binary (`assets`).
-//! `flexarm serve` runs it on loopback.
+//! (`export`), the comparison of Chapter 11 as a polled job with its report
+//! kept and the modal maps as pictures (`reports`), and the page's files
+//! served from the binary (`assets`). `flexarm serve` runs it on loopback.
 
 pub mod api;
 pub mod assets;
@@ -16,5 +17,6 @@ pub mod export;
 pub mod lab;
 pub mod live;
 pub mod motions;
+pub mod reports;
 pub mod runs;
 pub mod store;

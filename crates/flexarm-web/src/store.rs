@@ -5,7 +5,9 @@
 //! re-opened and reproduced. Write-ahead logging; a run is inserted in one
 //! transaction, whole or not at all (a killed server loses no committed run
 //! and leaves no half run); the schema's version is SQLite's `user_version`
-//! and each migration is one step from the previous.
+//! and each migration is one step from the previous. The comparison
+//! reports the page asks for (`crate::reports`) are kept beside the runs,
+//! each in one row, committed whole.
 
 use rusqlite::{Connection, OptionalExtension, params};
 use serde::Serialize;
@@ -13,13 +15,13 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The schema this code reads and writes.
-pub const SCHEMA_VERSION: i64 = 2;
+pub const SCHEMA_VERSION: i64 = 3;
 
 /// Most runs one listing returns.
 pub const MAX_LISTED: usize = 10_000;
 
 /// Each schema version's step from the one before (index 0: from empty to 1).
-const MIGRATIONS: [&str; 2] = [
+const MIGRATIONS: [&str; 3] = [
     "CREATE TABLE runs (
         id INTEGER PRIMARY KEY,
         created_unix_s REAL NOT NULL,
@@ -36,6 +38,18 @@ const MIGRATIONS: [&str; 2] = [
     // 2: the fault count beside each run, so that a listing need not read the outcomes.
     "ALTER TABLE runs ADD COLUMN fault_count INTEGER NOT NULL DEFAULT 0;
      UPDATE runs SET fault_count = json_array_length(json_extract(outcome_json, '$.faults'));",
+    // 3: the reports of the page (the comparison of Chapter 11), each whole:
+    // the request, the HTML with its figures inline, and its tables as CSV.
+    "CREATE TABLE reports (
+        id INTEGER PRIMARY KEY,
+        created_unix_s REAL NOT NULL,
+        kind TEXT NOT NULL,
+        request_json TEXT NOT NULL,
+        software_version TEXT NOT NULL,
+        html TEXT NOT NULL,
+        table_11_2_csv TEXT NOT NULL,
+        table_11_3_csv TEXT NOT NULL
+    );",
 ];
 
 #[derive(Debug, Error)]
@@ -143,6 +157,29 @@ impl RunStore {
             path: self.path.clone(),
             source,
         }
+    }
+
+    /// `read` on the open database, its error naming the history's file:
+    /// for the other tables' accessors (`crate::reports`).
+    pub(crate) fn read<T>(
+        &self,
+        read: impl FnOnce(&Connection) -> rusqlite::Result<T>,
+    ) -> Result<T, StoreError> {
+        read(&self.db).map_err(|e| self.fail(e))
+    }
+
+    /// `write` in one transaction, committed only if it succeeds: for the
+    /// other tables' accessors (`crate::reports`).
+    pub(crate) fn write<T>(
+        &mut self,
+        write: impl FnOnce(&rusqlite::Transaction) -> rusqlite::Result<T>,
+    ) -> Result<T, StoreError> {
+        let written = self.db.transaction().and_then(|tx| {
+            let value = write(&tx)?;
+            tx.commit()?;
+            Ok(value)
+        });
+        written.map_err(|e| self.fail(e))
     }
 
     /// Stores `run` in one transaction; its id.
@@ -279,8 +316,8 @@ mod tests {
         dir
     }
 
-    /// A history written by schema 1 (no fault counts) opens under schema
-    /// 2 with each run's count taken from its outcome; a history from a
+    /// A history written by schema 1 (no fault counts) opens under the
+    /// current schema with each run's count taken from its outcome; a history from a
     /// newer flexarm is refused, naming the versions.
     #[test]
     fn migrations_carry_old_histories_forward_and_newer_ones_are_refused() {
@@ -309,6 +346,75 @@ mod tests {
             panic!("a newer schema must be refused")
         };
         assert_eq!(found, SCHEMA_VERSION + 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A history of schema 2 (runs, no reports) opens under schema 3 with
+    /// its runs kept and an empty `reports` table that takes a report; a
+    /// schema-4 history is refused and left as it was.
+    #[test]
+    fn schema_2_gains_the_reports_table_and_schema_4_is_refused() {
+        let dir = scratch("migrate-2");
+        {
+            let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
+            db.execute_batch(MIGRATIONS[0]).unwrap();
+            db.execute_batch(MIGRATIONS[1]).unwrap();
+            db.pragma_update(None, "user_version", 2).unwrap();
+            db.execute(
+                "INSERT INTO runs (created_unix_s, controller, test, ending, software_version,
+                    request_json, outcome_json, measures_json, frames_csv, fault_count)
+                 VALUES (0, 'pd', 'tracking', 'finished', '0.1.0', '{}', '{}', '[]', '', 0)",
+                [],
+            )
+            .unwrap();
+        }
+        let mut store = RunStore::open(&dir).unwrap();
+        assert_eq!(store.list(&RunFilter::default(), 10).unwrap().len(), 1);
+        let version: i64 = store
+            .read(|db| db.pragma_query_value(None, "user_version", |r| r.get(0)))
+            .unwrap();
+        assert_eq!(version, 3);
+        let count = |store: &RunStore| -> i64 {
+            store
+                .read(|db| db.query_row("SELECT count(*) FROM reports", [], |r| r.get(0)))
+                .unwrap()
+        };
+        assert_eq!(count(&store), 0);
+        store
+            .write(|tx| {
+                tx.execute(
+                    "INSERT INTO reports (created_unix_s, kind, request_json, software_version,
+                        html, table_11_2_csv, table_11_3_csv)
+                     VALUES (0, 'comparison', '{}', '0.1.0', '<html>', 'a', 'b')",
+                    [],
+                )
+            })
+            .unwrap();
+        assert_eq!(count(&store), 1);
+        // A failed write is rolled back whole.
+        let failed = store.write(|tx| {
+            tx.execute(
+                "INSERT INTO reports (created_unix_s, kind, request_json, software_version,
+                    html, table_11_2_csv, table_11_3_csv)
+                 VALUES (0, 'comparison', '{}', '0.1.0', '<html>', 'a', 'b')",
+                [],
+            )?;
+            tx.execute("INSERT INTO no_such_table VALUES (1)", [])
+        });
+        assert!(matches!(failed, Err(StoreError::Database { .. })));
+        assert_eq!(count(&store), 1);
+        drop(store);
+        let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
+        db.pragma_update(None, "user_version", 4).unwrap();
+        drop(db);
+        let Err(StoreError::Newer { found: 4, .. }) = RunStore::open(&dir) else {
+            panic!("schema 4 must be refused")
+        };
+        let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
+        let reports: i64 = db
+            .query_row("SELECT count(*) FROM reports", [], |r| r.get(0))
+            .unwrap();
+        assert_eq!(reports, 1, "a refused history is left as it was");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
