@@ -354,6 +354,9 @@ mod tests {
     /// schema-4 history is refused and left as it was.
     #[test]
     fn schema_2_gains_the_reports_table_and_schema_4_is_refused() {
+        const ONE_REPORT: &str = "INSERT INTO reports (created_unix_s, kind, request_json,
+            software_version, html, table_11_2_csv, table_11_3_csv)
+            VALUES (0, 'comparison', '{}', '0.1.0', '<html>', 'a', 'b')";
         let dir = scratch("migrate-2");
         {
             let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
@@ -380,25 +383,11 @@ mod tests {
                 .unwrap()
         };
         assert_eq!(count(&store), 0);
-        store
-            .write(|tx| {
-                tx.execute(
-                    "INSERT INTO reports (created_unix_s, kind, request_json, software_version,
-                        html, table_11_2_csv, table_11_3_csv)
-                     VALUES (0, 'comparison', '{}', '0.1.0', '<html>', 'a', 'b')",
-                    [],
-                )
-            })
-            .unwrap();
+        store.write(|tx| tx.execute(ONE_REPORT, [])).unwrap();
         assert_eq!(count(&store), 1);
         // A failed write is rolled back whole.
         let failed = store.write(|tx| {
-            tx.execute(
-                "INSERT INTO reports (created_unix_s, kind, request_json, software_version,
-                    html, table_11_2_csv, table_11_3_csv)
-                 VALUES (0, 'comparison', '{}', '0.1.0', '<html>', 'a', 'b')",
-                [],
-            )?;
+            tx.execute(ONE_REPORT, [])?;
             tx.execute("INSERT INTO no_such_table VALUES (1)", [])
         });
         assert!(matches!(failed, Err(StoreError::Database { .. })));
