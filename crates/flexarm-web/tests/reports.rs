@@ -4,52 +4,17 @@
 //! figures; the modal map's frequencies are the model's at each point; bad
 //! requests are refused naming the field; a report outlives the server.
 
-use axum::body::Body;
-use axum::http::{Request, StatusCode, header};
+mod common;
+
+use axum::http::StatusCode;
+use common::{call_typed as call, json, scratch, state};
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_model::linearize::{LinearizeOptions, OperatingPoint, linearize};
 use flexarm_model::modal::{Plane, modes};
 use flexarm_report::compare::{TABLES, table_csv};
 use flexarm_study::comparison::{self, ComparisonPlan};
 use flexarm_study::measures::measure_rows;
-use flexarm_web::api::{AppState, router};
-use flexarm_web::store::RunStore;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tower::ServiceExt;
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-web-reports-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn state(dir: &std::path::Path) -> Arc<AppState> {
-    Arc::new(AppState::new(RunStore::open(dir).unwrap()))
-}
-
-/// The response's status, content type and body.
-async fn call(state: &Arc<AppState>, method: &str, uri: &str, body: &str) -> (StatusCode, String, String) {
-    let request = Request::builder()
-        .method(method)
-        .uri(uri)
-        .header("content-type", "application/json")
-        .body(Body::from(body.to_string()))
-        .unwrap();
-    let response = router(Arc::clone(state)).oneshot(request).await.unwrap();
-    let status = response.status();
-    let content_type = response
-        .headers()
-        .get(header::CONTENT_TYPE)
-        .map_or(String::new(), |v| v.to_str().unwrap().to_string());
-    let bytes = axum::body::to_bytes(response.into_body(), 1 << 30).await.unwrap();
-    (status, content_type, String::from_utf8_lossy(&bytes).into_owned())
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("{e}: {text}"))
-}
 
 /// A short comparison: one repeat, one payload, the two PDs (the cheapest
 /// controllers), the tests' own durations so that every measure is taken.
@@ -57,7 +22,7 @@ const REQUEST: &str = r#"{"repeats": 1, "controllers": ["pd", "pd-high"], "paylo
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_comparison_runs_to_done_and_its_report_is_stored_whole() {
-    let dir = scratch("compare");
+    let dir = scratch("reports-compare");
     let s = state(&dir);
     let (status, _, body) = call(&s, "POST", "/api/reports/compare", REQUEST).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{body}");
@@ -166,7 +131,7 @@ async fn a_comparison_runs_to_done_and_its_report_is_stored_whole() {
 
 #[tokio::test]
 async fn bad_requests_are_refused_naming_the_field() {
-    let dir = scratch("bad");
+    let dir = scratch("reports-bad");
     let s = state(&dir);
     for (body, field) in [
         (r#"{"controllers": ["pd", "bang-bang"]}"#, "controllers"),
@@ -220,7 +185,7 @@ async fn bad_requests_are_refused_naming_the_field() {
 /// shoulder angle.
 #[tokio::test]
 async fn the_modal_map_has_the_models_modes_at_each_point() {
-    let dir = scratch("map");
+    let dir = scratch("reports-map");
     let s = state(&dir);
     let query = "shoulder=0:90:45&elbow=-90:90:90&locked=true";
     let (status, content_type, csv) = call(&s, "GET", &format!("/api/modal-map.csv?{query}"), "").await;

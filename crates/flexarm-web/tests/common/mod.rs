@@ -26,7 +26,19 @@ pub fn state_with(dir: &std::path::Path, lab: flexarm_web::lab::Lab) -> Arc<AppS
     Arc::new(AppState::with_lab(RunStore::open(dir).unwrap(), lab))
 }
 
+#[allow(dead_code)] // tests/reports.rs reads content types too (call_typed)
 pub async fn call(state: &Arc<AppState>, method: &str, uri: &str, body: &str) -> (StatusCode, String) {
+    let (status, _, body) = call_typed(state, method, uri, body).await;
+    (status, body)
+}
+
+/// [`call`] with the response's content type (empty when it has none).
+pub async fn call_typed(
+    state: &Arc<AppState>,
+    method: &str,
+    uri: &str,
+    body: &str,
+) -> (StatusCode, String, String) {
     let request = Request::builder()
         .method(method)
         .uri(uri)
@@ -35,8 +47,12 @@ pub async fn call(state: &Arc<AppState>, method: &str, uri: &str, body: &str) ->
         .unwrap();
     let response = router(Arc::clone(state)).oneshot(request).await.unwrap();
     let status = response.status();
+    let content_type = response
+        .headers()
+        .get(axum::http::header::CONTENT_TYPE)
+        .map_or(String::new(), |v| v.to_str().unwrap_or_default().to_string());
     let bytes = axum::body::to_bytes(response.into_body(), 1 << 30).await.unwrap();
-    (status, String::from_utf8_lossy(&bytes).into_owned())
+    (status, content_type, String::from_utf8_lossy(&bytes).into_owned())
 }
 
 pub fn json(text: &str) -> serde_json::Value {
