@@ -13,7 +13,8 @@
 //!   the interface.
 //! - [`robot`], [`robots`], [`toml_file`]: the robot file and the embedded robots.
 //! - [`mod@compile`], [`model`], [`kinematics`], [`dynamics`]: the reduced-order model of Chapter 6;
-//!   [`accelerometers`]: the specific force at the tip sensors; [`station`]: points along the
+//!   [`accelerometers`]: the specific force at the tip sensors; [`arm_points`]: the arm as
+//!   points in the base frame, rigid and deflected, for a 3D view; [`station`]: points along the
 //!   sensed links, where a modal test's transducers sit.
 //! - [`linearize`], [`modal`], [`static_sag`]: linear models, modes, static deflection;
 //!   [`arm_modal`]: the locked or PD-held modes of any arm (the modal tests of §5.1, the tuning of §6.5).
@@ -28,6 +29,7 @@ pub mod angle_grid;
 pub mod arm;
 pub mod arm_linear;
 pub mod arm_modal;
+pub mod arm_points;
 pub mod assumed_modes;
 pub mod bounds;
 pub mod compile;
