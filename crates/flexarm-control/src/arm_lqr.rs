@@ -445,6 +445,20 @@ impl Controller for ArmLqr {
         let equilibrium = rest.unwrap_or(q0);
         self.filter.predict(&design.estimator, equilibrium, &self.applied);
     }
+
+    fn estimated_coordinate_count(&self) -> usize {
+        self.filter.estimate().len() / 2
+    }
+
+    /// q of ẑ = [q̇; q], every coordinate of the arm in its order (absolute:
+    /// the filter keeps z itself), a priori for the next sample as
+    /// [`ArmLqr::estimate`] is.
+    fn estimated_coordinates(&self, q: &mut [f64]) {
+        let z = self.filter.estimate();
+        for (out, v) in q.iter_mut().zip(&z[z.len() / 2..]) {
+            *out = *v;
+        }
+    }
 }
 
 #[cfg(test)]

@@ -97,4 +97,28 @@ pub trait Controller {
 
     /// One sample: the amplifier voltages (V), one per joint, into `volts_v`.
     fn update(&mut self, measurement: &Measurement, reference: &JointReference, volts_v: &mut [f64]);
+
+    /// How many generalised coordinates [`Controller::estimated_coordinates`]
+    /// writes: the coordinate count of the controller's design model (7 for
+    /// the reduced model) when the controller estimates the arm's
+    /// configuration, 0 when it does not (PD: encoders only). Fixed from
+    /// construction, so that a recorder can size its columns before a run.
+    fn estimated_coordinate_count(&self) -> usize {
+        0
+    }
+
+    /// The controller's current estimate of its design model's generalised
+    /// coordinates q (after the last update; after a reset, the arm at rest
+    /// at the measured angles) into `q[..estimated_coordinate_count()]`, in
+    /// the model's order and units (docs/conventions.md §3 and §8: the
+    /// reduced model's [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z], rad and m). The
+    /// flexible coordinates are absolute: the static sag at the estimated
+    /// joint angles plus the estimated vibration, as the plant's q is. What
+    /// an operator's plot or 3D view of "what the controller thinks" shows;
+    /// it feeds nothing back. Allocation-free (the loop calls it every
+    /// cycle); a controller without an estimate writes nothing, and `q`
+    /// shorter than the count gets its first entries only.
+    fn estimated_coordinates(&self, q: &mut [f64]) {
+        let _ = q;
+    }
 }

@@ -10,7 +10,9 @@ use crate::gain_schedule::{PackedGain, ScheduleLookup};
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
 use crate::simd::{Lanes, Sample};
+use flexarm_model::kinematics::DOF;
 use flexarm_model::model::Model;
+use flexarm_model::static_sag::StaticSagTable;
 use std::any::Any;
 use std::sync::Arc;
 
@@ -86,6 +88,11 @@ pub struct LqrController<O> {
     voltage_limit_v: [f64; 3],
     /// The voltages held since the last sample (after saturation), for the observer.
     applied_v: [f64; 3],
+    /// The last sample's estimate, and the nominal model's sag that turns it
+    /// into q for [`ThesisLayoutController::estimated_coordinates`] (read
+    /// only when asked: the sample does not pay for it).
+    estimate: StateEstimate,
+    sag: Arc<StaticSagTable>,
 }
 
 impl<O: Observer> LqrController<O> {
@@ -100,6 +107,8 @@ impl<O: Observer> LqrController<O> {
                 .map(|p| FrictionCompensation::new(p, nominal)),
             voltage_limit_v: nominal.joints.map(|j| j.voltage_limit_v),
             applied_v: [0.0; 3],
+            estimate: StateEstimate::default(),
+            sag: Arc::new(StaticSagTable::new(nominal)),
             config,
             gains,
             observer,
@@ -123,10 +132,16 @@ impl<O: Observer + 'static> ThesisLayoutController for LqrController<O> {
     fn reset(&mut self, measurement: &ThesisMeasurement, _reference: &JointReference) {
         self.observer.reset(measurement);
         self.applied_v = [0.0; 3];
+        self.estimate = StateEstimate::at_rest(measurement);
     }
 
     fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         crate::simd::widest(self, measurement, reference)
+    }
+
+    /// The observer's estimate of the last sample, the sag added.
+    fn estimated_coordinates(&self) -> Option<[f64; DOF]> {
+        Some(self.estimate.coordinates(&self.sag))
     }
 }
 
@@ -134,6 +149,7 @@ impl<O: Observer + 'static> Sample for LqrController<O> {
     #[inline(always)]
     fn sample<V: Lanes>(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let estimate = observe::<O, V>(&mut self.observer, measurement, &self.applied_v);
+        self.estimate = estimate;
         let x = estimate.deviation(reference);
         let theta = &estimate.joint_angles_rad;
         let feedback = match &self.gains {

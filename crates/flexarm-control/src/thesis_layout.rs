@@ -7,6 +7,7 @@
 //! misread.
 
 use crate::{Controller, JointReference, Measurement};
+use flexarm_model::kinematics::DOF;
 
 /// Joints of the thesis layout.
 pub const JOINTS: usize = 3;
@@ -63,6 +64,16 @@ pub trait ThesisLayoutController {
 
     /// One sample: the voltages for base, shoulder and elbow amplifiers (V).
     fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; JOINTS];
+
+    /// The reduced model's coordinates q = [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z]
+    /// (rad, m; the deflections absolute: sag plus vibration) as the
+    /// controller estimates them ([`Controller::estimated_coordinates`]);
+    /// `None` from a controller that estimates no configuration. A
+    /// controller returns `Some` at every call or at none (the adaptor reads
+    /// the count from it).
+    fn estimated_coordinates(&self) -> Option<[f64; DOF]> {
+        None
+    }
 }
 
 impl<T: ThesisLayoutController> Controller for T {
@@ -91,6 +102,21 @@ impl<T: ThesisLayoutController> Controller for T {
             ThesisLayoutController::update(self, &ThesisMeasurement::from_sized(measurement), reference);
         for (out, v) in volts_v.iter_mut().zip(volts) {
             *out = v;
+        }
+    }
+
+    fn estimated_coordinate_count(&self) -> usize {
+        match ThesisLayoutController::estimated_coordinates(self) {
+            Some(_) => DOF,
+            None => 0,
+        }
+    }
+
+    fn estimated_coordinates(&self, q: &mut [f64]) {
+        if let Some(estimate) = ThesisLayoutController::estimated_coordinates(self) {
+            for (out, v) in q.iter_mut().zip(estimate) {
+                *out = v;
+            }
         }
     }
 }

@@ -13,7 +13,7 @@
 //! Rust's shortest round-trip form, so a replay reads back the same bits.
 
 use crate::io::HardwareInfo;
-use crate::runtime::{Event, Frame, LoopOutcome};
+use crate::runtime::{Event, Frame, LoopOutcome, MAX_ESTIMATES};
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::Write;
@@ -39,6 +39,7 @@ pub struct Recorder {
     pending: usize,
     written: u64,
     gaps: u64,
+    layout: FramesCsv,
 }
 
 fn open(path: &Path) -> Result<File, RecorderError> {
@@ -49,8 +50,11 @@ fn open(path: &Path) -> Result<File, RecorderError> {
 }
 
 impl Recorder {
-    /// Creates the run's files in `dir` (an existing folder) for `info`'s arm.
-    pub fn create(dir: &Path, info: &HardwareInfo) -> Result<Self, RecorderError> {
+    /// Creates the run's files in `dir` (an existing folder) for `info`'s
+    /// arm, frames.csv with `estimate_columns` estimated coordinates
+    /// ([`FramesCsv`]).
+    pub fn create(dir: &Path, info: &HardwareInfo, estimate_columns: usize) -> Result<Self, RecorderError> {
+        let layout = FramesCsv::new(info, estimate_columns);
         let hardware = dir.join("hardware.json");
         let text = serde_json::to_string_pretty(info).map_err(|e| RecorderError {
             path: hardware.clone(),
@@ -64,10 +68,11 @@ impl Recorder {
             dir: dir.to_path_buf(),
             frames: open(&dir.join("frames.csv"))?,
             events: open(&dir.join("events.jsonl"))?,
-            buffer: header(info),
+            buffer: layout.header(),
             pending: 1,
             written: 0,
             gaps: 0,
+            layout,
         };
         recorder.flush()?;
         Ok(recorder)
@@ -83,7 +88,7 @@ impl Recorder {
                 frame.lost_before, frame.cycle
             );
         }
-        line(&mut self.buffer, frame);
+        self.layout.line(&mut self.buffer, frame);
         self.written += 1;
         self.pending += 1;
         if self.pending >= FLUSH_INTERVAL_FRAMES {
@@ -144,57 +149,170 @@ impl Recorder {
     }
 }
 
-/// The frames.csv header for `info`'s arm.
-pub fn header(info: &HardwareInfo) -> String {
-    let mut h = String::from(
-        "cycle,time_s,state,fallback,input_time_s,input_sequence,cable_ok_bits,watchdog_bits,wake_late_ns,compute_ns",
-    );
-    for j in 0..info.joints {
-        let _ = write!(
-            h,
-            ",reference_rad_{j},angle_rad_{j},volts_v_{j},encoder_counts_{j}"
-        );
-    }
-    for c in 0..info.accelerometer_channels {
-        let _ = write!(h, ",acceleration_m_s2_{c}");
-    }
-    for k in 0..info.accelerometer_samples_per_period {
-        for c in 0..info.accelerometer_channels {
-            let _ = write!(h, ",adc_{k}_{c}");
-        }
-    }
-    h.push('\n');
-    h
+/// The columns of a frames.csv: the arm's (from its [`HardwareInfo`]),
+/// then `estimate_columns` estimated coordinates `estimated_q_0` … (the
+/// controller's [`Frame::estimates`], rad and m in its design model's
+/// order; a frame with fewer leaves the rest empty). A record written
+/// before the estimates has none, and still replays ([`FramesCsv::of_header`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FramesCsv {
+    joints: usize,
+    channels: usize,
+    samples_per_period: usize,
+    estimate_columns: usize,
 }
 
-/// Frame `f` as one frames.csv line, appended to `out`.
-pub fn line(out: &mut String, f: &Frame) {
-    let _ = write!(
-        out,
-        "{},{},{},{},{},{},{},{},{},{}",
-        f.cycle,
-        f.time_s,
-        f.state.key(),
-        u8::from(f.fallback),
-        f.input_time_s,
-        f.input_sequence,
-        f.cable_ok_bits,
-        f.watchdog_bits,
-        f.wake_late_ns,
-        f.compute_ns
-    );
-    for j in 0..f.joints {
+/// Columns before the per-joint ones.
+const LEADING_COLUMNS: usize = 10;
+/// Per joint: reference, angle, volts, encoder counts.
+const JOINT_COLUMNS: usize = 4;
+const ESTIMATE_PREFIX: &str = "estimated_q_";
+
+impl FramesCsv {
+    /// The columns for `info`'s arm and `estimate_columns` estimated
+    /// coordinates (at most [`MAX_ESTIMATES`]; [`crate::runtime::Controllers::estimate_columns`]).
+    pub fn new(info: &HardwareInfo, estimate_columns: usize) -> Self {
+        FramesCsv {
+            joints: info.joints,
+            channels: info.accelerometer_channels,
+            samples_per_period: info.accelerometer_samples_per_period,
+            estimate_columns: estimate_columns.min(MAX_ESTIMATES),
+        }
+    }
+
+    /// The layout `header` (frames.csv's first line, without its newline)
+    /// names for `info`'s arm: the arm's columns, then any estimate columns.
+    /// `Err` says what does not match.
+    pub fn of_header(info: &HardwareInfo, header: &str) -> Result<Self, String> {
+        let arm = FramesCsv::new(info, 0).header();
+        let arm = arm.trim_end();
+        let rest = header.strip_prefix(arm).ok_or_else(|| {
+            format!(
+                "the header does not name the columns of hardware.json's arm ({} joints, {} channels, {} A/D samples a period)",
+                info.joints, info.accelerometer_channels, info.accelerometer_samples_per_period
+            )
+        })?;
+        let mut estimate_columns = 0;
+        for name in rest.split(',').skip(1) {
+            if name != format!("{ESTIMATE_PREFIX}{estimate_columns}") {
+                return Err(format!(
+                    "header column {:?} after the arm's: expected {ESTIMATE_PREFIX}{estimate_columns}",
+                    name
+                ));
+            }
+            estimate_columns += 1;
+        }
+        if (!rest.is_empty() && estimate_columns == 0) || estimate_columns > MAX_ESTIMATES {
+            return Err(format!(
+                "the header's columns after the arm's ({rest:?}) are not 1 to {MAX_ESTIMATES} estimates"
+            ));
+        }
+        Ok(FramesCsv::new(info, estimate_columns))
+    }
+
+    /// Columns of a line.
+    pub fn columns(&self) -> usize {
+        self.estimate_start() + self.estimate_columns
+    }
+
+    /// The first A/D sample's column (from 0).
+    pub fn raw_start(&self) -> usize {
+        LEADING_COLUMNS + JOINT_COLUMNS * self.joints + self.channels
+    }
+
+    /// The first estimate column (from 0).
+    pub fn estimate_start(&self) -> usize {
+        self.raw_start() + self.samples_per_period * self.channels
+    }
+
+    /// The estimate columns.
+    pub fn estimate_columns(&self) -> usize {
+        self.estimate_columns
+    }
+
+    /// The header line, with its newline.
+    pub fn header(&self) -> String {
+        let mut h = String::from(
+            "cycle,time_s,state,fallback,input_time_s,input_sequence,cable_ok_bits,watchdog_bits,wake_late_ns,compute_ns",
+        );
+        for j in 0..self.joints {
+            let _ = write!(
+                h,
+                ",reference_rad_{j},angle_rad_{j},volts_v_{j},encoder_counts_{j}"
+            );
+        }
+        for c in 0..self.channels {
+            let _ = write!(h, ",acceleration_m_s2_{c}");
+        }
+        for k in 0..self.samples_per_period {
+            for c in 0..self.channels {
+                let _ = write!(h, ",adc_{k}_{c}");
+            }
+        }
+        for i in 0..self.estimate_columns {
+            let _ = write!(h, ",{ESTIMATE_PREFIX}{i}");
+        }
+        h.push('\n');
+        h
+    }
+
+    /// Frame `f` as one line, appended to `out`.
+    pub fn line(&self, out: &mut String, f: &Frame) {
         let _ = write!(
             out,
-            ",{},{},{},{}",
-            f.reference_rad[j], f.angles_rad[j], f.volts_v[j], f.encoder_counts[j]
+            "{},{},{},{},{},{},{},{},{},{}",
+            f.cycle,
+            f.time_s,
+            f.state.key(),
+            u8::from(f.fallback),
+            f.input_time_s,
+            f.input_sequence,
+            f.cable_ok_bits,
+            f.watchdog_bits,
+            f.wake_late_ns,
+            f.compute_ns
         );
+        for j in 0..f.joints {
+            let _ = write!(
+                out,
+                ",{},{},{},{}",
+                f.reference_rad[j], f.angles_rad[j], f.volts_v[j], f.encoder_counts[j]
+            );
+        }
+        for a in &f.accelerations_m_s2[..f.channels] {
+            let _ = write!(out, ",{a}");
+        }
+        for a in &f.accelerometer_counts[..f.raw_samples] {
+            let _ = write!(out, ",{a}");
+        }
+        let carried = f.estimated_coordinates();
+        for i in 0..self.estimate_columns {
+            match carried.get(i) {
+                Some(q) => {
+                    let _ = write!(out, ",{q}");
+                }
+                None => out.push(','),
+            }
+        }
+        out.push('\n');
     }
-    for a in &f.accelerations_m_s2[..f.channels] {
-        let _ = write!(out, ",{a}");
-    }
-    for a in &f.accelerometer_counts[..f.raw_samples] {
-        let _ = write!(out, ",{a}");
-    }
-    out.push('\n');
+}
+
+/// The frames.csv header for `info`'s arm without estimate columns (as
+/// records were before them; [`FramesCsv`] writes them).
+pub fn header(info: &HardwareInfo) -> String {
+    FramesCsv::new(info, 0).header()
+}
+
+/// Frame `f` as one line of [`header`]'s layout (no estimate columns), appended to `out`.
+pub fn line(out: &mut String, f: &Frame) {
+    // A line's arm columns follow the frame's own sizes; only the estimate
+    // columns come from the layout.
+    let layout = FramesCsv {
+        joints: f.joints,
+        channels: f.channels,
+        samples_per_period: 0,
+        estimate_columns: 0,
+    };
+    layout.line(out, f);
 }

@@ -6,6 +6,7 @@
 
 use crate::hardware::{ArmHardware, HardwareError, Lifecycle, check_output_sizes};
 use crate::io::{HardwareInfo, RawInputs, RawOutputs};
+use crate::recorder::FramesCsv;
 use std::path::Path;
 
 /// One recorded cycle: what was read, and the volts written after it.
@@ -50,12 +51,12 @@ impl ReplayHardware {
             Some(end) => &text[..=end],
             None => "",
         };
-        let (joints, channels, samples) = (
-            info.joints,
-            info.accelerometer_channels,
-            info.accelerometer_samples_per_period,
-        );
-        let columns = 10 + 4 * joints + channels + samples * channels;
+        let joints = info.joints;
+        // The header says whether the record has estimate columns (records
+        // written before them have none); they are not read back.
+        let layout = FramesCsv::of_header(&info, whole.lines().next().unwrap_or(""))
+            .map_err(|reason| bad(&frames_path, 1, reason))?;
+        let columns = layout.columns();
         let mut cycles = Vec::new();
         let mut complete = false;
         for (n, line) in whole.lines().enumerate().skip(1) {
@@ -103,7 +104,7 @@ impl ReplayHardware {
                 volts_v.push(number(10 + 4 * j + 2)?);
                 inputs.encoder_counts[j] = number(10 + 4 * j + 3)?;
             }
-            let raw_start = 10 + 4 * joints + channels;
+            let raw_start = layout.raw_start();
             for (k, counts) in inputs.accelerometer_counts.iter_mut().enumerate() {
                 *counts = number(raw_start + k)?;
             }

@@ -60,7 +60,7 @@ pub fn run_recorded(
     on_event: &mut dyn FnMut(&Event),
     on_frame: &mut dyn FnMut(&crate::runtime::Frame),
 ) -> Result<SessionOutcome, SessionError> {
-    let mut recorder = Recorder::create(dir, hardware.info())?;
+    let mut recorder = Recorder::create(dir, hardware.info(), controllers.estimate_columns())?;
     let (frames_in, mut frames) = rtrb::RingBuffer::new(FRAME_RING);
     let (events_in, mut events) = rtrb::RingBuffer::new(256);
     let (mut operator_in, operator) = rtrb::RingBuffer::new(16);

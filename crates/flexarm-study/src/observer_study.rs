@@ -452,6 +452,10 @@ fn watch(
     let period = controller.sample_period_s();
     let limits = designs.arm().joints().iter().map(|j| j.voltage_limit_v).collect();
     let mut watched = ObservedController::new(controller, observer, limits, duration);
+    if let Some(nominal) = designs.nominal() {
+        // Its estimate as q, for a record of the run through the runtime.
+        watched = watched.with_design_model(nominal);
+    }
     let config = RunConfig {
         duration_s: duration,
         log_period_s: period,

@@ -164,6 +164,9 @@ pub struct InverseDynamicsController {
     error_double_integral: [f64; 3],
     /// Voltages of the previous sample (for the estimator), clamped at the nominal limits.
     last_volts: [f64; 3],
+    /// The configuration Y was last evaluated at, q = [θ; δ_s(θ) + δ_v]:
+    /// the controller's estimate of q ([`ThesisLayoutController::estimated_coordinates`]).
+    configuration: [f64; DOF],
 }
 
 impl InverseDynamicsController {
@@ -220,6 +223,7 @@ impl InverseDynamicsController {
             error_integral: [0.0; 3],
             error_double_integral: [0.0; 3],
             last_volts: [0.0; 3],
+            configuration: [0.0; DOF],
             model: nominal.clone(),
             sag: StaticSagTable::new(nominal),
             config,
@@ -261,6 +265,7 @@ impl ThesisLayoutController for InverseDynamicsController {
         self.error_integral = [0.0; 3];
         self.error_double_integral = [0.0; 3];
         self.last_volts = [0.0; 3];
+        self.configuration = StateEstimate::at_rest(measurement).coordinates(&self.sag);
     }
 
     fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
@@ -290,15 +295,11 @@ impl ThesisLayoutController for InverseDynamicsController {
         }
 
         // The configuration Y is evaluated at: sag plus estimated vibration.
-        let sag = self.sag.at(&theta).unwrap_or([0.0; 4]);
-        let mut q = [0.0; DOF];
+        let q = estimate.coordinates(&self.sag);
+        self.configuration = q;
         let mut qd = [0.0; DOF];
-        q[..3].copy_from_slice(&theta);
         qd[..3].copy_from_slice(&theta_dot);
-        for i in 0..4 {
-            q[3 + i] = sag[i] + estimate.vibration_m[i];
-            qd[3 + i] = estimate.vibration_rates_m_s[i];
-        }
+        qd[3..].copy_from_slice(&estimate.vibration_rates_m_s);
         let regression = regressor::joint_regression(&self.model, &q, &qd, &qd_r, &qdd_r);
         let model_torque = regression.torque_n_m(&self.estimates);
         let feedback_n_m: [f64; 3] =
@@ -328,5 +329,13 @@ impl ThesisLayoutController for InverseDynamicsController {
             std::array::from_fn(|j| model_torque[j] / kt[j] + feedback_v[j] + vibration[j] + friction[j]);
         self.last_volts = saturate(&volts, &self.voltage_limit_v);
         volts
+    }
+
+    /// The configuration of the last sample: the encoders, the nominal sag
+    /// and the estimated vibration. The adapted parameters
+    /// ([`InverseDynamicsController::parameter_estimates`]) are masses and
+    /// inertias, no coordinates, and are not reported here.
+    fn estimated_coordinates(&self) -> Option<[f64; DOF]> {
+        Some(self.configuration)
     }
 }

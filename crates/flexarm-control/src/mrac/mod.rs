@@ -41,10 +41,13 @@ use crate::arm_design::{DesignError, THESIS_INPUT_WEIGHTS, THESIS_STATE_WEIGHTS}
 use crate::observers::linearized::{LinearizedEstimator, LinearizedEstimatorConfig};
 use crate::observers::{Observer, StateEstimate};
 use flexarm_linear::LinearError;
+use flexarm_model::kinematics::DOF;
 use flexarm_model::linearize::STATES;
 use flexarm_model::model::Model;
+use flexarm_model::static_sag::StaticSagTable;
 use flexarm_model::trajectory::STANDARD_END_DEG;
 use nalgebra::{SMatrix, SVector};
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Number of inputs (amplifier voltages).
@@ -195,6 +198,10 @@ pub struct MracController {
     /// The last command clamped to the nominal amplifier limits: what the
     /// estimator is told was applied.
     applied_v: [f64; 3],
+    /// The last sample's estimate and the nominal sag that turns it into q
+    /// ([`ThesisLayoutController::estimated_coordinates`], read only when asked).
+    estimate: StateEstimate,
+    sag: Arc<StaticSagTable>,
 }
 
 impl MracController {
@@ -224,6 +231,8 @@ impl MracController {
                 .friction_compensation
                 .map(|p| FrictionCompensation::new(p, nominal)),
             applied_v: [0.0; 3],
+            estimate: StateEstimate::default(),
+            sag: Arc::new(StaticSagTable::new(nominal)),
             design,
             config,
         })
@@ -284,7 +293,8 @@ impl ThesisLayoutController for MracController {
     /// accelerometers read); δk and δk_r start at zero.
     fn reset(&mut self, measurement: &ThesisMeasurement, _reference: &JointReference) {
         self.estimator.reset(measurement);
-        self.model_state = self.state(&self.estimator.at_rest(measurement));
+        self.estimate = self.estimator.at_rest(measurement);
+        self.model_state = self.state(&self.estimate);
         self.law.reset();
         self.applied_v = [0.0; 3];
     }
@@ -293,6 +303,7 @@ impl ThesisLayoutController for MracController {
     /// to t_{k+1} under the held reference.
     fn update(&mut self, measurement: &ThesisMeasurement, reference: &JointReference) -> [f64; 3] {
         let estimate = self.estimator.update(measurement, &self.applied_v);
+        self.estimate = estimate;
         let x = self.state(&estimate);
         let r = self.reference(reference);
         let feedback = self
@@ -309,6 +320,13 @@ impl ThesisLayoutController for MracController {
         let command: [f64; 3] = std::array::from_fn(|j| feedback[j] + gravity[j] + friction[j]);
         self.applied_v = saturate(&command, &self.voltage_limit_v);
         command
+    }
+
+    /// The linearised estimator's joint angles (the encoders) and vibration
+    /// of the last sample, the nominal sag added. MRAC's adapted gains are
+    /// no coordinates and are not reported here ([`MracController::law`]).
+    fn estimated_coordinates(&self) -> Option<[f64; DOF]> {
+        Some(self.estimate.coordinates(&self.sag))
     }
 }
 

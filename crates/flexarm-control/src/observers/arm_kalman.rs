@@ -498,6 +498,18 @@ impl ArmObserver for ArmKalmanObserver {
             estimate.vibration_rates_m_s[c] = self.deflection_rate_m_s[c] - sag_rate;
         }
     }
+
+    fn estimated_coordinate_count(&self) -> usize {
+        self.equilibrium.len()
+    }
+
+    /// q of the filter's ẑ = [q̇; q] after the last correction (absolute).
+    fn estimated_coordinates(&self, q: &mut [f64]) {
+        let n = self.equilibrium.len();
+        for (out, v) in q.iter_mut().zip(&self.filter.estimate()[n..2 * n]) {
+            *out = *v;
+        }
+    }
 }
 
 #[cfg(test)]

@@ -21,7 +21,9 @@ pub mod watch;
 
 use crate::thesis_layout::{JOINTS, TIP_CHANNELS};
 use crate::{JointReference, Measurement, ThesisMeasurement};
+use flexarm_model::kinematics::DOF;
 use flexarm_model::linearize::STATES;
+use flexarm_model::static_sag::StaticSagTable;
 
 /// The estimated state, split as the thesis' state vector x = [q̇; q] (eq 6.27).
 ///
@@ -52,6 +54,31 @@ impl StateEstimate {
         x[3..7].copy_from_slice(&self.vibration_rates_m_s);
         x[10..14].copy_from_slice(&self.vibration_m);
         x
+    }
+
+    /// The arm at rest at the measured angles, no vibration: what an
+    /// observer starts from after its reset.
+    pub fn at_rest(measurement: &ThesisMeasurement) -> Self {
+        StateEstimate {
+            joint_angles_rad: measurement.joint_angles_rad,
+            ..Default::default()
+        }
+    }
+
+    /// The configuration this estimate stands for, q = [θ; δ_s(θ) + δ_v]
+    /// (docs/conventions.md §3): the nominal model's static sag at the
+    /// estimated angles (`sag`) plus the estimated vibration, since the
+    /// band-passed accelerometers see no sag. Where the sag cannot be solved
+    /// (a singular stiffness) the vibration alone.
+    #[inline]
+    pub fn coordinates(&self, sag: &StaticSagTable) -> [f64; DOF] {
+        let static_m = sag.at(&self.joint_angles_rad).unwrap_or([0.0; 4]);
+        let mut q = [0.0; DOF];
+        q[..3].copy_from_slice(&self.joint_angles_rad);
+        for i in 0..4 {
+            q[3 + i] = static_m[i] + self.vibration_m[i];
+        }
+        q
     }
 }
 
@@ -117,6 +144,21 @@ pub trait ArmObserver {
     /// One sample: the estimate at `measurement.time_s` into `estimate`,
     /// given the voltages applied (after saturation) since the previous sample.
     fn update(&mut self, measurement: &Measurement, applied_volts: &[f64], estimate: &mut ArmEstimate);
+
+    /// Generalised coordinates of its design model that
+    /// [`ArmObserver::estimated_coordinates`] writes (0: the observer
+    /// estimates tip deflections, not q; the thesis' observers, whose
+    /// [`ArmEstimate`] [`crate::observers::watch::ObservedController`] turns
+    /// into q with the design model's sag). Fixed from construction.
+    fn estimated_coordinate_count(&self) -> usize {
+        0
+    }
+
+    /// Its estimate of q after the last update, absolute (sag included), in
+    /// the arm's order ([`crate::Controller::estimated_coordinates`]).
+    fn estimated_coordinates(&self, q: &mut [f64]) {
+        let _ = q;
+    }
 }
 
 impl<T: Observer> ArmObserver for T {

@@ -10,8 +10,11 @@
 //! allocates nothing; with the run's log period equal to the controller
 //! period, row k of the log and estimate k share their time.
 
-use super::{ArmEstimate, ArmObserver};
+use super::{ArmEstimate, ArmObserver, StateEstimate};
 use crate::{Controller, JointReference, Measurement};
+use flexarm_model::kinematics::DOF;
+use flexarm_model::model::Model;
+use flexarm_model::static_sag::StaticSagTable;
 
 /// One recorded estimate.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -31,6 +34,9 @@ pub struct ObservedController {
     /// order of [`ArmEstimate`]'s fields; `capacity` rows at most.
     record: Vec<f64>,
     capacity: usize,
+    /// The design model's sag, which turns a thesis-layout estimate
+    /// (3 joints, the vibration of links 2 and 3) into q ([`ObservedController::with_design_model`]).
+    sag: Option<StaticSagTable>,
 }
 
 impl ObservedController {
@@ -59,7 +65,24 @@ impl ObservedController {
             estimate,
             record: Vec::with_capacity(capacity.saturating_mul(stride)),
             capacity,
+            sag: None,
         }
+    }
+
+    /// With the reduced design model `nominal` the observer's estimate is
+    /// reported as q ([`Controller::estimated_coordinates`]) when it is of
+    /// the thesis layout: its vibration of links 2 and 3 plus `nominal`'s
+    /// static sag at the estimated angles.
+    pub fn with_design_model(mut self, nominal: &Model) -> Self {
+        self.sag = Some(StaticSagTable::new(nominal));
+        self
+    }
+
+    /// The sag table when the observer's estimate is the thesis layout's.
+    fn thesis_sag(&self) -> Option<&StaticSagTable> {
+        let e = &self.estimate;
+        let thesis = e.joint_angles_rad.len() == 3 && e.vibration_m.len() == DOF - 3;
+        self.sag.as_ref().filter(|_| thesis)
     }
 
     /// The estimates, one per controller sample, in time order.
@@ -142,6 +165,33 @@ impl Controller for ObservedController {
             .zip(&self.voltage_limits_v)
         {
             *applied = volts.clamp(-limit, limit);
+        }
+    }
+    /// The observer's estimate of q when it has one (its own, or a thesis
+    /// layout's with the design model's sag), else the inner controller's.
+    fn estimated_coordinate_count(&self) -> usize {
+        match (self.observer.estimated_coordinate_count(), self.thesis_sag()) {
+            (0, Some(_)) => DOF,
+            (0, None) => self.controller.estimated_coordinate_count(),
+            (n, _) => n,
+        }
+    }
+
+    fn estimated_coordinates(&self, q: &mut [f64]) {
+        match (self.observer.estimated_coordinate_count(), self.thesis_sag()) {
+            (0, Some(sag)) => {
+                let e = &self.estimate;
+                let thesis = StateEstimate {
+                    joint_angles_rad: std::array::from_fn(|j| e.joint_angles_rad[j]),
+                    vibration_m: std::array::from_fn(|i| e.vibration_m[i]),
+                    ..Default::default()
+                };
+                for (out, v) in q.iter_mut().zip(thesis.coordinates(sag)) {
+                    *out = v;
+                }
+            }
+            (0, None) => self.controller.estimated_coordinates(q),
+            _ => self.observer.estimated_coordinates(q),
         }
     }
 }

@@ -31,6 +31,22 @@ pub const MAX_JOINTS: usize = 8;
 pub const MAX_CHANNELS: usize = 16;
 pub const MAX_RAW_SAMPLES: usize = 128;
 
+/// Most generalised coordinates of a controller's estimate a frame carries
+/// ([`Frame::estimates`]): the reduced model's 7 and the embedded
+/// assumed-modes arms' (tested) fit. A controller whose design model has
+/// more runs as any other, its frames carrying no estimate.
+pub const MAX_ESTIMATES: usize = 32;
+
+/// The estimated coordinates `controller`'s frames carry: its
+/// [`Controller::estimated_coordinate_count`], or 0 when that exceeds
+/// [`MAX_ESTIMATES`].
+pub fn carried_estimates(controller: &dyn Controller) -> usize {
+    match controller.estimated_coordinate_count() {
+        n if n <= MAX_ESTIMATES => n,
+        _ => 0,
+    }
+}
+
 /// Longest run (s) and fastest and slowest rates (Hz) the loop accepts.
 pub const MAX_DURATION_S: f64 = 24.0 * 3600.0;
 pub const MAX_RATE_HZ: f64 = 100_000.0;
@@ -137,6 +153,22 @@ pub struct Frame {
     pub wake_late_ns: u64,
     /// Read to write (ns, the wall clock, on either clock).
     pub compute_ns: u64,
+    /// What the controller that drove this cycle (the main one, the
+    /// fallback, or the homing controller) estimates of its design model's
+    /// generalised coordinates q after its update, `estimate_count` of them
+    /// ([`Controller::estimated_coordinates`]: the reduced model's
+    /// [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z], rad and m, deflections absolute);
+    /// 0 when no controller ran or it estimates none (PD). For the operator
+    /// page's plot and 3D view (`flexarm_model::arm_points`).
+    pub estimate_count: usize,
+    pub estimates: [f64; MAX_ESTIMATES],
+}
+
+impl Frame {
+    /// The estimated coordinates this frame carries (empty: none).
+    pub fn estimated_coordinates(&self) -> &[f64] {
+        &self.estimates[..self.estimate_count]
+    }
 }
 
 /// Something the operator must see, streamed beside the frames.
@@ -320,6 +352,12 @@ pub struct ControllerRefs<'a> {
 }
 
 impl Controllers {
+    /// The estimate columns a record of these controllers needs: the most
+    /// either's frames carry ([`carried_estimates`]).
+    pub fn estimate_columns(&self) -> usize {
+        carried_estimates(self.main.as_ref()).max(carried_estimates(self.fallback.as_ref()))
+    }
+
     /// Both, borrowed for [`run_loop`].
     pub fn borrowed(&mut self) -> ControllerRefs<'_> {
         ControllerRefs {

@@ -4,8 +4,8 @@
 use super::RESUME_TOLERANCE_RAD;
 use super::{
     ControllerRefs, Ending, Event, Frame, LoopError, LoopIo, LoopOutcome, LoopSettings, MAX_CHANNELS,
-    MAX_COMMANDS_PER_CYCLE, MAX_DURATION_S, MAX_FAULTS_KEPT, MAX_JOINTS, MAX_RATE_HZ, MAX_RAW_SAMPLES,
-    MIN_RATE_HZ, OperatorCommand, Pacing,
+    MAX_COMMANDS_PER_CYCLE, MAX_DURATION_S, MAX_ESTIMATES, MAX_FAULTS_KEPT, MAX_JOINTS, MAX_RATE_HZ,
+    MAX_RAW_SAMPLES, MIN_RATE_HZ, OperatorCommand, Pacing, carried_estimates,
 };
 use crate::conditioning::Conditioning;
 use crate::faults::{Fault, FaultCause, SensorMonitor};
@@ -39,6 +39,18 @@ struct Cycle {
     volts: Vec<f64>,
     last_angles: Vec<f64>,
     speeds: Vec<f64>,
+    /// The estimate of the controller that drove the cycle (`estimate_count` of them).
+    estimates: [f64; MAX_ESTIMATES],
+    estimate_count: usize,
+}
+
+impl Cycle {
+    /// After `controller`'s update: its estimate, `count` coordinates
+    /// ([`carried_estimates`], read once before the run).
+    fn take_estimate(&mut self, controller: &dyn Controller, count: usize) {
+        controller.estimated_coordinates(&mut self.estimates[..count]);
+        self.estimate_count = count;
+    }
 }
 
 /// Everything the run's sizes must satisfy, before anything moves.
@@ -127,7 +139,11 @@ pub fn run_loop(
         volts: vec![0.0; info.joints],
         last_angles: vec![0.0; info.joints],
         speeds: vec![0.0; info.joints],
+        estimates: [0.0; MAX_ESTIMATES],
+        estimate_count: 0,
     };
+    let main_estimates = carried_estimates(&*main);
+    let fallback_estimates = fallback.as_deref().map_or(0, carried_estimates);
     let mut outcome = LoopOutcome {
         ending: Ending::Finished,
         cycles: 0,
@@ -324,19 +340,21 @@ pub fn run_loop(
 
         // The command.
         cycle.volts.fill(0.0);
+        cycle.estimate_count = 0;
         if let (SafetyState::Homing, Some(homing)) = (state, &homing) {
             homing.sample_into(time_s - t0, &mut homing_reference);
             if time_s - t0 >= homing.end_time_s() {
                 transition(&mut state, SafetyEvent::AtHome, time_s, k, io);
             } else {
-                let homer: &mut dyn Controller = match fallback.as_deref_mut() {
-                    Some(f) => f,
-                    None => &mut *main,
+                let (homer, estimates): (&mut dyn Controller, usize) = match fallback.as_deref_mut() {
+                    Some(f) => (f, fallback_estimates),
+                    None => (&mut *main, main_estimates),
                 };
                 if k == 0 {
                     homer.reset(&cycle.measurement, &homing_reference);
                 }
                 homer.update(&cycle.measurement, &homing_reference, &mut cycle.volts);
+                cycle.take_estimate(homer, estimates);
             }
         }
         if state == SafetyState::Ready {
@@ -360,11 +378,13 @@ pub fn run_loop(
             jog.reference_into(&mut command, period_s, &mut cycle.reference);
         }
         if matches!(state, SafetyState::Running | SafetyState::Teleoperation) {
-            let active: &mut dyn Controller = match (fallback_active, fallback.as_deref_mut()) {
-                (true, Some(f)) => f,
-                _ => &mut *main,
-            };
+            let (active, estimates): (&mut dyn Controller, usize) =
+                match (fallback_active, fallback.as_deref_mut()) {
+                    (true, Some(f)) => (f, fallback_estimates),
+                    _ => (&mut *main, main_estimates),
+                };
             active.update(&cycle.measurement, &cycle.reference, &mut cycle.volts);
+            cycle.take_estimate(active, estimates);
         }
         for (v, limit) in cycle.volts.iter_mut().zip(&info.voltage_limit_v) {
             *v = if v.is_finite() {
@@ -524,6 +544,8 @@ fn frame_of(
         accelerometer_counts: [0.0; MAX_RAW_SAMPLES],
         wake_late_ns,
         compute_ns,
+        estimate_count: cycle.estimate_count,
+        estimates: cycle.estimates,
     };
     frame.reference_rad[..joints].copy_from_slice(&cycle.reference.angles_rad);
     frame.angles_rad[..joints].copy_from_slice(&cycle.measurement.joint_angles_rad);
