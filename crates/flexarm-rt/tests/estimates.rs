@@ -5,48 +5,14 @@
 
 mod common;
 
-use common::{rig, simulated};
+use common::{recorded, rig, scratch, simulated};
 use flexarm_control::controllers::ControllerChoice;
-use flexarm_control::shaping::command::Shaping;
 use flexarm_model::robots;
-use flexarm_rt::hardware::{ArmHardware, HardwareError};
-use flexarm_rt::io::{HardwareInfo, RawInputs, RawOutputs};
+use flexarm_rt::hardware::ArmHardware;
 use flexarm_rt::replay::ReplayHardware;
 use flexarm_rt::runtime::{Frame, MAX_ESTIMATES};
 use flexarm_rt::safety::SafetyState;
-use flexarm_rt::session::run_recorded;
-use flexarm_rt::sim_hardware::{SimulatedBoards, SimulatedHardware};
-use std::sync::atomic::AtomicBool;
-
-/// The in-process arm with the true q recorded at every read: the state
-/// the cycle's measurement was taken of.
-struct Truth {
-    inner: SimulatedHardware,
-    q_at_read: Vec<Vec<f64>>,
-}
-
-impl ArmHardware for Truth {
-    fn info(&self) -> &HardwareInfo {
-        self.inner.info()
-    }
-    fn configure(&mut self) -> Result<(), HardwareError> {
-        self.inner.configure()
-    }
-    fn activate(&mut self) -> Result<(), HardwareError> {
-        self.inner.activate()
-    }
-    fn deactivate(&mut self) -> Result<(), HardwareError> {
-        self.inner.deactivate()
-    }
-    fn read(&mut self, inputs: &mut RawInputs) -> Result<(), HardwareError> {
-        self.inner.read(inputs)?;
-        self.q_at_read.push(self.inner.arm().state().q.clone());
-        Ok(())
-    }
-    fn write(&mut self, outputs: &RawOutputs) -> Result<(), HardwareError> {
-        self.inner.write(outputs)
-    }
-}
+use flexarm_rt::sim_hardware::SimulatedBoards;
 
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
@@ -79,10 +45,8 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
 fn gs_lqr_frames_carry_an_estimate_that_tracks_the_plant() {
     let r = rig(ControllerChoice::GsLqr, SimulatedBoards::default(), None);
     let mut controllers = r.controllers;
-    let mut hardware = Truth {
-        inner: r.hardware,
-        q_at_read: Vec::with_capacity(4000),
-    };
+    let mut hardware = common::Watched::new(r.hardware);
+    hardware.q_at_read = Some(Vec::with_capacity(4000));
     let (_, frames) = common::run(
         &mut hardware,
         &mut controllers,
@@ -100,7 +64,7 @@ fn gs_lqr_frames_carry_an_estimate_that_tracks_the_plant() {
     for f in &running {
         let q = f.estimated_coordinates();
         assert_eq!(q.len(), 7, "cycle {}", f.cycle);
-        let truth = &hardware.q_at_read[f.cycle as usize];
+        let truth = &hardware.q_at_read.as_ref().unwrap()[f.cycle as usize];
         for j in 0..3 {
             assert_eq!(q[j].to_bits(), f.angles_rad[j].to_bits(), "cycle {}", f.cycle);
             assert!(
@@ -148,13 +112,6 @@ fn pd_frames_carry_no_estimate() {
     assert_eq!(r.controllers.estimate_columns(), 0);
 }
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-rt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// frames.csv of a GS-LQR run ends each line with the frame's 7
 /// estimates (shortest round-trip decimals: the same bits back); with
 /// those columns cut off, as records were written before them (the header
@@ -166,21 +123,15 @@ fn estimate_columns_are_the_frames_and_old_records_replay() {
     let dir = scratch("estimates");
     let mut r = rig(ControllerChoice::GsLqr, SimulatedBoards::default(), None);
     let mut frames = Vec::new();
-    let stop = AtomicBool::new(false);
     let settings = simulated(1.0);
-    run_recorded(
+    recorded(
         &mut r.hardware,
         &mut r.controllers,
         &r.reference,
-        &Shaping::None,
         &settings,
-        Default::default(),
         &dir,
-        &stop,
-        &mut |_| {},
         &mut |f| frames.push(*f),
-    )
-    .unwrap();
+    );
     let text = std::fs::read_to_string(dir.join("frames.csv")).unwrap();
     let header = text.lines().next().unwrap();
     let names: Vec<&str> = header.split(',').collect();
@@ -232,19 +183,14 @@ fn estimate_columns_are_the_frames_and_old_records_replay() {
     };
     let again = dir.join("again");
     std::fs::create_dir_all(&again).unwrap();
-    run_recorded(
+    recorded(
         &mut replay,
         &mut controllers,
         &r.reference,
-        &Shaping::None,
         &settings,
-        Default::default(),
         &again,
-        &stop,
         &mut |_| {},
-        &mut |_| {},
-    )
-    .unwrap();
+    );
     assert_eq!(replay.mismatches(), (0, None));
     // The replay's own record has the estimates again.
     let replayed = std::fs::read_to_string(again.join("frames.csv")).unwrap();

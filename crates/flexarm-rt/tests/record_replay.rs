@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{rig, simulated};
+use common::{rig, scratch, simulated};
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_control::shaping::command::Shaping;
 use flexarm_model::robots;
@@ -14,13 +14,6 @@ use flexarm_rt::runtime::{Controllers, Ending};
 use flexarm_rt::session::run_recorded;
 use flexarm_rt::sim_hardware::SimulatedBoards;
 use std::sync::atomic::AtomicBool;
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexarm-rt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 #[test]
 fn a_recorded_run_replays_bit_for_bit() {

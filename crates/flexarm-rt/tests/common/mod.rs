@@ -86,6 +86,41 @@ pub fn run(
     (outcome, all)
 }
 
+/// A fresh folder for a test's record.
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexarm-rt-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A recorded session into `dir` on `hardware` (no stop, default
+/// scheduling, no shaping), `on_frame` seeing every frame.
+pub fn recorded(
+    hardware: &mut (dyn ArmHardware + Send),
+    controllers: &mut Controllers,
+    reference: &Reference,
+    settings: &LoopSettings,
+    dir: &std::path::Path,
+    on_frame: &mut dyn FnMut(&Frame),
+) -> LoopOutcome {
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    flexarm_rt::session::run_recorded(
+        hardware,
+        controllers,
+        reference,
+        &Shaping::None,
+        settings,
+        Default::default(),
+        dir,
+        &stop,
+        &mut |_| {},
+        on_frame,
+    )
+    .unwrap()
+    .outcome
+}
+
 /// A simulated run's settings: simulated clock, no homing (the arm starts at the reference's start).
 pub fn simulated(duration_s: f64) -> LoopSettings {
     LoopSettings {
@@ -101,6 +136,8 @@ pub fn simulated(duration_s: f64) -> LoopSettings {
 pub struct Watched {
     pub inner: SimulatedHardware,
     pub vibration_m: Vec<[f64; 2]>,
+    /// When `Some`, the true q at every read (the state the cycle measures).
+    pub q_at_read: Option<Vec<Vec<f64>>>,
     pub freeze_heartbeat_from_s: Option<f64>,
     pub vanish_after_writes: Option<usize>,
     frozen: Option<u64>,
@@ -112,6 +149,7 @@ impl Watched {
         Watched {
             inner,
             vibration_m: Vec::with_capacity(100_000),
+            q_at_read: None,
             freeze_heartbeat_from_s: None,
             vanish_after_writes: None,
             frozen: None,
@@ -137,7 +175,11 @@ impl ArmHardware for Watched {
         if self.vanish_after_writes.is_some_and(|n| self.writes >= n) {
             return Err(HardwareError::Disconnected("the test pulled the plug".into()));
         }
-        self.inner.read(inputs)
+        self.inner.read(inputs)?;
+        if let Some(q) = self.q_at_read.as_mut() {
+            q.push(self.inner.arm().state().q.clone());
+        }
+        Ok(())
     }
     fn write(&mut self, outputs: &RawOutputs) -> Result<(), HardwareError> {
         let mut outputs = outputs.clone();
