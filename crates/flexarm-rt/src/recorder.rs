@@ -297,22 +297,3 @@ impl FramesCsv {
         out.push('\n');
     }
 }
-
-/// The frames.csv header for `info`'s arm without estimate columns (as
-/// records were before them; [`FramesCsv`] writes them).
-pub fn header(info: &HardwareInfo) -> String {
-    FramesCsv::new(info, 0).header()
-}
-
-/// Frame `f` as one line of [`header`]'s layout (no estimate columns), appended to `out`.
-pub fn line(out: &mut String, f: &Frame) {
-    // A line's arm columns follow the frame's own sizes; only the estimate
-    // columns come from the layout.
-    let layout = FramesCsv {
-        joints: f.joints,
-        channels: f.channels,
-        samples_per_period: 0,
-        estimate_columns: 0,
-    };
-    layout.line(out, f);
-}

@@ -115,7 +115,7 @@ fn pd_frames_carry_no_estimate() {
 /// frames.csv of a GS-LQR run ends each line with the frame's 7
 /// estimates (shortest round-trip decimals: the same bits back); with
 /// those columns cut off, as records were written before them (the header
-/// of `recorder::header`), the record replays with the same controller
+/// of `FramesCsv::new(info, 0)`), the record replays with the same controller
 /// writing the recorded volts bit for bit, and a header naming a column
 /// that is not an estimate is refused, naming it.
 #[test]
@@ -140,7 +140,7 @@ fn estimate_columns_are_the_frames_and_old_records_replay() {
     assert_eq!(names[arm_columns..], expected);
     let info = r.hardware.info().clone();
     assert_eq!(
-        flexarm_rt::recorder::header(&info).trim_end(),
+        flexarm_rt::recorder::FramesCsv::new(&info, 0).header().trim_end(),
         names[..arm_columns].join(",")
     );
     let lines: Vec<&str> = text.lines().skip(1).filter(|l| !l.starts_with('#')).collect();

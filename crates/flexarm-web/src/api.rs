@@ -49,6 +49,7 @@ pub fn router(state: Arc<AppState>) -> Router {
     Router::new()
         .route("/api/controllers", get(controllers))
         .route("/api/arm", get(arm))
+        .route("/api/arm/points", post(arm_points))
         .route("/api/motions/preview", post(preview_motion))
         .route("/api/runs", get(list_runs).post(start_run))
         .route("/api/runs/{id}", get(get_run))
@@ -164,6 +165,28 @@ async fn arm(State(state): State<Arc<AppState>>) -> Json<serde_json::Value> {
         "max_duration_s": crate::runs::MAX_DURATION_S,
         "max_payload_delta_kg": crate::runs::MAX_PAYLOAD_DELTA_KG,
     }))
+}
+
+/// `POST /api/arm/points {"q": [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z]}` (rad, m;
+/// eq 6.26): the arm's shoulder, elbow and tip in the base frame (m), rigid
+/// and deflected (`flexarm_model::arm_points`), for the 3D view of a stored run.
+async fn arm_points(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Coordinates {
+        q: [f64; flexarm_model::kinematics::DOF],
+    }
+    let refused = |error: String| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        error,
+        field: Some(String::from("q")),
+    };
+    let Coordinates { q } = serde_json::from_slice(&body)
+        .map_err(|e| refused(format!("the reduced model's 7 coordinates (rad, m): {e}")))?;
+    if let Some(k) = q.iter().position(|v| !v.is_finite()) {
+        return Err(refused(format!("q[{k}] is not finite")));
+    }
+    Ok(Json(crate::live::points_json(state.lab.model(), &q)).into_response())
 }
 
 /// A motion from the builder checked and sampled (`crate::motions`).
@@ -391,7 +414,7 @@ async fn start_live(State(state): State<Arc<AppState>>, body: Bytes) -> Result<R
             })??;
     let id = state
         .live
-        .start(prepared, Arc::clone(&state.store))
+        .start(prepared, Arc::clone(&state.store), state.lab.model().clone())
         .ok_or_else(|| ApiError {
             status: StatusCode::TOO_MANY_REQUESTS,
             error: format!(

@@ -25,7 +25,15 @@ const plots = {};
 
 function joints() { return arm.joints.length; }
 
-function makePlots(channels) {
+// The estimate's flexible coordinates as the plot shows them (mm): the
+// reduced model's δ2y, δ2z, δ3y, δ3z (q = [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z],
+// eq 6.26), or any arm's q beyond its joints.
+function estimateLabels(count) {
+  if (count === 7) return ['δ2y', 'δ2z', 'δ3y', 'δ3z'];
+  return Array.from({ length: Math.max(0, count - joints()) }, (_, k) => `q${k + joints()}`);
+}
+
+function makePlots(channels, estimates = 0) {
   const angleSeries = [];
   for (let j = 0; j < joints(); j++) {
     angleSeries.push({ label: `θ${j + 1}`, colour: COLOURS[j] }, { label: `θ${j + 1} desired`, colour: COLOURS[j], dashed: true });
@@ -35,7 +43,8 @@ function makePlots(channels) {
   for (let c = 0; c < channels; c++) tipSeries.push({ label: names[c] || `a${c}`, colour: COLOURS[c + 3] });
   const voltSeries = [];
   for (let j = 0; j < joints(); j++) voltSeries.push({ label: `u${j + 1}`, colour: COLOURS[j] });
-  for (const [key, series] of [['angles', angleSeries], ['tip', tipSeries], ['volts', voltSeries]]) {
+  const estimateSeries = estimateLabels(estimates).map((label, k) => ({ label: `${label} (mm)`, colour: COLOURS[k + 3] }));
+  for (const [key, series] of [['angles', angleSeries], ['tip', tipSeries], ['volts', voltSeries], ['estimates', estimateSeries]]) {
     if (!plots[key]) plots[key] = new TimePlot($(`#chart-${key}`), series);
     else plots[key].reset(series);
   }
@@ -43,11 +52,13 @@ function makePlots(channels) {
     ? 'tip accelerometers (m/s², band-passed)' : 'tip accelerometers: n/a — this controller reads none';
 }
 
-// Columns of a run: time, joint angles and references, volts, accelerations.
-function emptyColumns(channels) {
+// Columns of a run: time, joint angles and references, volts,
+// accelerations, the estimated coordinates (null where none: the fallback drove).
+function emptyColumns(channels, estimates = 0) {
   const n = joints();
   return { t: [], angles: Array.from({ length: n }, () => []), reference: Array.from({ length: n }, () => []),
-    volts: Array.from({ length: n }, () => []), accel: Array.from({ length: channels }, () => []) };
+    volts: Array.from({ length: n }, () => []), accel: Array.from({ length: channels }, () => []),
+    estimates: Array.from({ length: estimates }, () => []) };
 }
 
 function showColumns(c) {
@@ -56,12 +67,13 @@ function showColumns(c) {
   plots.angles.set(angles);
   plots.tip.set([c.t, ...c.accel]);
   plots.volts.set([c.t, ...c.volts]);
-  const last = c.t.length - 1;
-  if (last >= 0) armView.draw(c.angles.map((a) => a[last]), null);
+  const first = c.estimates.length - estimateLabels(c.estimates.length).length;
+  plots.estimates.set([c.t, ...c.estimates.slice(first).map((q) => q.map((v) => (v === null ? null : 1000 * v)))]);
 }
 
-function showEstimatesNote(controller) {
-  $('#estimates-note').textContent = `n/a: the runtime's frames carry no estimate of ${controller}'s yet`;
+function showEstimatesNote(controller, count) {
+  $('#estimates-note').textContent = count > 0 ? ''
+    : `n/a: ${controller} estimates nothing (it reads the encoders only)`;
 }
 
 let armView = null;
@@ -83,14 +95,19 @@ function showEvent(e) {
 function watch(live, controller) {
   const socket = new WebSocket(`ws://${location.host}/api/live/${live}/ws`);
   let columns = null;
-  showEstimatesNote(controller);
+  let armPoints = null;
   $('#events').textContent = '';
   let dirty = false, frames = 0, since = performance.now();
   $('#estop').disabled = false;
   $('#estop').onclick = () => fetch(`/api/live/${live}/estop`, { method: 'POST' });
   panel(live);
   const frame = (now) => {
-    if (dirty) { showColumns(columns); dirty = false; stats.draws += 1; frames += 1; }
+    if (dirty) {
+      showColumns(columns);
+      const last = columns.t.length - 1;
+      armView.draw(columns.angles.map((a) => a[last]), armPoints);
+      dirty = false; stats.draws += 1; frames += 1;
+    }
     if (now - since >= 1000) { stats.fps = (frames * 1000) / (now - since); frames = 0; since = now; }
     if (watching === live) requestAnimationFrame(frame);
   };
@@ -111,9 +128,10 @@ function watch(live, controller) {
     }
     if (b.event) { showEvent(b.event); return; }
     if (!columns) {
-      // The first batch says how many accelerometer channels the run has.
-      columns = emptyColumns(b.accelerations_m_s2.length);
-      makePlots(b.accelerations_m_s2.length);
+      // The first batch says how many accelerometer channels and estimates the run has.
+      columns = emptyColumns(b.accelerations_m_s2.length, b.estimates.length);
+      makePlots(b.accelerations_m_s2.length, b.estimates.length);
+      showEstimatesNote(controller, b.estimates.length);
     }
     if (stats.lastCycle !== null && b.cycle !== stats.lastCycle + 1) stats.gaps += 1;
     if (stats.firstCycle === null) stats.firstCycle = b.cycle;
@@ -122,6 +140,8 @@ function watch(live, controller) {
     columns.t.push(...b.t);
     b.angles_rad.forEach((a, j) => { columns.angles[j].push(...a); columns.reference[j].push(...b.reference_rad[j]); columns.volts[j].push(...b.volts_v[j]); });
     b.accelerations_m_s2.forEach((a, c) => columns.accel[c].push(...a));
+    b.estimates.forEach((q, k) => columns.estimates[k].push(...q));
+    armPoints = b.arm_m;
     dirty = true;
     const state = b.fallback ? 'fallback' : b.state;
     $('#state').className = state;
@@ -162,7 +182,9 @@ async function framesOf(id) {
   const rows = lines.slice(1).map((l) => l.split(','));
   const col = (name) => head.indexOf(name);
   const channels = head.filter((h) => h.startsWith('acceleration_m_s2_')).length;
-  const c = emptyColumns(channels);
+  const estimates = head.filter((h) => h.startsWith('estimated_q_')).length;
+  const c = emptyColumns(channels, estimates);
+  const est = Array.from({ length: estimates }, (_, k) => col(`estimated_q_${k}`));
   const [t, ang, ref, volt] = [col('time_s'), [], [], []];
   for (let j = 0; j < joints(); j++) { ang.push(col(`angle_rad_${j}`)); ref.push(col(`reference_rad_${j}`)); volt.push(col(`volts_v_${j}`)); }
   const acc = Array.from({ length: channels }, (_, k) => col(`acceleration_m_s2_${k}`));
@@ -170,8 +192,9 @@ async function framesOf(id) {
     c.t.push(Number(r[t]));
     for (let j = 0; j < joints(); j++) { c.angles[j].push(Number(r[ang[j]])); c.reference[j].push(Number(r[ref[j]])); c.volts[j].push(Number(r[volt[j]])); }
     acc.forEach((k, i) => c.accel[i].push(Number(r[k])));
+    est.forEach((k, i) => c.estimates[i].push(r[k] === '' ? null : Number(r[k])));
   }
-  return { columns: c, channels };
+  return { columns: c, channels, estimates };
 }
 
 const fmt = (v, d = 3) => (v === null || v === undefined ? 'n/a' : Number(v).toFixed(d));
@@ -183,10 +206,22 @@ function measureText(run, key) {
 
 async function openRun(id) {
   const run = await api(`/api/runs/${id}`);
-  const { columns, channels } = await framesOf(id);
-  makePlots(channels);
+  const { columns, channels, estimates } = await framesOf(id);
+  makePlots(channels, estimates);
   showColumns(columns);
-  showEstimatesNote(run.controller);
+  showEstimatesNote(run.controller, estimates);
+  // The arm at the last cycle with a whole estimate, deflected by it.
+  // (The stopping cycle, which no controller drove, has none: look back for one.)
+  let last = columns.t.length - 1;
+  const whole = (k) => columns.estimates.every((e) => e[k] !== null);
+  if (columns.estimates.length === 7) while (last > 0 && !whole(last)) last -= 1;
+  const q = columns.estimates.map((e) => e[last]);
+  const theta = columns.angles.map((a) => a[last]);
+  let points = null;
+  if (q.length === 7 && whole(last)) {
+    points = await api('/api/arm/points', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ q }) });
+  }
+  if (last >= 0) armView.draw(theta, points);
   $('#shown-run').textContent = `— run ${id}: ${run.controller}, ${run.test}, ${run.ending}`;
   $('#run-section').dataset.run = id;
   const table = $('#measures');
@@ -354,6 +389,10 @@ let controllers = [];
   $('#experiment-reset').onclick = () => { $('#experiment').value = defaultExperiment; };
   armView = new ArmView($('#arm3d'), arm.upper_arm_m, arm.forearm_m);
   armView.draw([0, Math.PI / 2, 0], null);
+  $('#exaggeration').onchange = () => {
+    armView.exaggeration = Math.max(1, Math.min(1000, Number($('#exaggeration').value) || 1));
+    armView.redraw();
+  };
   panel(null);
   builder.init(arm);
   $('#go').onclick = go;

@@ -10,6 +10,9 @@
 
 use crate::runs::{Controls, Prepared, Watched, run_prepared};
 use crate::store::RunStore;
+use flexarm_model::arm_points::arm_points;
+use flexarm_model::kinematics::DOF;
+use flexarm_model::model::Model;
 use flexarm_rt::runtime::Frame;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -54,7 +57,14 @@ impl LiveRuns {
     /// [`MAX_LIVE_RUNS`] are going on. When it ends it is stored in `store`,
     /// and a last message says so: `{"done": true, "run": ID, "ending": …}`
     /// (or `{"done": true, "error": …}`).
-    pub fn start(self: &Arc<Self>, prepared: Prepared, store: Arc<Mutex<RunStore>>) -> Option<u64> {
+    /// The 3D view's points come from `model`, the design model, at each
+    /// batch's last estimate.
+    pub fn start(
+        self: &Arc<Self>,
+        prepared: Prepared,
+        store: Arc<Mutex<RunStore>>,
+        model: Model,
+    ) -> Option<u64> {
         let id = self.next.fetch_add(1, Ordering::Relaxed) + 1;
         let (samples, _) = broadcast::channel(BACKLOG);
         let run = Arc::new(LiveRun {
@@ -71,7 +81,7 @@ impl LiveRuns {
         let every = ((1.0 / DISPLAY_RATE_HZ) / prepared.period_s()).round().max(1.0) as usize;
         let runs = Arc::clone(self);
         std::thread::spawn(move || {
-            let mut batch = Batch::with_capacity(every);
+            let mut batch = Batch::with_capacity(every, model, prepared.estimate_columns());
             let mut watch = |watched: Watched| match watched {
                 Watched::Frame(frame) => {
                     batch.push(frame);
@@ -111,12 +121,29 @@ impl LiveRuns {
     }
 }
 
+/// The 3D view's points of `model` at q (eq 6.26: rad, m), rigid and
+/// deflected (m, base frame), and whether q deflects it at all.
+pub(crate) fn points_json(model: &Model, q: &[f64; DOF]) -> serde_json::Value {
+    let p = arm_points(model, q);
+    serde_json::json!({
+        "deflected": q[3..].iter().any(|&d| d != 0.0),
+        "shoulder_m": p.shoulder_m, "elbow_rigid_m": p.elbow_rigid_m, "elbow_m": p.elbow_m,
+        "tip_rigid_m": p.tip_rigid_m, "tip_m": p.tip_m,
+    })
+}
+
 /// Consecutive cycles' samples, by channel, as the page plots them: the
 /// time (s), each joint's measured and desired angle (rad) and volts (V),
 /// each accelerometer channel (m/s², conditioned; [a2y, a2z, a3y, a3z] on
-/// the thesis arm, docs/conventions.md), with the safety state and the
-/// fallback flag of the batch's last cycle and the frames the ring dropped.
+/// the thesis arm, docs/conventions.md), the controller's estimated
+/// coordinates (rad, m), with the safety state and the fallback flag of the
+/// batch's last cycle, the frames the ring dropped, and the arm's points
+/// at the last cycle for the 3D view (`flexarm_model::arm_points`: deflected
+/// by the estimate where the controller has one of the design model's q).
 struct Batch {
+    model: Model,
+    estimates: Vec<Vec<f64>>,
+    last_q: Option<[f64; DOF]>,
     first_cycle: u64,
     time_s: Vec<f64>,
     angles_rad: Vec<Vec<f64>>,
@@ -130,8 +157,11 @@ struct Batch {
 }
 
 impl Batch {
-    fn with_capacity(capacity: usize) -> Self {
+    fn with_capacity(capacity: usize, model: Model, estimate_columns: usize) -> Self {
         Batch {
+            model,
+            estimates: vec![Vec::with_capacity(capacity); estimate_columns],
+            last_q: None,
             first_cycle: 0,
             time_s: Vec::with_capacity(capacity),
             angles_rad: Vec::new(),
@@ -169,6 +199,21 @@ impl Batch {
         append(&mut self.reference_rad, &f.reference_rad[..f.joints]);
         append(&mut self.volts_v, &f.volts_v[..f.joints]);
         append(&mut self.accelerations_m_s2, &f.accelerations_m_s2[..f.channels]);
+        // A fixed set of estimate columns, a cycle without an estimate (the
+        // fallback PD drove it) a gap: NaN, JSON's null.
+        let estimate = f.estimated_coordinates();
+        for (k, column) in self.estimates.iter_mut().enumerate() {
+            column.push(estimate.get(k).copied().unwrap_or(f64::NAN));
+        }
+        self.last_q = match <[f64; DOF]>::try_from(f.estimated_coordinates()) {
+            Ok(q) => Some(q),
+            // No estimate of the design model's q: the rigid arm at the encoders.
+            Err(_) => (f.joints == 3).then(|| {
+                let mut q = [0.0; DOF];
+                q[..3].copy_from_slice(&f.angles_rad[..3]);
+                q
+            }),
+        };
         self.lost += f.lost_before;
         self.state = f.state.key();
         self.fallback = f.fallback;
@@ -176,6 +221,7 @@ impl Batch {
 
     /// The batch as JSON, emptied for the next one.
     fn take_json(&mut self) -> String {
+        let arm = self.last_q.map(|q| points_json(&self.model, &q));
         let text = serde_json::json!({
             "cycle": self.first_cycle,
             "state": self.state,
@@ -186,6 +232,8 @@ impl Batch {
             "reference_rad": &self.reference_rad,
             "volts_v": &self.volts_v,
             "accelerations_m_s2": &self.accelerations_m_s2,
+            "estimates": &self.estimates,
+            "arm_m": arm,
         })
         .to_string();
         self.time_s.clear();
@@ -194,6 +242,7 @@ impl Batch {
             &mut self.reference_rad,
             &mut self.volts_v,
             &mut self.accelerations_m_s2,
+            &mut self.estimates,
         ] {
             column.iter_mut().for_each(Vec::clear);
         }

@@ -71,17 +71,19 @@ function drawPath(canvas, points, a, b, failedAt) {
   g.fillText(`${(span / 1.15).toFixed(2)} m across`, 4, canvas.height - 4);
 }
 
-// The arm in 3D from its joint angles (rad, model convention,
-// docs/conventions.md §1-2): the base column, the upper arm (l2) and the
-// forearm (l3) in the base frame, z up, seen from azimuth/elevation that a
-// drag turns. `deflection_m` ([dy, dz] of the tip across the forearm, when
-// an estimate exists) is drawn `exaggeration` times larger.
+// The arm in 3D (docs/conventions.md §1: the base frame, z up): the base
+// column, the upper arm and the forearm, from the server's points
+// (flexarm_model::arm_points: the shoulder, the elbow and the tip, rigid
+// and deflected by the controller's estimate) with each point's deflection
+// drawn `exaggeration` times larger, or, without points, the rigid arm at
+// joint angles θ (rad, model convention) from the link lengths. Seen from
+// an azimuth and elevation a drag turns.
 class ArmView {
   constructor(canvas, upperM, foreM) {
     this.canvas = canvas;
     this.l2 = upperM; this.l3 = foreM;
     this.azimuth = -0.6; this.elevation = 0.35;
-    this.exaggeration = 20;
+    this.exaggeration = 50;
     this.last = null;
     let from = null;
     canvas.onpointerdown = (e) => { from = [e.clientX, e.clientY, this.azimuth, this.elevation]; };
@@ -90,53 +92,55 @@ class ArmView {
       if (!from) return;
       this.azimuth = from[2] - (e.clientX - from[0]) / 100;
       this.elevation = Math.max(-1.4, Math.min(1.4, from[3] + (e.clientY - from[1]) / 100));
-      if (this.last) this.draw(...this.last);
+      this.redraw();
     };
   }
 
-  draw(theta, deflectionM) {
-    this.last = [theta, deflectionM];
+  redraw() { if (this.last) this.draw(...this.last); }
+
+  // The rigid arm's points at θ.
+  rigid(theta) {
     const [t1, t2, t3] = theta;
     const [c1, s1] = [Math.cos(t1), Math.sin(t1)];
     const elbow = [c1 * Math.cos(t2) * this.l2, s1 * Math.cos(t2) * this.l2, Math.sin(t2) * this.l2];
-    const fore = [c1 * Math.cos(t2 + t3), s1 * Math.cos(t2 + t3), Math.sin(t2 + t3)];
-    const tip = elbow.map((e, i) => e + fore[i] * this.l3);
-    let bent = null;
-    if (deflectionM) {
-      // y across the forearm in the horizontal plane, z across it upwards (the forearm's frame).
-      const y = [-s1, c1, 0];
-      const z = [-c1 * Math.sin(t2 + t3), -s1 * Math.sin(t2 + t3), Math.cos(t2 + t3)];
-      bent = tip.map((p, i) => p + this.exaggeration * (deflectionM[0] * y[i] + deflectionM[1] * z[i]));
-    }
+    const tip = [0, 1, 2].map((i) => elbow[i] + [c1 * Math.cos(t2 + t3), s1 * Math.cos(t2 + t3), Math.sin(t2 + t3)][i] * this.l3);
+    return { shoulder_m: [0, 0, 0], elbow_rigid_m: elbow, elbow_m: elbow, tip_rigid_m: tip, tip_m: tip, deflected: false };
+  }
+
+  draw(theta, points) {
+    this.last = [theta, points];
+    const p = points || this.rigid(theta);
+    const k = this.exaggeration;
+    const shown = (rigid, bent) => rigid.map((r, i) => r + k * (bent[i] - r));
+    const [elbow, tip] = [shown(p.elbow_rigid_m, p.elbow_m), shown(p.tip_rigid_m, p.tip_m)];
     const g = this.canvas.getContext('2d');
     const [w, h] = [this.canvas.width, this.canvas.height];
     g.clearRect(0, 0, w, h);
     const [ca, sa, ce, se] = [Math.cos(this.azimuth), Math.sin(this.azimuth), Math.cos(this.elevation), Math.sin(this.elevation)];
     const scale = Math.min(w, h) / (2.3 * (this.l2 + this.l3));
-    const project = (p) => {
-      const x = ca * p[0] - sa * p[1];
-      const depth = sa * p[0] + ca * p[1];
-      const up = ce * p[2] - se * depth;
-      return [w / 2 + x * scale, h * 0.62 - up * scale];
+    const project = (q) => {
+      const x = ca * q[0] - sa * q[1];
+      const depth = sa * q[0] + ca * q[1];
+      return [w / 2 + x * scale, h * 0.62 - (ce * q[2] - se * depth) * scale];
     };
     const line = (a, b, colour, width) => {
-      const [p, q] = [project(a), project(b)];
+      const [u, v] = [project(a), project(b)];
       g.strokeStyle = colour; g.lineWidth = width;
-      g.beginPath(); g.moveTo(p[0], p[1]); g.lineTo(q[0], q[1]); g.stroke();
+      g.beginPath(); g.moveTo(u[0], u[1]); g.lineTo(v[0], v[1]); g.stroke();
     };
-    // The floor's axes, 0.5 m long: x red, y green; the base column below the shoulder.
+    // The floor's axes, 0.5 m: x red, y green; the base column below the shoulder.
     line([0, 0, -0.6], [0.5, 0, -0.6], '#e88', 1);
     line([0, 0, -0.6], [0, 0.5, -0.6], '#8c8', 1);
     line([0, 0, -0.6], [0, 0, 0], '#777', 6);
-    line([0, 0, 0], elbow, '#36c', 5);
-    line(elbow, tip, bent ? '#bbb' : '#c33', bent ? 2 : 4);
-    if (bent) {
-      // The forearm bent: a quadratic from the elbow, tangent to the rigid line there.
-      const mid = elbow.map((e, i) => (e + tip[i]) / 2);
-      const [p, m, q] = [project(elbow), project(mid), project(bent)];
-      g.strokeStyle = '#c33'; g.lineWidth = 4;
-      g.beginPath(); g.moveTo(p[0], p[1]); g.quadraticCurveTo(m[0], m[1], q[0], q[1]); g.stroke();
+    if (p.deflected) {
+      // The rigid arm, thin, under the deflected one.
+      line(p.shoulder_m, p.elbow_rigid_m, '#bbb', 2);
+      line(p.elbow_rigid_m, p.tip_rigid_m, '#bbb', 2);
     }
+    line(p.shoulder_m, elbow, '#36c', 5);
+    line(elbow, tip, '#c33', 4);
     g.lineWidth = 1;
+    g.fillStyle = '#555'; g.font = '11px sans-serif';
+    g.fillText(p.deflected ? `deflection ×${k} (the controller's estimate)` : 'rigid: no estimate of the deflection', 4, h - 4);
   }
 }

@@ -17,7 +17,7 @@ use flexarm_rt::io::Converter;
 use flexarm_rt::recorder;
 use flexarm_rt::remote::{PlantSettings, RemoteConfig, RemoteHardware};
 use flexarm_rt::runtime::{
-    ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, Pacing, run_loop,
+    ControllerRefs, Event, Frame, LoopIo, LoopSettings, OperatorCommand, Pacing, carried_estimates, run_loop,
 };
 use flexarm_rt::sim_hardware::{ScheduledFault, SimulatedBoards, SimulatedHardware};
 use flexarm_study::experiments::{self, StandardTest};
@@ -200,6 +200,7 @@ impl Controls {
 /// operator's `controls` to the loop.
 struct Collect<'a> {
     csv: String,
+    format: recorder::FramesCsv,
     references: Vec<Vec<f64>>,
     log_every: u64,
     watch: &'a mut dyn FnMut(Watched),
@@ -209,7 +210,7 @@ struct Collect<'a> {
 
 impl LoopIo for Collect<'_> {
     fn frame(&mut self, frame: &Frame, _wait: bool) -> bool {
-        recorder::line(&mut self.csv, frame);
+        self.format.line(&mut self.csv, frame);
         if frame.cycle.is_multiple_of(self.log_every) {
             self.references.push(frame.reference_rad[..frame.joints].to_vec());
         }
@@ -251,6 +252,12 @@ impl Prepared {
     /// The controller's period (s).
     pub fn period_s(&self) -> f64 {
         self.period_s
+    }
+
+    /// The estimated coordinates either controller's frames carry (the
+    /// estimate columns of its frames.csv).
+    pub fn estimate_columns(&self) -> usize {
+        carried_estimates(self.main.as_ref()).max(carried_estimates(self.fallback.as_ref()))
     }
 }
 
@@ -552,6 +559,7 @@ pub fn run_prepared(
     watch: &mut dyn FnMut(Watched),
     controls: &Controls,
 ) -> Result<NewRun, RequestError> {
+    let estimate_columns = prepared.estimate_columns();
     let Prepared {
         request,
         choice,
@@ -567,8 +575,11 @@ pub fn run_prepared(
         log_every,
         cycles,
     } = prepared;
+    // frames.csv with the estimate columns either controller's frames carry.
+    let format = recorder::FramesCsv::new(hardware.get().info(), estimate_columns);
     let mut collect = Collect {
-        csv: recorder::header(hardware.get().info()),
+        csv: format.header(),
+        format,
         references: Vec::with_capacity(cycles / log_every as usize + 2),
         log_every,
         watch,

@@ -273,6 +273,26 @@ async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
         batches[1]["t"].as_array().unwrap().len() as f64,
         (5000.0 / rate).round()
     );
+    // PD estimates nothing: no estimate columns, the 3D view's arm rigid at
+    // the encoders (the tip where the rigid kinematics of App. C.3 put it).
+    let kinematics = flexarm_model::inverse_kinematics::ElbowArm::of(&flexarm_model::robots::thesis());
+    for b in &batches {
+        assert!(b["estimates"].as_array().unwrap().is_empty());
+        assert_eq!(b["arm_m"]["deflected"], false);
+        let theta: [f64; 3] = std::array::from_fn(|j| {
+            b["angles_rad"][j]
+                .as_array()
+                .unwrap()
+                .last()
+                .unwrap()
+                .as_f64()
+                .unwrap()
+        });
+        let tip = kinematics.tip_position(&theta);
+        for i in 0..3 {
+            assert!((b["arm_m"]["tip_m"][i].as_f64().unwrap() - tip[i]).abs() < 1e-12);
+        }
+    }
     let run = last["run"].as_i64().unwrap();
     let (_, stored) = call(&s, "GET", &format!("/api/runs/{run}"), "").await;
     let stored = json(&stored);
@@ -502,6 +522,8 @@ async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
     let mut jog = Vec::new();
     let mut refused = None;
     let mut ending = None;
+    let mut first_estimate = None;
+    let mut run_id = None;
     while let Some(message) = socket.next().await {
         let tokio_tungstenite::tungstenite::Message::Text(text) = message.unwrap() else {
             continue;
@@ -509,6 +531,7 @@ async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
         let m = json(&text);
         if m["done"] == true {
             ending = Some(m["ending"].clone());
+            run_id = m["run"].as_i64();
             break;
         }
         if m["event"]["event"] == "resume-refused" {
@@ -517,6 +540,18 @@ async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
             continue;
         }
         let Some(t) = m["t"].as_array() else { continue };
+        // GS-LQR's estimate of the reduced model's 7 coordinates, every
+        // cycle, and the arm deflected by it for the 3D view.
+        let estimates = m["estimates"].as_array().unwrap();
+        assert_eq!(estimates.len(), 7);
+        assert!(estimates.iter().all(|q| q.as_array().unwrap().len() == t.len()));
+        // (A cycle no controller drove, before the run starts, has none: null.)
+        let last = estimates[6].as_array().unwrap().last().unwrap();
+        assert_eq!(m["arm_m"]["deflected"], !last.is_null(), "{}", m["arm_m"]);
+        if first_estimate.is_none() && !last.is_null() {
+            let k = t.len() - 1;
+            first_estimate = Some((m["cycle"].as_u64().unwrap() + k as u64, last.as_f64().unwrap()));
+        }
         let (t, reference) = (
             t.last().unwrap().as_f64().unwrap(),
             m["reference_rad"][0]
@@ -560,6 +595,21 @@ async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
     assert_eq!(refused["joint"], 0);
     assert!(refused["offset_rad"].as_f64().unwrap().abs() >= (t1 - t0) * speed);
     assert_eq!(ending.unwrap(), "stopped");
+    // The stored frames carry the same estimates, to the bit (δ3z of the first batch's first cycle).
+    let (cycle, value) = first_estimate.unwrap();
+    let (_, csv) = call(
+        &s,
+        "GET",
+        &format!("/api/runs/{}/frames.csv", run_id.unwrap()),
+        "",
+    )
+    .await;
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = header.iter().position(|h| *h == "estimated_q_6").unwrap();
+    let row: Vec<&str> = lines.nth(cycle as usize).unwrap().split(',').collect();
+    assert_eq!(row[0].parse::<u64>().unwrap(), cycle);
+    assert_eq!(row[column].parse::<f64>().unwrap(), value);
     // A jog of a joint the arm does not have is refused naming it.
     let (status, body) = call(
         &s,

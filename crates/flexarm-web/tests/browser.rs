@@ -28,8 +28,11 @@ async fn screenshot(browser: &mut Browser, name: &str) {
     }
 }
 
-/// The newest run's id in the history table.
+/// The newest run's id in the history table, once it lists one.
 async fn newest_run(browser: &mut Browser) -> i64 {
+    browser
+        .wait_for("document.querySelector('#history tbody tr')", MINUTE)
+        .await;
     browser
         .eval("Number(document.querySelector('#history tbody tr').dataset.id)")
         .await
@@ -107,6 +110,15 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
     let stats = b.eval("flexarmStats").await;
     eprintln!("live plot: {stats}");
     let first = newest_run(&mut b).await;
+    // GS-LQR's estimate drawn: the four deflections plotted, the arm in 3D deflected by it.
+    b.wait_for(
+        &format!("document.querySelector('#run-section').dataset.run == {first}"),
+        MINUTE,
+    )
+    .await;
+    assert_eq!(b.eval("plots.estimates.plot.series.length").await, 1 + 4);
+    b.wait_for("armView.last[1] && armView.last[1].deflected", MINUTE)
+        .await;
     let stored = b
         .eval(&format!("fetch('/api/runs/{first}').then((r) => r.json())"))
         .await;

@@ -264,3 +264,36 @@ async fn an_experiment_file_changes_the_controller() {
         lag[1]
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_arm_points_are_the_rigid_kinematics_without_deflection() {
+    let s = state(&scratch("arm-points"));
+    let theta = [0.3, 0.9, -0.7];
+    let body = format!(
+        r#"{{"q": [{}, {}, {}, 0, 0, 0, 0]}}"#,
+        theta[0], theta[1], theta[2]
+    );
+    let (status, answer) = call(&s, "POST", "/api/arm/points", &body).await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    let p = json(&answer);
+    assert_eq!(p["deflected"], false);
+    let tip = kinematics().tip_position(&theta);
+    for i in 0..3 {
+        assert!((p["tip_m"][i].as_f64().unwrap() - tip[i]).abs() < 1e-12, "{p}");
+        assert_eq!(p["tip_m"][i], p["tip_rigid_m"][i]);
+    }
+    // A forearm deflection moves the tip and not the elbow.
+    let body = format!(
+        r#"{{"q": [{}, {}, {}, 0, 0, 0, 0.01]}}"#,
+        theta[0], theta[1], theta[2]
+    );
+    let p = json(&call(&s, "POST", "/api/arm/points", &body).await.1);
+    assert_eq!(p["deflected"], true);
+    assert_eq!(p["elbow_m"], p["elbow_rigid_m"]);
+    assert_ne!(p["tip_m"], p["tip_rigid_m"]);
+    for bad in [r#"{"q": [0, 0, 0]}"#, r#"{"q": [0, 0, 0, 0, 0, 0, 1e999]}"#] {
+        let (status, answer) = call(&s, "POST", "/api/arm/points", bad).await;
+        assert_eq!(status, StatusCode::BAD_REQUEST, "{bad}: {answer}");
+        assert_eq!(json(&answer)["field"], "q");
+    }
+}
