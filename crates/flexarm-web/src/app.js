@@ -198,10 +198,12 @@ async function framesOf(id) {
 }
 
 const fmt = (v, d = 3) => (v === null || v === undefined ? 'n/a' : Number(v).toFixed(d));
+// A missing value's text: "n/a: why" (a reason that says n/a already is kept as it is).
+const na = (note) => (String(note).startsWith('n/a') ? String(note) : `n/a: ${note}`);
 function measureText(run, key) {
   const m = (run.measures || []).find((x) => x.key === key);
   if (!m) return 'n/a: not measured in this test';
-  return m.value === null ? `n/a: ${m.note}` : fmt(m.value, 2);
+  return m.value === null ? na(m.note) : fmt(m.value, 2);
 }
 
 async function openRun(id) {
@@ -230,7 +232,7 @@ async function openRun(id) {
     const row = table.insertRow();
     const label = row.insertCell(); label.className = 'l'; label.textContent = m.label;
     const value = row.insertCell();
-    value.textContent = m.value === null ? `n/a: ${m.note}` : fmt(m.value, 3);
+    value.textContent = m.value === null ? na(m.note) : fmt(m.value, 3);
     if (m.value === null) value.className = 'na';
   }
   const faults = (run.outcome && run.outcome.faults) || [];

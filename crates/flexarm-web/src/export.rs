@@ -32,6 +32,14 @@ fn setting(run: &StoredRun, key: &str) -> String {
     }
 }
 
+/// A missing value as a cell says it: `n/a: reason` (a reason that says n/a already is kept).
+fn not_available(reason: &str) -> String {
+    match reason.starts_with("n/a") {
+        true => reason.to_string(),
+        false => format!("n/a: {reason}"),
+    }
+}
+
 /// A CSV field, quoted where it must be (RFC 4180).
 fn csv_field(text: &str) -> String {
     if text.contains([',', '"', '\n']) {
@@ -78,7 +86,7 @@ pub fn csv(sets: &[(&str, &[StoredRun])]) -> String {
                     Ok(v) => {
                         let _ = write!(out, "{v}");
                     }
-                    Err(reason) => out.push_str(&csv_field(&format!("n/a: {reason}"))),
+                    Err(reason) => out.push_str(&csv_field(&not_available(&reason))),
                 }
             }
             out.push('\n');
@@ -170,12 +178,7 @@ pub fn html(sets: &[(&str, &[StoredRun])]) -> String {
                         let _ = write!(out, "<td>{}</td>", shown(v));
                     }
                     Err(reason) => {
-                        let _ = write!(
-                            out,
-                            "<td class=\"na\" title=\"{}\">n/a: {}</td>",
-                            escape(&reason),
-                            escape(&reason)
-                        );
+                        let _ = write!(out, "<td class=\"na\">{}</td>", escape(&not_available(&reason)));
                     }
                 }
             }

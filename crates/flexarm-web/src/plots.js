@@ -83,7 +83,7 @@ class ArmView {
     this.canvas = canvas;
     this.l2 = upperM; this.l3 = foreM;
     this.azimuth = -0.6; this.elevation = 0.35;
-    this.exaggeration = 50;
+    this.exaggeration = 5;
     this.last = null;
     let from = null;
     canvas.onpointerdown = (e) => { from = [e.clientX, e.clientY, this.azimuth, this.elevation]; };

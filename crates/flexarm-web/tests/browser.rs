@@ -215,6 +215,35 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
         .await;
     assert_eq!(stored["outcome"]["faults"][0]["cause"]["kind"], "emergency-stop");
     assert!(stored["outcome"]["cycles"].as_u64().unwrap() < 20_000);
+
+    // The comparison of Chapter 11 from the page (one repeat of PD at the
+    // nominal payload, short runs), its report shown with its figures, and a modal map drawn.
+    b.eval(
+        "document.querySelectorAll('#reports-compare input[name=controller]').forEach((c) => { c.checked = c.value === 'pd'; });\
+         document.querySelector('#reports-compare input[name=repeats]').value = 1;\
+         document.querySelector('#reports-compare input[name=payloads_kg]').value = '0';\
+         document.querySelector('#reports-compare input[name=duration_s]').value = 1.5;",
+    )
+    .await;
+    b.click("#reports-go").await;
+    b.wait_for(
+        "document.querySelector('#reports-list tbody button[data-report]')",
+        2 * MINUTE,
+    )
+    .await;
+    b.click("#reports-list tbody button[data-report]").await;
+    b.wait_for(
+        "(() => { const d = document.querySelector('#reports-frame').contentDocument; return d && d.querySelectorAll('svg').length > 0; })()",
+        MINUTE,
+    )
+    .await;
+    b.click("#reports-map-go").await;
+    b.wait_for(
+        "document.querySelector('#reports-map-img').naturalWidth > 0",
+        MINUTE,
+    )
+    .await;
+    screenshot(&mut b, "operator-page-reports.png").await;
     drop(b);
     let _ = stop.send(());
     server.await.unwrap();

@@ -142,7 +142,17 @@ async fn a_set_of_runs_is_exported_with_its_measures_and_missing_ones_marked() {
             match m["value"].as_f64() {
                 Some(v) => assert_eq!(row[column].parse::<f64>().unwrap(), v),
                 None => {
-                    assert_eq!(row[column], format!("n/a: {}", m["note"].as_str().unwrap()));
+                    // "n/a: reason", once (a reason may say n/a itself).
+                    let note = m["note"].as_str().unwrap();
+                    assert!(
+                        row[column].starts_with("n/a") && row[column].ends_with(note),
+                        "{}",
+                        &row[column]
+                    );
+                    assert_eq!(
+                        row[column].matches("n/a").count(),
+                        note.matches("n/a").count().max(1)
+                    );
                     marked += 1;
                 }
             }
