@@ -6,7 +6,8 @@
 
 use crate::lab::Lab;
 use crate::live::LiveRuns;
-use crate::runs::{RequestError, RunRequest, execute, prepare};
+use crate::refusal::{ApiError, json_body, path_id};
+use crate::runs::{RunRequest, execute, prepare};
 use crate::store::{MAX_LISTED, RunFilter, RunStore, StoreError, StoredRun};
 use axum::body::Bytes;
 use axum::extract::rejection::PathRejection;
@@ -65,58 +66,12 @@ pub fn router(state: Arc<AppState>) -> Router {
         .with_state(state)
 }
 
-/// A refusal or a failure, as JSON.
-struct ApiError {
-    status: StatusCode,
-    error: String,
-    field: Option<String>,
-}
-
-impl IntoResponse for ApiError {
-    fn into_response(self) -> Response {
-        let body = serde_json::json!({ "error": self.error, "field": self.field });
-        (self.status, Json(body)).into_response()
-    }
-}
-
-impl From<RequestError> for ApiError {
-    fn from(e: RequestError) -> Self {
-        ApiError {
-            status: StatusCode::BAD_REQUEST,
-            error: e.reason,
-            field: Some(e.field),
-        }
-    }
-}
-
-impl From<StoreError> for ApiError {
-    fn from(e: StoreError) -> Self {
-        ApiError {
-            status: StatusCode::INTERNAL_SERVER_ERROR,
-            error: e.to_string(),
-            field: None,
-        }
-    }
-}
-
-/// A run id from the path, or a 400 naming it.
-fn path_id<T>(id: Result<Path<T>, PathRejection>) -> Result<T, ApiError> {
-    id.map(|Path(id)| id).map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: e.body_text(),
-        field: Some(String::from("id")),
-    })
-}
-
 fn not_found(id: i64) -> ApiError {
-    ApiError {
-        status: StatusCode::NOT_FOUND,
-        error: format!("no run {id} in the history"),
-        field: None,
-    }
+    ApiError::not_found(format!("no run {id} in the history"))
 }
 
-fn locked(state: &AppState) -> std::sync::MutexGuard<'_, RunStore> {
+/// The history, for one request.
+pub(crate) fn locked(state: &AppState) -> std::sync::MutexGuard<'_, RunStore> {
     state
         .store
         .lock()
@@ -176,34 +131,20 @@ async fn arm_points(State(state): State<Arc<AppState>>, body: Bytes) -> Result<R
     struct Coordinates {
         q: [f64; flexarm_model::kinematics::DOF],
     }
-    let refused = |error: String| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error,
-        field: Some(String::from("q")),
-    };
-    let Coordinates { q } = serde_json::from_slice(&body)
-        .map_err(|e| refused(format!("the reduced model's 7 coordinates (rad, m): {e}")))?;
+    let Coordinates { q } = json_body(&body, "q", "the reduced model's 7 coordinates (rad, m)")?;
     if let Some(k) = q.iter().position(|v| !v.is_finite()) {
-        return Err(refused(format!("q[{k}] is not finite")));
+        return Err(ApiError::bad("q", format!("q[{k}] is not finite")));
     }
     Ok(Json(crate::live::points_json(state.lab.model(), &q)).into_response())
 }
 
 /// A motion from the builder checked and sampled (`crate::motions`).
 async fn preview_motion(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
-    let spec: flexarm_model::motion::MotionSpec = serde_json::from_slice(&body).map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: format!("the motion: {e}"),
-        field: Some(String::from("motion")),
-    })?;
+    let spec: flexarm_model::motion::MotionSpec = json_body(&body, "motion", "the motion")?;
     let lab = Arc::clone(&state.lab);
     let preview = tokio::task::spawn_blocking(move || crate::motions::preview(&lab, &spec))
         .await
-        .map_err(|e| ApiError {
-            status: StatusCode::INTERNAL_SERVER_ERROR,
-            error: format!("the check failed: {e}"),
-            field: None,
-        })??;
+        .map_err(|e| ApiError::internal(format!("the check failed: {e}")))??;
     Ok(Json(preview).into_response())
 }
 
@@ -226,18 +167,13 @@ async fn list_runs(
     State(state): State<Arc<AppState>>,
     query: Result<Query<ListQuery>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let Query(query) = query.map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: e.body_text(),
-        field: Some(String::from("query")),
-    })?;
+    let query = crate::refusal::query(query)?;
     let limit = query.limit.unwrap_or(100);
     if limit == 0 || limit > MAX_LISTED {
-        return Err(ApiError {
-            status: StatusCode::BAD_REQUEST,
-            error: format!("{limit}: it must be in 1..={MAX_LISTED}"),
-            field: Some(String::from("limit")),
-        });
+        return Err(ApiError::bad(
+            "limit",
+            format!("{limit}: it must be in 1..={MAX_LISTED}"),
+        ));
     }
     let filter = RunFilter {
         controller: query.controller,
@@ -254,19 +190,11 @@ async fn list_runs(
 }
 
 async fn start_run(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
-    let request: RunRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: format!("the run's description: {e}"),
-        field: Some(String::from("body")),
-    })?;
+    let request: RunRequest = json_body(&body, "body", "the run's description")?;
     let worker = Arc::clone(&state);
     let record = tokio::task::spawn_blocking(move || execute(&worker.lab, &request))
         .await
-        .map_err(|e| ApiError {
-            status: StatusCode::INTERNAL_SERVER_ERROR,
-            error: format!("the run failed: {e}"),
-            field: None,
-        })??;
+        .map_err(|e| ApiError::internal(format!("the run failed: {e}")))??;
     let id = locked(&state).insert(&record)?;
     let run = locked(&state).get(id)?.ok_or_else(|| not_found(id))?;
     Ok((StatusCode::CREATED, Json(run)).into_response())
@@ -303,11 +231,10 @@ struct CompareRequest {
 /// The stored runs `ids` of side `field`: 1 to [`MAX_COMPARED`] of them, each stored.
 fn load_set(state: &AppState, field: &str, ids: &[i64]) -> Result<Vec<StoredRun>, ApiError> {
     if ids.is_empty() || ids.len() > MAX_COMPARED {
-        return Err(ApiError {
-            status: StatusCode::BAD_REQUEST,
-            error: format!("{} runs: a side has 1 to {MAX_COMPARED}", ids.len()),
-            field: Some(field.to_string()),
-        });
+        return Err(ApiError::bad(
+            field,
+            format!("{} runs: a side has 1 to {MAX_COMPARED}", ids.len()),
+        ));
     }
     let store = locked(state);
     ids.iter()
@@ -322,11 +249,7 @@ fn load_set(state: &AppState, field: &str, ids: &[i64]) -> Result<Vec<StoredRun>
 
 /// Two sets of stored runs side by side: `{"a": [ids], "b": [ids]}`.
 async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
-    let request: CompareRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: format!("the comparison's description: {e}"),
-        field: Some(String::from("body")),
-    })?;
+    let request: CompareRequest = json_body(&body, "body", "the comparison's description")?;
     let a = load_set(&state, "a", &request.a)?;
     let b = load_set(&state, "b", &request.b)?;
     Ok(Json(crate::compare::compare(&a, &b)).into_response())
@@ -345,10 +268,11 @@ struct ExportQuery {
 fn ids(field: &str, text: &str) -> Result<Vec<i64>, ApiError> {
     text.split(',')
         .map(|id| {
-            id.trim().parse().map_err(|_| ApiError {
-                status: StatusCode::BAD_REQUEST,
-                error: format!("{id:?} is not a run id (give ids separated by commas)"),
-                field: Some(field.to_string()),
+            id.trim().parse().map_err(|_| {
+                ApiError::bad(
+                    field,
+                    format!("{id:?} is not a run id (give ids separated by commas)"),
+                )
             })
         })
         .collect()
@@ -359,11 +283,7 @@ async fn export_runs(
     State(state): State<Arc<AppState>>,
     query: Result<Query<ExportQuery>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let Query(query) = query.map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: e.body_text(),
-        field: Some(String::from("query")),
-    })?;
+    let query = crate::refusal::query(query)?;
     let a = load_set(&state, "a", &ids("a", &query.a)?)?;
     let b = match &query.b {
         Some(text) => Some(load_set(&state, "b", &ids("b", text)?)?),
@@ -378,11 +298,10 @@ async fn export_runs(
         "json" => ("application/json", "json", crate::export::json(&sets).to_string()),
         "html" => ("text/html; charset=utf-8", "html", crate::export::html(&sets)),
         other => {
-            return Err(ApiError {
-                status: StatusCode::BAD_REQUEST,
-                error: format!("{other:?}: export as csv, json or html"),
-                field: Some(String::from("format")),
-            });
+            return Err(ApiError::bad(
+                "format",
+                format!("{other:?}: export as csv, json or html"),
+            ));
         }
     };
     let disposition = format!("attachment; filename=\"flexarm-runs.{extension}\"");
@@ -398,40 +317,26 @@ async fn export_runs(
 
 /// Starts a run on the wall clock that the page watches; `202 {"live": ID}`.
 async fn start_live(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
-    let request: RunRequest = serde_json::from_slice(&body).map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        error: format!("the run's description: {e}"),
-        field: Some(String::from("body")),
-    })?;
+    let request: RunRequest = json_body(&body, "body", "the run's description")?;
     let lab = Arc::clone(&state.lab);
     let prepared =
         tokio::task::spawn_blocking(move || prepare(&lab, &request, flexarm_rt::runtime::Pacing::WallClock))
             .await
-            .map_err(|e| ApiError {
-                status: StatusCode::INTERNAL_SERVER_ERROR,
-                error: format!("preparing the run failed: {e}"),
-                field: None,
-            })??;
+            .map_err(|e| ApiError::internal(format!("preparing the run failed: {e}")))??;
     let id = state
         .live
         .start(prepared, Arc::clone(&state.store), state.lab.model().clone())
-        .ok_or_else(|| ApiError {
-            status: StatusCode::TOO_MANY_REQUESTS,
-            error: format!(
+        .ok_or_else(|| {
+            ApiError::too_many(format!(
                 "{} runs are going on, the most at once: stop one or wait for it to end",
                 crate::live::MAX_LIVE_RUNS
-            ),
-            field: None,
+            ))
         })?;
     Ok((StatusCode::ACCEPTED, Json(serde_json::json!({ "live": id }))).into_response())
 }
 
 fn no_live(id: u64) -> ApiError {
-    ApiError {
-        status: StatusCode::NOT_FOUND,
-        error: format!("no run {id} going on"),
-        field: None,
-    }
+    ApiError::not_found(format!("no run {id} going on"))
 }
 
 /// The E-stop of a run going on: the loop stops the arm in its next cycle.
@@ -455,32 +360,22 @@ async fn command_live(
     body: Bytes,
 ) -> Result<Response, ApiError> {
     let id = path_id(id)?;
-    let command: flexarm_rt::runtime::OperatorCommand =
-        serde_json::from_slice(&body).map_err(|e| ApiError {
-            status: StatusCode::BAD_REQUEST,
-            error: format!("the command: {e}"),
-            field: Some(String::from("body")),
-        })?;
+    let command: flexarm_rt::runtime::OperatorCommand = json_body(&body, "body", "the command")?;
     if let flexarm_rt::runtime::OperatorCommand::Jog { joint, direction } = command {
         let joints = state.lab.designs().arm().dims().joints;
         if joint >= joints || !(-1..=1).contains(&direction) {
-            return Err(ApiError {
-                status: StatusCode::BAD_REQUEST,
-                error: format!("joint {joint} of {joints} (from 0), direction {direction} (−1, 0 or +1)"),
-                field: Some(String::from("jog")),
-            });
+            return Err(ApiError::bad(
+                "jog",
+                format!("joint {joint} of {joints} (from 0), direction {direction} (−1, 0 or +1)"),
+            ));
         }
     }
     let run = state.live.get(id).ok_or_else(|| no_live(id))?;
     if !run.controls.send(command) {
-        return Err(ApiError {
-            status: StatusCode::TOO_MANY_REQUESTS,
-            error: format!(
-                "{} commands wait for the loop already",
-                crate::runs::MAX_QUEUED_COMMANDS
-            ),
-            field: None,
-        });
+        return Err(ApiError::too_many(format!(
+            "{} commands wait for the loop already",
+            crate::runs::MAX_QUEUED_COMMANDS
+        )));
     }
     Ok(Json(serde_json::json!({ "sent": command })).into_response())
 }

@@ -11,10 +11,11 @@ use axum::routing::get;
 pub const PAGE: &str = include_str!("page.html");
 
 /// The files under `/static/`: name, content type, text.
-const FILES: [(&str, &str, &str); 5] = [
+const FILES: [(&str, &str, &str); 6] = [
     ("app.js", JAVASCRIPT, include_str!("app.js")),
     ("builder.js", JAVASCRIPT, include_str!("builder.js")),
     ("plots.js", JAVASCRIPT, include_str!("plots.js")),
+    ("reports.js", JAVASCRIPT, include_str!("reports.js")),
     (
         "uPlot.iife.min.js",
         JAVASCRIPT,

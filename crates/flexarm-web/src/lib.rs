@@ -17,6 +17,7 @@ pub mod export;
 pub mod lab;
 pub mod live;
 pub mod motions;
+mod refusal;
 pub mod reports;
 pub mod runs;
 pub mod store;

@@ -13,15 +13,15 @@
 //!   (degrees), and `/api/modal-map.csv` with the same query
 //! - `GET /static/reports.js`: the page's section that drives them
 //!
-//! Refusals are `400 {"error", "field"}` naming the field, as the rest of the API's.
+//! ApiErrors are `400 {"error", "field"}` naming the field, as the rest of the API's.
 
 pub mod history;
 pub mod jobs;
 pub mod request;
 
-use crate::api::AppState;
-use crate::runs::{RequestError, refuse};
-use crate::store::{RunStore, StoreError};
+use crate::api::{AppState, locked};
+use crate::refusal::{ApiError, json_body, path_id};
+use crate::runs::refuse;
 use axum::body::Bytes;
 use axum::extract::rejection::{PathRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
@@ -35,15 +35,11 @@ use flexarm_report::modal_map::ModalMap;
 use history::ReportPart;
 use jobs::JOBS;
 use request::{CompareRequest, ModalMapQuery};
-use std::sync::{Arc, MutexGuard};
-
-/// The page's script for this section, served from the binary.
-const SCRIPT: &str = include_str!("reports.js");
+use std::sync::Arc;
 
 /// The routes of the reports, to be merged into `crate::api::router`.
 pub fn routes() -> Router<Arc<AppState>> {
     Router::new()
-        .route("/static/reports.js", get(script))
         .route("/api/reports/compare", post(start_comparison))
         .route("/api/jobs/{id}", get(job_status))
         .route("/api/reports", get(list_reports))
@@ -53,103 +49,26 @@ pub fn routes() -> Router<Arc<AppState>> {
         .route("/api/modal-map.csv", get(modal_map_csv))
 }
 
-/// A refusal or a failure, as JSON: `{"error": …, "field": …}`.
-#[derive(Debug)]
-struct Refusal {
-    status: StatusCode,
-    error: String,
-    field: Option<String>,
-}
-
-impl IntoResponse for Refusal {
-    fn into_response(self) -> Response {
-        let body = serde_json::json!({ "error": self.error, "field": self.field });
-        (self.status, Json(body)).into_response()
-    }
-}
-
-impl From<RequestError> for Refusal {
-    fn from(e: RequestError) -> Self {
-        Refusal {
-            status: StatusCode::BAD_REQUEST,
-            error: e.reason,
-            field: Some(e.field),
-        }
-    }
-}
-
-impl From<StoreError> for Refusal {
-    fn from(e: StoreError) -> Self {
-        Refusal::internal(e.to_string())
-    }
-}
-
-impl Refusal {
-    fn internal(error: String) -> Self {
-        Refusal {
-            status: StatusCode::INTERNAL_SERVER_ERROR,
-            error,
-            field: None,
-        }
-    }
-
-    fn not_found(error: String) -> Self {
-        Refusal {
-            status: StatusCode::NOT_FOUND,
-            error,
-            field: None,
-        }
-    }
-}
-
-fn locked(state: &AppState) -> MutexGuard<'_, RunStore> {
-    state
-        .store
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-/// An id from the path, or a 400 naming it.
-fn path_id<T>(id: Result<Path<T>, PathRejection>) -> Result<T, Refusal> {
-    id.map(|Path(id)| id).map_err(|e| Refusal {
-        status: StatusCode::BAD_REQUEST,
-        error: e.body_text(),
-        field: Some("id".into()),
-    })
-}
-
-async fn script() -> Response {
-    ([(header::CONTENT_TYPE, "application/javascript")], SCRIPT).into_response()
-}
-
 /// Starts a comparison; `202 {"job": ID}` to poll at `/api/jobs/ID`.
-async fn start_comparison(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, Refusal> {
-    let request: CompareRequest = serde_json::from_slice(&body).map_err(|e| Refusal {
-        status: StatusCode::BAD_REQUEST,
-        error: format!("the comparison's description: {e}"),
-        field: Some("body".into()),
-    })?;
+async fn start_comparison(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
+    let request: CompareRequest = json_body(&body, "body", "the comparison's description")?;
     let plan = request.plan()?;
-    let stored = serde_json::to_value(&request).map_err(|e| Refusal::internal(e.to_string()))?;
+    let stored = serde_json::to_value(&request).map_err(|e| ApiError::internal(e.to_string()))?;
     let job = JOBS
         .start_comparison(state, plan, stored)
-        .map_err(|busy| Refusal {
-            status: StatusCode::TOO_MANY_REQUESTS,
-            error: busy.to_string(),
-            field: None,
-        })?;
+        .map_err(|busy| ApiError::too_many(busy.to_string()))?;
     Ok((StatusCode::ACCEPTED, Json(serde_json::json!({ "job": job }))).into_response())
 }
 
-async fn job_status(id: Result<Path<u64>, PathRejection>) -> Result<Response, Refusal> {
+async fn job_status(id: Result<Path<u64>, PathRejection>) -> Result<Response, ApiError> {
     let id = path_id(id)?;
     let status = JOBS
         .status(id)
-        .ok_or_else(|| Refusal::not_found(format!("no job {id}")))?;
+        .ok_or_else(|| ApiError::not_found(format!("no job {id}")))?;
     Ok(Json(status).into_response())
 }
 
-async fn list_reports(State(state): State<Arc<AppState>>) -> Result<Response, Refusal> {
+async fn list_reports(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
     let reports = history::list(&locked(&state))?;
     Ok(Json(reports).into_response())
 }
@@ -160,16 +79,16 @@ fn report_part(
     id: i64,
     part: ReportPart,
     content_type: &'static str,
-) -> Result<Response, Refusal> {
+) -> Result<Response, ApiError> {
     let text = history::part(&locked(state), id, part)?
-        .ok_or_else(|| Refusal::not_found(format!("no report {id} in the history")))?;
+        .ok_or_else(|| ApiError::not_found(format!("no report {id} in the history")))?;
     Ok(([(header::CONTENT_TYPE, content_type)], text).into_response())
 }
 
 async fn report_html(
     State(state): State<Arc<AppState>>,
     id: Result<Path<i64>, PathRejection>,
-) -> Result<Response, Refusal> {
+) -> Result<Response, ApiError> {
     report_part(&state, path_id(id)?, ReportPart::Html, "text/html; charset=utf-8")
 }
 
@@ -177,14 +96,14 @@ async fn report_html(
 async fn report_table(
     State(state): State<Arc<AppState>>,
     path: Result<Path<(i64, String)>, PathRejection>,
-) -> Result<Response, Refusal> {
+) -> Result<Response, ApiError> {
     let (id, table) = path_id(path)?;
     let part = match table.as_str() {
         "table_11_2.csv" => ReportPart::Table11_2,
         "table_11_3.csv" => ReportPart::Table11_3,
         _ => {
             let error = format!("a report has no {table:?}: table_11_2.csv or table_11_3.csv");
-            return Err(Refusal::not_found(error));
+            return Err(ApiError::not_found(error));
         }
     };
     report_part(&state, id, part, "text/csv")
@@ -195,12 +114,8 @@ async fn report_table(
 async fn modal_map(
     state: Arc<AppState>,
     query: Result<Query<ModalMapQuery>, QueryRejection>,
-) -> Result<ModalMap, Refusal> {
-    let Query(query) = query.map_err(|e| Refusal {
-        status: StatusCode::BAD_REQUEST,
-        error: e.body_text(),
-        field: Some("query".into()),
-    })?;
+) -> Result<ModalMap, ApiError> {
+    let query = crate::refusal::query(query)?;
     let grid = query.grid()?;
     let model = state.lab.model().clone();
     let rad = |v: &[f64]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
@@ -220,23 +135,23 @@ async fn modal_map(
     let compute = move || ModalMap::compute(&model, grid.shoulder_deg, grid.elbow_deg, options, &|_, _| {});
     tokio::task::spawn_blocking(compute)
         .await
-        .map_err(|e| Refusal::internal(format!("the modal map failed: {e}")))?
-        .map_err(|e| Refusal::internal(format!("the modal map failed: {e}")))
+        .map_err(|e| ApiError::internal(format!("the modal map failed: {e}")))?
+        .map_err(|e| ApiError::internal(format!("the modal map failed: {e}")))
 }
 
 async fn modal_map_svg(
     State(state): State<Arc<AppState>>,
     query: Result<Query<ModalMapQuery>, QueryRejection>,
-) -> Result<Response, Refusal> {
+) -> Result<Response, ApiError> {
     let map = modal_map(state, query).await?;
-    let svg = map.svg().map_err(|e| Refusal::internal(e.to_string()))?;
+    let svg = map.svg().map_err(|e| ApiError::internal(e.to_string()))?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }
 
 async fn modal_map_csv(
     State(state): State<Arc<AppState>>,
     query: Result<Query<ModalMapQuery>, QueryRejection>,
-) -> Result<Response, Refusal> {
+) -> Result<Response, ApiError> {
     let map = modal_map(state, query).await?;
     Ok(([(header::CONTENT_TYPE, "text/csv")], map.csv()).into_response())
 }

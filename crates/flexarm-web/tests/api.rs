@@ -173,6 +173,21 @@ async fn two_runs_at_once_both_land() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The router served on a free loopback port in the background, and a live
+/// run of `request` started on it: the address and the run's live id.
+async fn serve_and_start_live(
+    s: &Arc<flexarm_web::api::AppState>,
+    request: &str,
+) -> (std::net::SocketAddr, u64) {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let address = listener.local_addr().unwrap();
+    let app = router(Arc::clone(s));
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let (status, body) = call(s, "POST", "/api/live", request).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    (address, json(&body)["live"].as_u64().unwrap())
+}
+
 /// The text messages of the WebSocket at `path` until the server closes
 /// it, `on_message` told each one's count as it arrives.
 async fn websocket_messages(
@@ -205,19 +220,7 @@ async fn websocket_messages(
 async fn a_live_run_streams_its_samples_and_stops_on_the_estop() {
     let dir = scratch("live");
     let s = state(&dir);
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let address = listener.local_addr().unwrap();
-    let app = router(Arc::clone(&s));
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
-    let (status, body) = call(
-        &s,
-        "POST",
-        "/api/live",
-        r#"{"controller": "pd", "duration_s": 20}"#,
-    )
-    .await;
-    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
-    let live = json(&body)["live"].as_u64().unwrap();
+    let (address, live) = serve_and_start_live(&s, r#"{"controller": "pd", "duration_s": 20}"#).await;
     // After 20 messages (the start's state changes, then batches at 60 a second) press the E-stop.
     let estop = Arc::clone(&s);
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
@@ -401,19 +404,7 @@ async fn a_client_that_disconnects_mid_stream_leaves_the_run_whole() {
     use futures_util::StreamExt;
     let dir = scratch("disconnect");
     let s = state(&dir);
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let address = listener.local_addr().unwrap();
-    let app = router(Arc::clone(&s));
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
-    let (status, body) = call(
-        &s,
-        "POST",
-        "/api/live",
-        r#"{"controller": "pd", "duration_s": 1.5}"#,
-    )
-    .await;
-    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
-    let live = json(&body)["live"].as_u64().unwrap();
+    let (address, live) = serve_and_start_live(&s, r#"{"controller": "pd", "duration_s": 1.5}"#).await;
     let (mut socket, _) = tokio_tungstenite::connect_async(format!("ws://{address}/api/live/{live}/ws"))
         .await
         .unwrap();
@@ -494,19 +485,11 @@ async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
     use futures_util::StreamExt;
     let dir = scratch("teleop");
     let s = state(&dir);
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let address = listener.local_addr().unwrap();
-    let app = router(Arc::clone(&s));
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
-    let (status, body) = call(
+    let (address, live) = serve_and_start_live(
         &s,
-        "POST",
-        "/api/live",
         r#"{"controller": "gs-lqr", "test": "disturbance", "duration_s": 30}"#,
     )
     .await;
-    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
-    let live = json(&body)["live"].as_u64().unwrap();
     let (mut socket, _) = tokio_tungstenite::connect_async(format!("ws://{address}/api/live/{live}/ws"))
         .await
         .unwrap();
