@@ -56,6 +56,8 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/runs/{id}", get(get_run))
         .route("/api/runs/{id}/frames.csv", get(frames_csv))
         .route("/api/compare", post(compare_runs))
+        .route("/api/comparisons", get(list_comparisons))
+        .route("/api/comparisons/{id}", get(get_comparison))
         .route("/api/export", get(export_runs))
         .route("/api/live", post(start_live))
         .route("/api/live/{id}/ws", get(watch_live))
@@ -247,12 +249,31 @@ fn load_set(state: &AppState, field: &str, ids: &[i64]) -> Result<Vec<StoredRun>
         .collect()
 }
 
-/// Two sets of stored runs side by side: `{"a": [ids], "b": [ids]}`.
+/// Two sets of stored runs side by side: `{"a": [ids], "b": [ids]}`; the
+/// comparison is stored (`crate::comparisons`): `{"id": …, "rows": […]}`.
 async fn compare_runs(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
     let request: CompareRequest = json_body(&body, "body", "the comparison's description")?;
     let a = load_set(&state, "a", &request.a)?;
     let b = load_set(&state, "b", &request.b)?;
-    Ok(Json(crate::compare::compare(&a, &b)).into_response())
+    let rows = crate::compare::compare(&a, &b);
+    let id = crate::comparisons::insert(&mut locked(&state), &request.a, &request.b, &rows)?;
+    Ok(Json(serde_json::json!({ "id": id, "rows": rows })).into_response())
+}
+
+/// The stored comparisons, newest first.
+async fn list_comparisons(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
+    Ok(Json(crate::comparisons::list(&locked(&state))?).into_response())
+}
+
+/// A stored comparison as it was computed.
+async fn get_comparison(
+    State(state): State<Arc<AppState>>,
+    id: Result<Path<i64>, PathRejection>,
+) -> Result<Response, ApiError> {
+    let id = path_id(id)?;
+    let comparison = crate::comparisons::get(&locked(&state), id)?
+        .ok_or_else(|| ApiError::not_found(format!("no comparison {id} in the history")))?;
+    Ok(Json(comparison).into_response())
 }
 
 /// `GET /api/export?a=1,2,3[&b=4,5]&format=csv|json|html`.

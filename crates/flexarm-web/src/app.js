@@ -318,7 +318,9 @@ async function overlay() {
 async function compare() {
   $('#compare-error').textContent = '';
   try {
-    const rows = await api('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ a: ticked('a'), b: ticked('b') }) });
+    const stored = await api('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ a: ticked('a'), b: ticked('b') }) });
+    const rows = stored.rows;
+    $('#compare-stored').textContent = `comparison ${stored.id} kept in the history`;
     const side = (s) => (s.stats ? `${fmt(s.stats.mean)} ± ${fmt(s.stats.std)} (${s.entered}, ${s.excluded})` : `n/a: no value (${s.entered}, ${s.excluded})`);
     const body = $('#comparison tbody');
     body.textContent = '';

@@ -13,6 +13,7 @@
 pub mod api;
 pub mod assets;
 pub mod compare;
+pub mod comparisons;
 pub mod export;
 pub mod lab;
 pub mod live;

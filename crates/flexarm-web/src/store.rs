@@ -15,13 +15,13 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The schema this code reads and writes.
-pub const SCHEMA_VERSION: i64 = 3;
+pub const SCHEMA_VERSION: i64 = 4;
 
 /// Most runs one listing returns.
 pub const MAX_LISTED: usize = 10_000;
 
 /// Each schema version's step from the one before (index 0: from empty to 1).
-const MIGRATIONS: [&str; 3] = [
+const MIGRATIONS: [&str; 4] = [
     "CREATE TABLE runs (
         id INTEGER PRIMARY KEY,
         created_unix_s REAL NOT NULL,
@@ -49,6 +49,16 @@ const MIGRATIONS: [&str; 3] = [
         html TEXT NOT NULL,
         table_11_2_csv TEXT NOT NULL,
         table_11_3_csv TEXT NOT NULL
+    );",
+    // 4: the comparisons of two sets of stored runs (`crate::comparisons`):
+    // the sets' run ids and the comparison as computed then.
+    "CREATE TABLE comparisons (
+        id INTEGER PRIMARY KEY,
+        created_unix_s REAL NOT NULL,
+        a_json TEXT NOT NULL,
+        b_json TEXT NOT NULL,
+        software_version TEXT NOT NULL,
+        result_json TEXT NOT NULL
     );",
 ];
 
@@ -184,9 +194,7 @@ impl RunStore {
 
     /// Stores `run` in one transaction; its id.
     pub fn insert(&mut self, run: &NewRun) -> Result<i64, StoreError> {
-        let created = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64());
+        let created = now_unix_s();
         let path = self.path.clone();
         let fail = |source| StoreError::Database {
             path: path.clone(),
@@ -283,8 +291,15 @@ impl RunStore {
     }
 }
 
+/// The time now (s since 1970, UTC), as the history stamps what it stores.
+pub(crate) fn now_unix_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
 /// Column `i` of `r`, JSON text, parsed.
-fn json_column(r: &rusqlite::Row, i: usize) -> rusqlite::Result<serde_json::Value> {
+pub(crate) fn json_column(r: &rusqlite::Row, i: usize) -> rusqlite::Result<serde_json::Value> {
     let text: String = r.get(i)?;
     serde_json::from_str(&text)
         .map_err(|e| rusqlite::Error::FromSqlConversionFailure(i, rusqlite::types::Type::Text, Box::new(e)))
@@ -349,11 +364,12 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// A history of schema 2 (runs, no reports) opens under schema 3 with
-    /// its runs kept and an empty `reports` table that takes a report; a
-    /// schema-4 history is refused and left as it was.
+    /// A history of schema 2 (runs, no reports) opens under the current
+    /// schema with its runs kept and empty `reports` and `comparisons`
+    /// tables, `reports` taking a report; a newer history is refused and
+    /// left as it was.
     #[test]
-    fn schema_2_gains_the_reports_table_and_schema_4_is_refused() {
+    fn schema_2_gains_the_later_tables_and_a_newer_schema_is_refused() {
         const ONE_REPORT: &str = "INSERT INTO reports (created_unix_s, kind, request_json,
             software_version, html, table_11_2_csv, table_11_3_csv)
             VALUES (0, 'comparison', '{}', '0.1.0', '<html>', 'a', 'b')";
@@ -376,13 +392,15 @@ mod tests {
         let version: i64 = store
             .read(|db| db.pragma_query_value(None, "user_version", |r| r.get(0)))
             .unwrap();
-        assert_eq!(version, 3);
-        let count = |store: &RunStore| -> i64 {
+        assert_eq!(version, SCHEMA_VERSION);
+        let rows_of = |store: &RunStore, table: &str| -> i64 {
             store
-                .read(|db| db.query_row("SELECT count(*) FROM reports", [], |r| r.get(0)))
+                .read(|db| db.query_row(&format!("SELECT count(*) FROM {table}"), [], |r| r.get(0)))
                 .unwrap()
         };
+        let count = |store: &RunStore| rows_of(store, "reports");
         assert_eq!(count(&store), 0);
+        assert_eq!(rows_of(&store, "comparisons"), 0);
         store.write(|tx| tx.execute(ONE_REPORT, [])).unwrap();
         assert_eq!(count(&store), 1);
         // A failed write is rolled back whole.
@@ -394,11 +412,13 @@ mod tests {
         assert_eq!(count(&store), 1);
         drop(store);
         let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
-        db.pragma_update(None, "user_version", 4).unwrap();
+        db.pragma_update(None, "user_version", SCHEMA_VERSION + 1)
+            .unwrap();
         drop(db);
-        let Err(StoreError::Newer { found: 4, .. }) = RunStore::open(&dir) else {
-            panic!("schema 4 must be refused")
+        let Err(StoreError::Newer { found, .. }) = RunStore::open(&dir) else {
+            panic!("a newer schema must be refused")
         };
+        assert_eq!(found, SCHEMA_VERSION + 1);
         let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
         let reports: i64 = db
             .query_row("SELECT count(*) FROM reports", [], |r| r.get(0))

@@ -343,7 +343,20 @@ async fn two_sets_of_runs_are_compared_measure_by_measure() {
     let body = serde_json::json!({"a": ids[0], "b": ids[1]}).to_string();
     let (status, text) = call(&s, "POST", "/api/compare", &body).await;
     assert_eq!(status, StatusCode::OK, "{text}");
-    let rows = json(&text);
+    let stored = json(&text);
+    let rows = stored["rows"].clone();
+    // The comparison is kept: re-opened as it was, and after the history is reopened.
+    let id = stored["id"].as_i64().unwrap();
+    let reopened = flexarm_web::api::AppState::new(RunStore::open(&dir).unwrap());
+    let (status, kept) = call(&Arc::new(reopened), "GET", &format!("/api/comparisons/{id}"), "").await;
+    assert_eq!(status, StatusCode::OK, "{kept}");
+    let kept = json(&kept);
+    assert_eq!(
+        (&kept["rows"], &kept["a"], &kept["b"]),
+        (&rows, &json(&body)["a"], &json(&body)["b"])
+    );
+    let (_, listed) = call(&s, "GET", "/api/comparisons", "").await;
+    assert_eq!(json(&listed)[0]["id"], id);
     let row = rows
         .as_array()
         .unwrap()
@@ -375,7 +388,7 @@ async fn two_sets_of_runs_are_compared_measure_by_measure() {
     assert!(row["welch"]["p_value"].as_f64().unwrap() < 0.01, "{row}");
     let body = serde_json::json!({"a": ids[2], "b": ids[2]}).to_string();
     let (_, text) = call(&s, "POST", "/api/compare", &body).await;
-    let pd = json(&text);
+    let pd = json(&text)["rows"].clone();
     let row = pd
         .as_array()
         .unwrap()

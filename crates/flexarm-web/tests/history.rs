@@ -165,7 +165,7 @@ async fn a_set_of_runs_is_exported_with_its_measures_and_missing_ones_marked() {
     let exported = json(&exported);
     let compared = format!(r#"{{"a": [{a}], "b": [{b}]}}"#);
     let (_, comparison) = call(&s, "POST", "/api/compare", &compared).await;
-    assert_eq!(exported["comparison"], json(&comparison));
+    assert_eq!(exported["comparison"], json(&comparison)["rows"]);
     assert_eq!(exported["A"][0]["measures"], ids[0]["measures"]);
     // HTML: self-contained, the p-values of that comparison in it.
     let (status, page) = call(&s, "GET", &format!("/api/export?a={a}&b={b}&format=html"), "").await;

@@ -54,9 +54,7 @@ impl ReportPart {
 
 /// Stores `report` in one transaction; its id.
 pub fn insert(store: &mut RunStore, report: &NewReport) -> Result<i64, StoreError> {
-    let created = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64());
+    let created = crate::store::now_unix_s();
     store.write(|tx| {
         tx.execute(
             "INSERT INTO reports (created_unix_s, kind, request_json, software_version,
