@@ -13,6 +13,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 pub mod plane;
+pub mod stabilisation;
 
 const FONT: &str = "sans-serif";
 const DEG: f64 = 180.0 / std::f64::consts::PI;

@@ -4,9 +4,10 @@
 //! and SSI (stabilisation.svg).
 
 use crate::output::{write_atomically, write_json};
-use crate::plots::{XyPanel, XySeries, write_xy_figure};
+use crate::plots::write_svg;
 use crate::run_folder::RunFolder;
-use flexarm_ident::modal::lscf::{DiagramPole, StabilisationDiagram};
+use flexarm_ident::modal::lscf::StabilisationDiagram;
+use flexarm_report::plots::stabilisation::stabilisation_figure as stabilisation_svg;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -158,46 +159,5 @@ fn write_stabilisation_plot(
     name: &str,
     method: &str,
 ) -> anyhow::Result<PathBuf> {
-    let class = |stable: fn(&DiagramPole) -> bool, label: &str| XySeries {
-        name: label.into(),
-        points: diagram
-            .orders
-            .iter()
-            .flat_map(|(order, poles)| {
-                poles
-                    .iter()
-                    .filter(move |p| stable(p))
-                    .map(move |p| (p.pole.frequency_hz, *order as f64))
-            })
-            .collect(),
-        dashed: false,
-        markers: true,
-    };
-    let series = vec![
-        class(
-            |p| p.stable_frequency && p.stable_damping,
-            "stable: frequency and damping",
-        ),
-        class(|p| p.stable_frequency && !p.stable_damping, "stable: frequency"),
-        class(|p| !p.stable_frequency, "new"),
-    ]
-    .into_iter()
-    .filter(|s| !s.points.is_empty())
-    .collect();
-    let top_order = diagram.orders.iter().map(|(order, _)| *order).max().unwrap_or(1);
-    write_xy_figure(
-        path,
-        &format!("Stabilisation diagram of {name}"),
-        &[XyPanel {
-            caption: format!("{method} poles, {}-{} Hz", diagram.band_hz[0], diagram.band_hz[1]),
-            x_desc: "frequency (Hz)".into(),
-            y_desc: "model order".into(),
-            log_x: false,
-            x_range: Some(diagram.band_hz),
-            // Headroom above the highest order for the legend, which would
-            // otherwise hide the top of the columns at the band's upper end.
-            y_range: Some([0.0, 1.3 * top_order.max(1) as f64]),
-            series,
-        }],
-    )
+    write_svg(path, stabilisation_svg(diagram, name, method))
 }
