@@ -1,6 +1,7 @@
-//! Long work the page starts and polls: a comparison runs on its own thread
-//! (its runs spread over all cores), reports its progress run by run, and
-//! ends stored in the history or failed with the reason.
+//! Long work the page starts and polls: a comparison (its runs spread over
+//! all cores) or an identification (`crate::identify`) runs on its own
+//! thread, reports its progress, and ends stored in the history or failed
+//! with the reason.
 //!
 //! The table of jobs is the process's own ([`JOBS`]), not the app state's:
 //! the state is shared with the other handlers, and a router is made anew
@@ -16,7 +17,7 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, LazyLock, Mutex, MutexGuard};
 
-/// Most jobs running at once: each comparison already uses every core.
+/// Most jobs running at once, of either kind: each comparison already uses every core.
 pub const MAX_RUNNING: usize = 2;
 /// Finished jobs remembered for polling; the oldest are forgotten first
 /// (their reports stay in the history).
@@ -34,24 +35,50 @@ pub enum JobState {
     Failed,
 }
 
+/// What a job makes, and where it is stored once done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JobKind {
+    /// The comparison of Chapter 11: a report (`reports` table).
+    #[default]
+    Comparison,
+    /// A modal test: an identification (`identifications` table).
+    Identification,
+}
+
+impl JobKind {
+    fn name(self) -> &'static str {
+        match self {
+            JobKind::Comparison => "comparison",
+            JobKind::Identification => "identification",
+        }
+    }
+}
+
 /// A job as `GET /api/jobs/{id}` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JobStatus {
     pub job: u64,
+    pub kind: JobKind,
     pub state: JobState,
-    /// Runs done over runs planned, 0-1; 1 once done.
+    /// Steps done over steps planned, 0-1; 1 once done.
     pub fraction: f64,
+    /// A comparison's runs done of those planned; an identification's
+    /// samples of the record simulated (its analysis is the last step).
     pub runs_done: usize,
     pub runs_total: usize,
     /// Why it failed; `null` otherwise.
     pub error: Option<String>,
-    /// The stored report's id once done; `null` before.
+    /// A comparison's stored report's id once done; `null` before and for an identification.
     pub report: Option<i64>,
+    /// An identification's stored id once done; `null` before and for a comparison.
+    pub identification: Option<i64>,
 }
 
 /// One job's progress, written by its thread and read by the handlers.
 #[derive(Debug, Default)]
 struct Job {
+    kind: JobKind,
     done: AtomicUsize,
     total: AtomicUsize,
     /// `None` while running; the report's id or the error once finished.
@@ -67,7 +94,9 @@ pub struct Jobs {
 
 /// Why a job was not started.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{running} comparisons are running, the most at once: wait for one to finish")]
+#[error(
+    "{running} jobs (comparisons or identifications) are running, the most at once: wait for one to finish"
+)]
 pub struct Busy {
     pub running: usize,
 }
@@ -92,7 +121,6 @@ impl Jobs {
         plan: ComparisonPlan,
         request: serde_json::Value,
     ) -> Result<u64, Busy> {
-        let job = Arc::new(Job::default());
         let tests = StandardTest::ALL.len();
         let runs = [
             plan.controllers.len(),
@@ -100,7 +128,26 @@ impl Jobs {
             tests,
             plan.repeats,
         ];
-        job.total.store(runs.iter().product(), Ordering::Relaxed);
+        let work =
+            move |progress: &(dyn Fn(usize, usize) + Sync)| comparison(&state, &plan, request, progress);
+        self.start(JobKind::Comparison, runs.iter().product(), work)
+    }
+
+    /// Starts `work` of `kind` in `total` steps on a thread of its own:
+    /// `work` reports (steps done, steps planned) to the progress it is given
+    /// and ends with the stored row's id or the reason it failed. The job's
+    /// id, or [`Busy`] when [`MAX_RUNNING`] are running.
+    pub(crate) fn start(
+        &self,
+        kind: JobKind,
+        total: usize,
+        work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> Result<i64, String> + Send + 'static,
+    ) -> Result<u64, Busy> {
+        let job = Arc::new(Job {
+            kind,
+            ..Job::default()
+        });
+        job.total.store(total, Ordering::Relaxed);
         let id = {
             let mut jobs = guard(&self.jobs);
             let running = jobs.values().filter(|j| j.running()).count();
@@ -123,10 +170,14 @@ impl Jobs {
             id
         };
         std::thread::spawn(move || {
+            let progress = |done: usize, total: usize| {
+                job.total.store(total, Ordering::Relaxed);
+                job.done.fetch_max(done, Ordering::Relaxed);
+            };
             // A panic is a failed job, never a job that runs for ever.
-            let work = std::panic::AssertUnwindSafe(|| comparison(&state, &plan, request, &job));
+            let work = std::panic::AssertUnwindSafe(|| work(&progress));
             let ending = std::panic::catch_unwind(work)
-                .unwrap_or_else(|_| Err("the comparison stopped on an internal error".into()));
+                .unwrap_or_else(|_| Err(format!("the {} stopped on an internal error", kind.name())));
             *guard(&job.ending) = Some(ending);
         });
         Ok(id)
@@ -140,11 +191,12 @@ impl Jobs {
             job.done.load(Ordering::Relaxed),
             job.total.load(Ordering::Relaxed),
         );
-        let (state, error, report) = match ending {
+        let (state, error, stored) = match ending {
             None => (JobState::Running, None, None),
-            Some(Ok(report)) => (JobState::Done, None, Some(report)),
+            Some(Ok(stored)) => (JobState::Done, None, Some(stored)),
             Some(Err(error)) => (JobState::Failed, Some(error), None),
         };
+        let of = |kind: JobKind| stored.filter(|_| job.kind == kind);
         let fraction = match (&state, runs_total) {
             (JobState::Done, _) => 1.0,
             (_, 0) => 0.0,
@@ -152,12 +204,14 @@ impl Jobs {
         };
         Some(JobStatus {
             job: id,
+            kind: job.kind,
             state,
             fraction,
             runs_done,
             runs_total,
             error,
-            report,
+            report: of(JobKind::Comparison),
+            identification: of(JobKind::Identification),
         })
     }
 }
@@ -167,15 +221,11 @@ fn comparison(
     state: &AppState,
     plan: &ComparisonPlan,
     request: serde_json::Value,
-    job: &Job,
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<i64, String> {
-    let progress = |done: usize, total: usize| {
-        job.total.store(total, Ordering::Relaxed);
-        job.done.fetch_max(done, Ordering::Relaxed);
-    };
     let failed = |e: &dyn std::fmt::Display| e.to_string();
     let designs = state.lab.designs();
-    let report = ComparisonReport::run(designs, None, plan, &progress).map_err(|e| failed(&e))?;
+    let report = ComparisonReport::run(designs, None, plan, progress).map_err(|e| failed(&e))?;
     let new = new_report(&report, &state.lab.model().name, request).map_err(|e| failed(&e))?;
     let mut store = guard(&state.store);
     history::insert(&mut store, &new).map_err(|e| failed(&e))
