@@ -65,6 +65,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/live/{id}/command", post(command_live))
         .merge(crate::assets::routes())
         .merge(crate::reports::routes())
+        .merge(crate::identify::routes())
         .with_state(state)
 }
 

@@ -11,9 +11,10 @@ use axum::routing::get;
 pub const PAGE: &str = include_str!("page.html");
 
 /// The files under `/static/`: name, content type, text.
-const FILES: [(&str, &str, &str); 6] = [
+const FILES: [(&str, &str, &str); 7] = [
     ("app.js", JAVASCRIPT, include_str!("app.js")),
     ("builder.js", JAVASCRIPT, include_str!("builder.js")),
+    ("identify.js", JAVASCRIPT, include_str!("identify.js")),
     ("plots.js", JAVASCRIPT, include_str!("plots.js")),
     ("reports.js", JAVASCRIPT, include_str!("reports.js")),
     (

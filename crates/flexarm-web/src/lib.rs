@@ -7,7 +7,8 @@
 //! display rate, the safety chain's events, the E-stop), the run history in
 //! SQLite (`store`), two sets of runs compared (`compare`) and exported
 //! (`export`), the comparison of Chapter 11 as a polled job with its report
-//! kept and the modal maps as pictures (`reports`), and the page's files
+//! kept and the modal maps as pictures (`reports`), the modal test of §5.1
+//! as a polled job with the modes it finds kept (`identify`), and the page's files
 //! served from the binary (`assets`). `flexarm serve` runs it on loopback.
 
 pub mod api;
@@ -15,6 +16,7 @@ pub mod assets;
 pub mod compare;
 pub mod comparisons;
 pub mod export;
+pub mod identify;
 pub mod lab;
 pub mod live;
 pub mod motions;

@@ -6,8 +6,8 @@
 //! transaction, whole or not at all (a killed server loses no committed run
 //! and leaves no half run); the schema's version is SQLite's `user_version`
 //! and each migration is one step from the previous. The comparison
-//! reports the page asks for (`crate::reports`) are kept beside the runs,
-//! each in one row, committed whole.
+//! reports the page asks for (`crate::reports`) and its identifications
+//! (`crate::identify`) are kept beside the runs, each in one row, committed whole.
 
 use rusqlite::{Connection, OptionalExtension, params};
 use serde::Serialize;
@@ -15,13 +15,13 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The schema this code reads and writes.
-pub const SCHEMA_VERSION: i64 = 4;
+pub const SCHEMA_VERSION: i64 = 5;
 
 /// Most runs one listing returns.
 pub const MAX_LISTED: usize = 10_000;
 
 /// Each schema version's step from the one before (index 0: from empty to 1).
-const MIGRATIONS: [&str; 4] = [
+pub(crate) const MIGRATIONS: [&str; 5] = [
     "CREATE TABLE runs (
         id INTEGER PRIMARY KEY,
         created_unix_s REAL NOT NULL,
@@ -59,6 +59,18 @@ const MIGRATIONS: [&str; 4] = [
         b_json TEXT NOT NULL,
         software_version TEXT NOT NULL,
         result_json TEXT NOT NULL
+    );",
+    // 5: the identifications of the page (a modal test, `crate::identify`),
+    // each whole: the request, the found modes beside the plant's as JSON,
+    // and the HTML page with its figure inline.
+    "CREATE TABLE identifications (
+        id INTEGER PRIMARY KEY,
+        created_unix_s REAL NOT NULL,
+        kind TEXT NOT NULL,
+        request_json TEXT NOT NULL,
+        software_version TEXT NOT NULL,
+        result_json TEXT NOT NULL,
+        html TEXT NOT NULL
     );",
 ];
 

@@ -7,14 +7,13 @@
 mod common;
 
 use axum::http::StatusCode;
-use common::{call_typed as call, json, scratch, state};
+use common::{call_typed as call, job_ended, json, scratch, state};
 use flexarm_control::controllers::{ControllerChoice, Designs};
 use flexarm_model::linearize::{LinearizeOptions, OperatingPoint, linearize};
 use flexarm_model::modal::{Plane, modes};
 use flexarm_report::compare::{TABLES, table_csv};
 use flexarm_study::comparison::{self, ComparisonPlan};
 use flexarm_study::measures::measure_rows;
-use std::time::{Duration, Instant};
 
 /// A short comparison: one repeat, one payload, the two PDs (the cheapest
 /// controllers), the tests' own durations so that every measure is taken.
@@ -27,22 +26,7 @@ async fn a_comparison_runs_to_done_and_its_report_is_stored_whole() {
     let (status, _, body) = call(&s, "POST", "/api/reports/compare", REQUEST).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{body}");
     let job = json(&body)["job"].as_u64().unwrap();
-    let started = Instant::now();
-    let status = loop {
-        let (code, _, body) = call(&s, "GET", &format!("/api/jobs/{job}"), "").await;
-        assert_eq!(code, StatusCode::OK, "{body}");
-        let status = json(&body);
-        let fraction = status["fraction"].as_f64().unwrap();
-        assert!((0.0..=1.0).contains(&fraction), "{status}");
-        if status["state"] != "running" {
-            break status;
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(300),
-            "still running: {status}"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let status = job_ended(&s, job).await;
     assert_eq!(status["state"], "done", "{status}");
     assert_eq!(status["error"], serde_json::Value::Null);
     // 2 controllers × 1 payload × 2 tests × 1 repeat.

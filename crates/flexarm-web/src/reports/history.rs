@@ -22,7 +22,8 @@ pub struct NewReport {
     pub tables_csv: [String; 2],
 }
 
-/// A report as a listing shows it: what made it, not its content.
+/// A report (or an identification, `crate::identify`) as a listing shows
+/// it: what made it, not its content.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReportSummary {
     pub id: i64,
@@ -76,11 +77,30 @@ pub fn insert(store: &mut RunStore, report: &NewReport) -> Result<i64, StoreErro
 
 /// The newest reports first, at most [`MAX_LISTED_REPORTS`].
 pub fn list(store: &RunStore) -> Result<Vec<ReportSummary>, StoreError> {
+    summaries(store, Listed::Reports)
+}
+
+/// The tables of the page's stored products, listed alike.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Listed {
+    Reports,
+    /// `crate::identify`'s.
+    Identifications,
+}
+
+/// The newest rows of `table` first, at most [`MAX_LISTED_REPORTS`]: what
+/// made each (its id, time, kind, software version and request), not its content.
+pub(crate) fn summaries(store: &RunStore, table: Listed) -> Result<Vec<ReportSummary>, StoreError> {
+    let table = match table {
+        Listed::Reports => "reports",
+        Listed::Identifications => "identifications",
+    };
+    let sql = format!(
+        "SELECT id, created_unix_s, kind, software_version, request_json
+         FROM {table} ORDER BY id DESC LIMIT ?1"
+    );
     store.read(|db| {
-        let mut query = db.prepare_cached(
-            "SELECT id, created_unix_s, kind, software_version, request_json
-             FROM reports ORDER BY id DESC LIMIT ?1",
-        )?;
+        let mut query = db.prepare_cached(&sql)?;
         let rows = query.query_map([MAX_LISTED_REPORTS as i64], |r| {
             let request: String = r.get(4)?;
             Ok(ReportSummary {

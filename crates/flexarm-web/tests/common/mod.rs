@@ -58,3 +58,26 @@ pub async fn call_typed(
 pub fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text).unwrap_or_else(|e| panic!("{e}: {text}"))
 }
+
+/// Polls job `job` (`GET /api/jobs/ID`, its fraction in 0-1 throughout)
+/// until it ends, for at most 300 s; its last status.
+#[allow(dead_code)] // only the job tests poll
+pub async fn job_ended(state: &Arc<AppState>, job: u64) -> serde_json::Value {
+    let started = std::time::Instant::now();
+    loop {
+        let (code, body) = call(state, "GET", &format!("/api/jobs/{job}"), "").await;
+        assert_eq!(code, StatusCode::OK, "{body}");
+        let status = json(&body);
+        let fraction = status["fraction"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&fraction), "{status}");
+        if status["state"] != "running" {
+            return status;
+        }
+        let waited = started.elapsed();
+        assert!(
+            waited < std::time::Duration::from_secs(300),
+            "still running: {status}"
+        );
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+}
