@@ -16,8 +16,9 @@
  <fieldset><legend>Modal test of the simulated arm (<code>flexarm modal-test</code>), beside the plant's own modes</legend>
   <label>θ1, θ2, θ3 (deg) <input name="at_deg" value="0, 0, 0" size="14"></label><br>
   <label>held by <select name="hold"><option value="brakes">the brakes</option><option value="pd">the low-gain PD</option></select></label>
-  <label>excited by <select name="excitation"><option value="random">a random shaker</option><option value="hammer">hammer blows</option></select></label><br>
-  <label>record (s, 40-120) <input name="duration_s" type="number" min="40" max="120" step="1" value="80"></label>
+  <label>excited by <select name="excitation"><option value="random">a random shaker</option><option value="hammer">hammer blows</option></select></label>
+  <label>along <select name="direction"><option value="yz">y and z</option><option value="y">y (in the arm's plane)</option><option value="z">z (out of it)</option></select></label><br>
+  <label>record (s, 40-600) <input name="duration_s" type="number" min="40" max="600" step="1" value="120"></label>
   <label>seed <input name="seed" type="number" min="0" step="1" value="1"></label><br>
   <button type="submit" id="identify-go">Run the modal test</button>
   <progress id="identify-progress" max="1" value="0" hidden></progress>
@@ -26,7 +27,7 @@
 </form>
 <h3>Stored identifications</h3>
 <table id="identify-list"><thead><tr><th>id</th><th>made</th><th>kind</th><th>θ (deg)</th><th>hold</th>
- <th>excitation</th><th>record (s)</th><th>open</th></tr></thead><tbody></tbody></table>
+ <th>excitation</th><th>along</th><th>record (s)</th><th>open</th></tr></thead><tbody></tbody></table>
 <iframe id="identify-frame" title="the identification shown" style="width:100%;height:40em;border:1px solid #ccc" hidden></iframe>`;
 
   // A refusal's JSON ({error, field}) as an Error naming the field.
@@ -52,7 +53,7 @@
       const made = new Date(r.created_unix_s * 1000).toLocaleString();
       return `<tr><td>${r.id}</td><td>${text(made)}</td><td>${text(r.kind)}</td>` +
         `<td>${text((q.at_deg || []).join(', '))}</td><td>${text(q.hold ?? '')}</td>` +
-        `<td>${text(q.excitation ?? '')}</td><td>${text(q.duration_s ?? '')}</td>` +
+        `<td>${text(q.excitation ?? '')}</td><td>${text(q.direction ?? '')}</td><td>${text(q.duration_s ?? '')}</td>` +
         `<td><button type="button" data-identification="${r.id}">show</button> ` +
         `<a href="/api/identifications/${r.id}" target="_blank" rel="noopener">new tab</a> ` +
         `<a href="/api/identifications/${r.id}/result">JSON</a></td></tr>`;
@@ -85,6 +86,7 @@
       at_deg: form.at_deg.value.split(',').map((a) => a.trim()).filter((a) => a !== '').map(Number),
       hold: form.hold.value,
       excitation: form.excitation.value,
+      direction: form.direction.value,
       duration_s: Number(form.duration_s.value),
       seed: Number(form.seed.value),
     };

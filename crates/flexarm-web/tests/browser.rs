@@ -2,7 +2,8 @@
 //! the DevTools protocol with mouse clicks: it builds a motion from
 //! primitives and previews it, runs it live and sees the live plot update
 //! with every sample, opens the run from the history, runs a second,
-//! overlays the two, and stops a third with the E-stop. It prints what it
+//! overlays the two, stops a third with the E-stop, runs the comparison
+//! and a modal test from their sections and shows their pages. It prints what it
 //! measured (the page's load time, the live plot's frames per second) and,
 //! where FLEXARM_SCREENSHOTS names a folder, leaves screenshots there.
 //! `.ci/run` installs Debian's chromium and sets FLEXARM_REQUIRE_BROWSER=1,
@@ -244,6 +245,27 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
     )
     .await;
     screenshot(&mut b, "operator-page-reports.png").await;
+
+    // A modal test from the page (hammer blows at the bent arm, out of its
+    // plane), stored and shown with its stabilisation diagram.
+    b.eval(
+        "const f = document.querySelector('#identify-form');\
+         f.at_deg.value = '0, 45, 90'; f.excitation.value = 'hammer'; f.direction.value = 'z';",
+    )
+    .await;
+    b.click("#identify-go").await;
+    b.wait_for(
+        "(() => { const d = document.querySelector('#identify-frame').contentDocument; return d && d.querySelectorAll('svg').length > 0; })()",
+        MINUTE,
+    )
+    .await;
+    let listed = b
+        .eval("document.querySelectorAll('#identify-list tbody button[data-identification]').length")
+        .await;
+    assert_eq!(listed, 1);
+    b.eval("document.querySelector('#identify').scrollIntoView()")
+        .await;
+    screenshot(&mut b, "operator-page-identify.png").await;
     drop(b);
     let _ = stop.send(());
     server.await.unwrap();

@@ -214,8 +214,10 @@ impl ModalTestResult {
         }
         h.push_str(
             "<p>Half-power lines: 2ζf × the segment, the FRF lines inside the plant mode's \
-             half-power band; with fewer than about 5 the Hann window widens the peak and the \
-             damping found is too high.</p><h2>Stabilisation diagram</h2>",
+             half-power band. The shaker's segments are Hann-windowed: with fewer than about 5 lines \
+             the window widens the peak and the damping found is too high. The hammer's blows repeat \
+             every segment, so its segments need no window and resolve fewer.</p>\
+             <h2>Stabilisation diagram</h2>",
         );
         // The document's <svg> element inline, as the comparison's report does.
         h.push_str(&figure[figure.find("<svg").unwrap_or(0)..]);
