@@ -72,20 +72,26 @@ mod tests {
     use crate::store::{MIGRATIONS, RunFilter};
     use rusqlite::Connection;
 
-    /// A history of schema 3 (runs and reports, no identifications) opens
-    /// under schema 4 with its runs and reports kept and an empty
-    /// `identifications` table that takes one, read back as written.
+    /// A history of the schema before this table's (runs and reports, no
+    /// identifications) opens under the current schema with its runs and
+    /// reports kept and an empty `identifications` table that takes one,
+    /// read back as written. The migration is found by what it creates, so
+    /// the test holds wherever it stands in the list.
     #[test]
-    fn schema_3_gains_the_identifications_table() {
+    fn the_schema_before_gains_the_identifications_table() {
         let dir = std::env::temp_dir().join(format!("flexarm-identify-migrate-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
+        let mine = MIGRATIONS
+            .iter()
+            .position(|m| m.contains("CREATE TABLE identifications"))
+            .unwrap();
         {
             let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
-            for migration in &MIGRATIONS[..3] {
+            for migration in &MIGRATIONS[..mine] {
                 db.execute_batch(migration).unwrap();
             }
-            db.pragma_update(None, "user_version", 3).unwrap();
+            db.pragma_update(None, "user_version", mine as i64).unwrap();
             db.execute_batch(
                 "INSERT INTO runs (created_unix_s, controller, test, ending, software_version,
                     request_json, outcome_json, measures_json, frames_csv, fault_count)

@@ -11,8 +11,8 @@ use flexarm_model::station::Station;
 use flexarm_study::modal_test::{Analysis, Excitation, ModalTest, tip_stations};
 use serde::{Deserialize, Serialize};
 
-/// Longest record (s) a page's modal test simulates: 15 segments
-/// (measured: 600 s take 7 s to simulate on this machine's core).
+/// Longest record (s) a page's modal test simulates: 15 segments (400 s
+/// took 4.6 s to simulate in the tests' build on this machine, so 600 s about 7 s).
 pub const MAX_DURATION_S: f64 = 600.0;
 /// The Welch segment and the hammer's interval between blows (s), as
 /// `flexarm modal-test`'s defaults: lines 0.025 Hz apart. A record holds
@@ -21,7 +21,7 @@ pub const SEGMENT_S: f64 = 40.0;
 /// The default record (s): three segments (three blows of the hammer, five
 /// Hann-windowed averages of the shaker), the fewest in which the hammer
 /// finds both modes of each plane of the bent arm (measured: two blows miss
-/// the in-plane ones); 1.5 s to simulate in the tests' build.
+/// the in-plane ones); 1.1-1.5 s to simulate in the tests' build.
 pub const DEFAULT_DURATION_S: f64 = 120.0;
 /// The shaker's RMS force or the hammer's peak force (N), `flexarm modal-test`'s default.
 pub const FORCE_N: f64 = 2.0;
