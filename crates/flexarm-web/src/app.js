@@ -5,14 +5,6 @@
 
 const $ = (s) => document.querySelector(s);
 
-// A JSON request; an error carries the field the server named.
-async function api(url, options) {
-  const r = await fetch(url, options);
-  const body = await r.json();
-  if (!r.ok) throw new Error((body.field ? `${body.field}: ` : '') + body.error);
-  return body;
-}
-
 // What the page measured of itself: draws of the live plots, samples and
 // batches received, frames a second over the last second (window.flexarmStats).
 const freshStats = () => ({ draws: 0, samples: 0, batches: 0, fps: 0, firstCycle: null, lastCycle: null, gaps: 0 });

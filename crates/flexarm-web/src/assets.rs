@@ -11,7 +11,8 @@ use axum::routing::get;
 pub const PAGE: &str = include_str!("page.html");
 
 /// The files under `/static/`: name, content type, text.
-const FILES: [(&str, &str, &str); 7] = [
+const FILES: [(&str, &str, &str); 8] = [
+    ("api.js", JAVASCRIPT, include_str!("api.js")),
     ("app.js", JAVASCRIPT, include_str!("app.js")),
     ("builder.js", JAVASCRIPT, include_str!("builder.js")),
     ("identify.js", JAVASCRIPT, include_str!("identify.js")),

@@ -30,16 +30,7 @@
  <th>excitation</th><th>along</th><th>record (s)</th><th>open</th></tr></thead><tbody></tbody></table>
 <iframe id="identify-frame" title="the identification shown" style="width:100%;height:40em;border:1px solid #ccc" hidden></iframe>`;
 
-  // A refusal's JSON ({error, field}) as an Error naming the field.
-  const refusal = (body) => new Error(body.field ? `${body.field}: ${body.error}` : body.error);
-  // The API's answer as JSON, or its refusal thrown.
-  const call = async (url, options) => {
-    const response = await fetch(url, options);
-    const body = await response.json();
-    if (!response.ok) throw refusal(body);
-    return body;
-  };
-  const text = (value) => String(value).replace(/[&<>"]/g, (c) => `&#${c.charCodeAt(0)};`);
+  const text = escapeHtml;
   const show = (id) => {
     const frame = byId('identify-frame');
     frame.src = `/api/identifications/${id}`;
@@ -47,7 +38,7 @@
   };
 
   const list = async () => {
-    const stored = await call('/api/identifications');
+    const stored = await api('/api/identifications');
     byId('identify-list').tBodies[0].innerHTML = stored.map((r) => {
       const q = r.request || {};
       const made = new Date(r.created_unix_s * 1000).toLocaleString();
@@ -64,19 +55,7 @@
     if (id) show(id);
   });
 
-  const sleep = (ms) => new Promise((done) => setTimeout(done, ms));
-  // Polls job `id` until it ends; its last status.
-  const follow = async (id) => {
-    const bar = byId('identify-progress');
-    bar.hidden = false;
-    for (;;) {
-      const job = await call(`/api/jobs/${id}`);
-      bar.value = job.fraction;
-      byId('identify-status').textContent = `${Math.round(100 * job.fraction)} % of the record simulated`;
-      if (job.state !== 'running') return job;
-      await sleep(500);
-    }
-  };
+  const follow = (id) => followJob(id, byId('identify-progress'), byId('identify-status'), (job) => `${Math.round(100 * job.fraction)} % of the record simulated`);
 
   byId('identify-form').onsubmit = async (event) => {
     event.preventDefault();
@@ -92,7 +71,7 @@
     };
     byId('identify-go').disabled = true;
     try {
-      const started = await call('/api/identify/modal-test', {
+      const started = await api('/api/identify/modal-test', {
         method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(request),
       });
       const job = await follow(started.job);

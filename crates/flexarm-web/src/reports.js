@@ -39,19 +39,10 @@
 </form>
 <div><img id="reports-map-img" alt="the modal map" hidden style="max-width:100%"></div>`;
 
-  // A refusal's JSON ({error, field}) as an Error naming the field.
-  const refusal = (body) => new Error(body.field ? `${body.field}: ${body.error}` : body.error);
-  // The API's answer as JSON, or its refusal thrown.
-  const call = async (url, options) => {
-    const response = await fetch(url, options);
-    const body = await response.json();
-    if (!response.ok) throw refusal(body);
-    return body;
-  };
-  const text = (value) => String(value).replace(/[&<>"]/g, (c) => `&#${c.charCodeAt(0)};`);
+  const text = escapeHtml;
 
   const list = async () => {
-    const reports = await call('/api/reports');
+    const reports = await api('/api/reports');
     byId('reports-list').tBodies[0].innerHTML = reports.map((r) => {
       const q = r.request || {};
       const made = new Date(r.created_unix_s * 1000).toLocaleString();
@@ -71,19 +62,7 @@
     frame.hidden = false;
   });
 
-  const sleep = (ms) => new Promise((done) => setTimeout(done, ms));
-  // Polls job `id` until it ends; its last status.
-  const follow = async (id) => {
-    const bar = byId('reports-progress');
-    bar.hidden = false;
-    for (;;) {
-      const job = await call(`/api/jobs/${id}`);
-      bar.value = job.fraction;
-      byId('reports-status').textContent = `${job.runs_done} of ${job.runs_total} runs`;
-      if (job.state !== 'running') return job;
-      await sleep(500);
-    }
-  };
+  const follow = (id) => followJob(id, byId('reports-progress'), byId('reports-status'), (job) => `${job.runs_done} of ${job.runs_total} runs`);
 
   byId('reports-compare').onsubmit = async (event) => {
     event.preventDefault();
@@ -97,7 +76,7 @@
     if (form.duration_s.value !== '') request.duration_s = Number(form.duration_s.value);
     byId('reports-go').disabled = true;
     try {
-      const started = await call('/api/reports/compare', {
+      const started = await api('/api/reports/compare', {
         method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(request),
       });
       const job = await follow(started.job);
@@ -141,7 +120,7 @@
 
   (async () => {
     try {
-      const controllers = await call('/api/controllers');
+      const controllers = await api('/api/controllers');
       const defaults = ['pd', 'pd-high', 'gs-lqr', 'mrac', 'inv-gs'];
       byId('reports-controllers').innerHTML = 'controllers ' + controllers.map((c) =>
         `<label><input type="checkbox" name="controller" value="${text(c.key)}"` +

@@ -221,7 +221,11 @@ async fn the_modal_map_has_the_models_modes_at_each_point() {
     }
     let (status, _, page_script) = call(&s, "GET", "/static/reports.js", "").await;
     assert_eq!(status, StatusCode::OK);
-    assert!(page_script.contains("/api/modal-map.svg") && page_script.contains("/api/jobs/"));
+    assert!(page_script.contains("/api/modal-map.svg") && page_script.contains("followJob("));
+    // The job it follows is polled by the page's shared script.
+    let (status, _, shared) = call(&s, "GET", "/static/api.js", "").await;
+    assert_eq!(status, StatusCode::OK);
+    assert!(shared.contains("/api/jobs/"));
     let (_, _, page) = call(&s, "GET", "/", "").await;
     assert!(page.contains("<section id=\"reports\"><script src=\"/static/reports.js\"></script></section>"));
     std::fs::remove_dir_all(&dir).unwrap();
