@@ -244,7 +244,6 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
         MINUTE,
     )
     .await;
-    screenshot(&mut b, "operator-page-reports.png").await;
 
     // A modal test from the page (hammer blows at the bent arm, out of its
     // plane), stored and shown with its stabilisation diagram.
