@@ -27,7 +27,14 @@ pub struct AppState {
     pub store: Arc<Mutex<RunStore>>,
     pub lab: Arc<Lab>,
     pub live: Arc<LiveRuns>,
+    /// The runs on the simulated clock going on (`POST /api/runs`), at
+    /// most [`MAX_RUNS_AT_ONCE`]: each holds its every frame until stored.
+    pub runs_at_once: tokio::sync::Semaphore,
 }
+
+/// Most runs on the simulated clock at once; one more is a 429. A 60 s run
+/// of PD at 5 kHz holds its 300 001 frames (about 100 MB of CSV) until it is stored.
+pub const MAX_RUNS_AT_ONCE: usize = 4;
 
 impl AppState {
     /// The state over `store` for the thesis arm.
@@ -41,6 +48,7 @@ impl AppState {
             store: Arc::new(Mutex::new(store)),
             lab: Arc::new(lab),
             live: Arc::new(LiveRuns::default()),
+            runs_at_once: tokio::sync::Semaphore::new(MAX_RUNS_AT_ONCE),
         }
     }
 }
@@ -194,6 +202,11 @@ async fn list_runs(
 
 async fn start_run(State(state): State<Arc<AppState>>, body: Bytes) -> Result<Response, ApiError> {
     let request: RunRequest = json_body(&body, "body", "the run's description")?;
+    let _going = state.runs_at_once.try_acquire().map_err(|_| {
+        ApiError::too_many(format!(
+            "{MAX_RUNS_AT_ONCE} runs are going on, the most at once: wait for one to end"
+        ))
+    })?;
     let worker = Arc::clone(&state);
     let record = tokio::task::spawn_blocking(move || execute(&worker.lab, &request))
         .await

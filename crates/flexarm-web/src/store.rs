@@ -336,6 +336,18 @@ fn read_run(r: &rusqlite::Row) -> rusqlite::Result<StoredRun> {
 mod tests {
     use super::*;
 
+    /// The history in `dir` marked one schema newer than this software's is refused, naming it.
+    fn refuses_a_newer_schema(dir: &Path) {
+        let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
+        db.pragma_update(None, "user_version", SCHEMA_VERSION + 1)
+            .unwrap();
+        drop(db);
+        let Err(StoreError::Newer { found, .. }) = RunStore::open(dir) else {
+            panic!("a newer schema must be refused")
+        };
+        assert_eq!(found, SCHEMA_VERSION + 1);
+    }
+
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("flexarm-store-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -365,14 +377,7 @@ mod tests {
         let listed = store.list(&RunFilter::default(), 10).unwrap();
         assert_eq!((listed.len(), listed[0].fault_count), (1, 2));
         drop(store);
-        let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
-        db.pragma_update(None, "user_version", SCHEMA_VERSION + 1)
-            .unwrap();
-        drop(db);
-        let Err(StoreError::Newer { found, .. }) = RunStore::open(&dir) else {
-            panic!("a newer schema must be refused")
-        };
-        assert_eq!(found, SCHEMA_VERSION + 1);
+        refuses_a_newer_schema(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -423,14 +428,7 @@ mod tests {
         assert!(matches!(failed, Err(StoreError::Database { .. })));
         assert_eq!(count(&store), 1);
         drop(store);
-        let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
-        db.pragma_update(None, "user_version", SCHEMA_VERSION + 1)
-            .unwrap();
-        drop(db);
-        let Err(StoreError::Newer { found, .. }) = RunStore::open(&dir) else {
-            panic!("a newer schema must be refused")
-        };
-        assert_eq!(found, SCHEMA_VERSION + 1);
+        refuses_a_newer_schema(&dir);
         let db = Connection::open(dir.join("flexarm.sqlite")).unwrap();
         let reports: i64 = db
             .query_row("SELECT count(*) FROM reports", [], |r| r.get(0))

@@ -618,3 +618,28 @@ async fn a_live_run_is_teleoperated_jogged_and_stopped_from_the_panel() {
     assert_eq!(json(&body)["field"], "jog");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs on the simulated clock are bounded too: with the most going on,
+/// one more is a 429 naming the bound; once one ends, it runs.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn runs_beyond_the_most_at_once_are_refused() {
+    let dir = scratch("runs-bound");
+    let s = state(&dir);
+    let held = s
+        .runs_at_once
+        .try_acquire_many(flexarm_web::api::MAX_RUNS_AT_ONCE as u32)
+        .unwrap();
+    let request = r#"{"controller": "pd", "duration_s": 0.5}"#;
+    let (status, body) = call(&s, "POST", "/api/runs", request).await;
+    assert_eq!(status, StatusCode::TOO_MANY_REQUESTS, "{body}");
+    assert!(
+        json(&body)["error"]
+            .as_str()
+            .unwrap()
+            .contains("the most at once")
+    );
+    drop(held);
+    let (status, body) = call(&s, "POST", "/api/runs", request).await;
+    assert_eq!(status, StatusCode::CREATED, "{body}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
