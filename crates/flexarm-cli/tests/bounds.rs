@@ -67,9 +67,13 @@ fn simulate_refuses_runs_beyond_the_work_limits() {
     let err = refused(&["simulate", "--duration", "2000", "--out", out]);
     assert!(err.contains("logged rows, more than the limit of 1e6"), "{err}");
     let exp = dir.join("fast.toml");
+    // A controller rate beyond the runtime's is refused at its key before any work is sized.
     std::fs::write(&exp, "[pd]\nsample_rate_hz = 1e9\n").unwrap();
     let err = refused(&["simulate", "--experiment", exp.to_str().unwrap(), "--out", out]);
-    assert!(err.contains("integrator steps"), "{err}");
+    assert!(
+        err.contains("fast.toml:2: pd.sample_rate_hz: must be in [1, 100000] Hz"),
+        "{err}"
+    );
     let err = refused(&["compare", "--repeats", "1000000000", "--out", out]);
     assert!(
         err.contains("comparison runs, more than the limit of 1e4"),

@@ -635,8 +635,10 @@ fn errors_name_the_robot_and_the_cause_once() {
     );
 }
 
-/// A failed design says the controller, the design point and the reason
-/// once, with the period of a 1e-300 Hz rate as 1e300 s.
+/// A rate of 1e-300 Hz is refused at its key, the number shown as written
+/// (the design it once reached would have overflowed); a failed design
+/// says the controller, the design point and the reason once, with a
+/// period of 1e300 s as written.
 #[test]
 fn a_failed_design_says_its_reason_once() {
     let dir = scratch_dir("design");
@@ -656,11 +658,9 @@ fn a_failed_design_says_its_reason_once() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.starts_with("error: controller design failed: mrac: "),
+        err.contains("slow.toml:2: mrac.sample_rate_hz: must be in [1, 100000] Hz, got 1e-300"),
         "{err}"
     );
-    assert_eq!(err.matches("overflows").count(), 1, "{err}");
-    assert!(err.contains("at the sample time 1e300 s"), "{err}");
 
     let out = flexarm(&["lqr", "--at", "0,0,90", "--ts", "1e300"]);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -181,10 +181,39 @@ fn set_scalar(slot: &mut f64, given: Option<f64>, key: &str, bound: Bound) -> Re
     Ok(())
 }
 
-/// A sample rate (Hz) as the period the configs store (s).
+/// Highest accelerometer sample rate (Hz): a faster sensor is a typing slip
+/// whose record would not fit in memory (the runtime itself carries at most
+/// `flexarm_rt::runtime::MAX_RAW_SAMPLES` A/D samples a period and refuses
+/// a run with more).
+pub const MAX_ACCELEROMETER_RATE_HZ: f64 = 1e6;
+
+/// `hz` checked as a rate: finite, in `[low, high]` Hz.
+fn checked_rate(key: &str, hz: f64, low: f64, high: f64) -> Result<f64, Invalid> {
+    checked(key, [hz], Bound::Positive)?;
+    if !(low..=high).contains(&hz) {
+        return Err((
+            key.to_string(),
+            format!(
+                "must be in [{low}, {high}] Hz, got {}",
+                flexarm_model::toml_file::shown(hz)
+            ),
+        ));
+    }
+    Ok(hz)
+}
+
+/// A controller's sample rate (Hz) as the period the configs store (s):
+/// within the rates the runtime's loop runs at
+/// ([`flexarm_rt::runtime::MIN_RATE_HZ`] to [`flexarm_rt::runtime::MAX_RATE_HZ`]).
 fn set_rate(period_s: &mut f64, rate_hz: Option<f64>, key: &str) -> Result<(), Invalid> {
     if let Some(hz) = rate_hz {
-        *period_s = 1.0 / checked(key, [hz], Bound::Positive)?[0];
+        let hz = checked_rate(
+            key,
+            hz,
+            flexarm_rt::runtime::MIN_RATE_HZ,
+            flexarm_rt::runtime::MAX_RATE_HZ,
+        )?;
+        *period_s = 1.0 / hz;
     }
     Ok(())
 }
@@ -245,12 +274,14 @@ impl ExperimentFile {
         let mut s = ExperimentSettings::thesis();
         let a = &mut s.accelerometers;
         let k = "accelerometers";
-        set_scalar(
-            &mut a.sample_rate_hz,
-            self.accelerometers.sample_rate_hz,
-            &format!("{k}.sample_rate_hz"),
-            Bound::Positive,
-        )?;
+        if let Some(hz) = self.accelerometers.sample_rate_hz {
+            a.sample_rate_hz = checked_rate(
+                &format!("{k}.sample_rate_hz"),
+                hz,
+                f64::MIN_POSITIVE,
+                MAX_ACCELEROMETER_RATE_HZ,
+            )?;
+        }
         set_scalar(
             &mut a.noise_std_m_s2,
             self.accelerometers.noise_std_m_s2,
@@ -745,6 +776,21 @@ mod tests {
             ("pd.proportional_v_per_rad", Some(2))
         );
         assert!(err.reason.contains("one gain per joint"), "{err}");
+
+        // A rate beyond what the runtime runs (a typing slip: 1e12 Hz would
+        // ask for 1e13 cycles of record) is refused at its key.
+        for (text, key) in [
+            ("[pd]\nsample_rate_hz = 1e12\n", "pd.sample_rate_hz"),
+            ("[gs_lqr]\nsample_rate_hz = 0.5\n", "gs_lqr.sample_rate_hz"),
+            (
+                "[accelerometers]\nsample_rate_hz = 1e9\n",
+                "accelerometers.sample_rate_hz",
+            ),
+        ] {
+            let err = ExperimentSettings::from_toml_str("exp.toml", text).unwrap_err();
+            assert_eq!((err.key.as_str(), err.line), (key, Some(2)), "{err}");
+            assert!(err.reason.contains("must be in ["), "{err}");
+        }
 
         let text = "[accelerometers]\nsample_rate_hz = 60.0\n";
         let err = ExperimentSettings::from_toml_str("exp.toml", text).unwrap_err();

@@ -30,6 +30,10 @@ use thiserror::Error;
 
 /// Longest run the page may ask for (s of the arm's time).
 pub const MAX_DURATION_S: f64 = 60.0;
+/// Most cycles a run may have (60 s of PD at its 5 kHz): a run holds its
+/// every frame (about 300 bytes of CSV each) and its true arm until stored.
+pub const MAX_CYCLES: usize = 300_000;
+
 /// Largest payload change (kg, either sign).
 pub const MAX_PAYLOAD_DELTA_KG: f64 = 5.0;
 
@@ -377,7 +381,18 @@ pub fn prepare(lab: &Lab, request: &RunRequest, pacing: Pacing) -> Result<Prepar
         ..SimulatedBoards::default()
     };
     let log_every = ((1e-3 / period_s).round() as u64).max(1);
-    let cycles = (duration_s / period_s).round() as usize;
+    let cycles = (duration_s / period_s).round();
+    if cycles > MAX_CYCLES as f64 {
+        return Err(refuse(
+            "duration_s",
+            format!(
+                "{duration_s} s at {}'s {:.0} Hz is {cycles} cycles; a run has at most {MAX_CYCLES}",
+                choice.key(),
+                1.0 / period_s
+            ),
+        ));
+    }
+    let cycles = cycles as usize;
     let hardware = match request.remote_plant {
         None => Backend::InProcess(Box::new(
             simulated_hardware(arm, &reference, test, accelerometers, period_s, boards)

@@ -133,6 +133,18 @@ async fn a_wrong_key_of_a_motion_or_a_setting_is_named() {
             r#"{"controller": "pd", "experiment": "[pd]\nsample_rate_hz = -5\n"}"#,
             "experiment",
         ),
+        // A rate the runtime cannot run (1e12 Hz would ask for 1e13 cycles of record).
+        (
+            "/api/runs",
+            r#"{"controller": "pd", "experiment": "[pd]\nsample_rate_hz = 1e12\n"}"#,
+            "experiment",
+        ),
+        // The fastest rate it can, for the longest run: more cycles than a run keeps.
+        (
+            "/api/runs",
+            r#"{"controller": "pd", "duration_s": 60, "experiment": "[pd]\nsample_rate_hz = 100000\n"}"#,
+            "duration_s",
+        ),
         (
             "/api/runs",
             r#"{"controller": "pd", "plant": "no-such-arm"}"#,
