@@ -133,6 +133,9 @@ async fn arm(State(state): State<Arc<AppState>>) -> Json<serde_json::Value> {
     }))
 }
 
+/// Largest deflection `/api/arm/points` draws (m).
+pub const MAX_DEFLECTION_M: f64 = 1.0;
+
 /// `POST /api/arm/points {"q": [θ1, θ2, θ3, δ2y, δ2z, δ3y, δ3z]}` (rad, m;
 /// eq 6.26): the arm's shoulder, elbow and tip in the base frame (m), rigid
 /// and deflected (`flexarm_model::arm_points`), for the 3D view of a stored run.
@@ -145,6 +148,17 @@ async fn arm_points(State(state): State<Arc<AppState>>, body: Bytes) -> Result<R
     let Coordinates { q } = json_body(&body, "q", "the reduced model's 7 coordinates (rad, m)")?;
     if let Some(k) = q.iter().position(|v| !v.is_finite()) {
         return Err(ApiError::bad("q", format!("q[{k}] is not finite")));
+    }
+    // The reduced model's deflections are small beside its links (0.75 to
+    // 0.85 m): one of a metre or more is a slip, not a deflection.
+    if let Some(k) = (3..q.len()).find(|&k| q[k].abs() >= MAX_DEFLECTION_M) {
+        return Err(ApiError::bad(
+            "q",
+            format!(
+                "q[{k}] = {} m: a deflection must be under {MAX_DEFLECTION_M} m",
+                q[k]
+            ),
+        ));
     }
     Ok(Json(crate::live::points_json(state.lab.model(), &q)).into_response())
 }
@@ -442,8 +456,13 @@ async fn watch_live(
     }))
 }
 
+/// How long a stopping server waits for its live runs, E-stopped, to be stored.
+pub const STOP_WAIT_S: f64 = 10.0;
+
 /// Serves the page and the API on `listener` with the history in `data`
-/// and `lab`'s arm and plants until `shutdown` resolves.
+/// and `lab`'s arm and plants until `shutdown` resolves; then presses the
+/// E-stop of every live run and waits (at most [`STOP_WAIT_S`]) for each to
+/// be stored, so that an interrupted server keeps what its runs did.
 pub async fn serve(
     listener: tokio::net::TcpListener,
     data: &std::path::Path,
@@ -451,10 +470,21 @@ pub async fn serve(
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
     let state = Arc::new(AppState::with_lab(RunStore::open(data)?, lab));
-    axum::serve(listener, router(state))
-        .with_graceful_shutdown(shutdown)
+    let live = Arc::clone(&state.live);
+    let stopping = Arc::clone(&state.live);
+    let served = axum::serve(listener, router(state))
+        .with_graceful_shutdown(async move {
+            shutdown.await;
+            stopping.estop_all();
+        })
         .await
-        .map_err(ServeError::Io)
+        .map_err(ServeError::Io);
+    // The E-stopped runs end in a cycle; their records are stored by their threads.
+    let deadline = tokio::time::Instant::now() + std::time::Duration::from_secs_f64(STOP_WAIT_S);
+    while live.going() > 0 && tokio::time::Instant::now() < deadline {
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+    served
 }
 
 #[derive(Debug, thiserror::Error)]

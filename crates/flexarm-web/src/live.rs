@@ -48,6 +48,18 @@ impl LiveRuns {
         self.runs.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
+    /// Presses the E-stop of every run going on (the server stopping).
+    pub fn estop_all(&self) {
+        for run in self.locked().values() {
+            run.controls.estop();
+        }
+    }
+
+    /// How many runs are going on (not yet stored).
+    pub fn going(&self) -> usize {
+        self.locked().len()
+    }
+
     /// Run `id`, if it is still going.
     pub fn get(&self, id: u64) -> Option<Arc<LiveRun>> {
         self.locked().get(&id).cloned()

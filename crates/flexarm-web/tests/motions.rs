@@ -303,7 +303,11 @@ async fn the_arm_points_are_the_rigid_kinematics_without_deflection() {
     assert_eq!(p["deflected"], true);
     assert_eq!(p["elbow_m"], p["elbow_rigid_m"]);
     assert_ne!(p["tip_m"], p["tip_rigid_m"]);
-    for bad in [r#"{"q": [0, 0, 0]}"#, r#"{"q": [0, 0, 0, 0, 0, 0, 1e999]}"#] {
+    for bad in [
+        r#"{"q": [0, 0, 0]}"#,
+        r#"{"q": [0, 0, 0, 0, 0, 0, 1e999]}"#,
+        r#"{"q": [0, 0, 0, 1e300, 0, 0, 0]}"#,
+    ] {
         let (status, answer) = call(&s, "POST", "/api/arm/points", bad).await;
         assert_eq!(status, StatusCode::BAD_REQUEST, "{bad}: {answer}");
         assert_eq!(json(&answer)["field"], "q");
