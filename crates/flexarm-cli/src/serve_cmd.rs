@@ -41,6 +41,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     std::fs::create_dir_all(&args.data).with_context(|| format!("creating {}", args.data.display()))?;
+    // The history opens (or is refused) before the server says it serves.
+    let store = flexarm_web::store::RunStore::open(&args.data)?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -58,7 +60,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let _ = tokio::signal::ctrl_c().await;
         };
         let lab = flexarm_web::lab::Lab::thesis().with_remote_plants(args.plants.clone());
-        flexarm_web::api::serve(listener, &args.data, lab, shutdown).await?;
+        flexarm_web::api::serve(listener, store, lab, shutdown).await?;
         anyhow::Ok(())
     })
 }

@@ -8,7 +8,7 @@ use crate::lab::Lab;
 use crate::live::LiveRuns;
 use crate::refusal::{ApiError, json_body, path_id};
 use crate::runs::{RunRequest, execute, prepare};
-use crate::store::{MAX_LISTED, RunFilter, RunStore, StoreError, StoredRun};
+use crate::store::{MAX_LISTED, RunFilter, RunStore, StoredRun};
 use axum::body::Bytes;
 use axum::extract::rejection::PathRejection;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -459,17 +459,17 @@ async fn watch_live(
 /// How long a stopping server waits for its live runs, E-stopped, to be stored.
 pub const STOP_WAIT_S: f64 = 10.0;
 
-/// Serves the page and the API on `listener` with the history in `data`
+/// Serves the page and the API on `listener` with the history `store`
 /// and `lab`'s arm and plants until `shutdown` resolves; then presses the
 /// E-stop of every live run and waits (at most [`STOP_WAIT_S`]) for each to
 /// be stored, so that an interrupted server keeps what its runs did.
 pub async fn serve(
     listener: tokio::net::TcpListener,
-    data: &std::path::Path,
+    store: RunStore,
     lab: Lab,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
-    let state = Arc::new(AppState::with_lab(RunStore::open(data)?, lab));
+    let state = Arc::new(AppState::with_lab(store, lab));
     let live = Arc::clone(&state.live);
     let stopping = Arc::clone(&state.live);
     let served = axum::serve(listener, router(state))
@@ -489,8 +489,6 @@ pub async fn serve(
 
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
-    #[error(transparent)]
-    Store(#[from] StoreError),
     #[error("serving: {0}")]
     Io(std::io::Error),
 }

@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The schema this code reads and writes.
+/// How long a write waits for another connection's transaction (s).
+pub const BUSY_WAIT_S: f64 = 10.0;
+
 pub const SCHEMA_VERSION: i64 = 5;
 
 /// Most runs one listing returns.
@@ -76,8 +79,10 @@ pub(crate) const MIGRATIONS: [&str; 5] = [
 
 #[derive(Debug, Error)]
 pub enum StoreError {
-    #[error("the run history {path}: {source}")]
-    Database { path: PathBuf, source: rusqlite::Error },
+    /// (The database's error is in the message, not a source: a chain
+    /// would say it twice.)
+    #[error("the run history {path}: {cause}")]
+    Database { path: PathBuf, cause: rusqlite::Error },
     #[error(
         "the run history {path} has schema version {found}, newer than this flexarm's {SCHEMA_VERSION}: use a newer flexarm"
     )]
@@ -151,33 +156,42 @@ impl RunStore {
     /// Opens (or creates) the history in `dir`, migrating it to [`SCHEMA_VERSION`].
     pub fn open(dir: &Path) -> Result<Self, StoreError> {
         let path = dir.join("flexarm.sqlite");
-        let fail = |source| StoreError::Database {
+        let fail = |cause| StoreError::Database {
             path: path.clone(),
-            source,
+            cause,
         };
-        let db = Connection::open(&path).map_err(fail)?;
+        let mut db = Connection::open(&path).map_err(fail)?;
+        // Another server (or a reader) on the same history holds its lock
+        // for a transaction at a time: wait for it rather than fail.
+        db.busy_timeout(std::time::Duration::from_secs_f64(BUSY_WAIT_S))
+            .map_err(fail)?;
         db.pragma_update(None, "journal_mode", "WAL").map_err(fail)?;
         db.pragma_update(None, "synchronous", "NORMAL").map_err(fail)?;
-        let found: i64 = db
+        // The version is read and the migrations applied under the write
+        // lock, taken first: two servers opening one history at once
+        // migrate it once, the second finding it done.
+        let tx = db
+            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+            .map_err(fail)?;
+        let found: i64 = tx
             .pragma_query_value(None, "user_version", |r| r.get(0))
             .map_err(fail)?;
         if found > SCHEMA_VERSION {
             return Err(StoreError::Newer { path, found });
         }
-        for (version, migration) in MIGRATIONS.iter().enumerate().skip(found as usize) {
-            let tx = db.unchecked_transaction().map_err(fail)?;
+        for migration in MIGRATIONS.iter().skip(found as usize) {
             tx.execute_batch(migration).map_err(fail)?;
-            tx.pragma_update(None, "user_version", version as i64 + 1)
-                .map_err(fail)?;
-            tx.commit().map_err(fail)?;
         }
+        tx.pragma_update(None, "user_version", SCHEMA_VERSION)
+            .map_err(fail)?;
+        tx.commit().map_err(fail)?;
         Ok(RunStore { path, db })
     }
 
-    fn fail(&self, source: rusqlite::Error) -> StoreError {
+    fn fail(&self, cause: rusqlite::Error) -> StoreError {
         StoreError::Database {
             path: self.path.clone(),
-            source,
+            cause,
         }
     }
 
@@ -208,9 +222,9 @@ impl RunStore {
     pub fn insert(&mut self, run: &NewRun) -> Result<i64, StoreError> {
         let created = now_unix_s();
         let path = self.path.clone();
-        let fail = |source| StoreError::Database {
+        let fail = |cause| StoreError::Database {
             path: path.clone(),
-            source,
+            cause,
         };
         let tx = self.db.transaction().map_err(fail)?;
         tx.execute(
@@ -335,6 +349,46 @@ fn read_run(r: &rusqlite::Row) -> rusqlite::Result<StoredRun> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two servers on one history (two connections, opened at once, each
+    /// inserting from its own thread) wait for each other: every run lands,
+    /// each once.
+    #[test]
+    fn two_stores_on_one_history_both_write_every_run() {
+        let dir = scratch("two-stores");
+        let writers: Vec<_> = (0..2)
+            .map(|w| {
+                let dir = dir.clone();
+                std::thread::spawn(move || {
+                    let mut store = RunStore::open(&dir).unwrap();
+                    for i in 0..20 {
+                        let run = NewRun {
+                            controller: format!("writer-{w}"),
+                            test: "tracking".into(),
+                            ending: "finished".into(),
+                            request: serde_json::json!({ "i": i }),
+                            outcome: serde_json::json!({ "faults": [] }),
+                            measures: serde_json::json!([]),
+                            frames_csv: String::new(),
+                        };
+                        store.insert(&run).unwrap();
+                    }
+                })
+            })
+            .collect();
+        for w in writers {
+            w.join().unwrap();
+        }
+        let store = RunStore::open(&dir).unwrap();
+        for w in 0..2 {
+            let filter = RunFilter {
+                controller: Some(format!("writer-{w}")),
+                ..RunFilter::default()
+            };
+            assert_eq!(store.list(&filter, 100).unwrap().len(), 20);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     /// The history in `dir` marked one schema newer than this software's is refused, naming it.
     fn refuses_a_newer_schema(dir: &Path) {

@@ -53,7 +53,8 @@ async fn an_operator_builds_runs_watches_opens_overlays_and_stops_runs() {
     std::fs::create_dir_all(&data).unwrap();
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let server = tokio::spawn(async move {
-        flexarm_web::api::serve(listener, &data, flexarm_web::lab::Lab::thesis(), async {
+        let store = flexarm_web::store::RunStore::open(&data).unwrap();
+        flexarm_web::api::serve(listener, store, flexarm_web::lab::Lab::thesis(), async {
             let _ = stopped.await;
         })
         .await
